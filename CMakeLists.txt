@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.20)
+project(povstream VERSION 0.1.0 LANGUAGES C CXX)
+
+# povstream: in-transit POV-Ray visualization for block-structured fluid solvers.
+# One library target per folder, exported as povstream::<folder>; dependencies point one way:
+#   solver-mini -> adaptor -> {proto, config}      server -> scene -> config, server -> proto
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+option(POVSTREAM_BUILD_TESTS "Build the tests" ON)
+option(POVSTREAM_BUILD_BENCH "Build the benchmarks" ON)
+
+find_package(Threads REQUIRED)
+find_package(cppzmq REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+
+add_subdirectory(config)
+add_subdirectory(proto)
+add_subdirectory(adaptor)
+add_subdirectory(scene)
+add_subdirectory(server)
+add_subdirectory(solver-mini)
+
+if(POVSTREAM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(POVSTREAM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

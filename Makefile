@@ -1,0 +1,33 @@
+# povstream: the two commands of the README.
+#   make demo   installs missing packages, builds, streams the canal case from 4 MPI ranks, renders, makes a movie
+#   make test   installs missing packages, builds, runs every test
+BUILD ?= build
+JOBS  ?= $(shell nproc)
+
+.PHONY: all deps configure build demo test bench clean format
+
+all: build
+
+deps:
+	@./deploy/install-deps.sh
+
+configure: deps
+	@mkdir -p $(BUILD) && cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release > $(BUILD)/configure.log 2>&1 || { cat $(BUILD)/configure.log; exit 1; }
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@./deploy/run-demo.sh
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600
+
+bench: build
+	@./bench/run-benchmarks.sh
+
+format:
+	@git ls-files '*.cpp' '*.hpp' '*.h' '*.c' | xargs clang-format -i
+
+clean:
+	@rm -rf $(BUILD)

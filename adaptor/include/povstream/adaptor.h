@@ -1,0 +1,95 @@
+/* povstream adaptor: the C API a solver links against (C, C++, Fortran via iso_c_binding).
+ *
+ *   povstream_adaptor* a = povstream_open("run.prm", MPI_COMM_WORLD, domain, NULL, err, sizeof err);
+ *   for (step = 0; step < n; ++step) {
+ *     solve(step);
+ *     if (povstream_begin_frame(a, step) == 1) {          // this step is written (per `spacing`)
+ *       povstream_put_field(a, "FIELD_VELOCITY", &patch); // every local block, every field
+ *       povstream_end_frame(a, &stats);
+ *     }
+ *   }
+ *   povstream_close(a);
+ *
+ * No call blocks the solver for long: with no server, or a slow one, frames are dropped (policy `drop`)
+ * or waited for up to `block_timeout` (policy `block`), and counted. No call aborts the process.
+ */
+#ifndef POVSTREAM_ADAPTOR_H
+#define POVSTREAM_ADAPTOR_H
+
+#include <mpi.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct povstream_adaptor povstream_adaptor;
+
+typedef enum povstream_status {
+  POVSTREAM_OK = 0,
+  POVSTREAM_ERROR = -1,   /* bad arguments or state; see povstream_last_error */
+  POVSTREAM_DROPPED = -2  /* the frame was dropped (queue full); counted, nothing else happens */
+} povstream_status;
+
+typedef enum povstream_value_type { POVSTREAM_FLOAT32 = 1, POVSTREAM_FLOAT64 = 2 } povstream_value_type;
+
+/* A local block of a field, as the solver stores it.
+ * lo/hi: inclusive global cell interval of the block's interior, 1-based (the ghost layer is cell 0).
+ * ghost: ghost layers around the interior in the allocation.
+ * data:  address of the allocation's first element: cell (lo - ghost) in every dimension, component 0.
+ * stride_x/y/z/c: distance in elements between neighbours in x, y, z and between components. */
+typedef struct povstream_patch {
+  int lo[3];
+  int hi[3];
+  int ghost;
+  const void* data;
+  povstream_value_type type;
+  int components; /* 1 (scalar) or 3 (vector: shipped as its Euclidean norm) */
+  int64_t stride_x, stride_y, stride_z, stride_c;
+} povstream_patch;
+
+typedef struct povstream_frame_stats {
+  uint64_t frame;           /* number of the frame just ended (from 0, in the order written) */
+  int dropped;              /* 1 if this frame was dropped on this rank */
+  uint64_t frames_produced; /* frames begun on this rank */
+  uint64_t frames_sent;
+  uint64_t frames_dropped;
+  uint64_t bytes_sent;      /* bulk bytes handed to the network */
+  uint64_t bytes_in_flight; /* bulk bytes not yet written to the network */
+} povstream_frame_stats;
+
+/* Fills `patch` for a contiguous array with x fastest (component fastest when interleaved != 0,
+ * i.e. array-of-structures; else one component plane after the other). */
+void povstream_patch_contiguous(povstream_patch* patch, const int lo[3], const int hi[3], int ghost,
+                                const void* data, povstream_value_type type, int components,
+                                int interleaved);
+
+/* Opens the adaptor on every rank of `comm` (collective).
+ * endpoint: the server, e.g. "tcp://127.0.0.1:5555"; NULL/"" -> $POVSTREAM_ENDPOINT -> `server` key.
+ * domain:   interior cells in x, y, z. Returns NULL on error and writes the reason to err. */
+povstream_adaptor* povstream_open(const char* parameter_file, MPI_Comm comm, const int domain[3],
+                                  const char* endpoint, char* err, size_t err_len);
+/* The same with a Fortran communicator handle. */
+povstream_adaptor* povstream_open_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
+                                    const char* endpoint, char* err, size_t err_len);
+
+/* 1 if the scene needs this field (a solver may skip computing the others), else 0. */
+int povstream_needs_field(const povstream_adaptor* a, const char* field);
+
+/* 1: this step is written, put the fields; 0: not written, skip; POVSTREAM_ERROR. */
+int povstream_begin_frame(povstream_adaptor* a, int64_t step);
+/* Hands over one local block of a field (any number of blocks per rank). The data is copied (only
+ * the cells inside DensField boxes) before the call returns. */
+int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch);
+/* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
+int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
+/* Flushes (bounded by `close_timeout`), says goodbye and frees. Never hangs. a may be NULL. */
+void povstream_close(povstream_adaptor* a);
+
+const char* povstream_last_error(const povstream_adaptor* a);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

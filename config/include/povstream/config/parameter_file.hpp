@@ -1,0 +1,86 @@
+#pragma once
+// The waLBerla parameter-file syntax: nested `Name { key value; }` blocks.
+//
+//   povray {                       // a block: a name followed by '{'
+//     spacing 10;                  // a key: a name, a raw value, ';'
+//     hollow;                      // a key without value (a flag)
+//     texture pigment{ rgbt 0.9 }; // raw values keep POV-Ray text verbatim (balanced braces)
+//     camera { ... }               // blocks nest; names repeat
+//   }
+//
+// Names are compared canonically: case-insensitive, underscores ignored (`lookAt` == `look_at`).
+// The parser keeps values as raw text with their source location; expression.hpp interprets them.
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace povstream::config {
+
+struct SourceLocation {
+  std::string file;  // path as given, or "<string>"
+  int line = 0;      // 1-based
+  int column = 0;    // 1-based
+  // "file:line:column"
+  std::string str() const;
+};
+
+// Every error about a parameter file: what() is "file:line:column: <message>".
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(const SourceLocation& where, const std::string& message);
+  const SourceLocation& where() const { return where_; }
+  const std::string& message() const { return message_; }
+
+ private:
+  SourceLocation where_;
+  std::string message_;
+};
+
+// `lookAt` -> "lookat", `no_shadow` -> "noshadow".
+std::string canonical_name(std::string_view name);
+
+struct Value {
+  std::string text;       // raw text between the key and ';', comments removed, whitespace trimmed
+  SourceLocation where;   // where the value text starts (the key's location if the value is empty)
+  bool empty() const { return text.empty(); }
+};
+
+struct Key {
+  std::string name;  // as written
+  Value value;
+  SourceLocation where;
+};
+
+struct Block {
+  std::string name;  // as written ("" for the file's root)
+  SourceLocation where;
+  std::vector<Key> keys;      // in order of appearance
+  std::vector<Block> blocks;  // in order of appearance
+
+  // The last key of that (canonical) name, or nullptr.
+  const Key* find_key(std::string_view name) const;
+  // All child blocks of that (canonical) name, in order.
+  std::vector<const Block*> find_blocks(std::string_view name) const;
+  // The first child block of that name, or nullptr.
+  const Block* find_block(std::string_view name) const;
+};
+
+class ParameterFile {
+ public:
+  // Throws ConfigError naming file, line, column and what was expected.
+  static ParameterFile parse(std::string_view text, const std::string& path = "<string>");
+  // Reads and parses a file; a file that cannot be read is a ConfigError at "path:0:0".
+  static ParameterFile load(const std::string& path);
+
+  const std::string& path() const { return path_; }
+  const std::string& text() const { return text_; }
+  const Block& root() const { return root_; }
+
+ private:
+  std::string path_;
+  std::string text_;
+  Block root_;
+};
+
+}  // namespace povstream::config

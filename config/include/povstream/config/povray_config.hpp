@@ -1,0 +1,125 @@
+#pragma once
+// The typed `povray { ... }` block: what the adaptor and the server both need.
+// Coordinates stay in waLBerla's frame (x, y, z) and lattice units here; the scene builders swap axes.
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "povstream/config/expression.hpp"
+#include "povstream/config/parameter_file.hpp"
+
+namespace povstream::config {
+
+// Inclusive interval of global cells, 1-based: cell i covers [i-1, i] in lattice coordinates.
+struct CellBox {
+  std::array<int, 3> lo{1, 1, 1};
+  std::array<int, 3> hi{0, 0, 0};
+  bool empty() const { return hi[0] < lo[0] || hi[1] < lo[1] || hi[2] < lo[2]; }
+  std::array<int, 3> size() const {
+    return empty() ? std::array<int, 3>{0, 0, 0}
+                   : std::array<int, 3>{hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
+  }
+  std::int64_t cells() const {
+    auto s = size();
+    return std::int64_t(s[0]) * s[1] * s[2];
+  }
+  CellBox intersect(const CellBox& o) const;
+  bool contains(const CellBox& o) const;
+  bool operator==(const CellBox& o) const { return lo == o.lo && hi == o.hi; }
+  std::string str() const;  // "<x0,y0,z0> to <x1,y1,z1>"
+};
+
+struct DensFieldSpec {
+  int id = 0;             // order of definition, from 0
+  std::string field;      // e.g. FIELD_VELOCITY
+  CellBox box;            // resolved against the domain: a range a..b covers cells max(a,1)..min(b,N)
+  double range_lo = 0.0;  // fmin
+  double range_hi = 1.0;  // fmax (> fmin)
+  int precision = 1;      // bytes per df3 voxel: 1, 2 or 4
+  std::optional<int> povvistype;
+  SourceLocation where;
+};
+
+struct Photons {
+  bool collect = false, target = false, reflection = false, refraction = false;
+};
+
+struct VisType {
+  int id = 0;
+  std::string texture, interior, macro;  // identifiers or inline POV-Ray text, verbatim ("" = none)
+  bool hollow = false, no_shadow = false;
+  std::optional<Photons> photons;
+  bool track = false, force = false;
+  SourceLocation where;
+};
+
+struct PointLight {
+  Vec3 position;
+  Vec3 color{1, 1, 1};
+};
+
+struct AreaLight {
+  Vec3 position;
+  Vec3 lowerleft;  // first axis of the light's rectangle (POV-Ray area_light axis 1)
+  Vec3 topright;   // second axis (axis 2)
+  int sample_x = 1, sample_y = 1;
+  std::optional<double> fade_distance, fade_power;
+  Vec3 color{1, 1, 1};
+};
+
+struct Camera {
+  int id = 0;  // order of definition: Cam<id>.pov
+  Vec3 position, look_at;
+  std::optional<Vec3> sky;
+  std::optional<double> angle;
+  std::vector<PointLight> point_lights;
+  std::vector<AreaLight> area_lights;
+  SourceLocation where;
+};
+
+struct Resource {
+  std::string file;   // as written
+  bool standard;      // quoted: a POV-Ray standard include ("textures.inc"); bare: a user file
+  int index = -1;     // user files: N of res/resource<N>.inc, from 0 in order; standard: -1
+  SourceLocation where;
+};
+
+enum class QueuePolicy { Drop, Block };
+enum class Layout { Seamless, Patches };
+
+struct PovrayConfig {
+  int spacing = 1;          // write every spacing-th time step
+  std::string filename;     // the report's output directory (the server's --out wins)
+  std::string server;       // endpoint, "" if not given
+  QueuePolicy queue_policy = QueuePolicy::Drop;
+  double queue_mb = 256;          // bytes the adaptor may hold in flight per rank
+  double block_timeout_s = 10;    // block policy: longest wait before dropping anyway
+  double close_timeout_s = 10;    // close: longest wait to flush
+  Layout layout = Layout::Seamless;
+  std::vector<DensFieldSpec> densfields;
+  std::map<int, VisType> vistypes;
+  std::vector<Camera> cameras;
+  std::vector<Resource> resources;
+  std::vector<std::string> warnings;  // "file:line:col: warning: ..." (blocks of later issues, ...)
+
+  // Field names the scene needs (the solver may skip the others).
+  std::set<std::string> fields() const;
+};
+
+// Finds the povray block and types it. Throws ConfigError with the place and cause.
+// A file without a povray block is an error.
+PovrayConfig load_povray(const ParameterFile& file, const Domain& domain);
+
+// The solver's own idea of the domain: the first top-level block other than povray with a key
+// `domain <X,Y,Z>` (and optionally `dx`). nullopt if none.
+std::optional<Domain> find_domain(const ParameterFile& file);
+
+// Human-readable summary of what was understood (blocks, DensFields with resolved boxes, cameras,
+// resources): what `povstream check` prints.
+std::string describe(const ParameterFile& file, const PovrayConfig& config, const Domain& domain);
+
+}  // namespace povstream::config

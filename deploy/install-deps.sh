@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs everything povstream's build, tests, demo and benchmarks need (Debian 12).
+# Idempotent: when every package is present it returns at once without touching apt.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config
+  libzmq3-dev cppzmq-dev
+  protobuf-compiler libprotobuf-dev
+  libopenmpi-dev openmpi-bin
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libspdlog-dev libfmt-dev libcli11-dev
+  povray povray-includes
+  ffmpeg
+  python3
+)
+# VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
+if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then
+  PACKAGES+=(libvtk9-dev)
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then
+  SUDO="sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,7 @@
+# povstream::proto — the wire schema, generated C++.
+protobuf_generate_cpp(POVSTREAM_PROTO_SRCS POVSTREAM_PROTO_HDRS povstream.proto)
+add_library(povstream_proto STATIC ${POVSTREAM_PROTO_SRCS} ${POVSTREAM_PROTO_HDRS})
+add_library(povstream::proto ALIAS povstream_proto)
+target_include_directories(povstream_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
+target_link_libraries(povstream_proto PUBLIC protobuf::libprotobuf)
+target_compile_options(povstream_proto PRIVATE -Wno-unused-parameter)
