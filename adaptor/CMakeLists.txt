@@ -1,1 +1,19 @@
-# (being written)
+# povstream::adaptor — linked into every solver rank. Depends on ZeroMQ, Protobuf and MPI only
+# (plus povstream's own config parser and wire schema); nothing of POV-Ray, VTK or the server.
+add_library(povstream_adaptor
+  src/adaptor.cpp
+  src/c_api.cpp
+  src/comm.cpp
+  src/extract.cpp
+  src/log.cpp
+  src/resources.cpp
+  src/sender.cpp
+  src/wire.cpp)
+add_library(povstream::adaptor ALIAS povstream_adaptor)
+target_include_directories(povstream_adaptor PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(povstream_adaptor
+  PUBLIC MPI::MPI_C
+  PRIVATE povstream::config povstream::proto cppzmq Threads::Threads)
+# The norm of vector fields is the one per-cell computation on the solver's side: let it vectorize.
+target_compile_options(povstream_adaptor PRIVATE -O3 -fno-math-errno)

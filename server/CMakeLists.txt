@@ -1,1 +1,25 @@
-# (being written)
+# povstream::server — ingest, frame assembly, writing, rendering; and the `povstream` executable
+# (serve, render, movie, df3, check) built on it.
+add_library(povstream_server
+  src/frame_assembler.cpp
+  src/frame_writer.cpp
+  src/manifest.cpp
+  src/movie.cpp
+  src/process.cpp
+  src/render_pool.cpp
+  src/run.cpp
+  src/server.cpp)
+add_library(povstream::server ALIAS povstream_server)
+target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(povstream_server
+  PUBLIC povstream::scene povstream::config cppzmq Threads::Threads
+  PRIVATE povstream::proto spdlog::spdlog)
+
+add_executable(povstream
+  cli/main.cpp
+  cli/options.cpp
+  cli/serve.cpp
+  cli/render.cpp
+  cli/movie.cpp
+  cli/check.cpp)
+target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config CLI11::CLI11 spdlog::spdlog)

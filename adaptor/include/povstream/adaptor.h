@@ -16,6 +16,13 @@
 #ifndef POVSTREAM_ADAPTOR_H
 #define POVSTREAM_ADAPTOR_H
 
+/* Only MPI's C API is used: keep the deprecated C++ bindings (and their link dependency) out. */
+#ifndef OMPI_SKIP_MPICXX
+#define OMPI_SKIP_MPICXX 1
+#endif
+#ifndef MPICH_SKIP_MPICXX
+#define MPICH_SKIP_MPICXX 1
+#endif
 #include <mpi.h>
 #include <stddef.h>
 #include <stdint.h>

@@ -1,0 +1,66 @@
+#pragma once
+// povstream adaptor, C++ API. The C API (adaptor.h) is a thin wrapper over this.
+//
+//   auto a = povstream::Adaptor::open({"run.prm", {nx, ny, nz}}, povstream::adaptor::make_mpi_comm(comm));
+//   if (a->begin_frame(step)) { a->put_field("FIELD_VELOCITY", patch); a->end_frame(); }
+//   a->close();  // or let it go out of scope
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "povstream/adaptor.h"
+#include "povstream/adaptor/comm.hpp"
+
+namespace povstream {
+
+// Bad arguments, a broken parameter file or an unreadable resource. what() is tagged
+// "[povstream adaptor rank R] ...".
+class AdaptorError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct AdaptorOptions {
+  std::string parameter_file;
+  std::array<int, 3> domain{0, 0, 0};  // interior cells in x, y, z
+  double dx = 1.0;                     // physical size of a cell (values without `L` are divided by it)
+  std::string endpoint;                // "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
+};
+
+enum class FrameStatus { Ok, Dropped };
+
+using FrameStats = povstream_frame_stats;
+
+class Adaptor {
+ public:
+  // Collective over comm. Throws AdaptorError (on every rank alike) if the configuration is unusable.
+  static std::unique_ptr<Adaptor> open(const AdaptorOptions& options, std::unique_ptr<adaptor::Comm> comm);
+  ~Adaptor();
+  Adaptor(const Adaptor&) = delete;
+  Adaptor& operator=(const Adaptor&) = delete;
+
+  bool needs_field(std::string_view field) const;
+  // True if this step is written (step % spacing == 0): put the fields, then end_frame.
+  bool begin_frame(std::int64_t step);
+  // Copies the cells of `patch` that lie in DensField boxes fed by `field`. Throws AdaptorError on bad
+  // arguments; a full queue is not an error (the frame is dropped and counted).
+  void put_field(std::string_view field, const povstream_patch& patch);
+  FrameStatus end_frame(FrameStats* stats = nullptr);
+  FrameStats stats() const;
+  // Flushes for at most `close_timeout` (less when the server makes no progress), then frees. Idempotent.
+  void close();
+
+  const std::string& endpoint() const;
+  int rank() const;
+
+  class Impl;
+
+ private:
+  explicit Adaptor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace povstream

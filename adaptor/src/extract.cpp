@@ -1,0 +1,88 @@
+#include "extract.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+namespace povstream::adaptor {
+namespace {
+
+// Offset (in elements) of global cell (i, j, k) from the allocation's first element.
+struct Addressing {
+  std::int64_t ox, oy, oz, sx, sy, sz, sc;
+  Addressing(const povstream_patch& p)
+      : ox(p.lo[0] - p.ghost), oy(p.lo[1] - p.ghost), oz(p.lo[2] - p.ghost),
+        sx(p.stride_x), sy(p.stride_y), sz(p.stride_z), sc(p.stride_c) {}
+  std::int64_t at(int i, int j, int k) const { return (i - ox) * sx + (j - oy) * sy + (k - oz) * sz; }
+};
+
+template <class T>
+void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b, T* out) {
+  const int nx = b.hi[0] - b.lo[0] + 1;
+  for (int k = b.lo[2]; k <= b.hi[2]; ++k)
+    for (int j = b.lo[1]; j <= b.hi[1]; ++j) {
+      const T* row = base + a.at(b.lo[0], j, k);
+      if (a.sx == 1) {
+        std::memcpy(out, row, sizeof(T) * nx);
+      } else {
+        for (int i = 0; i < nx; ++i) out[i] = row[i * a.sx];
+      }
+      out += nx;
+    }
+}
+
+// The norm is accumulated in double whatever T is, then stored as T.
+template <class T>
+void norm_row_soa(const T* __restrict x, const T* __restrict y, const T* __restrict z, int n,
+                  T* __restrict out) {
+  for (int i = 0; i < n; ++i) {
+    const double a = x[i], b = y[i], c = z[i];
+    out[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+  }
+}
+
+template <class T>
+void norm_row_strided(const T* row, std::int64_t sx, std::int64_t sc, int n, T* __restrict out) {
+  for (int i = 0; i < n; ++i) {
+    const T* v = row + i * sx;
+    const double a = v[0], b = v[sc], c = v[2 * sc];
+    out[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+  }
+}
+
+template <class T>
+void extract_norm(const T* base, const Addressing& a, const config::CellBox& b, T* out) {
+  const int nx = b.hi[0] - b.lo[0] + 1;
+  for (int k = b.lo[2]; k <= b.hi[2]; ++k)
+    for (int j = b.lo[1]; j <= b.hi[1]; ++j) {
+      const T* row = base + a.at(b.lo[0], j, k);
+      if (a.sx == 1)
+        norm_row_soa(row, row + a.sc, row + 2 * a.sc, nx, out);
+      else
+        norm_row_strided(row, a.sx, a.sc, nx, out);
+      out += nx;
+    }
+}
+
+template <class T>
+void extract_typed(const povstream_patch& p, const config::CellBox& box, T* out) {
+  const Addressing a(p);
+  const T* base = static_cast<const T*>(p.data);
+  if (p.components == 1)
+    extract_scalar(base, a, box, out);
+  else
+    extract_norm(base, a, box, out);
+}
+
+}  // namespace
+
+std::size_t value_size(povstream_value_type t) { return t == POVSTREAM_FLOAT64 ? 8 : 4; }
+
+void extract(const povstream_patch& patch, const config::CellBox& box, void* out) {
+  if (patch.type == POVSTREAM_FLOAT64)
+    extract_typed(patch, box, static_cast<double*>(out));
+  else
+    extract_typed(patch, box, static_cast<float*>(out));
+}
+
+}  // namespace povstream::adaptor

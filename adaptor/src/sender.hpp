@@ -1,0 +1,70 @@
+#pragma once
+// The adaptor's side of the wire: a ZeroMQ PUSH socket that dials out to the server, plus the bounded
+// queue. The queue is not a container of our own: every message is handed to ZeroMQ zero-copy, and the
+// bytes count as "in flight" until ZeroMQ frees them after writing them to the network. That count is
+// the bound the drop/block policy enforces, so memory stays within `queue_mb` whatever the server does.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <zmq.hpp>
+
+namespace povstream::adaptor {
+
+// A heap buffer ZeroMQ can take over without copying; its size is remembered for the accounting.
+class Bulk {
+ public:
+  Bulk() = default;
+  explicit Bulk(std::size_t size);
+  Bulk(Bulk&& o) noexcept : data_(o.data_), size_(o.size_) { o.data_ = nullptr; o.size_ = 0; }
+  Bulk& operator=(Bulk&& o) noexcept;
+  ~Bulk();
+  std::uint8_t* data() { return data_; }
+  std::size_t size() const { return size_; }
+  std::uint8_t* release();  // ownership passes to whoever frees with Bulk::free_payload
+
+  static void free_payload(std::uint8_t* payload);
+
+ private:
+  std::uint8_t* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+class Sender {
+ public:
+  Sender(const std::string& endpoint, std::size_t max_in_flight);
+  ~Sender();
+  Sender(const Sender&) = delete;
+  Sender& operator=(const Sender&) = delete;
+
+  // True if `bytes` more fit under the bound, waiting at most `wait` for ZeroMQ to drain.
+  bool reserve(std::size_t bytes, std::chrono::milliseconds wait);
+  // Sends header (+ bulk) as one multipart message without blocking. False if ZeroMQ refused it
+  // (its message high-water mark); the buffers are freed either way.
+  bool send(Bulk header, Bulk bulk = Bulk());
+  std::size_t in_flight() const { return state_->in_flight.load(); }
+  std::size_t max_in_flight() const { return max_; }
+  // Waits until everything is on the network, for at most `total`, and gives up earlier when nothing
+  // has drained for `stall` (no server). Then closes the socket. Returns true if everything drained.
+  bool flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall);
+
+  struct State {
+    std::atomic<std::size_t> in_flight{0};
+    std::mutex mutex;
+    std::condition_variable drained;
+  };
+
+ private:
+  std::size_t max_;
+  std::shared_ptr<State> state_;
+  zmq::context_t context_;
+  zmq::socket_t socket_;
+  bool closed_ = false;
+};
+
+}  // namespace povstream::adaptor

@@ -1,0 +1,27 @@
+#pragma once
+// The subcommands of `povstream`; each registers itself on the CLI11 app and runs when chosen.
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace povstream::cli {
+
+// A subcommand and what it does when chosen; the action's return value is the exit code.
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+using Action = Command;
+
+Action add_serve(CLI::App& app);
+Action add_render(CLI::App& app);
+Action add_movie(CLI::App& app);
+Action add_df3(CLI::App& app);
+Action add_check(CLI::App& app);
+
+// Parses "X,Y,Z" into three positive ints; throws CLI::ValidationError naming the option.
+std::array<int, 3> parse_dims(const std::string& text, const std::string& option);
+// "640x480" -> {640, 480}.
+std::pair<int, int> parse_size(const std::string& text);
+
+}  // namespace povstream::cli

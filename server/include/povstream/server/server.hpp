@@ -1,0 +1,48 @@
+#pragma once
+// `povstream serve`: binds a PULL socket, gathers frames from every rank of a run, writes them
+// (writer thread) and renders them (render pool), each stage bounded so a slow stage pushes back on
+// the one before it and, through ZeroMQ, on the adaptors' drop/block policy.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "povstream/server/render_pool.hpp"
+
+namespace povstream::server {
+
+struct ServeOptions {
+  std::string listen = "tcp://127.0.0.1:5555";
+  std::string out = "povray-out";
+  std::string render = "none";  // none | local
+  int workers = 1;
+  RenderSettings render_settings;
+  bool exit_after_run = false;      // stop once every rank of the run said goodbye (and all is written)
+  std::size_t max_pending = 16;     // frames gathered at once
+  std::size_t writer_queue = 4;     // complete frames waiting to be written
+  bool write = true;                // false: gather only (benchmarks of the ingest path)
+};
+
+struct ServeCounters {
+  std::uint64_t messages = 0, bytes = 0, rejected = 0;
+  std::uint64_t frames_written = 0, frames_discarded = 0;
+  std::uint64_t renders_ok = 0, renders_failed = 0;
+};
+
+class Server {
+ public:
+  explicit Server(ServeOptions options);
+  // Serves until `stop` becomes true (or the run ends with exit_after_run). Returns 0 on success.
+  int run(const std::atomic<bool>& stop);
+  ServeCounters counters() const;
+  // The endpoint actually bound (resolves tcp://127.0.0.1:* to a port).
+  std::string bound_endpoint() const;
+
+  class Impl;
+  ~Server();
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace povstream::server

@@ -1,0 +1,10 @@
+add_executable(adaptor_test adaptor_test.cpp)
+target_link_libraries(adaptor_test PRIVATE povstream::adaptor povstream::proto cppzmq GTest::gtest_main)
+gtest_discover_tests(adaptor_test DISCOVERY_TIMEOUT 30)
+
+# The C API from C, serial and under mpiexec, with nobody listening (port 9: discard, nothing bound).
+add_executable(c_api_smoke c_api_smoke.c)
+target_link_libraries(c_api_smoke PRIVATE povstream::adaptor MPI::MPI_C)
+set_target_properties(c_api_smoke PROPERTIES LINKER_LANGUAGE CXX)
+add_test(NAME adaptor.c_api.serial COMMAND $<TARGET_FILE:c_api_smoke> ${CMAKE_CURRENT_SOURCE_DIR}/c_api_smoke.prm tcp://127.0.0.1:9)
+povstream_add_mpi_test(adaptor.c_api.mpi4 4 $<TARGET_FILE:c_api_smoke> ${CMAKE_CURRENT_SOURCE_DIR}/c_api_smoke.prm tcp://127.0.0.1:9)

@@ -1,0 +1,52 @@
+/* The C API from C, under MPI: open with no server listening, stream frames, count drops, close.
+ * Exit 0 only if every rank's counts add up and close returned. */
+#include <povstream/adaptor.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (argc < 3) {
+    fprintf(stderr, "usage: c_api_smoke FILE.prm ENDPOINT\n");
+    return 2;
+  }
+  const int domain[3] = {16, 16, 8 * size};
+  char err[512];
+  povstream_adaptor* a = povstream_open(argv[1], MPI_COMM_WORLD, domain, argv[2], err, sizeof err);
+  if (!a) {
+    fprintf(stderr, "open failed: %s\n", err);
+    return 1;
+  }
+  /* This rank's block: a slab in z. */
+  const int lo[3] = {1, 1, 8 * rank + 1}, hi[3] = {16, 16, 8 * rank + 8};
+  float* rho = malloc(sizeof(float) * 18 * 18 * 10);
+  for (int i = 0; i < 18 * 18 * 10; ++i) rho[i] = 1.0f;
+  povstream_patch p;
+  povstream_patch_contiguous(&p, lo, hi, 1, rho, POVSTREAM_FLOAT32, 1, 1);
+  povstream_frame_stats st = {0};
+  int frames = 0;
+  for (long step = 0; step < 400; ++step) {
+    int w = povstream_begin_frame(a, step);
+    if (w < 0) return 1;
+    if (!w) continue;
+    if (povstream_put_field(a, "FIELD_DENS", &p) != POVSTREAM_OK) {
+      fprintf(stderr, "put failed: %s\n", povstream_last_error(a));
+      return 1;
+    }
+    if (povstream_end_frame(a, &st) == POVSTREAM_ERROR) return 1;
+    ++frames;
+  }
+  povstream_close(a);
+  free(rho);
+  int ok = frames == 200 && st.frames_produced == 200 && st.frames_sent + st.frames_dropped == 200;
+  if (!ok) fprintf(stderr, "rank %d: frames %d produced %llu sent %llu dropped %llu\n", rank, frames,
+                   (unsigned long long)st.frames_produced, (unsigned long long)st.frames_sent,
+                   (unsigned long long)st.frames_dropped);
+  int all = 0;
+  MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  MPI_Finalize();
+  return all ? 0 : 1;
+}
