@@ -1,1 +1,15 @@
-# (being written)
+# povstream::config — the waLBerla parameter-file syntax and the typed povray block.
+# Standard library only: the adaptor links it into every solver rank, the server into its scene writer.
+add_library(povstream_config
+  src/lexer.cpp          # characters, comments, strings, raw values up to ';'
+  src/parser.cpp         # statements and nested blocks
+  src/expression.cpp     # numbers, vectors, ranges, L, 'domainX' arithmetic
+  src/vocabulary.cpp     # known names per block, "did you mean"
+  src/povray_config.cpp  # typing of the povray block, find_domain, CellBox
+  src/describe.cpp       # the `povstream check` summary
+)
+add_library(povstream::config ALIAS povstream_config)
+target_include_directories(povstream_config
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(povstream_config PUBLIC cxx_std_17)

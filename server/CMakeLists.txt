@@ -21,5 +21,6 @@ add_executable(povstream
   cli/serve.cpp
   cli/render.cpp
   cli/movie.cpp
+  cli/df3.cpp
   cli/check.cpp)
 target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config CLI11::CLI11 spdlog::spdlog)

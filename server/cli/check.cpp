@@ -3,6 +3,7 @@
 #include "commands.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
+#include "povstream/scene/df3_tool.hpp"
 
 namespace povstream::cli {
 
@@ -19,7 +20,7 @@ Command add_check(CLI::App& app) {
               const auto file = config::ParameterFile::load(o->file);
               config::Domain d;
               if (!o->domain.empty()) {
-                d.cells = parse_dims(o->domain, "--domain");
+                d.cells = scene::parse_dims(o->domain);
                 if (auto found = config::find_domain(file)) d.dx = found->dx;
               } else if (auto found = config::find_domain(file)) {
                 d = *found;
@@ -30,7 +31,6 @@ Command add_check(CLI::App& app) {
               }
               const auto cfg = config::load_povray(file, d);
               std::cout << config::describe(file, cfg, d);
-              for (const auto& w : cfg.warnings) std::cerr << w << "\n";
               return 0;
             } catch (const config::ConfigError& e) {
               std::cerr << e.what() << "\n";

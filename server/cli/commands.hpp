@@ -19,8 +19,6 @@ Action add_movie(CLI::App& app);
 Action add_df3(CLI::App& app);
 Action add_check(CLI::App& app);
 
-// Parses "X,Y,Z" into three positive ints; throws CLI::ValidationError naming the option.
-std::array<int, 3> parse_dims(const std::string& text, const std::string& option);
 // "640x480" -> {640, 480}.
 std::pair<int, int> parse_size(const std::string& text);
 

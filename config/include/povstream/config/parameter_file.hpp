@@ -10,9 +10,16 @@
 //
 // Names are compared canonically: case-insensitive, underscores ignored (`lookAt` == `look_at`).
 // The parser keeps values as raw text with their source location; expression.hpp interprets them.
+//
+// So that a forgotten ';' is caught where it happens instead of swallowing the next statement, a value
+// starts on its key's line and ends there, unless a line break falls inside '{ }' (POV-Ray text) or
+// '< >' / '( )' (a vector written over several lines). A block's '{' may stand on the next line.
+// `//` starts a comment except in "quoted strings" and right after a scheme (`tcp://host:5555`).
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace povstream::config {
@@ -43,7 +50,12 @@ std::string canonical_name(std::string_view name);
 struct Value {
   std::string text;       // raw text between the key and ';', comments removed, whitespace trimmed
   SourceLocation where;   // where the value text starts (the key's location if the value is empty)
+  // (offset into text, its place in the file) after each comment cut out of the value, so that at()
+  // can point into the source exactly even though text no longer matches it character for character.
+  std::vector<std::pair<std::size_t, SourceLocation>> marks;
   bool empty() const { return text.empty(); }
+  // Where text[offset] stands in the file (offset == text.size(): just after the value).
+  SourceLocation at(std::size_t offset) const;
 };
 
 struct Key {

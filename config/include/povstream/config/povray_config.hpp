@@ -82,9 +82,9 @@ struct Camera {
 };
 
 struct Resource {
-  std::string file;   // as written
-  bool standard;      // quoted: a POV-Ray standard include ("textures.inc"); bare: a user file
-  int index = -1;     // user files: N of res/resource<N>.inc, from 0 in order; standard: -1
+  std::string file;       // as written
+  bool standard = false;  // quoted: a POV-Ray standard include ("textures.inc"); bare: a user file
+  int index = -1;         // user files: N of res/resource<N>.inc, from 0 in order; standard: -1
   SourceLocation where;
 };
 

@@ -1,0 +1,185 @@
+// The summary `povstream check FILE` prints: what was understood, in the units the scene will use, so
+// a user can compare it with what they meant before a long simulation runs.
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "povstream/config/povray_config.hpp"
+
+namespace povstream::config {
+
+namespace {
+
+constexpr int kLabel = 13;  // width of the label column
+
+std::string num(double x) {
+  if (std::isfinite(x) && x == std::round(x) && std::fabs(x) < 1e15) {
+    std::ostringstream o;
+    o << static_cast<long long>(x);
+    return o.str();
+  }
+  std::ostringstream o;
+  o.precision(6);
+  o << x;
+  return o.str();
+}
+
+std::string vec(const Vec3& v) { return "<" + num(v.x) + "," + num(v.y) + "," + num(v.z) + ">"; }
+
+std::string pad(std::string s, std::size_t width) {
+  if (s.size() < width) s.append(width - s.size(), ' ');
+  return s;
+}
+
+class Writer {
+ public:
+  void heading(const std::string& title) {
+    if (!out_.str().empty()) out_ << "\n";
+    out_ << title << "\n";
+  }
+  // "  label        value"; continuation lines of a multi-line value (inline POV-Ray text) stay in the
+  // value column.
+  void row(const std::string& label, const std::string& value) {
+    out_ << "  " << pad(label, kLabel);
+    for (char c : value) {
+      out_ << c;
+      if (c == '\n') out_ << std::string(2 + kLabel, ' ');
+    }
+    out_ << "\n";
+  }
+  // A line of its own, for tables wider than the label column.
+  void line(const std::string& text) { out_ << "  " << text << "\n"; }
+  std::string str() const { return out_.str(); }
+
+ private:
+  std::ostringstream out_;
+};
+
+std::string line_of(const SourceLocation& where) { return "line " + std::to_string(where.line); }
+
+void describe_povray(Writer& w, const PovrayConfig& c) {
+  w.row("spacing", c.spacing == 1 ? "1 (every time step)" : num(c.spacing) + " (every " + num(c.spacing) + " time steps)");
+  w.row("filename", c.filename.empty() ? "(not set)" : c.filename);
+  w.row("server", c.server.empty() ? "(not set)" : c.server);
+  const bool drop = c.queue_policy == QueuePolicy::Drop;
+  w.row("queue", std::string(drop ? "drop" : "block") + ", " + num(c.queue_mb) + " MB per rank" +
+                     (drop ? "" : ", block timeout " + num(c.block_timeout_s) + " s") + ", close timeout " +
+                     num(c.close_timeout_s) + " s");
+  w.row("layout", c.layout == Layout::Seamless ? "seamless" : "patches");
+}
+
+void describe_densfield(Writer& w, const DensFieldSpec& d) {
+  w.heading("DensField " + num(d.id) + " (" + line_of(d.where) + ")");
+  w.row("field", d.field);
+  const auto s = d.box.size();
+  w.row("cells", d.box.str() + "   " + num(s[0]) + " x " + num(s[1]) + " x " + num(s[2]) + " = " +
+                     num(static_cast<double>(d.box.cells())) + " cells");
+  w.row("range", num(d.range_lo) + ".." + num(d.range_hi));
+  w.row("precision", num(d.precision) + (d.precision == 1 ? " byte" : " bytes") + " per voxel");
+  w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
+}
+
+void describe_vistype(Writer& w, const VisType& v) {
+  w.heading("PovVisType " + num(v.id) + " (" + line_of(v.where) + ")");
+  if (!v.texture.empty()) w.row("texture", v.texture);
+  if (!v.interior.empty()) w.row("interior", v.interior);
+  if (!v.macro.empty()) w.row("macro", v.macro);
+  std::string options;
+  auto add = [&](bool on, const char* name) {
+    if (on) options += (options.empty() ? "" : ", ") + std::string(name);
+  };
+  add(v.hollow, "hollow");
+  add(v.no_shadow, "no_shadow");
+  add(v.track, "track");
+  add(v.force, "force");
+  if (!options.empty()) w.row("options", options);
+  if (v.photons) {
+    std::string p;
+    auto addp = [&](bool on, const char* name) {
+      if (on) p += (p.empty() ? "" : ", ") + std::string(name);
+    };
+    addp(v.photons->collect, "collect");
+    addp(v.photons->target, "target");
+    addp(v.photons->reflection, "reflection");
+    addp(v.photons->refraction, "refraction");
+    w.row("photons", p.empty() ? "(none)" : p);
+  }
+}
+
+void describe_camera(Writer& w, const Camera& cam) {
+  w.heading("camera " + num(cam.id) + " (" + line_of(cam.where) + ") -> Cam" + num(cam.id) + ".pov");
+  w.row("position", vec(cam.position));
+  w.row("lookAt", vec(cam.look_at));
+  if (cam.sky) w.row("sky", vec(*cam.sky));
+  if (cam.angle) w.row("angle", num(*cam.angle) + " degrees");
+  for (const PointLight& p : cam.point_lights)
+    w.row("pointlight", "at " + vec(p.position) + ", rgb " + vec(p.color));
+  for (const AreaLight& a : cam.area_lights) {
+    std::string s = "at " + vec(a.position) + ", axes " + vec(a.lowerleft) + " and " + vec(a.topright) + ", " +
+                    num(a.sample_x) + " x " + num(a.sample_y) + " samples";
+    if (a.fade_distance) s += ", fade distance " + num(*a.fade_distance);
+    if (a.fade_power) s += ", fade power " + num(*a.fade_power);
+    w.row("arealight", s + ", rgb " + vec(a.color));
+  }
+}
+
+void describe_resources(Writer& w, const std::vector<Resource>& resources) {
+  w.heading("resources");
+  if (resources.empty()) {
+    w.line("(none)");
+    return;
+  }
+  std::size_t width = 0;
+  for (const Resource& r : resources) width = std::max(width, r.file.size() + (r.standard ? 2 : 0));
+  for (const Resource& r : resources) {
+    const std::string name = r.standard ? "\"" + r.file + "\"" : r.file;
+    const std::string what = r.standard ? "POV-Ray standard include"
+                                        : "user file -> res/resource" + num(r.index) + ".inc";
+    w.line(pad(name, width + 2) + pad(what, 34) + line_of(r.where));
+  }
+}
+
+}  // namespace
+
+std::string describe(const ParameterFile& file, const PovrayConfig& c, const Domain& d) {
+  Writer w;
+  w.heading("povray configuration of " + file.path());
+  w.row("domain", d.known() ? num(d.cells[0]) + " x " + num(d.cells[1]) + " x " + num(d.cells[2]) +
+                                  " cells, dx " + num(d.dx)
+                            : "(unknown)");
+  std::size_t width = 0;
+  for (const Block& b : file.root().blocks) width = std::max(width, b.name.size());
+  bool first = true;
+  for (const Block& b : file.root().blocks) {
+    const bool pov = canonical_name(b.name) == "povray";
+    w.row(first ? "blocks" : "", pad(b.name, width + 2) + pad(line_of(b.where), 10) +
+                                     (pov ? "" : "(not povray: left to the solver)"));
+    first = false;
+  }
+
+  w.heading("povray");
+  describe_povray(w, c);
+  for (const DensFieldSpec& df : c.densfields) describe_densfield(w, df);
+  for (const auto& [id, v] : c.vistypes) describe_vistype(w, v);
+  if (c.cameras.empty()) {
+    w.heading("cameras");
+    w.row("(none)", "no Cam<N>.pov will be written; nothing will be rendered");
+  }
+  for (const Camera& cam : c.cameras) describe_camera(w, cam);
+  describe_resources(w, c.resources);
+  if (!c.warnings.empty()) {
+    w.heading("warnings");
+    for (const std::string& warning : c.warnings) w.line(warning);
+  }
+  std::string s = w.str();
+  // Rows with an empty value leave trailing spaces from the label padding.
+  std::string out;
+  std::istringstream lines(s);
+  for (std::string line; std::getline(lines, line);) {
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    out += line + "\n";
+  }
+  return out;
+}
+
+}  // namespace povstream::config

@@ -1,0 +1,366 @@
+// Typing of the `povray { ... }` block (report sections 3-5) and the solver's domain block.
+#include "povstream/config/povray_config.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "lexer.hpp"
+#include "vocabulary.hpp"
+
+namespace povstream::config {
+
+CellBox CellBox::intersect(const CellBox& o) const {
+  CellBox r;
+  for (int a = 0; a < 3; ++a) {
+    r.lo[a] = std::max(lo[a], o.lo[a]);
+    r.hi[a] = std::min(hi[a], o.hi[a]);
+  }
+  return r;
+}
+
+bool CellBox::contains(const CellBox& o) const {
+  if (o.empty()) return true;  // as for sets: the empty box lies in every box
+  if (empty()) return false;
+  for (int a = 0; a < 3; ++a)
+    if (o.lo[a] < lo[a] || o.hi[a] > hi[a]) return false;
+  return true;
+}
+
+std::string CellBox::str() const {
+  auto v = [](const std::array<int, 3>& p) {
+    return "<" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ">";
+  };
+  return v(lo) + " to " + v(hi);
+}
+
+std::set<std::string> PovrayConfig::fields() const {
+  std::set<std::string> out;
+  for (const DensFieldSpec& d : densfields) out.insert(d.field);
+  return out;
+}
+
+namespace {
+
+using detail::Vocabulary;
+
+const Vocabulary kPovray{"povray",
+                         {"spacing", "filename", "server", "queue", "queue_mb", "block_timeout", "close_timeout",
+                          "layout"},
+                         {"camera", "resource", "PovVisType", "DensField", "CellField"}};
+const Vocabulary kCamera{"camera", {"position", "lookAt", "sky", "angle"}, {"pointlight", "arealight"}};
+const Vocabulary kPointLight{"pointlight", {"position", "rgb"}, {}};
+const Vocabulary kAreaLight{"arealight",
+                            {"position", "lowerleft", "topright", "sample_x", "sample_y", "fade_distance",
+                             "fade_power", "rgb"},
+                            {}};
+const Vocabulary kResource{"resource", {"file"}, {}};
+const Vocabulary kVisType{"PovVisType",
+                          {"id", "texture", "interior", "macro", "hollow", "no_shadow", "track", "force"},
+                          {"photons"}};
+const Vocabulary kPhotons{"photons", {"collect", "target", "reflection", "refraction"}, {}};
+const Vocabulary kDensField{"DensField", {"x", "y", "z", "field", "range", "precision", "povvistype"}, {}};
+
+// Evaluation errors know the value but not the key; prefix the key so the message stands alone.
+template <class F>
+auto in_key(const Key& k, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const ConfigError& e) {
+    throw ConfigError(e.where(), "in '" + k.name + "': " + e.message());
+  }
+}
+
+[[noreturn]] void bad_value(const Key& k, const std::string& expected) {
+  throw ConfigError(k.value.where, "in '" + k.name + "': expected " + expected + ", found '" + k.value.text + "'");
+}
+
+const Key& required(const Block& b, const char* name, const char* why) {
+  const Key* k = b.find_key(name);
+  if (!k) throw ConfigError(b.where, "'" + b.name + "' block without '" + name + "' (required: " + why + ")");
+  return *k;
+}
+
+double number(const Key& k, const Domain& d, bool physical = false) {
+  return in_key(k, [&] { return eval_number(k.value, d, physical); });
+}
+
+int integer(const Key& k, const Domain& d, long long min = -2147483647LL) {
+  const long long v = in_key(k, [&] { return eval_integer(k.value, d); });
+  if (v < min || v > 2147483647LL) bad_value(k, "an integer of at least " + std::to_string(min));
+  return static_cast<int>(v);
+}
+
+Vec3 vector(const Key& k, const Domain& d, bool physical) {
+  return in_key(k, [&] { return eval_vector(k.value, d, physical); });
+}
+
+std::string word(const Key& k, bool* quoted = nullptr) {
+  return in_key(k, [&] { return eval_word(k.value, quoted); });
+}
+
+// Report section 3.2: a flag is on when present. `hollow false;` is accepted too, so a flag can be
+// switched off without deleting the line.
+bool flag(const Block& b, const char* name) {
+  const Key* k = b.find_key(name);
+  if (!k) return false;
+  const std::string v = canonical_name(k->value.text);
+  if (v.empty() || v == "true" || v == "yes" || v == "on" || v == "1") return true;
+  if (v == "false" || v == "no" || v == "off" || v == "0") return false;
+  bad_value(*k, "no value (a flag such as '" + k->name + ";') or true/false");
+}
+
+std::string choice(const Key& k, const std::vector<const char*>& options) {
+  const std::string v = canonical_name(word(k));
+  std::string list;
+  for (const char* o : options) {
+    if (v == o) return v;
+    list += (list.empty() ? "" : " or ") + std::string(o);
+  }
+  bad_value(k, list);
+}
+
+bool is_identifier(const std::string& s) {
+  return !s.empty() && detail::is_name_start(s[0]) && std::all_of(s.begin(), s.end(), detail::is_name_char);
+}
+
+Camera camera(const Block& b, const Domain& d, int id, std::vector<std::string>& warnings) {
+  detail::check_vocabulary(b, kCamera, warnings);
+  Camera cam;
+  cam.id = id;
+  cam.where = b.where;
+  cam.position = vector(required(b, "position", "where the camera stands"), d, true);
+  const Key& look = required(b, "lookAt", "the point the camera looks at");
+  cam.look_at = vector(look, d, true);
+  if (cam.look_at == cam.position)
+    throw ConfigError(look.value.where, "camera 'lookAt' equals its 'position': no direction to look in");
+  if (const Key* k = b.find_key("sky")) {
+    cam.sky = vector(*k, d, false);  // a direction, not a place: no unit conversion
+    if (*cam.sky == Vec3{}) bad_value(*k, "a non-zero direction");
+  }
+  if (const Key* k = b.find_key("angle")) {
+    cam.angle = number(*k, d);
+    if (!(*cam.angle > 0 && *cam.angle < 180)) bad_value(*k, "an angle in degrees between 0 and 180");
+  }
+  for (const Block& light : b.blocks) {
+    if (canonical_name(light.name) == "pointlight") {
+      detail::check_vocabulary(light, kPointLight, warnings);
+      PointLight p;
+      p.position = vector(required(light, "position", "where the light is"), d, true);
+      if (const Key* k = light.find_key("rgb")) p.color = vector(*k, d, false);
+      cam.point_lights.push_back(p);
+    } else {
+      detail::check_vocabulary(light, kAreaLight, warnings);
+      AreaLight a;
+      a.position = vector(required(light, "position", "where the light is"), d, true);
+      a.lowerleft = vector(required(light, "lowerleft", "the first axis of the light's rectangle"), d, true);
+      a.topright = vector(required(light, "topright", "the second axis of the light's rectangle"), d, true);
+      if (const Key* k = light.find_key("sample_x")) a.sample_x = integer(*k, d, 1);
+      if (const Key* k = light.find_key("sample_y")) a.sample_y = integer(*k, d, 1);
+      if (const Key* k = light.find_key("fade_distance")) {
+        a.fade_distance = number(*k, d, true);
+        if (!(*a.fade_distance > 0)) bad_value(*k, "a positive distance");
+      }
+      if (const Key* k = light.find_key("fade_power")) a.fade_power = number(*k, d);
+      if (const Key* k = light.find_key("rgb")) a.color = vector(*k, d, false);
+      cam.area_lights.push_back(a);
+    }
+  }
+  return cam;
+}
+
+VisType vistype(const Block& b, const Domain& d, std::vector<std::string>& warnings) {
+  detail::check_vocabulary(b, kVisType, warnings);
+  VisType v;
+  v.where = b.where;
+  v.id = integer(required(b, "id", "the number objects refer to with 'povvistype'"), d);
+  // Identifiers or inline POV-Ray text, kept verbatim: waLBerla does not check them either (section 3.2).
+  auto text = [&](const char* name, std::string& out) {
+    if (const Key* k = b.find_key(name)) {
+      if (k->value.empty()) bad_value(*k, std::string("a ") + name + " identifier or POV-Ray text");
+      out = k->value.text;
+    }
+  };
+  text("texture", v.texture);
+  text("interior", v.interior);
+  text("macro", v.macro);
+  v.hollow = flag(b, "hollow");
+  v.no_shadow = flag(b, "no_shadow");
+  v.track = flag(b, "track");
+  v.force = flag(b, "force");
+  if (const Block* p = b.find_block("photons")) {
+    detail::check_vocabulary(*p, kPhotons, warnings);
+    v.photons = Photons{flag(*p, "collect"), flag(*p, "target"), flag(*p, "reflection"), flag(*p, "refraction")};
+  }
+  return v;
+}
+
+// One axis of a DensField: the range a..b covers cells max(round(a),1)..min(round(b),N); cell 0 and
+// cell N+1 are ghost layers, which is why `0..'domainX'` means the whole domain.
+void densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box, std::vector<std::string>& warnings) {
+  static const char* const names[3] = {"x", "y", "z"};
+  const int n = d.cells[axis];
+  const Key* k = b.find_key(names[axis]);
+  if (!k) {  // not given: the whole extent
+    box.lo[axis] = 1;
+    box.hi[axis] = n;
+    return;
+  }
+  const Range r = in_key(*k, [&] { return eval_range(k->value, d, true); });
+  auto cell = [](double x) { return static_cast<int>(std::lround(std::clamp(x, -1e9, 1e9))); };
+  const int lo = std::max(cell(r.lo), 1), hi = std::min(cell(r.hi), n);
+  const std::string asked = std::to_string(cell(r.lo)) + ".." + std::to_string(cell(r.hi));
+  const std::string domain = "1.." + std::to_string(n);
+  if (lo > hi)
+    throw ConfigError(k->value.where, "DensField box is empty after clamping to the domain: " +
+                                          std::string(names[axis]) + " " + asked + " covers no cell of " + domain);
+  if (cell(r.lo) < 0 || cell(r.hi) > n + 1)
+    warnings.push_back(detail::warning_at(k->value.where, "DensField " + std::string(names[axis]) + " " + asked +
+                                                              " reaches beyond the domain; clamped to cells " +
+                                                              std::to_string(lo) + ".." + std::to_string(hi)));
+  box.lo[axis] = lo;
+  box.hi[axis] = hi;
+}
+
+DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vistype_key,
+                        std::vector<std::string>& warnings) {
+  detail::check_vocabulary(b, kDensField, warnings);
+  DensFieldSpec s;
+  s.id = id;
+  s.where = b.where;
+  if (!d.known()) throw ConfigError(b.where, "DensField needs the domain size to resolve its cells");
+  for (int axis = 0; axis < 3; ++axis) densfield_axis(b, d, axis, s.box, warnings);
+
+  const Key& f = required(b, "field", "the solver field to write, e.g. FIELD_VELOCITY");
+  s.field = word(f);
+  // The name becomes part of POV-Ray identifiers (FIELD_VELOCITY0), so it must be one.
+  if (!is_identifier(s.field)) bad_value(f, "a field identifier such as FIELD_VELOCITY");
+
+  if (const Key* k = b.find_key("range")) {
+    const Range r = in_key(*k, [&] { return eval_range(k->value, d, false); });
+    if (!(r.lo < r.hi)) bad_value(*k, "a range fmin..fmax with fmin < fmax");
+    s.range_lo = r.lo;
+    s.range_hi = r.hi;
+  }
+  if (const Key* k = b.find_key("precision")) {
+    const int p = integer(*k, d);
+    if (p != 1 && p != 2 && p != 4) bad_value(*k, "a precision of 1, 2 or 4 (bytes per voxel)");
+    s.precision = p;
+  }
+  vistype_key = b.find_key("povvistype");
+  if (vistype_key) s.povvistype = integer(*vistype_key, d);
+  return s;
+}
+
+Resource resource(const Block& b, int& next_user_index, std::vector<std::string>& warnings) {
+  detail::check_vocabulary(b, kResource, warnings);
+  Resource r;
+  r.where = b.where;
+  const Key& f = required(b, "file", "the file to include");
+  bool quoted = false;
+  r.file = word(f, &quoted);
+  if (r.file.empty()) bad_value(f, "a file name");
+  // Report section 3: "name" is a POV-Ray standard include, a bare name a user file copied to res/.
+  r.standard = quoted;
+  r.index = quoted ? -1 : next_user_index++;
+  return r;
+}
+
+void top_level_keys(const Block& pov, const Domain& d, PovrayConfig& c) {
+  if (const Key* k = pov.find_key("spacing")) c.spacing = integer(*k, d, 1);
+  if (const Key* k = pov.find_key("filename")) c.filename = word(*k);
+  if (const Key* k = pov.find_key("server")) {
+    c.server = word(*k);
+    if (c.server.find("://") == std::string::npos) bad_value(*k, "a ZeroMQ endpoint such as tcp://host:5555");
+  }
+  if (const Key* k = pov.find_key("queue"))
+    c.queue_policy = choice(*k, {"drop", "block"}) == "drop" ? QueuePolicy::Drop : QueuePolicy::Block;
+  if (const Key* k = pov.find_key("queue_mb")) {
+    c.queue_mb = number(*k, d);
+    if (!(c.queue_mb > 0)) bad_value(*k, "a positive number of megabytes");
+  }
+  if (const Key* k = pov.find_key("block_timeout")) {
+    c.block_timeout_s = number(*k, d);
+    if (!(c.block_timeout_s >= 0)) bad_value(*k, "a timeout of 0 or more seconds");
+  }
+  if (const Key* k = pov.find_key("close_timeout")) {
+    c.close_timeout_s = number(*k, d);
+    if (!(c.close_timeout_s >= 0)) bad_value(*k, "a timeout of 0 or more seconds");
+  }
+  if (const Key* k = pov.find_key("layout"))
+    c.layout = choice(*k, {"seamless", "patches"}) == "seamless" ? Layout::Seamless : Layout::Patches;
+}
+
+}  // namespace
+
+PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
+  const std::vector<const Block*> povrays = file.root().find_blocks("povray");
+  if (povrays.empty())
+    throw ConfigError({file.path(), 1, 1}, "no 'povray' block: expected 'povray { ... }' at the top level");
+  if (povrays.size() > 1)
+    throw ConfigError(povrays[1]->where, "second 'povray' block (the first is at line " +
+                                             std::to_string(povrays[0]->where.line) + "); use a single one");
+  const Block& pov = *povrays[0];
+  PovrayConfig c;
+  detail::check_vocabulary(pov, kPovray, c.warnings);
+  top_level_keys(pov, domain, c);
+
+  std::vector<const Key*> vistype_refs;  // per DensField, for the error if the id is undefined
+  int user_resources = 0;
+  for (const Block& b : pov.blocks) {  // in order of definition: that order numbers them
+    const std::string kind = canonical_name(b.name);
+    if (kind == "camera") {
+      c.cameras.push_back(camera(b, domain, static_cast<int>(c.cameras.size()), c.warnings));
+    } else if (kind == "resource") {
+      c.resources.push_back(resource(b, user_resources, c.warnings));
+    } else if (kind == "povvistype") {
+      VisType v = vistype(b, domain, c.warnings);
+      auto [it, fresh] = c.vistypes.emplace(v.id, v);
+      if (!fresh)
+        throw ConfigError(b.find_key("id")->value.where, "duplicate PovVisType id " + std::to_string(v.id) +
+                                                             " (first defined at " + it->second.where.str() + ")");
+    } else if (kind == "densfield") {
+      const Key* ref = nullptr;
+      c.densfields.push_back(densfield(b, domain, static_cast<int>(c.densfields.size()), ref, c.warnings));
+      vistype_refs.push_back(ref);
+    } else if (kind == "cellfield") {
+      // Part of the report's vocabulary (section 6) that a later issue implements: accepted, not rendered.
+      c.warnings.push_back(detail::warning_at(b.where, "CellField output is not implemented yet; ignored"));
+    }
+  }
+  // Checked after the loop: a DensField may name a PovVisType defined further down (listing 4 does).
+  for (std::size_t i = 0; i < c.densfields.size(); ++i) {
+    const auto& id = c.densfields[i].povvistype;
+    if (!id || c.vistypes.count(*id)) continue;
+    std::string defined;
+    for (const auto& [n, v] : c.vistypes) defined += (defined.empty() ? "" : ", ") + std::to_string(n);
+    throw ConfigError(vistype_refs[i]->value.where,
+                      "povvistype " + std::to_string(*id) + " is not defined by any PovVisType block" +
+                          (defined.empty() ? std::string(" (none defined)") : " (defined ids: " + defined + ")"));
+  }
+  return c;
+}
+
+std::optional<Domain> find_domain(const ParameterFile& file) {
+  for (const Block& b : file.root().blocks) {
+    if (canonical_name(b.name) == "povray") continue;
+    const Key* k = b.find_key("domain");
+    if (!k) continue;
+    Domain d;
+    const Domain none;  // the domain cannot be defined in terms of itself
+    const Vec3 v = in_key(*k, [&] { return eval_vector(k->value, none, false); });
+    const double c[3] = {v.x, v.y, v.z};
+    for (int a = 0; a < 3; ++a) {
+      if (!(c[a] >= 1 && c[a] < 2147483647.0) || c[a] != std::floor(c[a]))
+        bad_value(*k, "a domain size <X,Y,Z> of positive whole cell counts");
+      d.cells[a] = static_cast<int>(c[a]);
+    }
+    if (const Key* dx = b.find_key("dx")) {
+      d.dx = number(*dx, none);
+      if (!(d.dx > 0)) bad_value(*dx, "a positive cell size");
+    }
+    return d;
+  }
+  return std::nullopt;
+}
+
+}  // namespace povstream::config

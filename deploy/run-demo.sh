@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# `make demo`: the report's canal — lbm-mini on 4 MPI ranks streams to `povstream serve` on loopback,
+# which writes the POV-Ray scene, renders every frame with a pool of povray processes, and a movie.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin="$root/build/bin"
+case_file="${POVSTREAM_DEMO_CASE:-$root/solver-mini/cases/canal.prm}"
+out="${POVSTREAM_DEMO_OUT:-$root/demo-out}"
+ranks="${POVSTREAM_DEMO_RANKS:-4}"
+size="${POVSTREAM_DEMO_SIZE:-480x360}"
+
+rm -rf "$out"
+mkdir -p "$out"
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+endpoint="tcp://127.0.0.1:$port"
+
+echo "povstream demo: serving on $endpoint, writing to $out"
+"$bin/povstream" serve --listen "$endpoint" --out "$out" --render local --workers 2 --size "$size" \
+  --exit-after-run > "$out/serve.log" 2>&1 &
+server=$!
+trap 'kill "$server" 2> /dev/null || true' EXIT
+
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+start=$(date +%s)
+POVSTREAM_ENDPOINT="$endpoint" mpiexec --oversubscribe -n "$ranks" "$bin/lbm-mini" "$case_file"
+echo "povstream demo: solver done after $(($(date +%s) - start)) s; waiting for the last renders"
+wait "$server"
+trap - EXIT
+movie=$("$bin/povstream" movie "$out")
+
+frames=$(ls "$out"/png/Cam0_*.png 2> /dev/null | wc -l)
+echo
+echo "povstream demo: $frames frames rendered in $(($(date +%s) - start)) s"
+echo "  pictures: $out/png/Cam0_<frame>.png"
+echo "  movie:    $movie"
+echo "  scene:    $out/Globals.inc, $out/Cam0.pov (render again: build/bin/povstream render $out --force)"
+echo "  log:      $out/serve.log"

@@ -1,0 +1,45 @@
+#include <cstdio>
+
+#include "commands.hpp"
+#include "povstream/scene/df3_tool.hpp"
+
+namespace povstream::cli {
+
+Command add_df3(CLI::App& app) {
+  auto* sub = app.add_subcommand("df3", "Quantize a raw volume into a POV-Ray df3 exactly as the server does");
+  struct Opts {
+    std::string in, out, dims, type = "f32", range;
+    int precision = 1;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("--in", o->in, "raw little-endian volume, x fastest")->required();
+  sub->add_option("--dims", o->dims, "dimensions X,Y,Z")->required();
+  sub->add_option("--type", o->type, "f32 or f64")->capture_default_str();
+  sub->add_option("--range", o->range, "LO..HI: LO maps to 0, HI to 2^(8p)-1, outside is clamped")->required();
+  sub->add_option("--precision", o->precision, "bytes per voxel: 1, 2 or 4")
+      ->check(CLI::IsMember({1, 2, 4}))
+      ->capture_default_str();
+  sub->add_option("--out", o->out, "df3 file to write (atomically)")->required();
+  return {sub, [o] {
+            scene::RawToDf3Options r;
+            r.in = o->in;
+            r.out = o->out;
+            r.dims = scene::parse_dims(o->dims);
+            r.type = scene::parse_value_type(o->type);
+            const auto range = scene::parse_range(o->range);
+            r.lo = range[0];
+            r.hi = range[1];
+            r.precision = o->precision;
+            const auto s = scene::raw_to_df3(r);
+            // NaN became 0; -Inf and values below LO became 0; +Inf and values above HI became 2^(8p)-1.
+            std::printf("%s: %llu values, %llu bytes; NaN->0: %llu, below range->0: %llu, above range->max: %llu; "
+                        "max error %.3g (bound %.3g)\n",
+                        o->out.c_str(), static_cast<unsigned long long>(s.values),
+                        static_cast<unsigned long long>(s.bytes_written), static_cast<unsigned long long>(s.nan),
+                        static_cast<unsigned long long>(s.below), static_cast<unsigned long long>(s.above),
+                        s.max_abs_error, s.error_bound);
+            return 0;
+          }};
+}
+
+}  // namespace povstream::cli
