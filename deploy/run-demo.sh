@@ -3,7 +3,7 @@
 # which writes the POV-Ray scene, renders every frame with a pool of povray processes, and a movie.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-bin="$root/build/bin"
+bin="${POVSTREAM_BIN:-$root/build/bin}"
 case_file="${POVSTREAM_DEMO_CASE:-$root/solver-mini/cases/canal.prm}"
 out="${POVSTREAM_DEMO_OUT:-$root/demo-out}"
 ranks="${POVSTREAM_DEMO_RANKS:-4}"

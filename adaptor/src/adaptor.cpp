@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <random>
 #include <unistd.h>
@@ -19,6 +20,14 @@
 namespace povstream {
 
 using namespace std::chrono;
+
+namespace {
+std::string format_mb(double mb) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", mb);
+  return buf;
+}
+}  // namespace
 
 class Adaptor::Impl {
  public:
@@ -72,8 +81,8 @@ class Adaptor::Impl {
       if (frame_dropped_) continue;
       const std::size_t bytes = static_cast<std::size_t>(box.cells()) * adaptor::value_size(p.type);
       if (!reserve(bytes)) {
-        drop("queue full: " + std::to_string(sender_.in_flight() >> 20) + " MiB in flight, queue_mb " +
-             std::to_string(static_cast<long long>(cfg_.queue_mb)));
+        drop("queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
+             std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
         continue;
       }
       adaptor::Bulk bulk(bytes);
@@ -136,12 +145,15 @@ class Adaptor::Impl {
     b->set_frames_dropped(stats_.frames_dropped);
     sender_.send(adaptor::serialize(h));
     const auto total = milliseconds(static_cast<long long>(cfg_.close_timeout_s * 1000));
+    const std::size_t queued = sender_.in_flight();
     const bool drained = sender_.flush_and_close(total, std::min(total, milliseconds(1000)));
     if (stats_.frames_dropped > 0 || !drained)
-      adaptor::log_warning(rank_, "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
-                                      std::to_string(stats_.frames_sent) + " sent, " +
-                                      std::to_string(stats_.frames_dropped) + " dropped" +
-                                      (drained ? "" : "; the server did not take the last data in time"));
+      adaptor::log_warning(
+          rank_, "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
+                     std::to_string(stats_.frames_sent) + " queued for the server, " +
+                     std::to_string(stats_.frames_dropped) + " dropped" +
+                     (drained ? "" : "; gave up with " + std::to_string(queued) +
+                                         " bytes undelivered (no server, or it stopped reading)"));
   }
 
   const std::string& endpoint() const { return endpoint_; }

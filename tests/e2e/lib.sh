@@ -1,0 +1,52 @@
+# Helpers for the end-to-end tests: real processes, real sockets on loopback, a private directory.
+set -euo pipefail
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+
+BIN="${1:?usage: $0 BIN_DIR}"
+HERE="$(cd "$(dirname "$0")" && pwd)"
+WORK="$(mktemp -d /tmp/povstream-e2e.XXXXXX)"
+SERVERS=()
+cleanup() {
+  for p in "${SERVERS[@]:-}"; do [[ -n "$p" ]] && kill "$p" 2> /dev/null || true; done
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+
+free_endpoint() {
+  echo "tcp://127.0.0.1:$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
+}
+
+# start_server ENDPOINT OUT [extra args...]: runs `povstream serve` in the background; sets SERVER_PID.
+start_server() {
+  local ep="$1" out="$2"
+  shift 2
+  "$BIN/povstream" serve --listen "$ep" --out "$out" --exit-after-run "$@" > "$out.log" 2>&1 &
+  SERVER_PID=$!
+  SERVERS+=("$SERVER_PID")
+}
+
+# wait_server PID SECONDS: the server must exit by itself (after the run's goodbyes) in time, with 0.
+wait_server() {
+  local pid="$1" limit="$2"
+  for ((i = 0; i < limit * 10; ++i)); do
+    if ! kill -0 "$pid" 2> /dev/null; then
+      wait "$pid" || fail "server exited with $?"
+      return 0
+    fi
+    sleep 0.1
+  done
+  fail "server still running after $limit s"
+}
+
+run_solver() {  # run_solver RANKS ENDPOINT CASE [args...]
+  local ranks="$1" ep="$2" case="$3"
+  shift 3
+  POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n "$ranks" "$BIN/lbm-mini" "$case" "$@"
+}
+
+frames_in_manifest() { grep -vc '^#' "$1/manifest.tsv" || true; }

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Nobody listens: the solver runs to the end, its queue bound makes it drop (and count) frames, the
+# counts add up on every rank, and close gives up promptly.
+source "$(dirname "$0")/lib.sh"
+ep=$(free_endpoint)
+# Every 10th step, a queue of 50 kB: a few frames fit, the rest must be dropped.
+sed 's/spacing 50;/spacing 10; queue_mb 0.05;/' "$HERE/cases/canal-small.prm" > "$WORK/case.prm"
+cp "$HERE/cases/Densities.dat" "$WORK/"
+start=$(date +%s)
+run_solver 4 "$ep" "$WORK/case.prm" > "$WORK/solver.log" 2>&1 || { cat "$WORK/solver.log"; fail "solver failed"; }
+cat "$WORK/solver.log"
+grep -q "300 steps in" "$WORK/solver.log" || fail "the solver did not finish its steps"
+for r in 0 1 2 3; do
+  line=$(grep "adaptor rank $r\] warning: closed:" "$WORK/solver.log") || fail "rank $r did not report its counts"
+  read -r produced queued dropped < <(echo "$line" | sed -E 's/.*closed: ([0-9]+) frames produced, ([0-9]+) queued.*, ([0-9]+) dropped.*/\1 \2 \3/')
+  [[ $produced == 30 ]] || fail "rank $r produced $produced frames, expected 30"
+  [[ $((queued + dropped)) == "$produced" ]] || fail "rank $r: $queued queued + $dropped dropped != $produced"
+  total_dropped=$((${total_dropped:-0} + dropped))
+done
+# Ranks 0 and 2 hold most of Listing 7's box: their frames exceed the queue after a few.
+((total_dropped > 0)) || fail "no rank dropped anything with a 50 kB queue and no server"
+# Close gives up after a second without progress: the whole run stays far below the test's timeout.
+(($(date +%s) - start < 30)) || fail "the run took too long without a server"
+echo "PASS"
