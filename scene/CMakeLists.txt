@@ -1,1 +1,17 @@
-# (being written)
+# povstream::scene — the report's output tree: df3 volumes (quantization, file io, the offline df3 tool)
+# and the SDL text (Globals.inc, Cam<N>.pov, the DensField access functions). Depends on povstream::config.
+add_library(povstream_scene
+  src/atomic_file.cpp
+  src/camera_pov.cpp
+  src/densfield_inc.cpp
+  src/df3_io.cpp
+  src/df3_tool.cpp
+  src/globals_inc.cpp
+  src/quantize.cpp
+  src/sdl_format.cpp)
+add_library(povstream::scene ALIAS povstream_scene)
+target_include_directories(povstream_scene PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(povstream_scene PUBLIC povstream::config)
+# The quantizer is the server's hot loop: vectorized kernels (AVX-512/AVX2/baseline picked at run time).
+set_source_files_properties(src/quantize.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")

@@ -133,8 +133,9 @@ void describe_resources(Writer& w, const std::vector<Resource>& resources) {
   for (const Resource& r : resources) width = std::max(width, r.file.size() + (r.standard ? 2 : 0));
   for (const Resource& r : resources) {
     const std::string name = r.standard ? "\"" + r.file + "\"" : r.file;
-    const std::string what = r.standard ? "POV-Ray standard include"
-                                        : "user file -> res/resource" + num(r.index) + ".inc";
+    const std::string what = (r.standard ? std::string("POV-Ray standard include")
+                                         : "user file -> res/resource" + num(r.index) + ".inc") +
+                             (r.append ? ", appended" : "");
     w.line(pad(name, width + 2) + pad(what, 34) + line_of(r.where));
   }
 }

@@ -53,7 +53,7 @@ const Vocabulary kAreaLight{"arealight",
                             {"position", "lowerleft", "topright", "sample_x", "sample_y", "fade_distance",
                              "fade_power", "rgb"},
                             {}};
-const Vocabulary kResource{"resource", {"file"}, {}};
+const Vocabulary kResource{"resource", {"file", "append"}, {}};
 const Vocabulary kVisType{"PovVisType",
                           {"id", "texture", "interior", "macro", "hollow", "no_shadow", "track", "force"},
                           {"photons"}};
@@ -262,6 +262,7 @@ Resource resource(const Block& b, int& next_user_index, std::vector<std::string>
   // Report section 3: "name" is a POV-Ray standard include, a bare name a user file copied to res/.
   r.standard = quoted;
   r.index = quoted ? -1 : next_user_index++;
+  r.append = flag(b, "append");
   return r;
 }
 

@@ -30,23 +30,14 @@ bool valid_patch(const RunConfig& run, const PatchData& p, std::string* why) {
   return true;
 }
 
-// Quantizes a patch's rows into their place inside a volume covering `vol` (x fastest).
+// Quantizes a patch into its place inside a volume covering `vol` (x fastest).
 scene::QuantizeStats quantize_into(const scene::Quantizer& q, const PatchData& p, const config::CellBox& vol,
                                    std::uint8_t* out) {
-  scene::QuantizeStats st;
   const auto vs = vol.size();
-  const auto ps = p.box.size();
-  const std::size_t in_row = static_cast<std::size_t>(ps[0]) * scene::value_size(p.type);
-  const auto* src = static_cast<const std::uint8_t*>(p.data());
-  for (int k = 0; k < ps[2]; ++k)
-    for (int j = 0; j < ps[1]; ++j) {
-      const std::size_t z = p.box.lo[2] - vol.lo[2] + k, y = p.box.lo[1] - vol.lo[1] + j,
-                        x = p.box.lo[0] - vol.lo[0];
-      std::uint8_t* dst = out + ((z * vs[1] + y) * vs[0] + x) * q.precision();
-      st += q.run(src, p.type, ps[0], dst);
-      src += in_row;
-    }
-  return st;
+  const std::size_t row = static_cast<std::size_t>(vs[0]) * q.precision(), slice = row * vs[1];
+  std::uint8_t* dst = out + (p.box.lo[2] - vol.lo[2]) * slice + (p.box.lo[1] - vol.lo[1]) * row +
+                      static_cast<std::size_t>(p.box.lo[0] - vol.lo[0]) * q.precision();
+  return q.run_box(p.data(), p.type, p.box.size(), dst, row, slice);
 }
 
 }  // namespace

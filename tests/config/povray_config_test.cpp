@@ -244,7 +244,7 @@ TEST(PovrayError, UnknownKeySuggestsTheClosest) {
 TEST(PovrayError, UnknownKeyWithoutCloseMatchListsTheKnownOnes) {
   const auto e = load_error(pov("resource { path x; }"));
   EXPECT_EQ(at(e), "2:14");
-  EXPECT_EQ(e.message(), "unknown key 'path' in resource (known keys: file)");
+  EXPECT_EQ(e.message(), "unknown key 'path' in resource (known keys: file, append)");
 }
 
 TEST(PovrayError, UnknownBlock) {

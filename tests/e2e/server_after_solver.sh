@@ -4,11 +4,18 @@
 source "$(dirname "$0")/lib.sh"
 ep=$(free_endpoint)
 out="$WORK/out"
-run_solver 4 "$ep" "$HERE/cases/canal-small.prm" > "$WORK/solver.log" 2>&1 &
+# Long enough that the solver is surely still running when the server comes up.
+run_solver 4 "$ep" "$HERE/cases/canal-small.prm" --steps 3000 > "$WORK/solver.log" 2>&1 &
 solver=$!
-sleep 2
+for ((i = 0; i < 600; ++i)); do
+  grep -q "^step 300/" "$WORK/solver.log" 2> /dev/null && break
+  kill -0 "$solver" 2> /dev/null || break
+  sleep 0.05
+done
+grep -q "^step 300/" "$WORK/solver.log" || { cat "$WORK/solver.log"; fail "the solver did not get going"; }
 start_server "$ep" "$out"
 wait "$solver" || { cat "$WORK/solver.log"; fail "solver failed"; }
-wait_server "$SERVER_PID" 60
-[[ $(frames_in_manifest "$out") == 6 ]] || { cat "$out.log"; fail "expected all 6 frames"; }
+wait_server "$SERVER_PID" 120
+# Frames written before the server started (steps 50..300 at least) are there too: all 60.
+[[ $(frames_in_manifest "$out") == 60 ]] || { cat "$out.log"; fail "expected all 60 frames, got $(frames_in_manifest "$out")"; }
 echo "PASS"

@@ -85,6 +85,9 @@ struct Resource {
   std::string file;       // as written
   bool standard = false;  // quoted: a POV-Ray standard include ("textures.inc"); bare: a user file
   int index = -1;         // user files: N of res/resource<N>.inc, from 0 in order; standard: -1
+  // `append;`: included at the end of Globals.inc, after the scene's objects, for SDL that uses the
+  // generated functions (the report appends Listing 9's isosurface of FIELD_DENS1 to Globals.inc).
+  bool append = false;
   SourceLocation where;
 };
 

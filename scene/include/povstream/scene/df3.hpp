@@ -36,8 +36,16 @@ class Quantizer {
   double hi() const { return hi_; }
   std::uint32_t max_code() const { return max_code_; }
 
-  // Quantizes n contiguous values into n*precision big-endian bytes at dst.
+  // Quantizes n contiguous values into n*precision big-endian bytes at dst. Any alignment; vectorized
+  // (AVX-512/AVX2/SSE2 picked at run time). Rounding is exactly half up of t = (v - lo) * scale with
+  // scale = (2^(8p)-1)/(hi-lo).
   QuantizeStats run(const void* src, ValueType type, std::size_t n, std::uint8_t* dst) const;
+  // Quantizes a block of size[0]*size[1]*size[2] values, contiguous in src (x fastest, then y, then z),
+  // into dst where consecutive x-rows start row_stride bytes apart and consecutive z-slices slice_stride
+  // bytes apart: e.g. a patch into its place inside a stitched volume. Same bytes and counts as run() row
+  // by row, but short rows are quantized together through a staging buffer (much faster for rows of ~50).
+  QuantizeStats run_box(const void* src, ValueType type, const std::array<int, 3>& size, std::uint8_t* dst,
+                        std::size_t row_stride, std::size_t slice_stride) const;
   // The value POV-Ray's function returns for a code: lo + code/(2^(8p)-1) * (hi - lo).
   double decode(std::uint32_t code) const;
 
@@ -45,8 +53,13 @@ class Quantizer {
   double lo_, hi_;
   int precision_;
   std::uint32_t max_code_;
-  double scale_;
+  double scale_;       // (2^(8p)-1) / (hi - lo)
+  float lo_f_, hi_f_;  // float32 input: (double)v < lo  <=>  v < lo_f_,  (double)v > hi  <=>  v > hi_f_
 };
+
+// The instruction set of the quantization kernels in use: "avx512", "avx2" or "baseline" (the best the
+// CPU supports; the environment variable POVSTREAM_QUANTIZER_ISA=baseline|avx2 selects a lower one).
+const char* quantizer_isa();
 
 // A df3 volume in memory: voxels as stored (big-endian bytes), without the header.
 struct Df3 {
@@ -57,7 +70,9 @@ struct Df3 {
 };
 
 std::array<std::uint8_t, 6> df3_header(const std::array<int, 3>& dims);  // dims must be 1..65535
-// Writes header + voxels to path atomically (temporary file in the same directory, then rename).
+// Writes header + voxels to path atomically (temporary file in the same directory, then rename),
+// creating missing directories. Throws std::invalid_argument for bad dims/precision, std::runtime_error
+// naming the file for I/O errors.
 void write_df3(const std::string& path, const std::array<int, 3>& dims, int precision,
                const std::uint8_t* voxels);
 // Reads a df3; the precision follows from the file size. Throws std::runtime_error naming the file.

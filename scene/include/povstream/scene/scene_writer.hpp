@@ -10,6 +10,7 @@
 //   png/                                     rendered images
 // Coordinates: waLBerla <x,y,z> is POV-Ray <x,z,y>; cell i covers [i-1, i]. The df3 files keep
 // waLBerla's axis order (x fastest, then y, then z); the access functions swap the axes.
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -38,12 +39,15 @@ std::string densfield_inc_path_patch(int densfield, int pid);
 std::string densfield_inc_path_seamless(int densfield);
 std::string resource_path(int index);
 std::string camera_path(int id);
+std::string globals_inc_path();  // "Globals.inc"
 
 // Writes text to dir/relative atomically, creating directories; no-op if the content is unchanged.
 void write_text_atomic(const std::string& dir, const std::string& relative, const std::string& text);
 
 // waLBerla lattice point -> POV-Ray "<x, z, y>" text; numbers printed with up to 15 significant digits.
 std::string pov_vector(const config::Vec3& v);
-std::string pov_number(double v);
+std::string pov_number(double v);  // throws std::invalid_argument for NaN and infinities
+// A colour: "<r, g, b>" (no axis swap).
+std::string pov_color(const config::Vec3& rgb);
 
 }  // namespace povstream::scene

@@ -1,0 +1,43 @@
+// Cam<N>.pov: one camera with its lights; includes Globals.inc (report Sec. 3).
+#include <string>
+
+#include "povstream/scene/scene_writer.hpp"
+
+namespace povstream::scene {
+
+std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& cam) {
+  (void)cfg;
+  const std::string id = std::to_string(cam.id);
+  std::string t;
+  t += "// Cam" + id + ".pov: camera " + id +
+       " of povstream's output, with its lights. Render e.g. frame 12:\n";
+  t += "//   povray +ICam" + id + ".pov +Opng/Cam" + id + "_12.png Declare=timestep=12 +W800 +H600\n";
+  t += "// Positions are lattice points of waLBerla <x,y,z>, written as POV-Ray <x,z,y>.\n";
+  t += "#version 3.7;\n";
+  t += "global_settings{ assumed_gamma 1.0 }\n";
+  t += "#include \"Globals.inc\"\n\n";
+
+  // look_at last: POV-Ray orients the camera from the sky and right vectors given before it.
+  t += "camera{\n";
+  t += "   location " + pov_vector(cam.position) + "\n";
+  t += "   right x*image_width/image_height\n";
+  if (cam.sky) t += "   sky " + pov_vector(*cam.sky) + "\n";
+  if (cam.angle) t += "   angle " + pov_number(*cam.angle) + "\n";
+  t += "   look_at " + pov_vector(cam.look_at) + "\n";
+  t += "}\n";
+
+  for (const auto& l : cam.point_lights)
+    t += "light_source{ " + pov_vector(l.position) + " color rgb " + pov_color(l.color) + " }\n";
+  for (const auto& l : cam.area_lights) {
+    // lowerleft and topright are the rectangle's two axes: directions, swapped like points.
+    t += "light_source{ " + pov_vector(l.position) + " color rgb " + pov_color(l.color) + "\n";
+    t += "   area_light " + pov_vector(l.lowerleft) + ", " + pov_vector(l.topright) + ", " +
+         std::to_string(l.sample_x) + ", " + std::to_string(l.sample_y) + "\n";
+    if (l.fade_distance) t += "   fade_distance " + pov_number(*l.fade_distance) + "\n";
+    if (l.fade_power) t += "   fade_power " + pov_number(*l.fade_power) + "\n";
+    t += "}\n";
+  }
+  return t;
+}
+
+}  // namespace povstream::scene

@@ -1,0 +1,213 @@
+// Globals.inc: the scene composition (report Sec. 3.1 and Listings 6 and 8).
+#include <string>
+
+#include "povstream/scene/scene_writer.hpp"
+#include "sdl_util.hpp"
+
+namespace povstream::scene {
+
+namespace {
+
+using detail::cells_text;
+using detail::pov_box_corners;
+
+std::string id_str(int v) {
+  return std::to_string(v);
+}
+
+// True if text starts with the keyword followed by '{' (e.g. "texture { ... }"): then it is used verbatim.
+bool starts_with_block(const std::string& text, const std::string& keyword) {
+  if (text.compare(0, keyword.size(), keyword) != 0) return false;
+  const auto i = text.find_first_not_of(" \t\r\n", keyword.size());
+  return i != std::string::npos && text[i] == '{';
+}
+
+std::string wrap(const std::string& keyword, const std::string& text) {
+  if (starts_with_block(text, keyword)) return "   " + text + "\n";
+  return "   " + keyword + " {\n      " + text + "\n   }\n";
+}
+
+std::string on_off(bool b) {
+  return b ? "on" : "off";
+}
+
+// The object modifiers of the DensField's box: the visualization type, or the report's default.
+std::string box_modifiers(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
+                          const std::string& densfield) {
+  const config::VisType* vt = nullptr;
+  if (df.povvistype) {
+    const auto it = cfg.vistypes.find(*df.povvistype);
+    if (it != cfg.vistypes.end()) vt = &it->second;
+  }
+  std::string t;
+  if (!vt) {
+    // Sec. 5.2: a colour-mapped interior, 0 transparent (no emission), 0.33 blue, 1 red.
+    if (df.povvistype)
+      t += "   // povvistype " + id_str(*df.povvistype) + " is not defined: the default visualization\n";
+    t += "   texture { pigment { rgbt 1 } }\n";
+    t += "   interior {\n";
+    t += "      media {\n";
+    t += "         emission 1\n";
+    t += "         density {\n";
+    t += "            function { " + densfield + "(x,y,z) }\n";
+    t += "            color_map { [0 rgb 0] [0.33 rgb <0,0,1>] [1 rgb <1,0,0>] }\n";
+    t += "         }\n";
+    t += "      }\n";
+    t += "   }\n";
+    t += "   hollow\n";
+    return t;
+  }
+  if (!vt->texture.empty()) t += wrap("texture", vt->texture);
+  if (!vt->interior.empty()) t += wrap("interior", vt->interior);
+  if (!vt->macro.empty()) t += "   " + vt->macro + "(" + densfield + ")\n";
+  if (vt->hollow) t += "   hollow\n";
+  if (vt->no_shadow) t += "   no_shadow\n";
+  if (vt->photons) {
+    const auto& p = *vt->photons;
+    t += "   photons {";
+    if (p.target) t += " target";
+    t += " reflection " + on_off(p.reflection) + " refraction " + on_off(p.refraction) + " collect " +
+         on_off(p.collect) + " }\n";
+  }
+  return t;
+}
+
+std::string resource_include(const config::Resource& r) {
+  if (r.standard) return "#include \"" + r.file + "\"\n";
+  return "#include \"" + resource_path(r.index) + "\" // " + r.file + "\n";
+}
+
+const char* kBanner =
+    "/////////////////////////////////////////////////////////////////////\n"
+    "// density fields..\n"
+    "/////////////////////////////////////////////////////////////////////\n";
+
+}  // namespace
+
+std::string densfield_section(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
+                              const PatchMap& patches) {
+  const std::string id = id_str(df.id);
+  const std::string densfield = "densfield" + id;
+  const std::string interp = densfield + "_interpolation";
+  std::string t;
+  t += "/****************************************************\n";
+  t += " * densfield " + id + " from " + cells_text(df.box) + "\n";
+  t += " * field id: " + df.field + ", range: " + pov_number(df.range_lo) + ".." + pov_number(df.range_hi) +
+       "\n";
+  t += " ****************************************************/\n\n";
+
+  // The report spells the variable densfield<id>_interpolation (text, Listing 6) and
+  // densfunction<id>_interpolation (Listing 8): the former wins, the latter is honoured as an alias.
+  t += "#ifndef (" + interp + ")\n";
+  t += "   #ifdef (densfunction" + id + "_interpolation)\n";
+  t += "      #declare " + interp + " = densfunction" + id + "_interpolation;\n";
+  t += "   #else\n";
+  t += "      #declare " + interp + "=0; // per patch interpolation of field values\n";
+  t += "   #end\n";
+  t += "#end\n";
+
+  // The includes and the sum of their access functions.
+  std::string sum;
+  if (cfg.layout == config::Layout::Patches) {
+    const auto it = patches.find(df.id);
+    if (it != patches.end()) {
+      for (const auto& [pid, boxes] : it->second) {
+        bool any = false;
+        for (const auto& b : boxes) any = any || !b.empty();
+        if (!any) continue;
+        t += "#include concat(\"" + densfield_inc_path_patch(df.id, pid) + "\")\n";
+        sum += (sum.empty() ? "" : "+") + ("densfunction" + id + "process" + id_str(pid) + "(x,y,z)");
+      }
+    }
+  } else {
+    t += "#include concat(\"" + densfield_inc_path_seamless(df.id) + "\")\n";
+    sum = "densfunction" + id + "(x,y,z)";
+  }
+  if (sum.empty()) sum = "0";
+
+  // A function (not a density{}): the vis type's macro evaluates it as dens(x,y,z), and POV-Ray rejects
+  // a density there.
+  t += "\n#declare " + densfield + " = function{\n";
+  t += "      // global access function for density values\n";
+  t += "      " + sum + "\n";
+  t += "}\n\n";
+
+  if (df.box.empty()) {
+    t += "// the DensField's box is empty: no object\n";
+  } else {
+    t += "box{" + pov_box_corners(df.box) + "\n";
+    t += box_modifiers(cfg, df, densfield);
+    t += "}\n";
+  }
+
+  t += "#declare " + df.field + id + "=function{\n";
+  t += "   // this function returns the original field value at a given position\n";
+  t += "   // note: set " + interp + " value for a smooth function!\n";
+  t += "   " + pov_number(df.range_lo) + " + (" + sum + ")*" + pov_number(df.range_hi - df.range_lo) + "\n";
+  t += "}\n";
+  return t;
+}
+
+std::string globals_inc(const config::PovrayConfig& cfg, const PatchMap& patches) {
+  std::string t;
+  t +=
+      "// Globals.inc: the scene of povstream's output (waLBerla POV-Ray report, Sec. 3). Every Cam<N>.pov\n";
+  t +=
+      "// includes it. Written by the povstream server from the povray block; rewritten when that changes.\n";
+  t += "//\n";
+  t += "// Frame: 'timestep' selects the written time step (0, 1, 2, ...), by default frame_number, e.g.\n";
+  t += "//   povray Declare=timestep=12 +ICam0.pov\n";
+  t += "// Coordinates: waLBerla <x,y,z> is POV-Ray <x,z,y>; lattice cell i covers [i-1, i].\n";
+  t += "//\n";
+  t += "// DensFields (Sec. 5): densfield<id>(x,y,z) is the density 0..1 of DensField <id>, and\n";
+  t += "// FIELD_<NAME><id>(x,y,z) = fmin + densfield<id>(x,y,z)*(fmax-fmin) the original value.\n";
+  t += "// Set densfield<id>_interpolation (0 none, 1 trilinear, 2 tricubic) before including this file\n";
+  t += "// for interpolated values. The data layout of this output is `";
+  t += cfg.layout == config::Layout::Patches ? "patches" : "seamless";
+  t += "`:\n";
+  t += "//   seamless (default): one df3 per DensField and frame, stitched from all ranks,\n";
+  t += "//     dat/DensField<id>_<frame>.df3; dat/DensField<id>.inc defines densfunction<id>(x,y,z).\n";
+  t += "//     Interpolation is smooth across the whole DensField.\n";
+  t += "//   patches (the report's): one df3 per rank, patch and frame,\n";
+  t += "//     dat/<pid>/DensField<id>Patch<n>_<frame>.df3; dat/<pid>/DensField<id>.inc defines\n";
+  t += "//     densfunction<id>process<pid>(x,y,z), the sum over that rank's patches, and densfield<id> is\n";
+  t += "//     the sum over the ranks. POV-Ray interpolates per df3, not across patch borders.\n";
+  t += "// Resources are included before the DensFields, those marked `append;` at the end.\n";
+  t += "\n";
+  t += "#ifndef (timestep)\n";
+  t += "   #declare timestep = frame_number;\n";
+  t += "#end\n";
+
+  bool leading = false, appended = false;
+  for (const auto& r : cfg.resources) (r.append ? appended : leading) = true;
+  if (leading) {
+    t += "\n";
+    t += "/////////////////////////////////////////////////////////////////////\n";
+    t += "// resources..\n";
+    t += "/////////////////////////////////////////////////////////////////////\n";
+    for (const auto& r : cfg.resources)
+      if (!r.append) t += resource_include(r);
+  }
+
+  if (!cfg.densfields.empty()) {
+    t += "\n";
+    t += kBanner;
+    for (const auto& df : cfg.densfields) {
+      t += "\n";
+      t += densfield_section(cfg, df, patches);
+    }
+  }
+
+  if (appended) {
+    // `append;` resources use the functions declared above (e.g. Listing 9's isosurface of FIELD_DENS1).
+    t += "\n";
+    t += "/////////////////////////////////////////////////////////////////////\n";
+    t += "// appended resources..\n";
+    t += "/////////////////////////////////////////////////////////////////////\n";
+    for (const auto& r : cfg.resources)
+      if (r.append) t += resource_include(r);
+  }
+  return t;
+}
+
+}  // namespace povstream::scene

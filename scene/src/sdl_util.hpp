@@ -1,0 +1,19 @@
+#pragma once
+// Internal helpers of the SDL writers.
+#include <string>
+
+#include "povstream/config/povray_config.hpp"
+
+namespace povstream::scene::detail {
+
+// "<1,1,25> to <50,50,25>" (the report's header comment of a DensField section).
+std::string cells_text(const config::CellBox& b);
+// The POV-Ray corners of a cell box: "<x0, z0, y0>, <x1, z1, y1>" with cell i covering [i-1, i].
+std::string pov_box_corners(const config::CellBox& b);
+// A call of a unit-cube pattern function with the world point mapped into the box:
+// "f(x/50, z/50, (y-24))" -- df3 axes are waLBerla's (x, y, z) = POV-Ray's (x, z, y).
+std::string unit_cube_call(const std::string& function, const config::CellBox& b);
+// The frame number as SDL text: str(timestep,0,0).
+std::string frame_expr();
+
+}  // namespace povstream::scene::detail

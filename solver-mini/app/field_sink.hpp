@@ -1,0 +1,41 @@
+#pragma once
+// lbm-mini's side of the visualization: what the time loop needs from a field consumer.
+// The one real implementation (povstream_sink.cpp) forwards to the povstream adaptor's C API.
+#include <mpi.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace lbm_mini {
+
+// One local block of a double field in the solver's allocation (see povstream_patch).
+struct FieldPatch {
+  int lo[3] = {1, 1, 1}, hi[3] = {0, 0, 0};  // global interior box, 1-based, inclusive
+  int ghost = 1;
+  const double* data = nullptr;  // first element of the allocation (cell lo - ghost)
+  int components = 1;
+  std::int64_t stride_x = 1, stride_y = 0, stride_z = 0, stride_c = 0;
+};
+
+struct SinkStats {
+  std::uint64_t frames_produced = 0, frames_sent = 0, frames_dropped = 0, bytes_sent = 0;
+};
+
+class FieldSink {
+ public:
+  virtual ~FieldSink() = default;
+  virtual bool needs_field(const char* field) const = 0;
+  // true: this step is written, put the fields. Throws std::runtime_error on an adaptor error.
+  virtual bool begin_frame(std::int64_t step) = 0;
+  virtual void put_field(const char* field, const FieldPatch& patch) = 0;
+  virtual void end_frame() = 0;
+  virtual SinkStats stats() const = 0;
+  virtual void close() = 0;  // idempotent; never hangs
+};
+
+// Opens the povstream adaptor on `comm` (collective). nullptr and `error` set on failure.
+std::unique_ptr<FieldSink> open_povstream_sink(const std::string& parameter_file, MPI_Comm comm,
+                                               const int domain[3], std::string& error);
+
+}  // namespace lbm_mini

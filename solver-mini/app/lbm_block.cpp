@@ -1,0 +1,234 @@
+#include "lbm_block.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+
+#include "povstream/config/expression.hpp"
+
+namespace lbm_mini {
+
+namespace cfg = povstream::config;
+using povstream::lbm::Collision;
+using povstream::lbm::FaceCondition;
+
+namespace {
+
+[[noreturn]] void fail(const cfg::SourceLocation& where, const std::string& message) {
+  throw cfg::ConfigError(where, message);
+}
+
+int as_int(double v, const cfg::Value& value, const char* what) {
+  if (!(std::fabs(v - std::round(v)) < 1e-9) || std::fabs(v) > 2e9)
+    fail(value.where, std::string(what) + " must be a whole number of cells, got " + value.text);
+  return int(std::lround(v));
+}
+
+std::array<int, 3> int_vector(const cfg::Value& v, const cfg::Domain& d, const char* what) {
+  const cfg::Vec3 x = cfg::eval_vector(v, d);
+  return {as_int(x.x, v, what), as_int(x.y, v, what), as_int(x.z, v, what)};
+}
+
+std::array<double, 3> vec(const cfg::Value& v, const cfg::Domain& d) {
+  const cfg::Vec3 x = cfg::eval_vector(v, d);
+  return {x.x, x.y, x.z};
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+void read_face(const cfg::Key& key, const cfg::Domain& d, FaceCondition& face) {
+  const cfg::Value& v = key.value;
+  if (v.empty())
+    fail(key.where, key.name + ": expected noslip, velocity <ux,uy,uz>, outflow [density] or periodic");
+  std::size_t n = 0;
+  while (n < v.text.size() && (std::isalnum(static_cast<unsigned char>(v.text[n])) || v.text[n] == '_')) ++n;
+  const std::string kind = cfg::canonical_name(v.text.substr(0, n));
+  std::size_t rest_at = n;
+  while (rest_at < v.text.size() && std::isspace(static_cast<unsigned char>(v.text[rest_at]))) ++rest_at;
+  cfg::Value rest;
+  rest.text = v.text.substr(rest_at);
+  rest.where = v.at(rest_at);
+  if (kind == "noslip" || kind == "wall") {
+    if (!rest.empty()) fail(rest.where, "noslip takes no value");
+    face.kind = FaceCondition::Kind::NoSlip;
+  } else if (kind == "velocity" || kind == "inflow") {
+    if (rest.empty()) fail(v.at(n), "velocity needs the wall velocity, e.g. velocity <0,0.01,0>");
+    face.kind = FaceCondition::Kind::Velocity;
+    face.velocity = vec(rest, d);
+  } else if (kind == "outflow" || kind == "pressure") {
+    face.kind = FaceCondition::Kind::Outflow;
+    face.density = rest.empty() ? 1.0 : cfg::eval_number(rest, d);
+    if (!(face.density > 0)) fail(rest.where, "outflow density must be > 0");
+  } else if (kind == "periodic") {
+    if (!rest.empty()) fail(rest.where, "periodic takes no value");
+    face.kind = FaceCondition::Kind::Periodic;
+  } else {
+    fail(v.where, "unknown boundary '" + v.text.substr(0, n) +
+                      "': expected noslip, velocity <ux,uy,uz>, outflow [density] or periodic");
+  }
+}
+
+}  // namespace
+
+RunSettings read_lbm_block(const cfg::Block& block) {
+  RunSettings run;
+  auto& p = run.params;
+
+  const cfg::Key* domain_key = block.find_key("domain");
+  if (!domain_key) fail(block.where, "block '" + block.name + "' needs `domain <X,Y,Z>;` (cells)");
+  p.domain = int_vector(domain_key->value, cfg::Domain{}, "domain");
+  for (int a = 0; a < 3; ++a)
+    if (p.domain[a] < 1) fail(domain_key->value.where, "domain: every axis needs at least one cell");
+  cfg::Domain d;
+  d.cells = p.domain;
+
+  bool have_tau = false, have_nu = false, have_progress = false;
+  const cfg::Key* tau_key = nullptr;
+  for (const cfg::Key& k : block.keys) {
+    const std::string name = cfg::canonical_name(k.name);
+    const cfg::Value& v = k.value;
+    if (name != "domain" && v.empty()) fail(k.where, "key '" + k.name + "' needs a value");
+    if (name == "domain") {
+      // read above
+    } else if (name == "timesteps") {
+      run.timesteps = cfg::eval_integer(v, d);
+      if (run.timesteps < 0) fail(v.where, "timesteps must be >= 0");
+    } else if (name == "collision") {
+      const std::string c = lower(cfg::eval_word(v));
+      if (c == "trt")
+        p.collision = Collision::TRT;
+      else if (c == "bgk" || c == "srt")
+        p.collision = Collision::BGK;
+      else
+        fail(v.where, "collision must be trt or bgk, got '" + v.text + "'");
+    } else if (name == "tau") {
+      p.tau = cfg::eval_number(v, d);
+      have_tau = true;
+      tau_key = &k;
+    } else if (name == "viscosity" || name == "nu") {
+      const double nu = cfg::eval_number(v, d);
+      if (!(nu > 0)) fail(v.where, "viscosity must be > 0");
+      p.tau = povstream::lbm::Params::tau_from_viscosity(nu);
+      have_nu = true;
+    } else if (name == "magic" || name == "lambda") {
+      p.magic = cfg::eval_number(v, d);
+      if (!(p.magic > 0)) fail(v.where, "magic (TRT Lambda) must be > 0");
+    } else if (name == "force") {
+      p.force = vec(v, d);
+    } else if (name == "periodic") {
+      const auto per = int_vector(v, d, "periodic");
+      for (int a = 0; a < 3; ++a) {
+        if (per[a] != 0 && per[a] != 1) fail(v.where, "periodic: each entry is 0 or 1");
+        p.periodic[a] = per[a] == 1;
+      }
+    } else if (name == "checkevery") {
+      const long long n = cfg::eval_integer(v, d);
+      if (n < 1) fail(v.where, "checkEvery must be >= 1");
+      run.check_every = int(n);
+    } else if (name == "progressevery") {
+      const long long n = cfg::eval_integer(v, d);
+      if (n < 1) fail(v.where, "progressEvery must be >= 1");
+      run.progress_every = int(n);
+      have_progress = true;
+    } else if (name == "maxvelocity") {
+      p.max_velocity = cfg::eval_number(v, d);
+      if (!(p.max_velocity > 0)) fail(v.where, "maxVelocity must be > 0");
+    } else if (name == "initialdensity") {
+      p.initial_density = cfg::eval_number(v, d);
+      if (!(p.initial_density > 0)) fail(v.where, "initialDensity must be > 0");
+    } else if (name == "initialvelocity") {
+      p.initial_velocity = vec(v, d);
+    } else if (name == "dx") {
+      // The physical cell size, for the povray block's plain (non-`L`) values (config::find_domain);
+      // the solver itself works in lattice units.
+      if (!(cfg::eval_number(v, d) > 0)) fail(v.where, "dx must be > 0");
+    } else {
+      fail(k.where, "unknown key '" + k.name + "' in block '" + block.name + "'");
+    }
+  }
+  if (have_tau && have_nu) fail(block.where, "give either tau or viscosity, not both");
+  if (have_tau && !(p.tau > 0.5)) fail(tau_key->value.where, "tau must be > 0.5");
+  if (!have_progress) run.progress_every = run.check_every;
+
+  for (const cfg::Block& b : block.blocks) {
+    const std::string name = cfg::canonical_name(b.name);
+    if (name == "boundary") {
+      for (const cfg::Key& k : b.keys) {
+        static const char* faces[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+        const std::string face = cfg::canonical_name(k.name);
+        int f = -1;
+        for (int i = 0; i < 6; ++i)
+          if (face == faces[i]) f = i;
+        if (f < 0)
+          fail(k.where, "unknown face '" + k.name + "': expected xmin, xmax, ymin, ymax, zmin or zmax");
+        read_face(k, d, p.faces[f]);
+        const bool periodic_axis = p.periodic[f / 2];
+        const bool says_periodic = p.faces[f].kind == FaceCondition::Kind::Periodic;
+        if (periodic_axis && !says_periodic)
+          fail(k.where,
+               "face " + k.name + " is on a periodic axis (periodic <...>): only `periodic` is allowed");
+        if (!periodic_axis && says_periodic)
+          fail(k.where, "face " + k.name + " is periodic but its axis is not: set it in `periodic <x,y,z>`");
+      }
+      if (!b.blocks.empty()) fail(b.blocks.front().where, "unexpected block in boundary");
+    } else if (name == "obstacle") {
+      const cfg::Key* lo = b.find_key("min");
+      const cfg::Key* hi = b.find_key("max");
+      if (!lo || !hi) fail(b.where, "obstacle needs `min <x,y,z>;` and `max <x,y,z>;` (cells, inclusive)");
+      for (const cfg::Key& k : b.keys) {
+        const std::string kn = cfg::canonical_name(k.name);
+        if (kn != "min" && kn != "max") fail(k.where, "unknown key '" + k.name + "' in obstacle");
+      }
+      povstream::lbm::CellBox3 box;
+      box.lo = int_vector(lo->value, d, "obstacle min");
+      box.hi = int_vector(hi->value, d, "obstacle max");
+      for (int a = 0; a < 3; ++a)
+        if (box.lo[a] > box.hi[a] || box.lo[a] < 1 || box.hi[a] > p.domain[a])
+          fail(lo->value.where, std::string("obstacle: min..max must be non-empty and inside 1..") +
+                                    std::to_string(p.domain[a]) + " along " + "xyz"[a]);
+      p.obstacles.push_back(box);
+    } else {
+      fail(b.where, "unknown block '" + b.name + "' in block '" + block.name + "'");
+    }
+  }
+  try {
+    p.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(block.where, e.what());
+  }
+  return run;
+}
+
+const char* lbm_block_help() {
+  return R"(The solver block (waLBerla syntax, names case-insensitive, `//` comments):
+  lbm {
+    domain <50,50,50>;          // interior cells x, y, z (required)
+    timesteps 3000;             // default 1000; --steps overrides
+    collision trt;              // trt (default) or bgk
+    tau 0.8;                    // relaxation time (TRT: tau+) > 0.5, or:
+    viscosity 0.1;              //   nu = (tau - 1/2)/3 (give one of the two; default tau 0.8)
+    magic 0.1875;               // TRT Lambda = (tau+ - 1/2)(tau- - 1/2), default 3/16
+    force <0,0,0>;              // body force density (Guo forcing)
+    periodic <0,0,0>;           // per axis, 0 or 1
+    boundary {                  // non-periodic faces; a face not given is noslip
+      xmin noslip;              //   half-way bounce-back wall
+      ymin velocity <0,0.01,0>; //   bounce-back with momentum correction (velocity inflow)
+      ymax outflow;             //   anti-bounce-back at fixed density (default 1: `outflow 1;`)
+    }
+    obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable
+    checkEvery 100;             // stop on NaN or |u| > maxVelocity, checked every N steps
+    progressEvery 100;          // progress line every N steps (default checkEvery)
+    maxVelocity 0.3;            // instability threshold of |u|
+    initialDensity 1;           // initial equilibrium state (and reference density of inflows)
+    initialVelocity <0,0,0>;
+    dx 1;                       // physical cell size, only for the povray block's non-`L` values
+  }
+With a `povray { ... }` block in the same file the fields are streamed through the povstream adaptor
+(endpoint: $POVSTREAM_ENDPOINT, else the block's `server` key); without one the solver runs alone.
+)";
+}
+
+}  // namespace lbm_mini

@@ -1,0 +1,47 @@
+#pragma once
+// lbm-mini's own block of the parameter file:
+//
+//   lbm {
+//     domain <50,50,50>;          // interior cells x, y, z (required)
+//     timesteps 3000;             // default 1000; --steps overrides
+//     collision trt;              // trt (default) or bgk
+//     tau 0.8;                    // relaxation time (TRT: tau+), > 0.5 ...
+//     viscosity 0.1;              // ... or the kinematic viscosity, nu = (tau - 1/2)/3 (not both)
+//     magic 0.1875;               // TRT Lambda = (tau+ - 1/2)(tau- - 1/2), default 3/16
+//     force <0,0,0>;              // body force density (Guo forcing)
+//     periodic <0,0,0>;           // per axis, 0 or 1
+//     boundary {                  // per non-periodic face; a face not given is noslip
+//       xmin noslip;              // half-way bounce-back wall
+//       ymin velocity <0,0.01,0>; // bounce-back with momentum correction, wall velocity u
+//       ymax outflow;             // anti-bounce-back at fixed density, default 1 (`outflow 1.0;`)
+//     }
+//     obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable
+//     checkEvery 100;             // instability check (NaN, |u| > maxVelocity) every N steps
+//     progressEvery 100;          // rank 0's progress line every N steps (default checkEvery)
+//     maxVelocity 0.3;            // instability threshold of |u|
+//     initialDensity 1;           // initial equilibrium density; also rho0 of velocity walls ...
+//     initialVelocity <0,0,0>;    // ... and velocity
+//     dx 1;                       // physical cell size: only for the povray block's non-`L` values
+//   }
+#include <cstdint>
+#include <string>
+
+#include "povstream/config/parameter_file.hpp"
+#include "povstream/lbm/solver.hpp"
+
+namespace lbm_mini {
+
+struct RunSettings {
+  povstream::lbm::Params params;
+  std::int64_t timesteps = 1000;
+  int check_every = 100;
+  int progress_every = 100;
+};
+
+// Throws povstream::config::ConfigError ("file:line:column: message").
+RunSettings read_lbm_block(const povstream::config::Block& block);
+
+// The block syntax above, for --help.
+const char* lbm_block_help();
+
+}  // namespace lbm_mini

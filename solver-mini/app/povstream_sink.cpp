@@ -1,0 +1,81 @@
+// FieldSink over the povstream adaptor's C API.
+#include <povstream/adaptor.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "field_sink.hpp"
+
+namespace lbm_mini {
+namespace {
+
+class PovstreamSink final : public FieldSink {
+ public:
+  explicit PovstreamSink(povstream_adaptor* a) : a_(a) {}
+  ~PovstreamSink() override { close(); }
+
+  bool needs_field(const char* field) const override { return a_ && povstream_needs_field(a_, field) == 1; }
+
+  bool begin_frame(std::int64_t step) override {
+    const int r = povstream_begin_frame(a_, step);
+    if (r == POVSTREAM_ERROR) fail("povstream_begin_frame");
+    return r == 1;
+  }
+
+  void put_field(const char* field, const FieldPatch& p) override {
+    povstream_patch patch{};
+    for (int a = 0; a < 3; ++a) {
+      patch.lo[a] = p.lo[a];
+      patch.hi[a] = p.hi[a];
+    }
+    patch.ghost = p.ghost;
+    patch.data = p.data;
+    patch.type = POVSTREAM_FLOAT64;
+    patch.components = p.components;
+    patch.stride_x = p.stride_x;
+    patch.stride_y = p.stride_y;
+    patch.stride_z = p.stride_z;
+    patch.stride_c = p.stride_c;
+    if (povstream_put_field(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_field");
+  }
+
+  void end_frame() override {
+    povstream_frame_stats s{};
+    const int r = povstream_end_frame(a_, &s);
+    if (r == POVSTREAM_ERROR) fail("povstream_end_frame");
+    stats_.frames_produced = s.frames_produced;
+    stats_.frames_sent = s.frames_sent;
+    stats_.frames_dropped = s.frames_dropped;
+    stats_.bytes_sent = s.bytes_sent;
+  }
+
+  SinkStats stats() const override { return stats_; }
+
+  void close() override {
+    if (a_) povstream_close(a_);
+    a_ = nullptr;
+  }
+
+ private:
+  [[noreturn]] void fail(const char* call) const {
+    const char* e = povstream_last_error(a_);
+    throw std::runtime_error(std::string(call) + ": " + (e && *e ? e : "error"));
+  }
+  povstream_adaptor* a_ = nullptr;
+  SinkStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<FieldSink> open_povstream_sink(const std::string& parameter_file, MPI_Comm comm,
+                                               const int domain[3], std::string& error) {
+  char err[1024] = {0};
+  povstream_adaptor* a = povstream_open(parameter_file.c_str(), comm, domain, nullptr, err, sizeof err);
+  if (!a) {
+    error = err[0] ? err : "povstream_open failed";
+    return nullptr;
+  }
+  return std::make_unique<PovstreamSink>(a);
+}
+
+}  // namespace lbm_mini

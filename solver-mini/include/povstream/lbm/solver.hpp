@@ -1,0 +1,162 @@
+#pragma once
+// lbm-mini: a small D3Q19 lattice-Boltzmann solver on a Cartesian MPI decomposition.
+//
+// Scheme (lattice units: dx = dt = 1, c_s^2 = 1/3):
+//   * two grids (src, dst), populations in SoA layout (19 arrays, x fastest, one ghost layer);
+//   * one fused sweep per step: pull-stream f_q(x) = f*_q(x - c_q) from src, compute rho and u, collide
+//     (BGK or TRT), write f*(x) to dst; swap. src always holds post-collision populations;
+//   * boundaries are link-wise and applied before the sweep by writing, for every link (fluid cell x,
+//     direction q) whose source x - c_q is not fluid, the value that x pulls into src at x - c_q
+//     (a ghost or obstacle cell). Every rule only reads cell x itself, so results are independent of
+//     the decomposition, bit for bit;
+//   * equilibrium: f_eq = w rho (1 + 3 c.u + 9/2 (c.u)^2 - 3/2 u^2) (compressible, 2nd order);
+//   * viscosity nu = (tau - 1/2) / 3; TRT: tau+ = tau, tau- = 1/2 + Lambda / (tau+ - 1/2);
+//   * body force: Guo forcing (u = (sum c f + F/2)/rho, source term split into its symmetric part,
+//     relaxed with tau+, and antisymmetric part, relaxed with tau-). F is a force density.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "povstream/lbm/comm.hpp"
+#include "povstream/lbm/lattice.hpp"
+
+namespace povstream::lbm {
+
+enum class Collision { BGK, TRT };
+
+// Faces in the order xmin, xmax, ymin, ymax, zmin, zmax: face = 2 * axis + (max side ? 1 : 0).
+enum Face { XMin = 0, XMax, YMin, YMax, ZMin, ZMax };
+const char* face_name(int face);
+
+struct FaceCondition {
+  enum class Kind {
+    NoSlip,    // half-way bounce-back wall at rest
+    Velocity,  // half-way bounce-back with momentum correction: wall velocity `velocity`
+    Outflow,   // anti-bounce-back at fixed density `density` (pressure outlet)
+    Periodic   // the axis is periodic (set by Params::periodic)
+  };
+  Kind kind = Kind::NoSlip;
+  std::array<double, 3> velocity{0, 0, 0};
+  double density = 1.0;
+};
+
+// Inclusive global cell box, 1-based.
+struct CellBox3 {
+  std::array<int, 3> lo{1, 1, 1}, hi{0, 0, 0};
+  bool contains(int x, int y, int z) const {
+    return x >= lo[0] && x <= hi[0] && y >= lo[1] && y <= hi[1] && z >= lo[2] && z <= hi[2];
+  }
+};
+
+struct Params {
+  std::array<int, 3> domain{10, 10, 10};
+  Collision collision = Collision::TRT;
+  double tau = 0.8;           // (tau+ for TRT)
+  double magic = 3.0 / 16.0;  // TRT Lambda = (tau+ - 1/2)(tau- - 1/2)
+  std::array<double, 3> force{0, 0, 0};
+  std::array<bool, 3> periodic{false, false, false};
+  std::array<FaceCondition, 6> faces{};  // ignored (periodic) on periodic axes
+  std::vector<CellBox3> obstacles;
+  double initial_density = 1.0;
+  std::array<double, 3> initial_velocity{0, 0, 0};
+  double max_velocity = 0.3;  // instability threshold for |u|
+
+  double viscosity() const { return (tau - 0.5) / 3.0; }
+  static double tau_from_viscosity(double nu) { return 3.0 * nu + 0.5; }
+  // Throws std::invalid_argument with a message naming the offending parameter.
+  void validate() const;
+};
+
+struct Instability {
+  std::int64_t step = 0;
+  std::array<int, 3> cell{0, 0, 0};  // global, 1-based
+  double density = 0, speed = 0;     // rho and |u| there
+  std::string what;                  // "|u| = 0.31 > 0.3" or "rho = nan" ...
+  std::string message() const;       // one line, with step, cell, value
+};
+
+struct Diagnostics {
+  double mass = 0;                          // sum of rho over fluid cells, all ranks
+  double max_speed = 0;                     // max |u| over fluid cells, all ranks
+  double min_density = 0, max_density = 0;  // over fluid cells, all ranks
+  std::int64_t fluid_cells = 0;
+};
+
+class Solver {
+ public:
+  using L = D3Q19;
+  // Collective: every rank of `comm` constructs its block. Throws std::invalid_argument on bad params.
+  Solver(const Params& params, Comm& comm);
+
+  // One time step: halo exchange, boundaries, fused stream-collide sweep.
+  void step();
+  std::int64_t time_step() const { return step_; }
+
+  // Fills density() and velocity() from the current populations (rho, and u including the half force
+  // term). Obstacle cells get rho = initial density and u = 0; ghost cells are left at 0.
+  void compute_macroscopic();
+  // Allocation layout of comm.block(): rho one value per cell, u three interleaved values per cell.
+  const std::vector<double>& density() const { return rho_; }
+  const std::vector<double>& velocity() const { return u_; }
+
+  // Collective: mass and max |u| from the last compute_macroscopic().
+  Diagnostics diagnostics() const;
+  // Collective: checks the last compute_macroscopic() for NaN/inf or |u| > max_velocity. Reports the
+  // offending cell with the smallest global index (x fastest), identical on every rank.
+  std::optional<Instability> check() const;
+
+  // Collective; rank 0 gets the whole domain (x fastest; u with 3 interleaved components).
+  std::vector<double> gather_density() const { return comm_.gather(rho_.data(), 1); }
+  std::vector<double> gather_velocity() const { return comm_.gather(u_.data(), 3); }
+
+  const Params& params() const { return params_; }
+  const Comm& comm() const { return comm_; }
+  const BlockGeometry& block() const { return comm_.block(); }
+  double omega_plus() const { return omega_plus_; }
+  double omega_minus() const { return omega_minus_; }
+  // Is global cell (x, y, z) (1-based; periodic axes wrapped) an obstacle cell?
+  bool is_obstacle(int x, int y, int z) const;
+  std::int64_t boundary_links() const { return std::int64_t(links_.size()); }
+
+  // Direct access for tests: the current (post-collision) populations, SoA.
+  std::vector<double>& populations() { return src_; }
+
+  // Equilibrium population q.
+  static double equilibrium(int q, double rho, double ux, double uy, double uz);
+
+ private:
+  struct Link {
+    std::ptrdiff_t cell;  // fluid cell x (allocation index)
+    std::int32_t q;       // direction; the value is written into src at x - c_q
+    std::int32_t rule;    // index into rules_
+  };
+  struct Rule {
+    FaceCondition::Kind kind;
+    std::array<double, 3> velocity;
+    double density;
+  };
+  struct Run {
+    std::ptrdiff_t begin, end;  // [begin, end) allocation indices of consecutive fluid cells in a row
+  };
+
+  void build_geometry();
+  void apply_boundaries();
+  template <bool Forced>
+  void sweep();
+
+  Params params_;
+  Comm& comm_;
+  double omega_plus_ = 1, omega_minus_ = 1;
+  std::int64_t step_ = 0;
+  std::vector<double> src_, dst_;
+  std::vector<double> rho_, u_;
+  std::vector<unsigned char> fluid_;  // per allocated cell: 1 = fluid interior cell
+  std::vector<Run> runs_;
+  std::vector<Link> links_;
+  std::vector<Rule> rules_;
+  std::array<std::ptrdiff_t, 19> offset_{};  // allocation offset of c_q
+};
+
+}  // namespace povstream::lbm

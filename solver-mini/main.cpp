@@ -1,0 +1,314 @@
+// lbm-mini: a small D3Q19 lattice-Boltzmann solver on MPI that streams its density and velocity fields
+// to a POV-Ray scene server through the povstream adaptor.
+//
+//   mpiexec -n 4 lbm-mini cases/canal.prm [--steps N] [--dump-fields PREFIX]
+//
+// Exit codes: 0 done, 1 usage or parameter-file error, 2 the adaptor could not be opened or failed,
+// 3 the run became unstable (NaN, or |u| above maxVelocity).
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "field_sink.hpp"
+#include "lbm_block.hpp"
+#include "povstream/config/parameter_file.hpp"
+#include "povstream/lbm/solver.hpp"
+
+namespace {
+
+using povstream::lbm::Collision;
+using povstream::lbm::Comm;
+using povstream::lbm::Solver;
+
+constexpr int kExitUsage = 1, kExitAdaptor = 2, kExitUnstable = 3;
+
+struct Options {
+  std::string file;
+  long long steps = -1;
+  std::string dump_prefix;
+  bool help = false;
+};
+
+const char* kUsage =
+    "usage: lbm-mini FILE.prm [--steps N] [--dump-fields PREFIX]\n"
+    "  FILE.prm             parameter file with an `lbm { ... }` block (and optionally `povray { ... }`)\n"
+    "  --steps N            run N time steps instead of the block's `timesteps`\n"
+    "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
+    "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell)\n"
+    "  --help               this text\n";
+
+bool parse_args(int argc, char** argv, Options& o, std::string& error) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&](const char* what) -> const char* {
+      if (i + 1 >= argc) {
+        error = a + " needs " + what;
+        return nullptr;
+      }
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      o.help = true;
+    } else if (a == "--steps") {
+      const char* v = next("a number of steps");
+      if (!v) return false;
+      char* end = nullptr;
+      o.steps = std::strtoll(v, &end, 10);
+      if (!*v || *end || o.steps < 0) {
+        error = std::string("--steps: not a non-negative integer: ") + v;
+        return false;
+      }
+    } else if (a == "--dump-fields") {
+      const char* v = next("a file prefix");
+      if (!v) return false;
+      o.dump_prefix = v;
+    } else if (!a.empty() && a[0] == '-') {
+      error = "unknown option " + a;
+      return false;
+    } else if (o.file.empty()) {
+      o.file = a;
+    } else {
+      error = "more than one parameter file: " + o.file + " and " + a;
+      return false;
+    }
+  }
+  if (!o.help && o.file.empty()) {
+    error = "no parameter file given";
+    return false;
+  }
+  return true;
+}
+
+bool write_raw(const std::string& path, const std::vector<double>& v) {
+  static_assert(sizeof(double) == 8, "float64");
+  const std::uint16_t probe = 1;
+  const bool little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
+  std::ofstream out(path, std::ios::binary);
+  if (!out) return false;
+  if (little) {
+    out.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(double)));
+  } else {
+    for (double d : v) {
+      unsigned char b[8];
+      const unsigned char* s = reinterpret_cast<const unsigned char*>(&d);
+      for (int i = 0; i < 8; ++i) b[i] = s[7 - i];
+      out.write(reinterpret_cast<const char*>(b), 8);
+    }
+  }
+  return bool(out);
+}
+
+class Printer {
+ public:
+  explicit Printer(int rank) : rank_(rank) {}
+  int rank_;
+  void say(const std::string& s) const {
+    if (rank_ == 0) std::fprintf(stdout, "%s\n", s.c_str()), std::fflush(stdout);
+  }
+  void complain(const std::string& s) const {
+    if (rank_ == 0) std::fprintf(stderr, "lbm-mini: %s\n", s.c_str()), std::fflush(stderr);
+  }
+};
+
+int run(int argc, char** argv) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  Printer out(rank);
+
+  Options opt;
+  std::string error;
+  if (!parse_args(argc, argv, opt, error)) {
+    out.complain(error);
+    if (rank == 0) std::fputs(kUsage, stderr);
+    return kExitUsage;
+  }
+  if (opt.help) {
+    if (rank == 0) std::printf("%s\n%s", kUsage, lbm_mini::lbm_block_help());
+    return 0;
+  }
+
+  // Every rank reads the (small) file itself: the same text gives the same decisions everywhere.
+  lbm_mini::RunSettings settings;
+  bool has_povray = false;
+  try {
+    const auto file = povstream::config::ParameterFile::load(opt.file);
+    const auto* block = file.root().find_block("lbm");
+    if (!block)
+      throw povstream::config::ConfigError({opt.file, 1, 1}, "no `lbm { ... }` block (see lbm-mini --help)");
+    settings = lbm_mini::read_lbm_block(*block);
+    has_povray = file.root().find_block("povray") != nullptr;
+  } catch (const povstream::config::ConfigError& e) {
+    out.complain(e.what());
+    return kExitUsage;
+  }
+  if (opt.steps >= 0) settings.timesteps = opt.steps;
+  const auto& p = settings.params;
+
+  std::unique_ptr<Comm> comm;
+  std::unique_ptr<Solver> solver;
+  try {
+    comm = std::make_unique<Comm>(MPI_COMM_WORLD, p.domain, p.periodic);
+    solver = std::make_unique<Solver>(p, *comm);
+  } catch (const std::exception& e) {
+    out.complain(e.what());
+    return kExitUsage;
+  }
+  const auto& blk = comm->block();
+
+  {
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "lbm-mini: %s, domain %dx%dx%d on %d rank(s) as %dx%dx%d blocks, %s tau %.6g (nu %.6g",
+                  opt.file.c_str(), p.domain[0], p.domain[1], p.domain[2], comm->size(), comm->dims()[0],
+                  comm->dims()[1], comm->dims()[2], p.collision == Collision::TRT ? "TRT" : "BGK", p.tau,
+                  p.viscosity());
+    std::string s = line;
+    if (p.collision == Collision::TRT) {
+      std::snprintf(line, sizeof line, ", tau- %.6g, Lambda %.6g", 1.0 / solver->omega_minus(), p.magic);
+      s += line;
+    }
+    std::snprintf(line, sizeof line, "), %lld steps", (long long)settings.timesteps);
+    s += line;
+    out.say(s);
+  }
+
+  std::unique_ptr<lbm_mini::FieldSink> sink;
+  if (has_povray) {
+    sink = lbm_mini::open_povstream_sink(opt.file, MPI_COMM_WORLD, p.domain.data(), error);
+    if (!sink) {
+      out.complain("cannot open the povstream adaptor: " + error);
+      return kExitAdaptor;
+    }
+  } else {
+    out.say("lbm-mini: no povray block: running without visualization");
+  }
+  const bool need_rho = sink && sink->needs_field("FIELD_DENS");
+  const bool need_u = sink && sink->needs_field("FIELD_VELOCITY");
+  if (sink)
+    out.say(std::string("lbm-mini: streaming") + (need_rho ? " FIELD_DENS" : "") +
+            (need_u ? " FIELD_VELOCITY" : "") +
+            (need_rho || need_u ? "" : " no field (the scene needs neither FIELD_DENS nor FIELD_VELOCITY)"));
+
+  auto patch = [&](const double* data, int comps) {
+    lbm_mini::FieldPatch fp;
+    for (int a = 0; a < 3; ++a) {
+      fp.lo[a] = blk.lo[a];
+      fp.hi[a] = blk.hi[a];
+    }
+    fp.ghost = blk.ghost;
+    fp.data = data;
+    fp.components = comps;
+    fp.stride_x = comps * blk.stride[0];
+    fp.stride_y = comps * blk.stride[1];
+    fp.stride_z = comps * blk.stride[2];
+    fp.stride_c = 1;  // u: ux, uy, uz interleaved per cell
+    return fp;
+  };
+
+  const double cells = double(p.domain[0]) * p.domain[1] * p.domain[2];
+  double t_solver = 0;  // this rank's time in Solver::step
+  const double t_start = MPI_Wtime();
+  double t_last = t_start;
+  std::int64_t step_last = 0;
+  int exit_code = 0;
+  try {
+    for (std::int64_t step = 1; step <= settings.timesteps; ++step) {
+      const double t0 = MPI_Wtime();
+      solver->step();
+      t_solver += MPI_Wtime() - t0;
+      bool fresh = false;  // macroscopic fields computed for this step
+      if (sink && sink->begin_frame(step)) {
+        solver->compute_macroscopic();
+        fresh = true;
+        if (need_rho) sink->put_field("FIELD_DENS", patch(solver->density().data(), 1));
+        if (need_u) sink->put_field("FIELD_VELOCITY", patch(solver->velocity().data(), 3));
+        sink->end_frame();
+      }
+      const bool last = step == settings.timesteps;
+      if (step % settings.check_every == 0 || last) {
+        if (!fresh) solver->compute_macroscopic();
+        fresh = true;
+        if (auto bad = solver->check()) {
+          out.complain(bad->message() + " - stopping");
+          exit_code = kExitUnstable;
+          break;
+        }
+      }
+      if (step % settings.progress_every == 0 || last) {
+        if (!fresh) solver->compute_macroscopic();
+        const auto d = solver->diagnostics();
+        const double now = MPI_Wtime();
+        const double mlups = cells * double(step - step_last) / std::max(now - t_last, 1e-12) / 1e6;
+        t_last = now;
+        step_last = step;
+        char line[400];
+        std::snprintf(line, sizeof line,
+                      "step %lld/%lld  %.1f MLUPS  max|u| %.6g  rho %.6f..%.6f  mass %.12g", (long long)step,
+                      (long long)settings.timesteps, mlups, d.max_speed, d.min_density, d.max_density,
+                      d.mass);
+        std::string s = line;
+        if (sink) {
+          const auto st = sink->stats();
+          std::snprintf(line, sizeof line, "  frames sent %llu dropped %llu",
+                        (unsigned long long)st.frames_sent, (unsigned long long)st.frames_dropped);
+          s += line;
+        }
+        out.say(s);
+      }
+    }
+  } catch (const std::exception& e) {
+    // An adaptor call failed on this rank; the others may already wait in the next halo exchange.
+    std::fprintf(stderr, "lbm-mini: rank %d: %s\n", rank, e.what());
+    std::fflush(stderr);
+    MPI_Abort(MPI_COMM_WORLD, kExitAdaptor);
+    return kExitAdaptor;
+  }
+  const double t_total = MPI_Wtime() - t_start;
+  const std::int64_t done = solver->time_step();
+  if (done > 0) {
+    double t_solver_max = comm->max(t_solver);
+    char line[300];
+    std::snprintf(line, sizeof line,
+                  "lbm-mini: %lld steps in %.3f s: %.2f MLUPS overall, %.2f MLUPS in the solver (%d ranks)",
+                  (long long)done, t_total, cells * double(done) / t_total / 1e6,
+                  cells * double(done) / std::max(t_solver_max, 1e-12) / 1e6, comm->size());
+    out.say(line);
+  }
+
+  if (!opt.dump_prefix.empty()) {
+    solver->compute_macroscopic();
+    const auto rho = solver->gather_density();
+    const auto u = solver->gather_velocity();
+    if (rank == 0) {
+      if (!write_raw(opt.dump_prefix + ".rho", rho) || !write_raw(opt.dump_prefix + ".u", u)) {
+        out.complain("cannot write " + opt.dump_prefix + ".rho/.u");
+        if (exit_code == 0) exit_code = kExitUsage;
+      }
+    }
+  }
+  if (sink) sink->close();
+  return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  int code = 0;
+  try {
+    code = run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lbm-mini: %s\n", e.what());
+    code = 1;
+  }
+  MPI_Finalize();
+  return code;
+}

@@ -1,0 +1,27 @@
+# Tests of povstream::scene: quantization and df3 files, the offline df3 tool, the SDL text (against the
+# report's Listings 6 and 8) and complete output directories rendered by the real POV-Ray.
+# POVSTREAM_SHARED_DIR and POVRAY_EXECUTABLE come from tests/CMakeLists.txt.
+find_file(POVSTREAM_SPIRAL_DF3 spiral.df3
+  PATHS /usr/share/povray-3.7/include /usr/share/povray/include /usr/local/share/povray-3.7/include
+  NO_DEFAULT_PATH)
+add_executable(povstream_scene_tests
+  support.cpp
+  quantize_test.cpp
+  df3_io_test.cpp
+  df3_tool_test.cpp
+  sdl_test.cpp
+  listings_test.cpp
+  render_test.cpp
+)
+target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
+target_compile_definitions(povstream_scene_tests PRIVATE
+  POVSTREAM_SHARED_DIR="${POVSTREAM_SHARED_DIR}"
+  POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
+  POVSTREAM_SPIRAL_DF3="${POVSTREAM_SPIRAL_DF3}")
+gtest_discover_tests(povstream_scene_tests TEST_PREFIX "scene." DISCOVERY_TIMEOUT 30)
+# The quantizer's other code paths (the CPU's best is picked at run time; these force the lower ones).
+foreach(isa baseline avx2)
+  add_test(NAME scene.Quantizer.isa_${isa}
+           COMMAND povstream_scene_tests --gtest_filter=Quantizer.*:RawToDf3.*)
+  set_tests_properties(scene.Quantizer.isa_${isa} PROPERTIES ENVIRONMENT POVSTREAM_QUANTIZER_ISA=${isa})
+endforeach()

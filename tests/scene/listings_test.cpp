@@ -1,0 +1,129 @@
+// The DensField sections of Globals.inc against the report's Listings 6 and 8, token by token after
+// removing comments and whitespace. Only the two documented deviations are excluded, explicitly:
+//   1. `#declare densfield<id> = function{...}` instead of `density{function{...}}`: Listing 5's macro
+//      evaluates its argument as dens(x,y,z), which POV-Ray 3.7 rejects for a density (verified).
+//   2. the interpolation declare: the report spells the variable densfield<id>_interpolation (text,
+//      Listing 6) and densfunction<id>_interpolation (Listing 8); unless the user declared the former, we
+//      declare it from the latter if that is declared, else as 0.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "configs.hpp"
+#include "povstream/config/parameter_file.hpp"
+#include "povstream/config/povray_config.hpp"
+#include "povstream/scene/scene_writer.hpp"
+#include "support.hpp"
+
+namespace povstream::scene {
+namespace {
+
+using test::sdl_tokens;
+using Tokens = std::vector<std::string>;
+
+// Deviation 1 in the expected tokens: density{function{ F(x,y,z) }} -> function{ F(x,y,z) }.
+void apply_function_declaration(Tokens& expected, const std::string& id, const std::string& sum_fn) {
+  const Tokens call{sum_fn, "(", "x", ",", "y", ",", "z", ")"};
+  Tokens from{"#declare", "densfield" + id, "=", "density", "{", "function", "{"};
+  from.insert(from.end(), call.begin(), call.end());
+  from.insert(from.end(), {"}", "}"});
+  Tokens to{"#declare", "densfield" + id, "=", "function", "{"};
+  to.insert(to.end(), call.begin(), call.end());
+  to.push_back("}");
+  ASSERT_TRUE(test::replace_once(expected, from, to)) << "deviation 1 not found in the listing";
+}
+
+// Deviation 2: our guarded declare (in the actual tokens) -> the listing's plain declare of
+// `listing_name` (in the expected tokens it is replaced by the name we declare).
+void apply_interpolation_declare(Tokens& expected, Tokens& actual, const std::string& id,
+                                 const std::string& listing_name) {
+  const std::string ours = "densfield" + id + "_interpolation";
+  const std::string alias = "densfunction" + id + "_interpolation";
+  // clang-format off
+  const Tokens guarded{"#ifndef", "(", ours, ")",
+                         "#ifdef", "(", alias, ")",
+                           "#declare", ours, "=", alias, ";",
+                         "#else",
+                           "#declare", ours, "=", "0", ";",
+                         "#end",
+                       "#end"};
+  // clang-format on
+  const Tokens plain{"#declare", ours, "=", "0", ";"};
+  ASSERT_TRUE(test::replace_once(actual, guarded, plain)) << "our interpolation declare changed";
+  ASSERT_TRUE(test::replace_once(expected, {"#declare", listing_name, "=", "0", ";"}, plain))
+      << "the listing's interpolation declare not found";
+}
+
+TEST(Listings, Listing6IsTheSectionOfListing4) {
+  const auto cfg = test::listing4_config(config::Layout::Patches);
+  const std::string section = densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg));
+  Tokens expected = sdl_tokens(test::seed_listing("listing06-expected-globals-densfield0.inc"));
+  Tokens actual = sdl_tokens(section);
+  apply_function_declaration(expected, "0", "densfunction0process0");
+  apply_interpolation_declare(expected, actual, "0", "densfield0_interpolation");
+  EXPECT_EQ(test::join(actual), test::join(expected)) << section;
+  // The header comment as in the listing.
+  EXPECT_NE(section.find(" * densfield 0 from <1,1,25> to <50,50,25>\n"), std::string::npos) << section;
+  EXPECT_NE(section.find(" * field id: FIELD_VELOCITY, range: 0..0.017\n"), std::string::npos) << section;
+}
+
+TEST(Listings, Listing8IsTheSectionOfListing7) {
+  const auto cfg = test::listings4and7_config(config::Layout::Patches);
+  const std::string section = densfield_section(cfg, cfg.densfields[1], test::one_patch_each(cfg));
+  Tokens expected = sdl_tokens(test::seed_listing("listing08-expected-globals-densfield1.inc"));
+  Tokens actual = sdl_tokens(section);
+  apply_function_declaration(expected, "1", "densfunction1process0");
+  apply_interpolation_declare(expected, actual, "1", "densfunction1_interpolation");
+  EXPECT_EQ(test::join(actual), test::join(expected)) << section;
+  EXPECT_NE(section.find(" * densfield 1 from <10,10,1> to <40,25,50>\n"), std::string::npos) << section;
+  EXPECT_NE(section.find(" * field id: FIELD_DENS, range: 0.98..1.02\n"), std::string::npos) << section;
+  // 1.02 - 0.98 is 0.04000000000000004 in double: printed with 15 significant digits.
+  EXPECT_NE(section.find("0.98 + (densfunction1process0(x,y,z))*0.04\n"), std::string::npos) << section;
+}
+
+TEST(Listings, Listing6BannerIsInGlobals) {
+  const auto cfg = test::listing4_config(config::Layout::Patches);
+  const std::string g = globals_inc(cfg, test::one_patch_each(cfg));
+  const std::string listing = test::seed_listing("listing06-expected-globals-densfield0.inc");
+  const std::string banner =
+      "/////////////////////////////////////////////////////////////////////\n"
+      "// density fields..\n"
+      "/////////////////////////////////////////////////////////////////////\n";
+  ASSERT_NE(listing.find(banner), std::string::npos);
+  EXPECT_NE(g.find(banner), std::string::npos) << g;
+  EXPECT_NE(g.find(densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg))), std::string::npos);
+}
+
+// The same sections from the report's parameter files, through povstream::config.
+TEST(Listings, ParsedListing4And7GiveTheSameSections) {
+  const std::string dir = test::shared_dir() + "/seed/listings/";
+  config::Domain domain;
+  domain.cells = {50, 50, 50};
+  const std::string text = test::read_bytes(dir + "listing04-densfield-velocity.prm") + "\n" +
+                           test::read_bytes(dir + "listing07-densfield-density.prm");
+  config::PovrayConfig parsed;
+  try {
+    // Two povray blocks in one file: the report adds Listing 7 to Listing 4's povray block.
+    std::string merged = text;
+    const auto second = merged.find("povray", merged.find("Listing 7"));
+    ASSERT_NE(second, std::string::npos);
+    // drop Listing 7's "povray {" and Listing 4's closing brace so both are one block
+    const auto open = merged.find('{', second);
+    merged.erase(second, open + 1 - second);
+    const auto close = merged.rfind('}', merged.find("// Listing 7"));
+    merged.erase(close, 1);
+    parsed = config::load_povray(config::ParameterFile::parse(merged, "listing04+07.prm"), domain);
+  } catch (const std::exception& e) {
+    FAIL() << "config could not load Listings 4 and 7: " << e.what();
+  }
+  parsed.layout = config::Layout::Patches;
+  const auto built = test::listings4and7_config(config::Layout::Patches);
+  ASSERT_EQ(parsed.densfields.size(), 2u);
+  const auto pm = test::one_patch_each(built);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_EQ(densfield_section(parsed, parsed.densfields[std::size_t(i)], pm),
+              densfield_section(built, built.densfields[std::size_t(i)], pm));
+}
+
+}  // namespace
+}  // namespace povstream::scene

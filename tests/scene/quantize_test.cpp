@@ -1,0 +1,347 @@
+// Quantization: exact df3 bytes, clamping, NaN and infinities, rounding at half codes, error bound.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "povstream/scene/df3.hpp"
+
+namespace povstream::scene {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+template <typename T>
+std::vector<std::uint8_t> quantize(const Quantizer& q, const std::vector<T>& v,
+                                   QuantizeStats* stats = nullptr) {
+  std::vector<std::uint8_t> out(v.size() * std::size_t(q.precision()) + 1, 0xAB);  // +1: no overrun
+  const auto s =
+      q.run(v.data(), sizeof(T) == 4 ? ValueType::Float32 : ValueType::Float64, v.size(), out.data());
+  EXPECT_EQ(out.back(), 0xAB) << "wrote past the end";
+  out.pop_back();
+  if (stats) *stats = s;
+  return out;
+}
+
+std::vector<std::uint32_t> codes(const std::vector<std::uint8_t>& bytes, int p) {
+  std::vector<std::uint32_t> c(bytes.size() / std::size_t(p));
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (int b = 0; b < p; ++b) c[i] = (c[i] << 8) | bytes[i * std::size_t(p) + std::size_t(b)];
+  return c;
+}
+
+// The documented formula with the implementation's scale (2^(8p)-1)/(fmax-fmin), value by value, rounded
+// half up exactly.
+std::uint32_t reference(double v, double lo, double hi, int p) {
+  const double mx = p == 4 ? 4294967295.0 : double((1u << (8 * p)) - 1);
+  if (v != v) return 0;
+  const double c = v < lo ? lo : (v > hi ? hi : v);
+  double t = (c - lo) * (mx / (hi - lo));
+  t = t < mx ? t : mx;
+  const double k = std::floor(t);  // round half up, exactly (t - k is exact)
+  return static_cast<std::uint32_t>(t - k >= 0.5 ? k + 1 : k);
+}
+
+TEST(Quantizer, ExactBytesOneByte) {
+  const Quantizer q(0, 255, 1);
+  EXPECT_EQ(q.max_code(), 255u);
+  const std::vector<double> v{0, 1, 2.4, 2.5, 2.6, 127, 254.5, 255, 300, -1};
+  const std::vector<std::uint8_t> want{0, 1, 2, 3, 3, 127, 255, 255, 255, 0};
+  EXPECT_EQ(quantize(q, v), want);
+  EXPECT_EQ(quantize(q, std::vector<float>(v.begin(), v.end())), want);
+}
+
+TEST(Quantizer, ExactBytesTwoBytesBigEndian) {
+  const Quantizer q(0, 65535, 2);
+  EXPECT_EQ(q.max_code(), 65535u);
+  const std::vector<double> v{0, 1, 258, 0x1234, 0xABCD, 65534.5, 65535, 1e9};
+  const std::vector<std::uint8_t> want{0x00, 0x00, 0x00, 0x01, 0x01, 0x02, 0x12, 0x34,
+                                       0xAB, 0xCD, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+  EXPECT_EQ(quantize(q, v), want);
+  EXPECT_EQ(quantize(q, std::vector<float>(v.begin(), v.end())), want);
+}
+
+TEST(Quantizer, ExactBytesFourBytesBigEndian) {
+  const Quantizer q(0, 4294967295.0, 4);
+  EXPECT_EQ(q.max_code(), 0xFFFFFFFFu);
+  const std::vector<double> v{0, 1, 0x01020304, 0xDEADBEEF, 2147483647.5, 4294967294.5, 4294967295.0};
+  const std::vector<std::uint8_t> want{0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x01, 0x02,
+                                       0x03, 0x04, 0xDE, 0xAD, 0xBE, 0xEF, 0x80, 0x00, 0x00, 0x00,
+                                       0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+  EXPECT_EQ(quantize(q, v), want);
+  // float32 holds these exactly
+  const std::vector<float> f{0.0f, 1.0f, 16777216.0f, 4278190080.0f};
+  EXPECT_EQ(quantize(q, f), (std::vector<std::uint8_t>{0, 0, 0, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0xFF, 0, 0, 0}));
+}
+
+TEST(Quantizer, ScaledRangeBytes) {
+  // Listing 4's range: 0..0.017, one byte.
+  const Quantizer q(0.0, 0.017, 1);
+  EXPECT_EQ(quantize(q, std::vector<double>{0.0, 0.017, 0.0085, -0.001, 0.02}),
+            (std::vector<std::uint8_t>{0, 255, 128, 0, 255}));
+  // -1..1: 0 is exactly code 127.5 and rounds up.
+  const Quantizer s(-1, 1, 1);
+  EXPECT_EQ(quantize(s, std::vector<float>{-1.0f, 0.0f, 1.0f}), (std::vector<std::uint8_t>{0, 128, 255}));
+  const Quantizer s2(-1, 1, 2);
+  EXPECT_EQ(quantize(s2, std::vector<double>{-1, 0, 1}),
+            (std::vector<std::uint8_t>{0, 0, 0x80, 0x00, 0xFF, 0xFF}));
+}
+
+TEST(Quantizer, FminIsZeroAndFmaxIsMaxCodeForAnyRange) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1e6, 1e6);
+  for (int p : {1, 2, 4}) {
+    for (int k = 0; k < 200; ++k) {
+      double lo = u(rng), hi = u(rng);
+      if (lo > hi) std::swap(lo, hi);
+      if (k % 3 == 0) hi = lo + std::ldexp(1.0, -(k % 20));  // narrow ranges too
+      if (!(lo < hi)) continue;
+      const Quantizer q(lo, hi, p);
+      const auto c = codes(quantize(q, std::vector<double>{lo, hi}), p);
+      EXPECT_EQ(c[0], 0u) << lo << ".." << hi << " p" << p;
+      EXPECT_EQ(c[1], q.max_code()) << lo << ".." << hi << " p" << p;
+      EXPECT_EQ(q.decode(0), lo);
+      EXPECT_NEAR(q.decode(q.max_code()), hi, 1e-12 * std::fabs(hi) + 1e-300);
+    }
+  }
+}
+
+TEST(Quantizer, ClampsAndCounts) {
+  for (int p : {1, 2, 4}) {
+    const Quantizer q(10, 20, p);
+    QuantizeStats s;
+    const auto c =
+        codes(quantize(q, std::vector<double>{5, 9.999, 10, 15, 20, 20.001, 1e300, -1e300}, &s), p);
+    const auto half = std::uint32_t((std::uint64_t(q.max_code()) + 1) / 2);
+    EXPECT_EQ(c, (std::vector<std::uint32_t>{0, 0, 0, half, q.max_code(), q.max_code(), q.max_code(), 0}));
+    EXPECT_EQ(s.values, 8u);
+    EXPECT_EQ(s.below, 3u);
+    EXPECT_EQ(s.above, 2u);
+    EXPECT_EQ(s.nan, 0u);
+    QuantizeStats f;
+    quantize(q, std::vector<float>{5, 9.999f, 10, 15, 20, 20.001f, 3e38f, -3e38f}, &f);
+    EXPECT_EQ(f.below, 3u);
+    EXPECT_EQ(f.above, 2u);
+  }
+}
+
+TEST(Quantizer, NanIsZeroAndCounted) {
+  for (int p : {1, 2, 4}) {
+    const Quantizer q(-5, 5, p);
+    QuantizeStats s;
+    const auto c = codes(quantize(q, std::vector<double>{kNaN, 5, -kNaN, 0, kNaN}, &s), p);
+    EXPECT_EQ(c[0], 0u);
+    EXPECT_EQ(c[1], q.max_code());
+    EXPECT_EQ(c[2], 0u);
+    EXPECT_EQ(c[4], 0u);
+    EXPECT_EQ(s.nan, 3u);
+    EXPECT_EQ(s.below, 0u);
+    EXPECT_EQ(s.above, 0u);
+    QuantizeStats f;
+    const float fn = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_EQ(codes(quantize(q, std::vector<float>{fn, 5.0f, fn}, &f), p),
+              (std::vector<std::uint32_t>{0, q.max_code(), 0}));
+    EXPECT_EQ(f.nan, 2u);
+  }
+}
+
+TEST(Quantizer, InfinitiesClampAndCount) {
+  for (int p : {1, 2, 4}) {
+    const Quantizer q(0, 1, p);
+    QuantizeStats s;
+    EXPECT_EQ(
+        codes(quantize(q, std::vector<double>{kInf, -kInf, 0.5}, &s), p),
+        (std::vector<std::uint32_t>{q.max_code(), 0, std::uint32_t((std::uint64_t(q.max_code()) + 1) / 2)}));
+    EXPECT_EQ(s.above, 1u);
+    EXPECT_EQ(s.below, 1u);
+    EXPECT_EQ(s.nan, 0u);
+    QuantizeStats f;
+    const float fi = std::numeric_limits<float>::infinity();
+    EXPECT_EQ(codes(quantize(q, std::vector<float>{fi, -fi}, &f), p),
+              (std::vector<std::uint32_t>{q.max_code(), 0}));
+    EXPECT_EQ(f.above, 1u);
+    EXPECT_EQ(f.below, 1u);
+  }
+}
+
+TEST(Quantizer, RoundsHalfCodesUp) {
+  // With fmax - fmin = 2^(8p)-1 the scale is 1: v = k + 0.5 is exactly half way.
+  for (int p : {1, 2, 4}) {
+    const double mx = p == 4 ? 4294967295.0 : double((1u << (8 * p)) - 1);
+    const Quantizer q(0, mx, p);
+    std::vector<double> v;
+    std::vector<std::uint32_t> want;
+    for (double k : {0.0, 1.0, 2.0, 100.0, mx - 2, mx - 1}) {
+      v.push_back(k + 0.5);
+      want.push_back(std::uint32_t(k + 1));
+      v.push_back(std::nextafter(k + 0.5, 0.0));
+      want.push_back(std::uint32_t(k));
+    }
+    EXPECT_EQ(codes(quantize(q, v), p), want) << "p" << p;
+  }
+  // Float32 input: 0.5, 1.5, 2.5 on a 0..255 range round up as well (no round-half-even).
+  const Quantizer q(0, 255, 1);
+  EXPECT_EQ(quantize(q, std::vector<float>{0.5f, 1.5f, 2.5f, 3.5f}), (std::vector<std::uint8_t>{1, 2, 3, 4}));
+}
+
+TEST(Quantizer, RoundTripErrorBoundOnRandomData) {
+  std::mt19937_64 rng(42);
+  for (int p : {1, 2, 4}) {
+    for (auto [lo, hi] : {std::pair{0.0, 0.017}, std::pair{0.98, 1.02}, std::pair{-300.0, 1e4}}) {
+      const Quantizer q(lo, hi, p);
+      std::uniform_real_distribution<double> u(lo, hi);
+      std::vector<double> v(20000);
+      for (auto& x : v) x = u(rng);
+      const auto c = codes(quantize(q, v), p);
+      const double bound = (hi - lo) / (2.0 * double(q.max_code()));
+      double worst = 0;
+      for (std::size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::fabs(q.decode(c[i]) - v[i]));
+      EXPECT_LE(worst, bound * (1 + 1e-9) + 4 * std::numeric_limits<double>::epsilon() * std::fabs(hi))
+          << "p" << p << " " << lo << ".." << hi;
+      if (p < 4) {
+        EXPECT_GT(worst, bound * 0.9);  // the bound is tight (the data fills the range)
+      }
+    }
+  }
+}
+
+TEST(Quantizer, MatchesReferenceForAllLengthsAndAlignments) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-0.2, 1.2);
+  for (int p : {1, 2, 4}) {
+    const Quantizer q(0, 1, p);
+    for (std::size_t n : {0u, 1u, 7u, 15u, 16u, 17u, 1023u, 1024u, 1025u, 5000u, 70001u}) {
+      std::vector<double> d(n);
+      for (auto& x : d) x = u(rng);
+      if (n > 3) d[n / 2] = kNaN;
+      std::vector<float> f(d.begin(), d.end());
+      for (bool f32 : {false, true}) {
+        const std::size_t w = f32 ? 4 : 8;
+        // copy into a buffer at offsets 0 (aligned) and 1, 3 (misaligned)
+        for (std::size_t off : {0u, 1u, 3u}) {
+          std::vector<std::uint8_t> buf(n * w + 16);
+          std::memcpy(buf.data() + off, f32 ? static_cast<const void*>(f.data()) : d.data(), n * w);
+          std::vector<std::uint8_t> out(n * std::size_t(p));
+          const auto s =
+              q.run(buf.data() + off, f32 ? ValueType::Float32 : ValueType::Float64, n, out.data());
+          const auto c = codes(out, p);
+          std::uint64_t nan = 0, below = 0, above = 0;
+          for (std::size_t i = 0; i < n; ++i) {
+            const double v = f32 ? double(f[i]) : d[i];
+            ASSERT_EQ(c[i], reference(v, 0, 1, p)) << "p" << p << " n" << n << " i" << i << " v=" << v;
+            nan += v != v;
+            below += v < 0;
+            above += v > 1;
+          }
+          EXPECT_EQ(s.values, n);
+          EXPECT_EQ(s.nan, nan);
+          EXPECT_EQ(s.below, below);
+          EXPECT_EQ(s.above, above);
+        }
+      }
+    }
+  }
+}
+
+TEST(Quantizer, FloatThresholdsCountLikeDoubleComparisons) {
+  // fmin/fmax that float32 cannot represent: v < 0.1 must be decided in double.
+  const Quantizer q(0.1, 0.3, 1);
+  const float below = std::nextafter(0.1f, 0.0f);  // < 0.1 in double?
+  std::vector<float> v{0.1f, below, 0.3f, std::nextafter(0.3f, 1.0f)};
+  QuantizeStats s;
+  quantize(q, v, &s);
+  std::uint64_t want_below = 0, want_above = 0;
+  for (float x : v) {
+    want_below += double(x) < 0.1;
+    want_above += double(x) > 0.3;
+  }
+  EXPECT_EQ(s.below, want_below);
+  EXPECT_EQ(s.above, want_above);
+}
+
+TEST(Quantizer, RunBoxPlacesRowsLikeRunPerRow) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-0.1, 1.1);
+  for (int p : {1, 2, 4}) {
+    const Quantizer q(0, 1, p);
+    for (std::array<int, 3> size : {std::array<int, 3>{3, 4, 5}, std::array<int, 3>{50, 7, 3},
+                                    std::array<int, 3>{5000, 2, 2}, std::array<int, 3>{1, 1, 1}}) {
+      const std::size_t n = std::size_t(size[0]) * std::size_t(size[1]) * std::size_t(size[2]);
+      std::vector<float> v(n);
+      for (auto& x : v) x = float(u(rng));
+      v[n / 2] = std::numeric_limits<float>::quiet_NaN();
+      // into a volume with 3 extra voxels per row and 2 extra rows per slice, at offset (1, 1, 0)
+      const std::size_t row = (std::size_t(size[0]) + 3) * std::size_t(p);
+      const std::size_t slice = row * (std::size_t(size[1]) + 2);
+      const std::size_t offset = row + std::size_t(p);
+      std::vector<std::uint8_t> got(slice * std::size_t(size[2]) + 8, 0xEE), want = got;
+      const auto s = q.run_box(v.data(), ValueType::Float32, size, got.data() + offset, row, slice);
+      QuantizeStats w;
+      for (int z = 0; z < size[2]; ++z)
+        for (int y = 0; y < size[1]; ++y)
+          w += q.run(
+              v.data() + (std::size_t(z) * std::size_t(size[1]) + std::size_t(y)) * std::size_t(size[0]),
+              ValueType::Float32, std::size_t(size[0]),
+              want.data() + offset + std::size_t(z) * slice + std::size_t(y) * row);
+      EXPECT_EQ(got, want) << "p" << p << " " << size[0] << "x" << size[1] << "x" << size[2];
+      EXPECT_EQ(s.values, w.values);
+      EXPECT_EQ(s.nan, 1u);
+      EXPECT_EQ(s.below, w.below);
+      EXPECT_EQ(s.above, w.above);
+    }
+    // contiguous strides: the same as one run()
+    std::vector<double> d(60, 0.25);
+    std::vector<std::uint8_t> a(60 * std::size_t(p)), b(a.size());
+    q.run_box(d.data(), ValueType::Float64, {5, 4, 3}, a.data(), 5 * std::size_t(p), 20 * std::size_t(p));
+    q.run(d.data(), ValueType::Float64, 60, b.data());
+    EXPECT_EQ(a, b);
+  }
+}
+
+TEST(Quantizer, RejectsBadParameters) {
+  EXPECT_THROW(Quantizer(0, 1, 3), std::invalid_argument);
+  EXPECT_THROW(Quantizer(0, 1, 0), std::invalid_argument);
+  EXPECT_THROW(Quantizer(1, 1, 1), std::invalid_argument);
+  EXPECT_THROW(Quantizer(2, 1, 1), std::invalid_argument);
+  EXPECT_THROW(Quantizer(kNaN, 1, 1), std::invalid_argument);
+  EXPECT_THROW(Quantizer(0, kInf, 1), std::invalid_argument);
+  EXPECT_THROW(Quantizer(-1e308, 1e308, 1), std::invalid_argument);  // width overflows
+  EXPECT_NO_THROW(Quantizer(0, 1, 4));
+}
+
+TEST(Quantizer, ReportsItsInstructionSet) {
+  const std::string isa = quantizer_isa();
+  EXPECT_TRUE(isa == "avx512" || isa == "avx2" || isa == "baseline") << isa;
+  const char* want = std::getenv("POVSTREAM_QUANTIZER_ISA");
+  if (want && std::string(want) == "baseline") {
+    EXPECT_EQ(isa, "baseline");
+  }
+  std::cout << "[          ] quantizer kernels: " << isa << "\n";
+}
+
+TEST(Quantizer, ValueSize) {
+  EXPECT_EQ(value_size(ValueType::Float32), 4u);
+  EXPECT_EQ(value_size(ValueType::Float64), 8u);
+  QuantizeStats a, b;
+  a.values = 1;
+  a.nan = 2;
+  b.values = 10;
+  b.below = 3;
+  b.above = 4;
+  a += b;
+  EXPECT_EQ(a.values, 11u);
+  EXPECT_EQ(a.nan, 2u);
+  EXPECT_EQ(a.below, 3u);
+  EXPECT_EQ(a.above, 4u);
+}
+
+}  // namespace
+}  // namespace povstream::scene

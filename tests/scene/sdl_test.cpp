@@ -1,0 +1,265 @@
+// The SDL text generators: numbers, coordinates, paths, access functions, vis types, cameras, Globals.inc.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "configs.hpp"
+#include "povstream/scene/scene_writer.hpp"
+#include "support.hpp"
+
+namespace povstream::scene {
+namespace {
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// Token-wise containment (whitespace and comments do not matter).
+bool contains_tokens(const std::string& text, const std::string& part) {
+  return contains(" " + test::join(test::sdl_tokens(text)) + " ",
+                  " " + test::join(test::sdl_tokens(part)) + " ");
+}
+
+TEST(Sdl, Numbers) {
+  EXPECT_EQ(pov_number(0), "0");
+  EXPECT_EQ(pov_number(-0.0), "0");
+  EXPECT_EQ(pov_number(24), "24");
+  EXPECT_EQ(pov_number(-25), "-25");
+  EXPECT_EQ(pov_number(0.017), "0.017");
+  EXPECT_EQ(pov_number(1.02 - 0.98), "0.04");
+  EXPECT_EQ(pov_number(0.1 + 0.2), "0.3");
+  EXPECT_EQ(pov_number(1.0 / 3.0), "0.333333333333333");
+  EXPECT_EQ(pov_number(1e-20), "1e-20");
+  EXPECT_EQ(pov_number(123456789012.5), "123456789012.5");
+  EXPECT_THROW(pov_number(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW(pov_number(std::numeric_limits<double>::infinity()), std::invalid_argument);
+}
+
+TEST(Sdl, VectorsSwapYAndZ) {
+  EXPECT_EQ(pov_vector({-25, -25, 75}), "<-25, 75, -25>");
+  EXPECT_EQ(pov_vector({10, 1, 40}), "<10, 40, 1>");
+  EXPECT_EQ(pov_vector({0.5, 1.25, 2}), "<0.5, 2, 1.25>");
+  EXPECT_EQ(pov_color({1, 0.5, 0}), "<1, 0.5, 0>");
+}
+
+TEST(Sdl, Paths) {
+  EXPECT_EQ(df3_path_patch(0, 0, 0, 0), "dat/0/DensField0Patch0_0.df3");
+  EXPECT_EQ(df3_path_patch(1, 3, 2, 17), "dat/3/DensField1Patch2_17.df3");
+  EXPECT_EQ(df3_path_seamless(2, 5), "dat/DensField2_5.df3");
+  EXPECT_EQ(densfield_inc_path_patch(1, 3), "dat/3/DensField1.inc");
+  EXPECT_EQ(densfield_inc_path_seamless(1), "dat/DensField1.inc");
+  EXPECT_EQ(resource_path(0), "res/resource0.inc");
+  EXPECT_EQ(camera_path(2), "Cam2.pov");
+  EXPECT_EQ(globals_inc_path(), "Globals.inc");
+}
+
+TEST(Sdl, PatchAccessFunctionMapsWorldToUnitCube) {
+  const auto df = test::listing7_densfield(1);
+  // process 2 has two patches of Listing 7's box
+  const std::vector<config::CellBox> boxes{test::cells({10, 10, 1}, {25, 25, 50}),
+                                           test::cells({26, 10, 1}, {40, 25, 50})};
+  const std::string inc = densfield_inc_patches(df, 2, boxes);
+  // df3 axes are waLBerla's: u = (x-(lo.x-1))/nx, v = (z-(lo.y-1))/ny, w = (y-(lo.z-1))/nz
+  EXPECT_TRUE(contains_tokens(inc,
+                              "#declare densfunction1process2 = function{ "
+                              "densfunction1process2patch0((x-9)/16, (z-9)/16, y/50) + "
+                              "densfunction1process2patch1((x-25)/15, (z-9)/16, y/50) }"))
+      << inc;
+  // the frame's file, its existence check, the pattern with the interpolation variable
+  EXPECT_TRUE(contains_tokens(inc, "concat(\"dat/2/DensField1Patch0_\", str(timestep,0,0), \".df3\")"))
+      << inc;
+  EXPECT_TRUE(contains_tokens(inc, "concat(\"dat/2/DensField1Patch1_\", str(timestep,0,0), \".df3\")"))
+      << inc;
+  EXPECT_TRUE(contains_tokens(inc, "#if (!file_exists(povstream_df3_file))")) << inc;
+  EXPECT_TRUE(contains(inc, "#error concat(")) << inc;
+  EXPECT_TRUE(contains_tokens(inc,
+                              "#declare densfunction1process2patch0 = function{ pattern{ density_file df3 "
+                              "povstream_df3_file interpolate densfield1_interpolation } }"))
+      << inc;
+  // a process without patches of this DensField
+  EXPECT_TRUE(
+      contains_tokens(densfield_inc_patches(df, 4, {}), "#declare densfunction1process4 = function{ 0 }"));
+}
+
+TEST(Sdl, SeamlessAccessFunction) {
+  const auto df = test::listing4_densfield();
+  const std::string inc = densfield_inc_seamless(df);
+  EXPECT_TRUE(
+      contains_tokens(inc, "#declare densfunction0 = function{ densfunction0patch(x/50, z/50, (y-24)) }"))
+      << inc;
+  EXPECT_TRUE(contains_tokens(inc, "concat(\"dat/DensField0_\", str(timestep,0,0), \".df3\")")) << inc;
+}
+
+TEST(Sdl, SeamlessSection) {
+  const auto cfg = test::listing4_config(config::Layout::Seamless);
+  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  EXPECT_TRUE(contains_tokens(s, "#include concat(\"dat/DensField0.inc\")")) << s;
+  EXPECT_TRUE(contains_tokens(s, "#declare densfield0 = function{ densfunction0(x,y,z) }")) << s;
+  EXPECT_TRUE(contains_tokens(s, "#declare FIELD_VELOCITY0=function{ 0 + (densfunction0(x,y,z))*0.017 }"))
+      << s;
+}
+
+TEST(Sdl, PatchesSectionSumsProcesses) {
+  const auto cfg = test::listing4_config(config::Layout::Patches);
+  PatchMap pm;
+  pm[0][0] = {test::cells({1, 1, 25}, {25, 50, 25})};
+  pm[0][1] = {test::cells({26, 1, 25}, {50, 20, 25}), test::cells({26, 21, 25}, {50, 50, 25})};
+  pm[0][2] = {};  // a rank without a part of this DensField
+  const std::string s = densfield_section(cfg, cfg.densfields[0], pm);
+  EXPECT_TRUE(contains_tokens(
+      s,
+      "#include concat(\"dat/0/DensField0.inc\") #include concat(\"dat/1/DensField0.inc\") "
+      "#declare densfield0 = function{ densfunction0process0(x,y,z)+densfunction0process1(x,y,z) }"))
+      << s;
+  EXPECT_FALSE(contains(s, "dat/2/")) << s;
+  EXPECT_TRUE(contains_tokens(s, "0 + (densfunction0process0(x,y,z)+densfunction0process1(x,y,z))*0.017"))
+      << s;
+}
+
+TEST(Sdl, DefaultVisualizationWithoutVisType) {
+  auto cfg = test::listing4_config(config::Layout::Seamless);
+  cfg.densfields[0].povvistype.reset();
+  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  EXPECT_TRUE(contains_tokens(s,
+                              "box{<0, 24, 0>, <50, 25, 50> texture { pigment { rgbt 1 } } "
+                              "interior { media { emission 1 density { function { densfield0(x,y,z) } "
+                              "color_map { [0 rgb 0] [0.33 rgb <0,0,1>] [1 rgb <1,0,0>] } } } } hollow }"))
+      << s;
+}
+
+TEST(Sdl, VisTypeModifiers) {
+  auto cfg = test::listing4_config(config::Layout::Seamless);
+  config::VisType vt;
+  vt.id = 1;
+  vt.texture = "DMFWood6";
+  vt.interior = "MineralOilInt";
+  vt.macro = "DensityInterior";
+  vt.hollow = true;
+  vt.no_shadow = true;
+  vt.photons = config::Photons{true, true, true, false};  // collect, target, reflection, refraction
+  cfg.vistypes[1] = vt;
+  cfg.densfields[0].povvistype = 1;
+  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  EXPECT_TRUE(contains_tokens(s,
+                              "box{<0, 24, 0>, <50, 25, 50> texture { DMFWood6 } interior { MineralOilInt } "
+                              "DensityInterior(densfield0) hollow no_shadow "
+                              "photons { target reflection on refraction off collect on } }"))
+      << s;
+  // text that already is a texture/interior block stays as it is
+  cfg.vistypes[1].texture = "texture { pigment { rgb 1 } }";
+  cfg.vistypes[1].interior = "interior{ ior 1.33 }";
+  cfg.vistypes[1].photons = config::Photons{};
+  const std::string t = densfield_section(cfg, cfg.densfields[0], {});
+  EXPECT_TRUE(
+      contains_tokens(t, "<50, 25, 50> texture { pigment { rgb 1 } } interior{ ior 1.33 } DensityInterior"))
+      << t;
+  EXPECT_TRUE(contains_tokens(t, "photons { reflection off refraction off collect off }")) << t;
+}
+
+TEST(Sdl, UndefinedVisTypeFallsBackToDefault) {
+  auto cfg = test::listing4_config(config::Layout::Seamless);
+  cfg.densfields[0].povvistype = 99;
+  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  EXPECT_TRUE(contains(s, "povvistype 99 is not defined")) << s;
+  EXPECT_TRUE(contains_tokens(s, "emission 1")) << s;
+}
+
+TEST(Sdl, GlobalsIncStructure) {
+  auto cfg = test::listings4and7_config(config::Layout::Patches);
+  cfg.resources.insert(cfg.resources.begin(), test::standard_resource("textures.inc"));
+  cfg.resources.push_back(test::user_resource("examples/povray/resources/Textures.dat", 1));
+  const std::string g = globals_inc(cfg, test::one_patch_each(cfg));
+  // the header documents both layouts
+  EXPECT_TRUE(contains(g, "seamless (default)")) << g;
+  EXPECT_TRUE(contains(g, "patches (the report's)")) << g;
+  EXPECT_TRUE(contains(g, "layout of this output is `patches`")) << g;
+  const auto tokens = test::join(test::sdl_tokens(g));
+  // timestep first, then resources in order, then the DensFields in order
+  EXPECT_EQ(
+      tokens.rfind("#ifndef ( timestep ) #declare timestep = frame_number ; #end #include \"textures.inc\" "
+                   "#include \"res/resource0.inc\" #include \"res/resource1.inc\" ",
+                   0),
+      0u)
+      << tokens;
+  const auto d0 = g.find("densfield 0 from"), d1 = g.find("densfield 1 from");
+  EXPECT_NE(d0, std::string::npos);
+  EXPECT_NE(d1, std::string::npos);
+  EXPECT_LT(d0, d1);
+  EXPECT_TRUE(contains(g, "#declare FIELD_VELOCITY0=function{")) << g;
+  EXPECT_TRUE(contains(g, "#declare FIELD_DENS1=function{")) << g;
+  // seamless says so
+  cfg.layout = config::Layout::Seamless;
+  EXPECT_TRUE(contains(globals_inc(cfg, {}), "layout of this output is `seamless`"));
+}
+
+TEST(Sdl, AppendedResourcesComeLast) {
+  auto cfg = test::listings4and7_config(config::Layout::Seamless);
+  auto iso = test::user_resource("isosurface.inc", 1);
+  iso.append = true;
+  cfg.resources.push_back(iso);
+  auto colors = test::standard_resource("colors.inc");
+  colors.append = true;
+  cfg.resources.push_back(colors);
+  const std::string g = globals_inc(cfg, {});
+  const auto first = g.find("#include \"res/resource0.inc\""), fields = g.find("#declare FIELD_DENS1=");
+  const auto appended = g.find("#include \"res/resource1.inc\""), last = g.find("#include \"colors.inc\"");
+  ASSERT_NE(first, std::string::npos) << g;
+  ASSERT_NE(appended, std::string::npos) << g;
+  ASSERT_NE(last, std::string::npos) << g;
+  EXPECT_LT(first, fields);
+  EXPECT_LT(fields, appended);
+  EXPECT_LT(appended, last);
+}
+
+TEST(Sdl, GlobalsWithoutDensFields) {
+  config::PovrayConfig cfg;
+  const std::string g = globals_inc(cfg, {});
+  EXPECT_TRUE(contains_tokens(g, "#ifndef (timestep) #declare timestep = frame_number; #end")) << g;
+  EXPECT_FALSE(contains(g, "density fields..")) << g;
+}
+
+TEST(Sdl, CameraOfListing1) {
+  config::Camera cam;
+  cam.id = 0;
+  cam.position = {-25, -25, 75};
+  cam.look_at = {25, 25, 25};
+  config::PointLight pl;
+  pl.position = {-25, -25, 75};
+  pl.color = {1, 1, 1};
+  cam.point_lights.push_back(pl);
+  config::AreaLight al;
+  al.position = {10, 1, 40};
+  al.lowerleft = {15, 0, 0};
+  al.topright = {0, 0, 15};
+  al.sample_x = 1;
+  al.sample_y = 1;
+  al.fade_distance = 120;
+  al.fade_power = 1;
+  al.color = {1, 0.5, 0.25};
+  cam.area_lights.push_back(al);
+  config::PovrayConfig cfg;
+  cfg.cameras.push_back(cam);
+  const std::string c = camera_pov(cfg, cam);
+  const auto tokens = test::join(test::sdl_tokens(c));
+  EXPECT_EQ(tokens.rfind("#version 3.7 ; global_settings { assumed_gamma 1.0 } #include \"Globals.inc\"", 0),
+            0u)
+      << c;
+  EXPECT_TRUE(contains_tokens(c,
+                              "camera{ location <-25, 75, -25> right x*image_width/image_height "
+                              "look_at <25, 25, 25> }"))
+      << c;
+  EXPECT_TRUE(contains_tokens(c, "light_source{ <-25, 75, -25> color rgb <1, 1, 1> }")) << c;
+  // the rectangle's axes are directions: swapped like points, not shifted
+  EXPECT_TRUE(contains_tokens(c,
+                              "light_source{ <10, 40, 1> color rgb <1, 0.5, 0.25> "
+                              "area_light <15, 0, 0>, <0, 15, 0>, 1, 1 fade_distance 120 fade_power 1 }"))
+      << c;
+  cam.sky = config::Vec3{0, 1, 0};
+  cam.angle = 50;
+  EXPECT_TRUE(contains_tokens(camera_pov(cfg, cam),
+                              "right x*image_width/image_height sky <0, 0, 1> angle 50 "
+                              "look_at <25, 25, 25>"));
+}
+
+}  // namespace
+}  // namespace povstream::scene
