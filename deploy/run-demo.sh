@@ -26,12 +26,17 @@ POVSTREAM_ENDPOINT="$endpoint" mpiexec --oversubscribe -n "$ranks" "$bin/lbm-min
 echo "povstream demo: solver done after $(($(date +%s) - start)) s; waiting for the last renders"
 wait "$server"
 trap - EXIT
-movie=$("$bin/povstream" movie "$out")
+movies=()
+for cam in "$out"/Cam*.pov; do
+  n=$(basename "$cam" .pov)
+  n=${n#Cam}
+  movies+=("$("$bin/povstream" movie "$out" --camera "$n")")
+done
 
 frames=$(ls "$out"/png/Cam0_*.png 2> /dev/null | wc -l)
 echo
-echo "povstream demo: $frames frames rendered in $(($(date +%s) - start)) s"
-echo "  pictures: $out/png/Cam0_<frame>.png"
-echo "  movie:    $movie"
-echo "  scene:    $out/Globals.inc, $out/Cam0.pov (render again: build/bin/povstream render $out --force)"
+echo "povstream demo: $frames frames per camera rendered in $(($(date +%s) - start)) s"
+echo "  pictures: $out/png/Cam<camera>_<frame>.png"
+for m in "${movies[@]}"; do echo "  movie:    $m"; done
+echo "  scene:    $out/Globals.inc, $out/Cam<camera>.pov (render again: build/bin/povstream render $out --force)"
 echo "  log:      $out/serve.log"

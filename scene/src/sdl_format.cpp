@@ -1,6 +1,7 @@
 // Number, vector and path formatting of the SDL writers.
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -12,8 +13,11 @@ namespace povstream::scene {
 std::string pov_number(double v) {
   if (!std::isfinite(v)) throw std::invalid_argument("POV-Ray has no notation for a non-finite number");
   if (v == 0) return "0";  // also -0
+  // 15 significant digits, unless 13 already say it to within 1e-14: then 1.015 - 0.995 prints as 0.02,
+  // not 0.0199999999999999 (both far below what a 4-byte df3 resolves, 2^-32 ~ 2.3e-10).
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.15g", v);
+  std::snprintf(buf, sizeof buf, "%.13g", v);
+  if (std::fabs(std::strtod(buf, nullptr) - v) > 1e-14 * std::fabs(v)) std::snprintf(buf, sizeof buf, "%.15g", v);
   return buf;
 }
 
