@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The command line: --help everywhere, `check` on a listing and on broken input.
+source "$(dirname "$0")/lib.sh"
+LISTINGS="${POVSTREAM_SHARED_DIR:-$HERE/../../../shared}/seed/listings"
+for sub in "" serve render movie df3 check; do
+  "$BIN/povstream" $sub --help > "$WORK/help.txt" || fail "povstream $sub --help failed"
+  [[ -s "$WORK/help.txt" ]] || fail "povstream $sub --help printed nothing"
+done
+"$BIN/lbm-mini" --help > /dev/null || fail "lbm-mini --help failed"
+
+"$BIN/povstream" check "$LISTINGS/listing04-densfield-velocity.prm" --domain 50,50,50 > "$WORK/check.txt" ||
+  fail "check of listing 4 failed"
+cat "$WORK/check.txt"
+grep -q "<1,1,25> to <50,50,25>" "$WORK/check.txt" || fail "check does not show the resolved cell box"
+grep -qi "FIELD_VELOCITY" "$WORK/check.txt" || fail "check does not show the field"
+
+# The domain from the solver's own block.
+printf 'lbm { domain <30,20,10>; }\npovray { DensField { x L 0..%sdomainX%s; field FIELD_DENS; } }\n' "'" "'" > "$WORK/dom.prm"
+"$BIN/povstream" check "$WORK/dom.prm" > "$WORK/dom.txt" || fail "check with the solver's domain failed"
+grep -q "<1,1,1> to <30,20,10>" "$WORK/dom.txt" || { cat "$WORK/dom.txt"; fail "the solver's domain was not used"; }
+
+# Broken input: exit 2, file:line:column and the cause.
+printf 'povray {\n  spacing 10;\n  DensField { x L 0..5; precision 3; field FIELD_DENS; }\n}\n' > "$WORK/broken.prm"
+set +e
+"$BIN/povstream" check "$WORK/broken.prm" --domain 10,10,10 > /dev/null 2> "$WORK/err.txt"
+rc=$?
+set -e
+[[ $rc == 2 ]] || fail "check of a broken file exited with $rc, expected 2"
+cat "$WORK/err.txt"
+grep -q "broken.prm:3:" "$WORK/err.txt" || fail "the error does not name file and line"
+grep -qi "precision" "$WORK/err.txt" || fail "the error does not name the cause"
+echo "PASS"
