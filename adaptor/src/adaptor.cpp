@@ -81,8 +81,11 @@ class Adaptor::Impl {
       if (frame_dropped_) continue;
       const std::size_t bytes = static_cast<std::size_t>(box.cells()) * adaptor::value_size(p.type);
       if (!reserve(bytes)) {
-        drop("queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
-             std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
+        drop(bytes > sender_.max_in_flight()
+                 ? "a patch of " + std::to_string(bytes) + " bytes is larger than the whole queue (queue_mb " +
+                       format_mb(cfg_.queue_mb) + "): raise queue_mb"
+                 : "queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
+                       std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
         continue;
       }
       adaptor::Bulk bulk(bytes);

@@ -210,6 +210,14 @@ class Server::Impl {
     if (!done) return;
     if (config_broken_) return;
     if (!run_) {
+      // Bounded like the assembler: rank 0's configuration may arrive after other ranks' first frames.
+      if (waiting_.size() >= o_.max_pending) {
+        spdlog::warn("frame {} given up: no configuration from rank 0 after {} complete frames",
+                     waiting_.front().frame, waiting_.size());
+        waiting_.erase(waiting_.begin());
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.frames_discarded;
+      }
       waiting_.push_back(std::move(*done));
       return;
     }
