@@ -2,12 +2,13 @@
 // bounded: extraction of the needed cells, a zero-copy hand-over to ZeroMQ, counters.
 #include "povstream/adaptor.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
-#include <unistd.h>
 
 #include "extract.hpp"
 #include "log.hpp"
@@ -33,8 +34,12 @@ class Adaptor::Impl {
  public:
   Impl(const AdaptorOptions& o, std::unique_ptr<adaptor::Comm> comm, config::PovrayConfig cfg,
        std::string endpoint, const wire::Header& config_msg)
-      : options_(o), comm_(std::move(comm)), rank_(comm_->rank()), cfg_(std::move(cfg)),
-        endpoint_(std::move(endpoint)), run_id_(config_msg.run_id()),
+      : options_(o),
+        comm_(std::move(comm)),
+        rank_(comm_->rank()),
+        cfg_(std::move(cfg)),
+        endpoint_(std::move(endpoint)),
+        run_id_(config_msg.run_id()),
         digest_(config_msg.config().config_digest()),
         sender_(endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0)) {
     wire::Header hello = adaptor::make_header(run_id_, rank_);
@@ -56,8 +61,9 @@ class Adaptor::Impl {
   }
 
   bool begin_frame(std::int64_t step) {
-    if (in_frame_) throw error("begin_frame(" + std::to_string(step) + ") while frame " +
-                               std::to_string(frame_) + " is open: call end_frame first");
+    if (in_frame_)
+      throw error("begin_frame(" + std::to_string(step) + ") while frame " + std::to_string(frame_) +
+                  " is open: call end_frame first");
     if (step % cfg_.spacing != 0) return false;
     in_frame_ = true;
     frame_ = next_frame_++;
@@ -70,7 +76,8 @@ class Adaptor::Impl {
   }
 
   void put_field(std::string_view field, const povstream_patch& p) {
-    if (!in_frame_) throw error("put_field('" + std::string(field) + "') outside a frame: call begin_frame first");
+    if (!in_frame_)
+      throw error("put_field('" + std::string(field) + "') outside a frame: call begin_frame first");
     const config::CellBox block = validate(field, p);
     for (const auto& df : cfg_.densfields) {
       if (df.field != field) continue;
@@ -82,8 +89,9 @@ class Adaptor::Impl {
       const std::size_t bytes = static_cast<std::size_t>(box.cells()) * adaptor::value_size(p.type);
       if (!reserve(bytes)) {
         drop(bytes > sender_.max_in_flight()
-                 ? "a patch of " + std::to_string(bytes) + " bytes is larger than the whole queue (queue_mb " +
-                       format_mb(cfg_.queue_mb) + "): raise queue_mb"
+                 ? "a patch of " + std::to_string(bytes) +
+                       " bytes is larger than the whole queue (queue_mb " + format_mb(cfg_.queue_mb) +
+                       "): raise queue_mb"
                  : "queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
                        std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
         continue;
@@ -151,12 +159,13 @@ class Adaptor::Impl {
     const std::size_t queued = sender_.in_flight();
     const bool drained = sender_.flush_and_close(total, std::min(total, milliseconds(1000)));
     if (stats_.frames_dropped > 0 || !drained)
-      adaptor::log_warning(
-          rank_, "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
-                     std::to_string(stats_.frames_sent) + " queued for the server, " +
-                     std::to_string(stats_.frames_dropped) + " dropped" +
-                     (drained ? "" : "; gave up with " + std::to_string(queued) +
-                                         " bytes undelivered (no server, or it stopped reading)"));
+      adaptor::log_warning(rank_,
+                           "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
+                               std::to_string(stats_.frames_sent) + " queued for the server, " +
+                               std::to_string(stats_.frames_dropped) + " dropped" +
+                               (drained ? ""
+                                        : "; gave up with " + std::to_string(queued) +
+                                              " bytes undelivered (no server, or it stopped reading)"));
   }
 
   const std::string& endpoint() const { return endpoint_; }
@@ -272,8 +281,11 @@ std::unique_ptr<Adaptor> Adaptor::open(const AdaptorOptions& o, std::unique_ptr<
   }
   const std::string endpoint = choose_endpoint(o, cfg);
   if (endpoint.empty())
-    throw fail("open: no server endpoint: pass one to open, set POVSTREAM_ENDPOINT, or add `server tcp://HOST:PORT;` "
-               "to the povray block of " + o.parameter_file);
+    throw fail(
+        "open: no server endpoint: pass one to open, set POVSTREAM_ENDPOINT, or add `server "
+        "tcp://HOST:PORT;` "
+        "to the povray block of " +
+        o.parameter_file);
 
   // Rank 0 assembles the Config message (parameter text, resources, digest, run id) and shares it.
   std::string blob;
@@ -314,13 +326,29 @@ Adaptor::Adaptor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Adaptor::~Adaptor() {
   if (impl_) impl_->close();
 }
-bool Adaptor::needs_field(std::string_view f) const { return impl_->needs_field(f); }
-bool Adaptor::begin_frame(std::int64_t step) { return impl_->begin_frame(step); }
-void Adaptor::put_field(std::string_view f, const povstream_patch& p) { impl_->put_field(f, p); }
-FrameStatus Adaptor::end_frame(FrameStats* s) { return impl_->end_frame(s); }
-FrameStats Adaptor::stats() const { return impl_->stats(); }
-void Adaptor::close() { impl_->close(); }
-const std::string& Adaptor::endpoint() const { return impl_->endpoint(); }
-int Adaptor::rank() const { return impl_->rank(); }
+bool Adaptor::needs_field(std::string_view f) const {
+  return impl_->needs_field(f);
+}
+bool Adaptor::begin_frame(std::int64_t step) {
+  return impl_->begin_frame(step);
+}
+void Adaptor::put_field(std::string_view f, const povstream_patch& p) {
+  impl_->put_field(f, p);
+}
+FrameStatus Adaptor::end_frame(FrameStats* s) {
+  return impl_->end_frame(s);
+}
+FrameStats Adaptor::stats() const {
+  return impl_->stats();
+}
+void Adaptor::close() {
+  impl_->close();
+}
+const std::string& Adaptor::endpoint() const {
+  return impl_->endpoint();
+}
+int Adaptor::rank() const {
+  return impl_->rank();
+}
 
 }  // namespace povstream

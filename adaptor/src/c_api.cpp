@@ -35,8 +35,9 @@ int guarded(povstream_adaptor* a, F&& f) {
 
 extern "C" {
 
-void povstream_patch_contiguous(povstream_patch* p, const int lo[3], const int hi[3], int ghost, const void* data,
-                                povstream_value_type type, int components, int interleaved) {
+void povstream_patch_contiguous(povstream_patch* p, const int lo[3], const int hi[3], int ghost,
+                                const void* data, povstream_value_type type, int components,
+                                int interleaved) {
   std::memset(p, 0, sizeof *p);
   for (int a = 0; a < 3; ++a) {
     p->lo[a] = lo[a];
@@ -88,7 +89,8 @@ int povstream_begin_frame(povstream_adaptor* a, int64_t step) {
 
 int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch) {
   return guarded(a, [&] {
-    if (!field || !patch) throw povstream::AdaptorError("[povstream adaptor] put_field: field or patch is NULL");
+    if (!field || !patch)
+      throw povstream::AdaptorError("[povstream adaptor] put_field: field or patch is NULL");
     a->impl->put_field(field, *patch);
     return int(POVSTREAM_OK);
   });
@@ -96,7 +98,8 @@ int povstream_put_field(povstream_adaptor* a, const char* field, const povstream
 
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats) {
   return guarded(a, [&] {
-    return a->impl->end_frame(stats) == povstream::FrameStatus::Ok ? int(POVSTREAM_OK) : int(POVSTREAM_DROPPED);
+    return a->impl->end_frame(stats) == povstream::FrameStatus::Ok ? int(POVSTREAM_OK)
+                                                                   : int(POVSTREAM_DROPPED);
   });
 }
 
@@ -109,6 +112,8 @@ void povstream_close(povstream_adaptor* a) {
   delete a;
 }
 
-const char* povstream_last_error(const povstream_adaptor* a) { return a ? a->last_error.c_str() : "no adaptor"; }
+const char* povstream_last_error(const povstream_adaptor* a) {
+  return a ? a->last_error.c_str() : "no adaptor";
+}
 
 }  // extern "C"

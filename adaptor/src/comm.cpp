@@ -1,7 +1,7 @@
+#include "povstream/adaptor/comm.hpp"
+
 #include <climits>
 #include <stdexcept>
-
-#include "povstream/adaptor/comm.hpp"
 
 namespace povstream::adaptor {
 namespace {
@@ -35,6 +35,8 @@ class MpiComm final : public Comm {
 
 }  // namespace
 
-std::unique_ptr<Comm> make_mpi_comm(MPI_Comm comm) { return std::make_unique<MpiComm>(comm); }
+std::unique_ptr<Comm> make_mpi_comm(MPI_Comm comm) {
+  return std::make_unique<MpiComm>(comm);
+}
 
 }  // namespace povstream::adaptor

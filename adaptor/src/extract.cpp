@@ -11,8 +11,13 @@ namespace {
 struct Addressing {
   std::int64_t ox, oy, oz, sx, sy, sz, sc;
   Addressing(const povstream_patch& p)
-      : ox(p.lo[0] - p.ghost), oy(p.lo[1] - p.ghost), oz(p.lo[2] - p.ghost),
-        sx(p.stride_x), sy(p.stride_y), sz(p.stride_z), sc(p.stride_c) {}
+      : ox(p.lo[0] - p.ghost),
+        oy(p.lo[1] - p.ghost),
+        oz(p.lo[2] - p.ghost),
+        sx(p.stride_x),
+        sy(p.stride_y),
+        sz(p.stride_z),
+        sc(p.stride_c) {}
   std::int64_t at(int i, int j, int k) const { return (i - ox) * sx + (j - oy) * sy + (k - oz) * sz; }
 };
 
@@ -76,7 +81,9 @@ void extract_typed(const povstream_patch& p, const config::CellBox& box, T* out)
 
 }  // namespace
 
-std::size_t value_size(povstream_value_type t) { return t == POVSTREAM_FLOAT64 ? 8 : 4; }
+std::size_t value_size(povstream_value_type t) {
+  return t == POVSTREAM_FLOAT64 ? 8 : 4;
+}
 
 void extract(const povstream_patch& patch, const config::CellBox& box, void* out) {
   if (patch.type == POVSTREAM_FLOAT64)

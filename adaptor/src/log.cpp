@@ -4,7 +4,9 @@
 
 namespace povstream::adaptor {
 
-std::string tag(int rank) { return "[povstream adaptor rank " + std::to_string(rank) + "]"; }
+std::string tag(int rank) {
+  return "[povstream adaptor rank " + std::to_string(rank) + "]";
+}
 
 void log_warning(int rank, const std::string& message) {
   std::fprintf(stderr, "%s warning: %s\n", tag(rank).c_str(), message.c_str());

@@ -17,7 +17,8 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
-std::vector<wire::Resource> read_resources(const config::PovrayConfig& cfg, const std::string& parameter_file) {
+std::vector<wire::Resource> read_resources(const config::PovrayConfig& cfg,
+                                           const std::string& parameter_file) {
   namespace fs = std::filesystem;
   std::vector<wire::Resource> out;
   const fs::path base = fs::path(parameter_file).parent_path();

@@ -4,14 +4,15 @@
 #include <string>
 #include <vector>
 
-#include "povstream/config/povray_config.hpp"
 #include "povstream.pb.h"
+#include "povstream/config/povray_config.hpp"
 
 namespace povstream::adaptor {
 
 // Reads every user resource (relative paths: first from the working directory, then from the
 // parameter file's directory). Throws AdaptorError naming the resource's place and the paths tried.
-std::vector<wire::Resource> read_resources(const config::PovrayConfig& cfg, const std::string& parameter_file);
+std::vector<wire::Resource> read_resources(const config::PovrayConfig& cfg,
+                                           const std::string& parameter_file);
 
 // Reads a whole file; throws std::runtime_error naming it.
 std::string read_file(const std::string& path);

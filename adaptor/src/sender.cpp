@@ -15,7 +15,9 @@ struct Prefix {
 constexpr std::size_t kPrefix = 32;  // keeps the payload 32-byte aligned
 static_assert(sizeof(Prefix) <= kPrefix, "prefix too large");
 
-Prefix* prefix_of(std::uint8_t* payload) { return reinterpret_cast<Prefix*>(payload - kPrefix); }
+Prefix* prefix_of(std::uint8_t* payload) {
+  return reinterpret_cast<Prefix*>(payload - kPrefix);
+}
 
 void zmq_free(void* data, void* /*hint*/) {
   auto* payload = static_cast<std::uint8_t*>(data);
@@ -59,10 +61,15 @@ std::uint8_t* Bulk::release() {
   return d;
 }
 
-void Bulk::free_payload(std::uint8_t* payload) { std::free(payload - kPrefix); }
+void Bulk::free_payload(std::uint8_t* payload) {
+  std::free(payload - kPrefix);
+}
 
 Sender::Sender(const std::string& endpoint, std::size_t max_in_flight)
-    : max_(max_in_flight), state_(std::make_shared<State>()), context_(1), socket_(context_, zmq::socket_type::push) {
+    : max_(max_in_flight),
+      state_(std::make_shared<State>()),
+      context_(1),
+      socket_(context_, zmq::socket_type::push) {
   // The byte bound is ours; ZeroMQ's message bound only caps the count of tiny control messages.
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::linger, 0);

@@ -11,7 +11,6 @@
 #include <memory>
 #include <mutex>
 #include <string>
-
 #include <zmq.hpp>
 
 namespace povstream::adaptor {
@@ -21,7 +20,10 @@ class Bulk {
  public:
   Bulk() = default;
   explicit Bulk(std::size_t size);
-  Bulk(Bulk&& o) noexcept : data_(o.data_), size_(o.size_) { o.data_ = nullptr; o.size_ = 0; }
+  Bulk(Bulk&& o) noexcept : data_(o.data_), size_(o.size_) {
+    o.data_ = nullptr;
+    o.size_ = 0;
+  }
   Bulk& operator=(Bulk&& o) noexcept;
   ~Bulk();
   std::uint8_t* data() { return data_; }

@@ -24,7 +24,9 @@ std::string num(double x) {
   return o.str();
 }
 
-std::string vec(const Vec3& v) { return "<" + num(v.x) + "," + num(v.y) + "," + num(v.z) + ">"; }
+std::string vec(const Vec3& v) {
+  return "<" + num(v.x) + "," + num(v.y) + "," + num(v.z) + ">";
+}
 
 std::string pad(std::string s, std::size_t width) {
   if (s.size() < width) s.append(width - s.size(), ' ');
@@ -55,10 +57,13 @@ class Writer {
   std::ostringstream out_;
 };
 
-std::string line_of(const SourceLocation& where) { return "line " + std::to_string(where.line); }
+std::string line_of(const SourceLocation& where) {
+  return "line " + std::to_string(where.line);
+}
 
 void describe_povray(Writer& w, const PovrayConfig& c) {
-  w.row("spacing", c.spacing == 1 ? "1 (every time step)" : num(c.spacing) + " (every " + num(c.spacing) + " time steps)");
+  w.row("spacing", c.spacing == 1 ? "1 (every time step)"
+                                  : num(c.spacing) + " (every " + num(c.spacing) + " time steps)");
   w.row("filename", c.filename.empty() ? "(not set)" : c.filename);
   w.row("server", c.server.empty() ? "(not set)" : c.server);
   const bool drop = c.queue_policy == QueuePolicy::Drop;
@@ -115,8 +120,8 @@ void describe_camera(Writer& w, const Camera& cam) {
   for (const PointLight& p : cam.point_lights)
     w.row("pointlight", "at " + vec(p.position) + ", rgb " + vec(p.color));
   for (const AreaLight& a : cam.area_lights) {
-    std::string s = "at " + vec(a.position) + ", axes " + vec(a.lowerleft) + " and " + vec(a.topright) + ", " +
-                    num(a.sample_x) + " x " + num(a.sample_y) + " samples";
+    std::string s = "at " + vec(a.position) + ", axes " + vec(a.lowerleft) + " and " + vec(a.topright) +
+                    ", " + num(a.sample_x) + " x " + num(a.sample_y) + " samples";
     if (a.fade_distance) s += ", fade distance " + num(*a.fade_distance);
     if (a.fade_power) s += ", fade power " + num(*a.fade_power);
     w.row("arealight", s + ", rgb " + vec(a.color));

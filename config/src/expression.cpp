@@ -55,7 +55,8 @@ class ExpressionParser {
       }
     }
     skip();
-    if (!at_end()) fail(pos_, "unexpected " + found() + (peek() == ',' ? " (a vector is written <x,y,z>)" : ""));
+    if (!at_end())
+      fail(pos_, "unexpected " + found() + (peek() == ',' ? " (a vector is written <x,y,z>)" : ""));
     return out;
   }
 
@@ -98,8 +99,7 @@ class ExpressionParser {
       if (at_end()) fail(pos_, "malformed vector: expected '>' to close '<'");
       fail(pos_, "malformed vector: expected ',' or '>', found " + found());
     }
-    if (n != 3)
-      fail(open, "malformed vector: expected 3 components <x,y,z>, found " + std::to_string(n));
+    if (n != 3) fail(open, "malformed vector: expected 3 components <x,y,z>, found " + std::to_string(n));
     return {c[0], c[1], c[2]};
   }
 
@@ -202,10 +202,8 @@ class ExpressionParser {
     if (canon == "domainx") axis = 0;
     if (canon == "domainy") axis = 1;
     if (canon == "domainz") axis = 2;
-    if (axis < 0)
-      fail(open, "unknown variable '" + name + "' (known: 'domainX', 'domainY', 'domainZ')");
-    if (!d_.known())
-      fail(open, "'" + name + "' needs the domain size, which is not known here");
+    if (axis < 0) fail(open, "unknown variable '" + name + "' (known: 'domainX', 'domainY', 'domainZ')");
+    if (!d_.known()) fail(open, "'" + name + "' needs the domain size, which is not known here");
     pos_ = close + 1;
     return d_.cells[axis];
   }
@@ -218,9 +216,12 @@ class ExpressionParser {
 
 const char* kind_name(Parsed::Kind k) {
   switch (k) {
-    case Parsed::Kind::Number: return "a number";
-    case Parsed::Kind::Vector: return "a vector";
-    case Parsed::Kind::Range: return "a range";
+    case Parsed::Kind::Number:
+      return "a number";
+    case Parsed::Kind::Vector:
+      return "a vector";
+    case Parsed::Kind::Range:
+      return "a range";
   }
   return "?";
 }
@@ -228,8 +229,8 @@ const char* kind_name(Parsed::Kind k) {
 Parsed parse_as(const Value& v, const Domain& d, Parsed::Kind want, const char* expected) {
   Parsed p = ExpressionParser(v, d).parse();
   if (p.kind != want)
-    throw ConfigError(v.where, std::string("expected ") + expected + ", found " + kind_name(p.kind) + " '" +
-                                   v.text + "'");
+    throw ConfigError(
+        v.where, std::string("expected ") + expected + ", found " + kind_name(p.kind) + " '" + v.text + "'");
   return p;
 }
 

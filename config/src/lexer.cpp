@@ -136,8 +136,9 @@ Value Lexer::read_value(const std::string& key) {
     }
     if (c == ';') {
       if (!open_braces.empty())
-        fail(open_braces.back(), "unbalanced braces in value of '" + key +
-                                     "': '{' is not closed before ';' (inline POV-Ray text cannot contain ';')");
+        fail(open_braces.back(),
+             "unbalanced braces in value of '" + key +
+                 "': '{' is not closed before ';' (inline POV-Ray text cannot contain ';')");
       advance();
       break;
     }

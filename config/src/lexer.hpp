@@ -14,13 +14,19 @@
 namespace povstream::config::detail {
 
 // Columns count characters, not bytes, so a caret under a UTF-8 comment still lines up in an editor.
-inline bool starts_code_point(char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }
+inline bool starts_code_point(char c) {
+  return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+}
 
 inline bool is_name_start(char c) {
   return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_';
 }
-inline bool is_name_char(char c) { return is_name_start(c) || (c >= '0' && c <= '9'); }
-inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+inline bool is_name_char(char c) {
+  return is_name_start(c) || (c >= '0' && c <= '9');
+}
+inline bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
 
 // "'x'", or "end of file" for '\0': for "expected ..., found ..." messages.
 inline std::string describe_char(char c) {
@@ -33,9 +39,7 @@ class Lexer {
   Lexer(std::string_view text, std::string file) : text_(text), file_(std::move(file)) {}
 
   bool at_end() const { return pos_ >= text_.size(); }
-  char peek(std::size_t ahead = 0) const {
-    return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0';
-  }
+  char peek(std::size_t ahead = 0) const { return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0'; }
   SourceLocation location() const { return {file_, line_, column_}; }
   void advance();
 

@@ -145,7 +145,8 @@ ParameterFile ParameterFile::parse(std::string_view text, const std::string& pat
 ParameterFile ParameterFile::load(const std::string& path) {
   // A directory opens fine as a stream and then reads as empty; name the real problem instead.
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw ConfigError({path, 0, 0}, "cannot read file: is a directory");
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError({path, 0, 0}, "cannot read file: is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError({path, 0, 0}, std::string("cannot read file: ") + std::strerror(errno));
   std::ostringstream buffer;

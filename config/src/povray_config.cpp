@@ -43,16 +43,16 @@ namespace {
 
 using detail::Vocabulary;
 
-const Vocabulary kPovray{"povray",
-                         {"spacing", "filename", "server", "queue", "queue_mb", "block_timeout", "close_timeout",
-                          "layout"},
-                         {"camera", "resource", "PovVisType", "DensField", "CellField"}};
+const Vocabulary kPovray{
+    "povray",
+    {"spacing", "filename", "server", "queue", "queue_mb", "block_timeout", "close_timeout", "layout"},
+    {"camera", "resource", "PovVisType", "DensField", "CellField"}};
 const Vocabulary kCamera{"camera", {"position", "lookAt", "sky", "angle"}, {"pointlight", "arealight"}};
 const Vocabulary kPointLight{"pointlight", {"position", "rgb"}, {}};
-const Vocabulary kAreaLight{"arealight",
-                            {"position", "lowerleft", "topright", "sample_x", "sample_y", "fade_distance",
-                             "fade_power", "rgb"},
-                            {}};
+const Vocabulary kAreaLight{
+    "arealight",
+    {"position", "lowerleft", "topright", "sample_x", "sample_y", "fade_distance", "fade_power", "rgb"},
+    {}};
 const Vocabulary kResource{"resource", {"file", "append"}, {}};
 const Vocabulary kVisType{"PovVisType",
                           {"id", "texture", "interior", "macro", "hollow", "no_shadow", "track", "force"},
@@ -71,7 +71,8 @@ auto in_key(const Key& k, F&& f) -> decltype(f()) {
 }
 
 [[noreturn]] void bad_value(const Key& k, const std::string& expected) {
-  throw ConfigError(k.value.where, "in '" + k.name + "': expected " + expected + ", found '" + k.value.text + "'");
+  throw ConfigError(k.value.where,
+                    "in '" + k.name + "': expected " + expected + ", found '" + k.value.text + "'");
 }
 
 const Key& required(const Block& b, const char* name, const char* why) {
@@ -189,14 +190,16 @@ VisType vistype(const Block& b, const Domain& d, std::vector<std::string>& warni
   v.force = flag(b, "force");
   if (const Block* p = b.find_block("photons")) {
     detail::check_vocabulary(*p, kPhotons, warnings);
-    v.photons = Photons{flag(*p, "collect"), flag(*p, "target"), flag(*p, "reflection"), flag(*p, "refraction")};
+    v.photons =
+        Photons{flag(*p, "collect"), flag(*p, "target"), flag(*p, "reflection"), flag(*p, "refraction")};
   }
   return v;
 }
 
 // One axis of a DensField: the range a..b covers cells max(round(a),1)..min(round(b),N); cell 0 and
 // cell N+1 are ghost layers, which is why `0..'domainX'` means the whole domain.
-void densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box, std::vector<std::string>& warnings) {
+void densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
+                    std::vector<std::string>& warnings) {
   static const char* const names[3] = {"x", "y", "z"};
   const int n = d.cells[axis];
   const Key* k = b.find_key(names[axis]);
@@ -211,12 +214,14 @@ void densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box, std
   const std::string asked = std::to_string(cell(r.lo)) + ".." + std::to_string(cell(r.hi));
   const std::string domain = "1.." + std::to_string(n);
   if (lo > hi)
-    throw ConfigError(k->value.where, "DensField box is empty after clamping to the domain: " +
-                                          std::string(names[axis]) + " " + asked + " covers no cell of " + domain);
+    throw ConfigError(k->value.where,
+                      "DensField box is empty after clamping to the domain: " + std::string(names[axis]) +
+                          " " + asked + " covers no cell of " + domain);
   if (cell(r.lo) < 0 || cell(r.hi) > n + 1)
-    warnings.push_back(detail::warning_at(k->value.where, "DensField " + std::string(names[axis]) + " " + asked +
-                                                              " reaches beyond the domain; clamped to cells " +
-                                                              std::to_string(lo) + ".." + std::to_string(hi)));
+    warnings.push_back(
+        detail::warning_at(k->value.where, "DensField " + std::string(names[axis]) + " " + asked +
+                                               " reaches beyond the domain; clamped to cells " +
+                                               std::to_string(lo) + ".." + std::to_string(hi)));
   box.lo[axis] = lo;
   box.hi[axis] = hi;
 }
@@ -318,7 +323,8 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
       auto [it, fresh] = c.vistypes.emplace(v.id, v);
       if (!fresh)
         throw ConfigError(b.find_key("id")->value.where, "duplicate PovVisType id " + std::to_string(v.id) +
-                                                             " (first defined at " + it->second.where.str() + ")");
+                                                             " (first defined at " + it->second.where.str() +
+                                                             ")");
     } else if (kind == "densfield") {
       const Key* ref = nullptr;
       c.densfields.push_back(densfield(b, domain, static_cast<int>(c.densfields.size()), ref, c.warnings));
@@ -334,9 +340,10 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
     if (!id || c.vistypes.count(*id)) continue;
     std::string defined;
     for (const auto& [n, v] : c.vistypes) defined += (defined.empty() ? "" : ", ") + std::to_string(n);
-    throw ConfigError(vistype_refs[i]->value.where,
-                      "povvistype " + std::to_string(*id) + " is not defined by any PovVisType block" +
-                          (defined.empty() ? std::string(" (none defined)") : " (defined ids: " + defined + ")"));
+    throw ConfigError(
+        vistype_refs[i]->value.where,
+        "povvistype " + std::to_string(*id) + " is not defined by any PovVisType block" +
+            (defined.empty() ? std::string(" (none defined)") : " (defined ids: " + defined + ")"));
   }
   return c;
 }

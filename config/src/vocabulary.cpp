@@ -75,14 +75,15 @@ void check_vocabulary(const Block& block, const Vocabulary& v, std::vector<std::
     const std::string canon = canonical_name(k.name);
     if (!contains(v.keys, canon)) {
       if (contains(v.blocks, canon))
-        throw ConfigError(k.where, "'" + k.name + "' is a block in " + v.block + ": expected '" + k.name +
-                                       " { ... }'");
+        throw ConfigError(
+            k.where, "'" + k.name + "' is a block in " + v.block + ": expected '" + k.name + " { ... }'");
       throw ConfigError(k.where, "unknown key '" + k.name + "' in " + v.block + suggestion(k.name, v));
     }
     auto [it, fresh] = seen.emplace(canon, &k);
     if (!fresh) {
-      warnings.push_back(warning_at(k.where, "'" + k.name + "' is given twice in " + v.block + " (first at line " +
-                                                 std::to_string(it->second->where.line) + "); the last one wins"));
+      warnings.push_back(warning_at(k.where, "'" + k.name + "' is given twice in " + v.block +
+                                                 " (first at line " + std::to_string(it->second->where.line) +
+                                                 "); the last one wins"));
       it->second = &k;
     }
   }
@@ -90,7 +91,8 @@ void check_vocabulary(const Block& block, const Vocabulary& v, std::vector<std::
     const std::string canon = canonical_name(b.name);
     if (contains(v.blocks, canon)) continue;
     if (contains(v.keys, canon))
-      throw ConfigError(b.where, "'" + b.name + "' is a key in " + v.block + ": expected '" + b.name + " VALUE;'");
+      throw ConfigError(b.where,
+                        "'" + b.name + "' is a key in " + v.block + ": expected '" + b.name + " VALUE;'");
     throw ConfigError(b.where, "unknown block '" + b.name + "' in " + v.block + suggestion(b.name, v));
   }
 }

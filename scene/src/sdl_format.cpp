@@ -17,7 +17,8 @@ std::string pov_number(double v) {
   // not 0.0199999999999999 (both far below what a 4-byte df3 resolves, 2^-32 ~ 2.3e-10).
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.13g", v);
-  if (std::fabs(std::strtod(buf, nullptr) - v) > 1e-14 * std::fabs(v)) std::snprintf(buf, sizeof buf, "%.15g", v);
+  if (std::fabs(std::strtod(buf, nullptr) - v) > 1e-14 * std::fabs(v))
+    std::snprintf(buf, sizeof buf, "%.15g", v);
   return buf;
 }
 

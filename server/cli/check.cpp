@@ -14,7 +14,8 @@ Command add_check(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("FILE", o->file, "waLBerla parameter file with a povray block")->required();
-  sub->add_option("--domain", o->domain, "domain cells X,Y,Z (default: the solver's `domain` key in the file)");
+  sub->add_option("--domain", o->domain,
+                  "domain cells X,Y,Z (default: the solver's `domain` key in the file)");
   return {sub, [o] {
             try {
               const auto file = config::ParameterFile::load(o->file);
@@ -25,7 +26,8 @@ Command add_check(CLI::App& app) {
               } else if (auto found = config::find_domain(file)) {
                 d = *found;
               } else {
-                std::cerr << o->file << ": error: no domain size: pass --domain X,Y,Z or add `domain <X,Y,Z>;` to "
+                std::cerr << o->file
+                          << ": error: no domain size: pass --domain X,Y,Z or add `domain <X,Y,Z>;` to "
                           << "the solver's block\n";
                 return 2;
               }

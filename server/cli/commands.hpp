@@ -1,8 +1,7 @@
 #pragma once
 // The subcommands of `povstream`; each registers itself on the CLI11 app and runs when chosen.
-#include <functional>
-
 #include <CLI/CLI.hpp>
+#include <functional>
 
 namespace povstream::cli {
 

@@ -6,7 +6,8 @@
 namespace povstream::cli {
 
 Command add_df3(CLI::App& app) {
-  auto* sub = app.add_subcommand("df3", "Quantize a raw volume into a POV-Ray df3 exactly as the server does");
+  auto* sub =
+      app.add_subcommand("df3", "Quantize a raw volume into a POV-Ray df3 exactly as the server does");
   struct Opts {
     std::string in, out, dims, type = "f32", range;
     int precision = 1;
@@ -15,7 +16,8 @@ Command add_df3(CLI::App& app) {
   sub->add_option("--in", o->in, "raw little-endian volume, x fastest")->required();
   sub->add_option("--dims", o->dims, "dimensions X,Y,Z")->required();
   sub->add_option("--type", o->type, "f32 or f64")->capture_default_str();
-  sub->add_option("--range", o->range, "LO..HI: LO maps to 0, HI to 2^(8p)-1, outside is clamped")->required();
+  sub->add_option("--range", o->range, "LO..HI: LO maps to 0, HI to 2^(8p)-1, outside is clamped")
+      ->required();
   sub->add_option("--precision", o->precision, "bytes per voxel: 1, 2 or 4")
       ->check(CLI::IsMember({1, 2, 4}))
       ->capture_default_str();
@@ -32,12 +34,13 @@ Command add_df3(CLI::App& app) {
             r.precision = o->precision;
             const auto s = scene::raw_to_df3(r);
             // NaN became 0; -Inf and values below LO became 0; +Inf and values above HI became 2^(8p)-1.
-            std::printf("%s: %llu values, %llu bytes; NaN->0: %llu, below range->0: %llu, above range->max: %llu; "
-                        "max error %.3g (bound %.3g)\n",
-                        o->out.c_str(), static_cast<unsigned long long>(s.values),
-                        static_cast<unsigned long long>(s.bytes_written), static_cast<unsigned long long>(s.nan),
-                        static_cast<unsigned long long>(s.below), static_cast<unsigned long long>(s.above),
-                        s.max_abs_error, s.error_bound);
+            std::printf(
+                "%s: %llu values, %llu bytes; NaN->0: %llu, below range->0: %llu, above range->max: %llu; "
+                "max error %.3g (bound %.3g)\n",
+                o->out.c_str(), static_cast<unsigned long long>(s.values),
+                static_cast<unsigned long long>(s.bytes_written), static_cast<unsigned long long>(s.nan),
+                static_cast<unsigned long long>(s.below), static_cast<unsigned long long>(s.above),
+                s.max_abs_error, s.error_bound);
             return 0;
           }};
 }

@@ -1,15 +1,16 @@
 // povstream: the server and the offline tools on the same code.
-#include <iostream>
-
 #include <spdlog/spdlog.h>
+
+#include <iostream>
 
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"povstream: in-transit POV-Ray visualization for block-structured fluid solvers.\n"
-               "Solvers stream through the adaptor to `povstream serve`, which writes the waLBerla POV-Ray scene\n"
-               "(Globals.inc, Cam<N>.pov, dat/, res/, png/) and optionally renders it.",
-               "povstream"};
+  CLI::App app{
+      "povstream: in-transit POV-Ray visualization for block-structured fluid solvers.\n"
+      "Solvers stream through the adaptor to `povstream serve`, which writes the waLBerla POV-Ray scene\n"
+      "(Globals.inc, Cam<N>.pov, dat/, res/, png/) and optionally renders it.",
+      "povstream"};
   app.require_subcommand(1);
   spdlog::set_pattern("[%H:%M:%S.%e] [povstream] [%^%l%$] %v");
   using namespace povstream::cli;

@@ -1,7 +1,8 @@
+#include "povstream/server/movie.hpp"
+
 #include <cstdio>
 
 #include "commands.hpp"
-#include "povstream/server/movie.hpp"
 
 namespace povstream::cli {
 

@@ -31,7 +31,8 @@ std::vector<int> cameras_in(const std::string& dir) {
 std::pair<long long, long long> parse_frames(const std::string& text) {
   const std::regex re("([0-9]+)\\.\\.([0-9]+)|([0-9]+)");
   std::smatch m;
-  if (!std::regex_match(text, m, re)) throw CLI::ValidationError("--frames", "expected A..B or N, got '" + text + "'");
+  if (!std::regex_match(text, m, re))
+    throw CLI::ValidationError("--frames", "expected A..B or N, got '" + text + "'");
   if (m[3].matched) return {std::stoll(m[3]), std::stoll(m[3])};
   return {std::stoll(m[1]), std::stoll(m[2])};
 }
@@ -45,11 +46,13 @@ class Progress {
     ++n_;
     const double s = std::chrono::duration<double>(clock::now() - start_).count();
     const double eta = n_ ? s / n_ * (total_ - n_) : 0;
-    if (!error.empty()) std::fprintf(stderr, "%serror: %s: %s\n", tty_ ? "\r\033[K" : "", what.c_str(), error.c_str());
+    if (!error.empty())
+      std::fprintf(stderr, "%serror: %s: %s\n", tty_ ? "\r\033[K" : "", what.c_str(), error.c_str());
     if (tty_) {
       const int width = 30, filled = static_cast<int>(width * n_ / std::max<std::size_t>(total_, 1));
-      std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu  %.0f s elapsed, ETA %.0f s", std::string(filled, '#').c_str(),
-                   std::string(width - filled, '.').c_str(), n_, total_, s, eta);
+      std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu  %.0f s elapsed, ETA %.0f s",
+                   std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), n_, total_, s,
+                   eta);
       if (n_ == total_) std::fprintf(stderr, "\n");
     } else if (error.empty()) {
       std::fprintf(stderr, "rendered %s (%zu/%zu, ETA %.0f s)\n", what.c_str(), n_, total_, eta);
@@ -75,10 +78,14 @@ Command add_render(CLI::App& app) {
     bool force = false;
   };
   auto o = std::make_shared<Opts>();
-  sub->add_option("DIR", o->dir, "output directory written by povstream serve")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("DIR", o->dir, "output directory written by povstream serve")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   sub->add_option("--camera", o->camera, "only this camera (default: all Cam<N>.pov)");
   sub->add_option("--frames", o->frames, "frames A..B or N (default: every frame in manifest.tsv)");
-  sub->add_option("--workers", o->workers, "povray processes at once")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--workers", o->workers, "povray processes at once")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub->add_option("--size", o->size, "image size WIDTHxHEIGHT")->capture_default_str();
   sub->add_option("--antialias", o->antialias, "POV-Ray antialiasing threshold (0: off)");
   sub->add_flag("--force", o->force, "render again frames that already have a picture");
@@ -92,7 +99,8 @@ Command add_render(CLI::App& app) {
             const auto cams = cameras_in(o->dir);
             if (cams.empty()) throw std::runtime_error("no Cam<N>.pov in " + o->dir);
             for (const auto& e : server::Manifest::read(o->dir)) {
-              if (last >= first && (static_cast<long long>(e.frame) < first || static_cast<long long>(e.frame) > last))
+              if (last >= first &&
+                  (static_cast<long long>(e.frame) < first || static_cast<long long>(e.frame) > last))
                 continue;
               for (int c : cams) {
                 if (o->camera >= 0 && c != o->camera) continue;
@@ -101,7 +109,8 @@ Command add_render(CLI::App& app) {
               }
             }
             if (jobs.empty()) {
-              std::fprintf(stderr, "nothing to render in %s (all pictures exist, or no frames: see manifest.tsv)\n",
+              std::fprintf(stderr,
+                           "nothing to render in %s (all pictures exist, or no frames: see manifest.tsv)\n",
                            o->dir.c_str());
               return 0;
             }

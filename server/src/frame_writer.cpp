@@ -6,7 +6,9 @@
 namespace povstream::server {
 namespace {
 
-std::string box_str(const config::CellBox& b) { return b.str(); }
+std::string box_str(const config::CellBox& b) {
+  return b.str();
+}
 
 bool valid_patch(const RunConfig& run, const PatchData& p, std::string* why) {
   const auto& dfs = run.povray.densfields;
@@ -23,8 +25,8 @@ bool valid_patch(const RunConfig& run, const PatchData& p, std::string* why) {
   }
   const std::size_t expect = static_cast<std::size_t>(p.box.cells()) * scene::value_size(p.type);
   if (p.bulk->size() != expect) {
-    *why = "rank " + std::to_string(p.rank) + " sent " + std::to_string(p.bulk->size()) + " bytes for patch " +
-           box_str(p.box) + ", expected " + std::to_string(expect);
+    *why = "rank " + std::to_string(p.rank) + " sent " + std::to_string(p.bulk->size()) +
+           " bytes for patch " + box_str(p.box) + ", expected " + std::to_string(expect);
     return false;
   }
   return true;
@@ -42,7 +44,8 @@ scene::QuantizeStats quantize_into(const scene::Quantizer& q, const PatchData& p
 
 }  // namespace
 
-scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame, std::vector<std::string>* problems) {
+scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame,
+                          std::vector<std::string>* problems) {
   scene::PatchMap map;
   for (const auto& p : frame.patches) {
     std::string why;
@@ -60,17 +63,20 @@ scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame, std:
 void FrameWriter::write_scene(const RunConfig& run, const scene::PatchMap& patches) {
   if (scene_written_ && scene_run_ == run.run_id && scene_patches_ == patches) return;
   const auto& cfg = run.povray;
-  for (const auto& [index, content] : run.resources) scene::write_text_atomic(out_, scene::resource_path(index), content);
+  for (const auto& [index, content] : run.resources)
+    scene::write_text_atomic(out_, scene::resource_path(index), content);
   for (const auto& df : cfg.densfields) {
     if (cfg.layout == config::Layout::Seamless) {
-      scene::write_text_atomic(out_, scene::densfield_inc_path_seamless(df.id), scene::densfield_inc_seamless(df));
+      scene::write_text_atomic(out_, scene::densfield_inc_path_seamless(df.id),
+                               scene::densfield_inc_seamless(df));
     } else if (auto it = patches.find(df.id); it != patches.end()) {
       for (const auto& [pid, boxes] : it->second)
         scene::write_text_atomic(out_, scene::densfield_inc_path_patch(df.id, pid),
                                  scene::densfield_inc_patches(df, pid, boxes));
     }
   }
-  for (const auto& cam : cfg.cameras) scene::write_text_atomic(out_, scene::camera_path(cam.id), scene::camera_pov(cfg, cam));
+  for (const auto& cam : cfg.cameras)
+    scene::write_text_atomic(out_, scene::camera_path(cam.id), scene::camera_pov(cfg, cam));
   // Globals.inc last: once it names a file, that file exists.
   scene::write_text_atomic(out_, "Globals.inc", scene::globals_inc(cfg, patches));
   scene_written_ = true;

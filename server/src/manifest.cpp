@@ -11,7 +11,8 @@ void Manifest::add(const ManifestEntry& e) {
   entries_[e.frame] = e;
   std::ostringstream s;
   s << "# frame\tstep\tfiles\tbytes\n";
-  for (const auto& [f, m] : entries_) s << m.frame << '\t' << m.step << '\t' << m.files << '\t' << m.bytes << '\n';
+  for (const auto& [f, m] : entries_)
+    s << m.frame << '\t' << m.step << '\t' << m.files << '\t' << m.bytes << '\n';
   scene::write_text_atomic(out_, "manifest.tsv", s.str());
 }
 

@@ -22,7 +22,8 @@ std::string make_movie(const std::string& dir, const MovieOptions& o) {
       const std::string name = e.path().filename().string();
       if (std::regex_match(name, m, re)) frames.emplace_back(std::stoll(m[1]), name);
     }
-  if (frames.empty()) throw std::runtime_error("no " + (png / ("Cam" + std::to_string(o.camera) + "_<frame>.png")).string());
+  if (frames.empty())
+    throw std::runtime_error("no " + (png / ("Cam" + std::to_string(o.camera) + "_<frame>.png")).string());
   std::sort(frames.begin(), frames.end());
 
   const fs::path list = png / (".movie-Cam" + std::to_string(o.camera) + ".txt");
@@ -31,12 +32,28 @@ std::string make_movie(const std::string& dir, const MovieOptions& o) {
     for (const auto& f : frames) l << "file '" << f.second << "'\nduration " << 1.0 / o.fps << "\n";
     l << "file '" << frames.back().second << "'\n";  // the concat demuxer drops the last duration otherwise
   }
-  const fs::path out = o.out.empty() ? fs::path(dir) / ("Cam" + std::to_string(o.camera) + ".mp4") : fs::path(o.out);
+  const fs::path out =
+      o.out.empty() ? fs::path(dir) / ("Cam" + std::to_string(o.camera) + ".mp4") : fs::path(o.out);
   const fs::path tmp = out.parent_path() / ("." + out.filename().string() + ".tmp.mp4");
   // Even dimensions for yuv420p; H.264 for players everywhere.
-  const std::vector<std::string> argv{"ffmpeg", "-y", "-loglevel", "error", "-f", "concat", "-safe", "0", "-i",
-                                      fs::absolute(list).string(), "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2",
-                                      "-c:v", "libx264", "-pix_fmt", "yuv420p", "-r", std::to_string(o.fps),
+  const std::vector<std::string> argv{"ffmpeg",
+                                      "-y",
+                                      "-loglevel",
+                                      "error",
+                                      "-f",
+                                      "concat",
+                                      "-safe",
+                                      "0",
+                                      "-i",
+                                      fs::absolute(list).string(),
+                                      "-vf",
+                                      "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+                                      "-c:v",
+                                      "libx264",
+                                      "-pix_fmt",
+                                      "yuv420p",
+                                      "-r",
+                                      std::to_string(o.fps),
                                       fs::absolute(tmp).string()};
   const ProcessResult r = run_process(argv, png.string(), std::chrono::minutes(10));
   fs::remove(list);

@@ -32,7 +32,8 @@ std::string render_one(const std::string& out_dir, const RenderJob& job, const R
   std::error_code ec;
   fs::create_directories(fs::path(out_dir) / "png", ec);
   const std::string final_rel = png_path(job.camera, job.frame);
-  const std::string tmp_rel = "png/.Cam" + std::to_string(job.camera) + "_" + std::to_string(job.frame) + ".tmp.png";
+  const std::string tmp_rel =
+      "png/.Cam" + std::to_string(job.camera) + "_" + std::to_string(job.frame) + ".tmp.png";
   std::vector<std::string> argv{"povray",
                                 "+ICam" + std::to_string(job.camera) + ".pov",
                                 "+O" + tmp_rel,
@@ -42,7 +43,7 @@ std::string render_one(const std::string& out_dir, const RenderJob& job, const R
                                 "+FN",
                                 "-D",
                                 "-P",
-                                "-GA",   // no statistics/banners on the console; errors still come
+                                "-GA",  // no statistics/banners on the console; errors still come
                                 "+GF",
                                 "Declare=timestep=" + std::to_string(job.frame)};
   if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));

@@ -1,5 +1,7 @@
 #include "povstream/server/server.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -7,8 +9,6 @@
 #include <mutex>
 #include <set>
 #include <thread>
-
-#include <spdlog/spdlog.h>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
@@ -40,7 +40,10 @@ config::CellBox to_box(const wire::CellBox& b) {
 class Server::Impl {
  public:
   explicit Impl(ServeOptions o)
-      : o_(std::move(o)), pull_(ctx_, zmq::socket_type::pull), assembler_(o_.max_pending), writer_(o_.out),
+      : o_(std::move(o)),
+        pull_(ctx_, zmq::socket_type::pull),
+        assembler_(o_.max_pending),
+        writer_(o_.out),
         manifest_(o_.out) {
     pull_.set(zmq::sockopt::rcvhwm, 10000);
     pull_.set(zmq::sockopt::linger, 0);
@@ -121,7 +124,8 @@ class Server::Impl {
     if (!run_known_ || h.run_id() != run_id_)
       return reject("message from rank " + std::to_string(rank) + " of run " + std::to_string(h.run_id()) +
                     " that has not said hello");
-    if (rank >= ranks_) return reject("rank " + std::to_string(rank) + " of a run of " + std::to_string(ranks_));
+    if (rank >= ranks_)
+      return reject("rank " + std::to_string(rank) + " of a run of " + std::to_string(ranks_));
     if (!hello_.count(rank)) return reject("rank " + std::to_string(rank) + " has not said hello");
     if (h.has_config()) return on_config(h, rank);
     if (h.has_patch()) return on_patch(h, rank, parts);
@@ -132,7 +136,8 @@ class Server::Impl {
 
   void on_hello(const wire::Header& h, int rank) {
     const int size = static_cast<int>(h.hello().size());
-    if (size <= 0 || rank >= size) return reject("hello from rank " + std::to_string(rank) + " of " + std::to_string(size));
+    if (size <= 0 || rank >= size)
+      return reject("hello from rank " + std::to_string(rank) + " of " + std::to_string(size));
     if (!run_known_) {
       run_known_ = true;
       run_id_ = h.run_id();
@@ -140,11 +145,11 @@ class Server::Impl {
       assembler_.set_ranks(size);
       spdlog::info("run {:016x}: {} ranks", run_id_, size);
     } else if (h.run_id() != run_id_) {
-      return reject("hello from run " + std::to_string(h.run_id()) + " while serving run " + std::to_string(run_id_) +
-                    " (one run per server)");
+      return reject("hello from run " + std::to_string(h.run_id()) + " while serving run " +
+                    std::to_string(run_id_) + " (one run per server)");
     } else if (size != ranks_) {
-      return reject("rank " + std::to_string(rank) + " says the run has " + std::to_string(size) + " ranks, not " +
-                    std::to_string(ranks_));
+      return reject("rank " + std::to_string(rank) + " says the run has " + std::to_string(size) +
+                    " ranks, not " + std::to_string(ranks_));
     }
     hello_.insert(rank);
     spdlog::debug("hello from rank {} ({} pid {})", rank, h.hello().host(), h.hello().pid());
@@ -164,8 +169,9 @@ class Server::Impl {
       spdlog::error("the run's configuration is unusable, its frames are discarded: {}", e.what());
       return;
     }
-    spdlog::info("configuration {}: {} DensField(s), {} camera(s), {} resource(s), layout {}", c.parameter_path(),
-                 run_->povray.densfields.size(), run_->povray.cameras.size(), run_->povray.resources.size(),
+    spdlog::info("configuration {}: {} DensField(s), {} camera(s), {} resource(s), layout {}",
+                 c.parameter_path(), run_->povray.densfields.size(), run_->povray.cameras.size(),
+                 run_->povray.resources.size(),
                  run_->povray.layout == config::Layout::Seamless ? "seamless" : "patches");
     for (auto& f : waiting_) enqueue(std::move(f));
     waiting_.clear();
@@ -173,8 +179,9 @@ class Server::Impl {
 
   void on_patch(const wire::Header& h, int rank, std::vector<zmq::message_t>& parts) {
     const auto& p = h.patch();
-    if (parts.size() != 2) return reject("patch from rank " + std::to_string(rank) + " with " +
-                                         std::to_string(parts.size()) + " parts, expected 2");
+    if (parts.size() != 2)
+      return reject("patch from rank " + std::to_string(rank) + " with " + std::to_string(parts.size()) +
+                    " parts, expected 2");
     PatchData d;
     d.rank = rank;
     d.densfield = static_cast<int>(p.densfield());
@@ -227,8 +234,8 @@ class Server::Impl {
   void on_bye(const wire::Header& h, int rank) {
     bye_.insert(rank);
     const auto& b = h.bye();
-    spdlog::info("rank {} closed: {} frames produced, {} sent, {} dropped", rank, b.frames_produced(), b.frames_sent(),
-                 b.frames_dropped());
+    spdlog::info("rank {} closed: {} frames produced, {} sent, {} dropped", rank, b.frames_produced(),
+                 b.frames_sent(), b.frames_dropped());
   }
 
   void log_abandoned() {
@@ -292,10 +299,11 @@ class Server::Impl {
 
   void log_summary() {
     const ServeCounters c = counters();
-    spdlog::info("done: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} rendered, "
-                 "{} render failures",
-                 c.messages, c.bytes / 1e6, c.rejected, c.frames_written, c.frames_discarded, c.renders_ok,
-                 c.renders_failed);
+    spdlog::info(
+        "done: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} rendered, "
+        "{} render failures",
+        c.messages, c.bytes / 1e6, c.rejected, c.frames_written, c.frames_discarded, c.renders_ok,
+        c.renders_failed);
   }
 
   ServeOptions o_;
@@ -324,8 +332,14 @@ class Server::Impl {
 
 Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
 Server::~Server() = default;
-int Server::run(const std::atomic<bool>& stop) { return impl_->run(stop); }
-ServeCounters Server::counters() const { return impl_->counters(); }
-std::string Server::bound_endpoint() const { return impl_->bound(); }
+int Server::run(const std::atomic<bool>& stop) {
+  return impl_->run(stop);
+}
+ServeCounters Server::counters() const {
+  return impl_->counters();
+}
+std::string Server::bound_endpoint() const {
+  return impl_->bound();
+}
 
 }  // namespace povstream::server

@@ -1,4 +1,6 @@
 // The adaptor against a real ZeroMQ peer (or none), without MPI: SerialComm.
+#include "povstream/adaptor.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,7 +13,6 @@
 #include <zmq_addon.hpp>
 
 #include "povstream.pb.h"
-#include "povstream/adaptor.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
@@ -21,7 +22,8 @@ namespace {
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() / ("povstream-adaptor-" + std::to_string(getpid()) + "-" + std::to_string(counter_++));
+    path_ = fs::temp_directory_path() /
+            ("povstream-adaptor-" + std::to_string(getpid()) + "-" + std::to_string(counter_++));
     fs::create_directories(path_);
   }
   ~TempDir() { fs::remove_all(path_); }
@@ -68,8 +70,8 @@ std::string prm(double queue_mb, const std::string& policy) {
   return s;
 }
 
-std::unique_ptr<povstream::Adaptor> open_adaptor(const TempDir& dir, const std::string& endpoint, double queue_mb = 64,
-                                                 const std::string& policy = "drop") {
+std::unique_ptr<povstream::Adaptor> open_adaptor(const TempDir& dir, const std::string& endpoint,
+                                                 double queue_mb = 64, const std::string& policy = "drop") {
   dir.file("extra.inc", "#declare Extra = 1;\n");
   povstream::AdaptorOptions o;
   o.parameter_file = dir.file("run.prm", prm(queue_mb, policy));
@@ -82,7 +84,9 @@ std::unique_ptr<povstream::Adaptor> open_adaptor(const TempDir& dir, const std::
 struct Velocity {
   static constexpr int g = 1, nx = 8 + 2, ny = 6 + 2, nz = 4 + 2;
   std::vector<double> v = std::vector<double>(3 * nx * ny * nz);
-  double& at(int c, int i, int j, int k) { return v[((c * nz + (k + g - 1)) * ny + (j + g - 1)) * nx + (i + g - 1)]; }
+  double& at(int c, int i, int j, int k) {
+    return v[((c * nz + (k + g - 1)) * ny + (j + g - 1)) * nx + (i + g - 1)];
+  }
   povstream_patch patch() {
     const int lo[3] = {1, 1, 1}, hi[3] = {8, 6, 4};
     povstream_patch p;
@@ -195,7 +199,8 @@ TEST(Adaptor, WithoutServerDropsWithinItsQueueAndCloseReturns) {
     // Bulk data stays within the queue; the end-of-frame notices (under 128 bytes each) are sent even for
     // dropped frames so a server never waits for them, and sit on top.
     const auto st = a->stats();
-    ASSERT_LE(st.bytes_in_flight, static_cast<std::uint64_t>(queue_mb * (1 << 20)) + 128 * st.frames_produced);
+    ASSERT_LE(st.bytes_in_flight,
+              static_cast<std::uint64_t>(queue_mb * (1 << 20)) + 128 * st.frames_produced);
   }
   const auto st = a->stats();
   EXPECT_EQ(st.frames_produced, 1000u);
@@ -266,7 +271,8 @@ TEST(Adaptor, OpenFailsWithThePlaceOfTheProblem) {
   o.domain = {8, 6, 4};
   o.endpoint = unused_endpoint();
   o.parameter_file = (fs::temp_directory_path() / "povstream-does-not-exist.prm").string();
-  EXPECT_THROW(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>()), povstream::AdaptorError);
+  EXPECT_THROW(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>()),
+               povstream::AdaptorError);
 
   // A user resource that is not there: named with its file, line and column.
   o.parameter_file = dir.file("missing.prm", "povray {\n  resource { file nowhere.inc; }\n}\n");

@@ -42,9 +42,10 @@ int main(int argc, char** argv) {
   povstream_close(a);
   free(rho);
   int ok = frames == 200 && st.frames_produced == 200 && st.frames_sent + st.frames_dropped == 200;
-  if (!ok) fprintf(stderr, "rank %d: frames %d produced %llu sent %llu dropped %llu\n", rank, frames,
-                   (unsigned long long)st.frames_produced, (unsigned long long)st.frames_sent,
-                   (unsigned long long)st.frames_dropped);
+  if (!ok)
+    fprintf(stderr, "rank %d: frames %d produced %llu sent %llu dropped %llu\n", rank, frames,
+            (unsigned long long)st.frames_produced, (unsigned long long)st.frames_sent,
+            (unsigned long long)st.frames_dropped);
   int all = 0;
   MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
   MPI_Finalize();

@@ -52,11 +52,17 @@ TEST(Describe, CameraLightsAndResources) {
   EXPECT_TRUE(has_line(s, "  position     <-25,-25,75>")) << s;
   EXPECT_TRUE(has_line(s, "  lookAt       <25,25,25>")) << s;
   EXPECT_TRUE(has_line(s, "  pointlight   at <-25,-25,75>, rgb <1,1,1>")) << s;
-  EXPECT_TRUE(has_line(s, "  arealight    at <10,1,40>, axes <15,0,0> and <0,0,15>, 1 x 1 samples, fade distance 120, "
-                          "fade power 1, rgb <1,1,1>"))
+  EXPECT_TRUE(
+      has_line(s,
+               "  arealight    at <10,1,40>, axes <15,0,0> and <0,0,15>, 1 x 1 samples, fade distance 120, "
+               "fade power 1, rgb <1,1,1>"))
       << s;
-  EXPECT_TRUE(has_line(s, "  \"textures.inc\"                          POV-Ray standard include          line 27")) << s;
-  EXPECT_TRUE(has_line(s, "  examples/povray/resources/Textures.dat  user file -> res/resource0.inc    line 30")) << s;
+  EXPECT_TRUE(
+      has_line(s, "  \"textures.inc\"                          POV-Ray standard include          line 27"))
+      << s;
+  EXPECT_TRUE(
+      has_line(s, "  examples/povray/resources/Textures.dat  user file -> res/resource0.inc    line 30"))
+      << s;
 }
 
 TEST(Describe, WarningsAndSolverBlocks) {
@@ -71,9 +77,12 @@ TEST(Describe, WarningsAndSolverBlocks) {
 }
 
 TEST(Describe, MultiLineInlineTextStaysInTheValueColumn) {
-  const auto f = ParameterFile::parse("povray { PovVisType { id 1; texture pigment{\n  rgbt 0.9\n}; } }", "m.prm");
+  const auto f =
+      ParameterFile::parse("povray { PovVisType { id 1; texture pigment{\n  rgbt 0.9\n}; } }", "m.prm");
   const std::string s = describe(f, load_povray(f, cube(8)), cube(8));
-  EXPECT_NE(s.find("  texture      pigment{\n                 rgbt 0.9\n               }\n"), std::string::npos) << s;
+  EXPECT_NE(s.find("  texture      pigment{\n                 rgbt 0.9\n               }\n"),
+            std::string::npos)
+      << s;
 }
 
 }  // namespace

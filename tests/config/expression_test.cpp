@@ -9,7 +9,9 @@ namespace povstream::config::test {
 namespace {
 
 // The value of `k TEXT;` as the parser produces it: it starts at line 1, column 3.
-Value val(const std::string& text) { return ParameterFile::parse("k " + text + ";").root().keys.at(0).value; }
+Value val(const std::string& text) {
+  return ParameterFile::parse("k " + text + ";").root().keys.at(0).value;
+}
 
 Domain box(int x, int y, int z, double dx = 1.0) {
   Domain d;
@@ -60,9 +62,9 @@ TEST(Expression, DomainVariables) {
 
 TEST(Expression, LatticeMarkerAndPhysicalUnits) {
   const Domain d = box(50, 50, 50, 0.01);
-  EXPECT_DOUBLE_EQ(num("L 3", d, true), 3);        // lattice units: as written
-  EXPECT_DOUBLE_EQ(num("0.25", d, true), 25);      // physical: divided by dx
-  EXPECT_DOUBLE_EQ(num("0.25", d, false), 0.25);   // a pure number: never converted
+  EXPECT_DOUBLE_EQ(num("L 3", d, true), 3);       // lattice units: as written
+  EXPECT_DOUBLE_EQ(num("0.25", d, true), 25);     // physical: divided by dx
+  EXPECT_DOUBLE_EQ(num("0.25", d, false), 0.25);  // a pure number: never converted
   EXPECT_DOUBLE_EQ(num("L'domainX'/2", d, true), 25);
   const Vec3 v = eval_vector(val("<0.1, 0.2, -0.3>"), d, true);
   EXPECT_DOUBLE_EQ(v.x, 10);
@@ -110,7 +112,8 @@ TEST(Expression, Words) {
   EXPECT_FALSE(quoted);
   EXPECT_EQ(eval_word(val("\"textures.inc\""), &quoted), "textures.inc");
   EXPECT_TRUE(quoted);
-  EXPECT_EQ(eval_word(val("examples/povray/resources/Textures.dat"), &quoted), "examples/povray/resources/Textures.dat");
+  EXPECT_EQ(eval_word(val("examples/povray/resources/Textures.dat"), &quoted),
+            "examples/povray/resources/Textures.dat");
   EXPECT_FALSE(quoted);
   const auto e = error_of([] { eval_word(val("\"a.inc\" junk")); });
   EXPECT_EQ(at(e), "1:10");
@@ -165,8 +168,10 @@ TEST(ExpressionError, DivisionByZero) {
 TEST(ExpressionError, WrongKindOfValue) {
   EXPECT_EQ(error_of([] { eval_number(val("<1,2,3>"), kD); }).message(),
             "expected a number, found a vector '<1,2,3>'");
-  EXPECT_EQ(error_of([] { eval_vector(val("1..2"), kD); }).message(), "expected a vector <x,y,z>, found a range '1..2'");
-  EXPECT_EQ(error_of([] { eval_range(val("7"), kD); }).message(), "expected a range a..b, found a number '7'");
+  EXPECT_EQ(error_of([] { eval_vector(val("1..2"), kD); }).message(),
+            "expected a vector <x,y,z>, found a range '1..2'");
+  EXPECT_EQ(error_of([] { eval_range(val("7"), kD); }).message(),
+            "expected a range a..b, found a number '7'");
 }
 
 TEST(ExpressionError, GarbageAndIncompleteInput) {

@@ -24,8 +24,12 @@ std::string read(const fs::path& p) {
   return s.str();
 }
 
-ParameterFile listing(const std::string& name) { return ParameterFile::load((kListings / name).string()); }
-PovrayConfig povray_of(const std::string& name) { return load_povray(listing(name), cube(50)); }
+ParameterFile listing(const std::string& name) {
+  return ParameterFile::load((kListings / name).string());
+}
+PovrayConfig povray_of(const std::string& name) {
+  return load_povray(listing(name), cube(50));
+}
 
 std::vector<fs::path> prm_files() {
   std::vector<fs::path> out;
@@ -120,8 +124,9 @@ TEST(Listings, Listing04DensFieldMatchesListing06) {
   EXPECT_EQ(d.box, (CellBox{{1, 1, 25}, {50, 50, 25}}));
   EXPECT_EQ(d.box.str(), "<1,1,25> to <50,50,25>");
   // ... which is what the original module wrote (listing 6).
-  EXPECT_NE(read(kListings / "listing06-expected-globals-densfield0.inc").find("densfield 0 from " + d.box.str()),
-            std::string::npos);
+  EXPECT_NE(
+      read(kListings / "listing06-expected-globals-densfield0.inc").find("densfield 0 from " + d.box.str()),
+      std::string::npos);
   EXPECT_DOUBLE_EQ(d.range_lo, 0.0);
   EXPECT_DOUBLE_EQ(d.range_hi, 0.017);
   EXPECT_EQ(d.precision, 1);
@@ -170,7 +175,8 @@ TEST(Listings, Listing07AddedToListing04IsDensField1) {
 TEST(Listings, Listing10CellFieldIsAWarning) {
   const auto c = povray_of("listing10-cellfield.prm");
   ASSERT_EQ(c.warnings.size(), 1u);
-  EXPECT_NE(c.warnings[0].find("listing10-cellfield.prm:3:4: warning: CellField output is not implemented yet; ignored"),
+  EXPECT_NE(c.warnings[0].find(
+                "listing10-cellfield.prm:3:4: warning: CellField output is not implemented yet; ignored"),
             std::string::npos);
   EXPECT_TRUE(c.densfields.empty());
 }

@@ -16,7 +16,9 @@ bool has_substring(const std::vector<std::string>& v, const std::string& s) {
 }
 
 // A povray block around `body`, which starts on line 2, column 3.
-std::string pov(const std::string& body) { return "povray {\n  " + body + "\n}\n"; }
+std::string pov(const std::string& body) {
+  return "povray {\n  " + body + "\n}\n";
+}
 
 TEST(CellBox, IntersectContainsStr) {
   const CellBox a{{1, 1, 1}, {10, 10, 10}};
@@ -104,9 +106,9 @@ TEST(PovrayConfig, CamerasAndLightsInOrder) {
 }
 
 TEST(PovrayConfig, ResourcesStandardAndUserNumberedAmongUserFiles) {
-  const auto c = load(pov(
-      "resource { file a.inc; }  resource { file \"textures.inc\"; }\n"
-      "  resource { file dir/b.dat; }  resource { FILE \"colors.inc\"; }  resource { file c.dat; }"));
+  const auto c = load(
+      pov("resource { file a.inc; }  resource { file \"textures.inc\"; }\n"
+          "  resource { file dir/b.dat; }  resource { FILE \"colors.inc\"; }  resource { file c.dat; }"));
   ASSERT_EQ(c.resources.size(), 5u);
   EXPECT_FALSE(c.resources[0].standard);
   EXPECT_EQ(c.resources[0].index, 0);
@@ -119,10 +121,10 @@ TEST(PovrayConfig, ResourcesStandardAndUserNumberedAmongUserFiles) {
 }
 
 TEST(PovrayConfig, VisTypeFlagsAndVerbatimText) {
-  const auto c = load(pov(
-      "PovVisType { id 4; texture T_Stone1 scale 2; interior interior{ ior 1.3 }; noshadow; HOLLOW;\n"
-      "  photons { Target; refraction; } track false; }\n"
-      "  povvistype { id 7; }"));
+  const auto c = load(
+      pov("PovVisType { id 4; texture T_Stone1 scale 2; interior interior{ ior 1.3 }; noshadow; HOLLOW;\n"
+          "  photons { Target; refraction; } track false; }\n"
+          "  povvistype { id 7; }"));
   ASSERT_EQ(c.vistypes.size(), 2u);
   const VisType& v = c.vistypes.at(4);
   EXPECT_EQ(v.texture, "T_Stone1 scale 2");
@@ -140,9 +142,8 @@ TEST(PovrayConfig, VisTypeFlagsAndVerbatimText) {
 }
 
 TEST(PovrayConfig, DensFieldCellsAreClampedAndRounded) {
-  const auto c = load(pov(
-      "DensField { x L 0..'domainX'; y L -3..60; z 0.245..0.255; field F1; }\n"
-      "  densfield { x L 10.4..20.6; field F2; range -1..1; precision 2; }"),
+  const auto c = load(pov("DensField { x L 0..'domainX'; y L -3..60; z 0.245..0.255; field F1; }\n"
+                          "  densfield { x L 10.4..20.6; field F2; range -1..1; precision 2; }"),
                       cube(50, 0.01));
   ASSERT_EQ(c.densfields.size(), 2u);
   const DensFieldSpec& a = c.densfields[0];
@@ -180,11 +181,13 @@ TEST(PovrayConfig, DuplicateKeyWarnsAndLastWins) {
   const auto c = load(pov("spacing 2;\n  spacing 3;"));
   EXPECT_EQ(c.spacing, 3);
   ASSERT_EQ(c.warnings.size(), 1u);
-  EXPECT_EQ(c.warnings[0], "t.prm:3:3: warning: 'spacing' is given twice in povray (first at line 2); the last one wins");
+  EXPECT_EQ(c.warnings[0],
+            "t.prm:3:3: warning: 'spacing' is given twice in povray (first at line 2); the last one wins");
 }
 
 TEST(PovrayConfig, OtherTopLevelBlocksAreIgnored) {
-  const auto c = load("freesurface { povvistype 2; bogus key; }\npovray { spacing 5; }\ninner { sphere { id 1; } }");
+  const auto c =
+      load("freesurface { povvistype 2; bogus key; }\npovray { spacing 5; }\ninner { sphere { id 1; } }");
   EXPECT_EQ(c.spacing, 5);
   EXPECT_TRUE(c.warnings.empty());
 }
@@ -206,15 +209,18 @@ TEST(FindDomain, FirstSolverBlockWithDomain) {
 TEST(FindDomain, RejectsBadSizes) {
   const auto e = error_of([] { find_domain(ParameterFile::parse("s {\n domain <4,4.5,4>; }")); });
   EXPECT_EQ(at(e), "2:9");
-  EXPECT_EQ(e.message(), "in 'domain': expected a domain size <X,Y,Z> of positive whole cell counts, found '<4,4.5,4>'");
-  EXPECT_NE(error_of([] { find_domain(ParameterFile::parse("s { domain <4,0,4>; }")); }).message().find("positive"),
-            std::string::npos);
+  EXPECT_EQ(e.message(),
+            "in 'domain': expected a domain size <X,Y,Z> of positive whole cell counts, found '<4,4.5,4>'");
+  EXPECT_NE(
+      error_of([] { find_domain(ParameterFile::parse("s { domain <4,0,4>; }")); }).message().find("positive"),
+      std::string::npos);
   EXPECT_NE(error_of([] { find_domain(ParameterFile::parse("s { domain <'domainX',1,1>; }")); })
                 .message()
                 .find("needs the domain size"),
             std::string::npos);
-  EXPECT_NE(error_of([] { find_domain(ParameterFile::parse("s { domain <4,4,4>; dx 0; }")); }).message().find("dx"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([] { find_domain(ParameterFile::parse("s { domain <4,4,4>; dx 0; }")); }).message().find("dx"),
+      std::string::npos);
 }
 
 // --- errors ------------------------------------------------------------------------------------------------
@@ -251,14 +257,17 @@ TEST(PovrayError, UnknownBlock) {
   const auto e = load_error(pov("light { }"));
   EXPECT_EQ(at(e), "2:3");
   EXPECT_EQ(e.message().rfind("unknown block 'light' in povray (known", 0), 0u);
-  EXPECT_EQ(load_error(pov("camra { }")).message(), "unknown block 'camra' in povray; did you mean 'camera'?");
+  EXPECT_EQ(load_error(pov("camra { }")).message(),
+            "unknown block 'camra' in povray; did you mean 'camera'?");
   EXPECT_EQ(load_error(pov("camera { position L <0,0,0>; lookAt L <1,1,1>; point_ligt { } }")).message(),
             "unknown block 'point_ligt' in camera; did you mean 'pointlight'?");
 }
 
 TEST(PovrayError, KeyAndBlockConfused) {
-  EXPECT_EQ(load_error(pov("camera 1;")).message(), "'camera' is a block in povray: expected 'camera { ... }'");
-  EXPECT_EQ(load_error(pov("spacing { }")).message(), "'spacing' is a key in povray: expected 'spacing VALUE;'");
+  EXPECT_EQ(load_error(pov("camera 1;")).message(),
+            "'camera' is a block in povray: expected 'camera { ... }'");
+  EXPECT_EQ(load_error(pov("spacing { }")).message(),
+            "'spacing' is a key in povray: expected 'spacing VALUE;'");
 }
 
 TEST(PovrayError, BadTopLevelValues) {
@@ -268,7 +277,8 @@ TEST(PovrayError, BadTopLevelValues) {
   EXPECT_EQ(message("queue maybe;"), "in 'queue': expected drop or block, found 'maybe'");
   EXPECT_EQ(message("layout tiles;"), "in 'layout': expected seamless or patches, found 'tiles'");
   EXPECT_EQ(message("queue_mb 0;"), "in 'queue_mb': expected a positive number of megabytes, found '0'");
-  EXPECT_EQ(message("block_timeout -1;"), "in 'block_timeout': expected a timeout of 0 or more seconds, found '-1'");
+  EXPECT_EQ(message("block_timeout -1;"),
+            "in 'block_timeout': expected a timeout of 0 or more seconds, found '-1'");
   EXPECT_EQ(message("server localhost;"),
             "in 'server': expected a ZeroMQ endpoint such as tcp://host:5555, found 'localhost'");
   const auto e = load_error(pov("spacing 10/0;"));
@@ -280,7 +290,8 @@ TEST(PovrayError, CameraRequiresPositionAndLookAt) {
   const auto e = load_error(pov("camera { position L <1,1,1>; }"));
   EXPECT_EQ(at(e), "2:3");
   EXPECT_EQ(e.message(), "'camera' block without 'lookAt' (required: the point the camera looks at)");
-  EXPECT_NE(load_error(pov("camera { lookAt L <1,1,1>; }")).message().find("without 'position'"), std::string::npos);
+  EXPECT_NE(load_error(pov("camera { lookAt L <1,1,1>; }")).message().find("without 'position'"),
+            std::string::npos);
   const auto same = load_error(pov("camera { position L <1,1,1>; lookAt L <1,1,1>; }"));
   EXPECT_EQ(at(same), "2:39");
   EXPECT_EQ(same.message(), "camera 'lookAt' equals its 'position': no direction to look in");
@@ -291,17 +302,20 @@ TEST(PovrayError, CameraRequiresPositionAndLookAt) {
 }
 
 TEST(PovrayError, LightsRequireTheirVectors) {
-  EXPECT_EQ(load_error(pov("camera { position L <0,0,0>; lookAt L <1,1,1>; pointlight { rgb <1,1,1>; } }")).message(),
+  EXPECT_EQ(load_error(pov("camera { position L <0,0,0>; lookAt L <1,1,1>; pointlight { rgb <1,1,1>; } }"))
+                .message(),
             "'pointlight' block without 'position' (required: where the light is)");
   EXPECT_NE(load_error(pov("camera { position L <0,0,0>; lookAt L <1,1,1>;\n"
                            "  arealight { position L <0,0,0>; lowerleft L <1,0,0>; } }"))
                 .message()
                 .find("without 'topright'"),
             std::string::npos);
-  EXPECT_EQ(load_error(pov("camera { position L <0,0,0>; lookAt L <1,1,1>;\n"
-                           "  arealight { position L <0,0,0>; lowerleft L <1,0,0>; topright L <0,1,0>; sample_x 0; } }"))
-                .message(),
-            "in 'sample_x': expected an integer of at least 1, found '0'");
+  EXPECT_EQ(
+      load_error(
+          pov("camera { position L <0,0,0>; lookAt L <1,1,1>;\n"
+              "  arealight { position L <0,0,0>; lowerleft L <1,0,0>; topright L <0,1,0>; sample_x 0; } }"))
+          .message(),
+      "in 'sample_x': expected an integer of at least 1, found '0'");
 }
 
 TEST(PovrayError, ResourceWithoutFile) {
@@ -324,20 +338,24 @@ TEST(PovrayError, VisTypeProblems) {
 
 TEST(PovrayError, DensFieldWithoutField) {
   const auto e = load_error(pov("DensField { x L 0..'domainX'; }"));
-  EXPECT_STREQ(e.what(), "t.prm:2:3: 'DensField' block without 'field' (required: the solver field to write, e.g. FIELD_VELOCITY)");
+  EXPECT_STREQ(e.what(),
+               "t.prm:2:3: 'DensField' block without 'field' (required: the solver field to write, e.g. "
+               "FIELD_VELOCITY)");
 }
 
 TEST(PovrayError, DensFieldValueRangeMustIncrease) {
   const auto e = load_error(pov("DensField { field F; range 0.5..0.5; }"));
   EXPECT_EQ(at(e), "2:30");
   EXPECT_EQ(e.message(), "in 'range': expected a range fmin..fmax with fmin < fmax, found '0.5..0.5'");
-  EXPECT_NE(load_error(pov("DensField { field F; range 2..1; }")).message().find("fmin < fmax"), std::string::npos);
+  EXPECT_NE(load_error(pov("DensField { field F; range 2..1; }")).message().find("fmin < fmax"),
+            std::string::npos);
 }
 
 TEST(PovrayError, DensFieldBoxEmptyAfterClamping) {
   const auto e = load_error(pov("DensField { field F;\n    z L 60..70; }"));
   EXPECT_EQ(at(e), "3:7");
-  EXPECT_EQ(e.message(), "DensField box is empty after clamping to the domain: z 60..70 covers no cell of 1..50");
+  EXPECT_EQ(e.message(),
+            "DensField box is empty after clamping to the domain: z 60..70 covers no cell of 1..50");
   EXPECT_NE(load_error(pov("DensField { field F; x L 30..10; }")).message().find("x 30..10 covers no cell"),
             std::string::npos);
   EXPECT_NE(load_error(pov("DensField { field F; y L -5..0; }")).message().find("y -5..0 covers no cell"),
@@ -370,13 +388,15 @@ TEST(PovrayError, DensFieldNeedsTheDomain) {
 }
 
 TEST(PovrayError, UndefinedVisTypeReference) {
-  const auto e = load_error(pov("PovVisType { id 5; }  PovVisType { id 2; }\n  DensField { field F; povvistype 7; }"));
+  const auto e =
+      load_error(pov("PovVisType { id 5; }  PovVisType { id 2; }\n  DensField { field F; povvistype 7; }"));
   EXPECT_EQ(at(e), "3:35");
   EXPECT_EQ(e.message(), "povvistype 7 is not defined by any PovVisType block (defined ids: 2, 5)");
   EXPECT_EQ(load_error(pov("DensField { field F; povvistype 1; }")).message(),
             "povvistype 1 is not defined by any PovVisType block (none defined)");
   // Defined after its use is fine (listing 4 does that).
-  EXPECT_EQ(*load(pov("DensField { field F; povvistype 1; }  PovVisType { id 1; }")).densfields[0].povvistype, 1);
+  EXPECT_EQ(*load(pov("DensField { field F; povvistype 1; }  PovVisType { id 1; }")).densfields[0].povvistype,
+            1);
 }
 
 }  // namespace

@@ -40,7 +40,11 @@ inline ConfigError load_error(const std::string& text, const Domain& d = cube(50
 }
 
 // "line:column", to compare places compactly.
-inline std::string at(const SourceLocation& w) { return std::to_string(w.line) + ":" + std::to_string(w.column); }
-inline std::string at(const ConfigError& e) { return at(e.where()); }
+inline std::string at(const SourceLocation& w) {
+  return std::to_string(w.line) + ":" + std::to_string(w.column);
+}
+inline std::string at(const ConfigError& e) {
+  return at(e.where());
+}
 
 }  // namespace povstream::config::test

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "povstream/server/frame_assembler.hpp"
+
+#include <gtest/gtest.h>
 
 using povstream::server::FrameAssembler;
 using povstream::server::PatchData;

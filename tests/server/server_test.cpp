@@ -1,4 +1,6 @@
 // The server in a thread, fed by the real adaptor (SerialComm) and by hostile raw ZeroMQ peers.
+#include "povstream/server/server.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,7 +14,6 @@
 #include "povstream/adaptor.hpp"
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/manifest.hpp"
-#include "povstream/server/server.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
@@ -20,8 +21,9 @@ using namespace std::chrono;
 namespace {
 
 struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("povstream-server-" + std::to_string(getpid()) + "-" +
-                                               std::to_string(steady_clock::now().time_since_epoch().count()));
+  fs::path path =
+      fs::temp_directory_path() / ("povstream-server-" + std::to_string(getpid()) + "-" +
+                                   std::to_string(steady_clock::now().time_since_epoch().count()));
   TempDir() { fs::create_directories(path); }
   ~TempDir() { fs::remove_all(path); }
 };
@@ -110,7 +112,9 @@ void stream_frames(const std::string& prm, const std::string& endpoint, int fram
   a->close();
 }
 
-double expected_value(int f, int i, int j, int k) { return f + 0.1 * i + (j - 1) + (k - 1); }
+double expected_value(int f, int i, int j, int k) {
+  return f + 0.1 * i + (j - 1) + (k - 1);
+}
 
 }  // namespace
 
@@ -125,7 +129,8 @@ TEST(Server, WritesSeamlessDf3sStitchedFromAllPatchesAndTheScene) {
 
   const povstream::scene::Quantizer q(0, 10, 2);
   for (int f = 0; f < 3; ++f) {
-    const auto df3 = povstream::scene::read_df3((out / ("dat/DensField0_" + std::to_string(f) + ".df3")).string());
+    const auto df3 =
+        povstream::scene::read_df3((out / ("dat/DensField0_" + std::to_string(f) + ".df3")).string());
     ASSERT_EQ(df3.dims, (std::array<int, 3>{6, 4, 2}));
     ASSERT_EQ(df3.precision, 2);
     for (int k = 2; k <= 3; ++k)
@@ -134,7 +139,8 @@ TEST(Server, WritesSeamlessDf3sStitchedFromAllPatchesAndTheScene) {
           const double v = expected_value(f, i, j, k);
           std::uint8_t code[2];
           q.run(&v, povstream::scene::ValueType::Float64, 1, code);
-          EXPECT_EQ(df3.at(i - 1, j - 1, k - 2), std::uint32_t(code[0] << 8 | code[1])) << i << "," << j << "," << k;
+          EXPECT_EQ(df3.at(i - 1, j - 1, k - 2), std::uint32_t(code[0] << 8 | code[1]))
+              << i << "," << j << "," << k;
         }
   }
   EXPECT_TRUE(fs::exists(out / "Globals.inc"));
@@ -185,7 +191,8 @@ TEST(Server, SurvivesHostileMessagesAndKeepsServing) {
     push.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
     push.send(zmq::message_t(), zmq::send_flags::none);  // empty
   }
-  for (int i = 0; i < 100 && server.counters().rejected < 4; ++i) std::this_thread::sleep_for(milliseconds(20));
+  for (int i = 0; i < 100 && server.counters().rejected < 4; ++i)
+    std::this_thread::sleep_for(milliseconds(20));
   EXPECT_EQ(server.counters().rejected, 4u);
   // A real run after the garbage is served normally.
   server.expect_frames(2);

@@ -35,8 +35,8 @@ typedef struct povstream_adaptor povstream_adaptor;
 
 typedef enum povstream_status {
   POVSTREAM_OK = 0,
-  POVSTREAM_ERROR = -1,   /* bad arguments or state; see povstream_last_error */
-  POVSTREAM_DROPPED = -2  /* the frame was dropped (queue full); counted, nothing else happens */
+  POVSTREAM_ERROR = -1,  /* bad arguments or state; see povstream_last_error */
+  POVSTREAM_DROPPED = -2 /* the frame was dropped (queue full); counted, nothing else happens */
 } povstream_status;
 
 typedef enum povstream_value_type { POVSTREAM_FLOAT32 = 1, POVSTREAM_FLOAT64 = 2 } povstream_value_type;
@@ -69,8 +69,7 @@ typedef struct povstream_frame_stats {
 /* Fills `patch` for a contiguous array with x fastest (component fastest when interleaved != 0,
  * i.e. array-of-structures; else one component plane after the other). */
 void povstream_patch_contiguous(povstream_patch* patch, const int lo[3], const int hi[3], int ghost,
-                                const void* data, povstream_value_type type, int components,
-                                int interleaved);
+                                const void* data, povstream_value_type type, int components, int interleaved);
 
 /* Opens the adaptor on every rank of `comm` (collective).
  * endpoint: the server, e.g. "tcp://127.0.0.1:5555"; NULL/"" -> $POVSTREAM_ENDPOINT -> `server` key.

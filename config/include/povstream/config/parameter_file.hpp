@@ -48,8 +48,8 @@ class ConfigError : public std::runtime_error {
 std::string canonical_name(std::string_view name);
 
 struct Value {
-  std::string text;       // raw text between the key and ';', comments removed, whitespace trimmed
-  SourceLocation where;   // where the value text starts (the key's location if the value is empty)
+  std::string text;      // raw text between the key and ';', comments removed, whitespace trimmed
+  SourceLocation where;  // where the value text starts (the key's location if the value is empty)
   // (offset into text, its place in the file) after each comment cut out of the value, so that at()
   // can point into the source exactly even though text no longer matches it character for character.
   std::vector<std::pair<std::size_t, SourceLocation>> marks;

@@ -95,13 +95,13 @@ enum class QueuePolicy { Drop, Block };
 enum class Layout { Seamless, Patches };
 
 struct PovrayConfig {
-  int spacing = 1;          // write every spacing-th time step
-  std::string filename;     // the report's output directory (the server's --out wins)
-  std::string server;       // endpoint, "" if not given
+  int spacing = 1;       // write every spacing-th time step
+  std::string filename;  // the report's output directory (the server's --out wins)
+  std::string server;    // endpoint, "" if not given
   QueuePolicy queue_policy = QueuePolicy::Drop;
-  double queue_mb = 256;          // bytes the adaptor may hold in flight per rank
-  double block_timeout_s = 10;    // block policy: longest wait before dropping anyway
-  double close_timeout_s = 10;    // close: longest wait to flush
+  double queue_mb = 256;        // bytes the adaptor may hold in flight per rank
+  double block_timeout_s = 10;  // block policy: longest wait before dropping anyway
+  double close_timeout_s = 10;  // close: longest wait to flush
   Layout layout = Layout::Seamless;
   std::vector<DensFieldSpec> densfields;
   std::map<int, VisType> vistypes;

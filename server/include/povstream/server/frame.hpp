@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <memory>
 #include <vector>
-
 #include <zmq.hpp>
 
 #include "povstream/config/povray_config.hpp"

@@ -29,8 +29,8 @@ class FrameAssembler {
 
   void add_patch(std::uint64_t frame, PatchData patch);
   // Returns the frame if this end-of-frame completed it. `why_not` explains a discarded frame.
-  std::optional<CompleteFrame> end_of_frame(int rank, std::uint64_t frame, std::int64_t step, std::uint32_t patches,
-                                            bool dropped, std::string* why_not);
+  std::optional<CompleteFrame> end_of_frame(int rank, std::uint64_t frame, std::int64_t step,
+                                            std::uint32_t patches, bool dropped, std::string* why_not);
 
   std::size_t pending() const { return pending_.size(); }
   const AssemblerCounters& counters() const { return counters_; }

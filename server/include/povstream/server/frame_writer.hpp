@@ -38,6 +38,7 @@ class FrameWriter {
 };
 
 // The patches of a frame, by DensField and rank, in patch order; invalid ones are reported, not kept.
-scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame, std::vector<std::string>* problems);
+scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame,
+                          std::vector<std::string>* problems);
 
 }  // namespace povstream::server

@@ -18,7 +18,7 @@ struct ManifestEntry {
 class Manifest {
  public:
   explicit Manifest(std::string out_dir) : out_(std::move(out_dir)) {}
-  void add(const ManifestEntry& e);  // writes the file
+  void add(const ManifestEntry& e);                                    // writes the file
   static std::vector<ManifestEntry> read(const std::string& out_dir);  // empty if absent
 
  private:

@@ -8,9 +8,9 @@
 namespace povstream::server {
 
 struct ProcessResult {
-  int exit_code = -1;      // -1 if it could not start or was killed
+  int exit_code = -1;  // -1 if it could not start or was killed
   bool timed_out = false;
-  std::string output;      // stdout and stderr interleaved
+  std::string output;  // stdout and stderr interleaved
 };
 
 ProcessResult run_process(const std::vector<std::string>& argv, const std::string& cwd,
