@@ -1,0 +1,333 @@
+// Table 1: what the adaptor costs a solver rank per frame, against a plain memcpy of the bytes it ships.
+//
+// The real adaptor (SerialComm, no MPI) is connected over tcp://127.0.0.1 to a real PULL socket that a
+// thread drains. One frame = begin_frame + put_field + end_frame on a 64^3 block with one ghost layer
+// (66^3 allocation), timed on the solver's thread. After each frame the benchmark waits (untimed) until the
+// drain has received every shipped byte and ZeroMQ has freed them, so the queue never fills (drops are
+// counted and must be 0) and the network threads are idle while the next operation is timed.
+// Baselines, in the same loop, in an order shuffled every iteration (what runs first after the network moved
+// a frame finds the caches that frame disturbed; the shuffle spreads that over all operations):
+//   memcpy   memcpy of exactly the shipped bytes into a preallocated, already touched buffer
+//   fresh    malloc + memcpy of the shipped bytes (the adaptor allocates every patch; free is untimed,
+//            as the adaptor's free runs on ZeroMQ's I/O thread)
+//   extract  the adaptor's own extraction loops (a copy of adaptor/src/extract.cpp's, compiled with the same
+//            flags) into a preallocated buffer: row-wise copies of the box, or the norm of the vector.
+//            adaptor - extract is what allocation, protobuf and ZeroMQ add. Also the same loops compiled for
+//            AVX2 and AVX-512 (the adaptor is built for the x86-64 baseline, SSE2).
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <thread>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "bench_common.hpp"
+#include "povstream/adaptor.hpp"
+
+namespace pb = povstream::bench;
+
+namespace {
+
+constexpr int kN = 64;       // interior cells per dimension
+constexpr int kGhost = 1;
+constexpr int kAlloc = kN + 2 * kGhost;
+
+// The PULL side: one socket for the whole program, drained by a thread that counts the bulk bytes.
+class Drain {
+ public:
+  Drain() : pull_(ctx_, zmq::socket_type::pull) {
+    pull_.set(zmq::sockopt::rcvhwm, 100000);
+    pull_.set(zmq::sockopt::rcvtimeo, 50);
+    pull_.set(zmq::sockopt::linger, 0);
+    pull_.bind("tcp://127.0.0.1:*");
+    endpoint_ = pull_.get(zmq::sockopt::last_endpoint);
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~Drain() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& endpoint() const { return endpoint_; }
+  std::uint64_t bulk_bytes() const { return bulk_bytes_.load(std::memory_order_acquire); }
+
+ private:
+  void loop() {
+    while (!stop_.load()) {
+      std::vector<zmq::message_t> parts;
+      if (!zmq::recv_multipart(pull_, std::back_inserter(parts))) continue;
+      std::uint64_t n = 0;
+      for (std::size_t i = 1; i < parts.size(); ++i) n += parts[i].size();
+      bulk_bytes_.fetch_add(n, std::memory_order_release);
+    }
+  }
+  zmq::context_t ctx_{1};
+  zmq::socket_t pull_;
+  std::string endpoint_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> bulk_bytes_{0};
+  std::thread thread_;
+};
+
+Drain& drain() {
+  static Drain d;
+  return d;
+}
+// Bulk bytes every adaptor of this program has shipped so far (the drain's counter must reach it).
+std::uint64_t g_shipped_total = 0;
+
+pb::TempDir& scratch() {
+  static pb::TempDir d("adaptor");
+  return d;
+}
+
+struct Case {
+  const char* field;      // FIELD_DENS (scalar) or FIELD_VELOCITY (3 components, shipped as the norm)
+  const char* z;          // the DensField's z range: the whole block, or Listing 4's slice
+  povstream_value_type type;
+  int components;
+  int interleaved;  // 1: AoS (component fastest), 0: SoA (one component plane after the other)
+};
+
+std::string prm_for(const Case& c) {
+  const bool vel = std::string(c.field) == "FIELD_VELOCITY";
+  return std::string("povray {\n  spacing 1;\n  queue drop;\n  queue_mb 512;\n  close_timeout 10;\n"
+                     "  camera { position L <32,-100,32>; lookAt L <32,32,32>; }\n"
+                     "  DensField { x L 0..'domainX'; y L 0..'domainY'; z L ") +
+         c.z + "; field " + c.field + "; range " + (vel ? "0..0.1" : "0.9..1.1") + "; precision 1; }\n}\n";
+}
+
+template <class T>
+std::vector<T> make_block(const Case& c) {
+  std::vector<T> v(static_cast<std::size_t>(kAlloc) * kAlloc * kAlloc * c.components);
+  pb::Rng rng(42);
+  for (auto& x : v) x = static_cast<T>(c.components == 1 ? rng.uniform(0.95, 1.05) : rng.uniform(-0.05, 0.05));
+  return v;
+}
+
+// The extraction loops of adaptor/src/extract.cpp (norm accumulated in double, stored as T), for `extract`.
+// Compiled like the adaptor (x86-64 baseline, i.e. SSE2), and again for AVX2 and AVX-512: what run-time dispatch
+// of these loops (as scene/src/quantize.cpp does for its kernels) would give the adaptor.
+template <class T>
+inline __attribute__((always_inline)) void extract_loops(const povstream_patch& p, int zlo, int zhi, T* out) {
+  const T* base = static_cast<const T*>(p.data);
+  auto at = [&](int i, int j, int k) {
+    return base + (i - p.lo[0] + p.ghost) * p.stride_x + (j - p.lo[1] + p.ghost) * p.stride_y +
+           (k - p.lo[2] + p.ghost) * p.stride_z;
+  };
+  const int nx = kN;
+  for (int k = zlo; k <= zhi; ++k)
+    for (int j = 1; j <= kN; ++j, out += nx) {
+      const T* row = at(1, j, k);
+      if (p.components == 1) {
+        std::memcpy(out, row, sizeof(T) * nx);
+      } else if (p.stride_x == 1) {
+        const T *__restrict x = row, *__restrict y = row + p.stride_c, *__restrict z = row + 2 * p.stride_c;
+        T* __restrict o = out;
+        for (int i = 0; i < nx; ++i) {
+          const double a = x[i], b = y[i], c = z[i];
+          o[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+        }
+      } else {
+        T* __restrict o = out;
+        for (int i = 0; i < nx; ++i) {
+          const T* v = row + i * p.stride_x;
+          const double a = v[0], b = v[p.stride_c], c = v[2 * p.stride_c];
+          o[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+        }
+      }
+    }
+}
+
+template <class T>
+void extract_ref(const povstream_patch& p, int zlo, int zhi, T* out) {
+  extract_loops(p, zlo, zhi, out);
+}
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define POVSTREAM_BENCH_ISA 1
+template <class T>
+__attribute__((target("avx2,fma"))) void extract_avx2(const povstream_patch& p, int zlo, int zhi, T* out) {
+  extract_loops(p, zlo, zhi, out);
+}
+template <class T>
+__attribute__((target("avx512f,avx512bw,avx512dq,avx512vl,prefer-vector-width=512"))) void extract_avx512(
+    const povstream_patch& p, int zlo, int zhi, T* out) {
+  extract_loops(p, zlo, zhi, out);
+}
+bool has_avx512() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+}
+bool has_avx2() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+#endif
+
+void wait_drained(const povstream::Adaptor& a) {
+  while (drain().bulk_bytes() < g_shipped_total || a.stats().bytes_in_flight > 0)
+    std::this_thread::sleep_for(std::chrono::microseconds(20));
+}
+
+template <class T>
+void BM_Frame(benchmark::State& state, Case c) {
+  const auto block = make_block<T>(c);
+  const std::string prm = scratch().file("adaptor.prm", prm_for(c));
+  povstream::AdaptorOptions o;
+  o.parameter_file = prm;
+  o.domain = {kN, kN, kN};
+  o.endpoint = drain().endpoint();
+  auto a = povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+
+  povstream_patch patch;
+  const int lo[3] = {1, 1, 1}, hi[3] = {kN, kN, kN};
+  povstream_patch_contiguous(&patch, lo, hi, kGhost, block.data(), c.type, c.components, c.interleaved);
+  const bool slice = std::string(c.z).find("..'domainZ'") == std::string::npos;
+  const std::size_t cells = static_cast<std::size_t>(kN) * kN * (slice ? 1 : kN);
+  const std::size_t shipped = cells * sizeof(T);
+  std::vector<std::uint8_t> dst(shipped, 1);  // preallocated and touched
+  const auto* src = reinterpret_cast<const std::uint8_t*>(block.data());
+
+  const int zlo = slice ? kN / 2 : 1, zhi = slice ? kN / 2 : kN;
+  std::vector<T> ref(cells);
+  extract_ref(patch, zlo, zhi, ref.data());
+  double t_adaptor = 0, t_memcpy = 0, t_fresh = 0, t_extract = 0, t_avx2 = 0, t_avx512 = 0;
+  std::uint64_t drops = 0, step = 0, frames = 0;
+  auto frame = [&] {
+    const auto before = a->stats().bytes_sent;
+    const auto t0 = pb::Clock::now();
+    a->begin_frame(static_cast<std::int64_t>(step++));
+    a->put_field(c.field, patch);
+    const auto status = a->end_frame();
+    const double t = pb::seconds_since(t0);
+    drops += status == povstream::FrameStatus::Dropped;
+    const auto sent = a->stats().bytes_sent - before;
+    if (status == povstream::FrameStatus::Ok && sent != shipped)
+      state.SkipWithError(("shipped " + std::to_string(sent) + " bytes, expected " + std::to_string(shipped)).c_str());
+    g_shipped_total += sent;
+    wait_drained(*a);  // untimed: the next frame starts with an empty queue and idle network threads
+    return t;
+  };
+  auto copy = [&] {
+    const auto t0 = pb::Clock::now();
+    std::memcpy(dst.data(), src, shipped);
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+  };
+  auto fresh = [&] {
+    const auto t0 = pb::Clock::now();
+    auto* p = static_cast<std::uint8_t*>(std::malloc(shipped));
+    std::memcpy(p, src, shipped);
+    benchmark::DoNotOptimize(p);
+    benchmark::ClobberMemory();
+    const double t = pb::seconds_since(t0);
+    std::free(p);
+    return t;
+  };
+  auto extract = [&] {
+    const auto t0 = pb::Clock::now();
+    extract_ref(patch, zlo, zhi, ref.data());
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+  };
+  // The same loops built for AVX2 / AVX-512 (0 where the CPU lacks them).
+  auto extract_isa = [&](int isa) {
+#ifdef POVSTREAM_BENCH_ISA
+    if (isa == 2 ? !has_avx512() : !has_avx2()) return 0.0;
+    const auto t0 = pb::Clock::now();
+    if (isa == 2)
+      extract_avx512(patch, zlo, zhi, ref.data());
+    else
+      extract_avx2(patch, zlo, zhi, ref.data());
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+#else
+    (void)isa;
+    return 0.0;
+#endif
+  };
+  // Warm-up: first touches of the allocator's pages and of ZeroMQ's buffers.
+  for (int i = 0; i < 3; ++i) frame(), copy(), fresh(), extract();
+
+  pb::Order<6> order;
+  for (auto _ : state) {
+    double ta = 0;
+    for (int op : order.next()) switch (op) {
+        case 0: ta = frame(); break;
+        case 1: t_memcpy += copy(); break;
+        case 2: t_fresh += fresh(); break;
+        case 3: t_extract += extract(); break;
+        case 4: t_avx2 += extract_isa(1); break;
+        default: t_avx512 += extract_isa(2); break;
+      }
+    ++frames;
+    t_adaptor += ta;
+    state.SetIterationTime(ta);
+  }
+  a->close();
+  const double n = static_cast<double>(frames);
+  state.counters["shipped_KiB"] = shipped / 1024.0;
+  state.counters["read_KiB"] = cells * c.components * sizeof(T) / 1024.0;
+  state.counters["adaptor_us"] = 1e6 * t_adaptor / n;
+  state.counters["memcpy_us"] = 1e6 * t_memcpy / n;
+  state.counters["fresh_us"] = 1e6 * t_fresh / n;
+  state.counters["extract_us"] = 1e6 * t_extract / n;
+  state.counters["x_extract"] = t_adaptor / t_extract;
+  state.counters["extract_avx2_us"] = 1e6 * t_avx2 / n;
+  state.counters["extract_avx512_us"] = 1e6 * t_avx512 / n;
+  state.counters["adaptor_GBps"] = shipped * n / t_adaptor / 1e9;
+  state.counters["x_memcpy"] = t_adaptor / t_memcpy;
+  state.counters["x_fresh"] = t_adaptor / t_fresh;
+  state.counters["drops"] = static_cast<double>(drops);
+  state.SetBytesProcessed(static_cast<std::int64_t>(shipped * frames));
+}
+
+void register_all() {
+  const char* whole = "0..'domainZ'";
+  const char* slice = "32..32";  // Listing 4: the plane z = const
+  struct Named {
+    const char* name;
+    Case c;
+  };
+  for (auto type : {POVSTREAM_FLOAT64, POVSTREAM_FLOAT32}) {
+    const std::string t = type == POVSTREAM_FLOAT64 ? "f64" : "f32";
+    const Named cases[] = {
+        {"dens_whole", {"FIELD_DENS", whole, type, 1, 1}},
+        {"vel_soa_whole", {"FIELD_VELOCITY", whole, type, 3, 0}},
+        {"vel_aos_whole", {"FIELD_VELOCITY", whole, type, 3, 1}},
+        {"vel_soa_slice", {"FIELD_VELOCITY", slice, type, 3, 0}},
+        {"vel_aos_slice", {"FIELD_VELOCITY", slice, type, 3, 1}},
+    };
+    for (const auto& n : cases) {
+      auto* b = type == POVSTREAM_FLOAT64
+                    ? benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<double>, n.c)
+                    : benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<float>, n.c);
+      b->UseManualTime()->Unit(benchmark::kMicrosecond)->MinTime(0.1);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  pb::TableReporter reporter(
+      "Adaptor time per frame (64^3 block, 1 ghost layer) vs memcpy of the shipped bytes",
+      {{"shipped_KiB", "shipped KiB", "%.0f"},
+       {"read_KiB", "read KiB", "%.0f"},
+       {"adaptor_us", "adaptor us", "%.1f"},
+       {"memcpy_us", "memcpy us", "%.1f"},
+       {"fresh_us", "malloc+memcpy us", "%.1f"},
+       {"extract_us", "extract only us", "%.1f"},
+       {"extract_avx2_us", "extract AVX2 us", "%.1f"},
+       {"extract_avx512_us", "extract AVX-512 us", "%.1f"},
+       {"adaptor_GBps", "adaptor GB/s", "%.2f"},
+       {"x_fresh", "adaptor / (malloc+memcpy)", "%.2f"},
+       {"x_extract", "adaptor / extract only", "%.2f"},
+       {"drops", "drops", "%.0f"}},
+      {{"x_memcpy", "adaptor / memcpy", true, 1.5}});
+  reporter.must_be_zero("drops");
+  reporter.note("memcpy: into a preallocated, touched buffer. malloc+memcpy: into a fresh malloc'd buffer (free untimed). "
+                "extract only: the adaptor's extraction loops (copy rows, or the norm) into a preallocated buffer, built as the "
+                "adaptor is (x86-64 baseline); extract AVX2 / AVX-512: the same loops built for those instruction sets.");
+  reporter.note("read KiB: what the adaptor reads from the solver's block (3 components for velocity), shipped KiB: "
+                "what it copies out (the norm for velocity).");
+  return pb::run_main(argc, argv, reporter);
+}

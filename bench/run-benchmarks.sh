@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# Runs every benchmark of docs/BENCHMARKS.md and prints their tables (`make bench` calls this).
+#
+#   bench/run-benchmarks.sh [BUILD_DIR]        BUILD_DIR: default $BUILD, else build/ (relative to the repo)
+#
+# Environment:
+#   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
+#   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
+#   CLI_RUNS=20        runs of `povstream df3` in the CLI timing loop (0 skips it)
+#   POVSTREAM_FUEL64   the fuel-64.txt volume (default ../shared/data/fuel-64.txt next to the repo)
+#
+# The full Google Benchmark output of each program goes to BUILD_DIR/bench-results/<program>.txt (and .json);
+# only the summary tables are printed. Benchmarks are not tests: this script fails only if a program
+# could not run or a measurement is invalid (e.g. the adaptor dropped frames).
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${1:-${BUILD:-build}}
+[[ $build = /* ]] || build="$root/$build"
+bin="$build/bin"
+out="$build/bench-results"
+reps=${REPS:-3}
+cli_runs=${CLI_RUNS:-20}
+fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
+export POVSTREAM_FUEL64="$fuel"
+
+for b in bench_adaptor bench_ingest bench_quantize povstream; do
+  if [[ ! -x $bin/$b ]]; then
+    echo "run-benchmarks: $bin/$b is missing: build first (make build, or cmake --build $build)" >&2
+    exit 1
+  fi
+done
+mkdir -p "$out"
+
+echo "# povstream benchmarks"
+echo
+echo "- date: $(date -u '+%Y-%m-%d %H:%M UTC')"
+echo "- machine: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores, $(free -g | awk '/^Mem:/{print $2}') GiB"
+echo "- kernel: $(uname -r)"
+if [[ -f $build/CMakeCache.txt ]]; then
+  echo "- build: $(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$build/CMakeCache.txt") ($build)"
+fi
+echo "- load average before: $(cut -d' ' -f1-3 /proc/loadavg) (2 cores: anything above ~0.2 is someone else's work)"
+echo "- repetitions: $reps (interleaved at random); every ratio is measured within one iteration loop"
+
+status=0
+start=$(date +%s)
+for b in bench_adaptor bench_ingest bench_quantize; do
+  t0=$(date +%s)
+  # shellcheck disable=SC2086
+  if ! "$bin/$b" --benchmark_repetitions="$reps" --benchmark_enable_random_interleaving=true \
+      --benchmark_out="$out/$b.json" --benchmark_out_format=json ${BENCH_ARGS:-} >"$out/$b.txt" 2>&1; then
+    echo
+    echo "**$b failed or measured something invalid** (full output: $out/$b.txt)"
+    status=1
+  fi
+  # The summary starts at the first table heading.
+  awk '/^### /{p=1} p' "$out/$b.txt"
+  echo "($b: $(( $(date +%s) - t0 )) s, load average after: $(cut -d' ' -f1-3 /proc/loadavg); full output $out/$b.txt)"
+done
+
+# `povstream df3` end to end on fuel-64: process start, read, quantize, write, per run.
+if (( cli_runs > 0 )) && [[ -f $fuel ]] && command -v python3 >/dev/null; then
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+  python3 - "$fuel" "$tmp/fuel.raw" <<'EOF'
+import array, sys
+tokens = open(sys.argv[1]).read().split()
+nx, ny, nz = map(int, tokens[:3])
+values = array.array("f", map(float, tokens[3:3 + nx * ny * nz]))
+assert len(values) == nx * ny * nz and sys.byteorder == "little"
+open(sys.argv[2], "wb").write(values.tobytes())
+EOF
+  declare -A total=()
+  declare -A line=()
+  run_df3() { "$bin/povstream" df3 --in "$tmp/fuel.raw" --dims 64,64,64 --type f32 --range 0..255 --precision "$1" --out "$tmp/fuel-p$1.df3"; }
+  cases=("df3 -p 1" "df3 -p 2" "df3 -p 4" "povstream --help" "cat raw > /dev/null")
+  for ((i = 0; i < cli_runs; ++i)); do
+    for c in "${cases[@]}"; do
+      t0=$EPOCHREALTIME
+      case $c in
+        "df3 -p "*) line[$c]=$(run_df3 "${c##* }") ;;
+        "povstream --help") "$bin/povstream" --help >/dev/null ;;
+        *) cat "$tmp/fuel.raw" >/dev/null ;;
+      esac
+      t1=$EPOCHREALTIME
+      total[$c]=$(( ${total[$c]:-0} + (${t1/./} - ${t0/./}) ))
+    done
+  done
+  echo
+  echo "### \`povstream df3\` end to end on fuel-64 (64^3 float32, 1 MiB), mean of $cli_runs runs, interleaved"
+  echo
+  echo "| command | ms per run | vs \`povstream --help\` | output |"
+  echo "|---|---:|---:|---|"
+  help_us=${total["povstream --help"]}
+  for c in "${cases[@]}"; do
+    us=${total[$c]}
+    printf '| %s | %s | %s | %s |\n' "$c" "$(awk -v t="$us" -v n="$cli_runs" 'BEGIN{printf "%.2f", t/n/1000}')" \
+      "$(awk -v t="$us" -v h="$help_us" 'BEGIN{printf "%.2f", t/h}')" "${line[$c]:-}" | sed "s|$tmp/||g"
+  done
+  echo
+  echo "(df3 -p P: \`povstream df3 --in fuel.raw --dims 64,64,64 --type f32 --range 0..255 --precision P --out F.df3\`)"
+else
+  echo
+  echo "(povstream df3 CLI timing skipped: CLI_RUNS=0, no $fuel, or no python3)"
+fi
+echo
+echo "total: $(( $(date +%s) - start )) s"
+exit $status
