@@ -17,6 +17,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <thread>
 #include <zmq.hpp>
@@ -29,9 +30,18 @@ namespace pb = povstream::bench;
 
 namespace {
 
-constexpr int kN = 64;       // interior cells per dimension
+constexpr int kN = 64;  // interior cells per dimension
 constexpr int kGhost = 1;
 constexpr int kAlloc = kN + 2 * kGhost;
+
+// CPU time of the calling thread: on 2 vCPUs shared with ZeroMQ's I/O threads and the drain (the
+// "server" of this benchmark), the solver's thread is preempted while they copy the frame through TCP;
+// its own CPU time is what the adaptor costs the solver.
+double thread_cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 // The PULL side: one socket for the whole program, drained by a thread that counts the bulk bytes.
 class Drain {
@@ -82,8 +92,8 @@ pb::TempDir& scratch() {
 }
 
 struct Case {
-  const char* field;      // FIELD_DENS (scalar) or FIELD_VELOCITY (3 components, shipped as the norm)
-  const char* z;          // the DensField's z range: the whole block, or Listing 4's slice
+  const char* field;  // FIELD_DENS (scalar) or FIELD_VELOCITY (3 components, shipped as the norm)
+  const char* z;      // the DensField's z range: the whole block, or Listing 4's slice
   povstream_value_type type;
   int components;
   int interleaved;  // 1: AoS (component fastest), 0: SoA (one component plane after the other)
@@ -91,9 +101,10 @@ struct Case {
 
 std::string prm_for(const Case& c) {
   const bool vel = std::string(c.field) == "FIELD_VELOCITY";
-  return std::string("povray {\n  spacing 1;\n  queue drop;\n  queue_mb 512;\n  close_timeout 10;\n"
-                     "  camera { position L <32,-100,32>; lookAt L <32,32,32>; }\n"
-                     "  DensField { x L 0..'domainX'; y L 0..'domainY'; z L ") +
+  return std::string(
+             "povray {\n  spacing 1;\n  queue drop;\n  queue_mb 512;\n  close_timeout 10;\n"
+             "  camera { position L <32,-100,32>; lookAt L <32,32,32>; }\n"
+             "  DensField { x L 0..'domainX'; y L 0..'domainY'; z L ") +
          c.z + "; field " + c.field + "; range " + (vel ? "0..0.1" : "0.9..1.1") + "; precision 1; }\n}\n";
 }
 
@@ -101,13 +112,14 @@ template <class T>
 std::vector<T> make_block(const Case& c) {
   std::vector<T> v(static_cast<std::size_t>(kAlloc) * kAlloc * kAlloc * c.components);
   pb::Rng rng(42);
-  for (auto& x : v) x = static_cast<T>(c.components == 1 ? rng.uniform(0.95, 1.05) : rng.uniform(-0.05, 0.05));
+  for (auto& x : v)
+    x = static_cast<T>(c.components == 1 ? rng.uniform(0.95, 1.05) : rng.uniform(-0.05, 0.05));
   return v;
 }
 
 // The extraction loops of adaptor/src/extract.cpp (norm accumulated in double, stored as T), for `extract`.
-// Compiled like the adaptor (x86-64 baseline, i.e. SSE2), and again for AVX2 and AVX-512: what run-time dispatch
-// of these loops (as scene/src/quantize.cpp does for its kernels) would give the adaptor.
+// Compiled like the adaptor (x86-64 baseline, i.e. SSE2), and again for AVX2 and AVX-512: what run-time
+// dispatch of these loops (as scene/src/quantize.cpp does for its kernels) would give the adaptor.
 template <class T>
 inline __attribute__((always_inline)) void extract_loops(const povstream_patch& p, int zlo, int zhi, T* out) {
   const T* base = static_cast<const T*>(p.data);
@@ -122,7 +134,7 @@ inline __attribute__((always_inline)) void extract_loops(const povstream_patch& 
       if (p.components == 1) {
         std::memcpy(out, row, sizeof(T) * nx);
       } else if (p.stride_x == 1) {
-        const T *__restrict x = row, *__restrict y = row + p.stride_c, *__restrict z = row + 2 * p.stride_c;
+        const T* __restrict x = row, * __restrict y = row + p.stride_c, * __restrict z = row + 2 * p.stride_c;
         T* __restrict o = out;
         for (int i = 0; i < nx; ++i) {
           const double a = x[i], b = y[i], c = z[i];
@@ -158,7 +170,9 @@ bool has_avx512() {
   return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
          __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
 }
-bool has_avx2() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+bool has_avx2() {
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
 #endif
 
 void wait_drained(const povstream::Adaptor& a) {
@@ -188,19 +202,23 @@ void BM_Frame(benchmark::State& state, Case c) {
   const int zlo = slice ? kN / 2 : 1, zhi = slice ? kN / 2 : kN;
   std::vector<T> ref(cells);
   extract_ref(patch, zlo, zhi, ref.data());
+  double t_cpu = 0;  // CPU time of the solver's thread in the adaptor (excludes waiting for a core)
   double t_adaptor = 0, t_memcpy = 0, t_fresh = 0, t_extract = 0, t_avx2 = 0, t_avx512 = 0;
   std::uint64_t drops = 0, step = 0, frames = 0;
   auto frame = [&] {
     const auto before = a->stats().bytes_sent;
+    const double c0 = thread_cpu_seconds();
     const auto t0 = pb::Clock::now();
     a->begin_frame(static_cast<std::int64_t>(step++));
     a->put_field(c.field, patch);
     const auto status = a->end_frame();
     const double t = pb::seconds_since(t0);
+    t_cpu += thread_cpu_seconds() - c0;
     drops += status == povstream::FrameStatus::Dropped;
     const auto sent = a->stats().bytes_sent - before;
     if (status == povstream::FrameStatus::Ok && sent != shipped)
-      state.SkipWithError(("shipped " + std::to_string(sent) + " bytes, expected " + std::to_string(shipped)).c_str());
+      state.SkipWithError(
+          ("shipped " + std::to_string(sent) + " bytes, expected " + std::to_string(shipped)).c_str());
     g_shipped_total += sent;
     wait_drained(*a);  // untimed: the next frame starts with an empty queue and idle network threads
     return t;
@@ -250,12 +268,24 @@ void BM_Frame(benchmark::State& state, Case c) {
   for (auto _ : state) {
     double ta = 0;
     for (int op : order.next()) switch (op) {
-        case 0: ta = frame(); break;
-        case 1: t_memcpy += copy(); break;
-        case 2: t_fresh += fresh(); break;
-        case 3: t_extract += extract(); break;
-        case 4: t_avx2 += extract_isa(1); break;
-        default: t_avx512 += extract_isa(2); break;
+        case 0:
+          ta = frame();
+          break;
+        case 1:
+          t_memcpy += copy();
+          break;
+        case 2:
+          t_fresh += fresh();
+          break;
+        case 3:
+          t_extract += extract();
+          break;
+        case 4:
+          t_avx2 += extract_isa(1);
+          break;
+        default:
+          t_avx512 += extract_isa(2);
+          break;
       }
     ++frames;
     t_adaptor += ta;
@@ -274,6 +304,8 @@ void BM_Frame(benchmark::State& state, Case c) {
   state.counters["extract_avx512_us"] = 1e6 * t_avx512 / n;
   state.counters["adaptor_GBps"] = shipped * n / t_adaptor / 1e9;
   state.counters["x_memcpy"] = t_adaptor / t_memcpy;
+  state.counters["adaptor_cpu_us"] = 1e6 * t_cpu / n;
+  state.counters["x_memcpy_cpu"] = t_cpu / t_memcpy;
   state.counters["x_fresh"] = t_adaptor / t_fresh;
   state.counters["drops"] = static_cast<double>(drops);
   state.SetBytesProcessed(static_cast<std::int64_t>(shipped * frames));
@@ -296,9 +328,10 @@ void register_all() {
         {"vel_aos_slice", {"FIELD_VELOCITY", slice, type, 3, 1}},
     };
     for (const auto& n : cases) {
-      auto* b = type == POVSTREAM_FLOAT64
-                    ? benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<double>, n.c)
-                    : benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<float>, n.c);
+      auto* b =
+          type == POVSTREAM_FLOAT64
+              ? benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<double>, n.c)
+              : benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<float>, n.c);
       b->UseManualTime()->Unit(benchmark::kMicrosecond)->MinTime(0.1);
     }
   }
@@ -313,6 +346,7 @@ int main(int argc, char** argv) {
       {{"shipped_KiB", "shipped KiB", "%.0f"},
        {"read_KiB", "read KiB", "%.0f"},
        {"adaptor_us", "adaptor us", "%.1f"},
+       {"adaptor_cpu_us", "adaptor CPU us", "%.1f"},
        {"memcpy_us", "memcpy us", "%.1f"},
        {"fresh_us", "malloc+memcpy us", "%.1f"},
        {"extract_us", "extract only us", "%.1f"},
@@ -322,12 +356,17 @@ int main(int argc, char** argv) {
        {"x_fresh", "adaptor / (malloc+memcpy)", "%.2f"},
        {"x_extract", "adaptor / extract only", "%.2f"},
        {"drops", "drops", "%.0f"}},
-      {{"x_memcpy", "adaptor / memcpy", true, 1.5}});
+      {{"x_memcpy", "adaptor / memcpy", true, 1.5}, {"x_memcpy_cpu", "adaptor CPU / memcpy", true, 1.5}});
   reporter.must_be_zero("drops");
-  reporter.note("memcpy: into a preallocated, touched buffer. malloc+memcpy: into a fresh malloc'd buffer (free untimed). "
-                "extract only: the adaptor's extraction loops (copy rows, or the norm) into a preallocated buffer, built as the "
-                "adaptor is (x86-64 baseline); extract AVX2 / AVX-512: the same loops built for those instruction sets.");
-  reporter.note("read KiB: what the adaptor reads from the solver's block (3 components for velocity), shipped KiB: "
-                "what it copies out (the norm for velocity).");
+  reporter.note(
+      "memcpy: into a preallocated, touched buffer. malloc+memcpy: into a fresh malloc'd buffer (free "
+      "untimed). "
+      "extract only: the adaptor's extraction loops (copy rows, or the norm) into a preallocated buffer, "
+      "built as the "
+      "adaptor is (x86-64 baseline); extract AVX2 / AVX-512: the same loops built for those instruction "
+      "sets.");
+  reporter.note(
+      "read KiB: what the adaptor reads from the solver's block (3 components for velocity), shipped KiB: "
+      "what it copies out (the norm for velocity).");
   return pb::run_main(argc, argv, reporter);
 }

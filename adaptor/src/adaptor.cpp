@@ -50,8 +50,8 @@ class Adaptor::Impl {
     h->set_host(host);
     h->set_pid(static_cast<std::uint32_t>(getpid()));
     h->set_config_digest(digest_);
-    sender_.send(adaptor::serialize(hello));
-    if (rank_ == 0) sender_.send(adaptor::serialize(config_msg));
+    sender_.send(adaptor::serialize(hello, sender_));
+    if (rank_ == 0) sender_.send(adaptor::serialize(config_msg, sender_));
   }
 
   bool needs_field(std::string_view f) const {
@@ -96,7 +96,7 @@ class Adaptor::Impl {
                        std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
         continue;
       }
-      adaptor::Bulk bulk(bytes);
+      adaptor::Bulk bulk = sender_.allocate(bytes);
       adaptor::extract(p, box, bulk.data());
       wire::Header h = adaptor::make_header(run_id_, rank_);
       auto* fp = h.mutable_patch();
@@ -108,7 +108,7 @@ class Adaptor::Impl {
       b->set_xhi(box.hi[0]), b->set_yhi(box.hi[1]), b->set_zhi(box.hi[2]);
       fp->set_type(p.type == POVSTREAM_FLOAT64 ? wire::VALUE_TYPE_FLOAT64 : wire::VALUE_TYPE_FLOAT32);
       fp->set_field(df.field);
-      if (!sender_.send(adaptor::serialize(h), std::move(bulk))) {
+      if (!sender_.send(adaptor::serialize(h, sender_), std::move(bulk))) {
         drop("ZeroMQ refused the message (high-water mark)");
         continue;
       }
@@ -130,7 +130,8 @@ class Adaptor::Impl {
     // dropped ones included, so it never waits for a frame that cannot complete.
     e->set_dropped(frame_dropped_);
     e->set_frames_dropped(stats_.frames_dropped);
-    if (!sender_.send(adaptor::serialize(h)) && !frame_dropped_) drop("ZeroMQ refused the end of frame");
+    if (!sender_.send(adaptor::serialize(h, sender_)) && !frame_dropped_)
+      drop("ZeroMQ refused the end of frame");
     if (!frame_dropped_) ++stats_.frames_sent;
     FrameStats s = stats();
     s.dropped = frame_dropped_ ? 1 : 0;
@@ -154,7 +155,7 @@ class Adaptor::Impl {
     b->set_frames_produced(stats_.frames_produced);
     b->set_frames_sent(stats_.frames_sent);
     b->set_frames_dropped(stats_.frames_dropped);
-    sender_.send(adaptor::serialize(h));
+    sender_.send(adaptor::serialize(h, sender_));
     const auto total = milliseconds(static_cast<long long>(cfg_.close_timeout_s * 1000));
     const std::size_t queued = sender_.in_flight();
     const bool drained = sender_.flush_and_close(total, std::min(total, milliseconds(1000)));

@@ -1,47 +1,73 @@
 #include "sender.hpp"
 
+#include <sys/mman.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 
 namespace povstream::adaptor {
 namespace {
 
-// Each payload is preceded by its size (and the State to credit) so ZeroMQ's free callback can do
-// the accounting without a per-message allocation.
+// Each payload is preceded by its bookkeeping, so ZeroMQ's free callback needs no lookup.
 struct Prefix {
-  std::size_t size;
+  std::size_t size;      // bytes in use
+  std::size_t capacity;  // bytes allocated
   Sender::State* state;
+  bool in_flight;         // counted in State::in_flight (handed to ZeroMQ)
+  std::size_t map_bytes;  // > 0: an mmap of that size (large buffers), else malloc'd
 };
-constexpr std::size_t kPrefix = 32;  // keeps the payload 32-byte aligned
+constexpr std::size_t kPrefix = 64;  // keeps the payload cache-line aligned
 static_assert(sizeof(Prefix) <= kPrefix, "prefix too large");
+
+// Idle buffers kept at most (a frame needs a header and a bulk part per patch, plus its end-of-frame).
+constexpr std::size_t kPoolCount = 64;
 
 Prefix* prefix_of(std::uint8_t* payload) {
   return reinterpret_cast<Prefix*>(payload - kPrefix);
 }
 
+// Large buffers are mapped and populated in one system call: faulting fresh pages in one by one on the
+// solver's thread costs ~10 us per 4 KiB page on a virtualized node (5 ms for a 2 MiB patch), 20x the
+// copy itself. Small ones come from malloc.
+constexpr std::size_t kMapThreshold = std::size_t(256) << 10;
+
+std::uint8_t* new_payload(std::size_t capacity, std::size_t* map_bytes) {
+  *map_bytes = 0;
+  if (capacity >= kMapThreshold) {
+    const std::size_t bytes = ((kPrefix + capacity + 4095) / 4096) * 4096;
+    void* base = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (base != MAP_FAILED) {
+      madvise(base, bytes, MADV_HUGEPAGE);
+#ifdef MADV_POPULATE_WRITE
+      madvise(base, bytes, MADV_POPULATE_WRITE);  // best effort: older kernels fault on first touch
+#endif
+      *map_bytes = bytes;
+      return static_cast<std::uint8_t*>(base) + kPrefix;
+    }
+  }
+  void* base = std::aligned_alloc(kPrefix, kPrefix + capacity);
+  if (!base) throw std::bad_alloc();
+  return static_cast<std::uint8_t*>(base) + kPrefix;
+}
+
+void free_payload(std::uint8_t* payload) {
+  if (const std::size_t m = prefix_of(payload)->map_bytes)
+    munmap(payload - kPrefix, m);
+  else
+    std::free(payload - kPrefix);
+}
+
 void zmq_free(void* data, void* /*hint*/) {
   auto* payload = static_cast<std::uint8_t*>(data);
-  Prefix* p = prefix_of(payload);
-  if (Sender::State* s = p->state) {
-    s->in_flight.fetch_sub(p->size);
-    std::lock_guard<std::mutex> lock(s->mutex);
-    s->drained.notify_all();
-  }
-  Bulk::free_payload(payload);
+  prefix_of(payload)->state->release(payload);
 }
 
 }  // namespace
 
-Bulk::Bulk(std::size_t size) : size_(size) {
-  void* base = std::aligned_alloc(kPrefix, kPrefix + ((size + kPrefix - 1) / kPrefix) * kPrefix);
-  if (!base) throw std::bad_alloc();
-  data_ = static_cast<std::uint8_t*>(base) + kPrefix;
-  *prefix_of(data_) = Prefix{size, nullptr};
-}
-
 Bulk& Bulk::operator=(Bulk&& o) noexcept {
   if (this != &o) {
-    if (data_) free_payload(data_);
+    if (data_) prefix_of(data_)->state->release(data_);
     data_ = o.data_;
     size_ = o.size_;
     o.data_ = nullptr;
@@ -51,7 +77,7 @@ Bulk& Bulk::operator=(Bulk&& o) noexcept {
 }
 
 Bulk::~Bulk() {
-  if (data_) free_payload(data_);
+  if (data_) prefix_of(data_)->state->release(data_);
 }
 
 std::uint8_t* Bulk::release() {
@@ -61,8 +87,27 @@ std::uint8_t* Bulk::release() {
   return d;
 }
 
-void Bulk::free_payload(std::uint8_t* payload) {
-  std::free(payload - kPrefix);
+void Sender::State::release(std::uint8_t* payload) {
+  Prefix* p = prefix_of(payload);
+  if (p->in_flight) {
+    p->in_flight = false;
+    in_flight.fetch_sub(p->size);
+    std::lock_guard<std::mutex> lock(mutex);
+    drained.notify_all();
+  }
+  {
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    if (pool.size() < kPoolCount && pool_bytes + p->capacity <= pool_limit) {
+      pool.push_back(payload);
+      pool_bytes += p->capacity;
+      return;
+    }
+  }
+  free_payload(payload);
+}
+
+Sender::State::~State() {
+  for (std::uint8_t* p : pool) free_payload(p);
 }
 
 Sender::Sender(const std::string& endpoint, std::size_t max_in_flight)
@@ -70,6 +115,8 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight)
       state_(std::make_shared<State>()),
       context_(1),
       socket_(context_, zmq::socket_type::push) {
+  // Idle buffers kept for reuse: enough for a few frames, never more than the queue itself.
+  state_->pool_limit = std::min<std::size_t>(max_in_flight, std::size_t(64) << 20);
   // The byte bound is ours; ZeroMQ's message bound only caps the count of tiny control messages.
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::linger, 0);
@@ -80,6 +127,33 @@ Sender::~Sender() {
   if (!closed_) flush_and_close(std::chrono::milliseconds(0), std::chrono::milliseconds(0));
 }
 
+Bulk Sender::allocate(std::size_t size) {
+  {
+    // Best fit among the idle buffers, wasting at most half of it.
+    std::lock_guard<std::mutex> lock(state_->pool_mutex);
+    auto& pool = state_->pool;
+    auto best = pool.end();
+    for (auto it = pool.begin(); it != pool.end(); ++it) {
+      const std::size_t cap = prefix_of(*it)->capacity;
+      if (cap >= size && cap / 2 <= size && (best == pool.end() || cap < prefix_of(*best)->capacity))
+        best = it;
+    }
+    if (best != pool.end()) {
+      std::uint8_t* payload = *best;
+      *best = pool.back();
+      pool.pop_back();
+      state_->pool_bytes -= prefix_of(payload)->capacity;
+      prefix_of(payload)->size = size;
+      return Bulk(payload, size);
+    }
+  }
+  const std::size_t capacity = ((size + kPrefix - 1) / kPrefix) * kPrefix;
+  std::size_t map_bytes = 0;
+  std::uint8_t* payload = new_payload(capacity, &map_bytes);
+  *prefix_of(payload) = Prefix{size, capacity, state_.get(), false, map_bytes};
+  return Bulk(payload, size);
+}
+
 bool Sender::reserve(std::size_t bytes, std::chrono::milliseconds wait) {
   if (state_->in_flight.load() + bytes <= max_) return true;
   if (wait.count() <= 0) return false;
@@ -87,22 +161,21 @@ bool Sender::reserve(std::size_t bytes, std::chrono::milliseconds wait) {
   return state_->drained.wait_for(lock, wait, [&] { return state_->in_flight.load() + bytes <= max_; });
 }
 
-static zmq::message_t adopt(Bulk& b, Sender::State* state) {
-  const std::size_t n = b.size();
-  std::uint8_t* payload = b.release();
-  prefix_of(payload)->state = state;
-  state->in_flight.fetch_add(n);
-  return zmq::message_t(payload, n, zmq_free, nullptr);
-}
-
 bool Sender::send(Bulk header, Bulk bulk) {
+  auto adopt = [this](Bulk& b) {
+    const std::size_t n = b.size();
+    std::uint8_t* payload = b.release();
+    prefix_of(payload)->in_flight = true;
+    state_->in_flight.fetch_add(n);
+    return zmq::message_t(payload, n, zmq_free, nullptr);
+  };
   const bool has_bulk = bulk.data() != nullptr;
-  zmq::message_t head = adopt(header, state_.get());
+  zmq::message_t head = adopt(header);
   auto flags = zmq::send_flags::dontwait | (has_bulk ? zmq::send_flags::sndmore : zmq::send_flags::none);
-  if (!socket_.send(head, flags)) return false;  // message_t frees and credits on destruction
+  if (!socket_.send(head, flags)) return false;  // message_t releases and credits on destruction
   if (has_bulk) {
     // ZeroMQ accepts the remaining parts of a multipart message once the first part went in.
-    zmq::message_t body = adopt(bulk, state_.get());
+    zmq::message_t body = adopt(bulk);
     if (!socket_.send(body, zmq::send_flags::dontwait)) return false;
   }
   return true;
@@ -130,7 +203,7 @@ bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milli
   // Drained: the last bytes sit in ZeroMQ's socket buffer, linger lets them reach a live peer.
   socket_.set(zmq::sockopt::linger, drained ? 1000 : 0);
   socket_.close();
-  context_.close();  // returns once ZeroMQ freed every message (crediting in_flight)
+  context_.close();  // returns once ZeroMQ released every message (crediting in_flight)
   closed_ = true;
   return drained;
 }

@@ -10,8 +10,8 @@ wire::Header make_header(std::uint64_t run_id, int rank) {
   return h;
 }
 
-Bulk serialize(const wire::Header& header) {
-  Bulk b(header.ByteSizeLong());
+Bulk serialize(const wire::Header& header, Sender& sender) {
+  Bulk b = sender.allocate(header.ByteSizeLong());
   header.SerializeWithCachedSizesToArray(b.data());
   return b;
 }

@@ -253,12 +253,25 @@ class Server::Impl {
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", assembler_.pending());
   }
 
-  // Blocks while the writer is behind: the socket stops being read and ZeroMQ pushes back on the ranks.
+  static std::size_t bytes_of(const CompleteFrame& f) {
+    std::size_t n = 0;
+    for (const auto& p : f.patches) n += p.bulk->size();
+    return n;
+  }
+
+  // Blocks while the writer is behind (frames or bytes): the socket stops being read and ZeroMQ pushes
+  // back on the ranks. Wakes the writer only when it sleeps: waking a thread costs the waker more than
+  // ingesting a small frame does.
   void enqueue(CompleteFrame f) {
+    const std::size_t bytes = bytes_of(f);
     std::unique_lock<std::mutex> lock(mutex_);
-    space_.wait(lock, [&] { return queue_.size() < o_.writer_queue; });
+    space_.wait(lock, [&] {
+      return queue_.empty() ||
+             (queue_.size() < o_.writer_queue && queued_bytes_ + bytes <= o_.writer_queue_bytes);
+    });
     queue_.push_back(WriteItem{run_, std::move(f)});
-    cv_.notify_all();
+    queued_bytes_ += bytes;
+    if (writer_sleeping_) cv_.notify_one();
   }
 
   void write_loop() {
@@ -266,12 +279,15 @@ class Server::Impl {
       WriteItem item;
       {
         std::unique_lock<std::mutex> lock(mutex_);
+        writer_sleeping_ = true;
         cv_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+        writer_sleeping_ = false;
         if (queue_.empty()) return;
         item = std::move(queue_.front());
         queue_.pop_front();
+        queued_bytes_ -= bytes_of(item.frame);
       }
-      space_.notify_all();
+      space_.notify_one();
       if (!o_.write) {
         std::lock_guard<std::mutex> lock(mutex_);
         ++counters_.frames_written;
@@ -326,7 +342,8 @@ class Server::Impl {
   mutable std::mutex mutex_;
   std::condition_variable cv_, space_;
   std::deque<WriteItem> queue_;
-  bool closing_ = false;
+  std::size_t queued_bytes_ = 0;
+  bool closing_ = false, writer_sleeping_ = false;
   ServeCounters counters_;
 };
 

@@ -17,10 +17,11 @@ struct ServeOptions {
   std::string render = "none";  // none | local
   int workers = 1;
   RenderSettings render_settings;
-  bool exit_after_run = false;   // stop once every rank of the run said goodbye (and all is written)
-  std::size_t max_pending = 16;  // frames gathered at once
-  std::size_t writer_queue = 4;  // complete frames waiting to be written
-  bool write = true;             // false: gather only (benchmarks of the ingest path)
+  bool exit_after_run = false;    // stop once every rank of the run said goodbye (and all is written)
+  std::size_t max_pending = 16;   // frames gathered at once
+  std::size_t writer_queue = 64;  // complete frames waiting to be written, at most
+  std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
+  bool write = true;  // false: gather only (benchmarks of the ingest path)
 };
 
 struct ServeCounters {
