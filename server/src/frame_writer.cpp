@@ -44,18 +44,25 @@ scene::QuantizeStats quantize_into(const scene::Quantizer& q, const PatchData& p
 
 }  // namespace
 
-scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame,
-                          std::vector<std::string>* problems) {
-  scene::PatchMap map;
+std::vector<const PatchData*> valid_patches(const RunConfig& run, const CompleteFrame& frame,
+                                            std::vector<std::string>* problems) {
+  std::vector<const PatchData*> valid;
   for (const auto& p : frame.patches) {
     std::string why;
-    if (!valid_patch(run, p, &why)) {
-      if (problems) problems->push_back(why);
-      continue;
-    }
-    auto& boxes = map[p.densfield][p.rank];
-    if (static_cast<int>(boxes.size()) <= p.patch) boxes.resize(p.patch + 1);
-    boxes[p.patch] = p.box;
+    if (valid_patch(run, p, &why))
+      valid.push_back(&p);
+    else if (problems)
+      problems->push_back(why);
+  }
+  return valid;
+}
+
+scene::PatchMap patch_map(const std::vector<const PatchData*>& patches) {
+  scene::PatchMap map;
+  for (const PatchData* p : patches) {
+    auto& boxes = map[p->densfield][p->rank];
+    if (static_cast<int>(boxes.size()) <= p->patch) boxes.resize(p->patch + 1);
+    boxes[p->patch] = p->box;
   }
   return map;
 }
@@ -89,15 +96,13 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
   w.frame = frame.frame;
   w.step = frame.step;
   const auto& cfg = run.povray;
-  scene::PatchMap map = patch_map(run, frame, &w.problems);
+  const std::vector<const PatchData*> valid = valid_patches(run, frame, &w.problems);
 
   for (const auto& df : cfg.densfields) {
     const scene::Quantizer q(df.range_lo, df.range_hi, df.precision);
     std::vector<const PatchData*> mine;
-    for (const auto& p : frame.patches) {
-      std::string why;
-      if (p.densfield == df.id && valid_patch(run, p, &why)) mine.push_back(&p);
-    }
+    for (const PatchData* p : valid)
+      if (p->densfield == df.id) mine.push_back(p);
     if (cfg.layout == config::Layout::Seamless) {
       // One volume stitched from every rank: POV-Ray interpolates across what were patch borders.
       std::vector<std::uint8_t> vol(static_cast<std::size_t>(df.box.cells()) * df.precision, 0);
@@ -125,7 +130,7 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
     }
   }
   if (w.stats.nan > 0) w.problems.push_back(std::to_string(w.stats.nan) + " NaN values written as 0");
-  write_scene(run, map);
+  write_scene(run, patch_map(valid));
   return w;
 }
 

@@ -37,8 +37,10 @@ class FrameWriter {
   bool scene_written_ = false;
 };
 
-// The patches of a frame, by DensField and rank, in patch order; invalid ones are reported, not kept.
-scene::PatchMap patch_map(const RunConfig& run, const CompleteFrame& frame,
-                          std::vector<std::string>* problems);
+// The patches of a frame that fit the configuration; the others are reported in `problems`, not kept.
+std::vector<const PatchData*> valid_patches(const RunConfig& run, const CompleteFrame& frame,
+                                            std::vector<std::string>* problems);
+// Where those patches lie, by DensField and rank, in patch order (what the scene files reference).
+scene::PatchMap patch_map(const std::vector<const PatchData*>& patches);
 
 }  // namespace povstream::server
