@@ -12,8 +12,9 @@
 //            as the adaptor's free runs on ZeroMQ's I/O thread)
 //   extract  the adaptor's own extraction loops (a copy of adaptor/src/extract.cpp's, compiled with the same
 //            flags) into a preallocated buffer: row-wise copies of the box, or the norm of the vector.
-//            adaptor - extract is what allocation, protobuf and ZeroMQ add. Also the same loops compiled for
-//            AVX2 and AVX-512 (the adaptor is built for the x86-64 baseline, SSE2).
+//            Built for the x86-64 baseline (SSE2), and again for AVX2 and AVX-512: the adaptor compiles its
+//            norm as target_clones(avx512f, avx2, default), so on an AVX-512 CPU the AVX-512 column is what it
+//            runs, and adaptor - extract AVX-512 is what allocation, protobuf and ZeroMQ add.
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -117,9 +118,9 @@ std::vector<T> make_block(const Case& c) {
   return v;
 }
 
-// The extraction loops of adaptor/src/extract.cpp (norm accumulated in double, stored as T), for `extract`.
-// Compiled like the adaptor (x86-64 baseline, i.e. SSE2), and again for AVX2 and AVX-512: what run-time
-// dispatch of these loops (as scene/src/quantize.cpp does for its kernels) would give the adaptor.
+// The extraction loops of adaptor/src/extract.cpp (norm accumulated in double, stored as T; SoA, AoS with
+// stride 3, generic strides), for `extract`: built for the x86-64 baseline (SSE2, the adaptor's "default"
+// clone), and again for AVX2 and AVX-512 (its other two clones).
 template <class T>
 inline __attribute__((always_inline)) void extract_loops(const povstream_patch& p, int zlo, int zhi, T* out) {
   const T* base = static_cast<const T*>(p.data);
@@ -138,6 +139,13 @@ inline __attribute__((always_inline)) void extract_loops(const povstream_patch& 
         T* __restrict o = out;
         for (int i = 0; i < nx; ++i) {
           const double a = x[i], b = y[i], c = z[i];
+          o[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+        }
+      } else if (p.stride_x == 3 && p.stride_c == 1) {  // interleaved xyz: extract.cpp's AoS path
+        const T* __restrict v = row;
+        T* __restrict o = out;
+        for (int i = 0; i < nx; ++i) {
+          const double a = v[3 * i], b = v[3 * i + 1], c = v[3 * i + 2];
           o[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
         }
       } else {
@@ -299,7 +307,7 @@ void BM_Frame(benchmark::State& state, Case c) {
   state.counters["memcpy_us"] = 1e6 * t_memcpy / n;
   state.counters["fresh_us"] = 1e6 * t_fresh / n;
   state.counters["extract_us"] = 1e6 * t_extract / n;
-  state.counters["x_extract"] = t_adaptor / t_extract;
+  state.counters["x_extract"] = t_adaptor / (t_avx512 > 0 ? t_avx512 : t_extract);  // what the adaptor runs here
   state.counters["extract_avx2_us"] = 1e6 * t_avx2 / n;
   state.counters["extract_avx512_us"] = 1e6 * t_avx512 / n;
   state.counters["adaptor_GBps"] = shipped * n / t_adaptor / 1e9;
@@ -354,7 +362,7 @@ int main(int argc, char** argv) {
        {"extract_avx512_us", "extract AVX-512 us", "%.1f"},
        {"adaptor_GBps", "adaptor GB/s", "%.2f"},
        {"x_fresh", "adaptor / (malloc+memcpy)", "%.2f"},
-       {"x_extract", "adaptor / extract only", "%.2f"},
+       {"x_extract", "adaptor / extract AVX-512", "%.2f"},
        {"drops", "drops", "%.0f"}},
       {{"x_memcpy", "adaptor / memcpy", true, 1.5}, {"x_memcpy_cpu", "adaptor CPU / memcpy", true, 1.5}});
   reporter.must_be_zero("drops");
@@ -362,9 +370,9 @@ int main(int argc, char** argv) {
       "memcpy: into a preallocated, touched buffer. malloc+memcpy: into a fresh malloc'd buffer (free "
       "untimed). "
       "extract only: the adaptor's extraction loops (copy rows, or the norm) into a preallocated buffer, "
-      "built as the "
-      "adaptor is (x86-64 baseline); extract AVX2 / AVX-512: the same loops built for those instruction "
-      "sets.");
+      "built for the x86-64 baseline (SSE2); extract AVX2 / AVX-512: the same loops built for those "
+      "instruction sets (the adaptor's norm is target_clones(avx512f, avx2, default): on an AVX-512 CPU it "
+      "runs the AVX-512 one).");
   reporter.note(
       "read KiB: what the adaptor reads from the solver's block (3 components for velocity), shipped KiB: "
       "what it copies out (the norm for velocity).");

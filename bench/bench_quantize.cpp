@@ -203,7 +203,7 @@ void BM_Quantize(benchmark::State& state, std::string name, int precision) {
 }
 
 // A 64^3 float64 patch (one rank's block) quantized into a seamless volume `vol_x` wide (other ranks' patches
-// fill the rest): row by row with run(), as FrameWriter does, against run_box(), against memcpy of the input.
+// fill the rest): row by row with run(), as FrameWriter did before it called run_box() once per patch, against run_box(), against memcpy of the input.
 void BM_RowsInVolume(benchmark::State& state) {
   const int nx = static_cast<int>(state.range(0)), ny = 64, nz = 64, vol_x = 4 * nx;
   const int p = 1;
@@ -291,7 +291,7 @@ int main(int argc, char** argv) {
        {{"x_memcpy", "quantizer / memcpy speed", false, 0.5}}},
       {"RowsInVolume/",
        "A 64x64 stack of float64 rows (p = 1) quantized into a volume 4x wider: row by row with run() (as "
-       "FrameWriter::quantize_into) vs run_box()",
+       "FrameWriter::quantize_into did) vs run_box() (what it calls now)",
        {{"values_M", "values (M)", "%.3f"},
         {"rows_GBps", "row-by-row GB/s", "%.2f"},
         {"box_GBps", "run_box GB/s", "%.2f"},
