@@ -13,20 +13,24 @@ namespace detail {
 // functions with external linkage only, hence namespace detail rather than an anonymous one.
 #define POVSTREAM_MULTIVERSION __attribute__((target_clones("avx512f", "avx2", "default")))
 
+// |v| accumulated in double, stored as T: the one formula every layout's loop uses.
+template <class T>
+inline T norm3(double a, double b, double c) {
+  return static_cast<T>(std::sqrt(a * a + b * b + c * c));
+}
+
 template <class T>
 inline void norm_soa(const T* __restrict x, const T* __restrict y, const T* __restrict z, int n,
                      T* __restrict out) {
   for (int i = 0; i < n; ++i) {
-    const double a = x[i], b = y[i], c = z[i];
-    out[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+    out[i] = norm3<T>(x[i], y[i], z[i]);
   }
 }
 
 template <class T>
 inline void norm_aos(const T* __restrict v, int n, T* __restrict out) {
   for (int i = 0; i < n; ++i) {
-    const double a = v[3 * i], b = v[3 * i + 1], c = v[3 * i + 2];
-    out[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+    out[i] = norm3<T>(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
   }
 }
 
@@ -99,8 +103,7 @@ template <class T>
 void norm_row_strided(const T* row, std::int64_t sx, std::int64_t sc, int n, T* __restrict out) {
   for (int i = 0; i < n; ++i) {
     const T* v = row + i * sx;
-    const double a = v[0], b = v[sc], c = v[2 * sc];
-    out[i] = static_cast<T>(std::sqrt(a * a + b * b + c * c));
+    out[i] = detail::norm3<T>(v[0], v[sc], v[2 * sc]);
   }
 }
 

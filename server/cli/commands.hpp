@@ -10,13 +10,12 @@ struct Command {
   CLI::App* app = nullptr;
   std::function<int()> run;
 };
-using Action = Command;
 
-Action add_serve(CLI::App& app);
-Action add_render(CLI::App& app);
-Action add_movie(CLI::App& app);
-Action add_df3(CLI::App& app);
-Action add_check(CLI::App& app);
+Command add_serve(CLI::App& app);
+Command add_render(CLI::App& app);
+Command add_movie(CLI::App& app);
+Command add_df3(CLI::App& app);
+Command add_check(CLI::App& app);
 
 // "640x480" -> {640, 480}.
 std::pair<int, int> parse_size(const std::string& text);

@@ -13,7 +13,7 @@ void on_signal(int) {
 }
 }  // namespace
 
-Action add_serve(CLI::App& app) {
+Command add_serve(CLI::App& app) {
   auto* sub =
       app.add_subcommand("serve", "Gather frames from a running solver's ranks, write the scene, render it");
   auto o = std::make_shared<server::ServeOptions>();

@@ -6,10 +6,6 @@
 namespace povstream::server {
 namespace {
 
-std::string box_str(const config::CellBox& b) {
-  return b.str();
-}
-
 bool valid_patch(const RunConfig& run, const PatchData& p, std::string* why) {
   const auto& dfs = run.povray.densfields;
   if (p.densfield < 0 || p.densfield >= static_cast<int>(dfs.size())) {
@@ -20,13 +16,13 @@ bool valid_patch(const RunConfig& run, const PatchData& p, std::string* why) {
   const auto& df = dfs[p.densfield];
   if (p.box.empty() || !df.box.contains(p.box)) {
     *why = "rank " + std::to_string(p.rank) + " sent DensField " + std::to_string(p.densfield) + " patch " +
-           box_str(p.box) + " outside the DensField box " + box_str(df.box);
+           p.box.str() + " outside the DensField box " + df.box.str();
     return false;
   }
   const std::size_t expect = static_cast<std::size_t>(p.box.cells()) * scene::value_size(p.type);
   if (p.bulk->size() != expect) {
     *why = "rank " + std::to_string(p.rank) + " sent " + std::to_string(p.bulk->size()) +
-           " bytes for patch " + box_str(p.box) + ", expected " + std::to_string(expect);
+           " bytes for patch " + p.box.str() + ", expected " + std::to_string(expect);
     return false;
   }
   return true;
