@@ -16,4 +16,6 @@ target_link_libraries(povstream_adaptor
   PUBLIC MPI::MPI_C
   PRIVATE povstream::config povstream::proto cppzmq Threads::Threads)
 # The norm of vector fields is the one per-cell computation on the solver's side: let it vectorize.
-target_compile_options(povstream_adaptor PRIVATE -O3 -fno-math-errno)
+# No FMA contraction: the AVX2/AVX-512 clones of the norm must give the bits the baseline one gives, so
+# a field's df3 does not depend on the CPU of the rank that shipped it.
+target_compile_options(povstream_adaptor PRIVATE -O3 -fno-math-errno -ffp-contract=off)

@@ -12,7 +12,7 @@ target_link_libraries(povstream_bench_common INTERFACE benchmark::benchmark Thre
 add_executable(bench_adaptor bench_adaptor.cpp)
 target_link_libraries(bench_adaptor PRIVATE povstream_bench_common povstream::adaptor cppzmq)
 # Its reference copy of the adaptor's extraction loops must be compiled as adaptor/src/extract.cpp is.
-set_source_files_properties(bench_adaptor.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
+set_source_files_properties(bench_adaptor.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
 
 add_executable(bench_ingest bench_ingest.cpp)
 target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::server povstream::adaptor

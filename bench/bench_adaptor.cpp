@@ -1,7 +1,7 @@
 // Table 1: what the adaptor costs a solver rank per frame, against a plain memcpy of the bytes it ships.
 //
 // The real adaptor (SerialComm, no MPI) is connected over tcp://127.0.0.1 to a real PULL socket that a
-// thread drains. One frame = begin_frame + put_field + end_frame on a 64^3 block with one ghost layer
+// child process drains (the server is another process in a real run too). One frame = begin_frame + put_field + end_frame on a 64^3 block with one ghost layer
 // (66^3 allocation), timed on the solver's thread. After each frame the benchmark waits (untimed) until the
 // drain has received every shipped byte and ZeroMQ has freed them, so the queue never fills (drops are
 // counted and must be 0) and the network threads are idle while the next operation is timed.
@@ -15,6 +15,12 @@
 //            Built for the x86-64 baseline (SSE2), and again for AVX2 and AVX-512: the adaptor compiles its
 //            norm as target_clones(avx512f, avx2, default), so on an AVX-512 CPU the AVX-512 column is what it
 //            runs, and adaptor - extract AVX-512 is what allocation, protobuf and ZeroMQ add.
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -44,40 +50,60 @@ double thread_cpu_seconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-// The PULL side: one socket for the whole program, drained by a thread that counts the bulk bytes.
+// The PULL side, in a child process of its own, as the server is in a real run: receiving in the
+// solver's process would charge the solver for the receiver's work (a receiver's munmap of a 2 MiB
+// message interrupts every CPU running the process to flush its TLB). The child counts the bulk bytes
+// into shared memory. Forked first thing in main, before any thread exists.
 class Drain {
  public:
-  Drain() : pull_(ctx_, zmq::socket_type::pull) {
-    pull_.set(zmq::sockopt::rcvhwm, 100000);
-    pull_.set(zmq::sockopt::rcvtimeo, 50);
-    pull_.set(zmq::sockopt::linger, 0);
-    pull_.bind("tcp://127.0.0.1:*");
-    endpoint_ = pull_.get(zmq::sockopt::last_endpoint);
-    thread_ = std::thread([this] { loop(); });
+  void start() {
+    void* shared = mmap(nullptr, 4096, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+    if (shared == MAP_FAILED) throw std::runtime_error("drain: mmap failed");
+    bulk_bytes_ = new (shared) std::atomic<std::uint64_t>(0);
+    port_ = new (static_cast<char*>(shared) + 64) std::atomic<int>(0);
+    child_ = fork();
+    if (child_ < 0) throw std::runtime_error("drain: fork failed");
+    if (child_ == 0) loop();  // never returns
+    while (port_->load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (port_->load() < 0) throw std::runtime_error("drain: the child could not bind");
+    endpoint_ = "tcp://127.0.0.1:" + std::to_string(port_->load());
   }
   ~Drain() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& endpoint() const { return endpoint_; }
-  std::uint64_t bulk_bytes() const { return bulk_bytes_.load(std::memory_order_acquire); }
-
- private:
-  void loop() {
-    while (!stop_.load()) {
-      std::vector<zmq::message_t> parts;
-      if (!zmq::recv_multipart(pull_, std::back_inserter(parts))) continue;
-      std::uint64_t n = 0;
-      for (std::size_t i = 1; i < parts.size(); ++i) n += parts[i].size();
-      bulk_bytes_.fetch_add(n, std::memory_order_release);
+    if (child_ > 0) {
+      kill(child_, SIGTERM);
+      waitpid(child_, nullptr, 0);
     }
   }
-  zmq::context_t ctx_{1};
-  zmq::socket_t pull_;
+  const std::string& endpoint() const { return endpoint_; }
+  std::uint64_t bulk_bytes() const { return bulk_bytes_->load(std::memory_order_acquire); }
+
+ private:
+  [[noreturn]] void loop() {
+    prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the benchmark
+    try {
+      zmq::context_t ctx(1);
+      zmq::socket_t pull(ctx, zmq::socket_type::pull);
+      pull.set(zmq::sockopt::rcvhwm, 100000);
+      pull.set(zmq::sockopt::linger, 0);
+      pull.bind("tcp://127.0.0.1:*");
+      const std::string ep = pull.get(zmq::sockopt::last_endpoint);
+      port_->store(std::stoi(ep.substr(ep.rfind(':') + 1)));
+      for (;;) {
+        std::vector<zmq::message_t> parts;
+        if (!zmq::recv_multipart(pull, std::back_inserter(parts))) continue;
+        std::uint64_t n = 0;
+        for (std::size_t i = 1; i < parts.size(); ++i) n += parts[i].size();
+        bulk_bytes_->fetch_add(n, std::memory_order_release);
+      }
+    } catch (...) {
+      port_->store(-1);
+    }
+    _exit(1);
+  }
+  std::atomic<std::uint64_t>* bulk_bytes_ = nullptr;
+  std::atomic<int>* port_ = nullptr;
+  pid_t child_ = -1;
   std::string endpoint_;
-  std::atomic<bool> stop_{false};
-  std::atomic<std::uint64_t> bulk_bytes_{0};
-  std::thread thread_;
 };
 
 Drain& drain() {
@@ -348,6 +374,7 @@ void register_all() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  drain().start();  // before any thread exists
   register_all();
   pb::TableReporter reporter(
       "Adaptor time per frame (64^3 block, 1 ghost layer) vs memcpy of the shipped bytes",

@@ -98,7 +98,7 @@ class Adaptor::Impl {
       }
       adaptor::Bulk bulk = sender_.allocate(bytes);
       adaptor::extract(p, box, bulk.data());
-      wire::Header h = adaptor::make_header(run_id_, rank_);
+      wire::Header& h = patch_header_;
       auto* fp = h.mutable_patch();
       fp->set_frame(frame_);
       fp->set_densfield(static_cast<std::uint32_t>(df.id));
@@ -108,10 +108,7 @@ class Adaptor::Impl {
       b->set_xhi(box.hi[0]), b->set_yhi(box.hi[1]), b->set_zhi(box.hi[2]);
       fp->set_type(p.type == POVSTREAM_FLOAT64 ? wire::VALUE_TYPE_FLOAT64 : wire::VALUE_TYPE_FLOAT32);
       fp->set_field(df.field);
-      if (!sender_.send(adaptor::serialize(h, sender_), std::move(bulk))) {
-        drop("ZeroMQ refused the message (high-water mark)");
-        continue;
-      }
+      sender_.send(adaptor::serialize(h, sender_), std::move(bulk));
       ++patches_sent_;
       stats_.bytes_sent += bytes;
     }
@@ -120,7 +117,7 @@ class Adaptor::Impl {
   FrameStatus end_frame(FrameStats* out) {
     if (!in_frame_) throw error("end_frame outside a frame: call begin_frame first");
     in_frame_ = false;
-    wire::Header h = adaptor::make_header(run_id_, rank_);
+    wire::Header& h = end_header_;
     auto* e = h.mutable_end_of_frame();
     e->set_frame(frame_);
     e->set_step(step_);
@@ -130,9 +127,9 @@ class Adaptor::Impl {
     // dropped ones included, so it never waits for a frame that cannot complete.
     e->set_dropped(frame_dropped_);
     e->set_frames_dropped(stats_.frames_dropped);
-    if (!sender_.send(adaptor::serialize(h, sender_)) && !frame_dropped_)
-      drop("ZeroMQ refused the end of frame");
+    sender_.send(adaptor::serialize(h, sender_));
     if (!frame_dropped_) ++stats_.frames_sent;
+    report_refused();
     FrameStats s = stats();
     s.dropped = frame_dropped_ ? 1 : 0;
     if (out) *out = s;
@@ -159,6 +156,7 @@ class Adaptor::Impl {
     const auto total = milliseconds(static_cast<long long>(cfg_.close_timeout_s * 1000));
     const std::size_t queued = sender_.in_flight();
     const bool drained = sender_.flush_and_close(total, std::min(total, milliseconds(1000)));
+    report_refused();
     if (stats_.frames_dropped > 0 || !drained)
       adaptor::log_warning(rank_,
                            "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
@@ -176,24 +174,36 @@ class Adaptor::Impl {
   AdaptorError error(const std::string& what) const { return AdaptorError(adaptor::tag(rank_) + " " + what); }
 
   config::CellBox validate(std::string_view field, const povstream_patch& p) const {
-    const std::string where = "put_field('" + std::string(field) + "'): ";
-    if (!p.data) throw error(where + "data is NULL");
-    if (p.type != POVSTREAM_FLOAT32 && p.type != POVSTREAM_FLOAT64) throw error(where + "unknown value type");
+    // Built only on failure: this runs for every patch of every frame.
+    auto fail = [&](const std::string& why) { return error("put_field('" + std::string(field) + "'): " + why); };
+    if (!p.data) throw fail("data is NULL");
+    if (p.type != POVSTREAM_FLOAT32 && p.type != POVSTREAM_FLOAT64) throw fail("unknown value type");
     if (p.components != 1 && p.components != 3)
-      throw error(where + "components must be 1 or 3, got " + std::to_string(p.components));
-    if (p.ghost < 0) throw error(where + "negative ghost layers");
+      throw fail("components must be 1 or 3, got " + std::to_string(p.components));
+    if (p.ghost < 0) throw fail("negative ghost layers");
     config::CellBox b;
     for (int a = 0; a < 3; ++a) {
       b.lo[a] = p.lo[a];
       b.hi[a] = p.hi[a];
       if (p.lo[a] < 1 || p.hi[a] > options_.domain[a] || p.lo[a] > p.hi[a])
-        throw error(where + "block " + b.str() + " is not inside the domain <1,1,1> to <" +
+        throw fail("block " + b.str() + " is not inside the domain <1,1,1> to <" +
                     std::to_string(options_.domain[0]) + "," + std::to_string(options_.domain[1]) + "," +
                     std::to_string(options_.domain[2]) + ">");
     }
     if (p.stride_x == 0 || p.stride_y == 0 || p.stride_z == 0 || (p.components == 3 && p.stride_c == 0))
-      throw error(where + "a stride is 0");
+      throw fail("a stride is 0");
     return b;
+  }
+
+  // ZeroMQ refuses messages only at its message high-water mark (no server for ~100000 frames); the
+  // frames they belonged to never complete on the server. Said when the count reaches a power of two.
+  void report_refused() {
+    const std::uint64_t n = sender_.refused();
+    if (n == refused_reported_) return;
+    refused_reported_ = n;
+    if ((n & (n - 1)) == 0)
+      adaptor::log_warning(rank_, std::to_string(n) +
+                                      " messages refused by ZeroMQ (high-water mark: no server reading)");
   }
 
   bool reserve(std::size_t bytes) {
@@ -226,6 +236,10 @@ class Adaptor::Impl {
   std::uint64_t frame_ = 0, next_frame_ = 0;
   std::int64_t step_ = 0;
   std::uint32_t patches_sent_ = 0;
+  std::uint64_t refused_reported_ = 0;
+  // Reused for every patch and end of frame: refilling a message keeps its allocations.
+  wire::Header patch_header_ = adaptor::make_header(run_id_, rank_);
+  wire::Header end_header_ = adaptor::make_header(run_id_, rank_);
   std::vector<std::uint32_t> patch_numbers_;
   FrameStats stats_{};
 };

@@ -1,8 +1,12 @@
 #include "extract.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 namespace povstream::adaptor {
 namespace detail {
@@ -48,6 +52,52 @@ POVSTREAM_MULTIVERSION void norm_aos_f32(const float* v, int n, float* out) {
   norm_aos(v, n, out);
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// Streaming copy: plain stores up to the destination's first vector boundary and after its last one,
+// non-temporal stores in between. The widest stores the CPU has are the fastest (32-byte ones drain the
+// write-combining buffers about 1.4x faster than 16-byte ones here), chosen once at load time.
+template <std::size_t W>
+inline std::size_t head_bytes(const std::uint8_t* dst, std::size_t bytes) {
+  return std::min(bytes, (W - reinterpret_cast<std::uintptr_t>(dst) % W) % W);
+}
+
+__attribute__((target("avx512f"))) void stream_copy_avx512(std::uint8_t* dst, const std::uint8_t* src,
+                                                             std::size_t bytes) {
+  std::size_t o = head_bytes<64>(dst, bytes);
+  std::memcpy(dst, src, o);
+  for (; o + 64 <= bytes; o += 64)
+    _mm512_stream_si512(reinterpret_cast<__m512i*>(dst + o), _mm512_loadu_si512(src + o));
+  std::memcpy(dst + o, src + o, bytes - o);
+}
+
+__attribute__((target("avx"))) void stream_copy_avx(std::uint8_t* dst, const std::uint8_t* src,
+                                                      std::size_t bytes) {
+  std::size_t o = head_bytes<32>(dst, bytes);
+  std::memcpy(dst, src, o);
+  for (; o + 32 <= bytes; o += 32)
+    _mm256_stream_si256(reinterpret_cast<__m256i*>(dst + o),
+                        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + o)));
+  std::memcpy(dst + o, src + o, bytes - o);
+}
+
+void stream_copy_sse2(std::uint8_t* dst, const std::uint8_t* src, std::size_t bytes) {
+  std::size_t o = head_bytes<16>(dst, bytes);
+  std::memcpy(dst, src, o);
+  for (; o + 16 <= bytes; o += 16)
+    _mm_stream_si128(reinterpret_cast<__m128i*>(dst + o),
+                     _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + o)));
+  std::memcpy(dst + o, src + o, bytes - o);
+}
+
+using StreamCopy = void (*)(std::uint8_t*, const std::uint8_t*, std::size_t);
+const StreamCopy stream_copy = [] {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return &stream_copy_avx512;
+  if (__builtin_cpu_supports("avx")) return &stream_copy_avx;
+  return &stream_copy_sse2;
+}();
+#endif
+
 }  // namespace detail
 
 namespace {
@@ -71,19 +121,85 @@ struct Addressing {
   std::int64_t at(int i, int j, int k) const { return (i - ox) * sx + (j - oy) * sy + (k - oz) * sz; }
 };
 
-template <class T>
-void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b, T* out) {
+// Where extracted values go. The send buffer was last read by the network thread on another CPU, so
+// ordinary stores into it first have to take every cache line back from that CPU: filling a 2 MiB patch
+// that way costs 3-4x a memcpy into a buffer of our own. Patches are therefore written with
+// non-temporal (streaming) stores, which need no line ownership and run at memcpy speed. Rows are
+// streamed straight from the solver's memory; computed rows (norms) are produced into a row-sized
+// buffer that stays in L1 first. Small patches gain as well (a 16 KiB slice: 5.2 -> 3.9 us a frame).
+// (Staging several rows and streaming them in one go is 2-3x slower: the staging loads keep aliasing
+// the pending streaming stores modulo 4 KiB.)
+class Output {
+ public:
+  static constexpr std::size_t kRowBytes = 4096;  // computed values at a time
+
+  explicit Output(void* out) : out_(static_cast<std::uint8_t*>(out)) {}
+  Output(const Output&) = delete;
+  Output& operator=(const Output&) = delete;
+  ~Output() {
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (kStream) _mm_sfence();  // streaming stores are weakly ordered: complete before the hand-over
+#endif
+  }
+
+  // Copies `bytes` of existing values.
+  void copy(const void* src, std::size_t bytes) {
+    if (kStream)
+      stream(static_cast<const std::uint8_t*>(src), bytes);
+    else
+      std::memcpy(out_, src, bytes);
+    out_ += bytes;
+  }
+  // Space for up to kRowBytes of computed values, then commit(bytes written).
+  template <class T>
+  T* row() {
+    return reinterpret_cast<T*>(kStream ? row_ : out_);
+  }
+  void commit(std::size_t bytes) {
+    if (kStream) stream(row_, bytes);
+    out_ += bytes;
+  }
+
+ private:
+#if defined(__x86_64__) && defined(__GNUC__)
+  static constexpr bool kStream = true;
+  void stream(const std::uint8_t* src, std::size_t bytes) { detail::stream_copy(out_, src, bytes); }
+#else
+  static constexpr bool kStream = false;  // other architectures: plain stores
+  void stream(const std::uint8_t* src, std::size_t bytes) { std::memcpy(out_, src, bytes); }
+#endif
+
+  std::uint8_t* out_;
+  alignas(64) std::uint8_t row_[kRowBytes];
+};
+
+// Calls f(pointer to the first cell, n) for every row of the box in output order, in pieces of at most
+// `piece` cells.
+template <class T, class RowFn>
+void for_each_row(const T* base, const Addressing& a, const config::CellBox& b, int piece, RowFn f) {
   const int nx = b.hi[0] - b.lo[0] + 1;
   for (int k = b.lo[2]; k <= b.hi[2]; ++k)
-    for (int j = b.lo[1]; j <= b.hi[1]; ++j) {
-      const T* row = base + a.at(b.lo[0], j, k);
-      if (a.sx == 1) {
-        std::memcpy(out, row, sizeof(T) * nx);
-      } else {
-        for (int i = 0; i < nx; ++i) out[i] = row[i * a.sx];
-      }
-      out += nx;
-    }
+    for (int j = b.lo[1]; j <= b.hi[1]; ++j)
+      for (int i0 = 0; i0 < nx; i0 += piece) f(base + a.at(b.lo[0] + i0, j, k), std::min(piece, nx - i0));
+}
+
+// Rows of values computed by f(first cell, n, destination).
+template <class T, class RowFn>
+void computed_rows(const T* base, const Addressing& a, const config::CellBox& b, Output& out, RowFn f) {
+  for_each_row(base, a, b, static_cast<int>(Output::kRowBytes / sizeof(T)), [&](const T* first, int n) {
+    f(first, n, out.row<T>());
+    out.commit(sizeof(T) * n);
+  });
+}
+
+template <class T>
+void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b, Output& out) {
+  if (a.sx == 1)
+    for_each_row(base, a, b, 1 << 30, [&](const T* first, int n) { out.copy(first, sizeof(T) * n); });
+  else
+    computed_rows(base, a, b, out, [sx = a.sx](const T* first, int n, T* __restrict dst) {
+      for (int i = 0; i < n; ++i) dst[i] = first[i * sx];
+    });
 }
 
 inline void norm_row_soa(const double* x, const double* y, const double* z, int n, double* out) {
@@ -100,37 +216,30 @@ inline void norm_row_aos(const float* v, int n, float* out) {
 }
 
 template <class T>
-void norm_row_strided(const T* row, std::int64_t sx, std::int64_t sc, int n, T* __restrict out) {
-  for (int i = 0; i < n; ++i) {
-    const T* v = row + i * sx;
-    out[i] = detail::norm3<T>(v[0], v[sc], v[2 * sc]);
-  }
-}
-
-template <class T>
-void extract_norm(const T* base, const Addressing& a, const config::CellBox& b, T* out) {
-  const int nx = b.hi[0] - b.lo[0] + 1;
-  for (int k = b.lo[2]; k <= b.hi[2]; ++k)
-    for (int j = b.lo[1]; j <= b.hi[1]; ++j) {
-      const T* row = base + a.at(b.lo[0], j, k);
-      if (a.sx == 1)
-        norm_row_soa(row, row + a.sc, row + 2 * a.sc, nx, out);  // one plane per component
-      else if (a.sx == 3 && a.sc == 1)
-        norm_row_aos(row, nx, out);  // interleaved xyz
-      else
-        norm_row_strided(row, a.sx, a.sc, nx, out);
-      out += nx;
-    }
+void extract_norm(const T* base, const Addressing& a, const config::CellBox& b, Output& out) {
+  if (a.sx == 1)  // one plane per component
+    computed_rows(base, a, b, out,
+                  [sc = a.sc](const T* row, int n, T* dst) { norm_row_soa(row, row + sc, row + 2 * sc, n, dst); });
+  else if (a.sx == 3 && a.sc == 1)  // interleaved xyz
+    computed_rows(base, a, b, out, [](const T* row, int n, T* dst) { norm_row_aos(row, n, dst); });
+  else
+    computed_rows(base, a, b, out, [sx = a.sx, sc = a.sc](const T* row, int n, T* __restrict dst) {
+      for (int i = 0; i < n; ++i) {
+        const T* v = row + i * sx;
+        dst[i] = detail::norm3<T>(v[0], v[sc], v[2 * sc]);
+      }
+    });
 }
 
 template <class T>
 void extract_typed(const povstream_patch& p, const config::CellBox& box, T* out) {
   const Addressing a(p);
   const T* base = static_cast<const T*>(p.data);
+  Output sink(out);
   if (p.components == 1)
-    extract_scalar(base, a, box, out);
+    extract_scalar(base, a, box, sink);
   else
-    extract_norm(base, a, box, out);
+    extract_norm(base, a, box, sink);
 }
 
 }  // namespace

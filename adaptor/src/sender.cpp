@@ -32,6 +32,24 @@ Prefix* prefix_of(std::uint8_t* payload) {
 // copy itself. Small ones come from malloc.
 constexpr std::size_t kMapThreshold = std::size_t(256) << 10;
 
+// Capacities come in classes, so a released buffer fits the next message of about its size: headers
+// differ by a few bytes from frame to frame (varints grow), and a buffer that never fits again would fill
+// the pool until it evicted the large ones, which then cost a fresh mapping every frame. Small messages
+// get a power of two from 256 bytes, large ones whole pages.
+constexpr std::size_t kMinCapacity = 256;
+
+std::size_t capacity_for(std::size_t size) {
+  if (size >= kMapThreshold) return ((kPrefix + size + 4095) / 4096) * 4096 - kPrefix;
+  std::size_t c = kMinCapacity;
+  while (c < size) c <<= 1;
+  return c;
+}
+
+// An idle buffer serves a request if it is large enough and wastes at most half of itself.
+bool fits(std::size_t capacity, std::size_t size) {
+  return capacity >= size && capacity <= 2 * std::max(size, kMinCapacity);
+}
+
 std::uint8_t* new_payload(std::size_t capacity, std::size_t* map_bytes) {
   *map_bytes = 0;
   if (capacity >= kMapThreshold) {
@@ -121,6 +139,41 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight)
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::linger, 0);
   socket_.connect(endpoint);
+  queue_.reserve(256);
+  courier_ = std::thread([this] { courier(); });
+}
+
+void Sender::courier() {
+  std::vector<Outgoing> batch;
+  batch.reserve(256);
+  for (;;) {
+    const bool last = stop_.load(std::memory_order_acquire);  // read before the final swap
+    lock();
+    batch.swap(queue_);
+    unlock();
+    deliver(batch);
+    if (last) return;
+    std::this_thread::sleep_for(kCourierPeriod);
+  }
+}
+
+void Sender::deliver(std::vector<Outgoing>& batch) {
+  for (const Outgoing& m : batch) {
+    zmq::message_t head(m.header, m.header_size, zmq_free, nullptr);
+    const auto more = m.bulk ? zmq::send_flags::sndmore : zmq::send_flags::none;
+    if (!socket_.send(head, zmq::send_flags::dontwait | more)) {
+      // head releases and credits on destruction; the bulk was never handed over.
+      if (m.bulk) state_->release(m.bulk);
+      refused_.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    if (m.bulk) {
+      // ZeroMQ accepts the remaining parts of a multipart message once the first part went in.
+      zmq::message_t body(m.bulk, m.bulk_size, zmq_free, nullptr);
+      if (!socket_.send(body, zmq::send_flags::dontwait)) refused_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  batch.clear();
 }
 
 Sender::~Sender() {
@@ -129,13 +182,13 @@ Sender::~Sender() {
 
 Bulk Sender::allocate(std::size_t size) {
   {
-    // Best fit among the idle buffers, wasting at most half of it.
+    // Best fit among the idle buffers.
     std::lock_guard<std::mutex> lock(state_->pool_mutex);
     auto& pool = state_->pool;
     auto best = pool.end();
     for (auto it = pool.begin(); it != pool.end(); ++it) {
       const std::size_t cap = prefix_of(*it)->capacity;
-      if (cap >= size && cap / 2 <= size && (best == pool.end() || cap < prefix_of(*best)->capacity))
+      if (fits(cap, size) && (best == pool.end() || cap < prefix_of(*best)->capacity))
         best = it;
     }
     if (best != pool.end()) {
@@ -147,11 +200,16 @@ Bulk Sender::allocate(std::size_t size) {
       return Bulk(payload, size);
     }
   }
-  const std::size_t capacity = ((size + kPrefix - 1) / kPrefix) * kPrefix;
+  const std::size_t capacity = capacity_for(size);
   std::size_t map_bytes = 0;
   std::uint8_t* payload = new_payload(capacity, &map_bytes);
   *prefix_of(payload) = Prefix{size, capacity, state_.get(), false, map_bytes};
   return Bulk(payload, size);
+}
+
+std::size_t Sender::pooled() const {
+  std::lock_guard<std::mutex> lock(state_->pool_mutex);
+  return state_->pool.size();
 }
 
 bool Sender::reserve(std::size_t bytes, std::chrono::milliseconds wait) {
@@ -161,28 +219,29 @@ bool Sender::reserve(std::size_t bytes, std::chrono::milliseconds wait) {
   return state_->drained.wait_for(lock, wait, [&] { return state_->in_flight.load() + bytes <= max_; });
 }
 
-bool Sender::send(Bulk header, Bulk bulk) {
+void Sender::send(Bulk header, Bulk bulk) {
   auto adopt = [this](Bulk& b) {
-    const std::size_t n = b.size();
     std::uint8_t* payload = b.release();
-    prefix_of(payload)->in_flight = true;
-    state_->in_flight.fetch_add(n);
-    return zmq::message_t(payload, n, zmq_free, nullptr);
+    if (payload) {
+      prefix_of(payload)->in_flight = true;
+      state_->in_flight.fetch_add(prefix_of(payload)->size);
+    }
+    return payload;
   };
-  const bool has_bulk = bulk.data() != nullptr;
-  zmq::message_t head = adopt(header);
-  auto flags = zmq::send_flags::dontwait | (has_bulk ? zmq::send_flags::sndmore : zmq::send_flags::none);
-  if (!socket_.send(head, flags)) return false;  // message_t releases and credits on destruction
-  if (has_bulk) {
-    // ZeroMQ accepts the remaining parts of a multipart message once the first part went in.
-    zmq::message_t body = adopt(bulk);
-    if (!socket_.send(body, zmq::send_flags::dontwait)) return false;
-  }
-  return true;
+  Outgoing m{};
+  m.header = adopt(header);
+  m.header_size = prefix_of(m.header)->size;
+  if ((m.bulk = adopt(bulk))) m.bulk_size = prefix_of(m.bulk)->size;
+  lock();
+  queue_.push_back(m);
+  unlock();
 }
 
 bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall) {
   using clock = std::chrono::steady_clock;
+  // The courier hands over what is queued, then stops; from here ZeroMQ's I/O thread drains.
+  stop_.store(true, std::memory_order_release);
+  if (courier_.joinable()) courier_.join();
   const auto start = clock::now();
   auto last_progress = start;
   std::size_t last = state_->in_flight.load();

@@ -5,6 +5,13 @@
 // the bound the drop/block policy enforces, so memory stays within `queue_mb` whatever the server does.
 // Freed buffers go back to a small pool: the next frame fills memory that is already mapped, instead of
 // faulting in fresh pages (2-5x slower to fill on the solver's thread).
+//
+// The solver's thread never enters the kernel to send. ZeroMQ's send wakes its I/O thread when that
+// thread sleeps, which is every frame when frames are sparse, and a cross-CPU wake-up costs the waker
+// 12-30 us on a virtual machine (an inter-processor interrupt is a hypervisor exit) - half a memcpy of a
+// 2 MiB patch. So send() only appends to a hand-over queue under a spinlock, and a courier thread that
+// wakes on its own timer every kCourierPeriod moves the queue into the socket; the wake-up of ZeroMQ's
+// I/O thread is then the courier's cost, and a frame reaches the network at most one period later.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -13,6 +20,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 #include <zmq.hpp>
 
@@ -41,6 +49,10 @@ class Bulk {
   std::size_t size_ = 0;
 };
 
+// How often the courier moves queued messages into the socket: the latency it adds to a frame, and the
+// rate at which an idle adaptor wakes up (1000/s, a few microseconds each).
+inline constexpr std::chrono::microseconds kCourierPeriod{1000};
+
 class Sender {
  public:
   Sender(const std::string& endpoint, std::size_t max_in_flight);
@@ -51,10 +63,15 @@ class Sender {
   Bulk allocate(std::size_t size);
   // True if `bytes` more fit under the bound, waiting at most `wait` for ZeroMQ to drain.
   bool reserve(std::size_t bytes, std::chrono::milliseconds wait);
-  // Sends header (+ bulk) as one multipart message without blocking. False if ZeroMQ refused it
-  // (its message high-water mark); the buffers are released either way.
-  bool send(Bulk header, Bulk bulk = Bulk());
+  // Queues header (+ bulk) as one multipart message for the courier; never blocks, makes no system call.
+  // The bytes count as in flight from here on.
+  void send(Bulk header, Bulk bulk = Bulk());
   std::size_t in_flight() const { return state_->in_flight.load(); }
+  // Messages ZeroMQ refused (its message high-water mark: only reachable with no server for ~100000
+  // frames); the courier released them. The adaptor reports the count.
+  std::uint64_t refused() const { return refused_.load(std::memory_order_relaxed); }
+  // Idle buffers kept for reuse.
+  std::size_t pooled() const;
   std::size_t max_in_flight() const { return max_; }
   // Waits until everything is on the network, for at most `total`, and gives up earlier when nothing
   // has drained for `stall` (no server). Then closes the socket. Returns true if everything drained.
@@ -73,10 +90,30 @@ class Sender {
   };
 
  private:
+  struct Outgoing {
+    std::uint8_t* header;  // pooled payloads, already counted in flight
+    std::size_t header_size;
+    std::uint8_t* bulk;  // nullptr: a header-only message
+    std::size_t bulk_size;
+  };
+  void courier();
+  void deliver(std::vector<Outgoing>& batch);
+  void lock() {
+    while (queue_lock_.test_and_set(std::memory_order_acquire)) {
+    }
+  }
+  void unlock() { queue_lock_.clear(std::memory_order_release); }
+
   std::size_t max_;
   std::shared_ptr<State> state_;
   zmq::context_t context_;
-  zmq::socket_t socket_;
+  zmq::socket_t socket_;  // used by the courier only (ZeroMQ sockets are single-threaded)
+  // The hand-over queue: held for a push_back or a swap, never across a system call.
+  std::atomic_flag queue_lock_ = ATOMIC_FLAG_INIT;
+  std::vector<Outgoing> queue_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> refused_{0};
+  std::thread courier_;
   bool closed_ = false;
 };
 

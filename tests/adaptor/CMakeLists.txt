@@ -2,6 +2,12 @@ add_executable(adaptor_test adaptor_test.cpp)
 target_link_libraries(adaptor_test PRIVATE povstream::adaptor povstream::proto cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_test DISCOVERY_TIMEOUT 30)
 
+# Internals of the adaptor (extraction, the sender's pool and courier), tested through their own headers.
+add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp)
+target_include_directories(adaptor_internals_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+target_link_libraries(adaptor_internals_test PRIVATE povstream::adaptor povstream::config cppzmq GTest::gtest_main)
+gtest_discover_tests(adaptor_internals_test DISCOVERY_TIMEOUT 30)
+
 # The C API from C, serial and under mpiexec, with nobody listening (port 9: discard, nothing bound).
 add_executable(c_api_smoke c_api_smoke.c)
 target_link_libraries(c_api_smoke PRIVATE povstream::adaptor MPI::MPI_C)

@@ -1,0 +1,158 @@
+// adaptor/src/extract.cpp against a plain per-cell reference, for every layout the adaptor accepts, both
+// value types, boxes whose rows start and end off the streaming stores' 16/32/64-byte boundaries, rows
+// longer than one staged piece, and output buffers at every offset the allocator can hand out.
+#include "extract.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+namespace {
+
+using povstream::config::CellBox;
+
+enum class Layout { Soa, Aos, Strided };
+
+struct Block {
+  int lo[3], hi[3], ghost;
+  int components;
+  Layout layout;
+  int nx() const { return hi[0] - lo[0] + 1 + 2 * ghost; }
+  int ny() const { return hi[1] - lo[1] + 1 + 2 * ghost; }
+  int nz() const { return hi[2] - lo[2] + 1 + 2 * ghost; }
+  std::size_t cells() const { return static_cast<std::size_t>(nx()) * ny() * nz(); }
+};
+
+// A solver-like allocation with distinct values everywhere, and its patch descriptor.
+template <class T>
+struct Field {
+  Block b;
+  std::vector<T> data;
+  povstream_patch patch{};
+
+  explicit Field(const Block& blk) : b(blk) {
+    // Strided: x stride 2 (every other value unused), components 1 apart, as in a padded AoS record.
+    const std::size_t per_cell = b.layout == Layout::Strided ? (b.components == 1 ? 2 : 4) : b.components;
+    data.resize(b.cells() * per_cell);
+    for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<T>(0.001 * (i % 9973) - 3.1);
+    for (int a = 0; a < 3; ++a) patch.lo[a] = b.lo[a], patch.hi[a] = b.hi[a];
+    patch.ghost = b.ghost;
+    patch.data = data.data();
+    patch.type = sizeof(T) == 8 ? POVSTREAM_FLOAT64 : POVSTREAM_FLOAT32;
+    patch.components = b.components;
+    const std::int64_t nx = b.nx(), ny = b.ny();
+    if (b.layout == Layout::Strided) {
+      patch.stride_x = static_cast<std::int64_t>(per_cell);
+      patch.stride_c = 1;
+    } else if (b.layout == Layout::Aos && b.components == 3) {
+      patch.stride_x = 3;
+      patch.stride_c = 1;
+    } else {
+      patch.stride_x = 1;
+      patch.stride_c = static_cast<std::int64_t>(b.cells());
+    }
+    patch.stride_y = nx * patch.stride_x;
+    patch.stride_z = ny * patch.stride_y;
+  }
+
+  const T* at(int i, int j, int k) const {
+    return data.data() + (i - b.lo[0] + b.ghost) * patch.stride_x + (j - b.lo[1] + b.ghost) * patch.stride_y +
+           (k - b.lo[2] + b.ghost) * patch.stride_z;
+  }
+  T expected(int i, int j, int k) const {
+    const T* v = at(i, j, k);
+    if (b.components == 1) return *v;
+    const double x = v[0], y = v[patch.stride_c], z = v[2 * patch.stride_c];
+    return static_cast<T>(std::sqrt(x * x + y * y + z * z));
+  }
+};
+
+template <class T>
+void check(const Block& blk, const CellBox& box, std::size_t out_offset) {
+  const Field<T> f(blk);
+  const std::size_t n = static_cast<std::size_t>(box.cells());
+  // Guard bytes on both sides catch any store outside the output.
+  std::vector<std::uint8_t> raw(n * sizeof(T) + out_offset + 128, 0xAB);
+  std::uint8_t* out = raw.data() + out_offset;
+  povstream::adaptor::extract(f.patch, box, out);
+  for (std::size_t i = 0; i < out_offset; ++i) ASSERT_EQ(raw[i], 0xAB) << "store before the output";
+  for (std::size_t i = out_offset + n * sizeof(T); i < raw.size(); ++i)
+    ASSERT_EQ(raw[i], 0xAB) << "store after the output";
+  std::size_t idx = 0;
+  for (int k = box.lo[2]; k <= box.hi[2]; ++k)
+    for (int j = box.lo[1]; j <= box.hi[1]; ++j)
+      for (int i = box.lo[0]; i <= box.hi[0]; ++i, ++idx) {
+        T got;
+        std::memcpy(&got, out + idx * sizeof(T), sizeof(T));
+        ASSERT_EQ(got, f.expected(i, j, k)) << "cell <" << i << "," << j << "," << k << ">";
+      }
+}
+
+CellBox make_box(int x0, int x1, int y0, int y1, int z0, int z1) {
+  CellBox b;
+  b.lo[0] = x0, b.hi[0] = x1, b.lo[1] = y0, b.hi[1] = y1, b.lo[2] = z0, b.hi[2] = z1;
+  return b;
+}
+
+template <class T>
+void every_case(int components, Layout layout) {
+  // A block at an offset in the domain, with one ghost layer.
+  const Block blk{{11, 21, 31}, {47, 40, 39}, 1, components, layout};
+  // Whole block; odd widths (rows end off every vector boundary); one cell; one plane (Listing 4).
+  const CellBox boxes[] = {make_box(11, 47, 21, 40, 31, 39), make_box(12, 44, 22, 38, 32, 36),
+                           make_box(13, 13, 25, 25, 33, 33), make_box(11, 47, 21, 40, 35, 35)};
+  for (const CellBox& box : boxes)
+    for (std::size_t offset : {0, 4, 8, 16, 24, 40}) {  // malloc alignment is 16; pool payloads 64
+      if (offset % sizeof(T) != 0) continue;
+      SCOPED_TRACE("box " + box.str() + ", output offset " + std::to_string(offset));
+      check<T>(blk, box, offset);
+    }
+}
+
+TEST(Extract, ScalarContiguousRows) {
+  every_case<double>(1, Layout::Soa);
+  every_case<float>(1, Layout::Soa);
+}
+TEST(Extract, ScalarStridedRows) {
+  every_case<double>(1, Layout::Strided);
+  every_case<float>(1, Layout::Strided);
+}
+TEST(Extract, VectorNormOneComponentPlaneAfterTheOther) {
+  every_case<double>(3, Layout::Soa);
+  every_case<float>(3, Layout::Soa);
+}
+TEST(Extract, VectorNormInterleaved) {
+  every_case<double>(3, Layout::Aos);
+  every_case<float>(3, Layout::Aos);
+}
+TEST(Extract, VectorNormStrided) {
+  every_case<double>(3, Layout::Strided);
+  every_case<float>(3, Layout::Strided);
+}
+
+// Rows longer than the 4 KiB piece a computed row is produced in (1500 doubles = 12000 bytes).
+TEST(Extract, RowsLongerThanOnePiece) {
+  for (Layout layout : {Layout::Soa, Layout::Aos, Layout::Strided}) {
+    const Block blk{{1, 1, 1}, {1500, 3, 2}, 1, 3, layout};
+    check<double>(blk, make_box(1, 1500, 1, 3, 1, 2), 8);
+    check<float>(blk, make_box(2, 1499, 1, 3, 2, 2), 4);
+    const Block scalar{{1, 1, 1}, {1500, 3, 2}, 1, 1, layout};
+    check<double>(scalar, make_box(1, 1500, 1, 3, 1, 2), 0);
+  }
+}
+
+TEST(Extract, NormKeepsDoublePrecisionForFloatInput) {
+  // 3-4-12 triangle scaled to the edge of float: squaring in float would overflow to +Inf.
+  const Block blk{{1, 1, 1}, {1, 1, 1}, 0, 3, Layout::Soa};
+  Field<float> f(blk);
+  f.data = {3e37f, 4e37f, 12e37f};
+  f.patch.data = f.data.data();
+  float out = 0;
+  povstream::adaptor::extract(f.patch, make_box(1, 1, 1, 1, 1, 1), &out);
+  EXPECT_FLOAT_EQ(out, 13e37f);
+}
+
+}  // namespace
