@@ -37,10 +37,34 @@ const char* type_name(ValueType t) {
   return t == ValueType::Float32 ? "f32" : "f64";
 }
 
-std::uint32_t code_at(const std::uint8_t* p, int precision) {
-  std::uint32_t v = 0;
-  for (int b = 0; b < precision; ++b) v = (v << 8) | p[b];
-  return v;
+// The largest |decoded code - value| over the values inside the range. One loop per value type and
+// precision, with the decoding inline: this runs over every value, next to the vectorized quantizer.
+template <class T, int P>
+double max_error_p(const std::uint8_t* values, const std::uint8_t* codes, std::size_t n, const Quantizer& q) {
+  const double lo = q.lo(), hi = q.hi();
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    T v;
+    std::memcpy(&v, values + i * sizeof(T), sizeof(T));
+    const double f = v;
+    std::uint32_t code = 0;
+    for (int b = 0; b < P; ++b) code = (code << 8) | codes[i * P + b];
+    const double err = f >= lo && f <= hi ? std::fabs(q.decode(code) - f) : 0.0;
+    worst = err > worst ? err : worst;
+  }
+  return worst;
+}
+
+template <class T>
+double max_error(const std::uint8_t* values, const std::uint8_t* codes, std::size_t n, const Quantizer& q) {
+  switch (q.precision()) {
+    case 1:
+      return max_error_p<T, 1>(values, codes, n, q);
+    case 2:
+      return max_error_p<T, 2>(values, codes, n, q);
+    default:
+      return max_error_p<T, 4>(values, codes, n, q);
+  }
 }
 
 // Raw values are little-endian; swap them on a big-endian host.
@@ -123,21 +147,9 @@ RawToDf3Stats raw_to_df3(const RawToDf3Options& o) {
     if (!in) throw std::runtime_error(o.in + ": read failed after " + std::to_string(done) + " values");
     from_little_endian(bytes, m, width);
     stats += q.run(bytes, o.type, m, codes.data());
-    for (std::size_t i = 0; i < m; ++i) {
-      double f;
-      if (o.type == ValueType::Float32) {
-        float v;
-        std::memcpy(&v, bytes + i * 4, 4);
-        f = v;
-      } else {
-        std::memcpy(&f, bytes + i * 8, 8);
-      }
-      if (f >= o.lo && f <= o.hi) {
-        const double err =
-            std::fabs(q.decode(code_at(codes.data() + i * std::size_t(o.precision), o.precision)) - f);
-        stats.max_abs_error = std::max(stats.max_abs_error, err);
-      }
-    }
+    const double e = o.type == ValueType::Float32 ? max_error<float>(bytes, codes.data(), m, q)
+                                                  : max_error<double>(bytes, codes.data(), m, q);
+    stats.max_abs_error = std::max(stats.max_abs_error, e);
     out.write(codes.data(), m * std::size_t(o.precision));
     done += m;
   }

@@ -290,8 +290,4 @@ const char* quantizer_isa() {
   return picked().isa;
 }
 
-double Quantizer::decode(std::uint32_t code) const {
-  return lo_ + static_cast<double>(code) / static_cast<double>(max_code_) * (hi_ - lo_);
-}
-
 }  // namespace povstream::scene

@@ -46,8 +46,11 @@ class Quantizer {
   // by row, but short rows are quantized together through a staging buffer (much faster for rows of ~50).
   QuantizeStats run_box(const void* src, ValueType type, const std::array<int, 3>& size, std::uint8_t* dst,
                         std::size_t row_stride, std::size_t slice_stride) const;
-  // The value POV-Ray's function returns for a code: lo + code/(2^(8p)-1) * (hi - lo).
-  double decode(std::uint32_t code) const;
+  // The value POV-Ray's function returns for a code: lo + code/(2^(8p)-1) * (hi - lo). Inline: error
+  // reports decode every value.
+  double decode(std::uint32_t code) const {
+    return lo_ + static_cast<double>(code) / static_cast<double>(max_code_) * (hi_ - lo_);
+  }
 
  private:
   double lo_, hi_;
