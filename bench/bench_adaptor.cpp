@@ -8,6 +8,7 @@
 // Baselines, in the same loop, in an order shuffled every iteration (what runs first after the network moved
 // a frame finds the caches that frame disturbed; the shuffle spreads that over all operations):
 //   memcpy   memcpy of exactly the shipped bytes into a preallocated, already touched buffer
+//   read     memcpy of the bytes the adaptor reads (3x the shipped bytes for a vector field's norm)
 //   fresh    malloc + memcpy of the shipped bytes (the adaptor allocates every patch; free is untimed,
 //            as the adaptor's free runs on ZeroMQ's I/O thread)
 //   extract  the adaptor's own extraction loops (a copy of adaptor/src/extract.cpp's, compiled with the same
@@ -230,14 +231,15 @@ void BM_Frame(benchmark::State& state, Case c) {
   const bool slice = std::string(c.z).find("..'domainZ'") == std::string::npos;
   const std::size_t cells = static_cast<std::size_t>(kN) * kN * (slice ? 1 : kN);
   const std::size_t shipped = cells * sizeof(T);
-  std::vector<std::uint8_t> dst(shipped, 1);  // preallocated and touched
+  const std::size_t read = cells * c.components * sizeof(T);  // what the adaptor reads of the block
+  std::vector<std::uint8_t> dst(read, 1);                      // preallocated and touched
   const auto* src = reinterpret_cast<const std::uint8_t*>(block.data());
 
   const int zlo = slice ? kN / 2 : 1, zhi = slice ? kN / 2 : kN;
   std::vector<T> ref(cells);
   extract_ref(patch, zlo, zhi, ref.data());
   double t_cpu = 0;  // CPU time of the solver's thread in the adaptor (excludes waiting for a core)
-  double t_adaptor = 0, t_memcpy = 0, t_fresh = 0, t_extract = 0, t_avx2 = 0, t_avx512 = 0;
+  double t_adaptor = 0, t_memcpy = 0, t_read = 0, t_fresh = 0, t_extract = 0, t_avx2 = 0, t_avx512 = 0;
   std::uint64_t drops = 0, step = 0, frames = 0;
   auto frame = [&] {
     const auto before = a->stats().bytes_sent;
@@ -260,6 +262,14 @@ void BM_Frame(benchmark::State& state, Case c) {
   auto copy = [&] {
     const auto t0 = pb::Clock::now();
     std::memcpy(dst.data(), src, shipped);
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+  };
+  // The bytes the adaptor has to read (3 components per shipped norm): shipping the components instead
+  // of their norm could cost no less than this.
+  auto copy_read = [&] {
+    const auto t0 = pb::Clock::now();
+    std::memcpy(dst.data(), src, read);
     benchmark::ClobberMemory();
     return pb::seconds_since(t0);
   };
@@ -298,7 +308,7 @@ void BM_Frame(benchmark::State& state, Case c) {
   // Warm-up: first touches of the allocator's pages and of ZeroMQ's buffers.
   for (int i = 0; i < 3; ++i) frame(), copy(), fresh(), extract();
 
-  pb::Order<6> order;
+  pb::Order<7> order;
   for (auto _ : state) {
     double ta = 0;
     for (int op : order.next()) switch (op) {
@@ -317,6 +327,9 @@ void BM_Frame(benchmark::State& state, Case c) {
         case 4:
           t_avx2 += extract_isa(1);
           break;
+        case 5:
+          t_read += copy_read();
+          break;
         default:
           t_avx512 += extract_isa(2);
           break;
@@ -331,6 +344,8 @@ void BM_Frame(benchmark::State& state, Case c) {
   state.counters["read_KiB"] = cells * c.components * sizeof(T) / 1024.0;
   state.counters["adaptor_us"] = 1e6 * t_adaptor / n;
   state.counters["memcpy_us"] = 1e6 * t_memcpy / n;
+  state.counters["memcpy_read_us"] = 1e6 * t_read / n;
+  state.counters["x_memcpy_read"] = t_adaptor / t_read;
   state.counters["fresh_us"] = 1e6 * t_fresh / n;
   state.counters["extract_us"] = 1e6 * t_extract / n;
   state.counters["x_extract"] = t_adaptor / (t_avx512 > 0 ? t_avx512 : t_extract);  // what the adaptor runs here
@@ -366,7 +381,10 @@ void register_all() {
           type == POVSTREAM_FLOAT64
               ? benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<double>, n.c)
               : benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<float>, n.c);
-      b->UseManualTime()->Unit(benchmark::kMicrosecond)->MinTime(0.1);
+      // A fixed number of frames: each one waits untimed for the courier (up to 1 ms) and the drain, so
+      // a minimum of timed seconds would mean minutes of waiting for the few-microsecond slices.
+      const bool is_slice = std::string(n.c.z) == slice;
+      b->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(is_slice ? 2000 : 500);
     }
   }
 }
@@ -383,6 +401,8 @@ int main(int argc, char** argv) {
        {"adaptor_us", "adaptor us", "%.1f"},
        {"adaptor_cpu_us", "adaptor CPU us", "%.1f"},
        {"memcpy_us", "memcpy us", "%.1f"},
+       {"memcpy_read_us", "memcpy of read KiB us", "%.1f"},
+       {"x_memcpy_read", "adaptor / memcpy of read KiB", "%.2f"},
        {"fresh_us", "malloc+memcpy us", "%.1f"},
        {"extract_us", "extract only us", "%.1f"},
        {"extract_avx2_us", "extract AVX2 us", "%.1f"},
@@ -402,6 +422,7 @@ int main(int argc, char** argv) {
       "runs the AVX-512 one).");
   reporter.note(
       "read KiB: what the adaptor reads from the solver's block (3 components for velocity), shipped KiB: "
-      "what it copies out (the norm for velocity).");
+      "what it copies out (the norm for velocity). memcpy of read KiB: a memcpy of what it reads, the "
+      "least that shipping the three components instead of their norm could cost the solver.");
   return pb::run_main(argc, argv, reporter);
 }

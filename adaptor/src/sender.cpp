@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <new>
+#include <optional>
 
 namespace povstream::adaptor {
 namespace {
@@ -157,20 +158,22 @@ void Sender::courier() {
   }
 }
 
+// Runs on the courier thread: nothing may escape it (an exception there would terminate the solver). A
+// message ZeroMQ refuses or fails on is released and counted.
 void Sender::deliver(std::vector<Outgoing>& batch) {
   for (const Outgoing& m : batch) {
+    // From here the message_t objects own the buffers and release them (crediting) when ZeroMQ is done.
     zmq::message_t head(m.header, m.header_size, zmq_free, nullptr);
-    const auto more = m.bulk ? zmq::send_flags::sndmore : zmq::send_flags::none;
-    if (!socket_.send(head, zmq::send_flags::dontwait | more)) {
-      // head releases and credits on destruction; the bulk was never handed over.
-      if (m.bulk) state_->release(m.bulk);
-      refused_.fetch_add(1, std::memory_order_relaxed);
-      continue;
-    }
-    if (m.bulk) {
+    std::optional<zmq::message_t> body;
+    if (m.bulk) body.emplace(m.bulk, m.bulk_size, zmq_free, nullptr);
+    try {
+      const auto more = body ? zmq::send_flags::sndmore : zmq::send_flags::none;
+      bool sent = socket_.send(head, zmq::send_flags::dontwait | more).has_value();
       // ZeroMQ accepts the remaining parts of a multipart message once the first part went in.
-      zmq::message_t body(m.bulk, m.bulk_size, zmq_free, nullptr);
-      if (!socket_.send(body, zmq::send_flags::dontwait)) refused_.fetch_add(1, std::memory_order_relaxed);
+      if (sent && body) sent = socket_.send(*body, zmq::send_flags::dontwait).has_value();
+      if (!sent) refused_.fetch_add(1, std::memory_order_relaxed);
+    } catch (const zmq::error_t&) {
+      refused_.fetch_add(1, std::memory_order_relaxed);
     }
   }
   batch.clear();
