@@ -147,14 +147,19 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight)
 void Sender::courier() {
   std::vector<Outgoing> batch;
   batch.reserve(256);
+  // The period doubles while there is nothing to move (up to kCourierIdlePeriod) and drops back to
+  // kCourierPeriod with the next message: sparse frames cost few wake-ups on cores the solver's ranks
+  // share, and a frame waits at most one idle period.
+  auto period = kCourierPeriod;
   for (;;) {
     const bool last = stop_.load(std::memory_order_acquire);  // read before the final swap
     lock();
     batch.swap(queue_);
     unlock();
+    period = batch.empty() ? std::min(period * 2, kCourierIdlePeriod) : kCourierPeriod;
     deliver(batch);
     if (last) return;
-    std::this_thread::sleep_for(kCourierPeriod);
+    std::this_thread::sleep_for(period);
   }
 }
 

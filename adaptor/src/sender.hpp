@@ -10,8 +10,8 @@
 // thread sleeps, which is every frame when frames are sparse, and a cross-CPU wake-up costs the waker
 // 12-30 us on a virtual machine (an inter-processor interrupt is a hypervisor exit) - half a memcpy of a
 // 2 MiB patch. So send() only appends to a hand-over queue under a spinlock, and a courier thread that
-// wakes on its own timer every kCourierPeriod moves the queue into the socket; the wake-up of ZeroMQ's
-// I/O thread is then the courier's cost, and a frame reaches the network at most one period later.
+// wakes on its own timer (kCourierPeriod, longer when idle) moves the queue into the socket; the wake-up
+// of ZeroMQ's I/O thread is then the courier's cost, and a frame reaches the network one period later.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -49,9 +49,11 @@ class Bulk {
   std::size_t size_ = 0;
 };
 
-// How often the courier moves queued messages into the socket: the latency it adds to a frame, and the
-// rate at which an idle adaptor wakes up (1000/s, a few microseconds each).
+// How often the courier moves queued messages into the socket while messages come (the latency it adds
+// to a frame), and at most how long it sleeps when none come (the latency of the first frame after a
+// pause, and an idle adaptor's ~60 wake-ups a second).
 inline constexpr std::chrono::microseconds kCourierPeriod{1000};
+inline constexpr std::chrono::microseconds kCourierIdlePeriod{16000};
 
 class Sender {
  public:
