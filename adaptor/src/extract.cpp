@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <string_view>
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #endif
@@ -38,17 +40,17 @@ inline void norm_aos(const T* __restrict v, int n, T* __restrict out) {
   }
 }
 
-POVSTREAM_MULTIVERSION void norm_soa_f64(const double* x, const double* y, const double* z, int n,
+POVSTREAM_MULTIVERSION void norm_row_soa(const double* x, const double* y, const double* z, int n,
                                          double* out) {
   norm_soa(x, y, z, n, out);
 }
-POVSTREAM_MULTIVERSION void norm_soa_f32(const float* x, const float* y, const float* z, int n, float* out) {
+POVSTREAM_MULTIVERSION void norm_row_soa(const float* x, const float* y, const float* z, int n, float* out) {
   norm_soa(x, y, z, n, out);
 }
-POVSTREAM_MULTIVERSION void norm_aos_f64(const double* v, int n, double* out) {
+POVSTREAM_MULTIVERSION void norm_row_aos(const double* v, int n, double* out) {
   norm_aos(v, n, out);
 }
-POVSTREAM_MULTIVERSION void norm_aos_f32(const float* v, int n, float* out) {
+POVSTREAM_MULTIVERSION void norm_row_aos(const float* v, int n, float* out) {
   norm_aos(v, n, out);
 }
 
@@ -89,8 +91,15 @@ void stream_copy_sse2(std::uint8_t* dst, const std::uint8_t* src, std::size_t by
   std::memcpy(dst + o, src + o, bytes - o);
 }
 
+void plain_copy(std::uint8_t* dst, const std::uint8_t* src, std::size_t bytes) {
+  std::memcpy(dst, src, bytes);
+}
+
+// POVSTREAM_ADAPTOR_STORES=plain selects ordinary stores instead, for benchmarks (docs/BENCHMARKS.md).
 using StreamCopy = void (*)(std::uint8_t*, const std::uint8_t*, std::size_t);
 const StreamCopy stream_copy = [] {
+  if (const char* e = std::getenv("POVSTREAM_ADAPTOR_STORES"); e && std::string_view(e) == "plain")
+    return &plain_copy;
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return &stream_copy_avx512;
   if (__builtin_cpu_supports("avx")) return &stream_copy_avx;
@@ -102,10 +111,8 @@ const StreamCopy stream_copy = [] {
 
 namespace {
 
-using detail::norm_aos_f32;
-using detail::norm_aos_f64;
-using detail::norm_soa_f32;
-using detail::norm_soa_f64;
+using detail::norm_row_aos;
+using detail::norm_row_soa;
 
 // Offset (in elements) of global cell (i, j, k) from the allocation's first element.
 struct Addressing {
@@ -200,19 +207,6 @@ void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b
     computed_rows(base, a, b, out, [sx = a.sx](const T* first, int n, T* __restrict dst) {
       for (int i = 0; i < n; ++i) dst[i] = first[i * sx];
     });
-}
-
-inline void norm_row_soa(const double* x, const double* y, const double* z, int n, double* out) {
-  norm_soa_f64(x, y, z, n, out);
-}
-inline void norm_row_soa(const float* x, const float* y, const float* z, int n, float* out) {
-  norm_soa_f32(x, y, z, n, out);
-}
-inline void norm_row_aos(const double* v, int n, double* out) {
-  norm_aos_f64(v, n, out);
-}
-inline void norm_row_aos(const float* v, int n, float* out) {
-  norm_aos_f32(v, n, out);
 }
 
 template <class T>
