@@ -7,6 +7,9 @@ add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp)
 target_include_directories(adaptor_internals_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 target_link_libraries(adaptor_internals_test PRIVATE povstream::adaptor povstream::config cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_internals_test DISCOVERY_TIMEOUT 30)
+# The same extraction with ordinary stores (the benchmarks' comparison mode) must give the same bytes.
+gtest_discover_tests(adaptor_internals_test DISCOVERY_TIMEOUT 30 TEST_FILTER "Extract.*" TEST_PREFIX "plain_stores."
+                     PROPERTIES ENVIRONMENT POVSTREAM_ADAPTOR_STORES=plain)
 
 # The C API from C, serial and under mpiexec, with nobody listening (port 9: discard, nothing bound).
 add_executable(c_api_smoke c_api_smoke.c)
