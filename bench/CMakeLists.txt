@@ -10,7 +10,8 @@ target_include_directories(povstream_bench_common INTERFACE ${CMAKE_CURRENT_SOUR
 target_link_libraries(povstream_bench_common INTERFACE benchmark::benchmark Threads::Threads)
 
 add_executable(bench_adaptor bench_adaptor.cpp)
-target_link_libraries(bench_adaptor PRIVATE povstream_bench_common povstream::adaptor cppzmq)
+target_link_libraries(bench_adaptor PRIVATE povstream_bench_common povstream::adaptor povstream::config cppzmq)
+target_include_directories(bench_adaptor PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 # Its reference copy of the adaptor's extraction loops must be compiled as adaptor/src/extract.cpp is.
 set_source_files_properties(bench_adaptor.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
 

@@ -32,6 +32,7 @@
 #include <zmq_addon.hpp>
 
 #include "bench_common.hpp"
+#include "extract.hpp"  // adaptor/src: the adaptor's own extraction, for the "adaptor's copy" baseline
 #include "povstream/adaptor.hpp"
 
 namespace pb = povstream::bench;
@@ -239,7 +240,8 @@ void BM_Frame(benchmark::State& state, Case c) {
   std::vector<T> ref(cells);
   extract_ref(patch, zlo, zhi, ref.data());
   double t_cpu = 0;  // CPU time of the solver's thread in the adaptor (excludes waiting for a core)
-  double t_adaptor = 0, t_memcpy = 0, t_read = 0, t_fresh = 0, t_extract = 0, t_avx2 = 0, t_avx512 = 0;
+  double t_adaptor = 0, t_memcpy = 0, t_read = 0, t_own = 0, t_fresh = 0, t_extract = 0, t_avx2 = 0,
+         t_avx512 = 0;
   std::uint64_t drops = 0, step = 0, frames = 0;
   auto frame = [&] {
     const auto before = a->stats().bytes_sent;
@@ -270,6 +272,16 @@ void BM_Frame(benchmark::State& state, Case c) {
   auto copy_read = [&] {
     const auto t0 = pb::Clock::now();
     std::memcpy(dst.data(), src, read);
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+  };
+  // The adaptor's own extraction (streaming stores) into a preallocated buffer that is never sent.
+  povstream::config::CellBox config_box;
+  config_box.lo = {1, 1, zlo}, config_box.hi = {kN, kN, zhi};
+  std::vector<T> own(cells);
+  auto own_copy = [&] {
+    const auto t0 = pb::Clock::now();
+    povstream::adaptor::extract(patch, config_box, own.data());
     benchmark::ClobberMemory();
     return pb::seconds_since(t0);
   };
@@ -308,7 +320,7 @@ void BM_Frame(benchmark::State& state, Case c) {
   // Warm-up: first touches of the allocator's pages and of ZeroMQ's buffers.
   for (int i = 0; i < 3; ++i) frame(), copy(), fresh(), extract();
 
-  pb::Order<7> order;
+  pb::Order<8> order;
   for (auto _ : state) {
     double ta = 0;
     for (int op : order.next()) switch (op) {
@@ -330,6 +342,9 @@ void BM_Frame(benchmark::State& state, Case c) {
         case 5:
           t_read += copy_read();
           break;
+        case 6:
+          t_own += own_copy();
+          break;
         default:
           t_avx512 += extract_isa(2);
           break;
@@ -345,6 +360,7 @@ void BM_Frame(benchmark::State& state, Case c) {
   state.counters["adaptor_us"] = 1e6 * t_adaptor / n;
   state.counters["memcpy_us"] = 1e6 * t_memcpy / n;
   state.counters["memcpy_read_us"] = 1e6 * t_read / n;
+  state.counters["own_copy_us"] = 1e6 * t_own / n;
   state.counters["x_memcpy_read"] = t_adaptor / t_read;
   state.counters["fresh_us"] = 1e6 * t_fresh / n;
   state.counters["extract_us"] = 1e6 * t_extract / n;
@@ -402,6 +418,7 @@ int main(int argc, char** argv) {
        {"adaptor_cpu_us", "adaptor CPU us", "%.1f"},
        {"memcpy_us", "memcpy us", "%.1f"},
        {"memcpy_read_us", "memcpy of read KiB us", "%.1f"},
+       {"own_copy_us", "adaptor's extraction, unsent buffer us", "%.1f"},
        {"x_memcpy_read", "adaptor / memcpy of read KiB", "%.2f"},
        {"fresh_us", "malloc+memcpy us", "%.1f"},
        {"extract_us", "extract only us", "%.1f"},
