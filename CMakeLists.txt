@@ -28,6 +28,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+include(GNUInstallDirs)
 
 add_subdirectory(config)
 add_subdirectory(proto)
@@ -35,6 +36,8 @@ add_subdirectory(adaptor)
 add_subdirectory(scene)
 add_subdirectory(server)
 add_subdirectory(solver-mini)
+
+include(cmake/install.cmake)  # the package a solver links: find_package(povstream) -> povstream::adaptor
 
 if(POVSTREAM_BUILD_TESTS)
   enable_testing()

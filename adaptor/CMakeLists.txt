@@ -10,8 +10,9 @@ add_library(povstream_adaptor
   src/sender.cpp
   src/wire.cpp)
 add_library(povstream::adaptor ALIAS povstream_adaptor)
+set_target_properties(povstream_adaptor PROPERTIES EXPORT_NAME adaptor)
 target_include_directories(povstream_adaptor PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(povstream_adaptor
   PUBLIC MPI::MPI_C
   PRIVATE povstream::config povstream::proto cppzmq Threads::Threads)

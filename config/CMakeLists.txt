@@ -9,6 +9,7 @@ add_library(povstream_config
   src/describe.cpp       # the `povstream check` summary
 )
 add_library(povstream::config ALIAS povstream_config)
+set_target_properties(povstream_config PROPERTIES EXPORT_NAME config)
 target_include_directories(povstream_config
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -2,6 +2,7 @@
 protobuf_generate_cpp(POVSTREAM_PROTO_SRCS POVSTREAM_PROTO_HDRS povstream.proto)
 add_library(povstream_proto STATIC ${POVSTREAM_PROTO_SRCS} ${POVSTREAM_PROTO_HDRS})
 add_library(povstream::proto ALIAS povstream_proto)
+set_target_properties(povstream_proto PROPERTIES EXPORT_NAME proto)
 target_include_directories(povstream_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
 target_link_libraries(povstream_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(povstream_proto PRIVATE -Wno-unused-parameter)

@@ -14,7 +14,7 @@ function(povstream_add_mpi_test name ranks)
     PROCESSORS ${ranks})
 endfunction()
 
-foreach(sub config scene adaptor server solver-mini e2e)
+foreach(sub config scene adaptor server solver-mini e2e install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()
