@@ -1,6 +1,7 @@
 # Benchmarks (Google Benchmark). Timing is not pass/fail: nothing here is registered with ctest.
 # `make bench` (bench/run-benchmarks.sh) builds and runs them all; docs/BENCHMARKS.md has the numbers.
 #   bench_adaptor   adaptor time per frame vs memcpy of the shipped bytes
+#   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ PUSH/PULL of the same messages
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
 set(POVSTREAM_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "benchmark inputs (fuel-64.txt)")
@@ -14,6 +15,11 @@ target_link_libraries(bench_adaptor PRIVATE povstream_bench_common povstream::ad
 target_include_directories(bench_adaptor PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 # Its reference copy of the adaptor's extraction loops must be compiled as adaptor/src/extract.cpp is.
 set_source_files_properties(bench_adaptor.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
+
+add_executable(bench_solver_frame bench_solver_frame.cpp)
+target_link_libraries(bench_solver_frame PRIVATE povstream_bench_common povstream::adaptor povstream::config
+                                                 povstream::lbm cppzmq)
+target_include_directories(bench_solver_frame PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 
 add_executable(bench_ingest bench_ingest.cpp)
 target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::server povstream::adaptor

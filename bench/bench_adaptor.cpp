@@ -1,12 +1,13 @@
 // Table 1: what the adaptor costs a solver rank per frame, against a plain memcpy of the bytes it ships.
 //
 // The real adaptor (SerialComm, no MPI) is connected over tcp://127.0.0.1 to a real PULL socket that a
-// child process drains (the server is another process in a real run too). One frame = begin_frame + put_field + end_frame on a 64^3 block with one ghost layer
-// (66^3 allocation), timed on the solver's thread. After each frame the benchmark waits (untimed) until the
-// drain has received every shipped byte and ZeroMQ has freed them, so the queue never fills (drops are
-// counted and must be 0) and the network threads are idle while the next operation is timed.
-// Baselines, in the same loop, in an order shuffled every iteration (what runs first after the network moved
-// a frame finds the caches that frame disturbed; the shuffle spreads that over all operations):
+// child process drains (the server is another process in a real run too). One frame = begin_frame + put_field
+// + end_frame on a 64^3 block with one ghost layer (66^3 allocation), timed on the solver's thread. After
+// each frame the benchmark waits (untimed) until the drain has received every shipped byte and ZeroMQ has
+// freed them, so the queue never fills (drops are counted and must be 0) and the network threads are idle
+// while the next operation is timed. Baselines, in the same loop, in an order shuffled every iteration (what
+// runs first after the network moved a frame finds the caches that frame disturbed; the shuffle spreads that
+// over all operations):
 //   memcpy   memcpy of exactly the shipped bytes into a preallocated, already touched buffer
 //   read     memcpy of the bytes the adaptor reads (3x the shipped bytes for a vector field's norm)
 //   fresh    malloc + memcpy of the shipped bytes (the adaptor allocates every patch; free is untimed,
@@ -14,28 +15,21 @@
 //   extract  the adaptor's own extraction loops (a copy of adaptor/src/extract.cpp's, compiled with the same
 //            flags) into a preallocated buffer: row-wise copies of the box, or the norm of the vector.
 //            Built for the x86-64 baseline (SSE2), and again for AVX2 and AVX-512: the adaptor compiles its
-//            norm as target_clones(avx512f, avx2, default), so on an AVX-512 CPU the AVX-512 column is what it
-//            runs, and adaptor - extract AVX-512 is what allocation, protobuf and ZeroMQ add.
-#include <signal.h>
-#include <sys/mman.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <atomic>
+//            norm as target_clones(avx512f, avx2, default), so on an AVX-512 CPU the AVX-512 column is what
+//            it runs, and adaptor - extract AVX-512 is what allocation, protobuf and ZeroMQ add.
 #include <cmath>
 #include <cstring>
 #include <ctime>
 #include <memory>
 #include <thread>
-#include <zmq.hpp>
-#include <zmq_addon.hpp>
 
+#include "adaptor_bench.hpp"
 #include "bench_common.hpp"
 #include "extract.hpp"  // adaptor/src: the adaptor's own extraction, for the "adaptor's copy" baseline
 #include "povstream/adaptor.hpp"
 
 namespace pb = povstream::bench;
+using pb::drain;
 
 namespace {
 
@@ -52,66 +46,6 @@ double thread_cpu_seconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-// The PULL side, in a child process of its own, as the server is in a real run: receiving in the
-// solver's process would charge the solver for the receiver's work (a receiver's munmap of a 2 MiB
-// message interrupts every CPU running the process to flush its TLB). The child counts the bulk bytes
-// into shared memory. Forked first thing in main, before any thread exists.
-class Drain {
- public:
-  void start() {
-    void* shared = mmap(nullptr, 4096, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-    if (shared == MAP_FAILED) throw std::runtime_error("drain: mmap failed");
-    bulk_bytes_ = new (shared) std::atomic<std::uint64_t>(0);
-    port_ = new (static_cast<char*>(shared) + 64) std::atomic<int>(0);
-    child_ = fork();
-    if (child_ < 0) throw std::runtime_error("drain: fork failed");
-    if (child_ == 0) loop();  // never returns
-    while (port_->load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    if (port_->load() < 0) throw std::runtime_error("drain: the child could not bind");
-    endpoint_ = "tcp://127.0.0.1:" + std::to_string(port_->load());
-  }
-  ~Drain() {
-    if (child_ > 0) {
-      kill(child_, SIGTERM);
-      waitpid(child_, nullptr, 0);
-    }
-  }
-  const std::string& endpoint() const { return endpoint_; }
-  std::uint64_t bulk_bytes() const { return bulk_bytes_->load(std::memory_order_acquire); }
-
- private:
-  [[noreturn]] void loop() {
-    prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the benchmark
-    try {
-      zmq::context_t ctx(1);
-      zmq::socket_t pull(ctx, zmq::socket_type::pull);
-      pull.set(zmq::sockopt::rcvhwm, 100000);
-      pull.set(zmq::sockopt::linger, 0);
-      pull.bind("tcp://127.0.0.1:*");
-      const std::string ep = pull.get(zmq::sockopt::last_endpoint);
-      port_->store(std::stoi(ep.substr(ep.rfind(':') + 1)));
-      for (;;) {
-        std::vector<zmq::message_t> parts;
-        if (!zmq::recv_multipart(pull, std::back_inserter(parts))) continue;
-        std::uint64_t n = 0;
-        for (std::size_t i = 1; i < parts.size(); ++i) n += parts[i].size();
-        bulk_bytes_->fetch_add(n, std::memory_order_release);
-      }
-    } catch (...) {
-      port_->store(-1);
-    }
-    _exit(1);
-  }
-  std::atomic<std::uint64_t>* bulk_bytes_ = nullptr;
-  std::atomic<int>* port_ = nullptr;
-  pid_t child_ = -1;
-  std::string endpoint_;
-};
-
-Drain& drain() {
-  static Drain d;
-  return d;
-}
 // Bulk bytes every adaptor of this program has shipped so far (the drain's counter must reach it).
 std::uint64_t g_shipped_total = 0;
 
@@ -130,11 +64,7 @@ struct Case {
 
 std::string prm_for(const Case& c) {
   const bool vel = std::string(c.field) == "FIELD_VELOCITY";
-  return std::string(
-             "povray {\n  spacing 1;\n  queue drop;\n  queue_mb 512;\n  close_timeout 10;\n"
-             "  camera { position L <32,-100,32>; lookAt L <32,32,32>; }\n"
-             "  DensField { x L 0..'domainX'; y L 0..'domainY'; z L ") +
-         c.z + "; field " + c.field + "; range " + (vel ? "0..0.1" : "0.9..1.1") + "; precision 1; }\n}\n";
+  return pb::densfield_prm(c.field, c.z, vel ? "0..0.1" : "0.9..1.1");
 }
 
 template <class T>
@@ -219,12 +149,7 @@ void wait_drained(const povstream::Adaptor& a) {
 template <class T>
 void BM_Frame(benchmark::State& state, Case c) {
   const auto block = make_block<T>(c);
-  const std::string prm = scratch().file("adaptor.prm", prm_for(c));
-  povstream::AdaptorOptions o;
-  o.parameter_file = prm;
-  o.domain = {kN, kN, kN};
-  o.endpoint = drain().endpoint();
-  auto a = povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+  auto a = pb::open_adaptor(scratch().file("adaptor.prm", prm_for(c)), kN);
 
   povstream_patch patch;
   const int lo[3] = {1, 1, 1}, hi[3] = {kN, kN, kN};
@@ -233,7 +158,7 @@ void BM_Frame(benchmark::State& state, Case c) {
   const std::size_t cells = static_cast<std::size_t>(kN) * kN * (slice ? 1 : kN);
   const std::size_t shipped = cells * sizeof(T);
   const std::size_t read = cells * c.components * sizeof(T);  // what the adaptor reads of the block
-  std::vector<std::uint8_t> dst(read, 1);                      // preallocated and touched
+  std::vector<std::uint8_t> dst(read, 1);                     // preallocated and touched
   const auto* src = reinterpret_cast<const std::uint8_t*>(block.data());
 
   const int zlo = slice ? kN / 2 : 1, zhi = slice ? kN / 2 : kN;
@@ -244,22 +169,16 @@ void BM_Frame(benchmark::State& state, Case c) {
          t_avx512 = 0;
   std::uint64_t drops = 0, step = 0, frames = 0;
   auto frame = [&] {
-    const auto before = a->stats().bytes_sent;
     const double c0 = thread_cpu_seconds();
-    const auto t0 = pb::Clock::now();
-    a->begin_frame(static_cast<std::int64_t>(step++));
-    a->put_field(c.field, patch);
-    const auto status = a->end_frame();
-    const double t = pb::seconds_since(t0);
+    const auto f = pb::timed_frame(*a, static_cast<std::int64_t>(step++), c.field, patch);
     t_cpu += thread_cpu_seconds() - c0;
-    drops += status == povstream::FrameStatus::Dropped;
-    const auto sent = a->stats().bytes_sent - before;
-    if (status == povstream::FrameStatus::Ok && sent != shipped)
+    drops += f.dropped;
+    if (!f.dropped && f.sent != shipped)
       state.SkipWithError(
-          ("shipped " + std::to_string(sent) + " bytes, expected " + std::to_string(shipped)).c_str());
-    g_shipped_total += sent;
+          ("shipped " + std::to_string(f.sent) + " bytes, expected " + std::to_string(shipped)).c_str());
+    g_shipped_total += f.sent;
     wait_drained(*a);  // untimed: the next frame starts with an empty queue and idle network threads
-    return t;
+    return f.seconds;
   };
   auto copy = [&] {
     const auto t0 = pb::Clock::now();
@@ -364,7 +283,8 @@ void BM_Frame(benchmark::State& state, Case c) {
   state.counters["x_memcpy_read"] = t_adaptor / t_read;
   state.counters["fresh_us"] = 1e6 * t_fresh / n;
   state.counters["extract_us"] = 1e6 * t_extract / n;
-  state.counters["x_extract"] = t_adaptor / (t_avx512 > 0 ? t_avx512 : t_extract);  // what the adaptor runs here
+  state.counters["x_extract"] =
+      t_adaptor / (t_avx512 > 0 ? t_avx512 : t_extract);  // what the adaptor runs here
   state.counters["extract_avx2_us"] = 1e6 * t_avx2 / n;
   state.counters["extract_avx512_us"] = 1e6 * t_avx512 / n;
   state.counters["adaptor_GBps"] = shipped * n / t_adaptor / 1e9;

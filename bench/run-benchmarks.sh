@@ -24,7 +24,7 @@ cli_runs=${CLI_RUNS:-20}
 fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
 export POVSTREAM_FUEL64="$fuel"
 
-for b in bench_adaptor bench_ingest bench_quantize povstream; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize povstream; do
   if [[ ! -x $bin/$b ]]; then
     echo "run-benchmarks: $bin/$b is missing: build first (make build, or cmake --build $build)" >&2
     exit 1
@@ -45,7 +45,7 @@ echo "- repetitions: $reps (interleaved at random); every ratio is measured with
 
 status=0
 start=$(date +%s)
-for b in bench_adaptor bench_ingest bench_quantize; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize; do
   t0=$(date +%s)
   # shellcheck disable=SC2086
   if ! "$bin/$b" --benchmark_repetitions="$reps" --benchmark_enable_random_interleaving=true \

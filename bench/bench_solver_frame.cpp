@@ -1,0 +1,229 @@
+// Table 1b: what the adaptor costs a solver rank per frame *inside a solver's time loop*, against a plain
+// memcpy of the bytes it ships, made at the same point of the same loop.
+//
+// bench_adaptor (table 1) times frames back to back, so the solver's block and the memcpy's destination
+// stay in this CPU's cache between operations: the worst case for the adaptor, whose streaming stores
+// bypass the cache. In a real run every frame follows at least one time step, and a D3Q19 step of a 64^3
+// block streams ~80 MB of populations through the caches. Here every timed operation follows one real step
+// of lbm-mini's solver (povstream::lbm, 64^3 cells, one rank, the canal's boundaries and obstacle) and its
+// compute_macroscopic(), exactly as lbm-mini calls the adaptor; the fields handed over are the solver's own
+// (double; velocity with three interleaved components, shipped as the norm).
+// Operations, in an order shuffled every iteration, each after its own step:
+//   frame    begin_frame + put_field + end_frame of the real adaptor, streaming to a PULL socket in a child
+//            process over tcp://127.0.0.1 (the frame's network transfer overlaps the next step, as in a run)
+//   memcpy   memcpy of exactly the shipped bytes into a preallocated buffer (the target's baseline)
+//   read     memcpy of the bytes the adaptor reads (3x the shipped bytes for the velocity norm)
+//   extract  the adaptor's own extraction (adaptor/src/extract.cpp, streaming stores) into a preallocated
+//            buffer that is never sent: frame - extract is what protocol, pool and queue add
+// The step itself is timed too: the frame's share of a step is what a user pays when every step is written.
+// BENCH_FRAMES=N (environment) sets the frames per repetition (default 100), e.g. for a profile.
+#include <mpi.h>
+
+#include <chrono>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "adaptor_bench.hpp"
+#include "bench_common.hpp"
+#include "extract.hpp"  // adaptor/src
+#include "povstream/adaptor.hpp"
+#include "povstream/lbm/comm.hpp"
+#include "povstream/lbm/solver.hpp"
+
+namespace pb = povstream::bench;
+namespace lbm = povstream::lbm;
+using pb::drain;
+
+namespace {
+
+constexpr int kN = 64;
+
+pb::TempDir& scratch() {
+  static pb::TempDir d("solver-frame");
+  return d;
+}
+
+// The canal of solver-mini/cases/canal.prm scaled to 64^3: inflow u_y = 0.01 at ymin, outflow at ymax,
+// no-slip walls elsewhere, a central cube obstacle.
+lbm::Params canal() {
+  lbm::Params p;
+  p.domain = {kN, kN, kN};
+  p.collision = lbm::Collision::TRT;
+  p.tau = 1.0;
+  p.faces[lbm::YMin].kind = lbm::FaceCondition::Kind::Velocity;
+  p.faces[lbm::YMin].velocity = {0, 0.01, 0};
+  p.faces[lbm::YMax].kind = lbm::FaceCondition::Kind::Outflow;
+  lbm::CellBox3 box;
+  box.lo = {26, 26, 26};
+  box.hi = {38, 38, 38};
+  p.obstacles.push_back(box);
+  return p;
+}
+
+struct Case {
+  const char* field;  // FIELD_DENS or FIELD_VELOCITY
+  const char* z;      // the DensField's z range: the whole block, or Listing 4's slice
+};
+
+void BM_SolverFrame(benchmark::State& state, Case c) {
+  lbm::Comm comm(MPI_COMM_WORLD, {kN, kN, kN}, {false, false, false});
+  lbm::Solver solver(canal(), comm);
+  for (int i = 0; i < 50; ++i) solver.step();  // past the first steps' start-up transient
+  solver.compute_macroscopic();
+
+  const bool vel = std::string(c.field) == "FIELD_VELOCITY";
+  auto a = pb::open_adaptor(
+      scratch().file("solver-frame.prm", pb::densfield_prm(c.field, c.z, vel ? "0..0.02" : "0.99..1.01")),
+      kN);
+  const bool slice = std::string(c.z).find("..'domainZ'") == std::string::npos;
+  const auto& g = solver.block();
+  const int lo[3] = {g.lo[0], g.lo[1], g.lo[2]}, hi[3] = {g.hi[0], g.hi[1], g.hi[2]};
+  const double* field = vel ? solver.velocity().data() : solver.density().data();
+  povstream_patch patch;
+  povstream_patch_contiguous(&patch, lo, hi, g.ghost, field, POVSTREAM_FLOAT64, vel ? 3 : 1, 1);
+
+  const std::size_t cells = static_cast<std::size_t>(kN) * kN * (slice ? 1 : kN);
+  const std::size_t shipped = cells * sizeof(double);
+  const std::size_t read = shipped * (vel ? 3 : 1);
+  std::vector<std::uint8_t> dst(read, 1);  // preallocated and touched
+  const auto* src = reinterpret_cast<const std::uint8_t*>(field);
+  const std::uint64_t shipped_before = drain().bulk_bytes();
+  std::uint64_t shipped_total = 0;
+
+  // One time step (timed), then the macroscopic fields as lbm-mini computes them before it writes a frame
+  // (untimed: lbm-mini does it only on written steps).
+  auto step = [&] {
+    const auto t0 = pb::Clock::now();
+    solver.step();
+    const double t = pb::seconds_since(t0);
+    solver.compute_macroscopic();
+    return t;
+  };
+  povstream::config::CellBox box;
+  box.lo = {1, 1, slice ? kN / 2 : 1}, box.hi = {kN, kN, slice ? kN / 2 : kN};
+  std::vector<double> own(cells);
+  auto extract = [&] {
+    const auto t0 = pb::Clock::now();
+    povstream::adaptor::extract(patch, box, own.data());
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+  };
+  double t_frame = 0, t_memcpy = 0, t_read = 0, t_extract = 0, t_step = 0;
+  std::uint64_t drops = 0, frames = 0, steps = 0;
+  auto frame = [&] {
+    const auto f = pb::timed_frame(*a, solver.time_step(), c.field, patch);
+    drops += f.dropped;
+    if (!f.dropped && f.sent != shipped)
+      state.SkipWithError(
+          ("shipped " + std::to_string(f.sent) + " bytes, expected " + std::to_string(shipped)).c_str());
+    shipped_total += f.sent;
+    return f.seconds;
+  };
+  auto copy = [&](std::size_t bytes) {
+    const auto t0 = pb::Clock::now();
+    std::memcpy(dst.data(), src, bytes);
+    benchmark::ClobberMemory();
+    return pb::seconds_since(t0);
+  };
+  for (int i = 0; i < 3; ++i) step(), frame(), copy(read);  // warm-up: first touches
+
+  pb::Order<4> order;
+  for (auto _ : state) {
+    double tf = 0;
+    for (int op : order.next()) {
+      t_step += step();
+      ++steps;
+      switch (op) {
+        case 0:
+          tf = frame();
+          break;
+        case 1:
+          t_memcpy += copy(shipped);
+          break;
+        case 2:
+          t_read += copy(read);
+          break;
+        default:
+          t_extract += extract();
+          break;
+      }
+    }
+    ++frames;
+    t_frame += tf;
+    state.SetIterationTime(tf);
+  }
+  // Every shipped byte must have reached the drain (the frames were really sent, not just queued).
+  a->close();
+  const auto deadline = pb::Clock::now() + std::chrono::seconds(10);
+  while (drain().bulk_bytes() - shipped_before < shipped_total && pb::Clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (drain().bulk_bytes() - shipped_before < shipped_total)
+    state.SkipWithError("the drain did not receive every shipped byte");
+
+  const double n = static_cast<double>(frames);
+  state.counters["shipped_KiB"] = shipped / 1024.0;
+  state.counters["read_KiB"] = read / 1024.0;
+  state.counters["adaptor_us"] = 1e6 * t_frame / n;
+  state.counters["memcpy_us"] = 1e6 * t_memcpy / n;
+  state.counters["memcpy_read_us"] = 1e6 * t_read / n;
+  state.counters["extract_us"] = 1e6 * t_extract / n;
+  state.counters["step_ms"] = 1e3 * t_step / static_cast<double>(steps);
+  state.counters["step_share"] = 100.0 * t_frame / n / (t_step / static_cast<double>(steps));
+  state.counters["x_memcpy"] = t_frame / t_memcpy;
+  state.counters["x_memcpy_read"] = t_frame / t_read;
+  state.counters["drops"] = static_cast<double>(drops);
+  state.SetBytesProcessed(static_cast<std::int64_t>(shipped * frames));
+}
+
+void register_all() {
+  struct Named {
+    const char* name;
+    Case c;
+  };
+  const Named cases[] = {
+      {"dens_whole", {"FIELD_DENS", "0..'domainZ'"}},
+      {"vel_whole", {"FIELD_VELOCITY", "0..'domainZ'"}},
+      {"vel_slice", {"FIELD_VELOCITY", "32..32"}},  // Listing 4: the plane z = const
+  };
+  for (const auto& n : cases)
+    benchmark::RegisterBenchmark((std::string("SolverFrame/f64/") + n.name).c_str(), BM_SolverFrame, n.c)
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond)
+        ->Iterations(std::getenv("BENCH_FRAMES") ? std::atoi(std::getenv("BENCH_FRAMES"))
+                                                 : 100);  // 4 steps of 5-20 ms per iteration
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  drain().start();  // before MPI or any other thread exists
+  MPI_Init(&argc, &argv);
+  register_all();
+  pb::TableReporter reporter(
+      "Adaptor time per frame inside lbm-mini's time loop (64^3 block, each operation after one step) vs "
+      "memcpy of the shipped bytes",
+      {{"shipped_KiB", "shipped KiB", "%.0f"},
+       {"read_KiB", "read KiB", "%.0f"},
+       {"adaptor_us", "adaptor us", "%.1f"},
+       {"memcpy_us", "memcpy us", "%.1f"},
+       {"memcpy_read_us", "memcpy of read KiB us", "%.1f"},
+       {"extract_us", "adaptor's extraction, unsent buffer us", "%.1f"},
+       {"x_memcpy_read", "adaptor / memcpy of read KiB", "%.2f"},
+       {"step_ms", "LBM step ms", "%.2f"},
+       {"step_share", "frame / step %", "%.2f"},
+       {"drops", "drops", "%.0f"}},
+      {{"x_memcpy", "adaptor / memcpy", true, 1.5}});
+  reporter.must_be_zero("drops");
+  reporter.note(
+      "Each timed operation follows one real D3Q19 step + compute_macroscopic() of povstream::lbm on the "
+      "same 64^3 block (the fields are the solver's own); memcpy: into a preallocated buffer. LBM step: one "
+      "step (stream, collide, boundaries; compute_macroscopic() untimed); frame / step: the adaptor's time "
+      "per "
+      "frame as a share of it.");
+  const int rc = pb::run_main(argc, argv, reporter);
+  MPI_Finalize();
+  return rc;
+}
