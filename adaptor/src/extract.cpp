@@ -25,33 +25,46 @@ inline T norm3(double a, double b, double c) {
   return static_cast<T>(std::sqrt(a * a + b * b + c * c));
 }
 
+// Is a double norm outside the range where the plain formula is accurate (above 2^511, or nonzero below
+// 2^-511: see fix_extreme_norms)? Branch-free, so that the loops below stay vectorized.
+inline int extreme(double r) {
+  return (r > 0x1p511) | ((r < 0x1p-511) & (r != 0.0));
+}
+
+// The row loops return whether a double row needs fix_extreme_norms (never for float: its squares fit).
 template <class T>
-inline void norm_soa(const T* __restrict x, const T* __restrict y, const T* __restrict z, int n,
+inline bool norm_soa(const T* __restrict x, const T* __restrict y, const T* __restrict z, int n,
                      T* __restrict out) {
+  int hits = 0;
   for (int i = 0; i < n; ++i) {
     out[i] = norm3<T>(x[i], y[i], z[i]);
+    if constexpr (sizeof(T) == 8) hits |= extreme(out[i]);
   }
+  return hits != 0;
 }
 
 template <class T>
-inline void norm_aos(const T* __restrict v, int n, T* __restrict out) {
+inline bool norm_aos(const T* __restrict v, int n, T* __restrict out) {
+  int hits = 0;
   for (int i = 0; i < n; ++i) {
     out[i] = norm3<T>(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    if constexpr (sizeof(T) == 8) hits |= extreme(out[i]);
   }
+  return hits != 0;
 }
 
-POVSTREAM_MULTIVERSION void norm_row_soa(const double* x, const double* y, const double* z, int n,
+POVSTREAM_MULTIVERSION bool norm_row_soa(const double* x, const double* y, const double* z, int n,
                                          double* out) {
-  norm_soa(x, y, z, n, out);
+  return norm_soa(x, y, z, n, out);
 }
-POVSTREAM_MULTIVERSION void norm_row_soa(const float* x, const float* y, const float* z, int n, float* out) {
-  norm_soa(x, y, z, n, out);
+POVSTREAM_MULTIVERSION bool norm_row_soa(const float* x, const float* y, const float* z, int n, float* out) {
+  return norm_soa(x, y, z, n, out);
 }
-POVSTREAM_MULTIVERSION void norm_row_aos(const double* v, int n, double* out) {
-  norm_aos(v, n, out);
+POVSTREAM_MULTIVERSION bool norm_row_aos(const double* v, int n, double* out) {
+  return norm_aos(v, n, out);
 }
-POVSTREAM_MULTIVERSION void norm_row_aos(const float* v, int n, float* out) {
-  norm_aos(v, n, out);
+POVSTREAM_MULTIVERSION bool norm_row_aos(const float* v, int n, float* out) {
+  return norm_aos(v, n, out);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -64,7 +77,7 @@ inline std::size_t head_bytes(const std::uint8_t* dst, std::size_t bytes) {
 }
 
 __attribute__((target("avx512f"))) void stream_copy_avx512(std::uint8_t* dst, const std::uint8_t* src,
-                                                             std::size_t bytes) {
+                                                           std::size_t bytes) {
   std::size_t o = head_bytes<64>(dst, bytes);
   std::memcpy(dst, src, o);
   for (; o + 64 <= bytes; o += 64)
@@ -73,7 +86,7 @@ __attribute__((target("avx512f"))) void stream_copy_avx512(std::uint8_t* dst, co
 }
 
 __attribute__((target("avx"))) void stream_copy_avx(std::uint8_t* dst, const std::uint8_t* src,
-                                                      std::size_t bytes) {
+                                                    std::size_t bytes) {
   std::size_t o = head_bytes<32>(dst, bytes);
   std::memcpy(dst, src, o);
   for (; o + 32 <= bytes; o += 32)
@@ -170,10 +183,14 @@ class Output {
  private:
 #if defined(__x86_64__) && defined(__GNUC__)
   static constexpr bool kStream = true;
-  void stream(const std::uint8_t* src, std::size_t bytes) { detail::stream_copy(out_, src, bytes); }
+  void stream(const std::uint8_t* src, std::size_t bytes) {
+    detail::stream_copy(out_, src, bytes);
+  }
 #else
   static constexpr bool kStream = false;  // other architectures: plain stores
-  void stream(const std::uint8_t* src, std::size_t bytes) { std::memcpy(out_, src, bytes); }
+  void stream(const std::uint8_t* src, std::size_t bytes) {
+    std::memcpy(out_, src, bytes);
+  }
 #endif
 
   std::uint8_t* out_;
@@ -209,19 +226,58 @@ void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b
     });
 }
 
+// The norm squares its components. In double that overflows to +Inf for |v| above ~2^512 (1.3e154) and
+// loses digits below ~2^-511 (1.5e-154), where the squares are subnormal. Such results are recomputed
+// with the components scaled by a power of two (exact), i.e. with the plain formula's accuracy at any
+// magnitude; the check is one pass over a row that is still in L1, the fix-up runs only for those cells.
+// Not caught: a vector whose every component is below ~2^-537 (2.3e-162): its squares flush to 0 and its
+// norm reads 0, like a true zero vector's (an absolute error below 2.3e-162). Float input never gets near
+// either end (its squares fit a double with room to spare). Non-finite components keep the plain
+// formula's result (+Inf, or NaN), as for float input.
+constexpr double kNormSafeHi = 0x1p511, kNormSafeLo = 0x1p-511;
+
+double scaled_norm(double a, double b, double c) {
+  const double m = std::max({std::fabs(a), std::fabs(b), std::fabs(c)});
+  if (!std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c) || m == 0.0)
+    return detail::norm3<double>(a, b, c);
+  const int e = std::ilogb(m);
+  a = std::scalbn(a, -e), b = std::scalbn(b, -e), c = std::scalbn(c, -e);
+  return std::scalbn(std::sqrt(a * a + b * b + c * c), e);
+}
+
+// Recomputes the extreme cells of a row of n double norms; v(i) -> cell i's first component, the others
+// sc apart.
+template <class CellAt>
+void fix_extreme_norms(CellAt v, std::int64_t sc, int n, double* dst) {
+  for (int i = 0; i < n; ++i)
+    if (detail::extreme(dst[i])) {
+      const double* c = v(i);
+      dst[i] = scaled_norm(c[0], c[sc], c[2 * sc]);
+    }
+}
+template <class CellAt>
+void fix_extreme_norms(CellAt, std::int64_t, int, float*) {}
+
 template <class T>
 void extract_norm(const T* base, const Addressing& a, const config::CellBox& b, Output& out) {
   if (a.sx == 1)  // one plane per component
-    computed_rows(base, a, b, out,
-                  [sc = a.sc](const T* row, int n, T* dst) { norm_row_soa(row, row + sc, row + 2 * sc, n, dst); });
+    computed_rows(base, a, b, out, [sc = a.sc](const T* row, int n, T* dst) {
+      if (norm_row_soa(row, row + sc, row + 2 * sc, n, dst))
+        fix_extreme_norms([row](int i) { return row + i; }, sc, n, dst);
+    });
   else if (a.sx == 3 && a.sc == 1)  // interleaved xyz
-    computed_rows(base, a, b, out, [](const T* row, int n, T* dst) { norm_row_aos(row, n, dst); });
+    computed_rows(base, a, b, out, [](const T* row, int n, T* dst) {
+      if (norm_row_aos(row, n, dst)) fix_extreme_norms([row](int i) { return row + 3 * i; }, 1, n, dst);
+    });
   else
     computed_rows(base, a, b, out, [sx = a.sx, sc = a.sc](const T* row, int n, T* __restrict dst) {
+      int hits = 0;
       for (int i = 0; i < n; ++i) {
         const T* v = row + i * sx;
         dst[i] = detail::norm3<T>(v[0], v[sc], v[2 * sc]);
+        if constexpr (sizeof(T) == 8) hits |= detail::extreme(dst[i]);
       }
+      if (hits) fix_extreme_norms([row, sx](int i) { return row + i * sx; }, sc, n, dst);
     });
 }
 

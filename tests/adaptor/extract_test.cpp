@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
+#include <limits>
 #include <vector>
 
 namespace {
@@ -153,6 +155,48 @@ TEST(Extract, NormKeepsDoublePrecisionForFloatInput) {
   float out = 0;
   povstream::adaptor::extract(f.patch, make_box(1, 1, 1, 1, 1, 1), &out);
   EXPECT_FLOAT_EQ(out, 13e37f);
+}
+
+// Double components whose squares overflow (|v| ~ 1e200) or are subnormal (|v| ~ 1e-160): the plain
+// formula gives +Inf or a few correct digits; the adaptor recomputes those cells scaled. In every
+// layout, among ordinary cells, zero vectors, NaN and infinite components.
+TEST(Extract, NormOfDoubleAtExtremeMagnitudes) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::nan("");
+  struct Cell {
+    double x, y, z, norm;
+  };
+  const Cell cells[] = {
+      {3e200, 4e200, 12e200, 13e200},        // squares overflow
+      {-3e-160, 4e-160, -12e-160, 13e-160},  // squares subnormal
+      {1e300, 0, 0, 1e300},                  // one huge component
+      {3e-158, 0, 4e-158, 5e-158},           // squares partly below the smallest subnormal
+      {3, 4, 12, 13},                        // ordinary
+      {0, 0, 0, 0},                          // zero vector (obstacle cells)
+      {inf, 1, 1, inf},
+      {nan, 1, 1, nan},
+      {1e-170, 1e-170, 1e-170, 0},  // documented limit: every square flushes to 0
+  };
+  const int n = static_cast<int>(std::size(cells));
+  for (Layout layout : {Layout::Soa, Layout::Aos, Layout::Strided}) {
+    SCOPED_TRACE(static_cast<int>(layout));
+    const Block blk{{1, 1, 1}, {n, 1, 1}, 0, 3, layout};
+    Field<double> f(blk);
+    for (int i = 0; i < n; ++i) {
+      double* v = f.data.data() + i * f.patch.stride_x;
+      v[0] = cells[i].x, v[f.patch.stride_c] = cells[i].y, v[2 * f.patch.stride_c] = cells[i].z;
+    }
+    std::vector<double> out(n);
+    povstream::adaptor::extract(f.patch, make_box(1, n, 1, 1, 1, 1), out.data());
+    for (int i = 0; i < n; ++i) {
+      const double want = cells[i].norm;
+      if (std::isnan(want))
+        EXPECT_TRUE(std::isnan(out[i])) << "cell " << i;
+      else if (std::isinf(want) || want == 0)
+        EXPECT_EQ(out[i], want) << "cell " << i;
+      else
+        EXPECT_NEAR(out[i] / want, 1.0, 4 * std::numeric_limits<double>::epsilon()) << "cell " << i;
+    }
+  }
 }
 
 }  // namespace
