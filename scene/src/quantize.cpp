@@ -5,8 +5,8 @@
 //   convert: t = (v - lo) * scale;  t = t > 0 ? t : 0;  t = t < max ? t : max;  q = round_half_up(t)
 // with scale = (2^(8p)-1)/(hi-lo). NaN fails `t > 0` and becomes 0. The arithmetic is in double for both
 // input types; float32 input is counted in float lanes against float thresholds that give exactly the double
-// comparisons. On x86-64 the kernels are compiled for AVX-512, AVX2 and the baseline; the best one is picked
-// once at run time.
+// comparisons. On x86-64 these loops are compiled for AVX2 and the baseline, and an AVX-512 kernel written
+// with intrinsics does both in one pass (bit-identical); the best one is picked once at run time.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -18,6 +18,11 @@
 #include "povstream/scene/df3.hpp"
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// GCC 12's AVX-512 intrinsics warn about their own _mm512_undefined_*() (GCC bug 105593).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
 #define POVSTREAM_X86_DISPATCH 1
 #define POVSTREAM_AVX512 __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl,prefer-vector-width=512")))
 #define POVSTREAM_AVX2 __attribute__((target("avx2,fma")))
@@ -85,12 +90,12 @@ POVSTREAM_INLINE std::uint32_t to_be(std::uint32_t v) {
 // Conversion pass: n values -> n big-endian codes of sizeof(OutT) bytes at dst (any alignment).
 // Rounding half up exactly: floor(t + 0.5) == (floor(2t) + 1) >> 1, and 2t = (v - lo) * (2 scale) is
 // exact where t + 0.5 is not (the largest double below 0.5 plus 0.5 rounds to 1). t2 = 2t is clamped to
-// [0, 2 max]; floor(t2) fits int32 for 1- and 2-byte codes. 4-byte codes need 33 bits: with AVX-512 a
-// native double->uint64 conversion; otherwise floor(t2) from the magic-number rounding
-// r = (t2 + 2^52) - 2^52, minus 1 where r > t2, on the bits of t2 + 2^52 (whose low bits are r).
+// [0, 2 max]; floor(t2) fits int32 for 1- and 2-byte codes. 4-byte codes need 33 bits (AVX2 has no
+// double->uint64 conversion): floor(t2) from the magic-number rounding r = (t2 + 2^52) - 2^52, minus 1
+// where r > t2, on the bits of t2 + 2^52 (whose low bits are r).
 // (Without SSSE3/SSE4, i.e. the SSE2 baseline, GCC leaves the 4-byte loop scalar: bswap32 and the 64->32 bit
 // narrowing have no SSE2 vector form. Every x86-64 CPU since ~2013 takes the AVX2 or AVX-512 kernel.)
-template <typename In, typename OutT, bool NativeU64>
+template <typename In, typename OutT>
 POVSTREAM_INLINE void convert(const In* __restrict src, std::size_t n, std::uint8_t* __restrict dst,
                               double lo, double scale2, double max2) {
   constexpr double kMagic = 4503599627370496.0;  // 2^52
@@ -99,9 +104,7 @@ POVSTREAM_INLINE void convert(const In* __restrict src, std::size_t n, std::uint
     t2 = t2 > 0.0 ? t2 : 0.0;
     t2 = t2 < max2 ? t2 : max2;
     OutT q;
-    if constexpr (sizeof(OutT) == 4 && NativeU64) {
-      q = static_cast<std::uint32_t>((static_cast<std::uint64_t>(t2) + 1) >> 1);
-    } else if constexpr (sizeof(OutT) == 4) {
+    if constexpr (sizeof(OutT) == 4) {
       const double m = t2 + kMagic;
       std::uint64_t bits;  // unsigned: SSE2 has no arithmetic 64-bit shift
       std::memcpy(&bits, &m, sizeof bits);
@@ -127,33 +130,32 @@ POVSTREAM_INLINE void count_block(const In* src, std::size_t n, const Params& p,
     count<double, std::uint64_t>(src, n, p.lo, p.hi, c);
 }
 
-template <typename In, typename OutT, bool NativeU64>
+template <typename In, typename OutT>
 POVSTREAM_INLINE void run_typed(const In* src, std::size_t n, std::uint8_t* dst, const Params& p, Counts& c) {
   for (std::size_t i = 0; i < n; i += kBlock) {
     const std::size_t m = n - i < kBlock ? n - i : kBlock;
     count_block<In>(src + i, m, p, c);
-    convert<In, OutT, NativeU64>(src + i, m, dst + i * sizeof(OutT), p.lo, p.scale2, p.max2);
+    convert<In, OutT>(src + i, m, dst + i * sizeof(OutT), p.lo, p.scale2, p.max2);
   }
 }
 
 // All six (input type, precision) kernels behind one signature.
-template <bool NativeU64>
 POVSTREAM_INLINE void run_all(const void* src, bool f32, int precision, std::size_t n, std::uint8_t* dst,
                               const Params& p, Counts& c) {
   const auto* s32 = static_cast<const float*>(src);
   const auto* s64 = static_cast<const double*>(src);
   switch (precision) {
     case 1:
-      f32 ? run_typed<float, std::uint8_t, NativeU64>(s32, n, dst, p, c)
-          : run_typed<double, std::uint8_t, NativeU64>(s64, n, dst, p, c);
+      f32 ? run_typed<float, std::uint8_t>(s32, n, dst, p, c)
+          : run_typed<double, std::uint8_t>(s64, n, dst, p, c);
       break;
     case 2:
-      f32 ? run_typed<float, std::uint16_t, NativeU64>(s32, n, dst, p, c)
-          : run_typed<double, std::uint16_t, NativeU64>(s64, n, dst, p, c);
+      f32 ? run_typed<float, std::uint16_t>(s32, n, dst, p, c)
+          : run_typed<double, std::uint16_t>(s64, n, dst, p, c);
       break;
     default:
-      f32 ? run_typed<float, std::uint32_t, NativeU64>(s32, n, dst, p, c)
-          : run_typed<double, std::uint32_t, NativeU64>(s64, n, dst, p, c);
+      f32 ? run_typed<float, std::uint32_t>(s32, n, dst, p, c)
+          : run_typed<double, std::uint32_t>(s64, n, dst, p, c);
       break;
   }
 }
@@ -162,17 +164,156 @@ using Kernel = void (*)(const void*, bool, int, std::size_t, std::uint8_t*, cons
 
 void kernel_baseline(const void* s, bool f32, int prec, std::size_t n, std::uint8_t* d, const Params& p,
                      Counts& c) {
-  run_all<false>(s, f32, prec, n, d, p, c);
+  run_all(s, f32, prec, n, d, p, c);
 }
 
 #ifdef POVSTREAM_X86_DISPATCH
 POVSTREAM_AVX2 void kernel_avx2(const void* s, bool f32, int prec, std::size_t n, std::uint8_t* d,
                                 const Params& p, Counts& c) {
-  run_all<false>(s, f32, prec, n, d, p, c);
+  run_all(s, f32, prec, n, d, p, c);
 }
+
+// AVX-512: count and convert in one pass, 16 values per step in registers. (GCC's vectorization of the two
+// loops above reached only ~0.4x memcpy speed on float32 input in L2.) The counts are popcounts of compare
+// masks, on the integer units; the conversions to integers are the 64-bit ones with saturating narrowing
+// (the 32-bit double->int conversions have 2/3 of their throughput). The codes are bit-identical to
+// convert(): the same double subtraction and multiplication (no FMA), then an exact equivalent of its
+// clamping and rounding (codes8).
+namespace avx512 {
+
+struct Consts {
+  __m512 lo_f, hi_f;      // counting thresholds of float input
+  __m512d lo, hi, scale;  // counting thresholds of double input; lo and scale = scale2 / 2
+};
+
+// Counts of NaN, below and above: popcounts of the compare masks, on the integer units (masked vector adds
+// were slower: the vector units are the bottleneck).
+struct Tally {
+  std::uint64_t nan = 0, below = 0, above = 0;
+};
+
+POVSTREAM_AVX512 POVSTREAM_INLINE void tally(Tally& t, __mmask16 nan, __mmask16 below, __mmask16 above) {
+  t.nan += unsigned(__builtin_popcount(unsigned(nan)));
+  t.below += unsigned(__builtin_popcount(unsigned(below)));
+  t.above += unsigned(__builtin_popcount(unsigned(above)));
+}
+
+// 16 values as doubles (a: values 0..7, b: 8..15), counted; only the lanes in k are read and counted.
+struct Vals {
+  __m512d a, b;
+};
+
+template <bool Masked>
+POVSTREAM_AVX512 POVSTREAM_INLINE Vals load16(const float* s, __mmask16 k, const Consts& c, Tally& t) {
+  const __m512 v = Masked ? _mm512_maskz_loadu_ps(k, s) : _mm512_loadu_ps(s);
+  // Counted in float lanes (16 values per compare) against thresholds equivalent to the double ones.
+  tally(t, _mm512_mask_cmp_ps_mask(k, v, v, _CMP_UNORD_Q), _mm512_mask_cmp_ps_mask(k, v, c.lo_f, _CMP_LT_OQ),
+        _mm512_mask_cmp_ps_mask(k, v, c.hi_f, _CMP_GT_OQ));
+  // Widened from memory again: a load is cheaper than extracting the upper half (measured).
+  if constexpr (Masked)
+    return {_mm512_cvtps_pd(_mm256_maskz_loadu_ps(__mmask8(k), s)),
+            _mm512_cvtps_pd(_mm256_maskz_loadu_ps(__mmask8(k >> 8), s + 8))};
+  else
+    return {_mm512_cvtps_pd(_mm256_loadu_ps(s)), _mm512_cvtps_pd(_mm256_loadu_ps(s + 8))};
+}
+
+template <bool Masked>
+POVSTREAM_AVX512 POVSTREAM_INLINE Vals load16(const double* s, __mmask16 k, const Consts& c, Tally& t) {
+  const __mmask8 ka = __mmask8(k), kb = __mmask8(k >> 8);
+  const __m512d a = Masked ? _mm512_maskz_loadu_pd(ka, s) : _mm512_loadu_pd(s);
+  const __m512d b = Masked ? _mm512_maskz_loadu_pd(kb, s + 8) : _mm512_loadu_pd(s + 8);
+  tally(t, _mm512_mask_cmp_pd_mask(ka, a, a, _CMP_UNORD_Q), _mm512_mask_cmp_pd_mask(ka, a, c.lo, _CMP_LT_OQ),
+        _mm512_mask_cmp_pd_mask(ka, a, c.hi, _CMP_GT_OQ));
+  tally(t, _mm512_mask_cmp_pd_mask(kb, b, b, _CMP_UNORD_Q), _mm512_mask_cmp_pd_mask(kb, b, c.lo, _CMP_LT_OQ),
+        _mm512_mask_cmp_pd_mask(kb, b, c.hi, _CMP_GT_OQ));
+  return {a, b};
+}
+
+// The codes of 8 values in uint64 lanes, larger than the largest code where it is to be the largest.
+// (floor(t2) + 1) >> 1 = floor(t + 1/2) with t = t2 / 2 = (v - lo) * scale (halving commutes with the
+// rounding; where t is subnormal or t2 overflows both give the code 0 or the largest). floor(t + 1/2) is
+// the floor of t + 1/2 rounded down (the integer below the sum is a double no larger than it), which the
+// truncating conversion gives. vmaxpd returns its second operand unless the first compares greater: t = 0
+// for NaN and -0 exactly like `t2 > 0 ? t2 : 0`. The clamp to the largest code is left to the saturating
+// narrowing in store8: t beyond it gives a larger integer or, from 2^64 on, the conversion's 2^64 - 1.
+POVSTREAM_AVX512 POVSTREAM_INLINE __m512i codes8(__m512d v, const Consts& c) {
+  const __m512d t = _mm512_max_pd(_mm512_mul_pd(_mm512_sub_pd(v, c.lo), c.scale), _mm512_setzero_pd());
+  return _mm512_cvttpd_epu64(
+      _mm512_add_round_pd(t, _mm512_set1_pd(0.5), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+}
+
+// Stores 8 codes big-endian at dst (any alignment), saturated to the largest; only the lanes in k when
+// Masked.
+template <int P, bool Masked>
+POVSTREAM_AVX512 POVSTREAM_INLINE void store8(std::uint8_t* dst, __m512i q, __mmask8 k) {
+  if constexpr (P == 1) {
+    if constexpr (Masked)
+      _mm512_mask_cvtusepi64_storeu_epi8(dst, k, q);
+    else
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(dst), _mm512_cvtusepi64_epi8(q));
+  } else if constexpr (P == 2) {
+    const __m128i swap = _mm_set_epi8(14, 15, 12, 13, 10, 11, 8, 9, 6, 7, 4, 5, 2, 3, 0, 1);
+    const __m128i be = _mm_shuffle_epi8(_mm512_cvtusepi64_epi16(q), swap);
+    if constexpr (Masked)
+      _mm_mask_storeu_epi16(dst, k, be);
+    else
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), be);
+  } else {
+    const __m256i swap = _mm256_set_epi8(12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3,  //
+                                         12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3);
+    const __m256i be = _mm256_shuffle_epi8(_mm512_cvtusepi64_epi32(q), swap);
+    if constexpr (Masked)
+      _mm256_mask_storeu_epi32(dst, k, be);
+    else
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), be);
+  }
+}
+
+template <typename In, int P, bool Masked>
+POVSTREAM_AVX512 POVSTREAM_INLINE void step16(const In* s, std::uint8_t* d, __mmask16 k, const Consts& c,
+                                              Tally& t) {
+  // Double input from DRAM needs prefetching (into L2) 4 KiB ahead to keep up with memcpy: measured 1.2-1.5x
+  // memcpy speed with it, 0.75-1.25x without (the hardware prefetchers fall behind). For float input it
+  // costs more than it gains, and it costs a little on input already in the caches.
+  if constexpr (!Masked && sizeof(In) == 8)
+    for (std::uintptr_t b = 0; b < 16 * sizeof(In); b += 64)
+      _mm_prefetch(reinterpret_cast<const char*>(reinterpret_cast<std::uintptr_t>(s) + b + 4096),
+                   _MM_HINT_T1);
+  const Vals v = load16<Masked>(s, k, c, t);
+  store8<P, Masked>(d, codes8(v.a, c), __mmask8(k));
+  store8<P, Masked>(d + 8 * P, codes8(v.b, c), __mmask8(k >> 8));
+}
+
+template <typename In, int P>
+POVSTREAM_AVX512 void run_fused(const In* src, std::size_t n, std::uint8_t* dst, const Params& p, Counts& c) {
+  const Consts k{_mm512_set1_ps(p.lo_f), _mm512_set1_ps(p.hi_f), _mm512_set1_pd(p.lo), _mm512_set1_pd(p.hi),
+                 _mm512_set1_pd(0.5 * p.scale2)};
+  Tally t;
+  std::size_t i = 0;
+  for (; i + 16 <= n; i += 16) step16<In, P, false>(src + i, dst + i * P, __mmask16(0xFFFF), k, t);
+  if (i < n) step16<In, P, true>(src + i, dst + i * P, __mmask16((1u << (n - i)) - 1), k, t);
+  c.nan += t.nan;
+  c.below += t.below;
+  c.above += t.above;
+}
+
+}  // namespace avx512
+
 POVSTREAM_AVX512 void kernel_avx512(const void* s, bool f32, int prec, std::size_t n, std::uint8_t* d,
                                     const Params& p, Counts& c) {
-  run_all<true>(s, f32, prec, n, d, p, c);
+  const auto* s32 = static_cast<const float*>(s);
+  const auto* s64 = static_cast<const double*>(s);
+  switch (prec) {
+    case 1:
+      f32 ? avx512::run_fused<float, 1>(s32, n, d, p, c) : avx512::run_fused<double, 1>(s64, n, d, p, c);
+      break;
+    case 2:
+      f32 ? avx512::run_fused<float, 2>(s32, n, d, p, c) : avx512::run_fused<double, 2>(s64, n, d, p, c);
+      break;
+    default:
+      f32 ? avx512::run_fused<float, 4>(s32, n, d, p, c) : avx512::run_fused<double, 4>(s64, n, d, p, c);
+      break;
+  }
 }
 #endif
 

@@ -13,6 +13,11 @@
 
 #include "povstream/scene/df3.hpp"
 
+#ifdef __linux__
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 namespace povstream::scene {
 namespace {
 
@@ -250,6 +255,156 @@ TEST(Quantizer, MatchesReferenceForAllLengthsAndAlignments) {
     }
   }
 }
+
+// The kernels' formula value by value, as the baseline kernel computes it: t2 = (v - lo) * (2 scale) in
+// double, clamped to [0, 2 max] (NaN to 0), code (floor(t2) + 1) >> 1. Every kernel must give these bytes.
+std::uint32_t kernel_model(double v, const Quantizer& q) {
+  const double scale2 = 2.0 * (static_cast<double>(q.max_code()) / (q.hi() - q.lo()));
+  const double max2 = 2.0 * static_cast<double>(q.max_code());
+  double t2 = (v - q.lo()) * scale2;
+  t2 = t2 > 0.0 ? t2 : 0.0;
+  t2 = t2 < max2 ? t2 : max2;
+  return static_cast<std::uint32_t>((static_cast<std::uint64_t>(t2) + 1) >> 1);
+}
+
+// Values at the edges of the formula for the range lo..hi: the bounds and their neighbours (in double and
+// float), half codes and their neighbours, t2 beyond 2^31, 2^32 and 2^64, zeros, denormals, huge values,
+// infinities and NaNs.
+std::vector<double> adversarial_values(const Quantizer& q) {
+  const double lo = q.lo(), hi = q.hi(), mx = static_cast<double>(q.max_code());
+  const double dmax = std::numeric_limits<double>::max(), fmax = std::numeric_limits<float>::max();
+  std::vector<double> v{0.0,
+                        -0.0,
+                        kInf,
+                        -kInf,
+                        kNaN,
+                        -kNaN,
+                        std::numeric_limits<double>::signaling_NaN(),
+                        std::numeric_limits<double>::denorm_min(),
+                        -std::numeric_limits<double>::denorm_min(),
+                        std::numeric_limits<float>::denorm_min(),
+                        -std::numeric_limits<float>::denorm_min(),
+                        std::numeric_limits<double>::min(),
+                        dmax,
+                        -dmax,
+                        fmax,
+                        -fmax,
+                        1e30,
+                        -1e30};
+  for (double b : {lo, hi}) {
+    v.push_back(b);
+    v.push_back(std::nextafter(b, kInf));
+    v.push_back(std::nextafter(b, -kInf));
+    const float f = static_cast<float>(b);
+    v.push_back(f);
+    v.push_back(std::nextafter(f, std::numeric_limits<float>::infinity()));
+    v.push_back(std::nextafter(f, -std::numeric_limits<float>::infinity()));
+  }
+  const double w = hi - lo;
+  for (double code : {0.0, 1.0, 2.0, 127.0, mx / 2, mx - 2, mx - 1}) {
+    const double half = lo + (code + 0.5) * (w / mx);
+    v.push_back(half);
+    v.push_back(std::nextafter(half, kInf));
+    v.push_back(std::nextafter(half, -kInf));
+    v.push_back(static_cast<float>(half));
+  }
+  // t2 = (v - lo) * 2 scale at and around 2^31, 2^32, 2^33 and 2^64 (the kernels' integer conversions)
+  for (double t2 : {0x1p31, 0x1p32, 0x1p33, 0x1p64, 0x1p65})
+    for (double f : {0.999999, 1.0, 1.000001}) v.push_back(lo + t2 * f * w / (2 * mx));
+  return v;
+}
+
+TEST(Quantizer, AllKernelsGiveTheBaselineBytesOnAdversarialInput) {
+  // Runs under each POVSTREAM_QUANTIZER_ISA (see tests/scene/CMakeLists.txt): every kernel against the
+  // baseline kernel's formula, for every length 0..70 (all vector tails) and longer, at misaligned dst.
+  std::mt19937_64 rng(2024);
+  // (ranges wholly above and below 0 too: the lanes past a tail must not be counted as zeros)
+  const std::vector<std::pair<double, double>> ranges{
+      {0, 1},      {0, 255}, {-1, 3}, {0.1, 0.3}, {-1e-200, 1e-200}, {1e6, 1e6 + 1e-6},
+      {-5e9, 5e9}, {2, 5},   {-3, -1}};
+  for (int p : {1, 2, 4}) {
+    for (auto [lo, hi] : ranges) {
+      const Quantizer q(lo, hi, p);
+      const std::vector<double> pool = adversarial_values(q);
+      std::uniform_int_distribution<std::size_t> pick(0, pool.size() - 1);
+      std::uniform_real_distribution<double> u(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo));
+      std::vector<std::size_t> lengths;
+      for (std::size_t n = 0; n <= 70; ++n) lengths.push_back(n);
+      for (std::size_t n : {1023u, 1024u, 1025u, 4097u, 10000u}) lengths.push_back(n);
+      for (std::size_t n : lengths) {
+        std::vector<double> d(n);
+        for (std::size_t i = 0; i < n; ++i) d[i] = rng() % 2 ? pool[pick(rng)] : u(rng);
+        if (n == pool.size() + 5) std::copy(pool.begin(), pool.end(), d.begin());
+        std::vector<float> f(d.begin(), d.end());
+        for (bool f32 : {false, true}) {
+          const std::size_t off = n % 4;  // dst offsets 0..3
+          std::vector<std::uint8_t> out(n * std::size_t(p) + off + 1, 0xAB);
+          const auto s = q.run(f32 ? static_cast<const void*>(f.data()) : d.data(),
+                               f32 ? ValueType::Float32 : ValueType::Float64, n, out.data() + off);
+          ASSERT_EQ(out.back(), 0xAB) << "wrote past the end";
+          for (std::size_t i = 0; i < off; ++i) ASSERT_EQ(out[i], 0xAB) << "wrote before the start";
+          const auto c = codes(std::vector<std::uint8_t>(out.begin() + long(off), out.end() - 1), p);
+          std::uint64_t nan = 0, below = 0, above = 0;
+          for (std::size_t i = 0; i < n; ++i) {
+            const double v = f32 ? double(f[i]) : d[i];
+            ASSERT_EQ(c[i], kernel_model(v, q)) << "p" << p << " " << lo << ".." << hi << " n" << n << " i"
+                                                << i << (f32 ? " f32" : " f64") << " v=" << v;
+            nan += v != v;
+            below += v < lo;
+            above += v > hi;
+          }
+          EXPECT_EQ(s.values, n);
+          EXPECT_EQ(s.nan, nan) << "p" << p << " n" << n;
+          EXPECT_EQ(s.below, below) << "p" << p << " n" << n;
+          EXPECT_EQ(s.above, above) << "p" << p << " n" << n;
+        }
+      }
+    }
+  }
+}
+
+#ifdef __linux__
+// Input and output that end right before an inaccessible page: a kernel reading or writing past either end
+// (e.g. a vector tail without masks) crashes.
+TEST(Quantizer, TouchesNoByteBeyondInputOrOutput) {
+  const std::size_t page = std::size_t(sysconf(_SC_PAGESIZE));
+  auto guarded = [&](std::size_t bytes) {  // `bytes` ending at a PROT_NONE page
+    const std::size_t span = (bytes + page - 1) / page * page;
+    void* m = mmap(nullptr, span + page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    EXPECT_NE(m, MAP_FAILED);
+    EXPECT_EQ(mprotect(static_cast<std::uint8_t*>(m) + span, page, PROT_NONE), 0);
+    return std::pair{m, static_cast<std::uint8_t*>(m) + span - bytes};
+  };
+  for (int p : {1, 2, 4}) {
+    const Quantizer q(0, 1, p);
+    for (bool f32 : {false, true}) {
+      const std::size_t w = f32 ? 4 : 8;
+      for (std::size_t n = 1; n <= 40; ++n) {
+        auto [in_map, in] = guarded(n * w);
+        auto [out_map, out] = guarded(n * std::size_t(p));
+        for (std::size_t i = 0; i < n; ++i) {
+          const double v = double(i % 7) / 6.0;
+          if (f32) {
+            const float f = float(v);
+            std::memcpy(in + i * w, &f, w);
+          } else {
+            std::memcpy(in + i * w, &v, w);
+          }
+        }
+        const auto s = q.run(in, f32 ? ValueType::Float32 : ValueType::Float64, n, out);
+        EXPECT_EQ(s.values, n);
+        const auto c = codes(std::vector<std::uint8_t>(out, out + n * std::size_t(p)), p);
+        for (std::size_t i = 0; i < n; ++i) {
+          const double v = double(i % 7) / 6.0;
+          ASSERT_EQ(c[i], kernel_model(f32 ? double(float(v)) : v, q)) << "p" << p << " n" << n << " i" << i;
+        }
+        munmap(in_map, (n * w + page - 1) / page * page + page);
+        munmap(out_map, (n * std::size_t(p) + page - 1) / page * page + page);
+      }
+    }
+  }
+}
+#endif
 
 TEST(Quantizer, FloatThresholdsCountLikeDoubleComparisons) {
   // fmin/fmax that float32 cannot represent: v < 0.1 must be decided in double.
