@@ -71,6 +71,14 @@ POVSTREAM_MULTIVERSION bool norm_row_aos(const float* v, int n, float* out) {
 // Streaming copy: plain stores up to the destination's first vector boundary and after its last one,
 // non-temporal stores in between. The widest stores the CPU has are the fastest (32-byte ones drain the
 // write-combining buffers about 1.4x faster than 16-byte ones here), chosen once at load time.
+// The source is prefetched into L2 this far ahead: after a time step the solver's block comes from memory,
+// and the hardware prefetchers alone leave the copy short of bandwidth (in lbm-mini's loop a 2 MiB patch
+// went from 1.46-1.47x to 1.32-1.34x a memcpy; bench_solver_frame). Prefetches past the end are harmless.
+constexpr std::size_t kPrefetchAhead = 2048;
+inline void prefetch_ahead(const std::uint8_t* p) {
+  _mm_prefetch(reinterpret_cast<const char*>(p + kPrefetchAhead), _MM_HINT_T1);
+}
+
 template <std::size_t W>
 inline std::size_t head_bytes(const std::uint8_t* dst, std::size_t bytes) {
   return std::min(bytes, (W - reinterpret_cast<std::uintptr_t>(dst) % W) % W);
@@ -80,8 +88,10 @@ __attribute__((target("avx512f"))) void stream_copy_avx512(std::uint8_t* dst, co
                                                            std::size_t bytes) {
   std::size_t o = head_bytes<64>(dst, bytes);
   std::memcpy(dst, src, o);
-  for (; o + 64 <= bytes; o += 64)
+  for (; o + 64 <= bytes; o += 64) {
+    prefetch_ahead(src + o);
     _mm512_stream_si512(reinterpret_cast<__m512i*>(dst + o), _mm512_loadu_si512(src + o));
+  }
   std::memcpy(dst + o, src + o, bytes - o);
 }
 
@@ -89,18 +99,22 @@ __attribute__((target("avx"))) void stream_copy_avx(std::uint8_t* dst, const std
                                                     std::size_t bytes) {
   std::size_t o = head_bytes<32>(dst, bytes);
   std::memcpy(dst, src, o);
-  for (; o + 32 <= bytes; o += 32)
+  for (; o + 32 <= bytes; o += 32) {
+    if (o % 64 == 0) prefetch_ahead(src + o);
     _mm256_stream_si256(reinterpret_cast<__m256i*>(dst + o),
                         _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + o)));
+  }
   std::memcpy(dst + o, src + o, bytes - o);
 }
 
 void stream_copy_sse2(std::uint8_t* dst, const std::uint8_t* src, std::size_t bytes) {
   std::size_t o = head_bytes<16>(dst, bytes);
   std::memcpy(dst, src, o);
-  for (; o + 16 <= bytes; o += 16)
+  for (; o + 16 <= bytes; o += 16) {
+    if (o % 64 == 0) prefetch_ahead(src + o);
     _mm_stream_si128(reinterpret_cast<__m128i*>(dst + o),
                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + o)));
+  }
   std::memcpy(dst + o, src + o, bytes - o);
 }
 
