@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -260,8 +262,9 @@ class Server::Impl {
   }
 
   // Blocks while the writer is behind (frames or bytes): the socket stops being read and ZeroMQ pushes
-  // back on the ranks. Wakes the writer only when it sleeps: waking a thread costs the waker more than
-  // ingesting a small frame does.
+  // back on the ranks. The writer is not woken per frame: waking a thread on another CPU costs the waker
+  // 12-30 us here, more than ingesting a frame. It polls the queue on its own timer instead (write_loop)
+  // and is woken only when a backlog builds up.
   void enqueue(CompleteFrame f) {
     const std::size_t bytes = bytes_of(f);
     std::unique_lock<std::mutex> lock(mutex_);
@@ -271,17 +274,24 @@ class Server::Impl {
     });
     queue_.push_back(WriteItem{run_, std::move(f)});
     queued_bytes_ += bytes;
-    if (writer_sleeping_) cv_.notify_one();
+    if (writer_sleeping_ && (queue_.size() >= kWakeBacklog || queued_bytes_ >= o_.writer_queue_bytes / 2))
+      cv_.notify_one();
   }
 
   void write_loop() {
+    std::chrono::milliseconds poll = kPollBusy;
     for (;;) {
       WriteItem item;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         writer_sleeping_ = true;
-        cv_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+        // Busy: poll every 1 ms; idle: back off to 16 ms (a frame after a pause is written at most
+        // 16 ms late; an idle server wakes ~60 times a second).
+        if (!cv_.wait_for(lock, poll, [&] { return closing_ || !queue_.empty(); }))
+          poll = std::min(2 * poll, kPollIdle);
         writer_sleeping_ = false;
+        if (queue_.empty() && !closing_) continue;
+        poll = kPollBusy;
         if (queue_.empty()) return;
         item = std::move(queue_.front());
         queue_.pop_front();
@@ -344,6 +354,8 @@ class Server::Impl {
   std::deque<WriteItem> queue_;
   std::size_t queued_bytes_ = 0;
   bool closing_ = false, writer_sleeping_ = false;
+  static constexpr std::size_t kWakeBacklog = 8;  // frames queued before the writer is woken early
+  static constexpr std::chrono::milliseconds kPollBusy{1}, kPollIdle{16};
   ServeCounters counters_;
 };
 
