@@ -8,6 +8,7 @@
 // first; TableReporter then prints one markdown table per program: the median over the repetitions of every
 // chosen counter, the min..max of the ratio, and whether the target is met.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -20,7 +21,6 @@
 #include <map>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 namespace povstream::bench {
@@ -103,7 +103,8 @@ class TableReporter : public benchmark::ConsoleReporter {
       print_table(out, table, rows, met, total);
       for (const Row* r : rows) reps = std::max(reps, r->reps.size());
     }
-    out << "Medians over " << reps << " repetition(s); ratio columns also show min..max over the repetitions.";
+    out << "Medians over " << reps
+        << " repetition(s); ratio columns also show min..max over the repetitions.";
     if (total) out << " Targets met: " << met << " of " << total << ".";
     out << "\n";
     for (const auto& z : zero_) {
@@ -130,7 +131,8 @@ class TableReporter : public benchmark::ConsoleReporter {
     out << "\n### " << t.title << "\n\n| case |";
     for (const auto& c : t.columns) out << " " << c.header << " |";
     for (const auto& g : t.targets)
-      out << " " << g.header << " (min..max) | target " << (g.at_most ? "<= " : ">= ") << fmt("%g", g.limit) << " |";
+      out << " " << g.header << " (min..max) | target " << (g.at_most ? "<= " : ">= ") << fmt("%g", g.limit)
+          << " |";
     out << "\n|---|";
     for (std::size_t i = 0; i < t.columns.size() + 2 * t.targets.size(); ++i) out << "---:|";
     out << "\n";
@@ -155,7 +157,8 @@ class TableReporter : public benchmark::ConsoleReporter {
         met += ok;
         ++total;
         out << " **" << fmt("%.2f", m) << "** (" << fmt("%.2f", *std::min_element(v.begin(), v.end())) << ".."
-            << fmt("%.2f", *std::max_element(v.begin(), v.end())) << ") | " << (ok ? "met" : "**missed**") << " |";
+            << fmt("%.2f", *std::max_element(v.begin(), v.end())) << ") | " << (ok ? "met" : "**missed**")
+            << " |";
       }
       out << "\n";
     }

@@ -33,7 +33,8 @@ namespace wire = povstream::wire;
 
 namespace {
 
-constexpr std::array<int, 3> kDomain{128, 128, 64};  // 1 Mi cells; a patch is the box x 1..128, y 1..ny, z 1..nz
+constexpr std::array<int, 3> kDomain{128, 128,
+                                     64};  // 1 Mi cells; a patch is the box x 1..128, y 1..ny, z 1..nz
 
 // The patch box of n_bytes of float64: whole x rows, then whole xy planes.
 povstream::config::CellBox patch_box(std::size_t n_bytes) {
@@ -51,7 +52,8 @@ povstream::config::CellBox patch_box(std::size_t n_bytes) {
 std::string prm_for(const povstream::config::CellBox& b) {
   return "povray {\n  spacing 1;\n  queue drop;\n  queue_mb 1024;\n  close_timeout 20;\n"
          "  camera { position L <64,-200,32>; lookAt L <64,64,32>; }\n"
-         "  DensField { x L 0.." + std::to_string(b.hi[0]) + "; y L 0.." + std::to_string(b.hi[1]) + "; z L 0.." +
+         "  DensField { x L 0.." +
+         std::to_string(b.hi[0]) + "; y L 0.." + std::to_string(b.hi[1]) + "; z L 0.." +
          std::to_string(b.hi[2]) + "; field FIELD_DENS; range 0.9..1.1; precision 1; }\n}\n";
 }
 
@@ -73,7 +75,8 @@ class RawPull {
     thread_ = std::thread([this] {
       while (!stop_.load()) {
         std::vector<zmq::message_t> parts;
-        if (zmq::recv_multipart(pull_, std::back_inserter(parts))) messages_.fetch_add(1, std::memory_order_release);
+        if (zmq::recv_multipart(pull_, std::back_inserter(parts)))
+          messages_.fetch_add(1, std::memory_order_release);
       }
     });
   }
@@ -277,10 +280,18 @@ void BM_Ingest(benchmark::State& state) {
   for (auto _ : state) {
     double ts = 0;
     for (int row : order.next()) switch (row) {
-        case 0: t_raw += run_raw(false); break;
-        case 1: t_raw_eof += run_raw(true); break;
-        case 2: ts = run_server(); break;
-        default: t_adaptor += run_adaptor(); break;
+        case 0:
+          t_raw += run_raw(false);
+          break;
+        case 1:
+          t_raw_eof += run_raw(true);
+          break;
+        case 2:
+          ts = run_server();
+          break;
+        default:
+          t_adaptor += run_adaptor();
+          break;
       }
     ++it;
     t_server += ts;
@@ -297,11 +308,12 @@ void BM_Ingest(benchmark::State& state) {
   state.counters["adaptor_MBps"] = bytes / t_adaptor / 1e6;
   state.counters["raw_kfps"] = frames / t_raw / 1e3;
   state.counters["server_kfps"] = frames / t_server / 1e3;
-  state.counters["x_raw"] = t_raw / t_server;        // server rate / raw rate
+  state.counters["x_raw"] = t_raw / t_server;  // server rate / raw rate
   state.counters["x_raw_eof"] = t_raw_eof / t_server;
-  state.counters["x_adaptor"] = t_raw / t_adaptor;   // adaptor->server rate / raw rate
+  state.counters["x_adaptor"] = t_raw / t_adaptor;  // adaptor->server rate / raw rate
   state.counters["drops"] = static_cast<double>(drops);
-  state.counters["lost"] = static_cast<double>(ca.rejected + ca.frames_discarded + cb.rejected + cb.frames_discarded);
+  state.counters["lost"] =
+      static_cast<double>(ca.rejected + ca.frames_discarded + cb.rejected + cb.frames_discarded);
   state.SetBytesProcessed(static_cast<std::int64_t>(bytes));
 }
 
@@ -334,7 +346,8 @@ int main(int argc, char** argv) {
       {{"x_raw", "server / raw", false, 0.8}});
   reporter.must_be_zero("drops");
   reporter.must_be_zero("lost");
-  reporter.note("Rates count bulk bytes (MB = 1e6 B); one frame = one bulk part. raw: 1 message per frame; raw+eof and "
-                "server: 2 (patch + end-of-frame).");
+  reporter.note(
+      "Rates count bulk bytes (MB = 1e6 B); one frame = one bulk part. raw: 1 message per frame; raw+eof and "
+      "server: 2 (patch + end-of-frame).");
   return pb::run_main(argc, argv, reporter);
 }

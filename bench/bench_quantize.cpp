@@ -79,7 +79,8 @@ Input smooth() {
   in.n = kL * kL * kL;
   std::vector<double> sx(kL), cy(kL), sz(kL), v(in.n);
   const double k = 2 * M_PI / kL;
-  for (std::size_t i = 0; i < kL; ++i) sx[i] = std::sin(k * i), cy[i] = std::cos(k * i), sz[i] = std::sin(k * i + 1);
+  for (std::size_t i = 0; i < kL; ++i)
+    sx[i] = std::sin(k * i), cy[i] = std::cos(k * i), sz[i] = std::sin(k * i + 1);
   for (std::size_t z = 0; z < kL; ++z)
     for (std::size_t y = 0; y < kL; ++y)
       for (std::size_t x = 0; x < kL; ++x) v[(z * kL + y) * kL + x] = 0.5 + 0.5 * sx[x] * cy[y] * sz[z];
@@ -111,10 +112,14 @@ const Input& input(const std::string& name) {
   static std::map<std::string, std::unique_ptr<Input>> cache;
   auto& slot = cache[name];
   if (!slot) {
-    if (name == "uniform_f32") slot = std::make_unique<Input>(uniform<float>("uniform_f32", ValueType::Float32));
-    else if (name == "uniform_f64") slot = std::make_unique<Input>(uniform<double>("uniform_f64", ValueType::Float64));
-    else if (name == "smooth_f64") slot = std::make_unique<Input>(smooth());
-    else slot = std::make_unique<Input>(fuel());
+    if (name == "uniform_f32")
+      slot = std::make_unique<Input>(uniform<float>("uniform_f32", ValueType::Float32));
+    else if (name == "uniform_f64")
+      slot = std::make_unique<Input>(uniform<double>("uniform_f64", ValueType::Float64));
+    else if (name == "smooth_f64")
+      slot = std::make_unique<Input>(smooth());
+    else
+      slot = std::make_unique<Input>(fuel());
   }
   return *slot;
 }
@@ -189,7 +194,8 @@ void BM_Quantize(benchmark::State& state, std::string name, int precision) {
   const double n = static_cast<double>(in.n) * static_cast<double>(it);
   const double in_bytes = static_cast<double>(in.bytes.size()) * static_cast<double>(it);
   state.counters["values_M"] = in.n / 1e6;
-  state.counters["bytes_per_value"] = (6.0 + static_cast<double>(in.n) * precision) / static_cast<double>(in.n);
+  state.counters["bytes_per_value"] =
+      (6.0 + static_cast<double>(in.n) * precision) / static_cast<double>(in.n);
   state.counters["q_Gvps"] = n / t_q / 1e9;
   state.counters["q_GBps"] = in_bytes / t_q / 1e9;
   state.counters["memcpy_GBps"] = in_bytes / t_m / 1e9;
@@ -198,12 +204,14 @@ void BM_Quantize(benchmark::State& state, std::string name, int precision) {
   state.counters["bound"] = err.bound;
   state.counters["err_over_bound"] = err.bound > 0 ? err.max_err / err.bound : 0;
   state.counters["over_bound"] = err.over;
-  state.counters["clamped_pct"] = 100.0 * static_cast<double>(stats.below + stats.above) / static_cast<double>(in.n);
+  state.counters["clamped_pct"] =
+      100.0 * static_cast<double>(stats.below + stats.above) / static_cast<double>(in.n);
   state.SetBytesProcessed(static_cast<std::int64_t>(in_bytes));
 }
 
 // A 64^3 float64 patch (one rank's block) quantized into a seamless volume `vol_x` wide (other ranks' patches
-// fill the rest): row by row with run(), as FrameWriter did before it called run_box() once per patch, against run_box(), against memcpy of the input.
+// fill the rest): row by row with run(), as FrameWriter did before it called run_box() once per patch,
+// against run_box(), against memcpy of the input.
 void BM_RowsInVolume(benchmark::State& state) {
   const int nx = static_cast<int>(state.range(0)), ny = 64, nz = 64, vol_x = 4 * nx;
   const int p = 1;
@@ -218,7 +226,8 @@ void BM_RowsInVolume(benchmark::State& state) {
     const auto t0 = pb::Clock::now();
     const double* s = src.data();
     for (int k = 0; k < nz; ++k)
-      for (int j = 0; j < ny; ++j, s += nx) q.run(s, ValueType::Float64, nx, vol.data() + k * slice_stride + j * row_stride);
+      for (int j = 0; j < ny; ++j, s += nx)
+        q.run(s, ValueType::Float64, nx, vol.data() + k * slice_stride + j * row_stride);
     benchmark::ClobberMemory();
     return pb::seconds_since(t0);
   };
@@ -240,9 +249,15 @@ void BM_RowsInVolume(benchmark::State& state) {
   for (auto _ : state) {
     double tr = 0;
     for (int op : order.next()) switch (op) {
-        case 0: tr = rows(); break;
-        case 1: t_box += box(); break;
-        default: t_mc += mc(); break;
+        case 0:
+          tr = rows();
+          break;
+        case 1:
+          t_box += box();
+          break;
+        default:
+          t_mc += mc();
+          break;
       }
     ++it;
     t_rows += tr;
@@ -261,8 +276,8 @@ void BM_RowsInVolume(benchmark::State& state) {
 void register_all() {
   for (const char* name : {"uniform_f32", "uniform_f64", "smooth_f64", "fuel_f32"})
     for (int p : {1, 2, 4})
-      benchmark::RegisterBenchmark(("Quantize/" + std::string(name) + "/p" + std::to_string(p)).c_str(), BM_Quantize,
-                                   std::string(name), p)
+      benchmark::RegisterBenchmark(("Quantize/" + std::string(name) + "/p" + std::to_string(p)).c_str(),
+                                   BM_Quantize, std::string(name), p)
           ->UseManualTime()
           ->Unit(benchmark::kMillisecond)
           ->MinTime(0.1);
@@ -270,7 +285,13 @@ void register_all() {
 
 }  // namespace
 
-BENCHMARK(BM_RowsInVolume)->Name("RowsInVolume/row_length")->Arg(16)->Arg(64)->UseManualTime()->Unit(benchmark::kMicrosecond)->MinTime(0.1);
+BENCHMARK(BM_RowsInVolume)
+    ->Name("RowsInVolume/row_length")
+    ->Arg(16)
+    ->Arg(64)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond)
+    ->MinTime(0.1);
 
 int main(int argc, char** argv) {
   register_all();
@@ -301,7 +322,8 @@ int main(int argc, char** argv) {
         {"rows_over_box", "row-by-row time / run_box time", "%.2f"}},
        {}},
   });
-  reporter.note("Quantize/*: the whole volume in one run() call; bytes written include the 6-byte df3 header; "
-                "error over the values inside the range (the clamped ones are counted instead).");
+  reporter.note(
+      "Quantize/*: the whole volume in one run() call; bytes written include the 6-byte df3 header; "
+      "error over the values inside the range (the clamped ones are counted instead).");
   return pb::run_main(argc, argv, reporter);
 }

@@ -175,7 +175,9 @@ class Adaptor::Impl {
 
   config::CellBox validate(std::string_view field, const povstream_patch& p) const {
     // Built only on failure: this runs for every patch of every frame.
-    auto fail = [&](const std::string& why) { return error("put_field('" + std::string(field) + "'): " + why); };
+    auto fail = [&](const std::string& why) {
+      return error("put_field('" + std::string(field) + "'): " + why);
+    };
     if (!p.data) throw fail("data is NULL");
     if (p.type != POVSTREAM_FLOAT32 && p.type != POVSTREAM_FLOAT64) throw fail("unknown value type");
     if (p.components != 1 && p.components != 3)
@@ -187,8 +189,8 @@ class Adaptor::Impl {
       b.hi[a] = p.hi[a];
       if (p.lo[a] < 1 || p.hi[a] > options_.domain[a] || p.lo[a] > p.hi[a])
         throw fail("block " + b.str() + " is not inside the domain <1,1,1> to <" +
-                    std::to_string(options_.domain[0]) + "," + std::to_string(options_.domain[1]) + "," +
-                    std::to_string(options_.domain[2]) + ">");
+                   std::to_string(options_.domain[0]) + "," + std::to_string(options_.domain[1]) + "," +
+                   std::to_string(options_.domain[2]) + ">");
     }
     if (p.stride_x == 0 || p.stride_y == 0 || p.stride_z == 0 || (p.components == 3 && p.stride_c == 0))
       throw fail("a stride is 0");
@@ -202,8 +204,8 @@ class Adaptor::Impl {
     if (n == refused_reported_) return;
     refused_reported_ = n;
     if ((n & (n - 1)) == 0)
-      adaptor::log_warning(rank_, std::to_string(n) +
-                                      " messages refused by ZeroMQ (high-water mark: no server reading)");
+      adaptor::log_warning(
+          rank_, std::to_string(n) + " messages refused by ZeroMQ (high-water mark: no server reading)");
   }
 
   bool reserve(std::size_t bytes) {

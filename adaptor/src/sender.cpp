@@ -196,8 +196,7 @@ Bulk Sender::allocate(std::size_t size) {
     auto best = pool.end();
     for (auto it = pool.begin(); it != pool.end(); ++it) {
       const std::size_t cap = prefix_of(*it)->capacity;
-      if (fits(cap, size) && (best == pool.end() || cap < prefix_of(*best)->capacity))
-        best = it;
+      if (fits(cap, size) && (best == pool.end() || cap < prefix_of(*best)->capacity)) best = it;
     }
     if (best != pool.end()) {
       std::uint8_t* payload = *best;
