@@ -27,8 +27,9 @@ inline T norm3(double a, double b, double c) {
 
 // Is a double norm outside the range where the plain formula is accurate (above 2^511, or nonzero below
 // 2^-511: see fix_extreme_norms)? Branch-free, so that the loops below stay vectorized.
+constexpr double kNormSafeHi = 0x1p511, kNormSafeLo = 0x1p-511;
 inline int extreme(double r) {
-  return (r > 0x1p511) | ((r < 0x1p-511) & (r != 0.0));
+  return (r > kNormSafeHi) | ((r < kNormSafeLo) & (r != 0.0));
 }
 
 // The row loops return whether a double row needs fix_extreme_norms (never for float: its squares fit).
@@ -243,13 +244,12 @@ void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b
 // The norm squares its components. In double that overflows to +Inf for |v| above ~2^512 (1.3e154) and
 // loses digits below ~2^-511 (1.5e-154), where the squares are subnormal. Such results are recomputed
 // with the components scaled by a power of two (exact), i.e. with the plain formula's accuracy at any
-// magnitude; the check is one pass over a row that is still in L1, the fix-up runs only for those cells.
+// magnitude. The check (detail::extreme) is fused into the row loops; the fix-up runs only for rows that
+// have such cells, and only on those cells.
 // Not caught: a vector whose every component is below ~2^-537 (2.3e-162): its squares flush to 0 and its
 // norm reads 0, like a true zero vector's (an absolute error below 2.3e-162). Float input never gets near
 // either end (its squares fit a double with room to spare). Non-finite components keep the plain
 // formula's result (+Inf, or NaN), as for float input.
-constexpr double kNormSafeHi = 0x1p511, kNormSafeLo = 0x1p-511;
-
 double scaled_norm(double a, double b, double c) {
   const double m = std::max({std::fabs(a), std::fabs(b), std::fabs(c)});
   if (!std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c) || m == 0.0)
