@@ -78,8 +78,8 @@ std::vector<T> make_block(const Case& c) {
 
 // The extraction loops of adaptor/src/extract.cpp (norm accumulated in double, stored as T; SoA, AoS with
 // stride 3, generic strides; without its range check of double norms, fused into its loops, which costs the
-// interleaved double norm 5-10 %), for `extract`: built for the x86-64 baseline (SSE2, the adaptor's "default"
-// clone), and again for AVX2 and AVX-512 (its other two clones).
+// interleaved double norm 5-10 %), for `extract`: built for the x86-64 baseline (SSE2, the adaptor's
+// "default" clone), and again for AVX2 and AVX-512 (its other two clones).
 template <class T>
 inline __attribute__((always_inline)) void extract_loops(const povstream_patch& p, int zlo, int zhi, T* out) {
   const T* base = static_cast<const T*>(p.data);
