@@ -61,6 +61,7 @@ class Adaptor::Impl {
   }
 
   bool begin_frame(std::int64_t step) {
+    const Busy busy(stats_.seconds);
     if (in_frame_)
       throw error("begin_frame(" + std::to_string(step) + ") while frame " + std::to_string(frame_) +
                   " is open: call end_frame first");
@@ -76,6 +77,7 @@ class Adaptor::Impl {
   }
 
   void put_field(std::string_view field, const povstream_patch& p) {
+    const Busy busy(stats_.seconds);
     if (!in_frame_)
       throw error("put_field('" + std::string(field) + "') outside a frame: call begin_frame first");
     const config::CellBox block = validate(field, p);
@@ -115,6 +117,16 @@ class Adaptor::Impl {
   }
 
   FrameStatus end_frame(FrameStats* out) {
+    FrameStatus status;
+    {
+      const Busy busy(stats_.seconds);
+      status = finish_frame();
+    }
+    if (out) *out = stats();  // after the clock stopped, so the caller sees this frame's time too
+    return status;
+  }
+
+  FrameStatus finish_frame() {
     if (!in_frame_) throw error("end_frame outside a frame: call begin_frame first");
     in_frame_ = false;
     wire::Header& h = end_header_;
@@ -130,15 +142,13 @@ class Adaptor::Impl {
     sender_.send(adaptor::serialize(h, sender_));
     if (!frame_dropped_) ++stats_.frames_sent;
     report_refused();
-    FrameStats s = stats();
-    s.dropped = frame_dropped_ ? 1 : 0;
-    if (out) *out = s;
     return frame_dropped_ ? FrameStatus::Dropped : FrameStatus::Ok;
   }
 
   FrameStats stats() const {
     FrameStats s = stats_;
     s.frame = frame_;
+    s.dropped = frame_dropped_ ? 1 : 0;
     s.bytes_in_flight = sender_.in_flight();
     return s;
   }
@@ -147,6 +157,7 @@ class Adaptor::Impl {
     if (closed_) return;
     closed_ = true;
     if (in_frame_) end_frame(nullptr);
+    const double lifetime = duration<double>(steady_clock::now() - opened_).count();
     wire::Header h = adaptor::make_header(run_id_, rank_);
     auto* b = h.mutable_bye();
     b->set_frames_produced(stats_.frames_produced);
@@ -157,14 +168,16 @@ class Adaptor::Impl {
     const std::size_t queued = sender_.in_flight();
     const bool drained = sender_.flush_and_close(total, std::min(total, milliseconds(1000)));
     report_refused();
+    const std::string counts = "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
+                               std::to_string(stats_.frames_sent) + " queued for the server, " +
+                               std::to_string(stats_.frames_dropped) + " dropped";
     if (stats_.frames_dropped > 0 || !drained)
       adaptor::log_warning(rank_,
-                           "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
-                               std::to_string(stats_.frames_sent) + " queued for the server, " +
-                               std::to_string(stats_.frames_dropped) + " dropped" +
-                               (drained ? ""
-                                        : "; gave up with " + std::to_string(queued) +
-                                              " bytes undelivered (no server, or it stopped reading)"));
+                           counts + (drained ? ""
+                                             : "; gave up with " + std::to_string(queued) +
+                                                   " bytes undelivered (no server, or it stopped reading)"));
+    else if (rank_ == 0)  // one line per run, not one per rank
+      adaptor::log_info(rank_, counts + "; " + cost_summary(lifetime));
   }
 
   const std::string& endpoint() const { return endpoint_; }
@@ -172,6 +185,25 @@ class Adaptor::Impl {
 
  private:
   AdaptorError error(const std::string& what) const { return AdaptorError(adaptor::tag(rank_) + " " + what); }
+
+  // Adds the wall time of one adaptor call to `total` (seconds): what the solver pays, reported in the
+  // frame statistics and at close. Two clock reads per call (~20 ns each, vDSO).
+  struct Busy {
+    double& total;
+    steady_clock::time_point t0 = steady_clock::now();
+    explicit Busy(double& t) : total(t) {}
+    ~Busy() { total += duration<double>(steady_clock::now() - t0).count(); }
+  };
+
+  // "0.41 ms per frame in the adaptor's calls, 0.03 % of the 29.1 s since open"
+  std::string cost_summary(double lifetime) const {
+    char buf[160];
+    const double per_frame = stats_.frames_produced ? stats_.seconds / stats_.frames_produced : 0.0;
+    std::snprintf(buf, sizeof buf,
+                  "%.3g ms per frame in the adaptor's calls, %.2g %% of the %.3g s since open",
+                  1e3 * per_frame, lifetime > 0 ? 100.0 * stats_.seconds / lifetime : 0.0, lifetime);
+    return buf;
+  }
 
   config::CellBox validate(std::string_view field, const povstream_patch& p) const {
     // Built only on failure: this runs for every patch of every frame.
@@ -244,6 +276,7 @@ class Adaptor::Impl {
   wire::Header end_header_ = adaptor::make_header(run_id_, rank_);
   std::vector<std::uint32_t> patch_numbers_;
   FrameStats stats_{};
+  steady_clock::time_point opened_ = steady_clock::now();
 };
 
 namespace {

@@ -7,5 +7,6 @@ namespace povstream::adaptor {
 // "[povstream adaptor rank R] <level>: <message>"
 std::string tag(int rank);
 void log_warning(int rank, const std::string& message);
+void log_info(int rank, const std::string& message);
 
 }  // namespace povstream::adaptor

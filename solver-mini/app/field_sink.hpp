@@ -20,6 +20,7 @@ struct FieldPatch {
 
 struct SinkStats {
   std::uint64_t frames_produced = 0, frames_sent = 0, frames_dropped = 0, bytes_sent = 0;
+  double seconds = 0;  // wall time spent in the consumer's calls
 };
 
 class FieldSink {

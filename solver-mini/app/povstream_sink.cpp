@@ -47,6 +47,7 @@ class PovstreamSink final : public FieldSink {
     stats_.frames_sent = s.frames_sent;
     stats_.frames_dropped = s.frames_dropped;
     stats_.bytes_sent = s.bytes_sent;
+    stats_.seconds = s.seconds;
   }
 
   SinkStats stats() const override { return stats_; }

@@ -115,6 +115,7 @@ TEST(Adaptor, StreamsHelloConfigPatchesAndEndOfFrameToARealPeer) {
   pull.set(zmq::sockopt::rcvtimeo, 5000);
   pull.bind("tcp://127.0.0.1:*");
   TempDir dir;
+  const auto opened = steady_clock::now();
   auto a = open_adaptor(dir, pull.get(zmq::sockopt::last_endpoint));
   EXPECT_TRUE(a->needs_field("FIELD_VELOCITY"));
   EXPECT_FALSE(a->needs_field("FIELD_PRESSURE"));
@@ -138,6 +139,10 @@ TEST(Adaptor, StreamsHelloConfigPatchesAndEndOfFrameToARealPeer) {
     ++frames;
   }
   EXPECT_EQ(frames, 2);
+  // The time spent in the adaptor's calls is counted, and is part of the time since open.
+  const auto st = a->stats();
+  EXPECT_GT(st.seconds, 0.0);
+  EXPECT_LT(st.seconds, duration<double>(steady_clock::now() - opened).count());
   a->close();
 
   auto hello = header_of(receive(pull)[0]);

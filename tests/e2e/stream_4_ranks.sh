@@ -9,6 +9,14 @@ run_solver 4 "$ep" "$HERE/cases/canal-small.prm" > "$WORK/solver.log" 2>&1 || { 
 wait_server "$SERVER_PID" 60
 cat "$out.log"
 
+# Rank 0's adaptor reports what it cost the solver, once per run: frames, and time per frame.
+line=$(grep "adaptor rank 0\] closed: 6 frames produced, 6 queued for the server, 0 dropped; .* ms per frame" \
+  "$WORK/solver.log") || { cat "$WORK/solver.log"; fail "rank 0 did not report the adaptor's cost"; }
+[[ $(grep -c "\] closed:" "$WORK/solver.log") == 1 ]] || fail "the cost line must come from rank 0 only"
+grep -q "frames sent 6 dropped 0  adaptor [0-9.]* ms/frame" "$WORK/solver.log" ||
+  fail "lbm-mini's progress line lacks the adaptor's time per frame"
+echo "$line"
+
 # Steps 0? No: lbm-mini writes after steps 50, 100, ..., 300 -> frames 0..5, numbered from 0.
 [[ $(frames_in_manifest "$out") == 6 ]] || fail "expected 6 frames in manifest.tsv"
 grep -q "rejected" "$out.log" && grep -q " 0 rejected" "$out.log" || fail "server rejected messages"

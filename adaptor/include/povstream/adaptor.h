@@ -64,6 +64,7 @@ typedef struct povstream_frame_stats {
   uint64_t frames_dropped;
   uint64_t bytes_sent;      /* bulk bytes handed to the network */
   uint64_t bytes_in_flight; /* bulk bytes not yet written to the network */
+  double seconds;           /* wall time this rank has spent in begin_frame, put_field and end_frame */
 } povstream_frame_stats;
 
 /* Fills `patch` for a contiguous array with x fastest (component fastest when interleaved != 0,
