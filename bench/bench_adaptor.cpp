@@ -17,6 +17,8 @@
 //            Built for the x86-64 baseline (SSE2), and again for AVX2 and AVX-512: the adaptor compiles its
 //            norm as target_clones(avx512f, avx2, default), so on an AVX-512 CPU the AVX-512 column is what
 //            it runs, and adaptor - extract AVX-512 is what allocation, protobuf and ZeroMQ add.
+#include <immintrin.h>
+
 #include <cmath>
 #include <cstring>
 #include <ctime>
@@ -142,6 +144,30 @@ bool has_avx2() {
 }
 #endif
 
+// Untimed, after every operation that writes through the caches: writes its dirty lines back to memory
+// and keeps them cached (clwb), so that no operation pays for another's write-backs. Without it the
+// operation that runs right after a 2 MiB memcpy pays for writing that memcpy's output to memory: a
+// streaming-store copy took 98-99 us there against 53-55 us after a memcpy whose lines had been written
+// back, while the memcpy itself ran at 46-48 us either way (a separate C++ loop, 2026-12-13 13:20 UTC;
+// docs/BENCHMARKS.md §1). Streaming stores leave nothing dirty in the caches, so the adaptor's frame and
+// its extraction into an unsent buffer need no write-back. Only outputs of 512 KiB and more: on this CPU
+// clwb also evicts, and a 32 KiB memcpy into a buffer written back before runs at 0.62 us instead of
+// 0.25 us (from L1/L2), while for 1-2 MiB it makes no difference (21.6 vs 21.9 us, 45.7 vs 45.1 us).
+constexpr std::size_t kWriteBackFrom = std::size_t(512) << 10;
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target("clwb"))) void write_back_lines(const void* p, std::size_t bytes) {
+  const auto* c = static_cast<const char*>(p);
+  for (std::size_t o = 0; o < bytes; o += 64) _mm_clwb(const_cast<char*>(c + o));
+  _mm_sfence();
+}
+void write_back(const void* p, std::size_t bytes) {
+  static const bool clwb = __builtin_cpu_supports("clwb");
+  if (clwb && bytes >= kWriteBackFrom) write_back_lines(p, bytes);
+}
+#else
+void write_back(const void*, std::size_t) {}
+#endif
+
 void wait_drained(const povstream::Adaptor& a) {
   while (drain().bulk_bytes() < g_shipped_total || a.stats().bytes_in_flight > 0)
     std::this_thread::sleep_for(std::chrono::microseconds(20));
@@ -185,7 +211,9 @@ void BM_Frame(benchmark::State& state, Case c) {
     const auto t0 = pb::Clock::now();
     std::memcpy(dst.data(), src, shipped);
     benchmark::ClobberMemory();
-    return pb::seconds_since(t0);
+    const double t = pb::seconds_since(t0);
+    write_back(dst.data(), shipped);
+    return t;
   };
   // The bytes the adaptor has to read (3 components per shipped norm): shipping the components instead
   // of their norm could cost no less than this.
@@ -193,7 +221,9 @@ void BM_Frame(benchmark::State& state, Case c) {
     const auto t0 = pb::Clock::now();
     std::memcpy(dst.data(), src, read);
     benchmark::ClobberMemory();
-    return pb::seconds_since(t0);
+    const double t = pb::seconds_since(t0);
+    write_back(dst.data(), read);
+    return t;
   };
   // The adaptor's own extraction (streaming stores) into a preallocated buffer that is never sent.
   povstream::config::CellBox config_box;
@@ -212,6 +242,7 @@ void BM_Frame(benchmark::State& state, Case c) {
     benchmark::DoNotOptimize(p);
     benchmark::ClobberMemory();
     const double t = pb::seconds_since(t0);
+    write_back(p, shipped);
     std::free(p);
     return t;
   };
@@ -219,7 +250,9 @@ void BM_Frame(benchmark::State& state, Case c) {
     const auto t0 = pb::Clock::now();
     extract_ref(patch, zlo, zhi, ref.data());
     benchmark::ClobberMemory();
-    return pb::seconds_since(t0);
+    const double t = pb::seconds_since(t0);
+    write_back(ref.data(), shipped);
+    return t;
   };
   // The same loops built for AVX2 / AVX-512 (0 where the CPU lacks them).
   auto extract_isa = [&](int isa) {
@@ -231,7 +264,9 @@ void BM_Frame(benchmark::State& state, Case c) {
     else
       extract_avx2(patch, zlo, zhi, ref.data());
     benchmark::ClobberMemory();
-    return pb::seconds_since(t0);
+    const double t = pb::seconds_since(t0);
+    write_back(ref.data(), shipped);
+    return t;
 #else
     (void)isa;
     return 0.0;
