@@ -146,6 +146,21 @@ TEST(Extract, RowsLongerThanOnePiece) {
   }
 }
 
+// Boxes of hundreds of KiB, as whole solver blocks are: rows of odd lengths (ending off every vector
+// boundary), unaligned outputs, and a box of one-cell rows.
+TEST(Extract, LargeBoxesWithOddRows) {
+  const Block blk{{1, 1, 1}, {101, 37, 23}, 1, 1, Layout::Soa};  // 101 x 37 x 23 cells: 688 KiB of doubles
+  for (std::size_t offset : {0, 8, 24, 40}) {
+    SCOPED_TRACE("output offset " + std::to_string(offset));
+    check<double>(blk, make_box(1, 101, 1, 37, 1, 23), offset);
+    check<double>(blk, make_box(2, 100, 3, 37, 1, 22), offset);  // 99-cell rows, 35 x 22 of them
+    check<float>(blk, make_box(1, 101, 1, 37, 1, 23), offset / 2 * 2 % 8);
+    check<float>(blk, make_box(5, 93, 1, 36, 2, 23), offset % 8);  // 89 floats = 356 bytes a row
+  }
+  const Block rows_of_one{{1, 1, 1}, {1, 300, 80}, 0, 1, Layout::Soa};  // 24000 one-cell rows
+  check<double>(rows_of_one, make_box(1, 1, 1, 300, 1, 80), 8);
+}
+
 TEST(Extract, NormKeepsDoublePrecisionForFloatInput) {
   // 3-4-12 triangle scaled to the edge of float: squaring in float would overflow to +Inf.
   const Block blk{{1, 1, 1}, {1, 1, 1}, 0, 3, Layout::Soa};
