@@ -13,6 +13,13 @@
 namespace povstream::adaptor {
 namespace detail {
 
+// The rows of a box, row_bytes each: row (j, k) starts at src + j * sy + k * sz (byte strides).
+struct RowBlock {
+  const std::uint8_t* src;
+  std::size_t row_bytes, ny, nz;
+  std::ptrdiff_t sy, sz;
+};
+
 // The norm is the one computation per cell on the solver's thread. It is accumulated in double whatever
 // the input type, and compiled for AVX-512, AVX2 and baseline x86-64, chosen at load time (the build
 // itself stays portable): the vector units make it 2-3x faster than SSE2. GCC dispatches the clones of
@@ -85,45 +92,75 @@ inline std::size_t head_bytes(const std::uint8_t* dst, std::size_t bytes) {
   return std::min(bytes, (W - reinterpret_cast<std::uintptr_t>(dst) % W) % W);
 }
 
-__attribute__((target("avx512f"))) void stream_copy_avx512(std::uint8_t* dst, const std::uint8_t* src,
-                                                           std::size_t bytes) {
+__attribute__((target("avx512f"))) inline void stream_copy_avx512(std::uint8_t* dst, const std::uint8_t* src,
+                                                                  std::size_t bytes) {
   std::size_t o = head_bytes<64>(dst, bytes);
-  std::memcpy(dst, src, o);
+  if (o) std::memcpy(dst, src, o);
   for (; o + 64 <= bytes; o += 64) {
     prefetch_ahead(src + o);
     _mm512_stream_si512(reinterpret_cast<__m512i*>(dst + o), _mm512_loadu_si512(src + o));
   }
-  std::memcpy(dst + o, src + o, bytes - o);
+  if (o < bytes) std::memcpy(dst + o, src + o, bytes - o);
 }
 
-__attribute__((target("avx"))) void stream_copy_avx(std::uint8_t* dst, const std::uint8_t* src,
-                                                    std::size_t bytes) {
+__attribute__((target("avx"))) inline void stream_copy_avx(std::uint8_t* dst, const std::uint8_t* src,
+                                                           std::size_t bytes) {
   std::size_t o = head_bytes<32>(dst, bytes);
-  std::memcpy(dst, src, o);
+  if (o) std::memcpy(dst, src, o);
   for (; o + 32 <= bytes; o += 32) {
     if (o % 64 == 0) prefetch_ahead(src + o);
     _mm256_stream_si256(reinterpret_cast<__m256i*>(dst + o),
                         _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + o)));
   }
-  std::memcpy(dst + o, src + o, bytes - o);
+  if (o < bytes) std::memcpy(dst + o, src + o, bytes - o);
 }
 
-void stream_copy_sse2(std::uint8_t* dst, const std::uint8_t* src, std::size_t bytes) {
+inline void stream_copy_sse2(std::uint8_t* dst, const std::uint8_t* src, std::size_t bytes) {
   std::size_t o = head_bytes<16>(dst, bytes);
-  std::memcpy(dst, src, o);
+  if (o) std::memcpy(dst, src, o);
   for (; o + 16 <= bytes; o += 16) {
     if (o % 64 == 0) prefetch_ahead(src + o);
     _mm_stream_si128(reinterpret_cast<__m128i*>(dst + o),
                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + o)));
   }
-  std::memcpy(dst + o, src + o, bytes - o);
+  if (o < bytes) std::memcpy(dst + o, src + o, bytes - o);
 }
 
 void plain_copy(std::uint8_t* dst, const std::uint8_t* src, std::size_t bytes) {
   std::memcpy(dst, src, bytes);
 }
 
+// The rows of a box in one call, so that the per-row work is the copy itself (no indirect call per row:
+// a 64^3 float block has 4096 rows of 256 bytes).
+template <void (*Copy)(std::uint8_t*, const std::uint8_t*, std::size_t)>
+inline __attribute__((always_inline)) void rows_with(std::uint8_t* dst, const RowBlock& b) {
+  for (std::size_t k = 0; k < b.nz; ++k)
+    for (std::size_t j = 0; j < b.ny; ++j, dst += b.row_bytes)
+      Copy(dst, b.src + j * b.sy + k * b.sz, b.row_bytes);
+}
+__attribute__((target("avx512f"))) void stream_rows_avx512(std::uint8_t* dst, const RowBlock& b) {
+  rows_with<stream_copy_avx512>(dst, b);
+}
+__attribute__((target("avx"))) void stream_rows_avx(std::uint8_t* dst, const RowBlock& b) {
+  rows_with<stream_copy_avx>(dst, b);
+}
+void stream_rows_sse2(std::uint8_t* dst, const RowBlock& b) {
+  rows_with<stream_copy_sse2>(dst, b);
+}
+void plain_rows(std::uint8_t* dst, const RowBlock& b) {
+  rows_with<plain_copy>(dst, b);
+}
+
 // POVSTREAM_ADAPTOR_STORES=plain selects ordinary stores instead, for benchmarks (docs/BENCHMARKS.md).
+using StreamRows = void (*)(std::uint8_t*, const RowBlock&);
+const StreamRows stream_rows = [] {
+  if (const char* e = std::getenv("POVSTREAM_ADAPTOR_STORES"); e && std::string_view(e) == "plain")
+    return &plain_rows;
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return &stream_rows_avx512;
+  if (__builtin_cpu_supports("avx")) return &stream_rows_avx;
+  return &stream_rows_sse2;
+}();
 using StreamCopy = void (*)(std::uint8_t*, const std::uint8_t*, std::size_t);
 const StreamCopy stream_copy = [] {
   if (const char* e = std::getenv("POVSTREAM_ADAPTOR_STORES"); e && std::string_view(e) == "plain")
@@ -185,6 +222,18 @@ class Output {
       std::memcpy(out_, src, bytes);
     out_ += bytes;
   }
+  // Copies the rows of b, one after the other.
+  void copy_rows(const detail::RowBlock& b) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    detail::stream_rows(out_, b);
+#else
+    std::uint8_t* d = out_;
+    for (std::size_t k = 0; k < b.nz; ++k)
+      for (std::size_t j = 0; j < b.ny; ++j, d += b.row_bytes)
+        std::memcpy(d, b.src + j * b.sy + k * b.sz, b.row_bytes);
+#endif
+    out_ += b.row_bytes * b.ny * b.nz;
+  }
   // Space for up to kRowBytes of computed values, then commit(bytes written).
   template <class T>
   T* row() {
@@ -233,12 +282,20 @@ void computed_rows(const T* base, const Addressing& a, const config::CellBox& b,
 
 template <class T>
 void extract_scalar(const T* base, const Addressing& a, const config::CellBox& b, Output& out) {
-  if (a.sx == 1)
-    for_each_row(base, a, b, 1 << 30, [&](const T* first, int n) { out.copy(first, sizeof(T) * n); });
-  else
-    computed_rows(base, a, b, out, [sx = a.sx](const T* first, int n, T* __restrict dst) {
-      for (int i = 0; i < n; ++i) dst[i] = first[i * sx];
-    });
+  if (a.sx == 1) {
+    detail::RowBlock rows;
+    rows.src = reinterpret_cast<const std::uint8_t*>(base + a.at(b.lo[0], b.lo[1], b.lo[2]));
+    rows.row_bytes = sizeof(T) * std::size_t(b.hi[0] - b.lo[0] + 1);
+    rows.ny = std::size_t(b.hi[1] - b.lo[1] + 1);
+    rows.nz = std::size_t(b.hi[2] - b.lo[2] + 1);
+    rows.sy = std::ptrdiff_t(sizeof(T)) * a.sy;
+    rows.sz = std::ptrdiff_t(sizeof(T)) * a.sz;
+    out.copy_rows(rows);
+    return;
+  }
+  computed_rows(base, a, b, out, [sx = a.sx](const T* first, int n, T* __restrict dst) {
+    for (int i = 0; i < n; ++i) dst[i] = first[i * sx];
+  });
 }
 
 // The norm squares its components. In double that overflows to +Inf for |v| above ~2^512 (1.3e154) and
