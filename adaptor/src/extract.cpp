@@ -196,8 +196,9 @@ struct Addressing {
 // Where extracted values go. The send buffer was last read by the network thread on another CPU, so
 // ordinary stores into it first have to take every cache line back from that CPU: filling a 2 MiB patch
 // that way costs 3-4x a memcpy into a buffer of our own. Patches are therefore written with
-// non-temporal (streaming) stores, which need no line ownership and run at memcpy speed. Rows are
-// streamed straight from the solver's memory; computed rows (norms) are produced into a row-sized
+// non-temporal (streaming) stores, which need no line ownership. Rows of existing values are
+// streamed straight from the solver's memory, a whole box per call (detail::stream_rows); computed rows
+// (norms) are produced into a row-sized
 // buffer that stays in L1 first. Small patches gain as well (a 16 KiB slice: 5.2 -> 3.9 us a frame).
 // (Staging several rows and streaming them in one go is 2-3x slower: the staging loads keep aliasing
 // the pending streaming stores modulo 4 KiB.)
@@ -214,15 +215,7 @@ class Output {
 #endif
   }
 
-  // Copies `bytes` of existing values.
-  void copy(const void* src, std::size_t bytes) {
-    if (kStream)
-      stream(static_cast<const std::uint8_t*>(src), bytes);
-    else
-      std::memcpy(out_, src, bytes);
-    out_ += bytes;
-  }
-  // Copies the rows of b, one after the other.
+  // Copies the rows of b (existing values), one after the other.
   void copy_rows(const detail::RowBlock& b) {
 #if defined(__x86_64__) && defined(__GNUC__)
     detail::stream_rows(out_, b);
