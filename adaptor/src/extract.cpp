@@ -198,8 +198,8 @@ struct Addressing {
 // that way costs 3-4x a memcpy into a buffer of our own. Patches are therefore written with
 // non-temporal (streaming) stores, which need no line ownership. Rows of existing values are
 // streamed straight from the solver's memory, a whole box per call (detail::stream_rows); computed rows
-// (norms) are produced into a row-sized
-// buffer that stays in L1 first. Small patches gain as well (a 16 KiB slice: 5.2 -> 3.9 us a frame).
+// (norms) are produced into a row-sized buffer that stays in L1 first. Small patches gain as well (a
+// 16 KiB slice: 5.2 -> 3.9 us a frame).
 // (Staging several rows and streaming them in one go is 2-3x slower: the staging loads keep aliasing
 // the pending streaming stores modulo 4 KiB.)
 class Output {
