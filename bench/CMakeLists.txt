@@ -21,6 +21,9 @@ target_link_libraries(bench_solver_frame PRIVATE povstream_bench_common povstrea
                                                  povstream::lbm cppzmq)
 target_include_directories(bench_solver_frame PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 
+# Not Google Benchmark: the machine facts behind bench_adaptor's write-back step, printed (BENCHMARKS.md §1).
+add_executable(probe_writeback probe_writeback.cpp)
+
 add_executable(bench_ingest bench_ingest.cpp)
 target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::server povstream::adaptor
                                            povstream::proto cppzmq spdlog::spdlog)

@@ -145,14 +145,14 @@ bool has_avx2() {
 #endif
 
 // Untimed, after every operation that writes through the caches: writes its dirty lines back to memory
-// and keeps them cached (clwb), so that no operation pays for another's write-backs. Without it the
-// operation that runs right after a 2 MiB memcpy pays for writing that memcpy's output to memory: a
-// streaming-store copy took 98-99 us there against 53-55 us after a memcpy whose lines had been written
-// back, while the memcpy itself ran at 46-48 us either way (a separate C++ loop, 2026-12-13 13:20 UTC;
-// docs/BENCHMARKS.md §1). Streaming stores leave nothing dirty in the caches, so the adaptor's frame and
-// its extraction into an unsent buffer need no write-back. Only outputs of 512 KiB and more: on this CPU
-// clwb also evicts, and a 32 KiB memcpy into a buffer written back before runs at 0.62 us instead of
-// 0.25 us (from L1/L2), while for 1-2 MiB it makes no difference (21.6 vs 21.9 us, 45.7 vs 45.1 us).
+// (clwb), so that no operation pays for another's write-backs. This loop leaves up to ~12 MiB dirty per
+// iteration (memcpys, malloc+memcpy, three extract variants); without the step the streaming stores of
+// whatever runs next compete with those write-backs: f64 dens 94-96 us a frame without it, 67 us with it,
+// in the same build (POVSTREAM_BENCH_WRITE_BACK=0 turns it off; docs/BENCHMARKS.md §1). Streaming stores
+// leave nothing dirty, so the adaptor's frame and its unsent extraction need no write-back. Only outputs of
+// 512 KiB and more: on this CPU clwb also evicts, and a 32 KiB memcpy into a written-back buffer runs at
+// 0.62-0.66 us instead of 0.25 us (from L1/L2), while for 1-2 MiB it makes no difference
+// (build/bin/probe_writeback).
 constexpr std::size_t kWriteBackFrom = std::size_t(512) << 10;
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target("clwb"))) void write_back_lines(const void* p, std::size_t bytes) {
@@ -161,8 +161,11 @@ __attribute__((target("clwb"))) void write_back_lines(const void* p, std::size_t
   _mm_sfence();
 }
 void write_back(const void* p, std::size_t bytes) {
-  static const bool clwb = __builtin_cpu_supports("clwb");
-  if (clwb && bytes >= kWriteBackFrom) write_back_lines(p, bytes);
+  static const bool on = [] {
+    const char* e = std::getenv("POVSTREAM_BENCH_WRITE_BACK");
+    return __builtin_cpu_supports("clwb") && !(e && std::string(e) == "0");
+  }();
+  if (on && bytes >= kWriteBackFrom) write_back_lines(p, bytes);
 }
 #else
 void write_back(const void*, std::size_t) {}
