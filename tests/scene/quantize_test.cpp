@@ -472,14 +472,33 @@ TEST(Quantizer, RejectsBadParameters) {
   EXPECT_NO_THROW(Quantizer(0, 1, 4));
 }
 
-TEST(Quantizer, ReportsItsInstructionSet) {
+// The kernel the quantizer must pick on this CPU for POVSTREAM_QUANTIZER_ISA (unset: the best one), worked
+// out here from the CPU's own flags; empty if the CPU cannot run the requested kernel.
+std::string expected_isa(const std::string& want) {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)  // as scene/src/quantize.cpp dispatches
+  __builtin_cpu_init();
+  const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+  const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  const bool avx512 = false, avx2 = false;
+#endif
+  if (want == "baseline") return "baseline";
+  if (want == "avx2") return avx2 ? "avx2" : "";
+  if (want == "avx512") return avx512 ? "avx512" : "";
+  return avx512 ? "avx512" : avx2 ? "avx2" : "baseline";
+}
+
+// Under each POVSTREAM_QUANTIZER_ISA of tests/scene/CMakeLists.txt, the kernel that ran the other tests of
+// that run is the one asked for: otherwise the lower kernels would silently go untested.
+TEST(Quantizer, UsesTheRequestedInstructionSet) {
+  const char* env = std::getenv("POVSTREAM_QUANTIZER_ISA");
+  const std::string want = env ? env : "";
+  const std::string expected = expected_isa(want);
+  if (expected.empty()) GTEST_SKIP() << "this CPU cannot run the " << want << " kernels";
   const std::string isa = quantizer_isa();
-  EXPECT_TRUE(isa == "avx512" || isa == "avx2" || isa == "baseline") << isa;
-  const char* want = std::getenv("POVSTREAM_QUANTIZER_ISA");
-  if (want && std::string(want) == "baseline") {
-    EXPECT_EQ(isa, "baseline");
-  }
   std::cout << "[          ] quantizer kernels: " << isa << "\n";
+  EXPECT_EQ(isa, expected) << "POVSTREAM_QUANTIZER_ISA=" << want;
 }
 
 TEST(Quantizer, ValueSize) {
