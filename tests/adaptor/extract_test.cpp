@@ -72,17 +72,21 @@ struct Field {
   }
 };
 
+// The output starts `out_offset` bytes past a 64-byte boundary (the widest streaming store), exactly:
+// the buffer is aligned here rather than trusting the allocator's alignment.
 template <class T>
 void check(const Block& blk, const CellBox& box, std::size_t out_offset) {
   const Field<T> f(blk);
   const std::size_t n = static_cast<std::size_t>(box.cells());
   // Guard bytes on both sides catch any store outside the output.
-  std::vector<std::uint8_t> raw(n * sizeof(T) + out_offset + 128, 0xAB);
-  std::uint8_t* out = raw.data() + out_offset;
+  std::vector<std::uint8_t> raw(n * sizeof(T) + out_offset + 128 + 64, 0xAB);
+  const std::size_t base = (64 - reinterpret_cast<std::uintptr_t>(raw.data()) % 64) % 64;
+  std::uint8_t* out = raw.data() + base + out_offset;
+  ASSERT_EQ(reinterpret_cast<std::uintptr_t>(out) % 64, out_offset % 64);
   povstream::adaptor::extract(f.patch, box, out);
-  for (std::size_t i = 0; i < out_offset; ++i) ASSERT_EQ(raw[i], 0xAB) << "store before the output";
-  for (std::size_t i = out_offset + n * sizeof(T); i < raw.size(); ++i)
-    ASSERT_EQ(raw[i], 0xAB) << "store after the output";
+  const std::size_t begin = base + out_offset, end = begin + n * sizeof(T);
+  for (std::size_t i = 0; i < begin; ++i) ASSERT_EQ(raw[i], 0xAB) << "store before the output";
+  for (std::size_t i = end; i < raw.size(); ++i) ASSERT_EQ(raw[i], 0xAB) << "store after the output";
   std::size_t idx = 0;
   for (int k = box.lo[2]; k <= box.hi[2]; ++k)
     for (int j = box.lo[1]; j <= box.hi[1]; ++j)
@@ -147,15 +151,21 @@ TEST(Extract, RowsLongerThanOnePiece) {
 }
 
 // Boxes of hundreds of KiB, as whole solver blocks are: rows of odd lengths (ending off every vector
-// boundary), unaligned outputs, and a box of one-cell rows.
+// boundary), outputs off every 16/32/64-byte boundary (floats also off every 8-byte one), and a box of
+// one-cell rows.
 TEST(Extract, LargeBoxesWithOddRows) {
   const Block blk{{1, 1, 1}, {101, 37, 23}, 1, 1, Layout::Soa};  // 101 x 37 x 23 cells: 688 KiB of doubles
   for (std::size_t offset : {0, 8, 24, 40}) {
-    SCOPED_TRACE("output offset " + std::to_string(offset));
+    SCOPED_TRACE("double output offset " + std::to_string(offset));
     check<double>(blk, make_box(1, 101, 1, 37, 1, 23), offset);
     check<double>(blk, make_box(2, 100, 3, 37, 1, 22), offset);  // 99-cell rows, 35 x 22 of them
-    check<float>(blk, make_box(1, 101, 1, 37, 1, 23), offset / 2 * 2 % 8);
-    check<float>(blk, make_box(5, 93, 1, 36, 2, 23), offset % 8);  // 89 floats = 356 bytes a row
+  }
+  check<float>(blk, make_box(1, 101, 1, 37, 1, 23), 0);
+  for (std::size_t offset : {4, 12, 20, 36, 60}) {
+    SCOPED_TRACE("float output offset " + std::to_string(offset));
+    ASSERT_NE(offset % 8, 0u) << "the unaligned cases must be off the 8-byte boundary";
+    check<float>(blk, make_box(1, 101, 1, 37, 1, 23), offset);
+    check<float>(blk, make_box(5, 93, 1, 36, 2, 23), offset);  // 89 floats = 356 bytes a row
   }
   const Block rows_of_one{{1, 1, 1}, {1, 300, 80}, 0, 1, Layout::Soa};  // 24000 one-cell rows
   check<double>(rows_of_one, make_box(1, 1, 1, 300, 1, 80), 8);
