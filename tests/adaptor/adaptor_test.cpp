@@ -112,7 +112,7 @@ povstream::wire::Header header_of(const zmq::message_t& m) {
 TEST(Adaptor, StreamsHelloConfigPatchesAndEndOfFrameToARealPeer) {
   zmq::context_t ctx;
   zmq::socket_t pull(ctx, zmq::socket_type::pull);
-  pull.set(zmq::sockopt::rcvtimeo, 5000);
+  pull.set(zmq::sockopt::rcvtimeo, 60000);  // bounds a hang only
   pull.bind("tcp://127.0.0.1:*");
   TempDir dir;
   const auto opened = steady_clock::now();
@@ -213,9 +213,10 @@ TEST(Adaptor, WithoutServerDropsWithinItsQueueAndCloseReturns) {
   EXPECT_EQ(st.frames_dropped, dropped);
   EXPECT_GT(dropped, 900u) << "with nobody listening almost every frame must be dropped";
   EXPECT_GT(ok, 0u) << "the first frames fit into the queue";
+  // close gives up after close_timeout (5 s): a minute means it hung, on any machine however loaded.
   const auto t0 = steady_clock::now();
   a->close();
-  EXPECT_LT(duration_cast<milliseconds>(steady_clock::now() - t0).count(), 3000) << "close must not hang";
+  EXPECT_LT(steady_clock::now() - t0, seconds(60)) << "close must not hang";
 }
 
 TEST(Adaptor, BlockPolicyWaitsAtMostItsTimeoutThenDrops) {

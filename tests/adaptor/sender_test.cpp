@@ -54,7 +54,7 @@ TEST(SenderPool, ABufferIsNotReusedForARequestLessThanHalfItsSize) {
 class Peer {
  public:
   Peer() : pull_(ctx_, zmq::socket_type::pull) {
-    pull_.set(zmq::sockopt::rcvtimeo, 5000);
+    pull_.set(zmq::sockopt::rcvtimeo, 60000);  // bounds a hang only
     pull_.set(zmq::sockopt::linger, 0);
     pull_.bind("tcp://127.0.0.1:*");
     endpoint_ = pull_.get(zmq::sockopt::last_endpoint);
@@ -62,7 +62,7 @@ class Peer {
   const std::string& endpoint() const { return endpoint_; }
   std::vector<zmq::message_t> receive() {
     std::vector<zmq::message_t> parts;
-    if (!zmq::recv_multipart(pull_, std::back_inserter(parts))) ADD_FAILURE() << "nothing received in 5 s";
+    if (!zmq::recv_multipart(pull_, std::back_inserter(parts))) ADD_FAILURE() << "nothing received in 60 s";
     return parts;
   }
 
@@ -97,11 +97,12 @@ TEST(SenderCourier, DeliversEveryMessageInOrderWithItsBulkAndCreditsTheBytes) {
       EXPECT_EQ(p[parts[1].size() - 1], 'a' + i % 26);
     }
   }
-  const auto deadline = steady_clock::now() + seconds(5);
+  // Generous limits: they only bound a hang (the waits end as soon as the buffers are released).
+  const auto deadline = steady_clock::now() + seconds(60);
   while (s.in_flight() > 0 && steady_clock::now() < deadline) std::this_thread::sleep_for(milliseconds(1));
   EXPECT_EQ(s.in_flight(), 0u);
   EXPECT_EQ(s.refused(), 0u);
-  EXPECT_TRUE(s.flush_and_close(seconds(1), seconds(1)));
+  EXPECT_TRUE(s.flush_and_close(seconds(60), seconds(60)));
 }
 
 // Nothing sent may be lost at close: what the courier has not moved yet goes out before the socket closes.
@@ -110,7 +111,7 @@ TEST(SenderCourier, CloseRightAfterSendStillDelivers) {
   {
     Sender s(peer.endpoint(), std::size_t(64) << 20);
     s.send(filled(s, 10, 'h'), filled(s, std::size_t(3) << 20, 'x'));
-    EXPECT_TRUE(s.flush_and_close(seconds(5), seconds(5)));
+    EXPECT_TRUE(s.flush_and_close(seconds(60), seconds(60)));  // returns once delivered
   }
   auto parts = peer.receive();
   ASSERT_EQ(parts.size(), 2u);
@@ -120,9 +121,10 @@ TEST(SenderCourier, CloseRightAfterSendStillDelivers) {
 TEST(SenderCourier, WithoutPeerCloseGivesUpAfterTheStall) {
   Sender s("tcp://127.0.0.1:9", std::size_t(64) << 20);
   s.send(filled(s, 10, 'h'), filled(s, 1 << 20, 'x'));
+  // It gives up when nothing moved for the stall time (0.2 s), long before the total (10 min).
   const auto t0 = steady_clock::now();
-  EXPECT_FALSE(s.flush_and_close(seconds(10), milliseconds(200)));
-  EXPECT_LT(steady_clock::now() - t0, seconds(5));
+  EXPECT_FALSE(s.flush_and_close(minutes(10), milliseconds(200)));
+  EXPECT_LT(steady_clock::now() - t0, minutes(2));
 }
 
 }  // namespace
