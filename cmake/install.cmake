@@ -12,7 +12,10 @@
 include(CMakePackageConfigHelpers)
 set(POVSTREAM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/povstream)
 
-install(TARGETS povstream lbm-mini RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# POVSTREAM_ADAPTOR_ONLY builds neither program: the install is then the adaptor's package alone.
+if(NOT POVSTREAM_ADAPTOR_ONLY)
+  install(TARGETS povstream lbm-mini RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 install(TARGETS povstream_adaptor povstream_config povstream_proto EXPORT povstreamTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
