@@ -1,5 +1,6 @@
 # Tests of povstream::scene: quantization and df3 files, the offline df3 tool, the SDL text (against the
-# report's Listings 6 and 8) and complete output directories rendered by the real POV-Ray.
+# tests' own fixtures in fixtures/, and against the report's Listings 6 and 8 when POVSTREAM_SHARED_DIR has
+# them: skipped otherwise) and complete output directories rendered by the real POV-Ray.
 # POVSTREAM_SHARED_DIR and POVRAY_EXECUTABLE come from tests/CMakeLists.txt.
 find_file(POVSTREAM_SPIRAL_DF3 spiral.df3
   PATHS /usr/share/povray-3.7/include /usr/share/povray/include /usr/local/share/povray-3.7/include
@@ -15,6 +16,7 @@ add_executable(povstream_scene_tests
 )
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE
+  POVSTREAM_SCENE_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   POVSTREAM_SHARED_DIR="${POVSTREAM_SHARED_DIR}"
   POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
   POVSTREAM_SPIRAL_DF3="${POVSTREAM_SPIRAL_DF3}")

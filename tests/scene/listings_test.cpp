@@ -1,5 +1,9 @@
-// The DensField sections of Globals.inc against the report's Listings 6 and 8, token by token after
-// removing comments and whitespace. Only the two documented deviations are excluded, explicitly:
+// The DensField sections of Globals.inc, token by token after removing comments and whitespace.
+//   Fixtures.*  against the tests' own expected sections (fixtures/expected-densfield<id>.inc) for the
+//               configuration of fixtures/canal.prm. Always run.
+//   Listings.*  conformance with the report's Listings 6 and 8 (POVSTREAM_SHARED_DIR/seed/listings), when
+//               that directory exists (skipped, with the reason, when it does not). Only the two documented
+//               deviations are excluded, explicitly:
 //   1. `#declare densfield<id> = function{...}` instead of `density{function{...}}`: Listing 5's macro
 //      evaluates its argument as dens(x,y,z), which POV-Ray 3.7 rejects for a density (verified).
 //   2. the interpolation declare: the report spells the variable densfield<id>_interpolation (text,
@@ -7,7 +11,9 @@
 //      declare it from the latter if that is declared, else as 0.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <sstream>
 
 #include "configs.hpp"
 #include "povstream/config/parameter_file.hpp"
@@ -54,7 +60,88 @@ void apply_interpolation_declare(Tokens& expected, Tokens& actual, const std::st
       << "the listing's interpolation declare not found";
 }
 
+// The header lines of an expected section (" * densfield 0 from ...") must be in the actual one verbatim.
+void expect_header_lines(const std::string& expected, const std::string& actual) {
+  std::istringstream in(expected);
+  int n = 0;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(" * ", 0) == 0) {
+      ++n;
+      EXPECT_NE(actual.find(line + "\n"), std::string::npos) << "header line '" << line << "':\n" << actual;
+    }
+  EXPECT_EQ(n, 2) << "the expected section has a header of two lines";
+}
+
+// fixtures/canal.prm as tests/scene/configs.hpp builds it.
+const config::PovrayConfig& canal() {
+  static const auto cfg = test::listings4and7_config(config::Layout::Patches);
+  return cfg;
+}
+
+TEST(Fixtures, SliceSectionIsTheExpected) {
+  const auto& cfg = canal();
+  const std::string section = densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg));
+  const std::string expected = test::fixture("expected-densfield0.inc");
+  EXPECT_EQ(test::join(sdl_tokens(section)), test::join(sdl_tokens(expected))) << section;
+  expect_header_lines(expected, section);
+}
+
+TEST(Fixtures, DensityBoxSectionIsTheExpected) {
+  const auto& cfg = canal();
+  const std::string section = densfield_section(cfg, cfg.densfields[1], test::one_patch_each(cfg));
+  const std::string expected = test::fixture("expected-densfield1.inc");
+  EXPECT_EQ(test::join(sdl_tokens(section)), test::join(sdl_tokens(expected))) << section;
+  expect_header_lines(expected, section);
+  // 1.02 - 0.98 is 0.04000000000000004 in double: printed with 15 significant digits.
+  EXPECT_NE(section.find("0.98 + (densfunction1process0(x,y,z))*0.04\n"), std::string::npos) << section;
+}
+
+// Globals.inc has the banner of expected-densfield0.inc, then the sections in order.
+TEST(Fixtures, GlobalsHasTheBannerThenTheSections) {
+  const auto& cfg = canal();
+  const auto pm = test::one_patch_each(cfg);
+  const std::string g = globals_inc(cfg, pm);
+  const std::string expected = test::fixture("expected-densfield0.inc");
+  const auto first = expected.find("/////"), end = expected.find("\n\n", first);
+  ASSERT_NE(first, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  const std::string banner = expected.substr(first, end + 1 - first);
+  ASSERT_EQ(std::count(banner.begin(), banner.end(), '\n'), 3) << banner;
+  const auto b = g.find(banner), s0 = g.find(densfield_section(cfg, cfg.densfields[0], pm)),
+             s1 = g.find(densfield_section(cfg, cfg.densfields[1], pm));
+  ASSERT_NE(b, std::string::npos) << g;
+  ASSERT_NE(s0, std::string::npos) << g;
+  ASSERT_NE(s1, std::string::npos) << g;
+  EXPECT_LT(b, s0);
+  EXPECT_LT(s0, s1);
+}
+
+// The same sections from the project's parameter file, through povstream::config.
+TEST(Fixtures, ParsedCanalGivesTheSameSections) {
+  config::Domain domain;
+  domain.cells = {50, 50, 50};
+  config::PovrayConfig parsed;
+  try {
+    parsed = config::load_povray(config::ParameterFile::load(test::fixture_path("canal.prm")), domain);
+  } catch (const std::exception& e) {
+    FAIL() << "config could not load fixtures/canal.prm: " << e.what();
+  }
+  parsed.layout = config::Layout::Patches;
+  ASSERT_EQ(parsed.densfields.size(), 2u);
+  ASSERT_EQ(parsed.resources.size(), 1u);
+  EXPECT_EQ(parsed.resources[0].file, "blended-density.inc");
+  EXPECT_FALSE(parsed.resources[0].standard);
+  const auto pm = test::one_patch_each(canal());
+  for (int i = 0; i < 2; ++i)
+    EXPECT_EQ(densfield_section(parsed, parsed.densfields[std::size_t(i)], pm),
+              densfield_section(canal(), canal().densfields[std::size_t(i)], pm));
+}
+
+#define POVSTREAM_NEEDS_SEED_LISTINGS() \
+  if (const std::string why = test::seed_listings_missing(); !why.empty()) GTEST_SKIP() << why
+
 TEST(Listings, Listing6IsTheSectionOfListing4) {
+  POVSTREAM_NEEDS_SEED_LISTINGS();
   const auto cfg = test::listing4_config(config::Layout::Patches);
   const std::string section = densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg));
   Tokens expected = sdl_tokens(test::seed_listing("listing06-expected-globals-densfield0.inc"));
@@ -68,6 +155,7 @@ TEST(Listings, Listing6IsTheSectionOfListing4) {
 }
 
 TEST(Listings, Listing8IsTheSectionOfListing7) {
+  POVSTREAM_NEEDS_SEED_LISTINGS();
   const auto cfg = test::listings4and7_config(config::Layout::Patches);
   const std::string section = densfield_section(cfg, cfg.densfields[1], test::one_patch_each(cfg));
   Tokens expected = sdl_tokens(test::seed_listing("listing08-expected-globals-densfield1.inc"));
@@ -82,6 +170,7 @@ TEST(Listings, Listing8IsTheSectionOfListing7) {
 }
 
 TEST(Listings, Listing6BannerIsInGlobals) {
+  POVSTREAM_NEEDS_SEED_LISTINGS();
   const auto cfg = test::listing4_config(config::Layout::Patches);
   const std::string g = globals_inc(cfg, test::one_patch_each(cfg));
   const std::string listing = test::seed_listing("listing06-expected-globals-densfield0.inc");
@@ -96,6 +185,7 @@ TEST(Listings, Listing6BannerIsInGlobals) {
 
 // The same sections from the report's parameter files, through povstream::config.
 TEST(Listings, ParsedListing4And7GiveTheSameSections) {
+  POVSTREAM_NEEDS_SEED_LISTINGS();
   const std::string dir = test::shared_dir() + "/seed/listings/";
   config::Domain domain;
   domain.cells = {50, 50, 50};

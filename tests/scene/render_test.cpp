@@ -1,6 +1,7 @@
-// Complete output directories rendered by the real POV-Ray 3.7: Globals.inc, Cam0.pov, the resource of
-// Listing 5 (Densities.dat) and df3 files written with the writer for synthetic fields. Renders are
-// small (160x120) PPM images that the tests decode and look at.
+// Complete output directories rendered by the real POV-Ray 3.7: Globals.inc, Cam0.pov, the tests' own
+// resources (fixtures/: the colour-mapped media macro, the isosurface, the free-surface material) and df3
+// files written with the writer for synthetic fields. Renders are small (160x120) PPM images that the
+// tests decode and look at.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <regex>
 
 #include "configs.hpp"
+#include "povstream/config/parameter_file.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/df3.hpp"
 #include "povstream/scene/scene_writer.hpp"
@@ -58,12 +60,12 @@ void write_frame(const std::string& dir, const config::PovrayConfig& cfg, const 
   }
 }
 
-// Globals.inc, the cameras and the user resources (all of them Listing 5's Densities.dat here).
+// Globals.inc, the cameras and the user resources (all of them fixtures/blended-density.inc here).
 void write_scene(const std::string& dir, const config::PovrayConfig& cfg, const PatchMap& pm) {
   write_text_atomic(dir, globals_inc_path(), globals_inc(cfg, pm));
   for (const auto& cam : cfg.cameras) write_text_atomic(dir, camera_path(cam.id), camera_pov(cfg, cam));
   for (const auto& r : cfg.resources)
-    if (!r.standard) write_text_atomic(dir, resource_path(r.index), test::seed_listing("Densities.dat"));
+    if (!r.standard) write_text_atomic(dir, resource_path(r.index), test::fixture("blended-density.inc"));
 }
 
 test::PovrayRun render(const std::string& dir, int timestep, const std::string& extra = "") {
@@ -326,7 +328,7 @@ TEST(Render, Listing9IsosurfaceOnListing7Renders) {
   }
   // "Listing 9 shows a sample isosurface, that we appended to ./Globals.inc"
   std::string g = test::read_bytes(with / "Globals.inc");
-  g += "\n" + test::seed_listing("listing09-isosurface.inc");
+  g += "\n" + test::fixture("isosurface.inc");
   g += "#debug concat(\"povstream-test: densfield1_interpolation=\", str(densfield1_interpolation,0,0), "
        "\"\\n\")\n";
   test::write_bytes(with / "Globals.inc", g);
@@ -356,13 +358,53 @@ TEST(Render, Listing9IsosurfaceAsAppendedResourceRenders) {
   TempDir via_resource;
   write_text_atomic(via_resource.path(), globals_inc_path(), globals_inc(appended, pm));
   write_text_atomic(via_resource.path(), camera_path(0), camera_pov(appended, appended.cameras[0]));
-  write_text_atomic(via_resource.path(), resource_path(0), test::seed_listing("Densities.dat"));
-  write_text_atomic(via_resource.path(), resource_path(1), test::seed_listing("listing09-isosurface.inc"));
+  write_text_atomic(via_resource.path(), resource_path(0), test::fixture("blended-density.inc"));
+  write_text_atomic(via_resource.path(), resource_path(1), test::fixture("isosurface.inc"));
   write_frame(via_resource.path(), appended, appended.densfields[0], pm, zero, 0);
   write_frame(via_resource.path(), appended, appended.densfields[1], pm, density, 0);
   const auto run2 = render(via_resource.path(), 0, "Declare=densfield1_interpolation=1");
   ASSERT_EQ(run2.exit_code, 0) << run2.log;
   EXPECT_GT(red_pixels(test::read_ppm(via_resource / "out.ppm")), 40);
+}
+
+// --- The free-surface material as a resource (fixtures/water.prm and free-surface.inc) ---------------
+
+// A water layer drawn with the resource's texture and interior through a PovVisType with photons. Without
+// the resource POV-Ray must fail on the undefined texture: the resource is what the picture comes from.
+TEST(Render, FreeSurfaceMaterialFromResourceRenders) {
+  config::Domain domain;
+  domain.cells = {50, 50, 50};
+  const auto cfg = config::load_povray(config::ParameterFile::load(test::fixture_path("water.prm")), domain);
+  ASSERT_EQ(cfg.densfields.size(), 1u);
+  ASSERT_EQ(cfg.resources.size(), 1u);
+  ASSERT_EQ(cfg.cameras.size(), 1u);
+  const auto& vt = cfg.vistypes.at(2);
+  EXPECT_EQ(vt.texture, "FreeSurface");
+  EXPECT_EQ(vt.interior, "WaterInt");
+  ASSERT_TRUE(vt.photons.has_value());
+  auto wave = [](double x, double y, double) { return 1.0 + 0.015 * std::sin(x / 4) * std::cos(y / 5); };
+  TempDir with, without;
+  for (TempDir* dir : {&with, &without}) {
+    write_text_atomic(dir->path(), globals_inc_path(), globals_inc(cfg, {}));
+    write_text_atomic(dir->path(), camera_path(0), camera_pov(cfg, cfg.cameras[0]));
+    write_frame(dir->path(), cfg, cfg.densfields[0], {}, wave, 0);
+  }
+  write_text_atomic(with.path(), resource_path(cfg.resources[0].index), test::fixture("free-surface.inc"));
+  const std::string g = squeeze(test::read_bytes(with / "Globals.inc"));
+  EXPECT_NE(g.find("texture { FreeSurface }"), std::string::npos) << g;
+  EXPECT_NE(g.find("interior { WaterInt }"), std::string::npos) << g;
+  EXPECT_NE(g.find("photons {"), std::string::npos) << g;
+
+  const auto run = render(with.path(), 0);
+  ASSERT_EQ(run.exit_code, 0) << run.log;
+  // Clear water over the black background: what shows is the material's highlight of the light.
+  const Image img = test::read_ppm(with / "out.ppm");
+  ASSERT_EQ(img.width, kW);
+  EXPECT_GT(std::count_if(img.rgb.begin(), img.rgb.end(), [](std::uint8_t v) { return v > 10; }), 50)
+      << "nothing of the water is visible";
+  const auto missing = render(without.path(), 0);
+  EXPECT_NE(missing.exit_code, 0) << missing.log;
+  EXPECT_NE(missing.log.find("res/resource0.inc"), std::string::npos) << missing.log;
 }
 
 }  // namespace

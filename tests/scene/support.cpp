@@ -15,8 +15,24 @@ namespace povstream::scene::test {
 
 namespace fs = std::filesystem;
 
+std::string fixture_path(const std::string& name) {
+  return std::string(POVSTREAM_SCENE_FIXTURES) + "/" + name;
+}
+
+std::string fixture(const std::string& name) {
+  return read_bytes(fixture_path(name));
+}
+
 std::string shared_dir() {
   return POVSTREAM_SHARED_DIR;
+}
+
+std::string seed_listings_missing() {
+  const std::string dir = shared_dir() + "/seed/listings";
+  std::error_code ec;
+  if (fs::is_directory(dir, ec)) return "";
+  return "the report's listings are not at " + dir +
+         " (POVSTREAM_SHARED_DIR): conformance check against them skipped";
 }
 
 std::string seed_listing(const std::string& name) {

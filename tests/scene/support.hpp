@@ -6,7 +6,14 @@
 
 namespace povstream::scene::test {
 
+// The tests' own fixtures, in tests/scene/fixtures (always there).
+std::string fixture_path(const std::string& name);
+std::string fixture(const std::string& name);  // its text
+
+// The report's listings in POVSTREAM_SHARED_DIR/seed/listings: optional, only next to a checkout that has
+// them. The conformance tests against them skip when seed_listings_missing() gives a reason.
 std::string shared_dir();                           // POVSTREAM_SHARED_DIR
+std::string seed_listings_missing();                // "" if the listings are there, else why not
 std::string seed_listing(const std::string& name);  // text of shared/seed/listings/<name>
 
 // A fresh directory under the system temp dir, removed with its contents at destruction
