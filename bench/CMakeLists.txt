@@ -1,10 +1,13 @@
-# Benchmarks (Google Benchmark). Timing is not pass/fail: nothing here is registered with ctest.
+# Benchmarks (Google Benchmark). Timing is not pass/fail: no benchmark figure is checked by ctest (the tests
+# at the end only check that bench_quantize runs its fuel case without the optional data file).
 # `make bench` (bench/run-benchmarks.sh) builds and runs them all; docs/BENCHMARKS.md has the numbers.
 #   bench_adaptor   adaptor time per frame vs memcpy of the shipped bytes
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ PUSH/PULL of the same messages
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
-set(POVSTREAM_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "benchmark inputs (fuel-64.txt)")
+# Optional inputs: fuel-64.txt, a real CFD volume. Without it bench_quantize generates a volume like it
+# (and says so); POVSTREAM_FUEL64=FILE or POVSTREAM_FUEL64=generated choose at run time.
+set(POVSTREAM_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "optional benchmark inputs (fuel-64.txt)")
 
 add_library(povstream_bench_common INTERFACE)
 target_include_directories(povstream_bench_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -31,3 +34,18 @@ target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::ser
 add_executable(bench_quantize bench_quantize.cpp)
 target_link_libraries(bench_quantize PRIVATE povstream_bench_common povstream::scene)
 target_compile_definitions(bench_quantize PRIVATE POVSTREAM_FUEL64="${POVSTREAM_BENCH_DATA}/fuel-64.txt")
+
+# The fuel case runs on the generated volume, on request and (where the file is absent) by default.
+if(POVSTREAM_BUILD_TESTS)
+  set(fuel_args --benchmark_filter=Quantize/fuel --benchmark_repetitions=1)
+  add_test(NAME bench.quantize.generated_fuel COMMAND bench_quantize ${fuel_args})
+  set_tests_properties(bench.quantize.generated_fuel PROPERTIES ENVIRONMENT POVSTREAM_FUEL64=generated
+    PASS_REGULAR_EXPRESSION "Input fuel_generated_f32: generated \\(POVSTREAM_FUEL64=generated\\)"
+    FAIL_REGULAR_EXPRESSION "skipped|ERROR|fuel_f32/")
+  if(NOT EXISTS "${POVSTREAM_BENCH_DATA}/fuel-64.txt")
+    add_test(NAME bench.quantize.without_fuel_file COMMAND bench_quantize ${fuel_args})
+    set_tests_properties(bench.quantize.without_fuel_file PROPERTIES ENVIRONMENT POVSTREAM_FUEL64=
+      PASS_REGULAR_EXPRESSION "\\| fuel_generated_f32/p4 \\| 0.262 \\|.*Input fuel_generated_f32: generated \\(no fuel-64.txt"
+      FAIL_REGULAR_EXPRESSION "skipped|ERROR")
+  endif()
+endif()

@@ -9,7 +9,10 @@
 //   uniform_f32/f64   256^3 values uniform over [lo, hi] = [-1, 3], 1% replaced by values up to 10% of the
 //                     range outside it (clamped, counted)
 //   smooth_f64        256^3 of 0.5 + 0.5 sin(2 pi x/L) cos(2 pi y/L) sin(2 pi z/L + 1), range 0..1
-//   fuel_f32          the real CFD volume fuel-64.txt (64^3 ints 0..255) as float32, range 0..255
+//   fuel_f32          the real CFD volume fuel-64.txt (64^3 ints 0..255) as float32, range 0..255, when
+//                     the file is there (POVSTREAM_FUEL64, default ../shared/data/fuel-64.txt: optional)
+//   fuel_generated_f32  otherwise, a generated volume like it: a turbulent jet of integers 0..255 along x
+//                     through a 64^3 box, zero outside it (about 6 % of the voxels are not)
 // A second benchmark, RowsInVolume, measures how a 64^3 patch of rows is quantized into a wider stitched
 // volume: row by row through run() (what server/src/frame_writer.cpp's quantize_into does) against run_box().
 #include <cstring>
@@ -88,12 +91,24 @@ Input smooth() {
   return in;
 }
 
-// fuel-64.txt: first line "X Y Z", then X*Y*Z integers 0..255, x fastest.
-Input fuel() {
+// The fuel volume: the file named by POVSTREAM_FUEL64 (which must then exist; `generated` asks for the
+// generated volume), else the default file if it exists, else none (the generated volume is used instead).
+bool generated_fuel_requested() {
   const char* env = std::getenv("POVSTREAM_FUEL64");
-  const std::string path = env && *env ? env : POVSTREAM_FUEL64;
+  return env && std::string(env) == "generated";
+}
+std::string fuel_path() {
+  const char* env = std::getenv("POVSTREAM_FUEL64");
+  if (generated_fuel_requested()) return "";
+  if (env && *env) return env;
+  std::error_code ec;
+  return std::filesystem::is_regular_file(POVSTREAM_FUEL64, ec) ? POVSTREAM_FUEL64 : "";
+}
+
+// fuel-64.txt: first line "X Y Z", then X*Y*Z integers 0..255, x fastest.
+Input fuel(const std::string& path) {
   std::ifstream f(path);
-  if (!f) throw std::runtime_error("cannot open " + path + " (set POVSTREAM_FUEL64)");
+  if (!f) throw std::runtime_error("cannot open " + path + " (POVSTREAM_FUEL64)");
   std::size_t dx = 0, dy = 0, dz = 0;
   f >> dx >> dy >> dz;
   Input in("fuel_f32", ValueType::Float32, 0.0, 255.0);
@@ -108,6 +123,68 @@ Input fuel() {
   return in;
 }
 
+// Smooth value noise in [0, 1): hashed lattice values, interpolated with smoothstep weights.
+double lattice(std::int64_t i, std::int64_t j, std::int64_t k) {
+  pb::Rng r(static_cast<std::uint64_t>(i * 73856093) ^ static_cast<std::uint64_t>(j * 19349663) ^
+            static_cast<std::uint64_t>(k * 83492791));
+  return r.uniform();
+}
+double value_noise(double x, double y, double z) {
+  const double fi = std::floor(x), fj = std::floor(y), fk = std::floor(z);
+  auto smooth = [](double t) { return t * t * (3 - 2 * t); };
+  const double w[3] = {smooth(x - fi), smooth(y - fj), smooth(z - fk)};
+  const auto i = static_cast<std::int64_t>(fi), j = static_cast<std::int64_t>(fj),
+             k = static_cast<std::int64_t>(fk);
+  double sum = 0;
+  for (int c = 0; c < 8; ++c) {
+    const int a = c & 1, b = (c >> 1) & 1, d = c >> 2;
+    sum +=
+        (a ? w[0] : 1 - w[0]) * (b ? w[1] : 1 - w[1]) * (d ? w[2] : 1 - w[2]) * lattice(i + a, j + b, k + d);
+  }
+  return sum;
+}
+
+// The stand-in for fuel-64.txt: the same shape and kind of values (64^3 integers 0..255, x fastest, mostly
+// zero) from a jet along x that wanders, widens downstream and is modulated by three octaves of noise.
+// What matters for the quantizer is the value type, the count and the range; the jet makes the codes of
+// every precision vary as a real volume's do.
+std::vector<int> generated_fuel_values() {
+  constexpr int kN = 64;
+  std::vector<int> v(std::size_t(kN) * kN * kN);
+  std::size_t idx = 0;
+  for (int z = 0; z < kN; ++z)
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x, ++idx) {
+        const double t = 0.5 * value_noise(x / 8.0, y / 8.0, z / 8.0) +
+                         0.3 * value_noise(x / 4.0 + 17, y / 4.0, z / 4.0) +
+                         0.2 * value_noise(x / 2.0, y / 2.0 + 31, z / 2.0);
+        const double cy = 31.5 + 4 * std::sin(x / 9.0), cz = 31.5 + 3 * std::cos(x / 11.0);
+        const double radius = (6 + 7 * x / 63.0) * (0.6 + 0.8 * t);
+        const double s = std::hypot(y - cy, z - cz) / radius;
+        const double value = s >= 1 ? 0 : 600 * std::pow(1 - s, 2.5) * (0.2 + 0.8 * t) * std::exp(-x / 150.0);
+        v[idx] = std::clamp(static_cast<int>(value), 0, 255);
+      }
+  return v;
+}
+
+Input generated_fuel() {
+  const std::vector<int> values = generated_fuel_values();
+  Input in("fuel_generated_f32", ValueType::Float32, 0.0, 255.0);
+  in.n = values.size();
+  std::vector<float> v(values.begin(), values.end());
+  in.bytes = to_bytes(v);
+  return in;
+}
+
+// The generated volume in fuel-64.txt's format, for run-benchmarks.sh's `povstream df3` timing.
+void write_generated_fuel(const std::string& path) {
+  std::ofstream out(path);
+  out << "64 64 64 \n";
+  const std::vector<int> values = generated_fuel_values();
+  for (std::size_t i = 0; i < values.size(); ++i) out << values[i] << (i % 64 == 63 ? "\n" : " ");
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
 const Input& input(const std::string& name) {
   static std::map<std::string, std::unique_ptr<Input>> cache;
   auto& slot = cache[name];
@@ -118,8 +195,10 @@ const Input& input(const std::string& name) {
       slot = std::make_unique<Input>(uniform<double>("uniform_f64", ValueType::Float64));
     else if (name == "smooth_f64")
       slot = std::make_unique<Input>(smooth());
+    else if (name == "fuel_generated_f32")
+      slot = std::make_unique<Input>(generated_fuel());
     else
-      slot = std::make_unique<Input>(fuel());
+      slot = std::make_unique<Input>(fuel(fuel_path()));
   }
   return *slot;
 }
@@ -273,11 +352,13 @@ void BM_RowsInVolume(benchmark::State& state) {
   state.counters["rows_over_box"] = t_rows / t_box;
 }
 
-void register_all() {
-  for (const char* name : {"uniform_f32", "uniform_f64", "smooth_f64", "fuel_f32"})
+// The fuel case is the file if there is one, else the generated volume.
+void register_all(const std::string& fuel_file) {
+  const std::string fuel_case = fuel_file.empty() ? "fuel_generated_f32" : "fuel_f32";
+  for (const std::string name : {"uniform_f32", "uniform_f64", "smooth_f64", fuel_case.c_str()})
     for (int p : {1, 2, 4})
-      benchmark::RegisterBenchmark(("Quantize/" + std::string(name) + "/p" + std::to_string(p)).c_str(),
-                                   BM_Quantize, std::string(name), p)
+      benchmark::RegisterBenchmark(("Quantize/" + name + "/p" + std::to_string(p)).c_str(), BM_Quantize, name,
+                                   p)
           ->UseManualTime()
           ->Unit(benchmark::kMillisecond)
           ->MinTime(0.1);
@@ -294,7 +375,23 @@ BENCHMARK(BM_RowsInVolume)
     ->MinTime(0.1);
 
 int main(int argc, char** argv) {
-  register_all();
+  // bench_quantize --write-generated-fuel FILE: writes the generated volume in fuel-64.txt's format and
+  // exits.
+  if (argc == 3 && std::string(argv[1]) == "--write-generated-fuel") {
+    try {
+      write_generated_fuel(argv[2]);
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_quantize: %s\n", e.what());
+      return 1;
+    }
+  }
+  const std::string fuel_file = fuel_path();
+  if (!fuel_file.empty() && !std::ifstream(fuel_file)) {
+    std::fprintf(stderr, "bench_quantize: cannot read %s (POVSTREAM_FUEL64)\n", fuel_file.c_str());
+    return 2;
+  }
+  register_all(fuel_file);
   pb::TableReporter reporter({
       {"Quantize/",
        std::string("df3 quantization: speed vs memcpy of the input, error vs bound (kernel: ") +
@@ -325,5 +422,11 @@ int main(int argc, char** argv) {
   reporter.note(
       "Quantize/*: the whole volume in one run() call; bytes written include the 6-byte df3 header; "
       "error over the values inside the range (the clamped ones are counted instead).");
+  const std::string why = generated_fuel_requested() ? std::string("POVSTREAM_FUEL64=generated")
+                                                     : std::string("no fuel-64.txt at ") + POVSTREAM_FUEL64 +
+                                                           ", POVSTREAM_FUEL64 unset";
+  reporter.note(fuel_file.empty() ? "Input fuel_generated_f32: generated (" + why +
+                                        "), a 64^3 jet of integers 0..255 standing in for fuel-64.txt."
+                                  : "Input fuel_f32: the CFD volume read from " + fuel_file + ".");
   return pb::run_main(argc, argv, reporter);
 }

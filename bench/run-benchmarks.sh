@@ -7,7 +7,8 @@
 #   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
 #   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
 #   CLI_RUNS=20        runs of `povstream df3` in the CLI timing loop (0 skips it)
-#   POVSTREAM_FUEL64   the fuel-64.txt volume (default ../shared/data/fuel-64.txt next to the repo)
+#   POVSTREAM_FUEL64   the fuel-64.txt volume (default ../shared/data/fuel-64.txt next to the repo, optional:
+#                      without it bench_quantize and the df3 timing use a generated volume like it, and say so)
 #
 # The full Google Benchmark output of each program goes to BUILD_DIR/bench-results/<program>.txt (and .json);
 # only the summary tables are printed. Benchmarks are not tests: this script fails only if a program
@@ -22,7 +23,7 @@ out="$build/bench-results"
 reps=${REPS:-3}
 cli_runs=${CLI_RUNS:-20}
 fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
-export POVSTREAM_FUEL64="$fuel"
+if [[ -n ${POVSTREAM_FUEL64:-} || -f $fuel ]]; then export POVSTREAM_FUEL64="$fuel"; fi
 
 for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize povstream; do
   if [[ ! -x $bin/$b ]]; then
@@ -60,9 +61,15 @@ for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize; do
 done
 
 # `povstream df3` end to end on fuel-64: process start, read, quantize, write, per run.
-if (( cli_runs > 0 )) && [[ -f $fuel ]] && command -v python3 >/dev/null; then
+if (( cli_runs > 0 )) && command -v python3 >/dev/null; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
+  volume=fuel-64
+  if [[ ! -f $fuel ]]; then
+    "$bin/bench_quantize" --write-generated-fuel "$tmp/fuel-64.txt"
+    fuel="$tmp/fuel-64.txt"
+    volume="the generated stand-in for fuel-64 (no fuel-64.txt)"
+  fi
   python3 - "$fuel" "$tmp/fuel.raw" <<'EOF'
 import array, sys
 tokens = open(sys.argv[1]).read().split()
@@ -88,7 +95,7 @@ EOF
     done
   done
   echo
-  echo "### \`povstream df3\` end to end on fuel-64 (64^3 float32, 1 MiB), mean of $cli_runs runs, interleaved"
+  echo "### \`povstream df3\` end to end on $volume (64^3 float32, 1 MiB), mean of $cli_runs runs, interleaved"
   echo
   echo "| command | ms per run | vs \`povstream --help\` | output |"
   echo "|---|---:|---:|---|"
@@ -102,7 +109,7 @@ EOF
   echo "(df3 -p P: \`povstream df3 --in fuel.raw --dims 64,64,64 --type f32 --range 0..255 --precision P --out F.df3\`)"
 else
   echo
-  echo "(povstream df3 CLI timing skipped: CLI_RUNS=0, no $fuel, or no python3)"
+  echo "(povstream df3 CLI timing skipped: CLI_RUNS=0 or no python3)"
 fi
 echo
 echo "total: $(( $(date +%s) - start )) s"
