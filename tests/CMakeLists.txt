@@ -1,6 +1,7 @@
 # Tests mirror the source tree. Each folder registers its own tests with ctest.
-# POVSTREAM_SHARED_DIR: the read-only ../shared material (seed listings, data).
-set(POVSTREAM_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "shared material (seed listings, data)")
+# POVSTREAM_SHARED_DIR: optional material next to the checkout (the report's listings, data). Tests use their
+# own fixtures; the conformance checks against the report's listings run only when they are there.
+set(POVSTREAM_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "optional: the report's listings and data")
 find_program(POVRAY_EXECUTABLE povray REQUIRED)
 find_program(MPIEXEC_EXECUTABLE_FOUND NAMES mpiexec REQUIRED)
 include(GoogleTest)
