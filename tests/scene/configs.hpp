@@ -1,6 +1,7 @@
 #pragma once
 // The report's povray blocks as typed configurations (what config::load_povray makes of them for a
-// 50x50x50 domain), built directly so that the scene tests do not depend on the parser.
+// 50x50x50 domain), built directly so that the scene tests do not depend on the parser. Listings 4 and 7
+// together are fixtures/canal.prm (listings_test.cpp checks the parser gives the same).
 #include "povstream/config/povray_config.hpp"
 #include "povstream/scene/scene_writer.hpp"
 
