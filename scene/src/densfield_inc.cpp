@@ -1,5 +1,6 @@
-// The access-function includes of a DensField: dat/<pid>/DensField<id>.inc (layout patches) and
-// dat/DensField<id>.inc (layout seamless).
+// The access-function includes of a DensField: dat/DensField<id>_<frame>.inc, one per frame (layout
+// patches: the set of patches may change between frames), and dat/DensField<id>.inc (layout seamless:
+// one volume per frame, the same function for every frame).
 //
 // A patch's df3 is read by `function { pattern { density_file df3 FILE interpolate N } }`, which is 0
 // outside the unit cube [0,1)^3; the patch function is called with the world point mapped into the
@@ -59,8 +60,8 @@ std::string file_header(const config::DensFieldSpec& df, const std::string& what
 std::string densfield_inc_patches(const config::DensFieldSpec& df, int pid,
                                   const std::vector<config::CellBox>& boxes) {
   const std::string fn = "densfunction" + id_str(df.id) + "process" + id_str(pid);
-  std::string t = file_header(df, "the access function " + fn + "(x,y,z) of process " + id_str(pid) + "'s " +
-                                      id_str(int(boxes.size())) + " patch(es).");
+  std::string t = "// process " + id_str(pid) + ": " + fn + "(x,y,z), the sum of its " +
+                  id_str(int(boxes.size())) + " patch(es)\n";
   std::string sum;
   for (std::size_t n = 0; n < boxes.size(); ++n) {
     if (boxes[n].empty()) continue;
@@ -73,6 +74,26 @@ std::string densfield_inc_patches(const config::DensFieldSpec& df, int pid,
   }
   if (sum.empty()) sum = "   0 // no patches";
   t += "#declare " + fn + " = function{\n" + sum + "\n}\n";
+  return t;
+}
+
+std::string densfield_frame_inc(const config::DensFieldSpec& df, const ProcessPatches& patches,
+                                std::uint64_t frame) {
+  const std::string fn = "densfunction" + id_str(df.id);
+  std::string t =
+      file_header(df, "frame " + std::to_string(frame) + ", layout patches: the access function " + fn +
+                          "(x,y,z), the sum over the processes that hold a part of it.");
+  std::string sum;
+  for (const auto& [pid, boxes] : patches) {
+    bool any = false;
+    for (const auto& b : boxes) any = any || !b.empty();
+    if (!any) continue;
+    t += densfield_inc_patches(df, pid, boxes);
+    t += "\n";
+    sum += (sum.empty() ? "" : "+") + (fn + "process" + id_str(pid) + "(x,y,z)");
+  }
+  if (sum.empty()) sum = "0 // no patch of this DensField arrived for this frame";
+  t += "#declare " + fn + " = function{\n   " + sum + "\n}\n";
   return t;
 }
 

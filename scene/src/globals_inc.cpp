@@ -9,6 +9,7 @@ namespace povstream::scene {
 namespace {
 
 using detail::cells_text;
+using detail::frame_expr;
 using detail::pov_box_corners;
 
 std::string id_str(int v) {
@@ -84,8 +85,7 @@ const char* kBanner =
 
 }  // namespace
 
-std::string densfield_section(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
-                              const PatchMap& patches) {
+std::string densfield_section(const config::PovrayConfig& cfg, const config::DensFieldSpec& df) {
   const std::string id = id_str(df.id);
   const std::string densfield = "densfield" + id;
   const std::string interp = densfield + "_interpolation";
@@ -106,24 +106,21 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
   t += "   #end\n";
   t += "#end\n";
 
-  // The includes and the sum of their access functions.
-  std::string sum;
+  // The include that defines densfunction<id>(x,y,z). Layout patches: the frame's own include, since
+  // the set of patches may change between frames (an old frame keeps its layout); it is checked first so
+  // that a frame that was not written stops POV-Ray with a message naming frame and file.
   if (cfg.layout == config::Layout::Patches) {
-    const auto it = patches.find(df.id);
-    if (it != patches.end()) {
-      for (const auto& [pid, boxes] : it->second) {
-        bool any = false;
-        for (const auto& b : boxes) any = any || !b.empty();
-        if (!any) continue;
-        t += "#include concat(\"" + densfield_inc_path_patch(df.id, pid) + "\")\n";
-        sum += (sum.empty() ? "" : "+") + ("densfunction" + id + "process" + id_str(pid) + "(x,y,z)");
-      }
-    }
+    const std::string file = "concat(\"dat/DensField" + id + "_\", " + frame_expr() + ", \".inc\")";
+    t += "#if (!file_exists(" + file + "))\n";
+    t += "   #error concat(\"povstream: DensField " + id + " (" + df.field + "): frame \", " + frame_expr() +
+         ", \" is not available, missing file dat/DensField" + id + "_\", " + frame_expr() +
+         ", \".inc\\n\")\n";
+    t += "#end\n";
+    t += "#include " + file + "\n";
   } else {
     t += "#include concat(\"" + densfield_inc_path_seamless(df.id) + "\")\n";
-    sum = "densfunction" + id + "(x,y,z)";
   }
-  if (sum.empty()) sum = "0";
+  const std::string sum = "densfunction" + id + "(x,y,z)";
 
   // A function (not a density{}): the vis type's macro evaluates it as dens(x,y,z), and POV-Ray rejects
   // a density there.
@@ -148,12 +145,27 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
   return t;
 }
 
-std::string globals_inc(const config::PovrayConfig& cfg, const PatchMap& patches) {
+std::string densfields_section(const config::PovrayConfig& cfg) {
+  if (cfg.densfields.empty()) return "";
+  std::string t = kBanner;
+  for (const auto& df : cfg.densfields) {
+    t += "\n";
+    t += densfield_section(cfg, df);
+  }
+  return t;
+}
+
+std::string globals_inc(const config::PovrayConfig& cfg) {
+  return compose_globals_inc(cfg, {densfields_section(cfg)});
+}
+
+std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vector<std::string>& sections) {
   std::string t;
   t +=
       "// Globals.inc: the scene of povstream's output (waLBerla POV-Ray report, Sec. 3). Every Cam<N>.pov\n";
-  t +=
-      "// includes it. Written by the povstream server from the povray block; rewritten when that changes.\n";
+  t += "// includes it. Written by the povstream server from the povray block, once per run: whatever "
+       "changes\n";
+  t += "// between frames is in files of their frame, selected by timestep.\n";
   t += "//\n";
   t += "// Frame: 'timestep' selects the written time step (0, 1, 2, ...), by default frame_number, e.g.\n";
   t += "//   povray Declare=timestep=12 +ICam0.pov\n";
@@ -169,8 +181,10 @@ std::string globals_inc(const config::PovrayConfig& cfg, const PatchMap& patches
   t += "//     dat/DensField<id>_<frame>.df3; dat/DensField<id>.inc defines densfunction<id>(x,y,z).\n";
   t += "//     Interpolation is smooth across the whole DensField.\n";
   t += "//   patches (the report's): one df3 per rank, patch and frame,\n";
-  t += "//     dat/<pid>/DensField<id>Patch<n>_<frame>.df3; dat/<pid>/DensField<id>.inc defines\n";
-  t += "//     densfunction<id>process<pid>(x,y,z), the sum over that rank's patches, and densfield<id> is\n";
+  t += "//     dat/<pid>/DensField<id>Patch<n>_<frame>.df3; dat/DensField<id>_<frame>.inc defines the "
+       "frame's\n";
+  t +=
+      "//     densfunction<id>process<pid>(x,y,z), the sum over that rank's patches, and densfunction<id>,\n";
   t += "//     the sum over the ranks. POV-Ray interpolates per df3, not across patch borders.\n";
   t += "// Resources are included before the DensFields, those marked `append;` at the end.\n";
   t += "\n";
@@ -189,13 +203,10 @@ std::string globals_inc(const config::PovrayConfig& cfg, const PatchMap& patches
       if (!r.append) t += resource_include(r);
   }
 
-  if (!cfg.densfields.empty()) {
+  for (const auto& section : sections) {
+    if (section.empty()) continue;
     t += "\n";
-    t += kBanner;
-    for (const auto& df : cfg.densfields) {
-      t += "\n";
-      t += densfield_section(cfg, df, patches);
-    }
+    t += section;
   }
 
   if (appended) {

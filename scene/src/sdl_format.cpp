@@ -39,8 +39,8 @@ std::string df3_path_seamless(int densfield, std::uint64_t frame) {
   return "dat/DensField" + std::to_string(densfield) + "_" + std::to_string(frame) + ".df3";
 }
 
-std::string densfield_inc_path_patch(int densfield, int pid) {
-  return "dat/" + std::to_string(pid) + "/DensField" + std::to_string(densfield) + ".inc";
+std::string densfield_frame_inc_path(int densfield, std::uint64_t frame) {
+  return "dat/DensField" + std::to_string(densfield) + "_" + std::to_string(frame) + ".inc";
 }
 
 std::string densfield_inc_path_seamless(int densfield) {

@@ -5,6 +5,10 @@
 //   2. the interpolation declare: the report spells the variable densfield<id>_interpolation (text,
 //      Listing 6) and densfunction<id>_interpolation (Listing 8); unless the user declared the former, we
 //      declare it from the latter if that is declared, else as 0.
+//   3. the frame's include: the listing includes dat/<pid>/DensField<id>.inc and sums the processes'
+//      functions in Globals.inc; the patches of a frame may change, so Globals.inc includes the frame's
+//      dat/DensField<id>_<timestep>.inc (after checking that it exists), which defines
+//      densfunction<id>(x,y,z) as that sum.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -33,6 +37,32 @@ void apply_function_declaration(Tokens& expected, const std::string& id, const s
   ASSERT_TRUE(test::replace_once(expected, from, to)) << "deviation 1 not found in the listing";
 }
 
+// Deviation 3 in the expected tokens: the listing's include of process 0's file -> the check and include
+// of the frame's file; the listing's sum of the processes (`listing_sum`) -> densfunction<id>.
+void apply_frame_include(Tokens& expected, const std::string& id, const std::string& field,
+                         const std::string& listing_sum) {
+  const std::string df = "DensField" + id;
+  const Tokens timestep{"str", "(", "timestep", ",", "0", ",", "0", ")"};
+  Tokens file{"concat", "(", "\"dat/" + df + "_\"", ","};
+  file.insert(file.end(), timestep.begin(), timestep.end());
+  file.insert(file.end(), {",", "\".inc\"", ")"});
+  Tokens to{"#if", "(", "!", "file_exists", "("};
+  to.insert(to.end(), file.begin(), file.end());
+  to.insert(to.end(), {")", ")", "#error", "concat", "(",
+                       "\"povstream: DensField " + id + " (" + field + "): frame \"", ","});
+  to.insert(to.end(), timestep.begin(), timestep.end());
+  to.insert(to.end(), {",", "\" is not available, missing file dat/" + df + "_\"", ","});
+  to.insert(to.end(), timestep.begin(), timestep.end());
+  to.insert(to.end(), {",", "\".inc\\n\"", ")", "#end", "#include"});
+  to.insert(to.end(), file.begin(), file.end());
+  ASSERT_TRUE(test::replace_once(expected, {"#include", "concat", "(", "\"dat/0/" + df + ".inc\"", ")"}, to))
+      << "the listing's include not found";
+  int replaced = 0;
+  for (auto& t : expected)
+    if (t == listing_sum) t = "densfunction" + id, ++replaced;
+  ASSERT_EQ(replaced, 2) << "the listing's sum is in densfield" << id << " and its FIELD_ function";
+}
+
 // Deviation 2: our guarded declare (in the actual tokens) -> the listing's plain declare of
 // `listing_name` (in the expected tokens it is replaced by the name we declare).
 void apply_interpolation_declare(Tokens& expected, Tokens& actual, const std::string& id,
@@ -56,10 +86,11 @@ void apply_interpolation_declare(Tokens& expected, Tokens& actual, const std::st
 
 TEST(Listings, Listing6IsTheSectionOfListing4) {
   const auto cfg = test::listing4_config(config::Layout::Patches);
-  const std::string section = densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg));
+  const std::string section = densfield_section(cfg, cfg.densfields[0]);
   Tokens expected = sdl_tokens(test::seed_listing("listing06-expected-globals-densfield0.inc"));
   Tokens actual = sdl_tokens(section);
-  apply_function_declaration(expected, "0", "densfunction0process0");
+  apply_frame_include(expected, "0", "FIELD_VELOCITY", "densfunction0process0");
+  apply_function_declaration(expected, "0", "densfunction0");
   apply_interpolation_declare(expected, actual, "0", "densfield0_interpolation");
   EXPECT_EQ(test::join(actual), test::join(expected)) << section;
   // The header comment as in the listing.
@@ -69,21 +100,22 @@ TEST(Listings, Listing6IsTheSectionOfListing4) {
 
 TEST(Listings, Listing8IsTheSectionOfListing7) {
   const auto cfg = test::listings4and7_config(config::Layout::Patches);
-  const std::string section = densfield_section(cfg, cfg.densfields[1], test::one_patch_each(cfg));
+  const std::string section = densfield_section(cfg, cfg.densfields[1]);
   Tokens expected = sdl_tokens(test::seed_listing("listing08-expected-globals-densfield1.inc"));
   Tokens actual = sdl_tokens(section);
-  apply_function_declaration(expected, "1", "densfunction1process0");
+  apply_frame_include(expected, "1", "FIELD_DENS", "densfunction1process0");
+  apply_function_declaration(expected, "1", "densfunction1");
   apply_interpolation_declare(expected, actual, "1", "densfunction1_interpolation");
   EXPECT_EQ(test::join(actual), test::join(expected)) << section;
   EXPECT_NE(section.find(" * densfield 1 from <10,10,1> to <40,25,50>\n"), std::string::npos) << section;
   EXPECT_NE(section.find(" * field id: FIELD_DENS, range: 0.98..1.02\n"), std::string::npos) << section;
   // 1.02 - 0.98 is 0.04000000000000004 in double: printed with 15 significant digits.
-  EXPECT_NE(section.find("0.98 + (densfunction1process0(x,y,z))*0.04\n"), std::string::npos) << section;
+  EXPECT_NE(section.find("0.98 + (densfunction1(x,y,z))*0.04\n"), std::string::npos) << section;
 }
 
 TEST(Listings, Listing6BannerIsInGlobals) {
   const auto cfg = test::listing4_config(config::Layout::Patches);
-  const std::string g = globals_inc(cfg, test::one_patch_each(cfg));
+  const std::string g = globals_inc(cfg);
   const std::string listing = test::seed_listing("listing06-expected-globals-densfield0.inc");
   const std::string banner =
       "/////////////////////////////////////////////////////////////////////\n"
@@ -91,7 +123,7 @@ TEST(Listings, Listing6BannerIsInGlobals) {
       "/////////////////////////////////////////////////////////////////////\n";
   ASSERT_NE(listing.find(banner), std::string::npos);
   EXPECT_NE(g.find(banner), std::string::npos) << g;
-  EXPECT_NE(g.find(densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg))), std::string::npos);
+  EXPECT_NE(g.find(densfield_section(cfg, cfg.densfields[0])), std::string::npos);
 }
 
 // The same sections from the report's parameter files, through povstream::config.
@@ -119,10 +151,9 @@ TEST(Listings, ParsedListing4And7GiveTheSameSections) {
   parsed.layout = config::Layout::Patches;
   const auto built = test::listings4and7_config(config::Layout::Patches);
   ASSERT_EQ(parsed.densfields.size(), 2u);
-  const auto pm = test::one_patch_each(built);
   for (int i = 0; i < 2; ++i)
-    EXPECT_EQ(densfield_section(parsed, parsed.densfields[std::size_t(i)], pm),
-              densfield_section(built, built.densfields[std::size_t(i)], pm));
+    EXPECT_EQ(densfield_section(parsed, parsed.densfields[std::size_t(i)]),
+              densfield_section(built, built.densfields[std::size_t(i)]));
 }
 
 }  // namespace

@@ -51,16 +51,16 @@ void write_frame(const std::string& dir, const config::PovrayConfig& cfg, const 
     write_text_atomic(dir, densfield_inc_path_seamless(df.id), densfield_inc_seamless(df));
     return;
   }
-  for (const auto& [pid, boxes] : pm.at(df.id)) {
+  for (const auto& [pid, boxes] : pm.at(df.id))
     for (std::size_t n = 0; n < boxes.size(); ++n)
       write_df3_of(dir + "/" + df3_path_patch(df.id, pid, int(n), frame), df, boxes[n], f);
-    write_text_atomic(dir, densfield_inc_path_patch(df.id, pid), densfield_inc_patches(df, pid, boxes));
-  }
+  write_text_atomic(dir, densfield_frame_inc_path(df.id, frame),
+                    densfield_frame_inc(df, pm.at(df.id), frame));
 }
 
 // Globals.inc, the cameras and the user resources (all of them Listing 5's Densities.dat here).
-void write_scene(const std::string& dir, const config::PovrayConfig& cfg, const PatchMap& pm) {
-  write_text_atomic(dir, globals_inc_path(), globals_inc(cfg, pm));
+void write_scene(const std::string& dir, const config::PovrayConfig& cfg, const PatchMap&) {
+  write_text_atomic(dir, globals_inc_path(), globals_inc(cfg));
   for (const auto& cam : cfg.cameras) write_text_atomic(dir, camera_path(cam.id), camera_pov(cfg, cam));
   for (const auto& r : cfg.resources)
     if (!r.standard) write_text_atomic(dir, resource_path(r.index), test::seed_listing("Densities.dat"));
@@ -190,7 +190,7 @@ TEST(Render, MissingFrameStopsWithErrorNamingFrameAndFile) {
     EXPECT_NE(run.exit_code, 0) << run.log;
     const std::string log = squeeze(run.log);
     const std::string file =
-        layout == config::Layout::Patches ? "dat/0/DensField0Patch0_1.df3" : "dat/DensField0_1.df3";
+        layout == config::Layout::Patches ? "dat/DensField0_1.inc" : "dat/DensField0_1.df3";
     EXPECT_NE(log.find("frame 1 is not available"), std::string::npos) << run.log;
     EXPECT_NE(log.find("missing file " + file), std::string::npos) << run.log;
     EXPECT_NE(log.find("#error"), std::string::npos) << run.log;
@@ -208,10 +208,10 @@ TEST(Render, Listing6DensityDeclarationIsRejectedByPovray) {
   std::string g = test::read_bytes(dir / "Globals.inc");
   const std::string ours =
       "#declare densfield0 = function{\n      // global access function for density values\n"
-      "      densfunction0process0(x,y,z)\n}";
+      "      densfunction0(x,y,z)\n}";
   const auto at = g.find(ours);
   ASSERT_NE(at, std::string::npos) << g;
-  g.replace(at, ours.size(), "#declare densfield0 = density{function{ densfunction0process0(x,y,z) }}");
+  g.replace(at, ours.size(), "#declare densfield0 = density{function{ densfunction0(x,y,z) }}");
   test::write_bytes(dir / "Globals.inc", g);
   const auto run = render(dir.path(), 0);
   EXPECT_NE(run.exit_code, 0) << run.log;
@@ -261,7 +261,7 @@ TEST(Render, Listing2VisTypeWithPhotonsRenders) {
   cfg.densfields[0].povvistype = 1;
   cfg.resources = {test::standard_resource("textures.inc"), test::user_resource("MyResources.dat", 0)};
   cfg.cameras.push_back(top_camera());
-  write_text_atomic(dir.path(), globals_inc_path(), globals_inc(cfg, {}));
+  write_text_atomic(dir.path(), globals_inc_path(), globals_inc(cfg));
   write_text_atomic(dir.path(), camera_path(0), camera_pov(cfg, cfg.cameras[0]));
   write_text_atomic(dir.path(), resource_path(0),
                     "#declare MineralOilInt = interior { ior 1.2 }\n"
@@ -354,7 +354,7 @@ TEST(Render, Listing9IsosurfaceAsAppendedResourceRenders) {
   iso_resource.append = true;
   appended.resources.push_back(iso_resource);
   TempDir via_resource;
-  write_text_atomic(via_resource.path(), globals_inc_path(), globals_inc(appended, pm));
+  write_text_atomic(via_resource.path(), globals_inc_path(), globals_inc(appended));
   write_text_atomic(via_resource.path(), camera_path(0), camera_pov(appended, appended.cameras[0]));
   write_text_atomic(via_resource.path(), resource_path(0), test::seed_listing("Densities.dat"));
   write_text_atomic(via_resource.path(), resource_path(1), test::seed_listing("listing09-isosurface.inc"));

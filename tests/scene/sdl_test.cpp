@@ -46,7 +46,7 @@ TEST(Sdl, Paths) {
   EXPECT_EQ(df3_path_patch(0, 0, 0, 0), "dat/0/DensField0Patch0_0.df3");
   EXPECT_EQ(df3_path_patch(1, 3, 2, 17), "dat/3/DensField1Patch2_17.df3");
   EXPECT_EQ(df3_path_seamless(2, 5), "dat/DensField2_5.df3");
-  EXPECT_EQ(densfield_inc_path_patch(1, 3), "dat/3/DensField1.inc");
+  EXPECT_EQ(densfield_frame_inc_path(1, 17), "dat/DensField1_17.inc");
   EXPECT_EQ(densfield_inc_path_seamless(1), "dat/DensField1.inc");
   EXPECT_EQ(resource_path(0), "res/resource0.inc");
   EXPECT_EQ(camera_path(2), "Cam2.pov");
@@ -92,34 +92,54 @@ TEST(Sdl, SeamlessAccessFunction) {
 
 TEST(Sdl, SeamlessSection) {
   const auto cfg = test::listing4_config(config::Layout::Seamless);
-  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s, "#include concat(\"dat/DensField0.inc\")")) << s;
   EXPECT_TRUE(contains_tokens(s, "#declare densfield0 = function{ densfunction0(x,y,z) }")) << s;
   EXPECT_TRUE(contains_tokens(s, "#declare FIELD_VELOCITY0=function{ 0 + (densfunction0(x,y,z))*0.017 }"))
       << s;
 }
 
-TEST(Sdl, PatchesSectionSumsProcesses) {
+TEST(Sdl, PatchesSectionIncludesTheFramesFile) {
   const auto cfg = test::listing4_config(config::Layout::Patches);
-  PatchMap pm;
-  pm[0][0] = {test::cells({1, 1, 25}, {25, 50, 25})};
-  pm[0][1] = {test::cells({26, 1, 25}, {50, 20, 25}), test::cells({26, 21, 25}, {50, 50, 25})};
-  pm[0][2] = {};  // a rank without a part of this DensField
-  const std::string s = densfield_section(cfg, cfg.densfields[0], pm);
+  const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(
       s,
-      "#include concat(\"dat/0/DensField0.inc\") #include concat(\"dat/1/DensField0.inc\") "
-      "#declare densfield0 = function{ densfunction0process0(x,y,z)+densfunction0process1(x,y,z) }"))
+      "#if (!file_exists(concat(\"dat/DensField0_\", str(timestep,0,0), \".inc\"))) #error "
+      "concat(\"povstream: "
+      "DensField 0 (FIELD_VELOCITY): frame \", str(timestep,0,0), \" is not available, missing file "
+      "dat/DensField0_\", str(timestep,0,0), \".inc\\n\") #end "
+      "#include concat(\"dat/DensField0_\", str(timestep,0,0), \".inc\") "
+      "#declare densfield0 = function{ densfunction0(x,y,z) }"))
       << s;
-  EXPECT_FALSE(contains(s, "dat/2/")) << s;
-  EXPECT_TRUE(contains_tokens(s, "0 + (densfunction0process0(x,y,z)+densfunction0process1(x,y,z))*0.017"))
-      << s;
+  EXPECT_FALSE(contains(s, "process")) << s;
+  EXPECT_TRUE(contains_tokens(s, "0 + (densfunction0(x,y,z))*0.017")) << s;
+}
+
+TEST(Sdl, PatchesFrameIncludeSumsProcesses) {
+  const auto df = test::listing4_densfield();
+  ProcessPatches pm;
+  pm[0] = {test::cells({1, 1, 25}, {25, 50, 25})};
+  pm[1] = {test::cells({26, 1, 25}, {50, 20, 25}), test::cells({26, 21, 25}, {50, 50, 25})};
+  pm[2] = {};  // a rank without a part of this DensField
+  const std::string inc = densfield_frame_inc(df, pm, 7);
+  EXPECT_TRUE(contains(inc, "frame 7")) << inc;
+  EXPECT_TRUE(contains_tokens(inc, "#declare densfunction0process0 = function{ densfunction0process0patch0("))
+      << inc;
+  EXPECT_TRUE(contains_tokens(inc, "#declare densfunction0process1 = function{ densfunction0process1patch0("))
+      << inc;
+  EXPECT_TRUE(contains_tokens(
+      inc, "#declare densfunction0 = function{ densfunction0process0(x,y,z)+densfunction0process1(x,y,z) }"))
+      << inc;
+  EXPECT_FALSE(contains(inc, "process2")) << inc;
+  EXPECT_FALSE(contains(inc, "dat/2/")) << inc;
+  // no patch at all: the field is 0 (and the include exists, so the frame renders)
+  EXPECT_TRUE(contains_tokens(densfield_frame_inc(df, {}, 7), "#declare densfunction0 = function{ 0 }"));
 }
 
 TEST(Sdl, DefaultVisualizationWithoutVisType) {
   auto cfg = test::listing4_config(config::Layout::Seamless);
   cfg.densfields[0].povvistype.reset();
-  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s,
                               "box{<0, 24, 0>, <50, 25, 50> texture { pigment { rgbt 1 } } "
                               "interior { media { emission 1 density { function { densfield0(x,y,z) } "
@@ -139,7 +159,7 @@ TEST(Sdl, VisTypeModifiers) {
   vt.photons = config::Photons{true, true, true, false};  // collect, target, reflection, refraction
   cfg.vistypes[1] = vt;
   cfg.densfields[0].povvistype = 1;
-  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s,
                               "box{<0, 24, 0>, <50, 25, 50> texture { DMFWood6 } interior { MineralOilInt } "
                               "DensityInterior(densfield0) hollow no_shadow "
@@ -149,7 +169,7 @@ TEST(Sdl, VisTypeModifiers) {
   cfg.vistypes[1].texture = "texture { pigment { rgb 1 } }";
   cfg.vistypes[1].interior = "interior{ ior 1.33 }";
   cfg.vistypes[1].photons = config::Photons{};
-  const std::string t = densfield_section(cfg, cfg.densfields[0], {});
+  const std::string t = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(
       contains_tokens(t, "<50, 25, 50> texture { pigment { rgb 1 } } interior{ ior 1.33 } DensityInterior"))
       << t;
@@ -159,7 +179,7 @@ TEST(Sdl, VisTypeModifiers) {
 TEST(Sdl, UndefinedVisTypeFallsBackToDefault) {
   auto cfg = test::listing4_config(config::Layout::Seamless);
   cfg.densfields[0].povvistype = 99;
-  const std::string s = densfield_section(cfg, cfg.densfields[0], {});
+  const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains(s, "povvistype 99 is not defined")) << s;
   EXPECT_TRUE(contains_tokens(s, "emission 1")) << s;
 }
@@ -168,7 +188,7 @@ TEST(Sdl, GlobalsIncStructure) {
   auto cfg = test::listings4and7_config(config::Layout::Patches);
   cfg.resources.insert(cfg.resources.begin(), test::standard_resource("textures.inc"));
   cfg.resources.push_back(test::user_resource("examples/povray/resources/Textures.dat", 1));
-  const std::string g = globals_inc(cfg, test::one_patch_each(cfg));
+  const std::string g = globals_inc(cfg);
   // the header documents both layouts
   EXPECT_TRUE(contains(g, "seamless (default)")) << g;
   EXPECT_TRUE(contains(g, "patches (the report's)")) << g;
@@ -189,7 +209,7 @@ TEST(Sdl, GlobalsIncStructure) {
   EXPECT_TRUE(contains(g, "#declare FIELD_DENS1=function{")) << g;
   // seamless says so
   cfg.layout = config::Layout::Seamless;
-  EXPECT_TRUE(contains(globals_inc(cfg, {}), "layout of this output is `seamless`"));
+  EXPECT_TRUE(contains(globals_inc(cfg), "layout of this output is `seamless`"));
 }
 
 TEST(Sdl, AppendedResourcesComeLast) {
@@ -200,7 +220,7 @@ TEST(Sdl, AppendedResourcesComeLast) {
   auto colors = test::standard_resource("colors.inc");
   colors.append = true;
   cfg.resources.push_back(colors);
-  const std::string g = globals_inc(cfg, {});
+  const std::string g = globals_inc(cfg);
   const auto first = g.find("#include \"res/resource0.inc\""), fields = g.find("#declare FIELD_DENS1=");
   const auto appended = g.find("#include \"res/resource1.inc\""), last = g.find("#include \"colors.inc\"");
   ASSERT_NE(first, std::string::npos) << g;
@@ -213,7 +233,7 @@ TEST(Sdl, AppendedResourcesComeLast) {
 
 TEST(Sdl, GlobalsWithoutDensFields) {
   config::PovrayConfig cfg;
-  const std::string g = globals_inc(cfg, {});
+  const std::string g = globals_inc(cfg);
   EXPECT_TRUE(contains_tokens(g, "#ifndef (timestep) #declare timestep = frame_number; #end")) << g;
   EXPECT_FALSE(contains(g, "density fields..")) << g;
 }

@@ -1,13 +1,17 @@
 #pragma once
 // Writers of the report's output tree (Sec. 3 and 5):
-//   Globals.inc                              global declarations and scene composition
+//   Globals.inc                              global declarations and scene composition (static over a run)
 //   Cam<N>.pov                               a camera with its lights; includes Globals.inc
 //   res/resource<N>.inc                      user resources (their contents came over the wire)
-//   dat/<pid>/DensField<id>.inc              layout `patches`: densfunction<id>process<pid>(x,y,z)
+//   dat/DensField<id>_<f>.inc                layout `patches`: frame f's patches,
+//   densfunction<id>process<pid>
+//                                            per rank and densfunction<id>(x,y,z) their sum
 //   dat/<pid>/DensField<id>Patch<n>_<f>.df3  layout `patches`: one df3 per rank, patch and frame
 //   dat/DensField<id>.inc                    layout `seamless`: densfunction<id>(x,y,z)
 //   dat/DensField<id>_<f>.df3                layout `seamless`: one df3 stitched from all ranks
 //   png/                                     rendered images
+// Whatever can change between frames lives in a file of its frame, selected by `timestep`: rendering an
+// old frame after newer ones were written shows that frame's data and layout.
 // Coordinates: waLBerla <x,y,z> is POV-Ray <x,z,y>; cell i covers [i-1, i]. The df3 files keep
 // waLBerla's axis order (x fastest, then y, then z); the access functions swap the axes.
 #include <cstdint>
@@ -19,14 +23,25 @@
 
 namespace povstream::scene {
 
-// Where each rank's patches of each DensField lie (layout `patches`); stable over a run.
-// patches[densfield id][pid] = boxes, index = patch number.
+// Where each rank's patches of each DensField lie in one frame (layout `patches`); may change between
+// frames. patches[densfield id][pid] = boxes, index = patch number.
 using PatchMap = std::map<int, std::map<int, std::vector<config::CellBox>>>;
+using ProcessPatches = std::map<int, std::vector<config::CellBox>>;  // one DensField's: pid -> boxes
 
-// The scene text generators: pure functions of the configuration (and the patch map).
-std::string globals_inc(const config::PovrayConfig& cfg, const PatchMap& patches);
-std::string densfield_section(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
-                              const PatchMap& patches);  // one DensField's section of Globals.inc
+// The scene text generators: pure functions of the configuration (and of a frame's patches).
+// Globals.inc with its DensField sections.
+std::string globals_inc(const config::PovrayConfig& cfg);
+// Globals.inc from sections written by the kinds of data (each static over a run), placed in order
+// after the leading resources and before the appended ones.
+std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vector<std::string>& sections);
+// The DensFields' part of Globals.inc: the banner and one section per DensField ("" without DensFields).
+std::string densfields_section(const config::PovrayConfig& cfg);
+std::string densfield_section(const config::PovrayConfig& cfg,
+                              const config::DensFieldSpec& df);  // one DensField's section of Globals.inc
+// Layout `patches`: frame `frame`'s include of a DensField, dat/DensField<id>_<frame>.inc.
+std::string densfield_frame_inc(const config::DensFieldSpec& df, const ProcessPatches& patches,
+                                std::uint64_t frame);
+// The part of it for one process: densfunction<id>process<pid>(x,y,z), the sum of its patches.
 std::string densfield_inc_patches(const config::DensFieldSpec& df, int pid,
                                   const std::vector<config::CellBox>& boxes);
 std::string densfield_inc_seamless(const config::DensFieldSpec& df);
@@ -35,7 +50,7 @@ std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& ca
 // File names relative to the output directory.
 std::string df3_path_patch(int densfield, int pid, int patch, std::uint64_t frame);
 std::string df3_path_seamless(int densfield, std::uint64_t frame);
-std::string densfield_inc_path_patch(int densfield, int pid);
+std::string densfield_frame_inc_path(int densfield, std::uint64_t frame);  // layout patches
 std::string densfield_inc_path_seamless(int densfield);
 std::string resource_path(int index);
 std::string camera_path(int id);
