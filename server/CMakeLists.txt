@@ -1,19 +1,25 @@
 # povstream::server — ingest, frame assembly, writing, rendering; and the `povstream` executable
 # (serve, render, movie, df3, check) built on it.
 add_library(povstream_server
+  src/frame.cpp
   src/frame_assembler.cpp
+  src/frame_pipeline.cpp
   src/frame_writer.cpp
+  src/ingest.cpp
   src/manifest.cpp
   src/movie.cpp
   src/process.cpp
   src/render_pool.cpp
   src/run.cpp
-  src/server.cpp)
+  src/server.cpp
+  src/stages/densfield_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server
   PUBLIC povstream::scene povstream::config cppzmq Threads::Threads
   PRIVATE povstream::proto spdlog::spdlog)
+# The Ack's server name ("povstream serve 0.1.0 (protocol 2)").
+target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
 
 add_executable(povstream
   cli/main.cpp

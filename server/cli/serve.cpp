@@ -30,6 +30,10 @@ Command add_serve(CLI::App& app) {
   sub->add_option("--workers", o->workers, "povray processes for --render local")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  sub->add_option("--writers", o->writers,
+                  "writer threads: frames are written in parallel and committed in frame order")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   sub->add_option("--size", *size, "image size WIDTHxHEIGHT")->capture_default_str();
   sub->add_option("--antialias", o->render_settings.antialias, "POV-Ray antialiasing threshold (0: off)");
   sub->add_flag("--exit-after-run", o->exit_after_run,

@@ -2,29 +2,37 @@
 
 namespace povstream::server {
 
-void FrameAssembler::add_patch(std::uint64_t frame, PatchData patch) {
+void FrameAssembler::add_payload(std::uint64_t frame, Payload payload) {
   if (finished_.count(frame)) return;  // a late part of a frame already given up
   Pending& p = pending_[frame];
-  ++p.received[patch.rank];
-  p.patches.push_back(std::move(patch));
+  ++p.received[payload.rank];
+  auto& of_kind = p.payloads[payload.kind];
+  of_kind.push_back(std::move(payload));
   enforce_bound();
 }
 
+void FrameAssembler::finish(std::uint64_t frame) {
+  pending_.erase(frame);
+  finished_.insert(frame);
+  // Remember only recent frames: ranks never send parts of frames far behind the newest one.
+  while (finished_.size() > 4 * max_pending_ + 64) finished_.erase(finished_.begin());
+}
+
 std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_t frame, std::int64_t step,
-                                                          std::uint32_t patches, bool dropped,
-                                                          std::string* why_not) {
+                                                          std::uint32_t messages, bool dropped,
+                                                          std::string* why_not, bool* rank_complete) {
+  if (rank_complete) *rank_complete = false;
   if (finished_.count(frame)) return std::nullopt;
   Pending& p = pending_[frame];
   p.step = step;
-  p.announced[rank] = patches;
+  p.announced[rank] = messages;
   if (dropped) p.dropped_by.insert(rank);
-
-  auto finish = [&](std::uint64_t f) {
-    pending_.erase(f);
-    finished_.insert(f);
-    // Remember only recent frames: ranks never send parts of frames far behind the newest one.
-    while (finished_.size() > 4 * max_pending_ + 64) finished_.erase(finished_.begin());
+  const auto got_of = [&](int r) -> std::uint32_t {
+    const auto it = p.received.find(r);
+    return it == p.received.end() ? 0 : it->second;
   };
+  // A rank's payloads precede its end-of-frame on its connection: its part is whole now or never.
+  if (rank_complete) *rank_complete = !dropped && got_of(rank) == messages;
 
   if (!p.dropped_by.empty()) {
     if (why_not) {
@@ -41,20 +49,37 @@ std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_
     return std::nullopt;
   }
   for (const auto& [r, n] : p.announced) {
-    const std::uint32_t got = p.received.count(r) ? p.received.at(r) : 0;
+    const std::uint32_t got = got_of(r);
     if (got != n) {
       if (why_not)
-        *why_not = "rank " + std::to_string(r) + " announced " + std::to_string(n) + " patches, " +
+        *why_not = "rank " + std::to_string(r) + " announced " + std::to_string(n) + " payloads, " +
                    std::to_string(got) + " arrived";
       ++counters_.inconsistent;
       finish(frame);
       return std::nullopt;
     }
   }
-  CompleteFrame done{frame, p.step, std::move(p.patches)};
+  CompleteFrame done;
+  done.frame = frame;
+  done.step = p.step;
+  done.payloads = std::move(p.payloads);
   ++counters_.completed;
   finish(frame);
   return done;
+}
+
+bool FrameAssembler::discard(std::uint64_t frame) {
+  if (finished_.count(frame)) return false;
+  ++counters_.discarded;
+  finish(frame);
+  return true;
+}
+
+std::vector<std::uint64_t> FrameAssembler::frames_of(int rank) const {
+  std::vector<std::uint64_t> out;
+  for (const auto& [f, p] : pending_)
+    if (p.announced.count(rank) || p.received.count(rank)) out.push_back(f);
+  return out;
 }
 
 void FrameAssembler::enforce_bound() {

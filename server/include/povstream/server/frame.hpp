@@ -1,30 +1,48 @@
 #pragma once
-// A frame as it travels through the server: the patches of every rank, owned as received (the
-// ZeroMQ messages themselves: no copy between the socket and the quantizer).
+// A frame as it travels through the server: the payloads of every rank, by kind of data, owned as
+// received (the ZeroMQ messages themselves: no copy between the socket and the stage that writes them).
+#include <cstddef>
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <string>
 #include <vector>
 #include <zmq.hpp>
 
 #include "povstream/config/povray_config.hpp"
-#include "povstream/scene/df3.hpp"
 
 namespace povstream::server {
 
-struct PatchData {
+// What a payload is (the wire's PayloadKind). Each kind has one stage that writes it (stage.hpp).
+enum class PayloadKind { DensField = 1 };
+const char* kind_name(PayloadKind k);  // "DensField"
+
+// The value types of the wire. Which ones a kind accepts is its stage's decision.
+enum class ValueType { Float32, Float64, UInt8, UInt16, UInt32 };
+std::size_t value_size(ValueType t);
+const char* value_type_name(ValueType t);  // "float32", ..., "uint32"
+
+struct Payload {
   int rank = 0;
-  int densfield = 0;
-  int patch = 0;
-  config::CellBox box;
-  scene::ValueType type = scene::ValueType::Float32;
-  std::shared_ptr<zmq::message_t> bulk;  // box.cells() values, x fastest
+  PayloadKind kind = PayloadKind::DensField;
+  int item = 0;   // which object of its kind (DensField id, ...)
+  int patch = 0;  // the rank's patch number for the item
+  ValueType type = ValueType::Float32;
+  int components = 1;         // values per cell or record
+  bool gridded = true;        // box (true) or records (false)
+  config::CellBox box;        // gridded: box.cells() * components values, x fastest (components innermost)
+  std::uint64_t records = 0;  // record payloads: records * components values
+  std::shared_ptr<zmq::message_t> bulk;  // the values, as received
   const void* data() const { return bulk->data(); }
+  std::size_t bytes() const { return bulk ? bulk->size() : 0; }
 };
 
 struct CompleteFrame {
   std::uint64_t frame = 0;
   std::int64_t step = 0;
-  std::vector<PatchData> patches;
+  std::map<PayloadKind, std::vector<Payload>> payloads;  // by kind, in order of arrival
+  const std::vector<Payload>& of(PayloadKind k) const;   // empty if none arrived
+  std::size_t bytes() const;                             // of every payload's values
 };
 
 }  // namespace povstream::server

@@ -1,7 +1,8 @@
 #pragma once
 // Gathers each frame from all ranks. A frame is complete when every rank's end-of-frame has arrived
-// and every patch it announced is there. Frames a rank dropped are discarded at once (they can never
-// complete); at most `max_pending` frames wait, older incomplete ones are given up when that is exceeded.
+// and every payload it announced (of every kind) is there. Frames a rank dropped are discarded at once
+// (they can never complete); at most `max_pending` frames wait, older incomplete ones are given up when
+// that is exceeded.
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -17,7 +18,8 @@ struct AssemblerCounters {
   std::uint64_t completed = 0;
   std::uint64_t dropped_by_ranks = 0;  // some rank said it dropped the frame
   std::uint64_t abandoned = 0;         // incomplete when too many frames were pending
-  std::uint64_t inconsistent = 0;      // patch count differs from what the end-of-frame announced
+  std::uint64_t inconsistent = 0;      // payload count differs from what the end-of-frame announced
+  std::uint64_t discarded = 0;         // given up by the caller (discard)
 };
 
 class FrameAssembler {
@@ -27,10 +29,17 @@ class FrameAssembler {
   void set_ranks(int ranks) { ranks_ = ranks; }
   int ranks() const { return ranks_; }
 
-  void add_patch(std::uint64_t frame, PatchData patch);
+  void add_payload(std::uint64_t frame, Payload payload);
   // Returns the frame if this end-of-frame completed it. `why_not` explains a discarded frame.
+  // `rank_complete` (if given) says whether this rank's part of the frame arrived whole: not dropped,
+  // every payload it announced here, the frame not given up before.
   std::optional<CompleteFrame> end_of_frame(int rank, std::uint64_t frame, std::int64_t step,
-                                            std::uint32_t patches, bool dropped, std::string* why_not);
+                                            std::uint32_t messages, bool dropped, std::string* why_not,
+                                            bool* rank_complete = nullptr);
+  // Gives a frame up (its later payloads are ignored). False if it was already complete or given up.
+  bool discard(std::uint64_t frame);
+  // Frames pending that hold a part (payload or end-of-frame) of `rank`.
+  std::vector<std::uint64_t> frames_of(int rank) const;
 
   std::size_t pending() const { return pending_.size(); }
   const AssemblerCounters& counters() const { return counters_; }
@@ -40,17 +49,18 @@ class FrameAssembler {
  private:
   struct Pending {
     std::int64_t step = 0;
-    std::vector<PatchData> patches;
-    std::map<int, std::uint32_t> announced;  // rank -> patches it said it sent
-    std::map<int, std::uint32_t> received;   // rank -> patches that arrived
+    std::map<PayloadKind, std::vector<Payload>> payloads;
+    std::map<int, std::uint32_t> announced;  // rank -> messages it said it sent
+    std::map<int, std::uint32_t> received;   // rank -> payloads that arrived
     std::set<int> dropped_by;
   };
+  void finish(std::uint64_t frame);
   void enforce_bound();
 
   std::size_t max_pending_;
   int ranks_ = 0;
   std::map<std::uint64_t, Pending> pending_;
-  std::set<std::uint64_t> finished_;  // completed or discarded: late patches are ignored
+  std::set<std::uint64_t> finished_;  // completed or discarded: late payloads are ignored
   std::vector<std::uint64_t> abandoned_;
   AssemblerCounters counters_;
 };

@@ -1,46 +1,36 @@
 #pragma once
-// Turns a complete frame into files: df3 volumes (layout seamless or patches), then the scene files
-// that reference them (Globals.inc, Cam<N>.pov, dat/.../DensField<id>.inc, res/resource<N>.inc),
-// rewritten only when they change. Every file appears atomically.
+// Turns a complete frame into files, one stage per kind of data (stage.hpp), in two steps:
+//   write   the frame's data files (df3 volumes, ...): any writer thread, several frames at once;
+//   commit  in frame order, one frame at a time: the run's static scene files the first time (resources,
+//           Cam<N>.pov, the stages' static files, Globals.inc last), then the frame's scene files that
+//           Globals.inc selects by timestep. Once those exist, POV-Ray can render the frame.
+// Every file appears atomically.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "povstream/scene/df3.hpp"
-#include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/frame.hpp"
 #include "povstream/server/run.hpp"
+#include "povstream/server/stage.hpp"
 
 namespace povstream::server {
 
-struct WrittenFrame {
-  std::uint64_t frame = 0;
-  std::int64_t step = 0;
-  std::vector<std::string> files;  // relative to the output directory
-  std::uint64_t bytes = 0;
-  scene::QuantizeStats stats;
-  std::vector<std::string> problems;  // invalid patches skipped, cells not covered, NaNs
-};
-
 class FrameWriter {
  public:
-  explicit FrameWriter(std::string out_dir) : out_(std::move(out_dir)) {}
-  // Throws std::runtime_error on I/O failure (naming the file).
-  WrittenFrame write(const RunConfig& run, const CompleteFrame& frame);
-  // The scene files alone (also written before the first frame so a user can look at them).
-  void write_scene(const RunConfig& run, const scene::PatchMap& patches);
+  explicit FrameWriter(std::string out_dir, std::vector<std::unique_ptr<Stage>> stages = default_stages());
+  // Every stage's data files of the frame. Thread-safe. Throws std::runtime_error on I/O failure.
+  WrittenFrame write(const RunConfig& run, const CompleteFrame& frame) const;
+  // Makes a written frame visible (one caller at a time, frames in order). Throws on I/O failure.
+  void commit(const RunConfig& run, const WrittenFrame& frame);
+  // The run's static scene files (also what commit writes before a run's first frame).
+  void write_scene(const RunConfig& run);
 
  private:
   std::string out_;
-  std::uint64_t scene_run_ = 0;
-  scene::PatchMap scene_patches_;
+  std::vector<std::unique_ptr<Stage>> stages_;
   bool scene_written_ = false;
+  std::uint64_t scene_run_ = 0;
 };
-
-// The patches of a frame that fit the configuration; the others are reported in `problems`, not kept.
-std::vector<const PatchData*> valid_patches(const RunConfig& run, const CompleteFrame& frame,
-                                            std::vector<std::string>* problems);
-// Where those patches lie, by DensField and rank, in patch order (what the scene files reference).
-scene::PatchMap patch_map(const std::vector<const PatchData*>& patches);
 
 }  // namespace povstream::server

@@ -1,7 +1,8 @@
 #pragma once
-// `povstream serve`: binds a PULL socket, gathers frames from every rank of a run, writes them
-// (writer thread) and renders them (render pool), each stage bounded so a slow stage pushes back on
-// the one before it and, through ZeroMQ, on the adaptors' drop/block policy.
+// `povstream serve`: binds a ROUTER socket (the ranks' DEALERs dial in), gathers frames from every rank
+// of a run and acknowledges them to each rank, writes them (a pool of writer threads, committed in frame
+// order) and renders them (render pool), each stage bounded so a slow stage pushes back on the one before
+// it and, through ZeroMQ, on the adaptors' drop/block policy.
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -19,7 +20,8 @@ struct ServeOptions {
   RenderSettings render_settings;
   bool exit_after_run = false;    // stop once every rank of the run said goodbye (and all is written)
   std::size_t max_pending = 16;   // frames gathered at once
-  std::size_t writer_queue = 64;  // complete frames waiting to be written, at most
+  int writers = 2;                // writer threads: frames are written in parallel, committed in order
+  std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
   bool write = true;  // false: gather only (benchmarks of the ingest path)
 };

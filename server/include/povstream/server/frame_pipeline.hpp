@@ -1,0 +1,93 @@
+#pragma once
+// Complete frames to files and renders: a bounded queue, a pool of writer threads and a reorder buffer.
+//   enqueue  (ingest thread) blocks while the queue is full (frames or bytes): the socket then stops
+//            being read and ZeroMQ pushes back on the ranks.
+//   write    (any writer thread, several frames at once) every stage's data files of a frame; a slow
+//            stage delays only its own frame while the other writers go on.
+//   commit   strictly in the order frames were enqueued, one at a time, on whichever writer finished the
+//            next frame: the frame's scene files, its manifest line, its render jobs.
+// Writers are not woken per frame: waking a thread on another CPU costs the waker more than ingesting a
+// frame. They poll the queue on their own timer (1 ms while frames come, backing off to 16 ms when
+// idle) and are woken early only when a backlog builds up.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "povstream/server/frame.hpp"
+#include "povstream/server/frame_writer.hpp"
+#include "povstream/server/manifest.hpp"
+#include "povstream/server/render_pool.hpp"
+#include "povstream/server/run.hpp"
+
+namespace povstream::server {
+
+struct PipelineOptions {
+  std::string out;
+  int writers = 2;                               // writer threads
+  std::size_t max_frames = 64;                   // frames queued or being written, at most
+  std::size_t max_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
+  bool write = true;                             // false: count frames only (benchmarks of ingest)
+};
+
+class FramePipeline {
+ public:
+  // `renders` (may be null) receives a job per camera of every committed frame.
+  FramePipeline(PipelineOptions o, RenderPool* renders);
+  ~FramePipeline();  // close()
+  FramePipeline(const FramePipeline&) = delete;
+  FramePipeline& operator=(const FramePipeline&) = delete;
+
+  void enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame);
+  // Writes and commits every frame enqueued so far, then stops the writers. Idempotent.
+  void close();
+
+  std::uint64_t written() const { return written_.load(); }
+  std::uint64_t failed() const { return failed_.load(); }  // not written: I/O errors
+
+ private:
+  struct Item {
+    std::uint64_t seq = 0;
+    std::shared_ptr<const RunConfig> run;
+    CompleteFrame frame;
+    std::size_t bytes = 0;
+  };
+  struct Done {
+    std::shared_ptr<const RunConfig> run;
+    WrittenFrame w;
+    std::string error;  // write failed
+  };
+  void work();
+  bool can_take() const;  // under mutex_
+  void commit_ready();
+  void commit(Done& d);
+
+  PipelineOptions o_;
+  RenderPool* renders_;
+  FrameWriter writer_;
+  Manifest manifest_;
+
+  std::mutex mutex_;
+  std::condition_variable work_, space_;
+  std::deque<Item> queue_;
+  std::size_t in_flight_ = 0, in_flight_bytes_ = 0;  // queued or being written
+  std::uint64_t next_seq_ = 0, next_commit_ = 0;
+  std::deque<std::optional<Done>> done_;  // done_[i]: frame seq next_commit_ + i, once written
+  std::size_t window_;                    // frames taken ahead of the next commit, at most
+  bool committing_ = false, closing_ = false;
+  int sleeping_ = 0;
+  std::vector<std::thread> threads_;
+  std::atomic<std::uint64_t> written_{0}, failed_{0};
+
+  static constexpr std::size_t kWakeBacklog = 8;  // frames queued before a writer is woken early
+  static constexpr std::chrono::milliseconds kPollBusy{1}, kPollIdle{16};
+};
+
+}  // namespace povstream::server

@@ -1,0 +1,138 @@
+#include "povstream/server/frame_pipeline.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+namespace povstream::server {
+
+FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders)
+    : o_(std::move(o)),
+      renders_(renders),
+      writer_(o_.out),
+      manifest_(o_.out),
+      window_(std::max<std::size_t>(o_.max_frames, static_cast<std::size_t>(std::max(o_.writers, 1)))) {
+  const int n = std::max(o_.writers, 1);
+  for (int i = 0; i < n; ++i) threads_.emplace_back([this] { work(); });
+}
+
+FramePipeline::~FramePipeline() {
+  close();
+}
+
+void FramePipeline::enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame) {
+  const std::size_t bytes = frame.bytes();
+  std::unique_lock<std::mutex> lock(mutex_);
+  space_.wait(lock, [&] {
+    return in_flight_ == 0 || (in_flight_ < o_.max_frames && in_flight_bytes_ + bytes <= o_.max_bytes);
+  });
+  queue_.push_back(Item{next_seq_++, std::move(run), std::move(frame), bytes});
+  ++in_flight_;
+  in_flight_bytes_ += bytes;
+  if (sleeping_ > 0 && (queue_.size() >= kWakeBacklog || in_flight_bytes_ >= o_.max_bytes / 2))
+    work_.notify_one();
+}
+
+bool FramePipeline::can_take() const {
+  // The window bounds the reorder buffer: a slow frame holds back the commits of the frames after it.
+  return !queue_.empty() && queue_.front().seq < next_commit_ + window_;
+}
+
+void FramePipeline::work() {
+  std::chrono::milliseconds poll = kPollBusy;
+  for (;;) {
+    Item item;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      ++sleeping_;
+      // Busy: poll every 1 ms; idle: back off to 16 ms (a frame after a pause is written at most 16 ms
+      // late; an idle server's writers wake ~60 times a second each).
+      if (!work_.wait_for(lock, poll, [&] { return can_take() || (closing_ && queue_.empty()); }))
+        poll = std::min(2 * poll, kPollIdle);
+      --sleeping_;
+      if (!can_take()) {
+        if (closing_ && queue_.empty()) return;
+        continue;
+      }
+      poll = kPollBusy;
+      item = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    Done d;
+    d.run = item.run;
+    if (o_.write) {
+      try {
+        d.w = writer_.write(*item.run, item.frame);
+      } catch (const std::exception& e) {
+        d.error = e.what();
+      }
+    }
+    d.w.frame = item.frame.frame;
+    d.w.step = item.frame.step;
+    item.frame = CompleteFrame{};  // the payloads go back to ZeroMQ before the next frame is taken
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      --in_flight_;
+      in_flight_bytes_ -= item.bytes;
+      const std::size_t at = static_cast<std::size_t>(item.seq - next_commit_);
+      if (done_.size() <= at) done_.resize(at + 1);
+      done_[at] = std::move(d);
+    }
+    space_.notify_one();
+    commit_ready();
+  }
+}
+
+void FramePipeline::commit_ready() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (committing_) return;  // the committing writer will find this frame too
+  committing_ = true;
+  while (!done_.empty() && done_.front()) {
+    Done d = std::move(*done_.front());
+    done_.pop_front();
+    ++next_commit_;
+    lock.unlock();
+    commit(d);
+    lock.lock();
+  }
+  committing_ = false;
+}
+
+void FramePipeline::commit(Done& d) {
+  const WrittenFrame& w = d.w;
+  if (!d.error.empty()) {
+    ++failed_;
+    spdlog::error("frame {} not written: {}", w.frame, d.error);
+    return;
+  }
+  if (!o_.write) {
+    ++written_;
+    return;
+  }
+  try {
+    writer_.commit(*d.run, w);
+    manifest_.add({w.frame, w.step, w.files.size(), w.bytes});
+  } catch (const std::exception& e) {
+    ++failed_;
+    spdlog::error("frame {} not written: {}", w.frame, e.what());
+    return;
+  }
+  for (const auto& p : w.problems) spdlog::warn("frame {}: {}", w.frame, p);
+  spdlog::info("frame {} (step {}) written: {} file(s), {:.2f} MB", w.frame, w.step, w.files.size(),
+               w.bytes / 1e6);
+  ++written_;
+  if (renders_)
+    for (const auto& cam : d.run->povray.cameras) renders_->submit({w.frame, cam.id});
+}
+
+void FramePipeline::close() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closing_ = true;
+  }
+  work_.notify_all();
+  for (auto& t : threads_) t.join();
+  threads_.clear();
+}
+
+}  // namespace povstream::server

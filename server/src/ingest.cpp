@@ -1,0 +1,359 @@
+#include "ingest.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <limits>
+
+#ifndef POVSTREAM_VERSION
+#define POVSTREAM_VERSION "unknown"
+#endif
+
+namespace povstream::server {
+namespace {
+
+std::string hex(std::uint64_t v) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+bool same(const std::string& s, const zmq::message_t& m) {
+  return s.size() == m.size() && std::equal(s.begin(), s.end(), m.data<char>());
+}
+
+// Which kinds the wire layer knows, and their shape. A kind's own rules (value types, components, ids)
+// are its stage's.
+bool gridded_kind(wire::PayloadKind k, const char** name) {
+  switch (k) {
+    case wire::PAYLOAD_KIND_DENSFIELD:
+      *name = "DensField";
+      return true;
+    default:
+      *name = nullptr;
+      return false;
+  }
+}
+
+bool value_type(wire::ValueType t, ValueType* out) {
+  switch (t) {
+    case wire::VALUE_TYPE_FLOAT32:
+      *out = ValueType::Float32;
+      return true;
+    case wire::VALUE_TYPE_FLOAT64:
+      *out = ValueType::Float64;
+      return true;
+    case wire::VALUE_TYPE_UINT8:
+      *out = ValueType::UInt8;
+      return true;
+    case wire::VALUE_TYPE_UINT16:
+      *out = ValueType::UInt16;
+      return true;
+    case wire::VALUE_TYPE_UINT32:
+      *out = ValueType::UInt32;
+      return true;
+    default:
+      return false;
+  }
+}
+
+constexpr std::uint32_t kMaxIndex = 1u << 20;       // item and patch numbers beyond this are absurd
+constexpr std::uint32_t kMaxComponents = 1u << 10;  // values per cell or record
+
+// Checks a Payload header against its bulk part; fills `out` (all but the bulk). Returns "" or the reason.
+std::string check_payload(const wire::Payload& w, std::size_t bulk_bytes, Payload* out) {
+  const char* kind = nullptr;
+  if (w.kind() == wire::PAYLOAD_KIND_UNSPECIFIED) return "a payload without a kind";
+  const bool gridded = gridded_kind(w.kind(), &kind);
+  if (!kind)
+    return "a payload of unknown kind " + std::to_string(w.kind()) + " (this server knows DENSFIELD)";
+  out->kind = PayloadKind::DensField;
+  if (w.encoding() != wire::ENCODING_RAW)
+    return std::string("a ") + kind + " payload with encoding " + std::to_string(w.encoding()) +
+           " (this server reads RAW only)";
+  if (!value_type(w.type(), &out->type))
+    return std::string("a ") + kind + " payload with unknown value type " + std::to_string(w.type());
+  if (w.components() < 1 || w.components() > kMaxComponents)
+    return std::string("a ") + kind + " payload with " + std::to_string(w.components()) +
+           " components per value (1 to " + std::to_string(kMaxComponents) + ")";
+  if (w.item() > kMaxIndex) return std::string("a ") + kind + " payload for item " + std::to_string(w.item());
+  if (w.patch() > kMaxIndex) return "patch number " + std::to_string(w.patch()) + " is absurd";
+  out->item = static_cast<int>(w.item());
+  out->patch = static_cast<int>(w.patch());
+  out->components = static_cast<int>(w.components());
+  out->gridded = gridded;
+  unsigned __int128 values = 0;
+  if (gridded) {
+    if (w.extent_case() != wire::Payload::kBox)
+      return std::string("a ") + kind + " payload without a cell box" +
+             (w.extent_case() == wire::Payload::kRecords ? " (it has a record count)" : "");
+    const auto& b = w.box();
+    out->box.lo = {b.xlo(), b.ylo(), b.zlo()};
+    out->box.hi = {b.xhi(), b.yhi(), b.zhi()};
+    if (out->box.empty()) return std::string("a ") + kind + " payload with an empty box " + out->box.str();
+    values = 1;
+    for (int a = 0; a < 3; ++a)
+      values *= static_cast<unsigned __int128>(std::int64_t(out->box.hi[a]) - out->box.lo[a] + 1);
+  } else {
+    if (w.extent_case() != wire::Payload::kRecords)
+      return std::string("a ") + kind + " payload without a record count";
+    out->records = w.records();
+    values = w.records();
+  }
+  const unsigned __int128 expect = values * w.components() * value_size(out->type);
+  if (expect != bulk_bytes) {
+    const std::string what = gridded ? "box " + out->box.str() : std::to_string(w.records()) + " records";
+    const std::string need = expect > std::numeric_limits<std::uint64_t>::max()
+                                 ? "more than 2^64"
+                                 : std::to_string(std::uint64_t(expect));
+    return std::string("a ") + kind + " payload (" + what + ", " + std::to_string(w.components()) + " x " +
+           value_type_name(out->type) + ") has " + std::to_string(bulk_bytes) + " bytes, it needs " + need;
+  }
+  return "";
+}
+
+}  // namespace
+
+Ingest::Ingest(zmq::socket_t& router, std::size_t max_pending, Reject reject, Deliver deliver)
+    : socket_(router),
+      assembler_(max_pending),
+      max_pending_(max_pending),
+      reject_(std::move(reject)),
+      deliver_(std::move(deliver)),
+      server_name_(std::string("povstream serve ") + POVSTREAM_VERSION + " (protocol " +
+                   std::to_string(wire::VERSION_CURRENT) + ")") {}
+
+void Ingest::handle(std::vector<zmq::message_t>& parts) {
+  wire::Header h;
+  if (parts.size() < 2 || !h.ParseFromArray(parts[1].data(), static_cast<int>(parts[1].size())))
+    return reject_("header does not decode");
+  if (h.version() != wire::VERSION_CURRENT)
+    return reject_("protocol version " + std::to_string(h.version()) + ", this server speaks " +
+                   std::to_string(wire::VERSION_CURRENT));
+  const std::uint32_t rank = h.rank();
+  if (h.has_hello()) return on_hello(h, rank, parts[0]);
+  if (!run_known_ || h.run_id() != run_id_)
+    return reject_("message from rank " + std::to_string(rank) + " of run " + hex(h.run_id()) +
+                   " that has not said hello");
+  if (rank >= ranks_)
+    return reject_("rank " + std::to_string(rank) + " of a run of " + std::to_string(ranks_));
+  const auto it = rank_.find(rank);
+  if (it == rank_.end()) return reject_("rank " + std::to_string(rank) + " has not said hello");
+  Rank& r = it->second;
+  if (h.has_bye()) return on_bye(h, rank, r);  // also from a refused rank: the run can still end
+  if (r.rejected)
+    return reject_("rank " + std::to_string(rank) + " runs another configuration (digest " + hex(r.digest) +
+                   ", the run's is " + hex(run_ ? run_->digest : 0) + ")");
+  if (h.has_config()) return on_config(h, rank);
+  if (h.has_payload()) return on_payload(h, rank, parts);
+  if (h.has_end_of_frame()) return on_end_of_frame(h, rank, r, parts[0]);
+  if (h.has_ack()) return reject_("an Ack from rank " + std::to_string(rank) + " (Acks go to the ranks)");
+  reject_("message from rank " + std::to_string(rank) + " without a body");
+}
+
+void Ingest::on_hello(const wire::Header& h, std::uint32_t rank, const zmq::message_t& identity) {
+  const std::uint32_t size = h.hello().size();
+  if (size == 0 || rank >= size)
+    return reject_("hello from rank " + std::to_string(rank) + " of " + std::to_string(size));
+  if (size > static_cast<std::uint32_t>(std::numeric_limits<int>::max()))
+    return reject_("hello from a run of " + std::to_string(size) + " ranks, more than this server takes");
+  if (!run_known_) {
+    run_known_ = true;
+    run_id_ = h.run_id();
+    ranks_ = size;
+    assembler_.set_ranks(static_cast<int>(size));
+    spdlog::info("run {:016x}: {} ranks", run_id_, size);
+  } else if (h.run_id() != run_id_) {
+    return reject_("hello from run " + hex(h.run_id()) + " while serving run " + hex(run_id_) +
+                   " (one run per server)");
+  } else if (size != ranks_) {
+    return reject_("rank " + std::to_string(rank) + " says the run has " + std::to_string(size) +
+                   " ranks, not " + std::to_string(ranks_));
+  }
+  Rank& r = rank_[rank];
+  r.identity.assign(identity.data<char>(), identity.size());
+  r.digest = h.hello().config_digest();
+  spdlog::debug("hello from rank {} ({} pid {})", rank, h.hello().host(), h.hello().pid());
+  if (run_ && !r.rejected && r.digest != run_->digest) refuse_rank(rank, r);
+  send_ack(rank, r, false);
+}
+
+void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
+  if (rank != 0) return reject_("config from rank " + std::to_string(rank) + " (only rank 0 sends it)");
+  if (run_ || config_broken_) return reject_("a second config from rank 0 (a run has one configuration)");
+  const auto& c = h.config();
+  if (c.domain_size() != 3) return reject_("config without a 3-d domain");
+  std::map<int, std::string> res;
+  for (const auto& r : c.resources()) res[static_cast<int>(r.index())] = r.content();
+  try {
+    run_ = make_run_config(run_id_, c.config_digest(), c.parameter_path(), c.parameter_text(),
+                           {c.domain(0), c.domain(1), c.domain(2)}, c.dx(), std::move(res));
+  } catch (const std::exception& e) {
+    config_broken_ = true;
+    spdlog::error("the run's configuration is unusable, its frames are discarded: {}", e.what());
+    return;
+  }
+  spdlog::info("configuration {}: {} DensField(s), {} camera(s), {} resource(s), layout {}",
+               c.parameter_path(), run_->povray.densfields.size(), run_->povray.cameras.size(),
+               run_->povray.resources.size(),
+               run_->povray.layout == config::Layout::Seamless ? "seamless" : "patches");
+  // Ranks that said hello before the configuration came: the same digest, or their frames are refused.
+  for (auto& [n, r] : rank_)
+    if (!r.rejected && r.digest != run_->digest) refuse_rank(n, r);
+  std::vector<CompleteFrame> ready;
+  ready.swap(waiting_);
+  for (auto& f : ready) {
+    bool foreign = false;
+    for (const auto& [kind, list] : f.payloads)
+      for (const auto& p : list) {
+        const auto it = rank_.find(static_cast<std::uint32_t>(p.rank));
+        foreign = foreign || (it != rank_.end() && it->second.rejected);
+      }
+    if (foreign)
+      discarded(f.frame, f.step, "it holds data of a rank that runs another configuration");
+    else
+      deliver_(run_, std::move(f));
+  }
+}
+
+void Ingest::refuse_rank(std::uint32_t rank, Rank& r) {
+  r.rejected = true;
+  spdlog::error(
+      "rank {} runs another configuration (digest {:016x}, the run's Config says {:016x}): its frames are "
+      "refused, and no frame of this run can complete without it",
+      rank, r.digest, run_->digest);
+  for (std::uint64_t f : assembler_.frames_of(static_cast<int>(rank)))
+    if (assembler_.discard(f))
+      discarded(f, 0, "it holds data of rank " + std::to_string(rank) + ", which runs another configuration");
+}
+
+void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<zmq::message_t>& parts) {
+  const auto& w = h.payload();
+  if (parts.size() != 3)
+    return reject_("payload of frame " + std::to_string(w.frame()) + " from rank " + std::to_string(rank) +
+                   " with " + std::to_string(parts.size() - 2) + " bulk parts, expected 1");
+  Payload p;
+  p.rank = static_cast<int>(rank);
+  const std::string why = check_payload(w, parts[2].size(), &p);
+  if (!why.empty())
+    return reject_("payload of frame " + std::to_string(w.frame()) + " from rank " + std::to_string(rank) +
+                   ": " + why);
+  p.bulk = std::make_shared<zmq::message_t>(std::move(parts[2]));
+  assembler_.add_payload(w.frame(), std::move(p));
+  log_abandoned();
+}
+
+void Ingest::on_end_of_frame(const wire::Header& h, std::uint32_t rank, Rank& r,
+                             const zmq::message_t& identity) {
+  const auto& e = h.end_of_frame();
+  // Compared with the run's digest, or before rank 0's Config came with the rank's Hello (which is
+  // compared with the Config when it comes).
+  const std::uint64_t digest = run_ ? run_->digest : r.digest;
+  if (e.config_digest() != digest) {
+    if (assembler_.discard(e.frame()))
+      discarded(e.frame(), e.step(),
+                "rank " + std::to_string(rank) + "'s end of frame carries configuration digest " +
+                    hex(e.config_digest()) + ", the run's is " + hex(digest));
+    return;
+  }
+  std::string why;
+  bool whole = false;
+  auto done = assembler_.end_of_frame(static_cast<int>(rank), e.frame(), e.step(), e.messages(), e.dropped(),
+                                      &why, &whole);
+  if (!why.empty()) discarded(e.frame(), e.step(), why);
+  if (whole) {
+    // Delivered: the rank's part of the frame arrived whole. Reported in its next Ack.
+    r.last_frame = r.frames_received == 0 ? e.frame() : std::max(r.last_frame, e.frame());
+    ++r.frames_received;
+    if (!r.dirty) {
+      r.dirty = true;
+      dirty_.push_back(rank);
+    }
+    if (!same(r.identity, identity))
+      r.identity.assign(identity.data<char>(), identity.size());  // reconnected
+  }
+  log_abandoned();
+  if (done) deliver(std::move(*done));
+}
+
+void Ingest::on_bye(const wire::Header& h, std::uint32_t rank, Rank& r) {
+  if (!r.bye) ++byes_;
+  r.bye = true;
+  const auto& b = h.bye();
+  spdlog::info("rank {} closed: {} frames produced, {} sent, {} dropped", rank, b.frames_produced(),
+               b.frames_sent(), b.frames_dropped());
+  send_ack(rank, r, true);
+}
+
+void Ingest::deliver(CompleteFrame f) {
+  if (config_broken_) return;
+  if (!run_) {
+    // Bounded like the assembler: rank 0's configuration may arrive after other ranks' first frames.
+    if (waiting_.size() >= max_pending_) {
+      spdlog::warn("frame {} given up: no configuration from rank 0 after {} complete frames",
+                   waiting_.front().frame, waiting_.size());
+      waiting_.erase(waiting_.begin());
+      ++discarded_;
+    }
+    waiting_.push_back(std::move(f));
+    return;
+  }
+  deliver_(run_, std::move(f));
+}
+
+void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string& why) {
+  ++discarded_;
+  spdlog::warn("frame {} (step {}) discarded: {}", frame, step, why);
+}
+
+void Ingest::log_abandoned() {
+  for (auto f : assembler_.take_abandoned()) {
+    ++discarded_;
+    spdlog::warn("frame {} given up: incomplete while {} newer frames were pending", f, max_pending_);
+  }
+}
+
+bool Ingest::run_over() const {
+  return run_known_ && byes_ == ranks_;
+}
+
+void Ingest::send_due_acks(std::chrono::steady_clock::time_point now) {
+  // Scanned at most every 25 ms: an Ack is at most that late, and a busy ingest does not pay per batch.
+  if (dirty_.empty() || now < next_scan_) return;
+  next_scan_ = now + std::chrono::milliseconds(25);
+  std::size_t keep = 0;
+  for (std::uint32_t n : dirty_) {
+    Rank& r = rank_[n];
+    if (!r.dirty) continue;  // acknowledged since (its Bye)
+    if (now - r.last_ack >= kAckInterval)
+      send_ack(n, r, false);
+    else
+      dirty_[keep++] = n;
+  }
+  dirty_.resize(keep);
+}
+
+void Ingest::send_ack(std::uint32_t rank, Rank& r, bool bye) {
+  wire::Header h;
+  h.set_version(wire::VERSION_CURRENT);
+  h.set_run_id(run_id_);
+  h.set_rank(rank);
+  auto* a = h.mutable_ack();
+  a->set_frames_received(r.frames_received);
+  a->set_last_frame(r.last_frame);
+  a->set_bye(bye);
+  a->set_server(server_name_);
+  const std::string bytes = h.SerializeAsString();
+  r.dirty = false;
+  r.last_ack = std::chrono::steady_clock::now();
+  try {
+    // Never blocks: a peer that is gone or does not read loses its Ack (ROUTER drops it), ingest goes on.
+    zmq::message_t id(r.identity.data(), r.identity.size());
+    if (!socket_.send(id, zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return;
+    socket_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+  } catch (const zmq::error_t& e) {
+    spdlog::debug("ack to rank {} not sent: {}", rank, e.what());
+  }
+}
+
+}  // namespace povstream::server

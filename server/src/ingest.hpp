@@ -1,0 +1,86 @@
+#pragma once
+// The server's side of the wire protocol (proto/povstream.proto, version 2), on the ingest thread:
+// decodes and validates every message read from the ROUTER socket, gathers frames (FrameAssembler),
+// hands complete frames on, and answers each rank with Acks on its own connection:
+//   - after its Hello,
+//   - after its Bye (bye = true, frames_received final),
+//   - in between at most every 250 ms while its EndOfFrames arrive, never per frame: a send wakes
+//     ZeroMQ's I/O thread, which would cost ingest.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+#include <zmq.hpp>
+
+#include "povstream.pb.h"
+#include "povstream/server/frame_assembler.hpp"
+#include "povstream/server/run.hpp"
+
+namespace povstream::server {
+
+class Ingest {
+ public:
+  using Reject = std::function<void(const std::string& why)>;
+  // A complete frame of a run whose configuration is known.
+  using Deliver = std::function<void(std::shared_ptr<const RunConfig>, CompleteFrame)>;
+
+  Ingest(zmq::socket_t& router, std::size_t max_pending, Reject reject, Deliver deliver);
+
+  // One multipart message as the ROUTER socket read it: parts[0] is the sender's routing id.
+  void handle(std::vector<zmq::message_t>& parts);
+  // Sends the Acks that are due. Cheap when none is; call it after every batch of messages and when idle.
+  void send_due_acks(std::chrono::steady_clock::time_point now);
+
+  bool run_over() const;  // every rank of the run said Bye
+  std::size_t pending() const { return assembler_.pending(); }
+  std::uint64_t frames_discarded() const { return discarded_; }
+
+  static constexpr std::chrono::milliseconds kAckInterval{250};
+
+ private:
+  struct Rank {
+    std::string identity;      // routing id of the connection its messages come from
+    std::uint64_t digest = 0;  // Hello.config_digest
+    bool rejected = false;     // its configuration is not the run's: its frames are refused
+    bool bye = false;
+    std::uint64_t frames_received = 0, last_frame = 0;
+    bool dirty = false;  // frames received since its last Ack
+    std::chrono::steady_clock::time_point last_ack{};
+  };
+
+  void on_hello(const wire::Header& h, std::uint32_t rank, const zmq::message_t& identity);
+  void on_config(const wire::Header& h, std::uint32_t rank);
+  void on_payload(const wire::Header& h, std::uint32_t rank, std::vector<zmq::message_t>& parts);
+  void on_end_of_frame(const wire::Header& h, std::uint32_t rank, Rank& r, const zmq::message_t& identity);
+  void on_bye(const wire::Header& h, std::uint32_t rank, Rank& r);
+  void refuse_rank(std::uint32_t rank, Rank& r);
+  void deliver(CompleteFrame f);
+  void discarded(std::uint64_t frame, std::int64_t step, const std::string& why);
+  void log_abandoned();
+  void send_ack(std::uint32_t rank, Rank& r, bool bye);
+
+  zmq::socket_t& socket_;
+  FrameAssembler assembler_;
+  std::size_t max_pending_;
+  Reject reject_;
+  Deliver deliver_;
+
+  bool run_known_ = false, config_broken_ = false;
+  std::uint64_t run_id_ = 0;
+  std::uint32_t ranks_ = 0;
+  std::size_t byes_ = 0;
+  std::unordered_map<std::uint32_t, Rank> rank_;
+  std::shared_ptr<const RunConfig> run_;
+  std::vector<CompleteFrame> waiting_;  // complete before the configuration arrived
+
+  std::vector<std::uint32_t> dirty_;  // ranks with frames received since their last Ack
+  std::chrono::steady_clock::time_point next_scan_{};
+  std::string server_name_;
+  std::atomic<std::uint64_t> discarded_{0};
+};
+
+}  // namespace povstream::server
