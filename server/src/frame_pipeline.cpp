@@ -6,10 +6,11 @@
 
 namespace povstream::server {
 
-FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders)
+FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders,
+                             std::vector<std::unique_ptr<Stage>> stages)
     : o_(std::move(o)),
       renders_(renders),
-      writer_(o_.out),
+      writer_(o_.out, std::move(stages)),
       manifest_(o_.out),
       window_(std::max<std::size_t>(o_.max_frames, static_cast<std::size_t>(std::max(o_.writers, 1)))) {
   const int n = std::max(o_.writers, 1);

@@ -1,4 +1,5 @@
-// The server in a thread, fed by the real adaptor (SerialComm) and by hostile raw ZeroMQ peers.
+// The server in a thread, fed by hand-made ranks speaking wire v2 (wire_client.hpp) and by hostile raw
+// ZeroMQ peers.
 #include "povstream/server/server.hpp"
 
 #include <gtest/gtest.h>
@@ -11,9 +12,9 @@
 #include <zmq.hpp>
 
 #include "povstream.pb.h"
-#include "povstream/adaptor.hpp"
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/manifest.hpp"
+#include "wire_client.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
@@ -76,40 +77,33 @@ povray {
 }
 )";
 
-std::string write_prm(const fs::path& dir, const std::string& layout) {
+std::string prm_text(const std::string& layout) {
   std::string s = kPrm;
   s.replace(s.find("%LAYOUT%"), 8, layout);
-  const fs::path p = dir / "run.prm";
-  std::ofstream(p) << s;
-  return p.string();
+  return s;
 }
 
-// Two "ranks" in one process, each a SerialComm adaptor would be wrong (one run = one communicator), so
-// one adaptor puts two blocks: x 1..3 and x 4..6 of a 6x4x4 domain.
-void stream_frames(const std::string& prm, const std::string& endpoint, int frames) {
-  povstream::AdaptorOptions o;
-  o.parameter_file = prm;
-  o.domain = {6, 4, 4};
-  o.endpoint = endpoint;
-  auto a = povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
-  std::vector<double> left(3 * 4 * 4), right(3 * 4 * 4);
+// One rank with two blocks, x 1..3 and x 4..6 of a 6x4x4 domain, sends the cells of the DensField box
+// (z 2..3) of each as one payload, as the adaptor would.
+void stream_frames(const std::string& layout, const std::string& endpoint, int frames) {
+  constexpr std::uint64_t kDigest = 0x5eedf00d;
+  povstream::server::test::WireClient rank0(endpoint, 0, 0x1234abcd);
+  rank0.hello(1, kDigest);
+  rank0.config(prm_text(layout), {6, 4, 4}, kDigest);
+  const auto left = povstream::server::test::box({1, 1, 2}, {3, 4, 3});
+  const auto right = povstream::server::test::box({4, 1, 2}, {6, 4, 3});
   for (int f = 0; f < frames; ++f) {
-    for (int k = 0; k < 4; ++k)
-      for (int j = 0; j < 4; ++j)
-        for (int i = 0; i < 3; ++i) {
-          left[(k * 4 + j) * 3 + i] = f + 0.1 * (i + 1) + j + k;
-          right[(k * 4 + j) * 3 + i] = f + 0.1 * (i + 4) + j + k;
-        }
-    ASSERT_TRUE(a->begin_frame(f));
-    povstream_patch p;
-    const int lo1[3] = {1, 1, 1}, hi1[3] = {3, 4, 4}, lo2[3] = {4, 1, 1}, hi2[3] = {6, 4, 4};
-    povstream_patch_contiguous(&p, lo1, hi1, 0, left.data(), POVSTREAM_FLOAT64, 1, 1);
-    a->put_field("FIELD_DENS", p);
-    povstream_patch_contiguous(&p, lo2, hi2, 0, right.data(), POVSTREAM_FLOAT64, 1, 1);
-    a->put_field("FIELD_DENS", p);
-    ASSERT_EQ(a->end_frame(), povstream::FrameStatus::Ok);
+    std::vector<double> a, b;
+    for (int k = 2; k <= 3; ++k)
+      for (int j = 1; j <= 4; ++j) {
+        for (int i = 1; i <= 3; ++i) a.push_back(f + 0.1 * i + (j - 1) + (k - 1));
+        for (int i = 4; i <= 6; ++i) b.push_back(f + 0.1 * i + (j - 1) + (k - 1));
+      }
+    rank0.densfield(f, 0, 0, left, a);
+    rank0.densfield(f, 0, 1, right, b);
+    rank0.end_of_frame(f, f, 2, kDigest);
   }
-  a->close();
+  rank0.bye(frames, frames, 0);
 }
 
 double expected_value(int f, int i, int j, int k) {
@@ -123,7 +117,7 @@ TEST(Server, WritesSeamlessDf3sStitchedFromAllPatchesAndTheScene) {
   const fs::path out = dir.path / "out";
   RunningServer server(out.string());
   server.expect_frames(3);
-  stream_frames(write_prm(dir.path, "seamless"), server.endpoint(), 3);
+  stream_frames("seamless", server.endpoint(), 3);
   server.join_within(seconds(20));
   ASSERT_EQ(server.counters().frames_written, 3u);
 
@@ -160,14 +154,14 @@ TEST(Server, PatchesLayoutWritesOneDf3PerPatchAsTheReport) {
   const fs::path out = dir.path / "out";
   RunningServer server(out.string());
   server.expect_frames(1);
-  stream_frames(write_prm(dir.path, "patches"), server.endpoint(), 1);
+  stream_frames("patches", server.endpoint(), 1);
   server.join_within(seconds(20));
   ASSERT_EQ(server.counters().frames_written, 1u);
   const auto p0 = povstream::scene::read_df3((out / "dat/0/DensField0Patch0_0.df3").string());
   const auto p1 = povstream::scene::read_df3((out / "dat/0/DensField0Patch1_0.df3").string());
   EXPECT_EQ(p0.dims, (std::array<int, 3>{3, 4, 2}));
   EXPECT_EQ(p1.dims, (std::array<int, 3>{3, 4, 2}));
-  EXPECT_TRUE(fs::exists(out / "dat/0/DensField0.inc"));
+  EXPECT_TRUE(fs::exists(out / "dat/DensField0_0.inc"));  // the frame's patches
 }
 
 TEST(Server, SurvivesHostileMessagesAndKeepsServing) {
@@ -176,14 +170,14 @@ TEST(Server, SurvivesHostileMessagesAndKeepsServing) {
   RunningServer server(out.string());
   {
     zmq::context_t ctx;
-    zmq::socket_t push(ctx, zmq::socket_type::push);
+    zmq::socket_t push(ctx, zmq::socket_type::dealer);
     push.set(zmq::sockopt::linger, 2000);
     push.connect(server.endpoint());
     push.send(zmq::str_buffer("not a protobuf at all \xff\xff\xff"), zmq::send_flags::none);
     povstream::wire::Header h;
     h.set_version(povstream::wire::VERSION_CURRENT);
     h.set_run_id(42);
-    h.mutable_patch()->set_frame(0);  // a patch before any hello
+    h.mutable_payload()->set_frame(0);  // a payload before any hello
     push.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
     h.Clear();
     h.set_version(static_cast<povstream::wire::Version>(99));
@@ -196,7 +190,7 @@ TEST(Server, SurvivesHostileMessagesAndKeepsServing) {
   EXPECT_EQ(server.counters().rejected, 4u);
   // A real run after the garbage is served normally.
   server.expect_frames(2);
-  stream_frames(write_prm(dir.path, "seamless"), server.endpoint(), 2);
+  stream_frames("seamless", server.endpoint(), 2);
   server.join_within(seconds(20));
   EXPECT_EQ(server.counters().frames_written, 2u);
 }

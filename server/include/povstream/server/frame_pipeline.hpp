@@ -40,7 +40,8 @@ struct PipelineOptions {
 class FramePipeline {
  public:
   // `renders` (may be null) receives a job per camera of every committed frame.
-  FramePipeline(PipelineOptions o, RenderPool* renders);
+  FramePipeline(PipelineOptions o, RenderPool* renders,
+                std::vector<std::unique_ptr<Stage>> stages = default_stages());
   ~FramePipeline();  // close()
   FramePipeline(const FramePipeline&) = delete;
   FramePipeline& operator=(const FramePipeline&) = delete;
