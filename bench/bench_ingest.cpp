@@ -1,17 +1,19 @@
-// Table 2: the server's ingest rate against raw ZeroMQ PUSH/PULL of the same message sizes.
+// Table 2: the server's ingest rate against raw ZeroMQ DEALER/ROUTER of the same message sizes.
 //
 // Everything runs in this process over tcp://127.0.0.1, one batch of M frames at a time; a frame carries one
 // bulk part of N bytes (4 KiB, 64 KiB, 1 MiB). Per iteration, in an order shuffled every iteration:
-//   raw      a PUSH socket sends M multipart messages [header ~50 B, bulk N B] to a PULL socket whose
-//            thread only receives them. Rate: first send -> last message received.
-//   raw+eof  the same, plus the ~30 B end-of-frame message povstream sends after each patch: exactly the
+//   raw      a DEALER socket (as the adaptor's) sends M multipart messages [header ~50 B, bulk N B] to a
+//            ROUTER socket (as the server's) whose thread only receives them. Rate: first send -> last
+//            message received.
+//   raw+eof  the same, plus the ~30 B end-of-frame message povstream sends after each payload: exactly the
 //            message sequence of the next row, so it isolates what the server does with it.
-//   server   the same PUSH code sends real povstream frames (Hello and Config once, then per frame a
-//            FieldPatch header + bulk and an EndOfFrame) to a povstream::server::Server with write=false
-//            (gather only). Rate: first send -> the server has counted all M frames as complete.
+//   server   the same DEALER code sends real povstream frames (wire v2: Hello and Config once, then per
+//            frame a Payload header + bulk and an EndOfFrame) to a povstream::server::Server with
+//            write=false (gather only; it still sends its Acks). Rate: first send -> the server has
+//            counted all M frames as complete.
 //   adaptor  the real Adaptor (SerialComm) streams M frames of a block whose DensField box holds exactly
 //            N bytes to another Server (write=false): end to end, including the adaptor's copy of the box.
-// The bulk parts of the PUSH rows are zero-copy views of one buffer (ZeroMQ's constant messages), so the
+// The bulk parts of the DEALER rows are zero-copy views of one buffer (ZeroMQ's constant messages), so the
 // sender costs the same in the raw and server rows.
 #include <spdlog/spdlog.h>
 
@@ -66,8 +68,8 @@ std::size_t frames_for(std::size_t n_bytes) {
 
 class RawPull {
  public:
-  RawPull() : pull_(ctx_, zmq::socket_type::pull) {
-    pull_.set(zmq::sockopt::rcvhwm, 10000);  // as the server's PULL socket
+  RawPull() : pull_(ctx_, zmq::socket_type::router) {
+    pull_.set(zmq::sockopt::rcvhwm, 10000);  // as the server's ROUTER socket
     pull_.set(zmq::sockopt::rcvtimeo, 50);
     pull_.set(zmq::sockopt::linger, 0);
     pull_.bind("tcp://127.0.0.1:*");
@@ -98,7 +100,7 @@ class RawPull {
 
 class Push {
  public:
-  explicit Push(const std::string& endpoint) : push_(ctx_, zmq::socket_type::push) {
+  explicit Push(const std::string& endpoint) : push_(ctx_, zmq::socket_type::dealer) {
     push_.set(zmq::sockopt::sndhwm, 100000);  // as the adaptor's
     push_.set(zmq::sockopt::linger, 1000);
     push_.connect(endpoint);
@@ -127,15 +129,17 @@ wire::Header header(std::uint64_t run_id) {
 
 std::string patch_header(std::uint64_t run_id, std::uint64_t frame, const povstream::config::CellBox& b) {
   wire::Header h = header(run_id);
-  auto* p = h.mutable_patch();
+  auto* p = h.mutable_payload();
   p->set_frame(frame);
-  p->set_densfield(0);
+  p->set_kind(wire::PAYLOAD_KIND_DENSFIELD);
+  p->set_item(0);
   p->set_patch(0);
+  p->set_encoding(wire::ENCODING_RAW);
+  p->set_type(wire::VALUE_TYPE_FLOAT64);
+  p->set_components(1);
   auto* box = p->mutable_box();
   box->set_xlo(b.lo[0]), box->set_ylo(b.lo[1]), box->set_zlo(b.lo[2]);
   box->set_xhi(b.hi[0]), box->set_yhi(b.hi[1]), box->set_zhi(b.hi[2]);
-  p->set_type(wire::VALUE_TYPE_FLOAT64);
-  p->set_field("FIELD_DENS");
   return h.SerializeAsString();
 }
 
@@ -144,7 +148,7 @@ std::string eof_header(std::uint64_t run_id, std::uint64_t frame, std::uint64_t 
   auto* e = h.mutable_end_of_frame();
   e->set_frame(frame);
   e->set_step(static_cast<std::int64_t>(frame));
-  e->set_patches(1);
+  e->set_messages(1);
   e->set_config_digest(digest);
   return h.SerializeAsString();
 }
@@ -195,7 +199,7 @@ void BM_Ingest(benchmark::State& state) {
   std::vector<std::uint8_t> bulk(n);
   for (std::size_t i = 0; i < n; ++i) bulk[i] = static_cast<std::uint8_t>(i * 131);
 
-  // Raw PUSH/PULL.
+  // Raw DEALER/ROUTER.
   RawPull raw_pull;
   Push raw_push(raw_pull.endpoint());
   std::uint64_t raw_expected = 0;
@@ -331,7 +335,7 @@ BENCHMARK(BM_Ingest)
 int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
   pb::TableReporter reporter(
-      "Server ingest (write=false) vs raw ZeroMQ PUSH/PULL, tcp://127.0.0.1, same process",
+      "Server ingest (write=false) vs raw ZeroMQ DEALER/ROUTER, tcp://127.0.0.1, same process",
       {{"frames_per_batch", "frames/batch", "%.0f"},
        {"raw_kfps", "raw kframes/s", "%.1f"},
        {"server_kfps", "server kframes/s", "%.1f"},
@@ -348,6 +352,6 @@ int main(int argc, char** argv) {
   reporter.must_be_zero("lost");
   reporter.note(
       "Rates count bulk bytes (MB = 1e6 B); one frame = one bulk part. raw: 1 message per frame; raw+eof and "
-      "server: 2 (patch + end-of-frame).");
+      "server: 2 (payload + end-of-frame).");
   return pb::run_main(argc, argv, reporter);
 }
