@@ -22,15 +22,15 @@ bool same(const std::string& s, const zmq::message_t& m) {
   return s.size() == m.size() && std::equal(s.begin(), s.end(), m.data<char>());
 }
 
-// Which kinds the wire layer knows, and their shape. A kind's own rules (value types, components, ids)
-// are its stage's.
-bool gridded_kind(wire::PayloadKind k, const char** name) {
+// The kinds the wire layer knows, and their shape: gridded (a cell box) or records. A kind's own rules
+// (value types, components, ids) are its stage's.
+bool payload_kind(wire::PayloadKind k, PayloadKind* kind, bool* gridded) {
   switch (k) {
     case wire::PAYLOAD_KIND_DENSFIELD:
-      *name = "DensField";
+      *kind = PayloadKind::DensField;
+      *gridded = true;
       return true;
     default:
-      *name = nullptr;
       return false;
   }
 }
@@ -62,12 +62,11 @@ constexpr std::uint32_t kMaxComponents = 1u << 10;  // values per cell or record
 
 // Checks a Payload header against its bulk part; fills `out` (all but the bulk). Returns "" or the reason.
 std::string check_payload(const wire::Payload& w, std::size_t bulk_bytes, Payload* out) {
-  const char* kind = nullptr;
   if (w.kind() == wire::PAYLOAD_KIND_UNSPECIFIED) return "a payload without a kind";
-  const bool gridded = gridded_kind(w.kind(), &kind);
-  if (!kind)
+  bool gridded = false;
+  if (!payload_kind(w.kind(), &out->kind, &gridded))
     return "a payload of unknown kind " + std::to_string(w.kind()) + " (this server knows DENSFIELD)";
-  out->kind = PayloadKind::DensField;
+  const char* kind = kind_name(out->kind);
   if (w.encoding() != wire::ENCODING_RAW)
     return std::string("a ") + kind + " payload with encoding " + std::to_string(w.encoding()) +
            " (this server reads RAW only)";
