@@ -58,34 +58,42 @@ void FramePipeline::work() {
       poll = kPollBusy;
       item = std::move(queue_.front());
       queue_.pop_front();
+      if (!o_.write) {
+        // Gather only (benchmarks of ingest): nothing to write or commit, one lock per frame as ingest's.
+        --in_flight_;
+        in_flight_bytes_ -= item.bytes;
+        ++next_commit_;
+        ++written_;
+      }
+    }
+    if (!o_.write) {
+      space_.notify_one();
+      continue;
     }
     Done d;
     d.run = item.run;
-    if (o_.write) {
-      try {
-        d.w = writer_.write(*item.run, item.frame);
-      } catch (const std::exception& e) {
-        d.error = e.what();
-      }
+    try {
+      d.w = writer_.write(*item.run, item.frame);
+    } catch (const std::exception& e) {
+      d.error = e.what();
     }
     d.w.frame = item.frame.frame;
     d.w.step = item.frame.step;
     item.frame = CompleteFrame{};  // the payloads go back to ZeroMQ before the next frame is taken
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      std::unique_lock<std::mutex> lock(mutex_);
       --in_flight_;
       in_flight_bytes_ -= item.bytes;
       const std::size_t at = static_cast<std::size_t>(item.seq - next_commit_);
       if (done_.size() <= at) done_.resize(at + 1);
       done_[at] = std::move(d);
+      space_.notify_one();
+      commit_ready(lock);
     }
-    space_.notify_one();
-    commit_ready();
   }
 }
 
-void FramePipeline::commit_ready() {
-  std::unique_lock<std::mutex> lock(mutex_);
+void FramePipeline::commit_ready(std::unique_lock<std::mutex>& lock) {
   if (committing_) return;  // the committing writer will find this frame too
   committing_ = true;
   while (!done_.empty() && done_.front()) {
@@ -104,10 +112,6 @@ void FramePipeline::commit(Done& d) {
   if (!d.error.empty()) {
     ++failed_;
     spdlog::error("frame {} not written: {}", w.frame, d.error);
-    return;
-  }
-  if (!o_.write) {
-    ++written_;
     return;
   }
   try {

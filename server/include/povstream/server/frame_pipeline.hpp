@@ -66,8 +66,8 @@ class FramePipeline {
     std::string error;  // write failed
   };
   void work();
-  bool can_take() const;  // under mutex_
-  void commit_ready();
+  bool can_take() const;                                  // under mutex_
+  void commit_ready(std::unique_lock<std::mutex>& lock);  // lock held on entry and exit
   void commit(Done& d);
 
   PipelineOptions o_;
