@@ -190,6 +190,11 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
   } catch (const std::exception& e) {
     config_broken_ = true;
     spdlog::error("the run's configuration is unusable, its frames are discarded: {}", e.what());
+    for (auto& [n, r] : rank_)
+      if (r.bye_ack_due) {
+        r.bye_ack_due = false;
+        send_ack(n, r, true);
+      }
     return;
   }
   spdlog::info("configuration {}: {} DensField(s), {} camera(s), {} resource(s), layout {}",
@@ -199,6 +204,11 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
   // Ranks that said hello before the configuration came: the same digest, or their frames are refused.
   for (auto& [n, r] : rank_)
     if (!r.rejected && r.digest != run_->digest) refuse_rank(n, r);
+  for (auto& [n, r] : rank_)
+    if (r.bye_ack_due) {
+      r.bye_ack_due = false;
+      send_ack(n, r, true);
+    }
   std::vector<CompleteFrame> ready;
   ready.swap(waiting_);
   for (auto& f : ready) {
@@ -217,6 +227,7 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
 
 void Ingest::refuse_rank(std::uint32_t rank, Rank& r) {
   r.rejected = true;
+  r.frames_received = r.last_frame = 0;  // what it sent before the Config came is not delivered either
   spdlog::error(
       "rank {} runs another configuration (digest {:016x}, the run's Config says {:016x}): its frames are "
       "refused, and no frame of this run can complete without it",
@@ -281,7 +292,12 @@ void Ingest::on_bye(const wire::Header& h, std::uint32_t rank, Rank& r) {
   const auto& b = h.bye();
   spdlog::info("rank {} closed: {} frames produced, {} sent, {} dropped", rank, b.frames_produced(),
                b.frames_sent(), b.frames_dropped());
-  send_ack(rank, r, true);
+  // Before rank 0's Config its digest cannot be checked: the final count waits for it (rank 0's Config
+  // precedes rank 0's Bye, so it comes before the run is over).
+  if (!run_ && !config_broken_)
+    r.bye_ack_due = true;
+  else
+    send_ack(rank, r, true);
 }
 
 void Ingest::deliver(CompleteFrame f) {

@@ -3,7 +3,8 @@
 // decodes and validates every message read from the ROUTER socket, gathers frames (FrameAssembler),
 // hands complete frames on, and answers each rank with Acks on its own connection:
 //   - after its Hello,
-//   - after its Bye (bye = true, frames_received final),
+//   - after its Bye (bye = true, frames_received final; once rank 0's Config has come, since the rank's
+//     digest is checked against it),
 //   - in between at most every 250 ms while its EndOfFrames arrive, never per frame: a send wakes
 //     ZeroMQ's I/O thread, which would cost ingest.
 #include <atomic>
@@ -43,10 +44,10 @@ class Ingest {
 
  private:
   struct Rank {
-    std::string identity;      // routing id of the connection its messages come from
-    std::uint64_t digest = 0;  // Hello.config_digest
-    bool rejected = false;     // its configuration is not the run's: its frames are refused
-    bool bye = false;
+    std::string identity;                   // routing id of the connection its messages come from
+    std::uint64_t digest = 0;               // Hello.config_digest
+    bool rejected = false;                  // its configuration is not the run's: its frames are refused
+    bool bye = false, bye_ack_due = false;  // its Bye's Ack waits for the run's Config
     std::uint64_t frames_received = 0, last_frame = 0;
     bool dirty = false;  // frames received since its last Ack
     std::chrono::steady_clock::time_point last_ack{};

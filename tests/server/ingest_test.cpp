@@ -313,3 +313,27 @@ TEST(Ingest, PayloadsAreValidatedAgainstTheirBulk) {
   const auto good = povstream::scene::read_df3((dir.path / "out/dat/DensField0_2.df3").string());
   EXPECT_EQ(good.at(0, 0, 0), 32768u);  // 5 of 0..10 in 2 bytes: round(0.5 * 65535)
 }
+
+// A refused rank's frames that arrived before the Config (when its digest could not be compared yet) are
+// not delivered either: its Acks count none of them.
+TEST(Ingest, FramesOfARankRefusedWhenTheConfigCameAreNotDelivered) {
+  TempDir dir;
+  Serving server(dir.path / "out");
+  WireClient r0(server.endpoint(), 0, kRun), r1(server.endpoint(), 1, kRun);
+  r1.hello(2, kDigest + 1);
+  r1.densfield(0, 0, 0, box({3, 1, 1}, {4, 2, 2}), std::vector<double>(8, 1.0));
+  r1.end_of_frame(0, 0, 1, kDigest + 1);
+  ASSERT_TRUE(server.wait_for([](const auto& c) { return c.messages >= 3; }));
+  r0.hello(2, kDigest);
+  r0.config(kPrm, kDomain, kDigest);
+  r0.densfield(0, 0, 0, box({1, 1, 1}, {2, 2, 2}), std::vector<double>(8, 1.0));
+  r0.end_of_frame(0, 0, 1, kDigest);
+  r0.bye(1, 1, 0);
+  r1.bye(1, 1, 0);
+  const auto acks = acks_until_bye(r1);
+  ASSERT_FALSE(acks.empty());
+  EXPECT_EQ(acks.back().frames_received(), 0u);
+  EXPECT_EQ(server.finished(), 0);
+  EXPECT_EQ(server.counters().frames_written, 0u);
+  EXPECT_EQ(server.counters().frames_discarded, 1u);  // frame 0 held rank 1's data
+}
