@@ -4,8 +4,12 @@ add_library(povstream_adaptor
   src/adaptor.cpp
   src/c_api.cpp
   src/comm.cpp
+  src/delivery.cpp
+  src/densfield.cpp
   src/extract.cpp
+  src/frames.cpp
   src/log.cpp
+  src/patch.cpp
   src/resources.cpp
   src/sender.cpp
   src/wire.cpp)

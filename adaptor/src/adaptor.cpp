@@ -1,5 +1,6 @@
-// The adaptor's orchestration: open (collective), frames, close. Everything on the solver's thread is
-// bounded: extraction of the needed cells, a zero-copy hand-over to ZeroMQ, counters.
+// The adaptor's orchestration: open (collective), Hello and Config, routing calls to the frame handling
+// (frames.hpp) and the producers (densfield.hpp), Bye and the close report. Everything on the solver's
+// thread is bounded: extraction of the needed cells, a zero-copy hand-over to ZeroMQ, counters.
 #include "povstream/adaptor.hpp"
 
 #include <unistd.h>
@@ -10,8 +11,11 @@
 #include <cstdlib>
 #include <random>
 
-#include "extract.hpp"
+#include "delivery.hpp"
+#include "densfield.hpp"
+#include "frames.hpp"
 #include "log.hpp"
+#include "patch.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
 #include "resources.hpp"
@@ -21,14 +25,6 @@
 namespace povstream {
 
 using namespace std::chrono;
-
-namespace {
-std::string format_mb(double mb) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", mb);
-  return buf;
-}
-}  // namespace
 
 class Adaptor::Impl {
  public:
@@ -41,7 +37,11 @@ class Adaptor::Impl {
         endpoint_(std::move(endpoint)),
         run_id_(config_msg.run_id()),
         digest_(config_msg.config().config_digest()),
-        sender_(endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0)) {
+        delivery_(run_id_, rank_),
+        sender_(endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
+                [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); }),
+        frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
+        densfields_(cfg_.densfields) {
     wire::Header hello = adaptor::make_header(run_id_, rank_);
     auto* h = hello.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
@@ -54,130 +54,47 @@ class Adaptor::Impl {
     if (rank_ == 0) sender_.send(adaptor::serialize(config_msg, sender_));
   }
 
-  bool needs_field(std::string_view f) const {
-    for (const auto& d : cfg_.densfields)
-      if (d.field == f) return true;
-    return false;
-  }
+  // Producers of further kinds go beside densfields_: asked here, fed by put_field or calls of their own.
+  bool needs_field(std::string_view f) const { return densfields_.needs(f); }
 
   bool begin_frame(std::int64_t step) {
-    const Busy busy(stats_.seconds);
-    if (in_frame_)
-      throw error("begin_frame(" + std::to_string(step) + ") while frame " + std::to_string(frame_) +
-                  " is open: call end_frame first");
-    if (step % cfg_.spacing != 0) return false;
-    in_frame_ = true;
-    frame_ = next_frame_++;
-    step_ = step;
-    frame_dropped_ = false;
-    patches_sent_ = 0;
-    patch_numbers_.assign(cfg_.densfields.size(), 0);
-    ++stats_.frames_produced;
-    return true;
+    const Busy busy(frames_.seconds());
+    return frames_.begin(step);
   }
 
   void put_field(std::string_view field, const povstream_patch& p) {
-    const Busy busy(stats_.seconds);
-    if (!in_frame_)
+    const Busy busy(frames_.seconds());
+    if (!frames_.open())
       throw error("put_field('" + std::string(field) + "') outside a frame: call begin_frame first");
-    const config::CellBox block = validate(field, p);
-    for (const auto& df : cfg_.densfields) {
-      if (df.field != field) continue;
-      const config::CellBox box = df.box.intersect(block);
-      if (box.empty()) continue;
-      // Patch numbers count every intersecting block, sent or not, so they stay stable over frames.
-      const std::uint32_t patch = patch_numbers_[df.id]++;
-      if (frame_dropped_) continue;
-      const std::size_t bytes = static_cast<std::size_t>(box.cells()) * adaptor::value_size(p.type);
-      if (!reserve(bytes)) {
-        drop(bytes > sender_.max_in_flight()
-                 ? "a patch of " + std::to_string(bytes) +
-                       " bytes is larger than the whole queue (queue_mb " + format_mb(cfg_.queue_mb) +
-                       "): raise queue_mb"
-                 : "queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
-                       std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
-        continue;
-      }
-      adaptor::Bulk bulk = sender_.allocate(bytes);
-      adaptor::extract(p, box, bulk.data());
-      wire::Header& h = patch_header_;
-      auto* fp = h.mutable_patch();
-      fp->set_frame(frame_);
-      fp->set_densfield(static_cast<std::uint32_t>(df.id));
-      fp->set_patch(patch);
-      auto* b = fp->mutable_box();
-      b->set_xlo(box.lo[0]), b->set_ylo(box.lo[1]), b->set_zlo(box.lo[2]);
-      b->set_xhi(box.hi[0]), b->set_yhi(box.hi[1]), b->set_zhi(box.hi[2]);
-      fp->set_type(p.type == POVSTREAM_FLOAT64 ? wire::VALUE_TYPE_FLOAT64 : wire::VALUE_TYPE_FLOAT32);
-      fp->set_field(df.field);
-      sender_.send(adaptor::serialize(h, sender_), std::move(bulk));
-      ++patches_sent_;
-      stats_.bytes_sent += bytes;
-    }
+    const config::CellBox block = adaptor::validate_patch(field, p, options_.domain, rank_);
+    densfields_.put(field, p, block, frames_);
   }
 
   FrameStatus end_frame(FrameStats* out) {
     FrameStatus status;
     {
-      const Busy busy(stats_.seconds);
-      status = finish_frame();
+      const Busy busy(frames_.seconds());
+      status = frames_.end();
     }
     if (out) *out = stats();  // after the clock stopped, so the caller sees this frame's time too
     return status;
   }
 
-  FrameStatus finish_frame() {
-    if (!in_frame_) throw error("end_frame outside a frame: call begin_frame first");
-    in_frame_ = false;
-    wire::Header& h = end_header_;
-    auto* e = h.mutable_end_of_frame();
-    e->set_frame(frame_);
-    e->set_step(step_);
-    e->set_patches(patches_sent_);
-    e->set_config_digest(digest_);
-    // The end-of-frame is tiny and not held to the byte bound: the server must hear about every frame,
-    // dropped ones included, so it never waits for a frame that cannot complete.
-    e->set_dropped(frame_dropped_);
-    e->set_frames_dropped(stats_.frames_dropped);
-    sender_.send(adaptor::serialize(h, sender_));
-    if (!frame_dropped_) ++stats_.frames_sent;
-    report_refused();
-    return frame_dropped_ ? FrameStatus::Dropped : FrameStatus::Ok;
-  }
-
-  FrameStats stats() const {
-    FrameStats s = stats_;
-    s.frame = frame_;
-    s.dropped = frame_dropped_ ? 1 : 0;
-    s.bytes_in_flight = sender_.in_flight();
-    return s;
-  }
+  FrameStats stats() const { return frames_.stats(); }
 
   void close() {
     if (closed_) return;
     closed_ = true;
-    if (in_frame_) end_frame(nullptr);
+    if (frames_.open()) end_frame(nullptr);
     const double lifetime = duration<double>(steady_clock::now() - opened_).count();
-    wire::Header h = adaptor::make_header(run_id_, rank_);
-    auto* b = h.mutable_bye();
-    b->set_frames_produced(stats_.frames_produced);
-    b->set_frames_sent(stats_.frames_sent);
-    b->set_frames_dropped(stats_.frames_dropped);
-    sender_.send(adaptor::serialize(h, sender_));
+    sender_.send(adaptor::serialize(frames_.bye(), sender_));
+    // The server's answer to Bye says it has read everything: wait for it within close_timeout, giving up
+    // after a second without progress (no server, or not a povstream server: then no answer ever comes).
     const auto total = milliseconds(static_cast<long long>(cfg_.close_timeout_s * 1000));
-    const std::size_t queued = sender_.in_flight();
-    const bool drained = sender_.flush_and_close(total, std::min(total, milliseconds(1000)));
-    report_refused();
-    const std::string counts = "closed: " + std::to_string(stats_.frames_produced) + " frames produced, " +
-                               std::to_string(stats_.frames_sent) + " queued for the server, " +
-                               std::to_string(stats_.frames_dropped) + " dropped";
-    if (stats_.frames_dropped > 0 || !drained)
-      adaptor::log_warning(rank_,
-                           counts + (drained ? ""
-                                             : "; gave up with " + std::to_string(queued) +
-                                                   " bytes undelivered (no server, or it stopped reading)"));
-    else if (rank_ == 0)  // one line per run, not one per rank
-      adaptor::log_info(rank_, counts + "; " + cost_summary(lifetime));
+    const bool confirmed = sender_.flush_and_close(total, std::min(total, milliseconds(1000)),
+                                                   [this] { return delivery_.bye_answered(); });
+    frames_.report_refused();
+    report_close(confirmed, lifetime);
   }
 
   const std::string& endpoint() const { return endpoint_; }
@@ -187,7 +104,7 @@ class Adaptor::Impl {
   AdaptorError error(const std::string& what) const { return AdaptorError(adaptor::tag(rank_) + " " + what); }
 
   // Adds the wall time of one adaptor call to `total` (seconds): what the solver pays, reported in the
-  // frame statistics and at close. Two clock reads per call (~20 ns each, vDSO).
+  // frame statistics and at close. Two clock reads per call (vDSO, no system call).
   struct Busy {
     double& total;
     steady_clock::time_point t0 = steady_clock::now();
@@ -195,66 +112,47 @@ class Adaptor::Impl {
     ~Busy() { total += duration<double>(steady_clock::now() - t0).count(); }
   };
 
+  // One line per rank at most, and in a clean run one line per run (rank 0's).
+  void report_close(bool confirmed, double lifetime) const {
+    const FrameStats st = stats();
+    const std::string produced = std::to_string(st.frames_produced) + " frames produced, ",
+                      delivered = std::to_string(st.frames_delivered) + " delivered",
+                      dropped = std::to_string(st.frames_dropped) + " dropped";
+    std::string ignored;
+    if (const std::uint64_t n = delivery_.ignored())
+      ignored =
+          "; " + std::to_string(n) + " messages from the server ignored (" + delivery_.first_ignored() + ")";
+    if (!delivery_.answered()) {
+      adaptor::log_warning(rank_, "the server at " + endpoint_ + " never answered: " + produced + delivered +
+                                      ", " + dropped + " (is a povstream server listening there?)" + ignored);
+      return;
+    }
+    const std::string counts =
+        "closed: " + produced + delivered + " (acknowledged by the server), " + dropped;
+    const std::uint64_t unconfirmed = st.frames_produced - st.frames_delivered - st.frames_dropped;
+    if (!confirmed)
+      adaptor::log_warning(rank_, counts + "; the server at " + endpoint_ + " did not confirm the rest (" +
+                                      std::to_string(unconfirmed) + " frames, " +
+                                      std::to_string(sender_.in_flight()) +
+                                      " bytes unsent) before close gave up" + ignored);
+    else if (st.frames_dropped > 0 || unconfirmed > 0 || !ignored.empty())
+      adaptor::log_warning(
+          rank_,
+          counts +
+              (unconfirmed ? "; " + std::to_string(unconfirmed) + " frames the server never counted" : "") +
+              ignored);
+    else if (rank_ == 0)
+      adaptor::log_info(rank_, counts + "; " + cost_summary(st, lifetime));
+  }
+
   // "0.41 ms per frame in the adaptor's calls, 0.03 % of the 29.1 s since open"
-  std::string cost_summary(double lifetime) const {
+  static std::string cost_summary(const FrameStats& st, double lifetime) {
     char buf[160];
-    const double per_frame = stats_.frames_produced ? stats_.seconds / stats_.frames_produced : 0.0;
+    const double per_frame = st.frames_produced ? st.seconds / st.frames_produced : 0.0;
     std::snprintf(buf, sizeof buf,
                   "%.3g ms per frame in the adaptor's calls, %.2g %% of the %.3g s since open",
-                  1e3 * per_frame, lifetime > 0 ? 100.0 * stats_.seconds / lifetime : 0.0, lifetime);
+                  1e3 * per_frame, lifetime > 0 ? 100.0 * st.seconds / lifetime : 0.0, lifetime);
     return buf;
-  }
-
-  config::CellBox validate(std::string_view field, const povstream_patch& p) const {
-    // Built only on failure: this runs for every patch of every frame.
-    auto fail = [&](const std::string& why) {
-      return error("put_field('" + std::string(field) + "'): " + why);
-    };
-    if (!p.data) throw fail("data is NULL");
-    if (p.type != POVSTREAM_FLOAT32 && p.type != POVSTREAM_FLOAT64) throw fail("unknown value type");
-    if (p.components != 1 && p.components != 3)
-      throw fail("components must be 1 or 3, got " + std::to_string(p.components));
-    if (p.ghost < 0) throw fail("negative ghost layers");
-    config::CellBox b;
-    for (int a = 0; a < 3; ++a) {
-      b.lo[a] = p.lo[a];
-      b.hi[a] = p.hi[a];
-      if (p.lo[a] < 1 || p.hi[a] > options_.domain[a] || p.lo[a] > p.hi[a])
-        throw fail("block " + b.str() + " is not inside the domain <1,1,1> to <" +
-                   std::to_string(options_.domain[0]) + "," + std::to_string(options_.domain[1]) + "," +
-                   std::to_string(options_.domain[2]) + ">");
-    }
-    if (p.stride_x == 0 || p.stride_y == 0 || p.stride_z == 0 || (p.components == 3 && p.stride_c == 0))
-      throw fail("a stride is 0");
-    return b;
-  }
-
-  // ZeroMQ refuses messages only at its message high-water mark (no server for ~100000 frames); the
-  // frames they belonged to never complete on the server. Said when the count reaches a power of two.
-  void report_refused() {
-    const std::uint64_t n = sender_.refused();
-    if (n == refused_reported_) return;
-    refused_reported_ = n;
-    if ((n & (n - 1)) == 0)
-      adaptor::log_warning(
-          rank_, std::to_string(n) + " messages refused by ZeroMQ (high-water mark: no server reading)");
-  }
-
-  bool reserve(std::size_t bytes) {
-    const auto wait = cfg_.queue_policy == config::QueuePolicy::Block
-                          ? milliseconds(static_cast<long long>(cfg_.block_timeout_s * 1000))
-                          : milliseconds(0);
-    return sender_.reserve(bytes, wait);
-  }
-
-  void drop(const std::string& why) {
-    if (frame_dropped_) return;
-    frame_dropped_ = true;
-    const std::uint64_t n = ++stats_.frames_dropped;
-    // First drop, then every power of two: visible without flooding the solver's log.
-    if ((n & (n - 1)) == 0)
-      adaptor::log_warning(rank_, "frame " + std::to_string(frame_) + " (step " + std::to_string(step_) +
-                                      ") dropped: " + why + "; " + std::to_string(n) + " dropped so far");
   }
 
   AdaptorOptions options_;
@@ -264,18 +162,11 @@ class Adaptor::Impl {
   std::string endpoint_;
   std::uint64_t run_id_;
   std::uint64_t digest_;
+  adaptor::Delivery delivery_;  // before sender_: the courier writes to it until the sender is gone
   adaptor::Sender sender_;
-
-  bool in_frame_ = false, frame_dropped_ = false, closed_ = false;
-  std::uint64_t frame_ = 0, next_frame_ = 0;
-  std::int64_t step_ = 0;
-  std::uint32_t patches_sent_ = 0;
-  std::uint64_t refused_reported_ = 0;
-  // Reused for every patch and end of frame: refilling a message keeps its allocations.
-  wire::Header patch_header_ = adaptor::make_header(run_id_, rank_);
-  wire::Header end_header_ = adaptor::make_header(run_id_, rank_);
-  std::vector<std::uint32_t> patch_numbers_;
-  FrameStats stats_{};
+  adaptor::Frames frames_;
+  adaptor::DensFieldProducer densfields_;
+  bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };
 

@@ -104,9 +104,14 @@ int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats) {
 }
 
 void povstream_close(povstream_adaptor* a) {
+  povstream_close_stats(a, nullptr);
+}
+
+void povstream_close_stats(povstream_adaptor* a, povstream_frame_stats* stats) {
   if (!a) return;
   try {
     a->impl->close();
+    if (stats) *stats = a->impl->stats();
   } catch (...) {
   }
   delete a;

@@ -29,8 +29,7 @@ Prefix* prefix_of(std::uint8_t* payload) {
 }
 
 // Large buffers are mapped and populated in one system call: faulting fresh pages in one by one on the
-// solver's thread costs ~10 us per 4 KiB page on a virtualized node (5 ms for a 2 MiB patch), 20x the
-// copy itself. Small ones come from malloc.
+// solver's thread costs far more than the copy itself on a virtualized node. Small ones come from malloc.
 constexpr std::size_t kMapThreshold = std::size_t(256) << 10;
 
 // Capacities come in classes, so a released buffer fits the next message of about its size: headers
@@ -129,11 +128,12 @@ Sender::State::~State() {
   for (std::uint8_t* p : pool) free_payload(p);
 }
 
-Sender::Sender(const std::string& endpoint, std::size_t max_in_flight)
+Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox)
     : max_(max_in_flight),
       state_(std::make_shared<State>()),
       context_(1),
-      socket_(context_, zmq::socket_type::push) {
+      socket_(context_, zmq::socket_type::dealer),
+      inbox_(std::move(inbox)) {
   // Idle buffers kept for reuse: enough for a few frames, never more than the queue itself.
   state_->pool_limit = std::min<std::size_t>(max_in_flight, std::size_t(64) << 20);
   // The byte bound is ours; ZeroMQ's message bound only caps the count of tiny control messages.
@@ -156,11 +156,42 @@ void Sender::courier() {
     lock();
     batch.swap(queue_);
     unlock();
-    period = batch.empty() ? std::min(period * 2, kCourierIdlePeriod) : kCourierPeriod;
+    const bool moved = !batch.empty();
     deliver(batch);
     if (last) return;
+    const bool got = receive();
+    period = moved || got || flushing_.load(std::memory_order_relaxed)
+                 ? kCourierPeriod
+                 : std::min(period * 2, kCourierIdlePeriod);
     std::this_thread::sleep_for(period);
   }
+}
+
+// Runs on the courier thread: reads what the peer sent, without waiting. A bounded number per wake-up, so
+// a peer that floods us cannot keep the courier from sending. Returns true if a message arrived.
+bool Sender::receive() {
+  constexpr int kMaxPerWakeUp = 256;
+  std::uint64_t complete = 0;
+  try {
+    zmq::message_t part;
+    for (int i = 0; i < kMaxPerWakeUp && socket_.recv(part, zmq::recv_flags::dontwait); ++i) {
+      const bool first = !more_;
+      more_ = part.more();
+      if (first && inbox_) {
+        try {
+          inbox_(part.data<std::uint8_t>(), part.size());
+        } catch (...) {
+        }
+      }
+      if (!more_) ++complete;
+    }
+  } catch (const zmq::error_t&) {
+  }
+  if (complete == 0) return false;
+  received_.fetch_add(complete, std::memory_order_release);
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  state_->drained.notify_all();  // close may be waiting for this answer
+  return true;
 }
 
 // Runs on the courier thread: nothing may escape it (an exception there would terminate the solver). A
@@ -244,34 +275,42 @@ void Sender::send(Bulk header, Bulk bulk) {
   unlock();
 }
 
-bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall) {
+bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall,
+                             const std::function<bool()>& done) {
   using clock = std::chrono::steady_clock;
-  // The courier hands over what is queued, then stops; from here ZeroMQ's I/O thread drains.
-  stop_.store(true, std::memory_order_release);
-  if (courier_.joinable()) courier_.join();
+  // The courier keeps moving the queue into the socket and reading the peer's answers while we wait.
+  flushing_.store(true, std::memory_order_relaxed);
   const auto start = clock::now();
   auto last_progress = start;
   std::size_t last = state_->in_flight.load();
-  {
+  std::uint64_t last_received = received();
+  auto finished = [&] { return state_->in_flight.load() == 0 && (!done || done()); };
+  bool ok = false;
+  if (courier_.joinable()) {
     std::unique_lock<std::mutex> lock(state_->mutex);
-    while (state_->in_flight.load() > 0) {
+    while (!(ok = finished())) {
       const auto now = clock::now();
       const std::size_t cur = state_->in_flight.load();
-      if (cur < last) {
-        last = cur;
+      const std::uint64_t got = received();
+      if (cur < last || got != last_received) {
+        last = std::min(last, cur);
+        last_received = got;
         last_progress = now;
       }
       if (now - start >= total || now - last_progress >= stall) break;
       state_->drained.wait_for(lock, std::chrono::milliseconds(20));
     }
   }
+  // The courier hands over what is still queued, then stops.
+  stop_.store(true, std::memory_order_release);
+  if (courier_.joinable()) courier_.join();
   const bool drained = state_->in_flight.load() == 0;
   // Drained: the last bytes sit in ZeroMQ's socket buffer, linger lets them reach a live peer.
   socket_.set(zmq::sockopt::linger, drained ? 1000 : 0);
   socket_.close();
   context_.close();  // returns once ZeroMQ released every message (crediting in_flight)
   closed_ = true;
-  return drained;
+  return ok && drained;
 }
 
 }  // namespace povstream::adaptor

@@ -1,22 +1,25 @@
 #pragma once
-// The adaptor's side of the wire: a ZeroMQ PUSH socket that dials out to the server, plus the bounded
-// queue. The queue is not a container of our own: every message is handed to ZeroMQ zero-copy, and the
-// bytes count as "in flight" until ZeroMQ frees them after writing them to the network. That count is
-// the bound the drop/block policy enforces, so memory stays within `queue_mb` whatever the server does.
-// Freed buffers go back to a small pool: the next frame fills memory that is already mapped, instead of
-// faulting in fresh pages (2-5x slower to fill on the solver's thread).
+// The adaptor's side of the wire: a ZeroMQ DEALER socket that dials out to the server (which binds a
+// ROUTER and answers on the same connection), plus the bounded queue. The queue is not a container of our
+// own: every message is handed to ZeroMQ zero-copy, and the bytes count as "in flight" until ZeroMQ frees
+// them after writing them to the network. That count is the bound the drop/block policy enforces, so
+// memory stays within `queue_mb` whatever the server does. Freed buffers go back to a small pool: the next
+// frame fills memory that is already mapped instead of faulting in fresh pages on the solver's thread.
 //
 // The solver's thread never enters the kernel to send. ZeroMQ's send wakes its I/O thread when that
-// thread sleeps, which is every frame when frames are sparse, and a cross-CPU wake-up costs the waker
-// 12-30 us on a virtual machine (an inter-processor interrupt is a hypervisor exit) - half a memcpy of a
-// 2 MiB patch. So send() only appends to a hand-over queue under a spinlock, and a courier thread that
-// wakes on its own timer (kCourierPeriod, longer when idle) moves the queue into the socket; the wake-up
-// of ZeroMQ's I/O thread is then the courier's cost, and a frame reaches the network one period later.
+// thread sleeps, which is every frame when frames are sparse, and a cross-CPU wake-up is expensive for the
+// waker on a virtual machine (an inter-processor interrupt is a hypervisor exit; docs/BENCHMARKS.md). So
+// send() only appends to a hand-over queue under a spinlock, and a courier thread that wakes on its own
+// timer (kCourierPeriod, longer when idle) moves the queue into the socket; the wake-up of ZeroMQ's I/O
+// thread is then the courier's cost, and a frame reaches the network one period later. The courier, which
+// alone owns the socket, also reads what the server sends back (its acknowledgements), without blocking,
+// once per wake-up, and hands each message to the inbox.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -57,7 +60,11 @@ inline constexpr std::chrono::microseconds kCourierIdlePeriod{16000};
 
 class Sender {
  public:
-  Sender(const std::string& endpoint, std::size_t max_in_flight);
+  // Called on the courier thread with part 0 of every message the peer sends (further parts are
+  // skipped). Must be quick and must not throw.
+  using Inbox = std::function<void(const std::uint8_t* data, std::size_t size)>;
+
+  Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox = {});
   ~Sender();
   Sender(const Sender&) = delete;
   Sender& operator=(const Sender&) = delete;
@@ -72,12 +79,17 @@ class Sender {
   // Messages ZeroMQ refused (its message high-water mark: only reachable with no server for ~100000
   // frames); the courier released them. The adaptor reports the count.
   std::uint64_t refused() const { return refused_.load(std::memory_order_relaxed); }
+  // Messages received from the peer (handed to the inbox).
+  std::uint64_t received() const { return received_.load(std::memory_order_acquire); }
   // Idle buffers kept for reuse.
   std::size_t pooled() const;
   std::size_t max_in_flight() const { return max_; }
-  // Waits until everything is on the network, for at most `total`, and gives up earlier when nothing
-  // has drained for `stall` (no server). Then closes the socket. Returns true if everything drained.
-  bool flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall);
+  // Waits until everything is on the network and `done` holds (when given: e.g. the peer answered the last
+  // message), for at most `total`, and gives up earlier when for `stall` nothing has drained and nothing
+  // has arrived (no server, or one that stopped reading). The courier keeps sending and receiving
+  // meanwhile. Then closes the socket. Returns true if everything drained and `done` held.
+  bool flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall,
+                       const std::function<bool()>& done = {});
 
   // Shared with ZeroMQ's I/O thread, which releases the buffers it has sent.
   struct State {
@@ -100,6 +112,7 @@ class Sender {
   };
   void courier();
   void deliver(std::vector<Outgoing>& batch);
+  bool receive();
   void lock() {
     while (queue_lock_.test_and_set(std::memory_order_acquire)) {
     }
@@ -110,10 +123,14 @@ class Sender {
   std::shared_ptr<State> state_;
   zmq::context_t context_;
   zmq::socket_t socket_;  // used by the courier only (ZeroMQ sockets are single-threaded)
+  Inbox inbox_;
+  bool more_ = false;  // the courier is inside a multipart message it receives
   // The hand-over queue: held for a push_back or a swap, never across a system call.
   std::atomic_flag queue_lock_ = ATOMIC_FLAG_INIT;
   std::vector<Outgoing> queue_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> flushing_{false};  // close waits: the courier polls at its short period
+  std::atomic<std::uint64_t> received_{0};
   std::atomic<std::uint64_t> refused_{0};
   std::thread courier_;
   bool closed_ = false;

@@ -1,13 +1,20 @@
-// The adaptor against a real ZeroMQ peer (or none), without MPI: SerialComm.
+// The adaptor against a real ZeroMQ peer (or none, or a TCP service that is not povstream), without MPI:
+// SerialComm.
 #include "povstream/adaptor.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <thread>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
@@ -95,31 +102,148 @@ struct Velocity {
   }
 };
 
-std::vector<zmq::message_t> receive(zmq::socket_t& s) {
-  std::vector<zmq::message_t> parts;
-  if (!zmq::recv_multipart(s, std::back_inserter(parts))) throw std::runtime_error("receive timed out");
-  return parts;
-}
-
-povstream::wire::Header header_of(const zmq::message_t& m) {
+povstream::wire::Header header_of(const std::string& m) {
   povstream::wire::Header h;
-  EXPECT_TRUE(h.ParseFromArray(m.data(), static_cast<int>(m.size())));
+  EXPECT_TRUE(h.ParseFromString(m));
   return h;
 }
 
-}  // namespace
+// A povstream server of protocol 2 as far as the adaptor can tell, in a thread of the test: a ROUTER bound
+// on loopback that records every message (without its routing id) and answers with Acks: after Hello,
+// after Bye, and (ack_every_frame) after each EndOfFrame. WrongRun answers with another run's id.
+class TestServer {
+ public:
+  enum class Answer { Povstream, WrongRun };
+  explicit TestServer(Answer answer = Answer::Povstream, bool ack_every_frame = false)
+      : answer_(answer), every_frame_(ack_every_frame), router_(ctx_, zmq::socket_type::router) {
+    router_.set(zmq::sockopt::linger, 0);
+    router_.bind("tcp://127.0.0.1:*");
+    endpoint_ = router_.get(zmq::sockopt::last_endpoint);
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~TestServer() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& endpoint() const { return endpoint_; }
+  // Every message so far, each as its parts (header first).
+  std::vector<std::vector<std::string>> messages() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return messages_;
+  }
 
-TEST(Adaptor, StreamsHelloConfigPatchesAndEndOfFrameToARealPeer) {
-  zmq::context_t ctx;
-  zmq::socket_t pull(ctx, zmq::socket_type::pull);
-  pull.set(zmq::sockopt::rcvtimeo, 5000);
-  pull.bind("tcp://127.0.0.1:*");
-  TempDir dir;
-  const auto opened = steady_clock::now();
-  auto a = open_adaptor(dir, pull.get(zmq::sockopt::last_endpoint));
-  EXPECT_TRUE(a->needs_field("FIELD_VELOCITY"));
-  EXPECT_FALSE(a->needs_field("FIELD_PRESSURE"));
+ private:
+  void loop() {
+    std::uint64_t end_of_frames = 0, last_frame = 0;
+    while (!stop_) {
+      zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
+      zmq::poll(&item, 1, std::chrono::milliseconds(20));
+      std::vector<zmq::message_t> parts;
+      if (!zmq::recv_multipart(router_, std::back_inserter(parts), zmq::recv_flags::dontwait)) continue;
+      std::vector<std::string> m;
+      for (std::size_t i = 1; i < parts.size(); ++i) m.push_back(parts[i].to_string());
+      povstream::wire::Header h;
+      if (m.empty() || !h.ParseFromString(m[0])) continue;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        messages_.push_back(m);
+      }
+      if (h.has_end_of_frame()) ++end_of_frames, last_frame = h.end_of_frame().frame();
+      if (h.has_hello() || h.has_bye() || (h.has_end_of_frame() && every_frame_)) {
+        povstream::wire::Header ack;
+        ack.set_version(povstream::wire::VERSION_CURRENT);
+        ack.set_run_id(answer_ == Answer::WrongRun ? h.run_id() + 1 : h.run_id());
+        ack.set_rank(h.rank());
+        auto* a = ack.mutable_ack();
+        a->set_frames_received(end_of_frames);
+        a->set_last_frame(last_frame);
+        a->set_bye(h.has_bye());
+        a->set_server("adaptor_test server (protocol 2)");
+        router_.send(zmq::buffer(parts[0].to_string()), zmq::send_flags::sndmore);
+        router_.send(zmq::buffer(ack.SerializeAsString()));
+      }
+    }
+  }
 
+  Answer answer_;
+  bool every_frame_;
+  zmq::context_t ctx_{1};
+  zmq::socket_t router_;
+  std::string endpoint_;
+  std::atomic<bool> stop_{false};
+  mutable std::mutex mutex_;
+  std::vector<std::vector<std::string>> messages_;
+  std::thread thread_;
+};
+
+// A TCP service that is not povstream (what a user hits with a wrong port): it accepts, greets with an
+// SSH banner, and reads and discards whatever comes.
+class ForeignListener {
+ public:
+  ForeignListener() {
+    fd_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&a), len) != 0 || listen(fd_, 16) != 0 ||
+        getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+      throw std::runtime_error("ForeignListener: cannot listen on loopback");
+    endpoint_ = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~ForeignListener() {
+    stop_ = true;
+    thread_.join();
+    ::close(fd_);
+  }
+  const std::string& endpoint() const { return endpoint_; }
+  int accepted() const { return accepted_; }
+
+ private:
+  void loop() {
+    std::vector<pollfd> fds{{fd_, POLLIN, 0}};
+    while (!stop_) {
+      if (poll(fds.data(), fds.size(), 20) <= 0) continue;
+      for (std::size_t i = 1; i < fds.size(); ++i)
+        if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) {
+          char buf[4096];
+          if (read(fds[i].fd, buf, sizeof buf) <= 0) fds[i].events = 0;
+        }
+      if (fds[0].revents & POLLIN) {
+        const int c = accept(fd_, nullptr, nullptr);
+        if (c >= 0) {
+          const char banner[] = "SSH-2.0-OpenSSH_9.6\r\n";
+          (void)!write(c, banner, sizeof banner - 1);
+          fds.push_back({c, POLLIN, 0});
+          ++accepted_;
+        }
+      }
+    }
+    for (std::size_t i = 1; i < fds.size(); ++i) ::close(fds[i].fd);
+  }
+  int fd_ = -1;
+  std::string endpoint_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> accepted_{0};
+  std::thread thread_;
+};
+
+// The lines of `text` that contain `what`.
+std::vector<std::string> lines_with(const std::string& text, const std::string& what) {
+  std::vector<std::string> out;
+  std::size_t b = 0;
+  while (b < text.size()) {
+    std::size_t e = text.find('\n', b);
+    if (e == std::string::npos) e = text.size();
+    const std::string line = text.substr(b, e - b);
+    if (line.find(what) != std::string::npos) out.push_back(line);
+    b = e + 1;
+  }
+  return out;
+}
+
+Velocity moving_velocity() {
   Velocity u;
   for (int k = 1; k <= 4; ++k)
     for (int j = 1; j <= 6; ++j)
@@ -128,6 +252,20 @@ TEST(Adaptor, StreamsHelloConfigPatchesAndEndOfFrameToARealPeer) {
         u.at(1, i, j, k) = 0.01 * j;
         u.at(2, i, j, k) = 0.001 * k;
       }
+  return u;
+}
+
+}  // namespace
+
+TEST(Adaptor, StreamsHelloConfigPayloadsAndEndOfFrameToARealServer) {
+  TestServer server;
+  TempDir dir;
+  const auto opened = steady_clock::now();
+  auto a = open_adaptor(dir, server.endpoint());
+  EXPECT_TRUE(a->needs_field("FIELD_VELOCITY"));
+  EXPECT_FALSE(a->needs_field("FIELD_PRESSURE"));
+
+  Velocity u = moving_velocity();
   // Steps 0..9 with spacing 5: frames 0 (step 0) and 1 (step 5), numbered from 0 whatever the spacing.
   int frames = 0;
   for (int step = 0; step < 10; ++step) {
@@ -143,46 +281,196 @@ TEST(Adaptor, StreamsHelloConfigPatchesAndEndOfFrameToARealPeer) {
   const auto st = a->stats();
   EXPECT_GT(st.seconds, 0.0);
   EXPECT_LT(st.seconds, duration<double>(steady_clock::now() - opened).count());
+  testing::internal::CaptureStderr();
   a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  // close waited for the server's answer to Bye: everything is there, and both frames are delivered.
+  EXPECT_EQ(a->stats().frames_delivered, 2u);
+  EXPECT_EQ(lines_with(log, "closed: 2 frames produced, 2 delivered (acknowledged by the server), 0 dropped;")
+                .size(),
+            1u)
+      << log;
+  EXPECT_TRUE(lines_with(log, "warning").empty()) << log;
 
-  auto hello = header_of(receive(pull)[0]);
+  const auto msgs = server.messages();
+  ASSERT_EQ(msgs.size(), 2u + 2 * 2 + 1) << "Hello, Config, 2 x (Payload, EndOfFrame), Bye";
+  auto hello = header_of(msgs[0][0]);
   ASSERT_TRUE(hello.has_hello());
+  EXPECT_EQ(hello.version(), povstream::wire::VERSION_CURRENT);
   EXPECT_EQ(hello.hello().size(), 1u);
-  auto config = header_of(receive(pull)[0]);
+  auto config = header_of(msgs[1][0]);
   ASSERT_TRUE(config.has_config());
   EXPECT_EQ(config.run_id(), hello.run_id());
+  const std::uint64_t digest = config.config().config_digest();
+  EXPECT_NE(digest, 0u);
+  EXPECT_EQ(hello.hello().config_digest(), digest) << "the server rejects a rank whose digest differs";
   EXPECT_NE(config.config().parameter_text().find("FIELD_VELOCITY"), std::string::npos);
   ASSERT_EQ(config.config().resources_size(), 1);
   EXPECT_EQ(config.config().resources(0).index(), 0u);
   EXPECT_EQ(config.config().resources(0).content(), "#declare Extra = 1;\n");
   for (int f = 0; f < 2; ++f) {
-    auto parts = receive(pull);
+    const auto& parts = msgs[2 + 2 * f];
     auto h = header_of(parts[0]);
-    ASSERT_TRUE(h.has_patch());
-    EXPECT_EQ(h.patch().frame(), static_cast<std::uint64_t>(f));
-    EXPECT_EQ(h.patch().densfield(), 0u);
+    ASSERT_TRUE(h.has_payload());
+    const auto& p = h.payload();
+    EXPECT_EQ(p.frame(), static_cast<std::uint64_t>(f));
+    EXPECT_EQ(p.kind(), povstream::wire::PAYLOAD_KIND_DENSFIELD);
+    EXPECT_EQ(p.item(), 0u);
+    EXPECT_EQ(p.patch(), 0u);
+    EXPECT_EQ(p.encoding(), povstream::wire::ENCODING_RAW);
+    EXPECT_EQ(p.type(), povstream::wire::VALUE_TYPE_FLOAT64);
+    EXPECT_EQ(p.components(), 1u) << "a vector field travels as its norm";
     // Only the DensField box travels: cells 3..6 x 1..6 x 2..2, as the norm of the velocity.
-    const auto& b = h.patch().box();
+    ASSERT_TRUE(p.has_box());
+    const auto& b = p.box();
     EXPECT_EQ(std::vector<int>({b.xlo(), b.ylo(), b.zlo(), b.xhi(), b.yhi(), b.zhi()}),
               std::vector<int>({3, 1, 2, 6, 6, 2}));
     ASSERT_EQ(parts.size(), 2u);
     ASSERT_EQ(parts[1].size(), 4u * 6u * 1u * sizeof(double));
-    const double* v = parts[1].data<double>();
+    const double* v = reinterpret_cast<const double*>(parts[1].data());
     for (int j = 1; j <= 6; ++j)
       for (int i = 3; i <= 6; ++i) {
         const double want = std::sqrt(0.01 * i * i + 1e-4 * j * j + 1e-6 * 4);
         EXPECT_DOUBLE_EQ(v[(j - 1) * 4 + (i - 3)], want);
       }
-    auto e = header_of(receive(pull)[0]);
+    auto e = header_of(msgs[3 + 2 * f][0]);
     ASSERT_TRUE(e.has_end_of_frame());
     EXPECT_EQ(e.end_of_frame().frame(), static_cast<std::uint64_t>(f));
     EXPECT_EQ(e.end_of_frame().step(), 5 * f);
-    EXPECT_EQ(e.end_of_frame().patches(), 1u);
+    EXPECT_EQ(e.end_of_frame().messages(), 1u);
     EXPECT_FALSE(e.end_of_frame().dropped());
+    EXPECT_EQ(e.end_of_frame().config_digest(), digest);
   }
-  auto bye = header_of(receive(pull)[0]);
+  auto bye = header_of(msgs[6][0]);
   ASSERT_TRUE(bye.has_bye());
   EXPECT_EQ(bye.bye().frames_sent(), 2u);
+}
+
+// EndOfFrame counts every Payload message of the frame, whatever the DensField; patch numbers count the
+// blocks of each DensField.
+TEST(Adaptor, EndOfFrameCountsEveryPayloadOfTheFrame) {
+  TestServer server;
+  TempDir dir;
+  auto a = open_adaptor(dir, server.endpoint());
+  // Two blocks per field, split in z: velocity's box (z 2..2) meets the lower one only, density's both.
+  std::vector<double> rho(Velocity::nx * Velocity::ny * 4, 1.0);
+  std::vector<double> vel(3 * Velocity::nx * Velocity::ny * 4, 0.5);
+  ASSERT_TRUE(a->begin_frame(0));
+  for (int half = 0; half < 2; ++half) {
+    const int lo[3] = {1, 1, 1 + 2 * half}, hi[3] = {8, 6, 2 + 2 * half};
+    povstream_patch pv, pr;
+    povstream_patch_contiguous(&pv, lo, hi, 1, vel.data(), POVSTREAM_FLOAT64, 3, 1);
+    povstream_patch_contiguous(&pr, lo, hi, 1, rho.data(), POVSTREAM_FLOAT64, 1, 1);
+    a->put_field("FIELD_VELOCITY", pv);
+    a->put_field("FIELD_DENS", pr);
+  }
+  ASSERT_EQ(a->end_frame(), povstream::FrameStatus::Ok);
+  a->close();
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> payloads;  // (item, patch)
+  std::uint32_t counted = 0;
+  for (const auto& m : server.messages()) {
+    const auto h = header_of(m[0]);
+    if (h.has_payload()) payloads.emplace_back(h.payload().item(), h.payload().patch());
+    if (h.has_end_of_frame()) counted = h.end_of_frame().messages();
+  }
+  EXPECT_EQ(payloads, (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{0, 0}, {1, 0}, {1, 1}}));
+  EXPECT_EQ(counted, 3u);
+}
+
+// Delivered frames are the ones the server counted that were not dropped; the counts follow the server's
+// Acks during the run, read by the courier.
+TEST(Adaptor, DeliveredCountsFollowTheServersAcksAndLeaveDroppedFramesOut) {
+  TestServer server(TestServer::Answer::Povstream, /*ack_every_frame=*/true);
+  TempDir dir;
+  // A queue of 1000 bytes: the velocity slice (24 doubles) fits, the whole density (192 doubles) never.
+  auto a = open_adaptor(dir, server.endpoint(), 1000.0 / (1 << 20));
+  Velocity u = moving_velocity();
+  std::vector<double> rho(Velocity::nx * Velocity::ny * Velocity::nz, 1.0);
+  povstream_patch pr;
+  const int lo[3] = {1, 1, 1}, hi[3] = {8, 6, 4};
+  povstream_patch_contiguous(&pr, lo, hi, 1, rho.data(), POVSTREAM_FLOAT64, 1, 1);
+  testing::internal::CaptureStderr();
+  for (int f = 0; f < 6; ++f) {
+    // Hello, Config and the last frame are on the network before the next frame is measured against the
+    // queue (bounded wait, no timing).
+    const auto drained = steady_clock::now() + seconds(20);
+    while (a->stats().bytes_in_flight > 0 && steady_clock::now() < drained)
+      std::this_thread::sleep_for(milliseconds(2));
+    ASSERT_TRUE(a->begin_frame(5 * f));
+    if (f % 3 == 2)
+      a->put_field("FIELD_DENS", pr);  // frames 2 and 5: dropped
+    else
+      a->put_field("FIELD_VELOCITY", u.patch());
+    a->end_frame();
+    // The server has acknowledged this frame: wait for the courier to read the Ack (bounded, no timing).
+    const std::uint64_t want = f + 1 - (f >= 2) - (f >= 5);
+    const auto deadline = steady_clock::now() + seconds(20);
+    while (a->stats().frames_delivered < want && steady_clock::now() < deadline)
+      std::this_thread::sleep_for(milliseconds(2));
+    ASSERT_EQ(a->stats().frames_delivered, want) << "frame " << f;
+  }
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  const auto st = a->stats();
+  EXPECT_EQ(st.frames_produced, 6u);
+  EXPECT_EQ(st.frames_dropped, 2u);
+  EXPECT_EQ(st.frames_delivered, 4u);
+  EXPECT_EQ(lines_with(log, "closed: 6 frames produced, 4 delivered (acknowledged by the server), 2 dropped")
+                .size(),
+            1u)
+      << log;
+}
+
+// What a user sees pointed at the wrong place: close says nothing was delivered and warns, on one line.
+void expect_never_answered(const std::string& endpoint) {
+  TempDir dir;
+  auto a = open_adaptor(dir, endpoint);
+  Velocity u = moving_velocity();
+  for (int f = 0; f < 2; ++f) {
+    ASSERT_TRUE(a->begin_frame(5 * f));
+    a->put_field("FIELD_VELOCITY", u.patch());
+    EXPECT_EQ(a->end_frame(), povstream::FrameStatus::Ok);
+  }
+  testing::internal::CaptureStderr();
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(a->stats().frames_delivered, 0u);
+  const auto warnings = lines_with(log, "warning");
+  ASSERT_EQ(warnings.size(), 1u) << log;
+  EXPECT_NE(warnings[0].find("[povstream adaptor rank 0] warning: the server at " + endpoint +
+                             " never answered: 2 frames produced, 0 delivered, 0 dropped (is a povstream "
+                             "server listening there?)"),
+            std::string::npos)
+      << log;
+  EXPECT_TRUE(lines_with(log, "closed:").empty()) << log;
+}
+
+TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToATcpServiceThatIsNotPovstream) {
+  ForeignListener foreign;
+  expect_never_answered(foreign.endpoint());
+  EXPECT_GE(foreign.accepted(), 1) << "the adaptor never connected to the listener";
+}
+
+TEST(Adaptor, CloseWarnsThatNothingWasDeliveredWhenNothingListens) {
+  expect_never_answered(unused_endpoint());
+}
+
+// An answer that is not for this run counts for nothing, and close says so.
+TEST(Adaptor, AcksOfAnotherRunAreIgnored) {
+  TestServer server(TestServer::Answer::WrongRun);
+  TempDir dir;
+  auto a = open_adaptor(dir, server.endpoint());
+  ASSERT_TRUE(a->begin_frame(0));
+  a->end_frame();
+  testing::internal::CaptureStderr();
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(a->stats().frames_delivered, 0u);
+  const auto warnings = lines_with(log, "warning");
+  ASSERT_EQ(warnings.size(), 1u) << log;
+  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 0 delivered"), std::string::npos) << log;
+  EXPECT_NE(warnings[0].find("2 messages from the server ignored (an Ack of another run)"), std::string::npos)
+      << log;
 }
 
 TEST(Adaptor, WithoutServerDropsWithinItsQueueAndCloseReturns) {
@@ -210,6 +498,7 @@ TEST(Adaptor, WithoutServerDropsWithinItsQueueAndCloseReturns) {
   const auto st = a->stats();
   EXPECT_EQ(st.frames_produced, 1000u);
   EXPECT_EQ(st.frames_sent + st.frames_dropped, st.frames_produced);
+  EXPECT_EQ(st.frames_delivered, 0u) << "nobody acknowledged anything";
   EXPECT_EQ(st.frames_dropped, dropped);
   EXPECT_GT(dropped, 900u) << "with nobody listening almost every frame must be dropped";
   EXPECT_GT(ok, 0u) << "the first frames fit into the queue";

@@ -1,5 +1,5 @@
 /* The C API from C, under MPI: open with no server listening, stream frames, count drops, close.
- * Exit 0 only if every rank's counts add up and close returned. */
+ * Exit 0 only if every rank's counts add up, close returned, and nothing is said to be delivered. */
 #include <povstream/adaptor.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,13 +39,15 @@ int main(int argc, char** argv) {
     if (povstream_end_frame(a, &st) == POVSTREAM_ERROR) return 1;
     ++frames;
   }
-  povstream_close(a);
+  povstream_frame_stats last = {0};
+  povstream_close_stats(a, &last);
   free(rho);
-  int ok = frames == 200 && st.frames_produced == 200 && st.frames_sent + st.frames_dropped == 200;
+  int ok = frames == 200 && st.frames_produced == 200 && st.frames_sent + st.frames_dropped == 200 &&
+           last.frames_produced == 200 && last.frames_delivered == 0;
   if (!ok)
-    fprintf(stderr, "rank %d: frames %d produced %llu sent %llu dropped %llu\n", rank, frames,
-            (unsigned long long)st.frames_produced, (unsigned long long)st.frames_sent,
-            (unsigned long long)st.frames_dropped);
+    fprintf(stderr, "rank %d: frames %d produced %llu sent %llu dropped %llu, after close delivered %llu\n",
+            rank, frames, (unsigned long long)st.frames_produced, (unsigned long long)st.frames_sent,
+            (unsigned long long)st.frames_dropped, (unsigned long long)last.frames_delivered);
   int all = 0;
   MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
   MPI_Finalize();

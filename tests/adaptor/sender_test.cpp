@@ -1,10 +1,11 @@
-// adaptor/src/sender.cpp: the buffer pool and the courier, against a real PULL socket.
+// adaptor/src/sender.cpp: the buffer pool and the courier, against a real ROUTER socket (the server's).
 #include "sender.hpp"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -51,25 +52,42 @@ TEST(SenderPool, ABufferIsNotReusedForARequestLessThanHalfItsSize) {
   EXPECT_NE(small.data(), large);
 }
 
+// The server's end: a ROUTER; every message arrives behind the sender's routing id, answers go back by it.
 class Peer {
  public:
-  Peer() : pull_(ctx_, zmq::socket_type::pull) {
-    pull_.set(zmq::sockopt::rcvtimeo, 5000);
-    pull_.set(zmq::sockopt::linger, 0);
-    pull_.bind("tcp://127.0.0.1:*");
-    endpoint_ = pull_.get(zmq::sockopt::last_endpoint);
+  Peer() : router_(ctx_, zmq::socket_type::router) {
+    router_.set(zmq::sockopt::rcvtimeo, 5000);
+    router_.set(zmq::sockopt::linger, 0);
+    router_.bind("tcp://127.0.0.1:*");
+    endpoint_ = router_.get(zmq::sockopt::last_endpoint);
   }
   const std::string& endpoint() const { return endpoint_; }
+  // The parts of the next message, without the routing id.
   std::vector<zmq::message_t> receive() {
     std::vector<zmq::message_t> parts;
-    if (!zmq::recv_multipart(pull_, std::back_inserter(parts))) ADD_FAILURE() << "nothing received in 5 s";
+    if (!zmq::recv_multipart(router_, std::back_inserter(parts))) {
+      ADD_FAILURE() << "nothing received in 5 s";
+      return parts;
+    }
+    id_ = parts[0].to_string();
+    parts.erase(parts.begin());
     return parts;
+  }
+  // Answers the sender of the last message received.
+  void answer(const std::string& head, const std::string& more = "") {
+    router_.send(zmq::buffer(id_), zmq::send_flags::sndmore);
+    if (more.empty()) {
+      router_.send(zmq::buffer(head));
+    } else {
+      router_.send(zmq::buffer(head), zmq::send_flags::sndmore);
+      router_.send(zmq::buffer(more));
+    }
   }
 
  private:
   zmq::context_t ctx_{1};
-  zmq::socket_t pull_;
-  std::string endpoint_;
+  zmq::socket_t router_;
+  std::string endpoint_, id_;
 };
 
 TEST(SenderCourier, DeliversEveryMessageInOrderWithItsBulkAndCreditsTheBytes) {
@@ -123,6 +141,50 @@ TEST(SenderCourier, WithoutPeerCloseGivesUpAfterTheStall) {
   const auto t0 = steady_clock::now();
   EXPECT_FALSE(s.flush_and_close(seconds(10), milliseconds(200)));
   EXPECT_LT(steady_clock::now() - t0, seconds(5));
+}
+
+// The courier reads the peer's answers while it runs: part 0 of each goes to the inbox, in order, and
+// close can wait for one.
+TEST(SenderCourier, HandsThePeersAnswersToTheInboxAndCloseWaitsForTheLastOne) {
+  Peer peer;
+  std::mutex mutex;
+  std::vector<std::string> inbox;
+  Sender s(peer.endpoint(), std::size_t(64) << 20, [&](const std::uint8_t* d, std::size_t n) {
+    std::lock_guard<std::mutex> lock(mutex);
+    inbox.emplace_back(reinterpret_cast<const char*>(d), n);
+  });
+  auto inbox_size = [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return inbox.size();
+  };
+  s.send(filled(s, 5, 'a'));
+  ASSERT_EQ(peer.receive().size(), 1u);
+  peer.answer("first", "a second part, not for the inbox");
+  peer.answer("second");
+  const auto deadline = steady_clock::now() + seconds(10);
+  while (inbox_size() < 2 && steady_clock::now() < deadline) std::this_thread::sleep_for(milliseconds(1));
+  EXPECT_EQ(s.received(), 2u);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(inbox, (std::vector<std::string>{"first", "second"}));
+  }
+  // The last message, answered from another thread once it arrived: close waits for that answer.
+  s.send(filled(s, 3, 'z'));
+  std::thread answering([&] {
+    if (peer.receive().size() == 1) peer.answer("bye");
+  });
+  EXPECT_TRUE(s.flush_and_close(seconds(20), seconds(20), [&] { return inbox_size() == 3; }));
+  answering.join();
+  EXPECT_EQ(inbox_size(), 3u);
+}
+
+// Everything drained but no answer: close gives up after the stall and says it did not get one.
+TEST(SenderCourier, CloseGivesUpWithoutTheAnswerItWaitsFor) {
+  Peer peer;
+  Sender s(peer.endpoint(), std::size_t(64) << 20);
+  s.send(filled(s, 10, 'h'));
+  ASSERT_EQ(peer.receive().size(), 1u);
+  EXPECT_FALSE(s.flush_and_close(seconds(20), milliseconds(200), [] { return false; }));
 }
 
 }  // namespace

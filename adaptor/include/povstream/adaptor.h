@@ -60,11 +60,14 @@ typedef struct povstream_frame_stats {
   uint64_t frame;           /* number of the frame just ended (from 0, in the order written) */
   int dropped;              /* 1 if this frame was dropped on this rank */
   uint64_t frames_produced; /* frames begun on this rank */
-  uint64_t frames_sent;
+  uint64_t frames_sent;     /* frames not dropped, handed to the network (not necessarily arrived) */
   uint64_t frames_dropped;
   uint64_t bytes_sent;      /* bulk bytes handed to the network */
   uint64_t bytes_in_flight; /* bulk bytes not yet written to the network */
   double seconds;           /* wall time this rank has spent in begin_frame, put_field and end_frame */
+  /* Frames the server has acknowledged reading (dropped ones not counted). The server answers every so
+   * often while frames arrive, so this lags frames_sent during a run; final after close. */
+  uint64_t frames_delivered;
 } povstream_frame_stats;
 
 /* Fills `patch` for a contiguous array with x fastest (component fastest when interleaved != 0,
@@ -91,8 +94,12 @@ int povstream_begin_frame(povstream_adaptor* a, int64_t step);
 int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 /* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
-/* Flushes (bounded by `close_timeout`), says goodbye and frees. Never hangs. a may be NULL. */
+/* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns
+ * on stderr if the server never answered or did not confirm every frame. Never hangs. a may be NULL. */
 void povstream_close(povstream_adaptor* a);
+/* The same, writing this rank's final counts to stats first (frames_delivered as the server confirmed
+ * them). stats may be NULL. */
+void povstream_close_stats(povstream_adaptor* a, povstream_frame_stats* stats);
 
 const char* povstream_last_error(const povstream_adaptor* a);
 

@@ -49,8 +49,10 @@ class Adaptor {
   // arguments; a full queue is not an error (the frame is dropped and counted).
   void put_field(std::string_view field, const povstream_patch& patch);
   FrameStatus end_frame(FrameStats* stats = nullptr);
+  // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;
-  // Flushes for at most `close_timeout` (less when the server makes no progress), then frees. Idempotent.
+  // Flushes and waits for the server's answer to the last message for at most `close_timeout` (less when
+  // the server makes no progress), then frees the socket. Warns if the server never answered. Idempotent.
   void close();
 
   const std::string& endpoint() const;

@@ -1,0 +1,159 @@
+#include "frames.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+#include "log.hpp"
+#include "wire.hpp"
+
+namespace povstream::adaptor {
+
+namespace {
+std::string format_mb(double mb) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", mb);
+  return buf;
+}
+}  // namespace
+
+Frames::Frames(const config::PovrayConfig& cfg, Sender& sender, const Delivery& delivery,
+               std::uint64_t run_id, int rank, std::uint64_t config_digest)
+    : cfg_(cfg),
+      sender_(sender),
+      delivery_(delivery),
+      rank_(rank),
+      digest_(config_digest),
+      bye_template_(make_header(run_id, rank)),
+      payload_header_(make_header(run_id, rank)),
+      end_header_(make_header(run_id, rank)) {
+  payload_header_.mutable_payload()->set_encoding(wire::ENCODING_RAW);
+  end_header_.mutable_end_of_frame()->set_config_digest(digest_);
+}
+
+AdaptorError Frames::error(const std::string& what) const {
+  return AdaptorError(tag(rank_) + " " + what);
+}
+
+bool Frames::begin(std::int64_t step) {
+  if (open_)
+    throw error("begin_frame(" + std::to_string(step) + ") while frame " + std::to_string(frame_) +
+                " is open: call end_frame first");
+  if (step % cfg_.spacing != 0) return false;
+  open_ = true;
+  frame_ = next_frame_++;
+  step_ = step;
+  dropped_ = false;
+  messages_ = 0;
+  ++stats_.frames_produced;
+  return true;
+}
+
+Bulk Frames::reserve(std::size_t bytes) {
+  if (dropped_) return Bulk();
+  const auto wait = cfg_.queue_policy == config::QueuePolicy::Block
+                        ? std::chrono::milliseconds(static_cast<long long>(cfg_.block_timeout_s * 1000))
+                        : std::chrono::milliseconds(0);
+  if (sender_.reserve(bytes, wait)) return sender_.allocate(bytes);
+  drop(bytes > sender_.max_in_flight()
+           ? "a payload of " + std::to_string(bytes) + " bytes is larger than the whole queue (queue_mb " +
+                 format_mb(cfg_.queue_mb) + "): raise queue_mb"
+           : "queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
+                 std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
+  return Bulk();
+}
+
+void Frames::send(const PayloadSpec& spec, Bulk values) {
+  auto* p = payload_header_.mutable_payload();
+  p->set_frame(frame_);
+  p->set_kind(spec.kind);
+  p->set_item(spec.item);
+  p->set_patch(spec.patch);
+  p->set_type(spec.type);
+  p->set_components(spec.components);
+  if (spec.box) {
+    auto* b = p->mutable_box();
+    const config::CellBox& c = *spec.box;
+    b->set_xlo(c.lo[0]), b->set_ylo(c.lo[1]), b->set_zlo(c.lo[2]);
+    b->set_xhi(c.hi[0]), b->set_yhi(c.hi[1]), b->set_zhi(c.hi[2]);
+  } else {
+    p->set_records(spec.records);
+  }
+  stats_.bytes_sent += values.size();
+  sender_.send(serialize(payload_header_, sender_), std::move(values));
+  ++messages_;
+}
+
+FrameStatus Frames::end() {
+  if (!open_) throw error("end_frame outside a frame: call begin_frame first");
+  open_ = false;
+  auto* e = end_header_.mutable_end_of_frame();
+  e->set_frame(frame_);
+  e->set_step(step_);
+  e->set_messages(messages_);
+  e->set_dropped(dropped_);
+  e->set_frames_dropped(stats_.frames_dropped);
+  // Tiny and not held to the byte bound: the server must hear about every frame, dropped ones included.
+  sender_.send(serialize(end_header_, sender_));
+  if (!dropped_) ++stats_.frames_sent;
+  report_refused();
+  return dropped_ ? FrameStatus::Dropped : FrameStatus::Ok;
+}
+
+void Frames::drop(const std::string& why) {
+  if (dropped_) return;
+  dropped_ = true;
+  if (!drops_.empty() && drops_.back().second + 1 == frame_)
+    drops_.back().second = frame_;
+  else
+    drops_.emplace_back(frame_, frame_);
+  const std::uint64_t n = ++stats_.frames_dropped;
+  // First drop, then every power of two: visible without flooding the solver's log.
+  if ((n & (n - 1)) == 0)
+    log_warning(rank_, "frame " + std::to_string(frame_) + " (step " + std::to_string(step_) +
+                           ") dropped: " + why + "; " + std::to_string(n) + " dropped so far");
+}
+
+// ZeroMQ refuses messages only at its message high-water mark (no server for a very long time); the frames
+// they belonged to never complete on the server.
+void Frames::report_refused() {
+  const std::uint64_t n = sender_.refused();
+  if (n == refused_reported_) return;
+  refused_reported_ = n;
+  if ((n & (n - 1)) == 0)
+    log_warning(rank_,
+                std::to_string(n) + " messages refused by ZeroMQ (high-water mark: no server reading)");
+}
+
+std::uint64_t Frames::frames_delivered() const {
+  // The server has read the EndOfFrames of frames 0 .. n-1 (they travel in order on one connection).
+  const std::uint64_t n = std::min(delivery_.frames_received(), next_frame_ - (open_ ? 1 : 0));
+  while (!drops_.empty() && drops_.front().first < n) {
+    auto& d = drops_.front();
+    const std::uint64_t upto = std::min(d.second + 1, n);
+    dropped_below_ack_ += upto - d.first;
+    d.first = upto;
+    if (d.first > d.second) drops_.pop_front();
+  }
+  return n - dropped_below_ack_;
+}
+
+FrameStats Frames::stats() const {
+  FrameStats s = stats_;
+  s.frame = frame_;
+  s.dropped = dropped_ ? 1 : 0;
+  s.bytes_in_flight = sender_.in_flight();
+  s.frames_delivered = frames_delivered();
+  return s;
+}
+
+wire::Header Frames::bye() const {
+  wire::Header h = bye_template_;
+  auto* b = h.mutable_bye();
+  b->set_frames_produced(stats_.frames_produced);
+  b->set_frames_sent(stats_.frames_sent);
+  b->set_frames_dropped(stats_.frames_dropped);
+  return h;
+}
+
+}  // namespace povstream::adaptor

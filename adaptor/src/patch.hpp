@@ -1,0 +1,16 @@
+#pragma once
+// A solver's block as put_field hands it over (povstream_patch), checked once for every producer fed by
+// fields, before anything reads it.
+#include <array>
+#include <string_view>
+
+#include "povstream/adaptor.h"
+#include "povstream/config/povray_config.hpp"
+
+namespace povstream::adaptor {
+
+// The block's interior box. Throws AdaptorError ("[povstream adaptor rank R] put_field('F'): why").
+config::CellBox validate_patch(std::string_view field, const povstream_patch& patch,
+                               const std::array<int, 3>& domain, int rank);
+
+}  // namespace povstream::adaptor
