@@ -257,8 +257,8 @@ int run(int argc, char** argv) {
         std::string s = line;
         if (sink) {
           const auto st = sink->stats();
-          std::snprintf(line, sizeof line, "  frames sent %llu dropped %llu  adaptor %.2f ms/frame",
-                        (unsigned long long)st.frames_sent, (unsigned long long)st.frames_dropped,
+          std::snprintf(line, sizeof line, "  frames delivered %llu dropped %llu  adaptor %.2f ms/frame",
+                        (unsigned long long)st.frames_delivered, (unsigned long long)st.frames_dropped,
                         st.frames_produced ? 1e3 * st.seconds / double(st.frames_produced) : 0.0);
           s += line;
         }

@@ -45,6 +45,7 @@ class PovstreamSink final : public FieldSink {
     if (r == POVSTREAM_ERROR) fail("povstream_end_frame");
     stats_.frames_produced = s.frames_produced;
     stats_.frames_sent = s.frames_sent;
+    stats_.frames_delivered = s.frames_delivered;
     stats_.frames_dropped = s.frames_dropped;
     stats_.bytes_sent = s.bytes_sent;
     stats_.seconds = s.seconds;
