@@ -11,14 +11,15 @@ target_include_directories(povstream_bench_common INTERFACE ${CMAKE_CURRENT_SOUR
 target_link_libraries(povstream_bench_common INTERFACE benchmark::benchmark Threads::Threads)
 
 add_executable(bench_adaptor bench_adaptor.cpp)
-target_link_libraries(bench_adaptor PRIVATE povstream_bench_common povstream::adaptor povstream::config cppzmq)
+target_link_libraries(bench_adaptor PRIVATE povstream_bench_common povstream::adaptor povstream::config
+                                            povstream::proto cppzmq)
 target_include_directories(bench_adaptor PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 # Its reference copy of the adaptor's extraction loops must be compiled as adaptor/src/extract.cpp is.
 set_source_files_properties(bench_adaptor.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
 
 add_executable(bench_solver_frame bench_solver_frame.cpp)
 target_link_libraries(bench_solver_frame PRIVATE povstream_bench_common povstream::adaptor povstream::config
-                                                 povstream::lbm cppzmq)
+                                                 povstream::lbm povstream::proto cppzmq)
 target_include_directories(bench_solver_frame PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 
 # Not Google Benchmark: the machine facts behind bench_adaptor's write-back step, printed (BENCHMARKS.md §1).

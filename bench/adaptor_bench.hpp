@@ -1,6 +1,7 @@
 #pragma once
-// What the two adaptor benchmarks (bench_adaptor, bench_solver_frame) share: the PULL side in a child
-// process, the parameter file of their one DensField, and one timed frame of the real adaptor.
+// What the two adaptor benchmarks (bench_adaptor, bench_solver_frame) share: the server's side of the
+// socket in a child process, the parameter file of their one DensField, and one timed frame of the real
+// adaptor.
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
@@ -19,14 +20,17 @@
 #include <zmq_addon.hpp>
 
 #include "bench_common.hpp"
+#include "povstream.pb.h"
 #include "povstream/adaptor.hpp"
 
 namespace povstream::bench {
 
-// The PULL side, in a child process of its own, as the server is in a real run: receiving in the
+// The server's side, in a child process of its own, as the server is in a real run: receiving in the
 // solver's process would charge the solver for the receiver's work (a receiver's munmap of a 2 MiB
-// message interrupts every CPU running the process to flush its TLB). The child counts the bulk bytes
-// into shared memory. Forked first thing in main, before any thread exists.
+// message interrupts every CPU running the process to flush its TLB). A ROUTER that counts the bulk bytes
+// into shared memory and acknowledges as a povstream server does (after Hello, after Bye, and at most every
+// 250 ms while frames arrive), so the adaptor's courier reads Acks as in a run and close is confirmed.
+// Forked first thing in main, before any thread exists.
 class Drain {
  public:
   void start() {
@@ -55,18 +59,35 @@ class Drain {
     prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the benchmark
     try {
       zmq::context_t ctx(1);
-      zmq::socket_t pull(ctx, zmq::socket_type::pull);
-      pull.set(zmq::sockopt::rcvhwm, 100000);
-      pull.set(zmq::sockopt::linger, 0);
-      pull.bind("tcp://127.0.0.1:*");
-      const std::string ep = pull.get(zmq::sockopt::last_endpoint);
+      zmq::socket_t router(ctx, zmq::socket_type::router);
+      router.set(zmq::sockopt::rcvhwm, 100000);
+      router.set(zmq::sockopt::linger, 0);
+      router.bind("tcp://127.0.0.1:*");
+      const std::string ep = router.get(zmq::sockopt::last_endpoint);
       port_->store(std::stoi(ep.substr(ep.rfind(':') + 1)));
+      std::uint64_t end_of_frames = 0;
+      auto last_ack = std::chrono::steady_clock::now();
+      povstream::wire::Header h, ack;
       for (;;) {
-        std::vector<zmq::message_t> parts;
-        if (!zmq::recv_multipart(pull, std::back_inserter(parts))) continue;
+        std::vector<zmq::message_t> parts;  // routing id, header, bulk
+        if (!zmq::recv_multipart(router, std::back_inserter(parts)) || parts.size() < 2) continue;
         std::uint64_t n = 0;
-        for (std::size_t i = 1; i < parts.size(); ++i) n += parts[i].size();
+        for (std::size_t i = 2; i < parts.size(); ++i) n += parts[i].size();
         bulk_bytes_->fetch_add(n, std::memory_order_release);
+        if (!h.ParseFromArray(parts[1].data(), static_cast<int>(parts[1].size()))) continue;
+        if (h.has_end_of_frame()) ++end_of_frames;
+        const auto now = std::chrono::steady_clock::now();
+        if (!(h.has_hello() || h.has_bye() ||
+              (h.has_end_of_frame() && now - last_ack >= std::chrono::milliseconds(250))))
+          continue;
+        last_ack = now;
+        ack.set_version(povstream::wire::VERSION_CURRENT);
+        ack.set_run_id(h.run_id());
+        ack.set_rank(h.rank());
+        ack.mutable_ack()->set_frames_received(end_of_frames);
+        ack.mutable_ack()->set_bye(h.has_bye());
+        router.send(parts[0], zmq::send_flags::sndmore);
+        router.send(zmq::buffer(ack.SerializeAsString()));
       }
     } catch (...) {
       port_->store(-1);

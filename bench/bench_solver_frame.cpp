@@ -9,8 +9,9 @@
 // compute_macroscopic(), exactly as lbm-mini calls the adaptor; the fields handed over are the solver's own
 // (double; velocity with three interleaved components, shipped as the norm).
 // Operations, in an order shuffled every iteration, each after its own step:
-//   frame    begin_frame + put_field + end_frame of the real adaptor, streaming to a PULL socket in a child
-//            process over tcp://127.0.0.1 (the frame's network transfer overlaps the next step, as in a run)
+//   frame    begin_frame + put_field + end_frame of the real adaptor, streaming to a ROUTER socket in a
+//            child process over tcp://127.0.0.1 that acknowledges as the server does (the frame's network
+//            transfer overlaps the next step, as in a run)
 //   memcpy   memcpy of exactly the shipped bytes into a preallocated buffer (the target's baseline)
 //   read     memcpy of the bytes the adaptor reads (3x the shipped bytes for the velocity norm)
 //   extract  the adaptor's own extraction (adaptor/src/extract.cpp, streaming stores) into a preallocated
@@ -193,7 +194,7 @@ void register_all() {
         ->UseManualTime()
         ->Unit(benchmark::kMicrosecond)
         ->Iterations(std::getenv("BENCH_FRAMES") ? std::atoi(std::getenv("BENCH_FRAMES"))
-                                                 : 100);  // 4 steps of 5-20 ms per iteration
+                                                 : 100);  // every iteration runs 4 solver steps
 }
 
 }  // namespace
