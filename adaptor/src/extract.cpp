@@ -22,7 +22,7 @@ struct RowBlock {
 
 // The norm is the one computation per cell on the solver's thread. It is accumulated in double whatever
 // the input type, and compiled for AVX-512, AVX2 and baseline x86-64, chosen at load time (the build
-// itself stays portable): the vector units make it 2-3x faster than SSE2. GCC dispatches the clones of
+// itself stays portable): the wider vector units are much faster than SSE2. GCC dispatches the clones of
 // functions with external linkage only, hence namespace detail rather than an anonymous one.
 #define POVSTREAM_MULTIVERSION __attribute__((target_clones("avx512f", "avx2", "default")))
 
@@ -77,11 +77,11 @@ POVSTREAM_MULTIVERSION bool norm_row_aos(const float* v, int n, float* out) {
 
 #if defined(__x86_64__) && defined(__GNUC__)
 // Streaming copy: plain stores up to the destination's first vector boundary and after its last one,
-// non-temporal stores in between. The widest stores the CPU has are the fastest (32-byte ones drain the
-// write-combining buffers about 1.4x faster than 16-byte ones here), chosen once at load time.
+// non-temporal stores in between. The widest stores the CPU has are the fastest (wider ones drain the
+// write-combining buffers faster), chosen once at load time.
 // The source is prefetched into L2 this far ahead: after a time step the solver's block comes from memory,
-// and the hardware prefetchers alone leave the copy short of bandwidth (in lbm-mini's loop a 2 MiB patch
-// went from 1.46-1.47x to 1.32-1.34x a memcpy; bench_solver_frame). Prefetches past the end are harmless.
+// and the hardware prefetchers alone leave the copy short of bandwidth (bench_solver_frame measures it).
+// Prefetches past the end are harmless.
 constexpr std::size_t kPrefetchAhead = 2048;
 inline void prefetch_ahead(const std::uint8_t* p) {
   _mm_prefetch(reinterpret_cast<const char*>(p + kPrefetchAhead), _MM_HINT_T1);
@@ -194,14 +194,12 @@ struct Addressing {
 };
 
 // Where extracted values go. The send buffer was last read by the network thread on another CPU, so
-// ordinary stores into it first have to take every cache line back from that CPU: filling a 2 MiB patch
-// that way costs 3-4x a memcpy into a buffer of our own. Patches are therefore written with
-// non-temporal (streaming) stores, which need no line ownership. Rows of existing values are
-// streamed straight from the solver's memory, a whole box per call (detail::stream_rows); computed rows
-// (norms) are produced into a row-sized buffer that stays in L1 first. Small patches gain as well (a
-// 16 KiB slice: 5.2 -> 3.9 us a frame).
-// (Staging several rows and streaming them in one go is 2-3x slower: the staging loads keep aliasing
-// the pending streaming stores modulo 4 KiB.)
+// ordinary stores into it first have to take every cache line back from that CPU, which costs several
+// times a memcpy into a buffer of our own. Patches are therefore written with non-temporal (streaming)
+// stores, which need no line ownership; small patches gain as well. Rows of existing values are streamed
+// straight from the solver's memory, a whole box per call (detail::stream_rows); computed rows (norms)
+// are produced into a row-sized buffer that stays in L1 first. (Staging several rows and streaming them in
+// one go is slower: the staging loads keep aliasing the pending streaming stores modulo 4 KiB.)
 class Output {
  public:
   static constexpr std::size_t kRowBytes = 4096;  // computed values at a time
