@@ -123,8 +123,13 @@ class Adaptor::Impl {
       ignored =
           "; " + std::to_string(n) + " messages from the server ignored (" + delivery_.first_ignored() + ")";
     if (!delivery_.answered()) {
+      const char* seen = !sender_.connected() ? "no connection could be made"
+                         : !sender_.handshaken()
+                             ? "a connection was accepted, but not by a ZeroMQ ROUTER"
+                             : "a ZeroMQ ROUTER accepted the connection but never answered";
       adaptor::log_warning(rank_, "the server at " + endpoint_ + " never answered: " + produced + delivered +
-                                      ", " + dropped + " (is a povstream server listening there?)" + ignored);
+                                      ", " + dropped + " (" + seen +
+                                      "; is a povstream server listening there?)" + ignored);
       return;
     }
     const std::string counts =

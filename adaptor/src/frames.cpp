@@ -114,15 +114,14 @@ void Frames::drop(const std::string& why) {
                            ") dropped: " + why + "; " + std::to_string(n) + " dropped so far");
 }
 
-// ZeroMQ refuses messages only at its message high-water mark (no server for a very long time); the frames
-// they belonged to never complete on the server.
+// ZeroMQ refuses messages at its message high-water mark (no server for a very long time) or when the peer
+// broke the connection off (not a povstream server); the frames they belonged to never complete.
 void Frames::report_refused() {
   const std::uint64_t n = sender_.refused();
   if (n == refused_reported_) return;
   refused_reported_ = n;
   if ((n & (n - 1)) == 0)
-    log_warning(rank_,
-                std::to_string(n) + " messages refused by ZeroMQ (high-water mark: no server reading)");
+    log_warning(rank_, std::to_string(n) + " messages refused by ZeroMQ (no server reading them)");
 }
 
 std::uint64_t Frames::frames_delivered() const {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 #include <optional>
 
@@ -20,6 +21,8 @@ struct Prefix {
 };
 constexpr std::size_t kPrefix = 64;  // keeps the payload cache-line aligned
 static_assert(sizeof(Prefix) <= kPrefix, "prefix too large");
+
+constexpr const char* kMonitor = "inproc://povstream-sender-monitor";  // one per Sender's own context
 
 // Idle buffers kept at most (a frame needs a header and a bulk part per patch, plus its end-of-frame).
 constexpr std::size_t kPoolCount = 64;
@@ -139,6 +142,14 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inb
   // The byte bound is ours; ZeroMQ's message bound only caps the count of tiny control messages.
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::linger, 0);
+  // What became of the connection, for close's diagnosis when the peer never answers: its events arrive
+  // on an in-process socket the courier reads beside the real one.
+  if (zmq_socket_monitor(socket_.handle(), kMonitor, ZMQ_EVENT_CONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED) ==
+      0) {
+    monitor_ = zmq::socket_t(context_, zmq::socket_type::pair);
+    monitor_.set(zmq::sockopt::linger, 0);
+    monitor_.connect(kMonitor);
+  }
   socket_.connect(endpoint);
   queue_.reserve(256);
   courier_ = std::thread([this] { courier(); });
@@ -187,6 +198,7 @@ bool Sender::receive() {
     }
   } catch (const zmq::error_t&) {
   }
+  watch();
   if (complete == 0) return false;
   received_.fetch_add(complete, std::memory_order_release);
   std::lock_guard<std::mutex> lock(state_->mutex);
@@ -213,6 +225,22 @@ void Sender::deliver(std::vector<Outgoing>& batch) {
     }
   }
   batch.clear();
+}
+
+// Runs on the courier thread: reads the monitor's events (part 0: a 16-bit event and a 32-bit value).
+void Sender::watch() {
+  if (!monitor_) return;
+  try {
+    zmq::message_t part;
+    while (monitor_.recv(part, zmq::recv_flags::dontwait)) {
+      if (!part.more()) continue;  // the event's endpoint
+      std::uint16_t event = 0;
+      if (part.size() >= sizeof event) std::memcpy(&event, part.data(), sizeof event);
+      if (event & ZMQ_EVENT_CONNECTED) connected_.store(true, std::memory_order_release);
+      if (event & ZMQ_EVENT_HANDSHAKE_SUCCEEDED) handshaken_.store(true, std::memory_order_release);
+    }
+  } catch (const zmq::error_t&) {
+  }
 }
 
 Sender::~Sender() {
@@ -307,6 +335,10 @@ bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milli
   const bool drained = state_->in_flight.load() == 0;
   // Drained: the last bytes sit in ZeroMQ's socket buffer, linger lets them reach a live peer.
   socket_.set(zmq::sockopt::linger, drained ? 1000 : 0);
+  if (monitor_) {
+    zmq_socket_monitor(socket_.handle(), nullptr, 0);
+    monitor_.close();
+  }
   socket_.close();
   context_.close();  // returns once ZeroMQ released every message (crediting in_flight)
   closed_ = true;

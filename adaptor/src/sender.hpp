@@ -76,11 +76,15 @@ class Sender {
   // The bytes count as in flight from here on.
   void send(Bulk header, Bulk bulk = Bulk());
   std::size_t in_flight() const { return state_->in_flight.load(); }
-  // Messages ZeroMQ refused (its message high-water mark: only reachable with no server for ~100000
-  // frames); the courier released them. The adaptor reports the count.
+  // Messages ZeroMQ refused (its message high-water mark, only reachable with no server for a very long
+  // time, or no connection left after the peer broke it off); the courier released them.
   std::uint64_t refused() const { return refused_.load(std::memory_order_relaxed); }
   // Messages received from the peer (handed to the inbox).
   std::uint64_t received() const { return received_.load(std::memory_order_acquire); }
+  // Whether a TCP connection to the endpoint was ever made, and whether a ZeroMQ handshake with a peer
+  // of a matching socket type ever completed on it: what close says when the peer never answered.
+  bool connected() const { return connected_.load(std::memory_order_acquire); }
+  bool handshaken() const { return handshaken_.load(std::memory_order_acquire); }
   // Idle buffers kept for reuse.
   std::size_t pooled() const;
   std::size_t max_in_flight() const { return max_; }
@@ -113,6 +117,7 @@ class Sender {
   void courier();
   void deliver(std::vector<Outgoing>& batch);
   bool receive();
+  void watch();
   void lock() {
     while (queue_lock_.test_and_set(std::memory_order_acquire)) {
     }
@@ -122,7 +127,8 @@ class Sender {
   std::size_t max_;
   std::shared_ptr<State> state_;
   zmq::context_t context_;
-  zmq::socket_t socket_;  // used by the courier only (ZeroMQ sockets are single-threaded)
+  zmq::socket_t socket_;   // used by the courier only (ZeroMQ sockets are single-threaded)
+  zmq::socket_t monitor_;  // the socket's connection events (courier only)
   Inbox inbox_;
   bool more_ = false;  // the courier is inside a multipart message it receives
   // The hand-over queue: held for a push_back or a swap, never across a system call.
@@ -131,6 +137,7 @@ class Sender {
   std::atomic<bool> stop_{false};
   std::atomic<bool> flushing_{false};  // close waits: the courier polls at its short period
   std::atomic<std::uint64_t> received_{0};
+  std::atomic<bool> connected_{false}, handshaken_{false};
   std::atomic<std::uint64_t> refused_{0};
   std::thread courier_;
   bool closed_ = false;

@@ -20,7 +20,8 @@ struct FieldPatch {
 
 struct SinkStats {
   std::uint64_t frames_produced = 0, frames_sent = 0, frames_dropped = 0, bytes_sent = 0;
-  std::uint64_t frames_delivered = 0;  // acknowledged by the server (lags frames_sent while running)
+  // Acknowledged by the server (lags frames_sent while running).
+  std::uint64_t frames_delivered = 0;
   double seconds = 0;  // wall time spent in the consumer's calls
 };
 

@@ -110,10 +110,11 @@ povstream::wire::Header header_of(const std::string& m) {
 
 // A povstream server of protocol 2 as far as the adaptor can tell, in a thread of the test: a ROUTER bound
 // on loopback that records every message (without its routing id) and answers with Acks: after Hello,
-// after Bye, and (ack_every_frame) after each EndOfFrame. WrongRun answers with another run's id.
+// after Bye, and (ack_every_frame) after each EndOfFrame. WrongRun answers with another run's id, NoBye
+// never answers Bye, Never never answers at all.
 class TestServer {
  public:
-  enum class Answer { Povstream, WrongRun };
+  enum class Answer { Povstream, WrongRun, NoBye, Never };
   explicit TestServer(Answer answer = Answer::Povstream, bool ack_every_frame = false)
       : answer_(answer), every_frame_(ack_every_frame), router_(ctx_, zmq::socket_type::router) {
     router_.set(zmq::sockopt::linger, 0);
@@ -149,6 +150,7 @@ class TestServer {
         messages_.push_back(m);
       }
       if (h.has_end_of_frame()) ++end_of_frames, last_frame = h.end_of_frame().frame();
+      if (answer_ == Answer::Never || (answer_ == Answer::NoBye && h.has_bye())) continue;
       if (h.has_hello() || h.has_bye() || (h.has_end_of_frame() && every_frame_)) {
         povstream::wire::Header ack;
         ack.set_version(povstream::wire::VERSION_CURRENT);
@@ -422,7 +424,7 @@ TEST(Adaptor, DeliveredCountsFollowTheServersAcksAndLeaveDroppedFramesOut) {
 }
 
 // What a user sees pointed at the wrong place: close says nothing was delivered and warns, on one line.
-void expect_never_answered(const std::string& endpoint) {
+void expect_never_answered(const std::string& endpoint, const std::string& seen) {
   TempDir dir;
   auto a = open_adaptor(dir, endpoint);
   Velocity u = moving_velocity();
@@ -438,8 +440,8 @@ void expect_never_answered(const std::string& endpoint) {
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
   EXPECT_NE(warnings[0].find("[povstream adaptor rank 0] warning: the server at " + endpoint +
-                             " never answered: 2 frames produced, 0 delivered, 0 dropped (is a povstream "
-                             "server listening there?)"),
+                             " never answered: 2 frames produced, 0 delivered, 0 dropped (" + seen +
+                             "; is a povstream server listening there?)"),
             std::string::npos)
       << log;
   EXPECT_TRUE(lines_with(log, "closed:").empty()) << log;
@@ -447,12 +449,85 @@ void expect_never_answered(const std::string& endpoint) {
 
 TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToATcpServiceThatIsNotPovstream) {
   ForeignListener foreign;
-  expect_never_answered(foreign.endpoint());
+  expect_never_answered(foreign.endpoint(), "a connection was accepted, but not by a ZeroMQ ROUTER");
   EXPECT_GE(foreign.accepted(), 1) << "the adaptor never connected to the listener";
 }
 
 TEST(Adaptor, CloseWarnsThatNothingWasDeliveredWhenNothingListens) {
-  expect_never_answered(unused_endpoint());
+  expect_never_answered(unused_endpoint(), "no connection could be made");
+}
+
+// A povstream server of protocol 1 (a PULL socket): the handshake fails, nothing is delivered.
+TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToAnOlderServer) {
+  zmq::context_t ctx;
+  zmq::socket_t pull(ctx, zmq::socket_type::pull);
+  pull.set(zmq::sockopt::linger, 0);
+  pull.bind("tcp://127.0.0.1:*");
+  TempDir dir;
+  const std::string endpoint = pull.get(zmq::sockopt::last_endpoint);
+  auto a = open_adaptor(dir, endpoint);
+  ASSERT_TRUE(a->begin_frame(0));
+  a->end_frame();
+  testing::internal::CaptureStderr();
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(a->stats().frames_delivered, 0u);
+  EXPECT_EQ(
+      lines_with(log, "warning: the server at " + endpoint +
+                          " never answered: 1 frames produced, 0 delivered, 0 dropped (a connection was "
+                          "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
+          .size(),
+      1u)
+      << log;
+}
+
+// A ZeroMQ ROUTER that reads everything and never answers: still nothing is delivered.
+TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToARouterThatNeverAnswers) {
+  TestServer server(TestServer::Answer::Never);
+  TempDir dir;
+  auto a = open_adaptor(dir, server.endpoint());
+  ASSERT_TRUE(a->begin_frame(0));
+  a->end_frame();
+  testing::internal::CaptureStderr();
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(a->stats().frames_delivered, 0u);
+  const auto warnings = lines_with(log, "warning");
+  ASSERT_EQ(warnings.size(), 1u) << log;
+  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
+                             "accepted the connection but never answered; is a povstream server listening "
+                             "there?)"),
+            std::string::npos)
+      << log;
+}
+
+// A server that answered during the run but not Bye: what it confirmed counts, the rest is said to be
+// unconfirmed.
+TEST(Adaptor, CloseWarnsWhenTheServerDoesNotConfirmTheEnd) {
+  TestServer server(TestServer::Answer::NoBye, /*ack_every_frame=*/true);
+  TempDir dir;
+  auto a = open_adaptor(dir, server.endpoint());
+  Velocity u = moving_velocity();
+  ASSERT_TRUE(a->begin_frame(0));
+  a->put_field("FIELD_VELOCITY", u.patch());
+  a->end_frame();
+  const auto deadline = steady_clock::now() + seconds(20);
+  while (a->stats().frames_delivered < 1 && steady_clock::now() < deadline)
+    std::this_thread::sleep_for(milliseconds(2));
+  ASSERT_TRUE(a->begin_frame(5));
+  a->end_frame();
+  testing::internal::CaptureStderr();
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  const auto st = a->stats();
+  EXPECT_GE(st.frames_delivered, 1u);
+  const auto warnings = lines_with(log, "warning");
+  ASSERT_EQ(warnings.size(), 1u) << log;
+  EXPECT_NE(warnings[0].find("closed: 2 frames produced, " + std::to_string(st.frames_delivered) +
+                             " delivered (acknowledged by the server), 0 dropped; the server at " +
+                             server.endpoint() + " did not confirm the rest"),
+            std::string::npos)
+      << log;
 }
 
 // An answer that is not for this run counts for nothing, and close says so.
