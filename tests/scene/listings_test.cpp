@@ -110,7 +110,7 @@ const config::PovrayConfig& canal() {
 
 TEST(Fixtures, SliceSectionIsTheExpected) {
   const auto& cfg = canal();
-  const std::string section = densfield_section(cfg, cfg.densfields[0], test::one_patch_each(cfg));
+  const std::string section = densfield_section(cfg, cfg.densfields[0]);
   const std::string expected = test::fixture("expected-densfield0.inc");
   EXPECT_EQ(test::join(sdl_tokens(section)), test::join(sdl_tokens(expected))) << section;
   expect_header_lines(expected, section);
@@ -118,27 +118,26 @@ TEST(Fixtures, SliceSectionIsTheExpected) {
 
 TEST(Fixtures, DensityBoxSectionIsTheExpected) {
   const auto& cfg = canal();
-  const std::string section = densfield_section(cfg, cfg.densfields[1], test::one_patch_each(cfg));
+  const std::string section = densfield_section(cfg, cfg.densfields[1]);
   const std::string expected = test::fixture("expected-densfield1.inc");
   EXPECT_EQ(test::join(sdl_tokens(section)), test::join(sdl_tokens(expected))) << section;
   expect_header_lines(expected, section);
   // 1.02 - 0.98 is 0.04000000000000004 in double: printed with 15 significant digits.
-  EXPECT_NE(section.find("0.98 + (densfunction1process0(x,y,z))*0.04\n"), std::string::npos) << section;
+  EXPECT_NE(section.find("0.98 + (densfunction1(x,y,z))*0.04\n"), std::string::npos) << section;
 }
 
 // Globals.inc has the banner of expected-densfield0.inc, then the sections in order.
 TEST(Fixtures, GlobalsHasTheBannerThenTheSections) {
   const auto& cfg = canal();
-  const auto pm = test::one_patch_each(cfg);
-  const std::string g = globals_inc(cfg, pm);
+  const std::string g = globals_inc(cfg);
   const std::string expected = test::fixture("expected-densfield0.inc");
   const auto first = expected.find("/////"), end = expected.find("\n\n", first);
   ASSERT_NE(first, std::string::npos);
   ASSERT_NE(end, std::string::npos);
   const std::string banner = expected.substr(first, end + 1 - first);
   ASSERT_EQ(std::count(banner.begin(), banner.end(), '\n'), 3) << banner;
-  const auto b = g.find(banner), s0 = g.find(densfield_section(cfg, cfg.densfields[0], pm)),
-             s1 = g.find(densfield_section(cfg, cfg.densfields[1], pm));
+  const auto b = g.find(banner), s0 = g.find(densfield_section(cfg, cfg.densfields[0])),
+             s1 = g.find(densfield_section(cfg, cfg.densfields[1]));
   ASSERT_NE(b, std::string::npos) << g;
   ASSERT_NE(s0, std::string::npos) << g;
   ASSERT_NE(s1, std::string::npos) << g;
@@ -161,10 +160,9 @@ TEST(Fixtures, ParsedCanalGivesTheSameSections) {
   ASSERT_EQ(parsed.resources.size(), 1u);
   EXPECT_EQ(parsed.resources[0].file, "blended-density.inc");
   EXPECT_FALSE(parsed.resources[0].standard);
-  const auto pm = test::one_patch_each(canal());
   for (int i = 0; i < 2; ++i)
-    EXPECT_EQ(densfield_section(parsed, parsed.densfields[std::size_t(i)], pm),
-              densfield_section(canal(), canal().densfields[std::size_t(i)], pm));
+    EXPECT_EQ(densfield_section(parsed, parsed.densfields[std::size_t(i)]),
+              densfield_section(canal(), canal().densfields[std::size_t(i)]));
 }
 
 #define POVSTREAM_NEEDS_SEED_LISTINGS() \

@@ -385,7 +385,7 @@ TEST(Render, FreeSurfaceMaterialFromResourceRenders) {
   auto wave = [](double x, double y, double) { return 1.0 + 0.015 * std::sin(x / 4) * std::cos(y / 5); };
   TempDir with, without;
   for (TempDir* dir : {&with, &without}) {
-    write_text_atomic(dir->path(), globals_inc_path(), globals_inc(cfg, {}));
+    write_text_atomic(dir->path(), globals_inc_path(), globals_inc(cfg));
     write_text_atomic(dir->path(), camera_path(0), camera_pov(cfg, cfg.cameras[0]));
     write_frame(dir->path(), cfg, cfg.densfields[0], {}, wave, 0);
   }
