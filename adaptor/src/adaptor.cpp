@@ -115,7 +115,8 @@ class Adaptor::Impl {
   // One line per rank at most, and in a clean run one line per run (rank 0's).
   void report_close(bool confirmed, double lifetime) const {
     const FrameStats st = stats();
-    const std::string produced = std::to_string(st.frames_produced) + " frames produced, ",
+    const std::string produced = std::to_string(st.frames_produced) + " frames produced, " +
+                                 std::to_string(st.frames_sent) + " sent, ",
                       delivered = std::to_string(st.frames_delivered) + " delivered",
                       dropped = std::to_string(st.frames_dropped) + " dropped";
     std::string ignored;

@@ -290,7 +290,7 @@ TEST(Adaptor, StreamsHelloConfigPayloadsAndEndOfFrameToARealServer) {
   const std::string log = testing::internal::GetCapturedStderr();
   // close waited for the server's answer to Bye: everything is there, and both frames are delivered.
   EXPECT_EQ(a->stats().frames_delivered, 2u);
-  EXPECT_EQ(lines_with(log, "closed: 2 frames produced, 2 delivered (acknowledged by the server), 0 dropped;")
+  EXPECT_EQ(lines_with(log, "closed: 2 frames produced, 2 sent, 2 delivered (acknowledged by the server), 0 dropped;")
                 .size(),
             1u)
       << log;
@@ -419,7 +419,7 @@ TEST(Adaptor, DeliveredCountsFollowTheServersAcksAndLeaveDroppedFramesOut) {
   EXPECT_EQ(st.frames_produced, 6u);
   EXPECT_EQ(st.frames_dropped, 2u);
   EXPECT_EQ(st.frames_delivered, 4u);
-  EXPECT_EQ(lines_with(log, "closed: 6 frames produced, 4 delivered (acknowledged by the server), 2 dropped")
+  EXPECT_EQ(lines_with(log, "closed: 6 frames produced, 4 sent, 4 delivered (acknowledged by the server), 2 dropped")
                 .size(),
             1u)
       << log;
@@ -442,7 +442,7 @@ void expect_never_answered(const std::string& endpoint, const std::string& seen)
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
   EXPECT_NE(warnings[0].find("[povstream adaptor rank 0] warning: the server at " + endpoint +
-                             " never answered: 2 frames produced, 0 delivered, 0 dropped (" + seen +
+                             " never answered: 2 frames produced, 2 sent, 0 delivered, 0 dropped (" + seen +
                              "; is a povstream server listening there?)"),
             std::string::npos)
       << log;
@@ -476,7 +476,7 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToAnOlderServer) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   EXPECT_EQ(
       lines_with(log, "warning: the server at " + endpoint +
-                          " never answered: 1 frames produced, 0 delivered, 0 dropped (a connection was "
+                          " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a connection was "
                           "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
           .size(),
       1u)
@@ -496,7 +496,7 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToARouterThatNeverAnswers) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
+  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
                              "accepted the connection but never answered; is a povstream server listening "
                              "there?)"),
             std::string::npos)
@@ -525,7 +525,7 @@ TEST(Adaptor, CloseWarnsWhenTheServerDoesNotConfirmTheEnd) {
   EXPECT_GE(st.frames_delivered, 1u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("closed: 2 frames produced, " + std::to_string(st.frames_delivered) +
+  EXPECT_NE(warnings[0].find("closed: 2 frames produced, 2 sent, " + std::to_string(st.frames_delivered) +
                              " delivered (acknowledged by the server), 0 dropped; the server at " +
                              server.endpoint() + " did not confirm the rest"),
             std::string::npos)
@@ -545,7 +545,7 @@ TEST(Adaptor, AcksOfAnotherRunAreIgnored) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 0 delivered"), std::string::npos) << log;
+  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered"), std::string::npos) << log;
   EXPECT_NE(warnings[0].find("2 messages from the server ignored (an Ack of another run)"), std::string::npos)
       << log;
 }

@@ -11,12 +11,16 @@ run_solver 4 "$ep" "$WORK/case.prm" > "$WORK/solver.log" 2>&1 || { cat "$WORK/so
 cat "$WORK/solver.log"
 grep -q "300 steps in" "$WORK/solver.log" || fail "the solver did not finish its steps"
 for r in 0 1 2 3; do
-  line=$(grep "adaptor rank $r\] warning: closed:" "$WORK/solver.log") || fail "rank $r did not report its counts"
-  read -r produced queued dropped < <(echo "$line" | sed -E 's/.*closed: ([0-9]+) frames produced, ([0-9]+) queued.*, ([0-9]+) dropped.*/\1 \2 \3/')
+  line=$(grep "adaptor rank $r\] warning: the server at $ep never answered:" "$WORK/solver.log") ||
+    fail "rank $r did not warn that the server never answered"
+  read -r produced sent delivered dropped < <(echo "$line" |
+    sed -E 's/.*never answered: ([0-9]+) frames produced, ([0-9]+) sent, ([0-9]+) delivered, ([0-9]+) dropped.*/\1 \2 \3 \4/')
   [[ $produced == 30 ]] || fail "rank $r produced $produced frames, expected 30"
-  [[ $((queued + dropped)) == "$produced" ]] || fail "rank $r: $queued queued + $dropped dropped != $produced"
+  [[ $delivered == 0 ]] || fail "rank $r says $delivered frames were delivered with no server"
+  [[ $((sent + dropped)) == "$produced" ]] || fail "rank $r: $sent sent + $dropped dropped != $produced"
   total_dropped=$((${total_dropped:-0} + dropped))
 done
+grep -q "closed:" "$WORK/solver.log" && fail "a rank claims a clean close with no server"
 # Ranks 0 and 2 hold most of Listing 7's box: their frames exceed the queue after a few.
 ((total_dropped > 0)) || fail "no rank dropped anything with a 50 kB queue and no server"
 # Close gives up after a second without progress: the whole run stays far below the test's timeout.

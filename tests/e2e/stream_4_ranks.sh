@@ -10,10 +10,10 @@ wait_server "$SERVER_PID" 60
 cat "$out.log"
 
 # Rank 0's adaptor reports what it cost the solver, once per run: frames, and time per frame.
-line=$(grep "adaptor rank 0\] closed: 6 frames produced, 6 queued for the server, 0 dropped; .* ms per frame" \
+line=$(grep "adaptor rank 0\] closed: 6 frames produced, 6 sent, 6 delivered (acknowledged by the server), 0 dropped; .* ms per frame" \
   "$WORK/solver.log") || { cat "$WORK/solver.log"; fail "rank 0 did not report the adaptor's cost"; }
 [[ $(grep -c "\] closed:" "$WORK/solver.log") == 1 ]] || fail "the cost line must come from rank 0 only"
-grep -q "frames sent 6 dropped 0  adaptor [0-9.]* ms/frame" "$WORK/solver.log" ||
+grep -qE "frames delivered [0-6] dropped 0  adaptor [0-9.]* ms/frame" "$WORK/solver.log" ||
   fail "lbm-mini's progress line lacks the adaptor's time per frame"
 echo "$line"
 

@@ -66,7 +66,7 @@ lbm_expect(lbm.bad_boundary 1 1 "bad_boundary.prm:4:19: unknown boundary 'slip'"
 
 # The adaptor path: a povray block, frames put from 4 ranks to an endpoint where nothing listens
 # (port 1: connection refused, the adaptor keeps going and close gives up after close_timeout 1 s).
-lbm_expect(lbm.stream_smoke 4 0 "step 30/30 .*frames delivered 0 dropped [0-9]+.*never answered: 3 frames produced, 0 delivered" ${LBM_CASES}/stream_smoke.prm)
+lbm_expect(lbm.stream_smoke 4 0 "step 30/30 .*frames delivered 0 dropped [0-9]+.*never answered: 3 frames produced, [0-9]+ sent, 0 delivered" ${LBM_CASES}/stream_smoke.prm)
 set_tests_properties(lbm.stream_smoke PROPERTIES ENVIRONMENT "${LBM_ENV};POVSTREAM_ENDPOINT=tcp://127.0.0.1:1")
 # A povray block but no endpoint anywhere: the adaptor's error, exit code 2.
 lbm_expect(lbm.no_endpoint 2 2 "lbm-mini: cannot open the povstream adaptor: .*no server endpoint"
