@@ -7,6 +7,7 @@ add_library(povstream_config
   src/vocabulary.cpp     # known names per block, "did you mean"
   src/povray_config.cpp  # typing of the povray block, find_domain, CellBox
   src/describe.cpp       # the `povstream check` summary
+  src/excerpt.cpp        # user text quoted in messages: printable, long tokens shortened
 )
 add_library(povstream::config ALIAS povstream_config)
 set_target_properties(povstream_config PROPERTIES EXPORT_NAME config)

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "excerpt.hpp"
 #include "lexer.hpp"
 
 namespace povstream::config {
@@ -69,8 +70,10 @@ class ExpressionParser {
   bool range_dots() const { return peek() == '.' && peek(1) == '.'; }
   std::string found() const {
     if (at_end()) return "end of value";
+    const auto printable_ascii = [](char c) { return c > 0x20 && c < 0x7F; };
+    if (!printable_ascii(peek())) return detail::describe_byte(peek());
     std::size_t n = 1;
-    while (pos_ + n < s_.size() && !detail::is_blank(s_[pos_ + n]) && n < 12) ++n;
+    while (pos_ + n < s_.size() && printable_ascii(s_[pos_ + n]) && n < 12) ++n;
     return "'" + s_.substr(pos_, n) + "'";
   }
   [[noreturn]] void fail(std::size_t offset, const std::string& message) const {
@@ -134,18 +137,20 @@ class ExpressionParser {
     }
   }
 
-  // unary := ('-' | '+') unary | primary
+  // unary := ('-' | '+')* primary; a loop, not recursion, so a long run of signs cannot overflow the stack
   double unary() {
-    skip();
-    if (peek() == '-') {
+    bool negative = false;
+    while (true) {
+      skip();
+      if (peek() == '-') {
+        negative = !negative;
+      } else if (peek() != '+') {
+        break;
+      }
       ++pos_;
-      return -unary();
     }
-    if (peek() == '+') {
-      ++pos_;
-      return unary();
-    }
-    return primary();
+    const double x = primary();
+    return negative ? -x : x;
   }
 
   // primary := number | 'variable' | '(' expr ')'
@@ -154,10 +159,15 @@ class ExpressionParser {
     const char c = peek();
     if (c == '(') {
       const std::size_t open = pos_++;
+      // Each '(' recurses through expr, term, unary and primary: bound it like the parser bounds blocks.
+      if (++depth_ > kMaxNesting)
+        fail(open, "too deeply nested: more than " + std::to_string(kMaxNesting) +
+                       " parentheses inside each other (the limit)");
       const double x = expr();
       skip();
       if (peek() != ')') fail(at_end() ? open : pos_, "expected ')' to close '(', found " + found());
       ++pos_;
+      --depth_;
       return x;
     }
     if (c == '\'') return variable();
@@ -188,7 +198,7 @@ class ExpressionParser {
     }
     const std::string token = s_.substr(start, pos_ - start);
     const double x = std::strtod(token.c_str(), nullptr);
-    if (!std::isfinite(x)) fail(start, "number out of range: " + token);
+    if (!std::isfinite(x)) fail(start, "number out of range: " + detail::excerpt(token));
     return x;
   }
 
@@ -202,8 +212,10 @@ class ExpressionParser {
     if (canon == "domainx") axis = 0;
     if (canon == "domainy") axis = 1;
     if (canon == "domainz") axis = 2;
-    if (axis < 0) fail(open, "unknown variable '" + name + "' (known: 'domainX', 'domainY', 'domainZ')");
-    if (!d_.known()) fail(open, "'" + name + "' needs the domain size, which is not known here");
+    if (axis < 0)
+      fail(open, "unknown variable '" + detail::excerpt(name) + "' (known: 'domainX', 'domainY', 'domainZ')");
+    if (!d_.known())
+      fail(open, "'" + detail::excerpt(name) + "' needs the domain size, which is not known here");
     pos_ = close + 1;
     return d_.cells[axis];
   }
@@ -212,6 +224,7 @@ class ExpressionParser {
   const std::string& s_;
   const Domain& d_;
   std::size_t pos_ = 0;
+  int depth_ = 0;  // parentheses open at pos_
 };
 
 const char* kind_name(Parsed::Kind k) {
@@ -229,8 +242,8 @@ const char* kind_name(Parsed::Kind k) {
 Parsed parse_as(const Value& v, const Domain& d, Parsed::Kind want, const char* expected) {
   Parsed p = ExpressionParser(v, d).parse();
   if (p.kind != want)
-    throw ConfigError(
-        v.where, std::string("expected ") + expected + ", found " + kind_name(p.kind) + " '" + v.text + "'");
+    throw ConfigError(v.where, std::string("expected ") + expected + ", found " + kind_name(p.kind) + " '" +
+                                   detail::excerpt(v.text) + "'");
   return p;
 }
 
@@ -250,8 +263,9 @@ long long eval_integer(const Value& v, const Domain& d) {
   const double x = eval_number(v, d, false);
   const double r = std::round(x);
   if (std::fabs(x - r) > 1e-9 * std::max(1.0, std::fabs(x)))
-    throw ConfigError(v.where, "expected an integer, found '" + v.text + "'");
-  if (std::fabs(r) > 9.0e18) throw ConfigError(v.where, "integer out of range: '" + v.text + "'");
+    throw ConfigError(v.where, "expected an integer, found '" + detail::excerpt(v.text) + "'");
+  if (std::fabs(r) > 9.0e18)
+    throw ConfigError(v.where, "integer out of range: '" + detail::excerpt(v.text) + "'");
   return static_cast<long long>(r);
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <string_view>
 
+#include "excerpt.hpp"
 #include "povstream/config/parameter_file.hpp"
 
 namespace povstream::config::detail {
@@ -28,19 +29,25 @@ inline bool is_blank(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
 }
 
-// "'x'", or "end of file" for '\0': for "expected ..., found ..." messages.
+// "'x'", "byte 0xEF" for a byte that is not printable ASCII, or "end of file" for what peek() returns
+// there (ParameterFile::parse refuses NUL bytes before lexing, so '\0' cannot be one).
 inline std::string describe_char(char c) {
   if (c == '\0') return "end of file";
-  return std::string("'") + c + "'";
+  return describe_byte(c);
 }
 
 class Lexer {
  public:
-  Lexer(std::string_view text, std::string file) : text_(text), file_(std::move(file)) {}
+  // A leading UTF-8 byte order mark (editors on Windows write one) is skipped; the column count starts
+  // after it, as an editor shows it.
+  Lexer(std::string_view text, std::string file) : text_(text), file_(std::move(file)) {
+    if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
+  }
 
   bool at_end() const { return pos_ >= text_.size(); }
   char peek(std::size_t ahead = 0) const { return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0'; }
   SourceLocation location() const { return {file_, line_, column_}; }
+  std::size_t position() const { return pos_; }
   void advance();
 
   // Skips whitespace and comments. Returns true if a line break was crossed: a key's value must start on

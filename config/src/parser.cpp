@@ -12,11 +12,24 @@
 namespace povstream::config {
 
 std::string SourceLocation::str() const {
+  if (line == 0) return file;
   return file + ":" + std::to_string(line) + ":" + std::to_string(column);
 }
 
+namespace {
+
+// Messages are built from user text in many places; whatever a file holds, the message stays printable
+// and short (a 200 000-digit number is not echoed whole).
+std::string readable(const std::string& message) {
+  return detail::shorten_long_tokens(detail::printable(message));
+}
+
+}  // namespace
+
 ConfigError::ConfigError(const SourceLocation& where, const std::string& message)
-    : std::runtime_error(where.str() + ": " + message), where_(where), message_(message) {}
+    : std::runtime_error(where.str() + ": " + readable(message)),
+      where_(where),
+      message_(readable(message)) {}
 
 std::string canonical_name(std::string_view name) {
   std::string out;
@@ -75,8 +88,9 @@ const Block* Block::find_block(std::string_view name) const {
 
 namespace {
 
-// Reads the statements of `block` until its '}' (or the end of the file for the root).
-void parse_body(detail::Lexer& lex, Block& block, bool root) {
+// Reads the statements of `block` until its '}' (or the end of the file for the root). `depth` is the
+// number of blocks open around the statements (0 for the root).
+void parse_body(detail::Lexer& lex, Block& block, bool root, int depth) {
   bool after_block = false;  // the previous statement was a block: for the message about `};`
   while (true) {
     lex.skip_blank();
@@ -103,11 +117,15 @@ void parse_body(detail::Lexer& lex, Block& block, bool root) {
 
     if (lex.peek() == '{') {
       // Allman style (`PovVisType` on one line, `{` on the next) is common, so the line break is fine.
+      if (depth + 1 > kMaxNesting)
+        // Blocks are parsed recursively: without a bound a generated or corrupt file overflows the stack.
+        lex.fail(name_at, "block '" + name + "' is nested too deeply: more than " +
+                              std::to_string(kMaxNesting) + " blocks inside each other (the limit)");
       lex.advance();
       Block child;
       child.name = std::move(name);
       child.where = name_at;
-      parse_body(lex, child, false);
+      parse_body(lex, child, false, depth + 1);
       block.blocks.push_back(std::move(child));
       after_block = true;
       continue;
@@ -138,7 +156,15 @@ ParameterFile ParameterFile::parse(std::string_view text, const std::string& pat
   file.text_ = std::string(text);
   file.root_.where = {path, 1, 1};
   detail::Lexer lex(file.text_, path);
-  parse_body(lex, file.root_, true);
+  // A NUL byte would otherwise look like the end of the text to the lexer (peek() returns '\0' there)
+  // and silently cut the file short; a parameter file is text, so it is an error wherever it stands.
+  const std::size_t nul = file.text_.find('\0');
+  if (nul != std::string::npos) {
+    detail::Lexer at_nul(file.text_, path);
+    while (at_nul.position() < nul) at_nul.advance();
+    at_nul.fail(at_nul.location(), "NUL byte (0x00) in the file: a parameter file is text");
+  }
+  parse_body(lex, file.root_, true, 0);
   return file;
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "excerpt.hpp"
 #include "lexer.hpp"
 #include "vocabulary.hpp"
 
@@ -71,8 +72,8 @@ auto in_key(const Key& k, F&& f) -> decltype(f()) {
 }
 
 [[noreturn]] void bad_value(const Key& k, const std::string& expected) {
-  throw ConfigError(k.value.where,
-                    "in '" + k.name + "': expected " + expected + ", found '" + k.value.text + "'");
+  throw ConfigError(k.value.where, "in '" + k.name + "': expected " + expected + ", found '" +
+                                       detail::excerpt(k.value.text) + "'");
 }
 
 const Key& required(const Block& b, const char* name, const char* why) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <map>
 
+#include "excerpt.hpp"
+
 namespace povstream::config::detail {
 
 namespace {
@@ -53,6 +55,8 @@ std::string closest_name(std::string_view name, const std::vector<const char*>& 
   std::size_t best_distance = 0;
   for (const char* candidate : known) {
     const std::string c = canonical_name(candidate);
+    // The distance is at least the difference in length: skip the quadratic table when that is too far.
+    if (wanted.size() > c.size() + 2 || c.size() > wanted.size() + 2) continue;
     const std::size_t d = edit_distance(wanted, c);
     // Two edits cover the usual typos (`spacng`, `lokAt`, `densfeild`); on short names two edits would
     // turn almost anything into anything, so they get one.
@@ -77,7 +81,8 @@ void check_vocabulary(const Block& block, const Vocabulary& v, std::vector<std::
       if (contains(v.blocks, canon))
         throw ConfigError(
             k.where, "'" + k.name + "' is a block in " + v.block + ": expected '" + k.name + " { ... }'");
-      throw ConfigError(k.where, "unknown key '" + k.name + "' in " + v.block + suggestion(k.name, v));
+      throw ConfigError(k.where,
+                        "unknown key '" + excerpt(k.name) + "' in " + v.block + suggestion(k.name, v));
     }
     auto [it, fresh] = seen.emplace(canon, &k);
     if (!fresh) {
@@ -93,7 +98,8 @@ void check_vocabulary(const Block& block, const Vocabulary& v, std::vector<std::
     if (contains(v.keys, canon))
       throw ConfigError(b.where,
                         "'" + b.name + "' is a key in " + v.block + ": expected '" + b.name + " VALUE;'");
-    throw ConfigError(b.where, "unknown block '" + b.name + "' in " + v.block + suggestion(b.name, v));
+    throw ConfigError(b.where,
+                      "unknown block '" + excerpt(b.name) + "' in " + v.block + suggestion(b.name, v));
   }
 }
 

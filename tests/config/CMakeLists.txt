@@ -6,6 +6,7 @@ add_executable(povstream_config_tests
   povray_config_test.cpp
   listings_test.cpp
   describe_test.cpp
+  robustness_test.cpp
 )
 target_link_libraries(povstream_config_tests PRIVATE povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_config_tests PRIVATE POVSTREAM_SHARED_DIR="${POVSTREAM_SHARED_DIR}")

@@ -178,6 +178,7 @@ TEST(Load, ReadsAFileAndReportsUnreadableOnes) {
   const auto e = error_of([] { ParameterFile::load("/nonexistent/povstream.prm"); });
   EXPECT_EQ(e.where().file, "/nonexistent/povstream.prm");
   EXPECT_EQ(at(e), "0:0");
+  EXPECT_STREQ(e.what(), "/nonexistent/povstream.prm: cannot read file: No such file or directory");
   EXPECT_NE(e.message().find("cannot read"), std::string::npos);
   const auto d = error_of([] { ParameterFile::load("/tmp"); });
   EXPECT_NE(d.message().find("directory"), std::string::npos);

@@ -15,6 +15,10 @@
 // starts on its key's line and ends there, unless a line break falls inside '{ }' (POV-Ray text) or
 // '< >' / '( )' (a vector written over several lines). A block's '{' may stand on the next line.
 // `//` starts a comment except in "quoted strings" and right after a scheme (`tcp://host:5555`).
+//
+// The file is UTF-8 (or ASCII) text: a leading byte order mark is skipped, a NUL byte is an error.
+// Blocks nest at most kMaxNesting deep and so do parentheses inside a value; a deeper file is an error
+// at the block or '(' that crosses the limit (real files nest a handful of levels).
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -24,11 +28,13 @@
 
 namespace povstream::config {
 
+constexpr int kMaxNesting = 256;
+
 struct SourceLocation {
   std::string file;  // path as given, or "<string>"
   int line = 0;      // 1-based
   int column = 0;    // 1-based
-  // "file:line:column"
+  // "file:line:column", or "file" alone for the file as a whole (line 0: it could not be read)
   std::string str() const;
 };
 
@@ -82,7 +88,8 @@ class ParameterFile {
  public:
   // Throws ConfigError naming file, line, column and what was expected.
   static ParameterFile parse(std::string_view text, const std::string& path = "<string>");
-  // Reads and parses a file; a file that cannot be read is a ConfigError at "path:0:0".
+  // Reads and parses a file; a file that cannot be read is a ConfigError at line 0 of the path
+  // (what() reads "path: cannot read file: ...").
   static ParameterFile load(const std::string& path);
 
   const std::string& path() const { return path_; }
