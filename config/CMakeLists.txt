@@ -6,6 +6,7 @@ add_library(povstream_config
   src/expression.cpp     # numbers, vectors, ranges, L, 'domainX' arithmetic
   src/vocabulary.cpp     # known names per block, "did you mean"
   src/povray_config.cpp  # typing of the povray block, find_domain, CellBox
+  src/resources.cpp      # resource files looked up as the adaptor and POV-Ray will
   src/describe.cpp       # the `povstream check` summary
   src/excerpt.cpp        # user text quoted in messages: printable, long tokens shortened
 )

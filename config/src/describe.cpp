@@ -61,6 +61,15 @@ std::string line_of(const SourceLocation& where) {
   return "line " + std::to_string(where.line);
 }
 
+// The solver blocks this project ships, and what checks them: povstream check cannot, since the server
+// does not link the solvers (docs/ARCHITECTURE.md), but it can say where to turn.
+std::string not_checked(const Block& b, const std::string& file) {
+  const std::string head = "block `" + b.name + "` at " + b.where.str() + ": not checked by povstream check";
+  if (canonical_name(b.name) == "lbm")
+    return head + " (the solver's own block; `lbm-mini --check " + file + "` checks it)";
+  return head + " (left to the solver)";
+}
+
 void describe_povray(Writer& w, const PovrayConfig& c) {
   w.row("spacing", c.spacing == 1 ? "1 (every time step)"
                                   : num(c.spacing) + " (every " + num(c.spacing) + " time steps)");
@@ -79,6 +88,10 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   const auto s = d.box.size();
   w.row("cells", d.box.str() + "   " + num(s[0]) + " x " + num(s[1]) + " x " + num(s[2]) + " = " +
                      num(static_cast<double>(d.box.cells())) + " cells");
+  std::string whole;
+  for (int a = 0; a < 3; ++a)
+    if (d.whole_axis[a]) whole += (whole.empty() ? "" : ", ") + std::string(1, "xyz"[a]);
+  if (!whole.empty()) w.row("not given", whole + ": the full extent of the domain is used");
   w.row("range", num(d.range_lo) + ".." + num(d.range_hi));
   w.row("precision", num(d.precision) + (d.precision == 1 ? " byte" : " bytes") + " per voxel");
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
@@ -142,6 +155,7 @@ void describe_resources(Writer& w, const std::vector<Resource>& resources) {
                                          : "user file -> res/resource" + num(r.index) + ".inc") +
                              (r.append ? ", appended" : "");
     w.line(pad(name, width + 2) + pad(what, 34) + line_of(r.where));
+    if (!r.lookup.empty()) w.line("  " + r.lookup);
   }
 }
 
@@ -150,16 +164,17 @@ void describe_resources(Writer& w, const std::vector<Resource>& resources) {
 std::string describe(const ParameterFile& file, const PovrayConfig& c, const Domain& d) {
   Writer w;
   w.heading("povray configuration of " + file.path());
-  w.row("domain", d.known() ? num(d.cells[0]) + " x " + num(d.cells[1]) + " x " + num(d.cells[2]) +
-                                  " cells, dx " + num(d.dx)
-                            : "(unknown)");
+  w.row("domain", d.known()
+                      ? num(d.cells[0]) + " x " + num(d.cells[1]) + " x " + num(d.cells[2]) + " cells, dx " +
+                            num(d.dx) + (d.where.line > 0 ? " (from `domain` at " + d.where.str() + ")" : "")
+                      : "(unknown)");
   std::size_t width = 0;
   for (const Block& b : file.root().blocks) width = std::max(width, b.name.size());
   bool first = true;
   for (const Block& b : file.root().blocks) {
     const bool pov = canonical_name(b.name) == "povray";
-    w.row(first ? "blocks" : "", pad(b.name, width + 2) + pad(line_of(b.where), 10) +
-                                     (pov ? "" : "(not povray: left to the solver)"));
+    w.row(first ? "blocks" : "",
+          pad(b.name, width + 2) + pad(line_of(b.where), 10) + (pov ? "" : "(not checked: see below)"));
     first = false;
   }
 
@@ -173,6 +188,13 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   }
   for (const Camera& cam : c.cameras) describe_camera(w, cam);
   describe_resources(w, c.resources);
+  bool any_unchecked = false;
+  for (const Block& b : file.root().blocks) {
+    if (canonical_name(b.name) == "povray") continue;
+    if (!any_unchecked) w.heading("not checked");
+    any_unchecked = true;
+    w.line(not_checked(b, file.path()));
+  }
   if (!c.warnings.empty()) {
     w.heading("warnings");
     for (const std::string& warning : c.warnings) w.line(warning);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "excerpt.hpp"
 #include "lexer.hpp"
@@ -197,19 +198,33 @@ VisType vistype(const Block& b, const Domain& d, std::vector<std::string>& warni
   return v;
 }
 
+// A lattice coordinate as the user would write it: 5, 2.5.
+std::string num(double x) {
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+
 // One axis of a DensField: the range a..b covers cells max(round(a),1)..min(round(b),N); cell 0 and
 // cell N+1 are ghost layers, which is why `0..'domainX'` means the whole domain.
-void densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
+// Returns whether the axis was given.
+bool densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
                     std::vector<std::string>& warnings) {
   static const char* const names[3] = {"x", "y", "z"};
   const int n = d.cells[axis];
   const Key* k = b.find_key(names[axis]);
-  if (!k) {  // not given: the whole extent
+  if (!k) {  // not given: the whole extent (the report's default; `povstream check` says so)
     box.lo[axis] = 1;
     box.hi[axis] = n;
-    return;
+    return false;
   }
   const Range r = in_key(*k, [&] { return eval_range(k->value, d, true); });
+  // Checked before clamping: `5..2` is a slip of the pen, and "empty after clamping" would hide it.
+  if (r.lo > r.hi)
+    throw ConfigError(k->value.where, "DensField range " + std::string(names[axis]) + " " + num(r.lo) + ".." +
+                                          num(r.hi) +
+                                          " is reversed (the first bound is above the second); write " +
+                                          names[axis] + " L " + num(r.hi) + ".." + num(r.lo));
   auto cell = [](double x) { return static_cast<int>(std::lround(std::clamp(x, -1e9, 1e9))); };
   const int lo = std::max(cell(r.lo), 1), hi = std::min(cell(r.hi), n);
   const std::string asked = std::to_string(cell(r.lo)) + ".." + std::to_string(cell(r.hi));
@@ -225,6 +240,7 @@ void densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
                                                std::to_string(lo) + ".." + std::to_string(hi)));
   box.lo[axis] = lo;
   box.hi[axis] = hi;
+  return true;
 }
 
 DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vistype_key,
@@ -234,7 +250,7 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
   s.id = id;
   s.where = b.where;
   if (!d.known()) throw ConfigError(b.where, "DensField needs the domain size to resolve its cells");
-  for (int axis = 0; axis < 3; ++axis) densfield_axis(b, d, axis, s.box, warnings);
+  for (int axis = 0; axis < 3; ++axis) s.whole_axis[axis] = !densfield_axis(b, d, axis, s.box, warnings);
 
   const Key& f = required(b, "field", "the solver field to write, e.g. FIELD_VELOCITY");
   s.field = word(f);
@@ -355,6 +371,7 @@ std::optional<Domain> find_domain(const ParameterFile& file) {
     const Key* k = b.find_key("domain");
     if (!k) continue;
     Domain d;
+    d.where = k->value.where;
     const Domain none;  // the domain cannot be defined in terms of itself
     const Vec3 v = in_key(*k, [&] { return eval_vector(k->value, none, false); });
     const double c[3] = {v.x, v.y, v.z};

@@ -1,20 +1,28 @@
-// The `povstream check` summary: complete, in resolved units, aligned.
+// The `povstream check` summary: complete, in resolved units, aligned; it says what it assumed (the full
+// extent of an axis without x/y/z), where resources were found and which blocks it did not check.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <sstream>
 
 #include "povstream/config/povray_config.hpp"
+#include "povstream/config/resources.hpp"
 #include "test_support.hpp"
 
 namespace povstream::config::test {
 namespace {
 
-const std::filesystem::path kListings = std::filesystem::path(POVSTREAM_SHARED_DIR) / "seed" / "listings";
+const std::filesystem::path kFixtures = POVSTREAM_CONFIG_FIXTURES;
 
-std::string describe_listing(const std::string& name) {
-  const auto f = ParameterFile::load((kListings / name).string());
-  return describe(f, load_povray(f, cube(50)), cube(50));
+// What `povstream check` prints for a fixture: the domain from the file (else 50^3), resources looked up
+// with `library` as POV-Ray's include path.
+std::string describe_fixture(const std::string& name, const PovrayLibraryPath& library = {}) {
+  const std::string path = (kFixtures / name).string();
+  const auto f = ParameterFile::load(path);
+  const Domain d = find_domain(f).value_or(cube(50));
+  auto c = load_povray(f, d);
+  check_resources(c, path, library);
+  return describe(f, c, d);
 }
 
 bool has_line(const std::string& text, const std::string& line) {
@@ -25,55 +33,88 @@ bool has_line(const std::string& text, const std::string& line) {
 }
 
 TEST(Describe, DensFieldWithResolvedCells) {
-  const std::string s = describe_listing("listing04-densfield-velocity.prm");
-  EXPECT_TRUE(has_line(s, "  domain       50 x 50 x 50 cells, dx 1")) << s;
-  EXPECT_TRUE(has_line(s, "  blocks       povray  line 2")) << s;
-  EXPECT_TRUE(has_line(s, "DensField 0 (line 3)")) << s;
+  const std::string s = describe_fixture("densfield-velocity.prm");
+  const std::string domain_at = (kFixtures / "densfield-velocity.prm").string() + ":4:11";
+  EXPECT_TRUE(has_line(s, "  domain       60 x 40 x 30 cells, dx 1 (from `domain` at " + domain_at + ")"))
+      << s;
+  EXPECT_TRUE(has_line(s, "  blocks       lbm     line 3    (not checked: see below)")) << s;
+  EXPECT_TRUE(has_line(s, "               povray  line 7")) << s;
+  EXPECT_TRUE(has_line(s, "DensField 0 (line 8)")) << s;
   EXPECT_TRUE(has_line(s, "  field        FIELD_VELOCITY")) << s;
-  EXPECT_TRUE(has_line(s, "  cells        <1,1,25> to <50,50,25>   50 x 50 x 1 = 2500 cells")) << s;
-  EXPECT_TRUE(has_line(s, "  range        0..0.017")) << s;
+  EXPECT_TRUE(has_line(s, "  cells        <1,1,15> to <60,40,15>   60 x 40 x 1 = 2400 cells")) << s;
+  EXPECT_EQ(s.find("not given"), std::string::npos) << s;
+  EXPECT_TRUE(has_line(s, "  range        0..0.05")) << s;
   EXPECT_TRUE(has_line(s, "  precision    1 byte per voxel")) << s;
   EXPECT_TRUE(has_line(s, "  vis type     5")) << s;
-  EXPECT_TRUE(has_line(s, "PovVisType 5 (line 15)")) << s;
-  EXPECT_TRUE(has_line(s, "  texture      pigment{ rgbt 0.9 }")) << s;
+  EXPECT_TRUE(has_line(s, "PovVisType 5 (line 20)")) << s;
+  EXPECT_TRUE(has_line(s, "  texture      pigment{ rgbt 0.95 }")) << s;
   EXPECT_TRUE(has_line(s, "  macro        BlendedDensityInterior")) << s;
   EXPECT_TRUE(has_line(s, "  options      hollow, no_shadow")) << s;
-  EXPECT_TRUE(has_line(s, "  Densities.dat  user file -> res/resource0.inc    line 23")) << s;
+  EXPECT_TRUE(has_line(s, "  Densities.dat  user file -> res/resource0.inc    line 28")) << s;
+  EXPECT_TRUE(has_line(s, "    found: " + (kFixtures / "Densities.dat").string())) << s;
   EXPECT_EQ(s.find("warnings"), std::string::npos) << s;
   EXPECT_EQ(s.find(" \n"), std::string::npos) << "no trailing blanks:\n" << s;
 }
 
-TEST(Describe, CameraLightsAndResources) {
-  const std::string s = describe_listing("listing01-povray-block.prm");
-  EXPECT_TRUE(has_line(s, "  spacing      10 (every 10 time steps)")) << s;
-  EXPECT_TRUE(has_line(s, "  filename     /simdata/povray")) << s;
-  EXPECT_TRUE(has_line(s, "  queue        drop, 256 MB per rank, close timeout 10 s")) << s;
-  EXPECT_TRUE(has_line(s, "camera 0 (line 6) -> Cam0.pov")) << s;
-  EXPECT_TRUE(has_line(s, "  position     <-25,-25,75>")) << s;
-  EXPECT_TRUE(has_line(s, "  lookAt       <25,25,25>")) << s;
-  EXPECT_TRUE(has_line(s, "  pointlight   at <-25,-25,75>, rgb <1,1,1>")) << s;
-  EXPECT_TRUE(
-      has_line(s,
-               "  arealight    at <10,1,40>, axes <15,0,0> and <0,0,15>, 1 x 1 samples, fade distance 120, "
-               "fade power 1, rgb <1,1,1>"))
-      << s;
-  EXPECT_TRUE(
-      has_line(s, "  \"textures.inc\"                          POV-Ray standard include          line 27"))
-      << s;
-  EXPECT_TRUE(
-      has_line(s, "  examples/povray/resources/Textures.dat  user file -> res/resource0.inc    line 30"))
-      << s;
+TEST(Describe, AnAxisWithoutExtentSaysTheFullExtentWasUsed) {
+  const std::string s = describe_fixture("densfield-density.prm");
+  EXPECT_TRUE(has_line(s, "  cells        <10,10,1> to <40,25,50>   31 x 16 x 50 = 24800 cells")) << s;
+  EXPECT_TRUE(has_line(s, "  not given    z: the full extent of the domain is used")) << s;
+  const auto f = ParameterFile::parse("povray { DensField { field F; y L 2..3; } }", "w.prm");
+  const std::string all = describe(f, load_povray(f, cube(4)), cube(4));
+  EXPECT_TRUE(has_line(all, "  not given    x, z: the full extent of the domain is used")) << all;
 }
 
-TEST(Describe, WarningsAndSolverBlocks) {
-  const std::string w = describe_listing("listing10-cellfield.prm");
+TEST(Describe, CameraLightsAndResources) {
+  const std::string s = describe_fixture("povray-block.prm");
+  EXPECT_TRUE(has_line(s, "  spacing      20 (every 20 time steps)")) << s;
+  EXPECT_TRUE(has_line(s, "  filename     /scratch/run1/pov")) << s;
+  EXPECT_TRUE(has_line(s, "  queue        drop, 256 MB per rank, close timeout 10 s")) << s;
+  EXPECT_TRUE(has_line(s, "camera 0 (line 11) -> Cam0.pov")) << s;
+  EXPECT_TRUE(has_line(s, "  position     <-30,-20,60>")) << s;
+  EXPECT_TRUE(has_line(s, "  lookAt       <30,20,15>")) << s;
+  EXPECT_TRUE(has_line(s, "  sky          <0,0,1>")) << s;
+  EXPECT_TRUE(has_line(s, "  angle        40 degrees")) << s;
+  EXPECT_TRUE(has_line(s, "  pointlight   at <-30,-20,60>, rgb <1,0.9,0.8>")) << s;
+  EXPECT_TRUE(
+      has_line(s,
+               "  arealight    at <10,2,45>, axes <20,0,0> and <0,0,20>, 3 x 2 samples, fade distance 100, "
+               "fade power 2, rgb <1,1,1>"))
+      << s;
+  EXPECT_TRUE(has_line(s, "  \"textures.inc\"       POV-Ray standard include          line 33")) << s;
+  EXPECT_TRUE(
+      has_line(s, "    not looked up: no povray.ini found, so POV-Ray's include path is not known here"))
+      << s;
+  EXPECT_TRUE(has_line(s, "  resources/Woods.inc  user file -> res/resource0.inc    line 36")) << s;
+  EXPECT_TRUE(has_line(s, "    found: " + (kFixtures / "resources/Woods.inc").string())) << s;
+}
+
+TEST(Describe, WarningsAndBlocksItDoesNotCheck) {
+  const std::string w = describe_fixture("cellfield.prm");
   EXPECT_NE(w.find("warnings\n  "), std::string::npos) << w;
   EXPECT_NE(w.find("warning: CellField output is not implemented yet; ignored"), std::string::npos) << w;
   EXPECT_NE(w.find("(none)       no Cam<N>.pov will be written"), std::string::npos) << w;
-  const std::string f = describe_listing("listing12-freesurface.prm");
+  EXPECT_EQ(w.find("not checked"), std::string::npos) << w;
+  const std::string path = (kFixtures / "freesurface.prm").string();
+  const std::string f = describe_fixture("freesurface.prm");
   EXPECT_TRUE(has_line(f, "  blocks       povray       line 3")) << f;
-  EXPECT_TRUE(has_line(f, "               freesurface  line 18   (not povray: left to the solver)")) << f;
+  EXPECT_TRUE(has_line(f, "               freesurface  line 19   (not checked: see below)")) << f;
   EXPECT_TRUE(has_line(f, "  photons      target, reflection, refraction")) << f;
+  EXPECT_TRUE(has_line(f, "not checked")) << f;
+  EXPECT_TRUE(has_line(
+      f, "  block `freesurface` at " + path + ":19:1: not checked by povstream check (left to the solver)"))
+      << f;
+}
+
+// lbm-mini's block is the one solver block the project ships: the summary names the command that checks it.
+TEST(Describe, TheLbmBlockNamesLbmMiniCheck) {
+  const std::string path = (kFixtures / "povray-block.prm").string();
+  const std::string s = describe_fixture("povray-block.prm");
+  EXPECT_TRUE(
+      has_line(s, "  block `lbm` at " + path +
+                      ":3:1: not checked by povstream check (the solver's own block; `lbm-mini --check " +
+                      path + "` checks it)"))
+      << s;
 }
 
 TEST(Describe, MultiLineInlineTextStaysInTheValueColumn) {

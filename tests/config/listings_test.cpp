@@ -1,5 +1,7 @@
-// The report's own listings (POVSTREAM_SHARED_DIR/seed/listings): every .prm parses, every povray block
-// loads on a 50x50x50 domain, and the results match what the report states.
+// Conformance with the report's own listings (POVSTREAM_SHARED_DIR/seed/listings): every .prm parses,
+// every povray block loads on a 50x50x50 domain, and the results match what the report states.
+// The listings are not part of the repository: without them these tests are skipped, and
+// fixtures_test.cpp covers the same constructs with the project's own files.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +10,7 @@
 #include <sstream>
 
 #include "povstream/config/povray_config.hpp"
+#include "povstream/config/resources.hpp"
 #include "test_support.hpp"
 
 namespace povstream::config::test {
@@ -31,6 +34,18 @@ PovrayConfig povray_of(const std::string& name) {
   return load_povray(listing(name), cube(50));
 }
 
+// Skips the test when the listings are absent.
+class Listings : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::error_code ec;
+    if (!fs::is_directory(kListings, ec))
+      GTEST_SKIP() << "the report's listings are not available at " << kListings.string()
+                   << " (set POVSTREAM_SHARED_DIR to the directory holding seed/listings to run this "
+                      "conformance test)";
+  }
+};
+
 std::vector<fs::path> prm_files() {
   std::vector<fs::path> out;
   for (const auto& e : fs::directory_iterator(kListings))
@@ -40,7 +55,7 @@ std::vector<fs::path> prm_files() {
 }
 
 // Iterates the directory, so a listing added later is covered without touching this test.
-TEST(Listings, EveryPrmParsesAndEveryPovrayBlockLoads) {
+TEST_F(Listings, EveryPrmParsesAndEveryPovrayBlockLoads) {
   const auto files = prm_files();
   ASSERT_GE(files.size(), 7u) << "seed listings not found in " << kListings;
   for (const fs::path& p : files) {
@@ -56,7 +71,7 @@ TEST(Listings, EveryPrmParsesAndEveryPovrayBlockLoads) {
   }
 }
 
-TEST(Listings, Listing01PovrayBlockCameraLightsResources) {
+TEST_F(Listings, Listing01PovrayBlockCameraLightsResources) {
   const auto c = povray_of("listing01-povray-block.prm");
   EXPECT_EQ(c.spacing, 10);
   EXPECT_EQ(c.filename, "/simdata/povray");
@@ -87,7 +102,7 @@ TEST(Listings, Listing01PovrayBlockCameraLightsResources) {
   EXPECT_TRUE(c.warnings.empty());
 }
 
-TEST(Listings, Listing02VisTypes) {
+TEST_F(Listings, Listing02VisTypes) {
   const auto c = povray_of("listing02-povvistype.prm");
   ASSERT_EQ(c.vistypes.size(), 2u);
   const VisType& v = c.vistypes.at(1);
@@ -103,19 +118,27 @@ TEST(Listings, Listing02VisTypes) {
   EXPECT_FALSE(t.photons.has_value());
 }
 
-TEST(Listings, Listing03ObjectBlockExpressions) {
-  const auto f = listing("listing03-object-block.prm");
-  EXPECT_THROW(load_povray(f, cube(50)), ConfigError);  // no povray block: the solver's file only
+// Listing 3 is an object block alone; a real parameter file has it next to a povray block defining the
+// PovVisType it names, so it is checked together with one.
+TEST_F(Listings, Listing03ObjectBlockExpressions) {
+  const auto alone = listing("listing03-object-block.prm");
+  EXPECT_THROW(load_povray(alone, cube(50)), ConfigError);  // no povray block
+  const auto f = ParameterFile::parse(read(kListings / "listing03-object-block.prm") +
+                                          "\npovray { PovVisType { id 1; texture DMFWood6; } }\n",
+                                      "listing03-with-povray.prm");
+  const auto c = load_povray(f, cube(50));
+  EXPECT_TRUE(c.warnings.empty());
   const Block* sphere = f.root().find_block("inner")->find_block("sphere");
   ASSERT_NE(sphere, nullptr);
   EXPECT_EQ(eval_integer(sphere->find_key("id")->value, cube(50)), 1);
   EXPECT_EQ(eval_vector(sphere->find_key("position")->value, cube(50), true), (Vec3{25, 25, 25}));
   EXPECT_DOUBLE_EQ(eval_number(sphere->find_key("radius")->value, cube(50), true), 6.25);
   EXPECT_EQ(eval_integer(sphere->find_key("povvistype")->value, cube(50)), 1);
+  EXPECT_EQ(c.vistypes.count(1), 1u);
   EXPECT_EQ(sphere->find_block("material")->find_key("material")->value.text, "myMaterial");
 }
 
-TEST(Listings, Listing04DensFieldMatchesListing06) {
+TEST_F(Listings, Listing04DensFieldMatchesListing06) {
   const auto c = povray_of("listing04-densfield-velocity.prm");
   ASSERT_EQ(c.densfields.size(), 1u);
   const DensFieldSpec& d = c.densfields[0];
@@ -142,7 +165,7 @@ TEST(Listings, Listing04DensFieldMatchesListing06) {
   EXPECT_EQ(c.fields(), (std::set<std::string>{"FIELD_VELOCITY"}));
 }
 
-TEST(Listings, Listing07DensFieldMatchesListing08) {
+TEST_F(Listings, Listing07DensFieldMatchesListing08) {
   const auto c = povray_of("listing07-densfield-density.prm");
   ASSERT_EQ(c.densfields.size(), 1u);
   const DensFieldSpec& d = c.densfields[0];
@@ -156,7 +179,7 @@ TEST(Listings, Listing07DensFieldMatchesListing08) {
 }
 
 // The report adds listing 7 to the povray block of listing 4; there the second DensField is number 1.
-TEST(Listings, Listing07AddedToListing04IsDensField1) {
+TEST_F(Listings, Listing07AddedToListing04IsDensField1) {
   std::string base = read(kListings / "listing04-densfield-velocity.prm");
   const std::string extra = read(kListings / "listing07-densfield-density.prm");
   const std::size_t open = extra.find('{', extra.find("povray"));
@@ -172,7 +195,7 @@ TEST(Listings, Listing07AddedToListing04IsDensField1) {
   EXPECT_EQ(c.vistypes.size(), 2u);
 }
 
-TEST(Listings, Listing10CellFieldIsAWarning) {
+TEST_F(Listings, Listing10CellFieldIsAWarning) {
   const auto c = povray_of("listing10-cellfield.prm");
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_NE(c.warnings[0].find(
@@ -181,7 +204,7 @@ TEST(Listings, Listing10CellFieldIsAWarning) {
   EXPECT_TRUE(c.densfields.empty());
 }
 
-TEST(Listings, Listing12FreesurfaceBlockIsLeftToTheSolver) {
+TEST_F(Listings, Listing12FreesurfaceBlockIsLeftToTheSolver) {
   const auto f = listing("listing12-freesurface.prm");
   ASSERT_NE(f.root().find_block("freesurface"), nullptr);
   EXPECT_EQ(f.root().find_block("freesurface")->find_key("smoothsurface")->value.text, "0.5");
@@ -197,7 +220,7 @@ TEST(Listings, Listing12FreesurfaceBlockIsLeftToTheSolver) {
 
 // Robustness: every one-character deletion from a listing either still loads or fails with a
 // ConfigError placed inside the file (no crash, no other exception, no place outside the text).
-TEST(Listings, EveryDeletionGivesALoadOrAPlacedError) {
+TEST_F(Listings, EveryDeletionGivesALoadOrAPlacedError) {
   const std::string text = read(kListings / "listing04-densfield-velocity.prm");
   const int lines = static_cast<int>(std::count(text.begin(), text.end(), '\n')) + 1;
   int errors = 0;
@@ -214,6 +237,50 @@ TEST(Listings, EveryDeletionGivesALoadOrAPlacedError) {
     }
   }
   EXPECT_GT(errors, 20);  // deletions in keys, braces and values must be noticed
+}
+
+// The `povstream check` summary of listings 1 and 4, as the report writes them.
+bool has_line(const std::string& text, const std::string& line) {
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);)
+    if (l == line) return true;
+  return false;
+}
+
+std::string describe_listing(const std::string& name) {
+  const auto f = listing(name);
+  return describe(f, load_povray(f, cube(50)), cube(50));
+}
+
+TEST_F(Listings, DescribeListing04) {
+  const std::string s = describe_listing("listing04-densfield-velocity.prm");
+  EXPECT_TRUE(has_line(s, "  blocks       povray  line 2")) << s;
+  EXPECT_TRUE(has_line(s, "DensField 0 (line 3)")) << s;
+  EXPECT_TRUE(has_line(s, "  cells        <1,1,25> to <50,50,25>   50 x 50 x 1 = 2500 cells")) << s;
+  EXPECT_TRUE(has_line(s, "  range        0..0.017")) << s;
+  EXPECT_TRUE(has_line(s, "PovVisType 5 (line 15)")) << s;
+  EXPECT_TRUE(has_line(s, "  Densities.dat  user file -> res/resource0.inc    line 23")) << s;
+}
+
+TEST_F(Listings, DescribeListing01) {
+  const std::string s = describe_listing("listing01-povray-block.prm");
+  EXPECT_TRUE(has_line(s, "camera 0 (line 6) -> Cam0.pov")) << s;
+  EXPECT_TRUE(
+      has_line(s, "  \"textures.inc\"                          POV-Ray standard include          line 27"))
+      << s;
+}
+
+// Listing 4's resource sits beside it; listing 1's user file (examples/povray/resources/Textures.dat)
+// is the report's example path, absent here, which `check` reports at its block.
+TEST_F(Listings, ResourcesAreLookedUpBesideTheListing) {
+  const std::string l4 = (kListings / "listing04-densfield-velocity.prm").string();
+  auto c4 = load_povray(listing("listing04-densfield-velocity.prm"), cube(50));
+  check_resources(c4, l4, PovrayLibraryPath{});
+  EXPECT_EQ(c4.resources[0].lookup, "found: " + (kListings / "Densities.dat").string());
+  auto c1 = load_povray(listing("listing01-povray-block.prm"), cube(50));
+  const auto e =
+      error_of([&] { check_resources(c1, (kListings / "listing01-povray-block.prm").string(), {}); });
+  EXPECT_EQ(at(e), "30:4");
 }
 
 }  // namespace

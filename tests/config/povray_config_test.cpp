@@ -356,10 +356,32 @@ TEST(PovrayError, DensFieldBoxEmptyAfterClamping) {
   EXPECT_EQ(at(e), "3:7");
   EXPECT_EQ(e.message(),
             "DensField box is empty after clamping to the domain: z 60..70 covers no cell of 1..50");
-  EXPECT_NE(load_error(pov("DensField { field F; x L 30..10; }")).message().find("x 30..10 covers no cell"),
-            std::string::npos);
   EXPECT_NE(load_error(pov("DensField { field F; y L -5..0; }")).message().find("y -5..0 covers no cell"),
             std::string::npos);
+}
+
+TEST(PovrayError, DensFieldReversedRangeIsNamedAsSuch) {
+  const auto e = load_error(pov("DensField { field F;\n    x L 5..2; }"));
+  EXPECT_EQ(at(e), "3:7");
+  EXPECT_STREQ(e.what(),
+               "t.prm:3:7: DensField range x 5..2 is reversed (the first bound is above the second); "
+               "write x L 2..5");
+  // Physical values are reported in lattice units, as the box is: 0.3..0.1 with dx 0.01 is 30..10.
+  EXPECT_NE(load_error(pov("DensField { field F; y 0.3..0.1; }"), cube(50, 0.01))
+                .message()
+                .find("y 30..10 is reversed"),
+            std::string::npos);
+  // Reversed even when both ends lie outside the domain: the reversal is the mistake to name.
+  EXPECT_NE(load_error(pov("DensField { field F; z L 90..70; }")).message().find("z 90..70 is reversed"),
+            std::string::npos);
+  // A one-cell slice a..a is not reversed.
+  EXPECT_EQ(load(pov("DensField { field F; z L 25..25; }")).densfields[0].box.size()[2], 1);
+}
+
+TEST(PovrayConfig, DensFieldRemembersWhichAxesTookTheWholeExtent) {
+  const auto c = load(pov("DensField { field F; y L 3..4; }"));
+  EXPECT_EQ(c.densfields[0].whole_axis, (std::array<bool, 3>{true, false, true}));
+  EXPECT_EQ(c.densfields[0].box, (CellBox{{1, 3, 1}, {50, 4, 50}}));
 }
 
 TEST(PovrayError, DensFieldPrecision) {

@@ -34,9 +34,11 @@ struct CellBox {
 };
 
 struct DensFieldSpec {
-  int id = 0;             // order of definition, from 0
-  std::string field;      // e.g. FIELD_VELOCITY
-  CellBox box;            // resolved against the domain: a range a..b covers cells max(a,1)..min(b,N)
+  int id = 0;         // order of definition, from 0
+  std::string field;  // e.g. FIELD_VELOCITY
+  CellBox box;        // resolved against the domain: a range a..b covers cells max(a,1)..min(b,N)
+  // Axes without x/y/z: the box spans the whole domain along them (described by `povstream check`).
+  std::array<bool, 3> whole_axis{false, false, false};
   double range_lo = 0.0;  // fmin
   double range_hi = 1.0;  // fmax (> fmin)
   int precision = 1;      // bytes per df3 voxel: 1, 2 or 4
@@ -89,6 +91,9 @@ struct Resource {
   // generated functions (the report appends Listing 9's isosurface of FIELD_DENS1 to Globals.inc).
   bool append = false;
   SourceLocation where;
+  // Set by check_resources() (resources.hpp): where the file was found, or why it was not looked up;
+  // "" if it was not checked.
+  std::string lookup;
 };
 
 enum class QueuePolicy { Drop, Block };
@@ -118,11 +123,12 @@ struct PovrayConfig {
 PovrayConfig load_povray(const ParameterFile& file, const Domain& domain);
 
 // The solver's own idea of the domain: the first top-level block other than povray with a key
-// `domain <X,Y,Z>` (and optionally `dx`). nullopt if none.
+// `domain <X,Y,Z>` (and optionally `dx`); Domain::where is that key's value. nullopt if none.
 std::optional<Domain> find_domain(const ParameterFile& file);
 
 // Human-readable summary of what was understood (blocks, DensFields with resolved boxes, cameras,
-// resources): what `povstream check` prints.
+// resources, warnings) and of the top-level blocks other than povray, which it does not check: what
+// `povstream check` prints.
 std::string describe(const ParameterFile& file, const PovrayConfig& config, const Domain& domain);
 
 }  // namespace povstream::config
