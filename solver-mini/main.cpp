@@ -2,9 +2,11 @@
 // to a POV-Ray scene server through the povstream adaptor.
 //
 //   mpiexec -n 4 lbm-mini cases/canal.prm [--steps N] [--dump-fields PREFIX]
+//   lbm-mini --check cases/canal.prm
 //
-// Exit codes: 0 done, 1 usage or parameter-file error, 2 the adaptor could not be opened or failed,
-// 3 the run became unstable (NaN, or |u| above maxVelocity).
+// Exit codes of a run: 0 done, 1 usage or parameter-file error, 2 the adaptor could not be opened or
+// failed, 3 the run became unstable (NaN, or |u| above maxVelocity).
+// Exit codes of --check (povstream check's convention): 0 valid, 2 invalid file or usage error.
 #include <mpi.h>
 
 #include <algorithm>
@@ -20,6 +22,8 @@
 #include "field_sink.hpp"
 #include "lbm_block.hpp"
 #include "povstream/config/parameter_file.hpp"
+#include "povstream/config/povray_config.hpp"
+#include "povstream/config/resources.hpp"
 #include "povstream/lbm/solver.hpp"
 
 namespace {
@@ -29,20 +33,25 @@ using povstream::lbm::Comm;
 using povstream::lbm::Solver;
 
 constexpr int kExitUsage = 1, kExitAdaptor = 2, kExitUnstable = 3;
+constexpr int kCheckValid = 0, kCheckInvalid = 2;
 
 struct Options {
   std::string file;
   long long steps = -1;
   std::string dump_prefix;
   bool help = false;
+  bool check = false;
 };
 
 const char* kUsage =
     "usage: lbm-mini FILE.prm [--steps N] [--dump-fields PREFIX]\n"
+    "       lbm-mini --check FILE.prm\n"
     "  FILE.prm             parameter file with an `lbm { ... }` block (and optionally `povray { ... }`)\n"
     "  --steps N            run N time steps instead of the block's `timesteps`\n"
     "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
     "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell)\n"
+    "  --check              validate the file's lbm and povray blocks and its resource files, then exit\n"
+    "                       without running (no MPI needed): 0 valid, 2 invalid\n"
     "  --help               this text\n";
 
 bool parse_args(int argc, char** argv, Options& o, std::string& error) {
@@ -57,6 +66,8 @@ bool parse_args(int argc, char** argv, Options& o, std::string& error) {
     };
     if (a == "--help" || a == "-h") {
       o.help = true;
+    } else if (a == "--check") {
+      o.check = true;
     } else if (a == "--steps") {
       const char* v = next("a number of steps");
       if (!v) return false;
@@ -104,6 +115,73 @@ bool write_raw(const std::string& path, const std::vector<double>& v) {
     }
   }
   return bool(out);
+}
+
+// lbm-mini --check: what a run would read, validated without MPI (a run would start the MPI job, decompose
+// the domain and open the adaptor before a bad povray block showed). The povray block is typed against
+// the domain of the lbm block, as the adaptor does in a run.
+int check_file(const std::string& path) {
+  namespace cfg = povstream::config;
+  try {
+    const auto file = cfg::ParameterFile::load(path);
+    const cfg::Block* block = file.root().find_block("lbm");
+    if (!block) throw cfg::ConfigError({path, 1, 1}, "no `lbm { ... }` block (see lbm-mini --help)");
+    const lbm_mini::RunSettings settings = lbm_mini::read_lbm_block(*block);
+    const auto& p = settings.params;
+    std::printf("lbm-mini: block `%s` at %s: valid (domain %dx%dx%d, %lld steps, %s tau %.6g)\n",
+                block->name.c_str(), block->where.str().c_str(), p.domain[0], p.domain[1], p.domain[2],
+                (long long)settings.timesteps, p.collision == Collision::TRT ? "TRT" : "BGK", p.tau);
+    const cfg::Block* pov = file.root().find_block("povray");
+    if (pov) {
+      cfg::Domain d;
+      d.cells = p.domain;
+      auto c = cfg::load_povray(file, d);
+      cfg::check_resources(c, path, cfg::find_povray_library_path());
+      for (const auto& df : c.densfields)
+        if (df.field != "FIELD_DENS" && df.field != "FIELD_VELOCITY")
+          c.warnings.push_back(df.where.str() + ": warning: lbm-mini does not produce " + df.field +
+                               " (it streams FIELD_DENS and FIELD_VELOCITY)");
+      std::printf(
+          "lbm-mini: block `%s` at %s: valid (%zu DensField(s), %zu camera(s), %zu resource(s) found)\n",
+          pov->name.c_str(), pov->where.str().c_str(), c.densfields.size(), c.cameras.size(),
+          c.resources.size());
+      for (const std::string& w : c.warnings) std::printf("%s\n", w.c_str());
+    } else {
+      std::printf("lbm-mini: %s: no povray block: a run goes without visualization\n", path.c_str());
+    }
+    for (const cfg::Block& b : file.root().blocks) {
+      const std::string name = cfg::canonical_name(b.name);
+      if (name != "lbm" && name != "povray")
+        std::printf("lbm-mini: block `%s` at %s: not checked (lbm-mini reads only lbm and povray)\n",
+                    b.name.c_str(), b.where.str().c_str());
+    }
+    return kCheckValid;
+  } catch (const cfg::ConfigError& e) {
+    std::fflush(stdout);  // what was valid comes before the error, also when both go to one pipe
+    std::fprintf(stderr, "lbm-mini: %s\n", e.what());
+    return kCheckInvalid;
+  }
+}
+
+// Handles `--check` before MPI_Init, so it works on a login node without mpiexec and starts no MPI job.
+bool wants_check(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--check") return true;
+  return false;
+}
+
+int check_main(int argc, char** argv) {
+  Options opt;
+  std::string error;
+  if (!parse_args(argc, argv, opt, error)) {
+    std::fprintf(stderr, "lbm-mini: %s\n%s", error.c_str(), kUsage);
+    return kCheckInvalid;
+  }
+  if (opt.help) {
+    std::printf("%s", kUsage);
+    return kCheckValid;
+  }
+  return check_file(opt.file);
 }
 
 class Printer {
@@ -302,6 +380,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (wants_check(argc, argv)) return check_main(argc, argv);
   MPI_Init(&argc, &argv);
   int code = 0;
   try {

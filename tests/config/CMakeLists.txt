@@ -16,3 +16,15 @@ target_compile_definitions(povstream_config_tests PRIVATE
   POVSTREAM_SHARED_DIR="${POVSTREAM_SHARED_DIR}"
   POVSTREAM_CONFIG_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
 gtest_discover_tests(povstream_config_tests TEST_PREFIX "config." DISCOVERY_TIMEOUT 30)
+
+# The command lines that check parameter files, run as a user would (only when those programs are built).
+if(TARGET povstream)
+  add_test(NAME config.check_cli
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.sh $<TARGET_FILE:povstream>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+endif()
+if(TARGET lbm-mini)
+  add_test(NAME config.lbm_check
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lbm_check.sh $<TARGET_FILE:lbm-mini>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+endif()
