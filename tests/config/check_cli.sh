@@ -26,7 +26,7 @@ expect 2 "^bom2.prm:2:1: expected a name or '\}', found byte 0xEF$" "$POVSTREAM"
 # A 200 000-digit number is abbreviated, not echoed.
 { printf 'povray {\n spacing '; head -c 200000 /dev/zero | tr '\0' 9; printf ';\n}\n'; } > big.prm
 expect 2 "^big.prm:2:10: in 'spacing': number out of range: 9{32}…\(200000 characters\)$" "$POVSTREAM" check big.prm --domain 10,10,10
-[[ $(wc -c < out.txt) -lt 200 ]] || fail "the message about the long number is $(wc -c < out.txt) bytes"
+[[ $(wc -c < out.txt) -lt 200 ]] || failed "the message about the long number is $(wc -c < out.txt) bytes"
 
 # A reversed range is named as such.
 printf 'povray {\n DensField { x L 5..2; field FIELD_DENS; }\n}\n' > rev.prm
@@ -62,4 +62,4 @@ expect 2 "no domain size" "$POVSTREAM" check nodomain.prm
 for f in "$FIXTURES"/*.prm; do
   expect 0 "^povray configuration of " "$POVSTREAM" check "$f" --domain 60,40,30
 done
-echo PASS
+finish

@@ -22,10 +22,10 @@ expect 0 "warning: DensField x 0..20 reaches beyond the domain" "$LBM" --check w
 # Valid files: both blocks named, other blocks listed as not checked.
 expect 0 "lbm-mini: block \`lbm\` at $FIXTURES/povray-block.prm:3:1: valid \(domain 60x40x30" "$LBM" --check "$FIXTURES/povray-block.prm"
 grep -q "block \`povray\` at $FIXTURES/povray-block.prm:7:1: valid (0 DensField(s), 1 camera(s), 2 resource(s) found)" out.txt ||
-  fail "the povray block is not reported valid"
+  failed "the povray block is not reported valid"
 printf 'lbm { domain <4,4,4>; }\nfreesurface { povvistype 2; }\n' > other.prm
 expect 0 "block \`freesurface\` at other.prm:2:1: not checked" "$LBM" --check other.prm
-grep -q "no povray block" out.txt || fail "a file without povray block is not said to run without visualization"
+grep -q "no povray block" out.txt || failed "a file without povray block is not said to run without visualization"
 
 # Usage errors are 2 as well; a file without an lbm block is invalid.
 expect 2 "no parameter file given" "$LBM" --check
@@ -38,4 +38,4 @@ if OMPI_MCA_pml=no_such_pml "$LBM" other.prm --steps 1 > mpi.txt 2>&1; then
 else
   expect 0 "lbm-mini: block \`lbm\` at other.prm:1:1: valid" env OMPI_MCA_pml=no_such_pml "$LBM" --check other.prm
 fi
-echo PASS
+finish
