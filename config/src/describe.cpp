@@ -147,14 +147,19 @@ void describe_resources(Writer& w, const std::vector<Resource>& resources) {
     w.line("(none)");
     return;
   }
-  std::size_t width = 0;
-  for (const Resource& r : resources) width = std::max(width, r.file.size() + (r.standard ? 2 : 0));
+  auto what_of = [](const Resource& r) {
+    return (r.standard ? std::string("POV-Ray standard include")
+                       : "user file -> res/resource" + num(r.index) + ".inc") +
+           (r.append ? ", appended" : "");
+  };
+  std::size_t width = 0, what_width = 34;
+  for (const Resource& r : resources) {
+    width = std::max(width, r.file.size() + (r.standard ? 2 : 0));
+    what_width = std::max(what_width, what_of(r).size() + 2);
+  }
   for (const Resource& r : resources) {
     const std::string name = r.standard ? "\"" + r.file + "\"" : r.file;
-    const std::string what = (r.standard ? std::string("POV-Ray standard include")
-                                         : "user file -> res/resource" + num(r.index) + ".inc") +
-                             (r.append ? ", appended" : "");
-    w.line(pad(name, width + 2) + pad(what, 34) + line_of(r.where));
+    w.line(pad(name, width + 2) + pad(what_of(r), what_width) + line_of(r.where));
     if (!r.lookup.empty()) w.line("  " + r.lookup);
   }
 }

@@ -106,6 +106,11 @@ TEST(Describe, WarningsAndBlocksItDoesNotCheck) {
       << f;
 }
 
+TEST(Describe, AnAppendedResourceKeepsItsColumns) {
+  const std::string s = describe_fixture("densfields.prm");
+  EXPECT_TRUE(has_line(s, "  isosurface.inc  user file -> res/resource0.inc, appended  line 17")) << s;
+}
+
 // lbm-mini's block is the one solver block the project ships: the summary names the command that checks it.
 TEST(Describe, TheLbmBlockNamesLbmMiniCheck) {
   const std::string path = (kFixtures / "povray-block.prm").string();
