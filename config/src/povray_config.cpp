@@ -213,7 +213,7 @@ bool densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
   static const char* const names[3] = {"x", "y", "z"};
   const int n = d.cells[axis];
   const Key* k = b.find_key(names[axis]);
-  if (!k) {  // not given: the whole extent (the report's default; `povstream check` says so)
+  if (!k) {  // not given: the whole extent (docs/SCENE.md; `povstream check` prints it)
     box.lo[axis] = 1;
     box.hi[axis] = n;
     return false;
