@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "povstream/adaptor.hpp"
+#include "povstream/config/resources.hpp"
 
 namespace povstream::adaptor {
 
@@ -21,24 +22,23 @@ std::vector<wire::Resource> read_resources(const config::PovrayConfig& cfg,
                                            const std::string& parameter_file) {
   namespace fs = std::filesystem;
   std::vector<wire::Resource> out;
-  const fs::path base = fs::path(parameter_file).parent_path();
   for (const auto& r : cfg.resources) {
     if (r.standard) continue;
-    std::vector<fs::path> tried{fs::path(r.file)};
-    if (fs::path(r.file).is_relative() && !base.empty()) tried.push_back(base / r.file);
+    // The same places `povstream check` looks in (config::user_resource_candidates).
+    const std::vector<std::string> tried = config::user_resource_candidates(r.file, parameter_file);
     std::string content;
     bool found = false;
     for (const auto& p : tried) {
       std::error_code ec;
       if (fs::is_regular_file(p, ec)) {
-        content = read_file(p.string());
+        content = read_file(p);
         found = true;
         break;
       }
     }
     if (!found) {
       std::string paths;
-      for (const auto& p : tried) paths += (paths.empty() ? "'" : ", '") + p.string() + "'";
+      for (const auto& p : tried) paths += (paths.empty() ? "'" : ", '") + p + "'";
       throw AdaptorError(r.where.str() + ": resource file '" + r.file + "' not found (tried " + paths + ")");
     }
     wire::Resource w;
