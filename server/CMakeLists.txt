@@ -18,6 +18,7 @@ target_link_libraries(povstream_server
 add_executable(povstream
   cli/main.cpp
   cli/options.cpp
+  cli/signals.cpp
   cli/serve.cpp
   cli/render.cpp
   cli/movie.cpp

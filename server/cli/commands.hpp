@@ -2,6 +2,7 @@
 // The subcommands of `povstream`; each registers itself on the CLI11 app and runs when chosen.
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <stdexcept>
 
 namespace povstream::cli {
 
@@ -17,7 +18,30 @@ Command add_movie(CLI::App& app);
 Command add_df3(CLI::App& app);
 Command add_check(CLI::App& app);
 
-// "640x480" -> {640, 480}.
+// The exit codes of every subcommand.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;  // the work was started and failed
+inline constexpr int kExitUsage = 2;   // bad command line, parameter file or input: nothing was done
+
+// Thrown by an action when the command line does not fit what it finds (a camera DIR does not have):
+// reported like a runtime error, with exit code 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The limits the options are checked against (named in --help and in the messages).
+inline constexpr int kMaxWorkers = 256;
+inline constexpr int kMaxPending = 100000;
+
+// "640x480" -> {640, 480}; each side 1..server::kMaxImageSide.
 std::pair<int, int> parse_size(const std::string& text);
+std::string size_help();
+
+// Validators with messages that say what is wrong and what is expected.
+CLI::Validator int_range(long long lo, long long hi);  // "must be LO..HI, got X"
+CLI::Validator positive_up_to(double hi);              // "must be a number > 0 and at most HI, got X"
+CLI::Validator endpoint();                             // tcp://HOST:PORT (1..65535 or *) or ipc://PATH
+CLI::Validator not_empty(const std::string& hint);     // "is empty; HINT"
+CLI::Validator regular_file();                         // exists and is a file, not a directory
 
 }  // namespace povstream::cli

@@ -1,9 +1,25 @@
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.hpp"
 #include "povstream/scene/df3_tool.hpp"
 
 namespace povstream::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The library's parse errors name the value; here they also name the option, and exit 2.
+template <typename F>
+auto option(const char* name, F&& parse) {
+  try {
+    return parse();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string(name) + ": " + e.what());
+  }
+}
+
+}  // namespace
 
 Command add_df3(CLI::App& app) {
   auto* sub =
@@ -13,7 +29,7 @@ Command add_df3(CLI::App& app) {
     int precision = 1;
   };
   auto o = std::make_shared<Opts>();
-  sub->add_option("--in", o->in, "raw little-endian volume, x fastest")->required();
+  sub->add_option("--in", o->in, "raw little-endian volume, x fastest")->required()->check(regular_file());
   sub->add_option("--dims", o->dims, "dimensions X,Y,Z")->required();
   sub->add_option("--type", o->type, "f32 or f64")->capture_default_str();
   sub->add_option("--range", o->range, "LO..HI: LO maps to 0, HI to 2^(8p)-1, outside is clamped")
@@ -21,17 +37,26 @@ Command add_df3(CLI::App& app) {
   sub->add_option("--precision", o->precision, "bytes per voxel: 1, 2 or 4")
       ->check(CLI::IsMember({1, 2, 4}))
       ->capture_default_str();
-  sub->add_option("--out", o->out, "df3 file to write (atomically)")->required();
+  sub->add_option("--out", o->out, "df3 file to write (atomically; missing directories are created)")
+      ->required()
+      ->check(not_empty("name the df3 file"));
   return {sub, [o] {
             scene::RawToDf3Options r;
             r.in = o->in;
             r.out = o->out;
-            r.dims = scene::parse_dims(o->dims);
-            r.type = scene::parse_value_type(o->type);
-            const auto range = scene::parse_range(o->range);
+            r.dims = option("--dims", [&] { return scene::parse_dims(o->dims); });
+            r.type = option("--type", [&] { return scene::parse_value_type(o->type); });
+            const auto range = option("--range", [&] { return scene::parse_range(o->range); });
             r.lo = range[0];
             r.hi = range[1];
             r.precision = o->precision;
+            if (fs::is_directory(o->out))
+              throw UsageError("--out: " + o->out + " is a directory; name the df3 file");
+            const std::uint64_t expect = std::uint64_t(r.dims[0]) * std::uint64_t(r.dims[1]) *
+                                         std::uint64_t(r.dims[2]) * scene::value_size(r.type);
+            if (const auto size = fs::file_size(o->in); size != expect)
+              throw UsageError("--in: " + o->in + " has " + std::to_string(size) + " bytes; --dims " +
+                               o->dims + " of " + o->type + " needs " + std::to_string(expect));
             const auto s = scene::raw_to_df3(r);
             // NaN became 0; -Inf and values below LO became 0; +Inf and values above HI became 2^(8p)-1.
             std::printf(
@@ -41,7 +66,7 @@ Command add_df3(CLI::App& app) {
                 static_cast<unsigned long long>(s.bytes_written), static_cast<unsigned long long>(s.nan),
                 static_cast<unsigned long long>(s.below), static_cast<unsigned long long>(s.above),
                 s.max_abs_error, s.error_bound);
-            return 0;
+            return kExitOk;
           }};
 }
 

@@ -14,12 +14,20 @@ Command add_movie(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("DIR", o->dir, "output directory")->required()->check(CLI::ExistingDirectory);
-  sub->add_option("--camera", o->m.camera, "camera number")->capture_default_str();
-  sub->add_option("--fps", o->m.fps, "frames per second")->check(CLI::PositiveNumber)->capture_default_str();
-  sub->add_option("--out", o->m.out, "movie file (default DIR/Cam<N>.mp4)");
+  sub->add_option("--camera", o->m.camera, "camera number")
+      ->check(int_range(0, 1 << 20))
+      ->capture_default_str();
+  sub->add_option("--fps", o->m.fps, "frames per second (at most 1000)")
+      ->check(positive_up_to(1000))
+      ->capture_default_str();
+  sub->add_option("--out", o->m.out, "movie file (default DIR/Cam<N>.mp4; missing directories are created)")
+      ->check(not_empty("name the movie file"));
   return {sub, [o] {
+            if (server::movie_frames(o->dir, o->m.camera).empty())
+              throw UsageError("no png/Cam" + std::to_string(o->m.camera) + "_<frame>.png in " + o->dir +
+                               " (povstream render " + o->dir + " makes them)");
             std::printf("%s\n", server::make_movie(o->dir, o->m).c_str());
-            return 0;
+            return kExitOk;
           }};
 }
 

@@ -1,16 +1,105 @@
+#include <filesystem>
 #include <sstream>
 
 #include "commands.hpp"
+#include "povstream/server/render_pool.hpp"
 
 namespace povstream::cli {
+namespace fs = std::filesystem;
+
+std::string size_help() {
+  const std::string max = std::to_string(server::kMaxImageSide);
+  return "image size WIDTHxHEIGHT, each side 1.." + max;
+}
 
 std::pair<int, int> parse_size(const std::string& text) {
   std::istringstream in(text);
-  int w = 0, h = 0;
+  long long w = 0, h = 0;
   char x = 0;
-  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
-    throw CLI::ValidationError("--size", "expected WIDTHxHEIGHT, got '" + text + "'");
-  return {w, h};
+  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || w <= 0 || h <= 0 || in.peek() != EOF)
+    throw CLI::ValidationError("--size", "expected WIDTHxHEIGHT (each side 1.." +
+                                             std::to_string(server::kMaxImageSide) + "), got '" + text + "'");
+  if (w > server::kMaxImageSide || h > server::kMaxImageSide)
+    throw CLI::ValidationError("--size", text + " is larger than the limit of " +
+                                             std::to_string(server::kMaxImageSide) + " pixels per side");
+  return {static_cast<int>(w), static_cast<int>(h)};
+}
+
+CLI::Validator int_range(long long lo, long long hi) {
+  const std::string range = std::to_string(lo) + ".." + std::to_string(hi);
+  return CLI::Validator(
+      [lo, hi, range](std::string& s) -> std::string {
+        std::size_t used = 0;
+        long long v = 0;
+        try {
+          v = std::stoll(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != s.size()) return "must be a whole number " + range + ", got '" + s + "'";
+        if (v < lo || v > hi) return "must be " + range + ", got " + s;
+        return "";
+      },
+      range, "int_range");
+}
+
+CLI::Validator positive_up_to(double hi) {
+  std::ostringstream h;
+  h << hi;
+  const std::string top = h.str();
+  return CLI::Validator(
+      [hi, top](std::string& s) -> std::string {
+        std::size_t used = 0;
+        double v = 0;
+        try {
+          v = std::stod(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != s.size() || !(v > 0 && v <= hi))
+          return "must be a number > 0 and at most " + top + ", got '" + s + "'";
+        return "";
+      },
+      "0<X<=" + top, "positive_up_to");
+}
+
+CLI::Validator endpoint() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        const std::string expected =
+            "expected tcp://HOST:PORT (PORT 1..65535, or * for any free port) or ipc://PATH";
+        if (s.rfind("ipc://", 0) == 0) return s.size() > 6 ? "" : "'" + s + "' has no path; " + expected;
+        if (s.rfind("tcp://", 0) != 0) return "'" + s + "' is not an endpoint: " + expected;
+        const auto colon = s.rfind(':');
+        const std::string host = s.substr(6, colon > 6 ? colon - 6 : 0), port = s.substr(colon + 1);
+        if (colon <= 6 || host.empty() || host.find_first_of(" /") != std::string::npos)
+          return "'" + s + "' has no HOST:PORT; " + expected;
+        if (port == "*") return "";
+        if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+            std::stoi(port) < 1 || std::stoi(port) > 65535)
+          return "port '" + port + "' of '" + s + "' is not 1..65535 (or * for any free port)";
+        return "";
+      },
+      "ENDPOINT", "endpoint");
+}
+
+CLI::Validator not_empty(const std::string& hint) {
+  return CLI::Validator(
+      [hint](std::string& s) -> std::string { return s.empty() ? "is empty; " + hint : ""; }, "",
+      "not_empty");
+}
+
+CLI::Validator regular_file() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        std::error_code ec;
+        const auto st = fs::status(s, ec);
+        if (!fs::exists(st)) return s + " does not exist";
+        if (fs::is_directory(st)) return s + " is a directory, not a regular file";
+        if (!fs::is_regular_file(st)) return s + " is not a regular file";
+        return "";
+      },
+      "FILE", "regular_file");
 }
 
 }  // namespace povstream::cli

@@ -1,7 +1,9 @@
 // `povstream render DIR`: renders the frames an output directory holds (the report's GeneratePOV.py).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
@@ -10,6 +12,7 @@
 #include "commands.hpp"
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/render_pool.hpp"
+#include "signals.hpp"
 
 namespace povstream::cli {
 namespace fs = std::filesystem;
@@ -28,13 +31,35 @@ std::vector<int> cameras_in(const std::string& dir) {
   return cams;
 }
 
-std::pair<long long, long long> parse_frames(const std::string& text) {
-  const std::regex re("([0-9]+)\\.\\.([0-9]+)|([0-9]+)");
+std::pair<std::uint64_t, std::uint64_t> parse_frames(const std::string& text) {
+  const std::regex re("([0-9]{1,18})\\.\\.([0-9]{1,18})|([0-9]{1,18})");
   std::smatch m;
   if (!std::regex_match(text, m, re))
-    throw CLI::ValidationError("--frames", "expected A..B or N, got '" + text + "'");
-  if (m[3].matched) return {std::stoll(m[3]), std::stoll(m[3])};
-  return {std::stoll(m[1]), std::stoll(m[2])};
+    throw CLI::ValidationError("--frames", "expected A..B or N (frame numbers), got '" + text + "'");
+  if (m[3].matched) return {std::stoull(m[3]), std::stoull(m[3])};
+  const std::uint64_t a = std::stoull(m[1]), b = std::stoull(m[2]);
+  if (a > b)
+    throw CLI::ValidationError("--frames", text + " is reversed: the first frame comes after the last (" +
+                                               std::string(m[2]) + ".." + std::string(m[1]) + "?)");
+  return {a, b};
+}
+
+std::string list_cameras(const std::vector<int>& cams) {
+  std::string s;
+  for (int c : cams) s += (s.empty() ? "" : ", ") + ("Cam" + std::to_string(c) + ".pov");
+  return s;
+}
+
+// "0..5" or "0..5 (4 frames)" when there are gaps.
+std::string describe_frames(const std::vector<server::ManifestEntry>& entries) {
+  std::uint64_t lo = entries.front().frame, hi = lo;
+  for (const auto& e : entries) {
+    lo = std::min(lo, e.frame);
+    hi = std::max(hi, e.frame);
+  }
+  std::string s = std::to_string(lo) + ".." + std::to_string(hi);
+  if (hi - lo + 1 != entries.size()) s += " (" + std::to_string(entries.size()) + " frames)";
+  return s;
 }
 
 // One line, rewritten in place on a terminal; plain log lines otherwise.
@@ -73,7 +98,7 @@ Command add_render(CLI::App& app) {
   auto* sub = app.add_subcommand("render", "Render an output directory's frames with POV-Ray into png/");
   struct Opts {
     std::string dir, frames, size = "640x480";
-    int camera = -1, workers = 1;
+    int camera = -1, workers = 1;  // camera -1: all
     double antialias = 0;
     bool force = false;
   };
@@ -81,48 +106,76 @@ Command add_render(CLI::App& app) {
   sub->add_option("DIR", o->dir, "output directory written by povstream serve")
       ->required()
       ->check(CLI::ExistingDirectory);
-  sub->add_option("--camera", o->camera, "only this camera (default: all Cam<N>.pov)");
+  sub->add_option("--camera", o->camera, "only this camera (default: all Cam<N>.pov)")
+      ->check(int_range(0, 1 << 20));
   sub->add_option("--frames", o->frames, "frames A..B or N (default: every frame in manifest.tsv)");
-  sub->add_option("--workers", o->workers, "povray processes at once")
-      ->check(CLI::PositiveNumber)
+  sub->add_option("--workers", o->workers,
+                  "povray processes at once (1.." + std::to_string(kMaxWorkers) + ")")
+      ->check(int_range(1, kMaxWorkers))
       ->capture_default_str();
-  sub->add_option("--size", o->size, "image size WIDTHxHEIGHT")->capture_default_str();
+  sub->add_option("--size", o->size, size_help())->capture_default_str();
   sub->add_option("--antialias", o->antialias, "POV-Ray antialiasing threshold (0: off)");
   sub->add_flag("--force", o->force, "render again frames that already have a picture");
-  return {sub, [o] {
-            server::RenderSettings s;
-            std::tie(s.width, s.height) = parse_size(o->size);
-            s.antialias = o->antialias;
-            long long first = 0, last = -1;
-            if (!o->frames.empty()) std::tie(first, last) = parse_frames(o->frames);
-            std::vector<server::RenderJob> jobs;
-            const auto cams = cameras_in(o->dir);
-            if (cams.empty()) throw std::runtime_error("no Cam<N>.pov in " + o->dir);
-            for (const auto& e : server::Manifest::read(o->dir)) {
-              if (last >= first &&
-                  (static_cast<long long>(e.frame) < first || static_cast<long long>(e.frame) > last))
-                continue;
-              for (int c : cams) {
-                if (o->camera >= 0 && c != o->camera) continue;
-                if (!o->force && fs::exists(fs::path(o->dir) / server::png_path(c, e.frame))) continue;
-                jobs.push_back({e.frame, c});
-              }
-            }
-            if (jobs.empty()) {
-              std::fprintf(stderr,
-                           "nothing to render in %s (all pictures exist, or no frames: see manifest.tsv)\n",
-                           o->dir.c_str());
-              return 0;
-            }
-            Progress progress(jobs.size());
-            server::RenderPool pool(o->dir, o->workers, s);
-            pool.on_done([&](const server::RenderJob& j, const std::string& err) {
-              progress.done(server::png_path(j.camera, j.frame), err);
-            });
-            for (const auto& j : jobs) pool.submit(j);
-            pool.drain();
-            return pool.failed() ? 1 : 0;
-          }};
+  sub->footer(
+      "Pictures are written as png/.Cam<N>_<frame>.<pid>.tmp.png and renamed when complete; temporaries "
+      "of killed renders are removed by the next run. SIGINT/SIGTERM stops the povray processes, removes "
+      "their temporaries and exits 130/143.");
+  return {
+      sub, [o] {
+        server::RenderSettings s;
+        std::tie(s.width, s.height) = parse_size(o->size);
+        s.antialias = o->antialias;
+        const auto cams = cameras_in(o->dir);
+        if (cams.empty())
+          throw UsageError("no Cam<N>.pov in " + o->dir + ": not a povstream output directory");
+        if (o->camera >= 0 && std::find(cams.begin(), cams.end(), o->camera) == cams.end())
+          throw UsageError("no camera " + std::to_string(o->camera) + " in " + o->dir + ": it has " +
+                           list_cameras(cams));
+        const auto entries = server::Manifest::read(o->dir);
+        if (entries.empty())
+          throw UsageError("no frames in " + o->dir + "/manifest.tsv: not a povstream output directory, " +
+                           "or the server has not written a frame yet");
+        std::uint64_t first = 0, last = UINT64_MAX;
+        if (!o->frames.empty()) std::tie(first, last) = parse_frames(o->frames);
+        std::vector<server::RenderJob> jobs;
+        std::size_t selected = 0;
+        for (const auto& e : entries) {
+          if (e.frame < first || e.frame > last) continue;
+          for (int c : cams) {
+            if (o->camera >= 0 && c != o->camera) continue;
+            ++selected;
+            if (!o->force && fs::exists(fs::path(o->dir) / server::png_path(c, e.frame))) continue;
+            jobs.push_back({e.frame, c});
+          }
+        }
+        if (selected == 0)
+          throw UsageError("no frame " + (first == last ? std::to_string(first) : "in " + o->frames) +
+                           " in " + o->dir + ": manifest.tsv lists frames " + describe_frames(entries));
+        const auto& stop = stop_on_signals("stopping the povray processes (Ctrl-C again to quit at once)");
+        Progress progress(jobs.size());
+        server::RenderPool pool(o->dir, o->workers, s);
+        if (pool.stale_removed())
+          std::fprintf(stderr, "removed %zu temporary picture(s) of killed renders from %s/png\n",
+                       pool.stale_removed(), o->dir.c_str());
+        if (jobs.empty()) {
+          std::fprintf(stderr,
+                       "nothing to render in %s: all %zu picture(s) exist (--force renders them again)\n",
+                       o->dir.c_str(), selected);
+          return kExitOk;
+        }
+        pool.on_done([&](const server::RenderJob& j, const std::string& err) {
+          progress.done(server::png_path(j.camera, j.frame), err);
+        });
+        for (const auto& j : jobs) pool.submit(j);
+        if (!pool.drain_unless(stop)) {
+          const auto left = pool.cancel();
+          std::fprintf(stderr, "stopped: %llu rendered, %llu failed, %llu not rendered\n",
+                       static_cast<unsigned long long>(pool.rendered()),
+                       static_cast<unsigned long long>(pool.failed()), static_cast<unsigned long long>(left));
+          return 128 + stop_signal();
+        }
+        return pool.failed() ? kExitFailed : kExitOk;
+      }};
 }
 
 }  // namespace povstream::cli

@@ -1,17 +1,12 @@
 #include <spdlog/spdlog.h>
 
-#include <csignal>
+#include <zmq.hpp>
 
 #include "commands.hpp"
 #include "povstream/server/server.hpp"
+#include "signals.hpp"
 
 namespace povstream::cli {
-namespace {
-std::atomic<bool> g_stop{false};
-void on_signal(int) {
-  g_stop = true;
-}
-}  // namespace
 
 Command add_serve(CLI::App& app) {
   auto* sub =
@@ -19,34 +14,51 @@ Command add_serve(CLI::App& app) {
   auto o = std::make_shared<server::ServeOptions>();
   auto size = std::make_shared<std::string>("640x480");
   auto verbose = std::make_shared<bool>(false);
-  sub->add_option("--listen", o->listen, "ZeroMQ endpoint to bind (loopback by default)")
+  sub->add_option("--listen", o->listen,
+                  "ZeroMQ endpoint to bind: tcp://HOST:PORT (PORT 1..65535, or * for any free port) or "
+                  "ipc://PATH; loopback by default")
+      ->check(endpoint())
       ->capture_default_str();
-  sub->add_option("--out", o->out, "output directory (Globals.inc, Cam<N>.pov, dat/, res/, png/)")
-      ->required();
+  sub->add_option("--out", o->out,
+                  "output directory (Globals.inc, Cam<N>.pov, dat/, res/, png/); created if missing")
+      ->required()
+      ->check(not_empty("name a directory (. for the current one)"));
   sub->add_option("--render", o->render,
                   "render completed frames: none or local (a pool of povray processes)")
       ->check(CLI::IsMember({"none", "local"}))
       ->capture_default_str();
-  sub->add_option("--workers", o->workers, "povray processes for --render local")
-      ->check(CLI::PositiveNumber)
+  sub->add_option("--workers", o->workers,
+                  "povray processes for --render local (1.." + std::to_string(kMaxWorkers) + ")")
+      ->check(int_range(1, kMaxWorkers))
       ->capture_default_str();
-  sub->add_option("--size", *size, "image size WIDTHxHEIGHT")->capture_default_str();
+  sub->add_option("--size", *size, size_help())->capture_default_str();
   sub->add_option("--antialias", o->render_settings.antialias, "POV-Ray antialiasing threshold (0: off)");
   sub->add_flag("--exit-after-run", o->exit_after_run,
                 "exit when every rank of the run has closed and all is written");
   sub->add_option("--max-pending", o->max_pending,
-                  "frames gathered at once before old incomplete ones are given up")
+                  "frames gathered at once before old incomplete ones are given up (1.." +
+                      std::to_string(kMaxPending) + ")")
+      ->check(int_range(1, kMaxPending))
       ->capture_default_str();
   sub->add_flag("-v,--verbose", *verbose, "debug messages");
+  sub->footer(
+      "Stopping: the first SIGINT (Ctrl-C) or SIGTERM reads what has already arrived for at most 2 s, writes "
+      "the frames that are complete and manifest.tsv, stops the povray processes (within 2 s), prints a "
+      "summary and exits 0. A second signal exits at once with 130 (SIGINT) or 143 (SIGTERM).");
   return {sub, [o, size, verbose] {
             auto [w, h] = parse_size(*size);
             o->render_settings.width = w;
             o->render_settings.height = h;
             if (*verbose) spdlog::set_level(spdlog::level::debug);
-            std::signal(SIGINT, on_signal);
-            std::signal(SIGTERM, on_signal);
-            server::Server s(*o);
-            return s.run(g_stop);
+            const auto& stop = stop_on_signals(
+                "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");
+            std::unique_ptr<server::Server> s;
+            try {
+              s = std::make_unique<server::Server>(*o);
+            } catch (const zmq::error_t& e) {
+              throw std::runtime_error("cannot listen on " + o->listen + ": " + e.what());
+            }
+            return s->run(stop);
           }};
 }
 

@@ -9,6 +9,10 @@ namespace povstream::server {
 
 void Manifest::add(const ManifestEntry& e) {
   entries_[e.frame] = e;
+  write();
+}
+
+void Manifest::write() const {
   std::ostringstream s;
   s << "# frame\tstep\tfiles\tbytes\n";
   for (const auto& [f, m] : entries_)

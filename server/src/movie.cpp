@@ -1,8 +1,10 @@
 #include "povstream/server/movie.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <regex>
 #include <stdexcept>
 
@@ -11,41 +13,51 @@
 namespace povstream::server {
 namespace fs = std::filesystem;
 
-std::string make_movie(const std::string& dir, const MovieOptions& o) {
-  // Numeric frame order (Cam0_10 after Cam0_9), gaps allowed: ffmpeg's concat list, not a %d pattern.
-  std::vector<std::pair<long long, std::string>> frames;
-  const std::regex re("Cam" + std::to_string(o.camera) + "_([0-9]+)\\.png");
+std::vector<std::pair<std::uint64_t, std::string>> movie_frames(const std::string& dir, int camera) {
+  std::vector<std::pair<std::uint64_t, std::string>> frames;
+  const std::regex re("Cam" + std::to_string(camera) + "_([0-9]{1,18})\\.png");
   const fs::path png = fs::path(dir) / "png";
-  if (fs::is_directory(png))
-    for (const auto& e : fs::directory_iterator(png)) {
-      std::smatch m;
-      const std::string name = e.path().filename().string();
-      if (std::regex_match(name, m, re)) frames.emplace_back(std::stoll(m[1]), name);
-    }
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(png, ec)) {
+    std::smatch m;
+    const std::string name = e.path().filename().string();
+    if (std::regex_match(name, m, re)) frames.emplace_back(std::stoull(m[1]), name);
+  }
+  std::sort(frames.begin(), frames.end());
+  return frames;
+}
+
+std::string make_movie(const std::string& dir, const MovieOptions& o) {
+  // Numeric frame order (Cam0_10 after Cam0_9), gaps allowed: the pictures are linked as 000000.png,
+  // 000001.png, ... in a private directory and read as an image sequence at the movie's rate, which gives
+  // one video frame per picture (the concat demuxer with durations gives one frame too many).
+  const auto frames = movie_frames(dir, o.camera);
+  const fs::path png = fs::path(dir) / "png";
   if (frames.empty())
     throw std::runtime_error("no " + (png / ("Cam" + std::to_string(o.camera) + "_<frame>.png")).string());
-  std::sort(frames.begin(), frames.end());
 
-  const fs::path list = png / (".movie-Cam" + std::to_string(o.camera) + ".txt");
-  {
-    std::ofstream l(list);
-    for (const auto& f : frames) l << "file '" << f.second << "'\nduration " << 1.0 / o.fps << "\n";
-    l << "file '" << frames.back().second << "'\n";  // the concat demuxer drops the last duration otherwise
+  const fs::path seq = png / (".movie-Cam" + std::to_string(o.camera) + "." + std::to_string(getpid()));
+  fs::remove_all(seq);
+  fs::create_directories(seq);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06zu.png", i);
+    fs::create_symlink(fs::path("..") / frames[i].second, seq / name);
   }
   const fs::path out =
       o.out.empty() ? fs::path(dir) / ("Cam" + std::to_string(o.camera) + ".mp4") : fs::path(o.out);
+  if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
   const fs::path tmp = out.parent_path() / ("." + out.filename().string() + ".tmp.mp4");
+  const std::string fps = std::to_string(o.fps);
   // Even dimensions for yuv420p; H.264 for players everywhere.
   const std::vector<std::string> argv{"ffmpeg",
                                       "-y",
                                       "-loglevel",
                                       "error",
-                                      "-f",
-                                      "concat",
-                                      "-safe",
-                                      "0",
+                                      "-framerate",
+                                      fps,
                                       "-i",
-                                      fs::absolute(list).string(),
+                                      "%06d.png",
                                       "-vf",
                                       "pad=ceil(iw/2)*2:ceil(ih/2)*2",
                                       "-c:v",
@@ -53,12 +65,12 @@ std::string make_movie(const std::string& dir, const MovieOptions& o) {
                                       "-pix_fmt",
                                       "yuv420p",
                                       "-r",
-                                      std::to_string(o.fps),
+                                      fps,
                                       fs::absolute(tmp).string()};
-  const ProcessResult r = run_process(argv, png.string(), std::chrono::minutes(10));
-  fs::remove(list);
+  const ProcessResult r = run_process(argv, seq.string(), std::chrono::minutes(10));
+  std::error_code ec;
+  fs::remove_all(seq, ec);
   if (r.exit_code != 0) {
-    std::error_code ec;
     fs::remove(tmp, ec);
     throw std::runtime_error("ffmpeg failed (exit " + std::to_string(r.exit_code) + "): " + r.output);
   }

@@ -66,27 +66,39 @@ class Server::Impl {
 
   int run(const std::atomic<bool>& stop) {
     std::thread writer([this] { write_loop(); });
+    // Joined on every way out, exceptions included: a joinable std::thread's destructor aborts.
+    struct JoinWriter {
+      Impl* self;
+      std::thread& t;
+      ~JoinWriter() { self->close_writer(t); }
+    } join_writer{this, writer};
     spdlog::info("listening on {}, writing to {}, render {}", bound(), o_.out, o_.render);
     while (!stop.load()) {
-      zmq::pollitem_t item{pull_.handle(), 0, ZMQ_POLLIN, 0};
-      zmq::poll(&item, 1, std::chrono::milliseconds(100));
-      // Drain what is there before looking at the clock again.
-      for (int i = 0; i < 256 && (item.revents & ZMQ_POLLIN); ++i) {
-        std::vector<zmq::message_t> parts;
-        if (!zmq::recv_multipart(pull_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
-        handle(parts);
-      }
+      if (wait_input(std::chrono::milliseconds(100))) receive(256);
       if (o_.exit_after_run && run_over()) break;
     }
-    finish_pending();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      closing_ = true;
+    const bool interrupted = stop.load();
+    std::uint64_t not_rendered = 0;
+    if (interrupted) {
+      spdlog::info("stopping: reading what has arrived for at most {} s, then writing the complete frames",
+                   kDrainFor.count());
+      // The renders go first: stopping povray takes at most kTermGrace; what is left can be rendered
+      // later with `povstream render`.
+      if (pool_) pool_->cancel();
+      const auto until = std::chrono::steady_clock::now() + kDrainFor;
+      while (std::chrono::steady_clock::now() < until && receive(256) == 256) {
+      }
     }
-    cv_.notify_all();
-    writer.join();
-    if (pool_) pool_->drain();
-    log_summary();
+    finish_pending();
+    close_writer(writer);
+    if (pool_) {
+      if (!interrupted) pool_->drain();
+      not_rendered = pool_->cancelled();
+    }
+    // An idle server leaves an empty manifest in a fresh directory, and never clobbers an earlier one.
+    if (o_.write && (counters().frames_written > 0 || !std::filesystem::exists(manifest_path())))
+      manifest_.write();
+    log_summary(interrupted, not_rendered);
     return 0;
   }
 
@@ -101,6 +113,48 @@ class Server::Impl {
   }
 
  private:
+  static constexpr std::chrono::seconds kDrainFor{2};  // reading after a stop request, at most
+
+  std::string manifest_path() const { return (std::filesystem::path(o_.out) / "manifest.tsv").string(); }
+
+  // False on timeout and on a signal (EINTR): the caller looks at its stop flag either way.
+  bool wait_input(std::chrono::milliseconds timeout) {
+    zmq::pollitem_t item{pull_.handle(), 0, ZMQ_POLLIN, 0};
+    try {
+      zmq::poll(&item, 1, timeout);
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) throw;
+      return false;
+    }
+    return item.revents & ZMQ_POLLIN;
+  }
+
+  // Handles up to `most` messages that are already there; returns how many.
+  int receive(int most) {
+    int n = 0;
+    for (; n < most; ++n) {
+      std::vector<zmq::message_t> parts;
+      try {
+        if (!zmq::recv_multipart(pull_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
+      } catch (const zmq::error_t& e) {
+        if (e.num() != EINTR) throw;
+        break;
+      }
+      handle(parts);
+    }
+    return n;
+  }
+
+  void close_writer(std::thread& writer) {
+    if (!writer.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      closing_ = true;
+    }
+    cv_.notify_all();
+    writer.join();
+  }
+
   void reject(const std::string& why) {
     std::lock_guard<std::mutex> lock(mutex_);
     ++counters_.rejected;
@@ -251,8 +305,11 @@ class Server::Impl {
   bool run_over() const { return run_known_ && static_cast<int>(bye_.size()) == ranks_; }
 
   void finish_pending() {
+    incomplete_ = assembler_.pending() + waiting_.size();
     if (assembler_.pending() > 0)
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", assembler_.pending());
+    if (!waiting_.empty())
+      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived", waiting_.size());
   }
 
   static std::size_t bytes_of(const CompleteFrame& f) {
@@ -323,13 +380,16 @@ class Server::Impl {
     }
   }
 
-  void log_summary() {
+  void log_summary(bool interrupted, std::uint64_t not_rendered) {
     const ServeCounters c = counters();
     spdlog::info(
-        "done: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} rendered, "
-        "{} render failures",
-        c.messages, c.bytes / 1e6, c.rejected, c.frames_written, c.frames_discarded, c.renders_ok,
-        c.renders_failed);
+        "{}: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} incomplete, "
+        "{} rendered, {} render failures{}",
+        interrupted ? "stopped" : "done", c.messages, c.bytes / 1e6, c.rejected, c.frames_written,
+        c.frames_discarded, incomplete_, c.renders_ok, c.renders_failed,
+        not_rendered
+            ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered, o_.out)
+            : "");
   }
 
   ServeOptions o_;
@@ -347,6 +407,7 @@ class Server::Impl {
   std::set<int> hello_, bye_;
   std::shared_ptr<const RunConfig> run_;
   std::vector<CompleteFrame> waiting_;  // complete before the configuration arrived
+  std::size_t incomplete_ = 0;          // frames not written at shutdown
 
   // Shared with the writer thread.
   mutable std::mutex mutex_;

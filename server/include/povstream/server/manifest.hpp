@@ -19,6 +19,7 @@ class Manifest {
  public:
   explicit Manifest(std::string out_dir) : out_(std::move(out_dir)) {}
   void add(const ManifestEntry& e);                                    // writes the file
+  void write() const;                                                  // (again), atomically
   static std::vector<ManifestEntry> read(const std::string& out_dir);  // empty if absent
 
  private:
