@@ -8,6 +8,10 @@ WORK="$(mktemp -d /tmp/povstream-e2e.XXXXXX)"
 SERVERS=()
 cleanup() {
   for p in "${SERVERS[@]:-}"; do [[ -n "$p" ]] && kill "$p" 2> /dev/null || true; done
+  # A failed test may leave povray behind (that is what some tests look for): not beyond the test.
+  for p in $(pgrep -x povray || true); do
+    [[ "$(readlink "/proc/$p/cwd" 2> /dev/null)" == "$WORK"/* ]] && kill -9 "$p" 2> /dev/null
+  done
   rm -rf "$WORK"
 }
 trap cleanup EXIT
@@ -50,3 +54,36 @@ run_solver() {  # run_solver RANKS ENDPOINT CASE [args...]
 }
 
 frames_in_manifest() { grep -vc '^#' "$1/manifest.tsv" || true; }
+
+# wait_for SECONDS DESCRIPTION COMMAND...: polls COMMAND every 0.1 s; fails after SECONDS. The bound
+# only keeps a broken build from hanging the suite: keep it far above what a loaded machine needs.
+wait_for() {
+  local limit="$1" what="$2"
+  shift 2
+  for ((i = 0; i < limit * 10; ++i)); do
+    "$@" && return 0
+    sleep 0.1
+  done
+  fail "$what: not after $limit s"
+}
+
+# alive PID: the process exists and is not a zombie (a dead child not yet reaped by its new parent).
+alive() {
+  local state
+  state=$(awk '{print $3}' "/proc/$1/stat" 2> /dev/null) || return 1
+  [[ -n "$state" && "$state" != Z && "$state" != X ]]
+}
+
+# povray_children PID: the povray processes PID started.
+povray_children() { pgrep -P "$1" -x povray || true; }
+
+# povray_in DIR: povray processes working in DIR (whatever their parent now is).
+povray_in() {
+  local d p
+  d=$(realpath "$1")
+  for p in $(pgrep -x povray || true); do
+    [[ "$(readlink "/proc/$p/cwd" 2> /dev/null)" == "$d" ]] && alive "$p" && echo "$p"
+  done
+  return 0
+}
+
