@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -114,6 +115,7 @@ class Server::Impl {
 
  private:
   static constexpr std::chrono::seconds kDrainFor{2};  // reading after a stop request, at most
+  static constexpr std::uint64_t kRejectsLogged = 10;  // in full; after them only every 100th
 
   std::string manifest_path() const { return (std::filesystem::path(o_.out) / "manifest.tsv").string(); }
 
@@ -155,12 +157,19 @@ class Server::Impl {
     writer.join();
   }
 
+  // Run ids everywhere in one form: 16 hex digits.
+  static std::string run_name(std::uint64_t id) { return fmt::format("{:016x}", id); }
+
   void reject(const std::string& why) {
     std::lock_guard<std::mutex> lock(mutex_);
-    ++counters_.rejected;
-    // Logged with the reason; the first ones in full, then every 100th, so a flood cannot drown the log.
-    if (counters_.rejected <= 10 || counters_.rejected % 100 == 0)
-      spdlog::warn("rejected message #{}: {}", counters_.rejected, why);
+    const std::uint64_t n = ++counters_.rejected;
+    // The first ones in full, then every 100th, so a flood cannot drown the log; the summary has the total.
+    if (n < kRejectsLogged)
+      spdlog::warn("rejected message #{}: {}", n, why);
+    else if (n == kRejectsLogged)
+      spdlog::warn("rejected message #{}: {} (further rejections suppressed, logged every 100th)", n, why);
+    else if (n % 100 == 0)
+      spdlog::warn("further rejections suppressed, {} so far; #{}: {}", n, n, why);
   }
 
   void handle(std::vector<zmq::message_t>& parts) {
@@ -175,39 +184,45 @@ class Server::Impl {
     if (h.version() != wire::VERSION_CURRENT)
       return reject("protocol version " + std::to_string(h.version()) + ", this server speaks " +
                     std::to_string(wire::VERSION_CURRENT));
-    const int rank = static_cast<int>(h.rank());
+    // Unsigned as on the wire, so a hostile 4e9 is printed as sent; below ranks_ (<= INT_MAX, checked
+    // at hello) it fits the int the rest of the server uses.
+    const std::uint32_t rank = h.rank();
     if (h.has_hello()) return on_hello(h, rank);
     if (!run_known_ || h.run_id() != run_id_)
-      return reject("message from rank " + std::to_string(rank) + " of run " + std::to_string(h.run_id()) +
+      return reject("message from rank " + std::to_string(rank) + " of run " + run_name(h.run_id()) +
                     " that has not said hello");
-    if (rank >= ranks_)
+    if (rank >= static_cast<std::uint32_t>(ranks_))
       return reject("rank " + std::to_string(rank) + " of a run of " + std::to_string(ranks_));
-    if (!hello_.count(rank)) return reject("rank " + std::to_string(rank) + " has not said hello");
-    if (h.has_config()) return on_config(h, rank);
-    if (h.has_patch()) return on_patch(h, rank, parts);
-    if (h.has_end_of_frame()) return on_end_of_frame(h, rank);
-    if (h.has_bye()) return on_bye(h, rank);
+    const int r = static_cast<int>(rank);
+    if (!hello_.count(r)) return reject("rank " + std::to_string(rank) + " has not said hello");
+    if (h.has_config()) return on_config(h, r);
+    if (h.has_patch()) return on_patch(h, r, parts);
+    if (h.has_end_of_frame()) return on_end_of_frame(h, r);
+    if (h.has_bye()) return on_bye(h, r);
     reject("message from rank " + std::to_string(rank) + " without a body");
   }
 
-  void on_hello(const wire::Header& h, int rank) {
-    const int size = static_cast<int>(h.hello().size());
-    if (size <= 0 || rank >= size)
+  void on_hello(const wire::Header& h, std::uint32_t rank) {
+    const std::uint32_t size = h.hello().size();
+    if (size == 0 || rank >= size)
       return reject("hello from rank " + std::to_string(rank) + " of " + std::to_string(size));
+    if (size > static_cast<std::uint32_t>(std::numeric_limits<int>::max()))
+      return reject("hello from rank " + std::to_string(rank) + " of a run of " + std::to_string(size) +
+                    " ranks, more than MPI can have");
     if (!run_known_) {
       run_known_ = true;
       run_id_ = h.run_id();
-      ranks_ = size;
-      assembler_.set_ranks(size);
-      spdlog::info("run {:016x}: {} ranks", run_id_, size);
+      ranks_ = static_cast<int>(size);
+      assembler_.set_ranks(ranks_);
+      spdlog::info("run {}: {} ranks", run_name(run_id_), size);
     } else if (h.run_id() != run_id_) {
-      return reject("hello from run " + std::to_string(h.run_id()) + " while serving run " +
-                    std::to_string(run_id_) + " (one run per server)");
-    } else if (size != ranks_) {
+      return reject("hello from run " + run_name(h.run_id()) + " while serving run " + run_name(run_id_) +
+                    " (one run per server)");
+    } else if (size != static_cast<std::uint32_t>(ranks_)) {
       return reject("rank " + std::to_string(rank) + " says the run has " + std::to_string(size) +
                     " ranks, not " + std::to_string(ranks_));
     }
-    hello_.insert(rank);
+    hello_.insert(static_cast<int>(rank));
     spdlog::debug("hello from rank {} ({} pid {})", rank, h.hello().host(), h.hello().pid());
   }
 

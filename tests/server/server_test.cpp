@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 #include <zmq.hpp>
 
@@ -14,6 +15,8 @@
 #include "povstream/adaptor.hpp"
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/manifest.hpp"
+#include "spdlog/sinks/ostream_sink.h"
+#include "spdlog/spdlog.h"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
@@ -37,34 +40,65 @@ class RunningServer {
     o.exit_after_run = exit_after_run;
     server_ = std::make_unique<povstream::server::Server>(o);
     endpoint_ = server_->bound_endpoint();
-    thread_ = std::thread([this] { rc_ = server_->run(stop_); });
+    thread_ = std::thread([this] {
+      rc_ = server_->run(stop_);
+      done_ = true;
+    });
   }
   ~RunningServer() { stop(); }
+  // Asks the server to stop (as SIGINT does) and waits for it.
   void stop() {
     stop_ = true;
     if (thread_.joinable()) thread_.join();
   }
-  // Waits for the server to exit by itself (exit_after_run).
+  // Waits for the server to exit by itself (exit_after_run: every rank said goodbye). False if it is still
+  // running after `limit`, which only guards against a hang: keep it far above what a loaded machine needs.
   bool join_within(milliseconds limit) {
     const auto end = steady_clock::now() + limit;
-    while (steady_clock::now() < end) {
-      if (server_->counters().frames_written + server_->counters().frames_discarded >= want_) break;
-      std::this_thread::sleep_for(milliseconds(20));
-    }
+    while (!done_ && steady_clock::now() < end) std::this_thread::sleep_for(milliseconds(20));
+    const bool by_itself = done_;
     stop();
-    return true;
+    return by_itself;
   }
-  void expect_frames(std::uint64_t n) { want_ = n; }
+  int rc() const { return rc_; }  // run()'s return value, once it returned
   const std::string& endpoint() const { return endpoint_; }
   povstream::server::ServeCounters counters() const { return server_->counters(); }
 
  private:
   std::unique_ptr<povstream::server::Server> server_;
   std::string endpoint_;
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> stop_{false}, done_{false};
   std::thread thread_;
-  std::uint64_t want_ = 0;
-  int rc_ = -1;
+  std::atomic<int> rc_{-1};
+};
+
+// Waits (bounded only against a hang) until `ready` holds.
+template <typename F>
+bool eventually(F ready) {
+  const auto end = steady_clock::now() + minutes(2);
+  while (!ready()) {
+    if (steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  return true;
+}
+
+// The server's log lines while it lives (spdlog's default logger, redirected).
+class CapturedLog {
+ public:
+  CapturedLog() : previous_(spdlog::default_logger()) {
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(text_);
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("captured", sink));
+  }
+  ~CapturedLog() { spdlog::set_default_logger(previous_); }
+  std::string text() {
+    spdlog::default_logger()->flush();
+    return text_.str();
+  }
+
+ private:
+  std::shared_ptr<spdlog::logger> previous_;
+  std::ostringstream text_;
 };
 
 const char* kPrm = R"(
@@ -122,9 +156,9 @@ TEST(Server, WritesSeamlessDf3sStitchedFromAllPatchesAndTheScene) {
   TempDir dir;
   const fs::path out = dir.path / "out";
   RunningServer server(out.string());
-  server.expect_frames(3);
   stream_frames(write_prm(dir.path, "seamless"), server.endpoint(), 3);
-  server.join_within(seconds(20));
+  ASSERT_TRUE(server.join_within(minutes(2))) << "the server did not exit after the run";
+  EXPECT_EQ(server.rc(), 0);
   ASSERT_EQ(server.counters().frames_written, 3u);
 
   const povstream::scene::Quantizer q(0, 10, 2);
@@ -159,9 +193,9 @@ TEST(Server, PatchesLayoutWritesOneDf3PerPatchAsTheReport) {
   TempDir dir;
   const fs::path out = dir.path / "out";
   RunningServer server(out.string());
-  server.expect_frames(1);
   stream_frames(write_prm(dir.path, "patches"), server.endpoint(), 1);
-  server.join_within(seconds(20));
+  ASSERT_TRUE(server.join_within(minutes(2))) << "the server did not exit after the run";
+  EXPECT_EQ(server.rc(), 0);
   ASSERT_EQ(server.counters().frames_written, 1u);
   const auto p0 = povstream::scene::read_df3((out / "dat/0/DensField0Patch0_0.df3").string());
   const auto p1 = povstream::scene::read_df3((out / "dat/0/DensField0Patch1_0.df3").string());
@@ -191,12 +225,75 @@ TEST(Server, SurvivesHostileMessagesAndKeepsServing) {
     push.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
     push.send(zmq::message_t(), zmq::send_flags::none);  // empty
   }
-  for (int i = 0; i < 100 && server.counters().rejected < 4; ++i)
-    std::this_thread::sleep_for(milliseconds(20));
+  ASSERT_TRUE(eventually([&] { return server.counters().rejected >= 4; }));
   EXPECT_EQ(server.counters().rejected, 4u);
   // A real run after the garbage is served normally.
-  server.expect_frames(2);
   stream_frames(write_prm(dir.path, "seamless"), server.endpoint(), 2);
-  server.join_within(seconds(20));
+  ASSERT_TRUE(server.join_within(minutes(2))) << "the server did not exit after the run";
+  EXPECT_EQ(server.rc(), 0);
   EXPECT_EQ(server.counters().frames_written, 2u);
+}
+
+// Every rejection is counted; the first 10 are logged in full, the 10th says that the rest are suppressed,
+// and every 100th says how many so far. Ranks print as sent (unsigned), run ids in 16 hex digits.
+TEST(Server, RejectionsBeyondTheTenthAreCountedAndSaidToBeSuppressed) {
+  TempDir dir;
+  CapturedLog log;
+  {
+    RunningServer server((dir.path / "out").string(), false);
+    zmq::context_t ctx;
+    zmq::socket_t push(ctx, zmq::socket_type::push);
+    push.set(zmq::sockopt::linger, 2000);
+    push.connect(server.endpoint());
+    povstream::wire::Header h;
+    h.set_version(povstream::wire::VERSION_CURRENT);
+    h.set_run_id(0x99);
+    h.set_rank(4000000000u);
+    h.mutable_patch()->set_frame(0);  // before any hello
+    for (int i = 0; i < 205; ++i) push.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
+    ASSERT_TRUE(eventually([&] { return server.counters().rejected >= 205; }));
+    server.stop();
+    EXPECT_EQ(server.rc(), 0);
+    EXPECT_EQ(server.counters().rejected, 205u);
+  }
+  const std::string text = log.text();
+  EXPECT_NE(
+      text.find("rejected message #1: message from rank 4000000000 of run 0000000000000099 that has not "
+                "said hello"),
+      std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("-294967296"), std::string::npos) << text;
+  EXPECT_NE(text.find("rejected message #10: message from rank 4000000000 of run 0000000000000099 that has "
+                      "not said hello (further rejections suppressed, logged every 100th)"),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("rejected message #11:"), std::string::npos) << text;
+  EXPECT_NE(text.find("further rejections suppressed, 100 so far"), std::string::npos) << text;
+  EXPECT_NE(text.find("further rejections suppressed, 200 so far"), std::string::npos) << text;
+  EXPECT_NE(text.find(", 205 rejected,"), std::string::npos) << "the summary gives the total: " << text;
+}
+
+// A hello that claims a rank beyond what MPI can number is refused and printed as sent.
+TEST(Server, HelloFromRankBeyondIntIsRefusedAndPrintedUnsigned) {
+  TempDir dir;
+  CapturedLog log;
+  {
+    RunningServer server((dir.path / "out").string(), false);
+    zmq::context_t ctx;
+    zmq::socket_t push(ctx, zmq::socket_type::push);
+    push.set(zmq::sockopt::linger, 2000);
+    push.connect(server.endpoint());
+    povstream::wire::Header h;
+    h.set_version(povstream::wire::VERSION_CURRENT);
+    h.set_run_id(153);
+    h.set_rank(4000000000u);
+    h.mutable_hello()->set_size(4000000001u);
+    push.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
+    ASSERT_TRUE(eventually([&] { return server.counters().rejected >= 1; }));
+    server.stop();
+  }
+  const std::string text = log.text();
+  EXPECT_NE(text.find("hello from rank 4000000000 of a run of 4000000001 ranks, more than MPI can have"),
+            std::string::npos)
+      << text;
 }
