@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The command line: --help everywhere, `check` on a listing and on broken input.
+# The command line: --help everywhere, `check` on the project's own case and on broken input; on the
+# report's Listing 4 too when ../shared (not part of the repository) is there.
 source "$(dirname "$0")/lib.sh"
 LISTINGS="${POVSTREAM_SHARED_DIR:-$HERE/../../../shared}/seed/listings"
 for sub in "" serve render movie df3 check; do
@@ -8,11 +9,18 @@ for sub in "" serve render movie df3 check; do
 done
 "$BIN/lbm-mini" --help > /dev/null || fail "lbm-mini --help failed"
 
-"$BIN/povstream" check "$LISTINGS/listing04-densfield-velocity.prm" --domain 50,50,50 > "$WORK/check.txt" ||
-  fail "check of listing 4 failed"
-cat "$WORK/check.txt"
-grep -q "<1,1,25> to <50,50,25>" "$WORK/check.txt" || fail "check does not show the resolved cell box"
-grep -qi "FIELD_VELOCITY" "$WORK/check.txt" || fail "check does not show the field"
+check_slice() {  # check_slice FILE: the velocity slice at z = 25 of a 50^3 domain, as `check` resolves it
+  "$BIN/povstream" check "$1" --domain 50,50,50 > "$WORK/check.txt" || fail "check of $1 failed"
+  cat "$WORK/check.txt"
+  grep -q "<1,1,25> to <50,50,25>" "$WORK/check.txt" || fail "check of $1 does not show the resolved cell box"
+  grep -qi "FIELD_VELOCITY" "$WORK/check.txt" || fail "check of $1 does not show the field"
+}
+check_slice "$HERE/cases/velocity-slice.prm"
+if [[ -d "$LISTINGS" ]]; then
+  check_slice "$LISTINGS/listing04-densfield-velocity.prm"
+else
+  echo "skipped: the report's Listing 4 ($LISTINGS is not there; it is not part of the repository)"
+fi
 
 # The domain from the solver's own block.
 printf 'lbm { domain <30,20,10>; }\npovray { DensField { x L 0..%sdomainX%s; field FIELD_DENS; } }\n' "'" "'" > "$WORK/dom.prm"
