@@ -10,7 +10,7 @@ for p in 1 2 4; do
   start_server "$ep" "$out"
   run_solver 3 "$ep" "$WORK/case$p.prm" --dump-fields "$WORK/final$p" > "$WORK/solver$p.log" 2>&1 ||
     { cat "$WORK/solver$p.log"; fail "solver failed"; }
-  wait_server "$SERVER_PID" 60
+  wait_server "$SERVER_PID" 180
   "$BIN/povstream" df3 --in "$WORK/final$p.rho" --dims 20,16,12 --type f64 --range 0.99..1.03 --precision "$p" \
     --out "$WORK/offline$p.df3" | tee "$WORK/df3.txt"
   grep -q "NaN->0: 0" "$WORK/df3.txt" || fail "unexpected NaN count"

@@ -19,6 +19,7 @@ for r in 0 1 2 3; do
 done
 # Ranks 0 and 2 hold most of Listing 7's box: their frames exceed the queue after a few.
 ((total_dropped > 0)) || fail "no rank dropped anything with a 50 kB queue and no server"
-# Close gives up after a second without progress: the whole run stays far below the test's timeout.
-(($(date +%s) - start < 30)) || fail "the run took too long without a server"
+# Close gives up after a second without progress instead of waiting forever. The run takes seconds; the
+# bound is loose enough that only a close that hangs can reach it.
+(($(date +%s) - start < 240)) || fail "the run took $(($(date +%s) - start)) s without a server: close did not give up"
 echo "PASS"

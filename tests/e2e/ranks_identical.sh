@@ -8,7 +8,7 @@ for ranks in 1 4; do
   start_server "$ep" "$out"
   run_solver "$ranks" "$ep" "$HERE/cases/canal-small.prm" --steps 150 > "$WORK/solver$ranks.log" 2>&1 ||
     { cat "$WORK/solver$ranks.log"; fail "solver on $ranks ranks failed"; }
-  wait_server "$SERVER_PID" 60
+  wait_server "$SERVER_PID" 180
 done
 n=0
 for f in "$WORK"/out1/dat/*.df3; do

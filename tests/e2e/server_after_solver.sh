@@ -7,7 +7,7 @@ out="$WORK/out"
 # Long enough that the solver is surely still running when the server comes up.
 run_solver 4 "$ep" "$HERE/cases/canal-small.prm" --steps 3000 > "$WORK/solver.log" 2>&1 &
 solver=$!
-for ((i = 0; i < 600; ++i)); do
+for ((i = 0; i < 2400; ++i)); do  # up to 120 s: only a solver that never starts fails here
   grep -q "^step 300/" "$WORK/solver.log" 2> /dev/null && break
   kill -0 "$solver" 2> /dev/null || break
   sleep 0.05

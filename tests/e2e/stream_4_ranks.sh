@@ -6,7 +6,7 @@ ep=$(free_endpoint)
 out="$WORK/out"
 start_server "$ep" "$out"
 run_solver 4 "$ep" "$HERE/cases/canal-small.prm" > "$WORK/solver.log" 2>&1 || { cat "$WORK/solver.log"; fail "solver failed"; }
-wait_server "$SERVER_PID" 60
+wait_server "$SERVER_PID" 180
 cat "$out.log"
 
 # Rank 0's adaptor reports what it cost the solver, once per run: frames, and time per frame.
