@@ -13,7 +13,9 @@ for ((i = 0; i < 2400; ++i)); do  # up to 120 s: only a solver that never starts
   sleep 0.05
 done
 grep -q "^step 300/" "$WORK/solver.log" || { cat "$WORK/solver.log"; fail "the solver did not get going"; }
-start_server "$ep" "$out"
+# The ranks' queued frames arrive at different speeds per rank: with the default bound of 16 pending
+# frames a loaded machine can make the server give up early ones. The bound is not what this tests.
+start_server "$ep" "$out" --max-pending 100
 wait "$solver" || { cat "$WORK/solver.log"; fail "solver failed"; }
 wait_server "$SERVER_PID" 120
 # Frames written before the server started (steps 50..300 at least) are there too: all 60.
