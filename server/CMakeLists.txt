@@ -24,6 +24,7 @@ target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT
 add_executable(povstream
   cli/main.cpp
   cli/options.cpp
+  cli/signals.cpp
   cli/serve.cpp
   cli/render.cpp
   cli/movie.cpp

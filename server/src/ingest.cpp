@@ -156,13 +156,14 @@ void Ingest::on_hello(const wire::Header& h, std::uint32_t rank, const zmq::mess
   if (size == 0 || rank >= size)
     return reject_("hello from rank " + std::to_string(rank) + " of " + std::to_string(size));
   if (size > static_cast<std::uint32_t>(std::numeric_limits<int>::max()))
-    return reject_("hello from a run of " + std::to_string(size) + " ranks, more than this server takes");
+    return reject_("hello from rank " + std::to_string(rank) + " of a run of " + std::to_string(size) +
+                   " ranks, more than MPI can have");
   if (!run_known_) {
     run_known_ = true;
     run_id_ = h.run_id();
     ranks_ = size;
     assembler_.set_ranks(static_cast<int>(size));
-    spdlog::info("run {:016x}: {} ranks", run_id_, size);
+    spdlog::info("run {}: {} ranks", hex(run_id_), size);
   } else if (h.run_id() != run_id_) {
     return reject_("hello from run " + hex(h.run_id()) + " while serving run " + hex(run_id_) +
                    " (one run per server)");

@@ -38,6 +38,7 @@ class Ingest {
 
   bool run_over() const;  // every rank of the run said Bye
   std::size_t pending() const { return assembler_.pending(); }
+  std::size_t waiting() const { return waiting_.size(); }  // complete, waiting for the configuration
   std::uint64_t frames_discarded() const { return discarded_; }
 
   static constexpr std::chrono::milliseconds kAckInterval{250};

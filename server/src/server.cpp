@@ -11,6 +11,7 @@
 
 #include "ingest.hpp"
 #include "povstream/server/frame_pipeline.hpp"
+#include "povstream/server/manifest.hpp"
 #include "povstream/server/run.hpp"
 
 namespace povstream::server {
@@ -53,22 +54,39 @@ class Server::Impl {
 
   int run(const std::atomic<bool>& stop) {
     spdlog::info("listening on {}, writing to {}, render {}", bound(), o_.out, o_.render);
+    // The writers are stopped on every way out, exceptions included.
+    struct ClosePipeline {
+      FramePipeline& p;
+      ~ClosePipeline() { p.close(); }
+    } close_pipeline{*pipeline_};
     while (!stop.load()) {
-      zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
-      zmq::poll(&item, 1, std::chrono::milliseconds(100));
-      // Drain what is there before looking at the clock again.
-      for (int i = 0; i < 256 && (item.revents & ZMQ_POLLIN); ++i) {
-        std::vector<zmq::message_t> parts;
-        if (!zmq::recv_multipart(router_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
-        handle(parts);
-      }
+      if (wait_input(std::chrono::milliseconds(100))) receive(256);
       ingest_.send_due_acks(std::chrono::steady_clock::now());
       if (o_.exit_after_run && ingest_.run_over()) break;
     }
+    const bool interrupted = stop.load();
+    std::uint64_t not_rendered = 0;
+    if (interrupted) {
+      spdlog::info("stopping: reading what has arrived for at most {} s, then writing the complete frames",
+                   kDrainFor.count());
+      // The renders go first: stopping povray takes at most its grace period; what is left can be
+      // rendered later with `povstream render`.
+      if (pool_) pool_->cancel();
+      const auto until = std::chrono::steady_clock::now() + kDrainFor;
+      while (std::chrono::steady_clock::now() < until && receive(256) == 256) {
+      }
+      ingest_.send_due_acks(std::chrono::steady_clock::now());
+    }
     finish_pending();
     pipeline_->close();
-    if (pool_) pool_->drain();
-    log_summary();
+    if (pool_) {
+      if (!interrupted) pool_->drain();
+      not_rendered = pool_->cancelled();
+    }
+    // An idle server leaves an empty manifest in a fresh directory (each commit writes it otherwise).
+    if (o_.write && !std::filesystem::exists(std::filesystem::path(o_.out) / "manifest.tsv"))
+      Manifest(o_.out).write();
+    log_summary(interrupted, not_rendered);
     return 0;
   }
 
@@ -85,12 +103,47 @@ class Server::Impl {
   }
 
  private:
+  static constexpr std::chrono::seconds kDrainFor{2};  // reading after a stop request, at most
+  static constexpr std::uint64_t kRejectsLogged = 10;  // in full; after them only every 100th
+
+  // False on timeout and on a signal (EINTR): the caller looks at its stop flag either way.
+  bool wait_input(std::chrono::milliseconds timeout) {
+    zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
+    try {
+      zmq::poll(&item, 1, timeout);
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) throw;
+      return false;
+    }
+    return item.revents & ZMQ_POLLIN;
+  }
+
+  // Handles up to `most` messages that are already there; returns how many.
+  int receive(int most) {
+    int n = 0;
+    for (; n < most; ++n) {
+      std::vector<zmq::message_t> parts;
+      try {
+        if (!zmq::recv_multipart(router_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
+      } catch (const zmq::error_t& e) {
+        if (e.num() != EINTR) throw;
+        break;
+      }
+      handle(parts);
+    }
+    return n;
+  }
+
   void reject(const std::string& why) {
     std::lock_guard<std::mutex> lock(mutex_);
-    ++counters_.rejected;
-    // Logged with the reason; the first ones in full, then every 100th, so a flood cannot drown the log.
-    if (counters_.rejected <= 10 || counters_.rejected % 100 == 0)
-      spdlog::warn("rejected message #{}: {}", counters_.rejected, why);
+    const std::uint64_t n = ++counters_.rejected;
+    // The first ones in full, then every 100th, so a flood cannot drown the log; the summary has the total.
+    if (n < kRejectsLogged)
+      spdlog::warn("rejected message #{}: {}", n, why);
+    else if (n == kRejectsLogged)
+      spdlog::warn("rejected message #{}: {} (further rejections suppressed, logged every 100th)", n, why);
+    else if (n % 100 == 0)
+      spdlog::warn("further rejections suppressed, {} so far; #{}: {}", n, n, why);
   }
 
   void handle(std::vector<zmq::message_t>& parts) {
@@ -104,17 +157,23 @@ class Server::Impl {
   }
 
   void finish_pending() {
+    incomplete_ = ingest_.pending() + ingest_.waiting();
     if (ingest_.pending() > 0)
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", ingest_.pending());
+    if (ingest_.waiting() > 0)
+      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived", ingest_.waiting());
   }
 
-  void log_summary() {
+  void log_summary(bool interrupted, std::uint64_t not_rendered) {
     const ServeCounters c = counters();
     spdlog::info(
-        "done: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} rendered, "
-        "{} render failures",
-        c.messages, c.bytes / 1e6, c.rejected, c.frames_written, c.frames_discarded, c.renders_ok,
-        c.renders_failed);
+        "{}: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} incomplete, "
+        "{} rendered, {} render failures{}",
+        interrupted ? "stopped" : "done", c.messages, c.bytes / 1e6, c.rejected, c.frames_written,
+        c.frames_discarded, incomplete_, c.renders_ok, c.renders_failed,
+        not_rendered
+            ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered, o_.out)
+            : "");
   }
 
   ServeOptions o_;
@@ -123,6 +182,8 @@ class Server::Impl {
   std::unique_ptr<RenderPool> pool_;
   std::unique_ptr<FramePipeline> pipeline_;  // complete frames to files, renders (frame_pipeline.hpp)
   Ingest ingest_;                            // the ingest thread's protocol state (ingest.hpp)
+
+  std::size_t incomplete_ = 0;  // frames not written at shutdown
 
   mutable std::mutex mutex_;
   ServeCounters counters_;
