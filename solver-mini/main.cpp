@@ -32,7 +32,9 @@ using povstream::lbm::Collision;
 using povstream::lbm::Comm;
 using povstream::lbm::Solver;
 
-constexpr int kExitUsage = 1, kExitAdaptor = 2, kExitUnstable = 3;
+// povstream's convention: 0 ok, 1 runtime failure, 2 usage or configuration error; and 3 when the
+// simulation itself went unstable (a runtime failure of its own kind, so scripts can tell it apart).
+constexpr int kExitRuntime = 1, kExitUsage = 2, kExitUnstable = 3;
 constexpr int kCheckValid = 0, kCheckInvalid = 2;
 
 struct Options {
@@ -263,7 +265,7 @@ int run(int argc, char** argv) {
     sink = lbm_mini::open_povstream_sink(opt.file, MPI_COMM_WORLD, p.domain.data(), error);
     if (!sink) {
       out.complain("cannot open the povstream adaptor: " + error);
-      return kExitAdaptor;
+      return kExitUsage;  // its configuration or endpoint: open makes no connection that could fail
     }
   } else {
     out.say("lbm-mini: no povray block: running without visualization");
@@ -347,8 +349,8 @@ int run(int argc, char** argv) {
     // An adaptor call failed on this rank; the others may already wait in the next halo exchange.
     std::fprintf(stderr, "lbm-mini: rank %d: %s\n", rank, e.what());
     std::fflush(stderr);
-    MPI_Abort(MPI_COMM_WORLD, kExitAdaptor);
-    return kExitAdaptor;
+    MPI_Abort(MPI_COMM_WORLD, kExitRuntime);
+    return kExitRuntime;
   }
   const double t_total = MPI_Wtime() - t_start;
   const std::int64_t done = solver->time_step();
@@ -369,7 +371,7 @@ int run(int argc, char** argv) {
     if (rank == 0) {
       if (!write_raw(opt.dump_prefix + ".rho", rho) || !write_raw(opt.dump_prefix + ".u", u)) {
         out.complain("cannot write " + opt.dump_prefix + ".rho/.u");
-        if (exit_code == 0) exit_code = kExitUsage;
+        if (exit_code == 0) exit_code = kExitRuntime;
       }
     }
   }

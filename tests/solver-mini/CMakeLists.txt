@@ -60,9 +60,9 @@ endfunction()
 lbm_expect(lbm.unstable 2 3 "lbm-mini: instability at step [0-9]+ in cell <[0-9]+,[0-9]+,[0-9]+>: (\\|u\\| = [0-9.e+-]+ > 0.3|rho = |\\|u\\| = nan)"
            ${LBM_CASES}/unstable.prm)
 lbm_expect(lbm.help 1 0 "usage: lbm-mini FILE.prm.*lbm {.*domain" --help)
-lbm_expect(lbm.no_file 1 1 "lbm-mini: no parameter file given")
-lbm_expect(lbm.bad_key 1 1 "bad_key.prm:5:3: unknown key 'tua' in block 'lbm'" ${LBM_CASES}/bad_key.prm)
-lbm_expect(lbm.bad_boundary 1 1 "bad_boundary.prm:4:19: unknown boundary 'slip'" ${LBM_CASES}/bad_boundary.prm)
+lbm_expect(lbm.no_file 1 2 "lbm-mini: no parameter file given")
+lbm_expect(lbm.bad_key 1 2 "bad_key.prm:5:3: unknown key 'tua' in block 'lbm'" ${LBM_CASES}/bad_key.prm)
+lbm_expect(lbm.bad_boundary 1 2 "bad_boundary.prm:4:19: unknown boundary 'slip'" ${LBM_CASES}/bad_boundary.prm)
 
 # The adaptor path: a povray block, frames put from 4 ranks to an endpoint where nothing listens
 # (port 1: connection refused, the adaptor keeps going and close gives up after close_timeout 1 s).
