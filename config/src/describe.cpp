@@ -97,6 +97,33 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
 }
 
+std::string flag_label(std::uint32_t value) {
+  std::string names;
+  for (const FlagName& f : flag_names())
+    if (f.value == value) names += (names.empty() ? "" : "/") + std::string(f.name);
+  return num(value) + (names.empty() ? "" : " (" + names + ")");
+}
+
+void describe_cellfield(Writer& w, const CellFieldSpec& c) {
+  w.heading("CellField " + num(c.id) + " (" + line_of(c.where) + ")");
+  w.row("flag field", c.field);
+  const auto s = c.box.size();
+  w.row("cells", c.box.str() + "   " + num(s[0]) + " x " + num(s[1]) + " x " + num(s[2]) + " = " +
+                     num(static_cast<double>(c.box.cells())) + " cells");
+  std::string whole;
+  for (int a = 0; a < 3; ++a)
+    if (c.whole_axis[a]) whole += (whole.empty() ? "" : ", ") + std::string(1, "xyz"[a]);
+  if (!whole.empty()) w.row("not given", whole + ": the full extent of the domain is used");
+  w.row("merge", c.merge ? "on (cells merged into large boxes)" : "off (one box per cell)");
+  for (std::size_t i = 0; i < c.flags.size(); ++i) {
+    const CellFlagSpec& f = c.flags[i];
+    w.row("flag " + num(static_cast<double>(i)),
+          "value " + flag_label(f.value) + ": cells whose flags contain these bits, vis type " +
+              (f.povvistype ? num(*f.povvistype) : "(default grey)") + (f.wireframe ? ", wireframe" : "") +
+              " (" + line_of(f.where) + ")");
+  }
+}
+
 void describe_vistype(Writer& w, const VisType& v) {
   w.heading("PovVisType " + num(v.id) + " (" + line_of(v.where) + ")");
   if (!v.texture.empty()) w.row("texture", v.texture);
@@ -186,6 +213,7 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   w.heading("povray");
   describe_povray(w, c);
   for (const DensFieldSpec& df : c.densfields) describe_densfield(w, df);
+  for (const CellFieldSpec& cf : c.cellfields) describe_cellfield(w, cf);
   for (const auto& [id, v] : c.vistypes) describe_vistype(w, v);
   if (c.cameras.empty()) {
     w.heading("cameras");

@@ -38,7 +38,16 @@ std::string CellBox::str() const {
 std::set<std::string> PovrayConfig::fields() const {
   std::set<std::string> out;
   for (const DensFieldSpec& d : densfields) out.insert(d.field);
+  for (const CellFieldSpec& c : cellfields) out.insert(c.field);
   return out;
+}
+
+const std::vector<FlagName>& flag_names() {
+  // The report's Listing 10 values (256 solid wall, 512 moving wall) and bits for the rest of a channel.
+  static const std::vector<FlagName> names{{"FLUID", 1},      {"NOSLIP", 256},   {"SOLID", 256},
+                                           {"OBSTACLE", 256}, {"VELOCITY", 512}, {"MOVING_WALL", 512},
+                                           {"INFLOW", 1024},  {"OUTFLOW", 2048}};
+  return names;
 }
 
 namespace {
@@ -61,6 +70,8 @@ const Vocabulary kVisType{"PovVisType",
                           {"photons"}};
 const Vocabulary kPhotons{"photons", {"collect", "target", "reflection", "refraction"}, {}};
 const Vocabulary kDensField{"DensField", {"x", "y", "z", "field", "range", "precision", "povvistype"}, {}};
+const Vocabulary kCellField{"CellField", {"x", "y", "z", "field", "merge"}, {"flag"}};
+const Vocabulary kCellFlag{"flag", {"value", "povvistype", "wireframe"}, {}};
 
 // Evaluation errors know the value but not the key; prefix the key so the message stands alone.
 template <class F>
@@ -208,8 +219,8 @@ std::string num(double x) {
 // One axis of a DensField: the range a..b covers cells max(round(a),1)..min(round(b),N); cell 0 and
 // cell N+1 are ghost layers, which is why `0..'domainX'` means the whole domain.
 // Returns whether the axis was given.
-bool densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
-                    std::vector<std::string>& warnings) {
+bool box_axis(const Block& b, const Domain& d, int axis, CellBox& box, std::vector<std::string>& warnings,
+              const std::string& kind = "DensField") {
   static const char* const names[3] = {"x", "y", "z"};
   const int n = d.cells[axis];
   const Key* k = b.find_key(names[axis]);
@@ -221,7 +232,7 @@ bool densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
   const Range r = in_key(*k, [&] { return eval_range(k->value, d, true); });
   // Checked before clamping: `5..2` is a slip of the pen, and "empty after clamping" would hide it.
   if (r.lo > r.hi)
-    throw ConfigError(k->value.where, "DensField range " + std::string(names[axis]) + " " + num(r.lo) + ".." +
+    throw ConfigError(k->value.where, kind + " range " + std::string(names[axis]) + " " + num(r.lo) + ".." +
                                           num(r.hi) +
                                           " is reversed (the first bound is above the second); write " +
                                           names[axis] + " L " + num(r.hi) + ".." + num(r.lo));
@@ -231,11 +242,11 @@ bool densfield_axis(const Block& b, const Domain& d, int axis, CellBox& box,
   const std::string domain = "1.." + std::to_string(n);
   if (lo > hi)
     throw ConfigError(k->value.where,
-                      "DensField box is empty after clamping to the domain: " + std::string(names[axis]) +
-                          " " + asked + " covers no cell of " + domain);
+                      kind + " box is empty after clamping to the domain: " + std::string(names[axis]) + " " +
+                          asked + " covers no cell of " + domain);
   if (cell(r.lo) < 0 || cell(r.hi) > n + 1)
     warnings.push_back(
-        detail::warning_at(k->value.where, "DensField " + std::string(names[axis]) + " " + asked +
+        detail::warning_at(k->value.where, kind + " " + std::string(names[axis]) + " " + asked +
                                                " reaches beyond the domain; clamped to cells " +
                                                std::to_string(lo) + ".." + std::to_string(hi)));
   box.lo[axis] = lo;
@@ -250,7 +261,7 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
   s.id = id;
   s.where = b.where;
   if (!d.known()) throw ConfigError(b.where, "DensField needs the domain size to resolve its cells");
-  for (int axis = 0; axis < 3; ++axis) s.whole_axis[axis] = !densfield_axis(b, d, axis, s.box, warnings);
+  for (int axis = 0; axis < 3; ++axis) s.whole_axis[axis] = !box_axis(b, d, axis, s.box, warnings);
 
   const Key& f = required(b, "field", "the solver field to write, e.g. FIELD_VELOCITY");
   s.field = word(f);
@@ -270,6 +281,65 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
   }
   vistype_key = b.find_key("povvistype");
   if (vistype_key) s.povvistype = integer(*vistype_key, d);
+  return s;
+}
+
+// `value 256;` or `value NOSLIP;` (flag_names()).
+std::uint32_t flag_value(const Key& k, const Domain& d) {
+  const std::string text = canonical_name(k.value.text);
+  if (!text.empty() && detail::is_name_start(k.value.text[0])) {
+    std::vector<const char*> names;
+    for (const FlagName& f : flag_names()) {
+      if (canonical_name(f.name) == text) return f.value;
+      names.push_back(f.name);
+    }
+    const std::string close = detail::closest_name(k.value.text, names);
+    std::string list;
+    for (const FlagName& f : flag_names())
+      list += (list.empty() ? "" : ", ") + std::string(f.name) + " " + std::to_string(f.value);
+    throw ConfigError(k.value.where, "in 'value': unknown flag name '" + detail::excerpt(k.value.text) + "'" +
+                                         (close.empty() ? " (known: " + list + "; or give the integer value)"
+                                                        : "; did you mean '" + close + "'?"));
+  }
+  const long long v = in_key(k, [&] { return eval_integer(k.value, d); });
+  if (v < 1 || v > 4294967295LL) bad_value(k, "a flag value from 1 to 4294967295 (the flag's bits)");
+  return static_cast<std::uint32_t>(v);
+}
+
+CellFieldSpec cellfield(const Block& b, const Domain& d, int id, std::vector<const Key*>& vistype_keys,
+                        std::vector<std::string>& warnings) {
+  detail::check_vocabulary(b, kCellField, warnings);
+  CellFieldSpec s;
+  s.id = id;
+  s.where = b.where;
+  if (!d.known()) throw ConfigError(b.where, "CellField needs the domain size to resolve its cells");
+  for (int axis = 0; axis < 3; ++axis)
+    s.whole_axis[axis] = !box_axis(b, d, axis, s.box, warnings, "CellField");
+  if (const Key* f = b.find_key("field")) {
+    s.field = word(*f);
+    if (!is_identifier(s.field)) bad_value(*f, "a flag field identifier such as FLAG_FIELD");
+  }
+  if (const Key* k = b.find_key("merge")) s.merge = choice(*k, {"on", "off"}) == "on";
+  for (const Block& fb : b.blocks) {  // check_vocabulary let only `flag` blocks through
+    detail::check_vocabulary(fb, kCellFlag, warnings);
+    CellFlagSpec f;
+    f.where = fb.where;
+    f.value = flag_value(required(fb, "value", "the integer value of the flag to draw, e.g. 256"), d);
+    for (const CellFlagSpec& other : s.flags)
+      if (other.value == f.value)
+        throw ConfigError(fb.find_key("value")->value.where,
+                          "flag value " + std::to_string(f.value) +
+                              " is given twice in this CellField (first at " + other.where.str() + ")");
+    const Key* vis = fb.find_key("povvistype");
+    if (vis) f.povvistype = integer(*vis, d);
+    f.wireframe = flag(fb, "wireframe");
+    s.flags.push_back(f);
+    vistype_keys.push_back(vis);
+  }
+  if (s.flags.empty())
+    throw ConfigError(b.where,
+                      "CellField without a 'flag' block (required: which flag values to draw, e.g. "
+                      "'flag { value 256; povvistype 8; }')");
   return s;
 }
 
@@ -327,7 +397,8 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
   detail::check_vocabulary(pov, kPovray, c.warnings);
   top_level_keys(pov, domain, c);
 
-  std::vector<const Key*> vistype_refs;  // per DensField, for the error if the id is undefined
+  std::vector<const Key*> vistype_refs;       // per DensField, for the error if the id is undefined
+  std::vector<const Key*> flag_vistype_refs;  // per CellField flag, in order
   int user_resources = 0;
   for (const Block& b : pov.blocks) {  // in order of definition: that order numbers them
     const std::string kind = canonical_name(b.name);
@@ -347,21 +418,26 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
       c.densfields.push_back(densfield(b, domain, static_cast<int>(c.densfields.size()), ref, c.warnings));
       vistype_refs.push_back(ref);
     } else if (kind == "cellfield") {
-      // Part of the report's vocabulary (section 6) that a later issue implements: accepted, not rendered.
-      c.warnings.push_back(detail::warning_at(b.where, "CellField output is not implemented yet; ignored"));
+      c.cellfields.push_back(
+          cellfield(b, domain, static_cast<int>(c.cellfields.size()), flag_vistype_refs, c.warnings));
     }
   }
-  // Checked after the loop: a DensField may name a PovVisType defined further down (listing 4 does).
-  for (std::size_t i = 0; i < c.densfields.size(); ++i) {
-    const auto& id = c.densfields[i].povvistype;
-    if (!id || c.vistypes.count(*id)) continue;
+  // Checked after the loop: a DensField or CellField may name a PovVisType defined further down (listing
+  // 4 does).
+  auto check_vistype = [&](const std::optional<int>& id, const Key* ref) {
+    if (!id || c.vistypes.count(*id)) return;
     std::string defined;
     for (const auto& [n, v] : c.vistypes) defined += (defined.empty() ? "" : ", ") + std::to_string(n);
     throw ConfigError(
-        vistype_refs[i]->value.where,
+        ref->value.where,
         "povvistype " + std::to_string(*id) + " is not defined by any PovVisType block" +
             (defined.empty() ? std::string(" (none defined)") : " (defined ids: " + defined + ")"));
-  }
+  };
+  for (std::size_t i = 0; i < c.densfields.size(); ++i)
+    check_vistype(c.densfields[i].povvistype, vistype_refs[i]);
+  std::size_t flag_ref = 0;
+  for (const CellFieldSpec& cf : c.cellfields)
+    for (const CellFlagSpec& f : cf.flags) check_vistype(f.povvistype, flag_vistype_refs[flag_ref++]);
   return c;
 }
 

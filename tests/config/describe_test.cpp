@@ -89,12 +89,27 @@ TEST(Describe, CameraLightsAndResources) {
   EXPECT_TRUE(has_line(s, "    found: " + (kFixtures / "resources/Woods.inc").string())) << s;
 }
 
-TEST(Describe, WarningsAndBlocksItDoesNotCheck) {
+TEST(Describe, CellField) {
   const std::string w = describe_fixture("cellfield.prm");
-  EXPECT_NE(w.find("warnings\n  "), std::string::npos) << w;
-  EXPECT_NE(w.find("warning: CellField output is not implemented yet; ignored"), std::string::npos) << w;
+  EXPECT_TRUE(has_line(w, "CellField 0 (line 3)")) << w;
+  EXPECT_TRUE(has_line(w, "  flag field   FLAG_FIELD")) << w;
+  EXPECT_TRUE(has_line(w, "  cells        <1,1,1> to <50,50,4>   50 x 50 x 4 = 10000 cells")) << w;
+  EXPECT_TRUE(has_line(w, "  merge        on (cells merged into large boxes)")) << w;
+  EXPECT_TRUE(has_line(
+      w, "  flag 0       value 1 (FLUID): cells whose flags contain these bits, vis type 8 (line 8)"))
+      << w;
+  EXPECT_TRUE(has_line(
+      w, "  flag 1       value 4: cells whose flags contain these bits, vis type 9, wireframe (line 12)"))
+      << w;
+  EXPECT_EQ(w.find("warnings\n"), std::string::npos) << w;
   EXPECT_NE(w.find("(none)       no Cam<N>.pov will be written"), std::string::npos) << w;
   EXPECT_EQ(w.find("not checked"), std::string::npos) << w;
+}
+
+TEST(Describe, WarningsAndBlocksItDoesNotCheck) {
+  const auto pov = ParameterFile::parse("povray {\n  spacing 2;\n  spacing 3;\n}\n", "w.prm");
+  const std::string w = describe(pov, load_povray(pov, cube(50)), cube(50));
+  EXPECT_NE(w.find("warnings\n  w.prm:3:3: warning: 'spacing' is given twice"), std::string::npos) << w;
   const std::string path = (kFixtures / "freesurface.prm").string();
   const std::string f = describe_fixture("freesurface.prm");
   EXPECT_TRUE(has_line(f, "  blocks       povray       line 3")) << f;

@@ -174,14 +174,20 @@ TEST(Fixtures, TwoDensFieldsAreNumberedInOrderAndAnAppendedResourceUsesTheSecond
   EXPECT_NE(read(kFixtures / "isosurface.inc").find("FIELD_DENS1(x,y,z)"), std::string::npos);
 }
 
-TEST(Fixtures, CellFieldIsAWarning) {
+TEST(Fixtures, CellFieldWithTwoFlags) {
   const auto c = povray_of("cellfield.prm");
-  ASSERT_EQ(c.warnings.size(), 1u);
-  EXPECT_NE(
-      c.warnings[0].find("cellfield.prm:3:4: warning: CellField output is not implemented yet; ignored"),
-      std::string::npos)
-      << c.warnings[0];
+  EXPECT_TRUE(c.warnings.empty());
   EXPECT_TRUE(c.densfields.empty());
+  ASSERT_EQ(c.cellfields.size(), 1u);
+  const CellFieldSpec& cf = c.cellfields[0];
+  EXPECT_EQ(cf.box.lo[2], 1);
+  EXPECT_EQ(cf.box.hi[2], 4);
+  ASSERT_EQ(cf.flags.size(), 2u);
+  EXPECT_EQ(cf.flags[0].value, 1u);
+  EXPECT_EQ(cf.flags[1].value, 4u);
+  EXPECT_EQ(cf.flags[1].povvistype, 9);
+  EXPECT_TRUE(cf.flags[1].wireframe);
+  EXPECT_EQ(c.fields(), (std::set<std::string>{"FLAG_FIELD"}));
 }
 
 TEST(Fixtures, FreeSurfaceVisTypeAndTheSolversBlock) {

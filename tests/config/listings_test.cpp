@@ -63,7 +63,11 @@ TEST_F(Listings, EveryPrmParsesAndEveryPovrayBlockLoads) {
     ParameterFile f = ParameterFile::parse("", "");
     ASSERT_NO_THROW(f = ParameterFile::load(p.string()));
     EXPECT_FALSE(f.root().blocks.empty());
-    if (f.root().find_block("povray")) {
+    if (p.filename() == "listing10-cellfield.prm") {
+      // A fragment: its flags use vis types 8 and 16, which the listing does not define (see below).
+      EXPECT_NE(error_of([&] { load_povray(f, cube(50)); }).message().find("povvistype 8 is not defined"),
+                std::string::npos);
+    } else if (f.root().find_block("povray")) {
       EXPECT_NO_THROW(load_povray(f, cube(50)));
     } else {
       EXPECT_THROW(load_povray(f, cube(50)), ConfigError);
@@ -195,13 +199,31 @@ TEST_F(Listings, Listing07AddedToListing04IsDensField1) {
   EXPECT_EQ(c.vistypes.size(), 2u);
 }
 
-TEST_F(Listings, Listing10CellFieldIsAWarning) {
-  const auto c = povray_of("listing10-cellfield.prm");
-  ASSERT_EQ(c.warnings.size(), 1u);
-  EXPECT_NE(c.warnings[0].find(
-                "listing10-cellfield.prm:3:4: warning: CellField output is not implemented yet; ignored"),
-            std::string::npos);
-  EXPECT_TRUE(c.densfields.empty());
+// Listing 10 refers to vis types 8 and 16 that the report defines elsewhere: alone it is refused at the
+// first reference; with the two PovVisType blocks added it is a CellField over the whole domain.
+TEST_F(Listings, Listing10CellField) {
+  const auto e = error_of([] { povray_of("listing10-cellfield.prm"); });
+  EXPECT_EQ(e.where().line, 10) << e.what();
+  EXPECT_NE(e.message().find("povvistype 8 is not defined by any PovVisType block (none defined)"),
+            std::string::npos)
+      << e.what();
+  std::string text = read(kListings / "listing10-cellfield.prm");
+  text.insert(text.rfind('}'), "PovVisType { id 8; texture T8; }\nPovVisType { id 16; texture T16; }\n");
+  const auto c = load_povray(ParameterFile::parse(text, "listing10.prm"), cube(50));
+  ASSERT_EQ(c.cellfields.size(), 1u);
+  const CellFieldSpec& cf = c.cellfields[0];
+  EXPECT_EQ(cf.id, 0);
+  EXPECT_EQ(cf.box, (CellBox{{1, 1, 1}, {50, 50, 50}}));
+  EXPECT_EQ(cf.field, "FLAG_FIELD");
+  EXPECT_TRUE(cf.merge);
+  ASSERT_EQ(cf.flags.size(), 2u);
+  EXPECT_EQ(cf.flags[0].value, 256u);
+  EXPECT_EQ(cf.flags[0].povvistype, 8);
+  EXPECT_FALSE(cf.flags[0].wireframe);
+  EXPECT_EQ(cf.flags[1].value, 512u);
+  EXPECT_EQ(cf.flags[1].povvistype, 16);
+  EXPECT_TRUE(cf.flags[1].wireframe);
+  EXPECT_TRUE(c.warnings.empty());
 }
 
 TEST_F(Listings, Listing12FreesurfaceBlockIsLeftToTheSolver) {

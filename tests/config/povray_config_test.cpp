@@ -171,10 +171,9 @@ TEST(PovrayConfig, NonCubicDomain) {
   EXPECT_EQ(c.densfields[0].box, (CellBox{{470, 1, 1}, {941, 941, 23}}));  // 22.5 rounds up
 }
 
-TEST(PovrayConfig, CellFieldIsAWarningNotAnError) {
-  const auto c = load(pov("CellField { x L 0..'domainX'; flag { value 256; povvistype 99; } }"));
-  ASSERT_EQ(c.warnings.size(), 1u);
-  EXPECT_EQ(c.warnings[0], "t.prm:2:3: warning: CellField output is not implemented yet; ignored");
+TEST(PovrayConfig, CellFieldWithAnUndefinedVisTypeIsAnError) {
+  const auto e = load_error(pov("CellField { x L 0..'domainX'; flag { value 256; povvistype 99; } }"));
+  EXPECT_STREQ(e.what(), "t.prm:2:62: povvistype 99 is not defined by any PovVisType block (none defined)");
 }
 
 TEST(PovrayConfig, DuplicateKeyWarnsAndLastWins) {
