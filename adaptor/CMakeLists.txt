@@ -3,6 +3,7 @@
 add_library(povstream_adaptor
   src/adaptor.cpp
   src/c_api.cpp
+  src/cellfield.cpp
   src/comm.cpp
   src/delivery.cpp
   src/densfield.cpp

@@ -1,6 +1,6 @@
 // The adaptor's orchestration: open (collective), Hello and Config, routing calls to the frame handling
-// (frames.hpp) and the producers (densfield.hpp), Bye and the close report. Everything on the solver's
-// thread is bounded: extraction of the needed cells, a zero-copy hand-over to ZeroMQ, counters.
+// (frames.hpp) and the producers (densfield.hpp, cellfield.hpp), Bye and the close report. Everything on the
+// solver's thread is bounded: extraction of the needed cells, a zero-copy hand-over to ZeroMQ, counters.
 #include "povstream/adaptor.hpp"
 
 #include <unistd.h>
@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "cellfield.hpp"
 #include "delivery.hpp"
 #include "densfield.hpp"
 #include "frames.hpp"
@@ -41,7 +42,8 @@ class Adaptor::Impl {
         sender_(endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
                 [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); }),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
-        densfields_(cfg_.densfields) {
+        densfields_(cfg_.densfields),
+        cellfields_(cfg_.cellfields) {
     wire::Header hello = adaptor::make_header(run_id_, rank_);
     auto* h = hello.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
@@ -55,7 +57,7 @@ class Adaptor::Impl {
   }
 
   // Producers of further kinds go beside densfields_: asked here, fed by put_field or calls of their own.
-  bool needs_field(std::string_view f) const { return densfields_.needs(f); }
+  bool needs_field(std::string_view f) const { return densfields_.needs(f) || cellfields_.needs(f); }
 
   bool begin_frame(std::int64_t step) {
     const Busy busy(frames_.seconds());
@@ -68,6 +70,14 @@ class Adaptor::Impl {
       throw error("put_field('" + std::string(field) + "') outside a frame: call begin_frame first");
     const config::CellBox block = adaptor::validate_patch(field, p, options_.domain, rank_);
     densfields_.put(field, p, block, frames_);
+  }
+
+  void put_flags(std::string_view field, const povstream_patch& p) {
+    const Busy busy(frames_.seconds());
+    if (!frames_.open())
+      throw error("put_flags('" + std::string(field) + "') outside a frame: call begin_frame first");
+    const config::CellBox block = adaptor::validate_flag_patch(field, p, options_.domain, rank_);
+    cellfields_.put(field, p, block, frames_);
   }
 
   FrameStatus end_frame(FrameStats* out) {
@@ -172,6 +182,7 @@ class Adaptor::Impl {
   adaptor::Sender sender_;
   adaptor::Frames frames_;
   adaptor::DensFieldProducer densfields_;
+  adaptor::CellFieldProducer cellfields_;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };
@@ -281,6 +292,9 @@ bool Adaptor::begin_frame(std::int64_t step) {
 }
 void Adaptor::put_field(std::string_view f, const povstream_patch& p) {
   impl_->put_field(f, p);
+}
+void Adaptor::put_flags(std::string_view f, const povstream_patch& p) {
+  impl_->put_flags(f, p);
 }
 FrameStatus Adaptor::end_frame(FrameStats* s) {
   return impl_->end_frame(s);

@@ -96,6 +96,15 @@ int povstream_put_field(povstream_adaptor* a, const char* field, const povstream
   });
 }
 
+int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch) {
+  return guarded(a, [&] {
+    if (!field || !patch)
+      throw povstream::AdaptorError("[povstream adaptor] put_flags: field or patch is NULL");
+    a->impl->put_flags(field, *patch);
+    return int(POVSTREAM_OK);
+  });
+}
+
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats) {
   return guarded(a, [&] {
     return a->impl->end_frame(stats) == povstream::FrameStatus::Ok ? int(POVSTREAM_OK)

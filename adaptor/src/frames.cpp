@@ -27,7 +27,6 @@ Frames::Frames(const config::PovrayConfig& cfg, Sender& sender, const Delivery& 
       bye_template_(make_header(run_id, rank)),
       payload_header_(make_header(run_id, rank)),
       end_header_(make_header(run_id, rank)) {
-  payload_header_.mutable_payload()->set_encoding(wire::ENCODING_RAW);
   end_header_.mutable_end_of_frame()->set_config_digest(digest_);
 }
 
@@ -71,6 +70,10 @@ void Frames::send(const PayloadSpec& spec, Bulk values) {
   p->set_patch(spec.patch);
   p->set_type(spec.type);
   p->set_components(spec.components);
+  p->set_encoding(spec.encoding);
+  p->set_sub(spec.sub);
+  p->set_digest(spec.digest);
+  p->set_unchanged(spec.unchanged);
   if (spec.box) {
     auto* b = p->mutable_box();
     const config::CellBox& c = *spec.box;

@@ -22,7 +22,7 @@
 
 namespace povstream::adaptor {
 
-// One payload as its producer describes it; Frames adds frame number and encoding.
+// One payload as its producer describes it; Frames adds the frame number.
 struct PayloadSpec {
   wire::PayloadKind kind = wire::PAYLOAD_KIND_UNSPECIFIED;
   std::uint32_t item = 0;   // which object of its kind (DensField id, ...)
@@ -31,6 +31,10 @@ struct PayloadSpec {
   std::uint32_t components = 1;
   const config::CellBox* box = nullptr;  // gridded payload: values for box->cells() * components
   std::uint64_t records = 0;             // record payload (box == nullptr): records * components values
+  wire::Encoding encoding = wire::ENCODING_RAW;
+  std::uint32_t sub = 0;     // CellField: flag index
+  std::uint64_t digest = 0;  // CellField: the mask's digest
+  bool unchanged = false;    // CellField: no bulk, the server's last mask of this piece stands
 };
 
 class Frames {

@@ -7,14 +7,24 @@
 
 namespace povstream::adaptor {
 
-config::CellBox validate_patch(std::string_view field, const povstream_patch& p,
-                               const std::array<int, 3>& domain, int rank) {
+namespace {
+
+config::CellBox validate(const char* call, std::string_view field, const povstream_patch& p,
+                         const std::array<int, 3>& domain, int rank, bool flags) {
   // Built only on failure: this runs for every patch of every frame.
   auto fail = [&](const std::string& why) {
-    return AdaptorError(tag(rank) + " put_field('" + std::string(field) + "'): " + why);
+    return AdaptorError(tag(rank) + " " + call + "('" + std::string(field) + "'): " + why);
   };
   if (!p.data) throw fail("data is NULL");
-  if (p.type != POVSTREAM_FLOAT32 && p.type != POVSTREAM_FLOAT64) throw fail("unknown value type");
+  const bool floating = p.type == POVSTREAM_FLOAT32 || p.type == POVSTREAM_FLOAT64;
+  const bool integer = p.type == POVSTREAM_UINT8 || p.type == POVSTREAM_UINT16 || p.type == POVSTREAM_UINT32;
+  if (!floating && !integer) throw fail("unknown value type " + std::to_string(int(p.type)));
+  if (flags && !integer)
+    throw fail("a flag field has POVSTREAM_UINT8, UINT16 or UINT32 values, not floating point ones");
+  if (!flags && !floating)
+    throw fail("a field has POVSTREAM_FLOAT32 or FLOAT64 values (flag fields go to put_flags)");
+  if (flags && p.components != 1)
+    throw fail("a flag field has 1 component, got " + std::to_string(p.components));
   if (p.components != 1 && p.components != 3)
     throw fail("components must be 1 or 3, got " + std::to_string(p.components));
   if (p.ghost < 0) throw fail("negative ghost layers");
@@ -29,6 +39,18 @@ config::CellBox validate_patch(std::string_view field, const povstream_patch& p,
   if (p.stride_x == 0 || p.stride_y == 0 || p.stride_z == 0 || (p.components == 3 && p.stride_c == 0))
     throw fail("a stride is 0");
   return b;
+}
+
+}  // namespace
+
+config::CellBox validate_patch(std::string_view field, const povstream_patch& p,
+                               const std::array<int, 3>& domain, int rank) {
+  return validate("put_field", field, p, domain, rank, false);
+}
+
+config::CellBox validate_flag_patch(std::string_view field, const povstream_patch& p,
+                                    const std::array<int, 3>& domain, int rank) {
+  return validate("put_flags", field, p, domain, rank, true);
 }
 
 }  // namespace povstream::adaptor

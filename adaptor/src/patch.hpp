@@ -13,4 +13,8 @@ namespace povstream::adaptor {
 config::CellBox validate_patch(std::string_view field, const povstream_patch& patch,
                                const std::array<int, 3>& domain, int rank);
 
+// The same for put_flags: unsigned integer flags, one component.
+config::CellBox validate_flag_patch(std::string_view field, const povstream_patch& patch,
+                                    const std::array<int, 3>& domain, int rank);
+
 }  // namespace povstream::adaptor

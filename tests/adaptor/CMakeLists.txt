@@ -1,5 +1,5 @@
 add_executable(adaptor_test adaptor_test.cpp)
-target_link_libraries(adaptor_test PRIVATE povstream::adaptor povstream::proto cppzmq GTest::gtest_main)
+target_link_libraries(adaptor_test PRIVATE povstream::adaptor povstream::proto povstream::cell_mask cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_test DISCOVERY_TIMEOUT 30)
 
 # Internals of the adaptor (extraction, the sender's pool and courier), tested through their own headers.

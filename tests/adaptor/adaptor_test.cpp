@@ -14,12 +14,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
 #include "povstream.pb.h"
+#include "povstream/wire/cell_mask.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
@@ -290,9 +292,11 @@ TEST(Adaptor, StreamsHelloConfigPayloadsAndEndOfFrameToARealServer) {
   const std::string log = testing::internal::GetCapturedStderr();
   // close waited for the server's answer to Bye: everything is there, and both frames are delivered.
   EXPECT_EQ(a->stats().frames_delivered, 2u);
-  EXPECT_EQ(lines_with(log, "closed: 2 frames produced, 2 sent, 2 delivered (acknowledged by the server), 0 dropped;")
-                .size(),
-            1u)
+  EXPECT_EQ(
+      lines_with(log,
+                 "closed: 2 frames produced, 2 sent, 2 delivered (acknowledged by the server), 0 dropped;")
+          .size(),
+      1u)
       << log;
   EXPECT_TRUE(lines_with(log, "warning").empty()) << log;
 
@@ -419,7 +423,8 @@ TEST(Adaptor, DeliveredCountsFollowTheServersAcksAndLeaveDroppedFramesOut) {
   EXPECT_EQ(st.frames_produced, 6u);
   EXPECT_EQ(st.frames_dropped, 2u);
   EXPECT_EQ(st.frames_delivered, 4u);
-  EXPECT_EQ(lines_with(log, "closed: 6 frames produced, 4 sent, 4 delivered (acknowledged by the server), 2 dropped")
+  EXPECT_EQ(lines_with(
+                log, "closed: 6 frames produced, 4 sent, 4 delivered (acknowledged by the server), 2 dropped")
                 .size(),
             1u)
       << log;
@@ -475,9 +480,10 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToAnOlderServer) {
   const std::string log = testing::internal::GetCapturedStderr();
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   EXPECT_EQ(
-      lines_with(log, "warning: the server at " + endpoint +
-                          " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a connection was "
-                          "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
+      lines_with(log,
+                 "warning: the server at " + endpoint +
+                     " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a connection was "
+                     "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
           .size(),
       1u)
       << log;
@@ -496,10 +502,11 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToARouterThatNeverAnswers) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
-                             "accepted the connection but never answered; is a povstream server listening "
-                             "there?)"),
-            std::string::npos)
+  EXPECT_NE(
+      warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
+                       "accepted the connection but never answered; is a povstream server listening "
+                       "there?)"),
+      std::string::npos)
       << log;
 }
 
@@ -545,7 +552,8 @@ TEST(Adaptor, AcksOfAnotherRunAreIgnored) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered"), std::string::npos) << log;
+  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered"), std::string::npos)
+      << log;
   EXPECT_NE(warnings[0].find("2 messages from the server ignored (an Ack of another run)"), std::string::npos)
       << log;
 }
@@ -684,3 +692,273 @@ TEST(Adaptor, EndpointComesFromArgumentThenEnvironmentThenParameterFile) {
             "tcp://127.0.0.1:3");
   unsetenv("POVSTREAM_ENDPOINT");
 }
+
+namespace {
+
+// --- CellFields: flag patches become selection masks, sent whole only when they change -----------------
+
+const char* kCellPrm = R"(
+lbm { domain <8,6,4>; }
+povray {
+  close_timeout 5;
+  CellField { x L 2..7; flag { value NOSLIP; } flag { value 768; wireframe; } flag { value 512; } }
+  CellField { field OTHER; z L 3..4; flag { value 1; } }
+}
+)";
+
+std::unique_ptr<povstream::Adaptor> open_cells(const TempDir& dir, const std::string& endpoint,
+                                               const char* text = kCellPrm) {
+  povstream::AdaptorOptions o;
+  o.parameter_file = dir.file("cells.prm", text);
+  o.domain = {8, 6, 4};
+  o.endpoint = endpoint;
+  return povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+}
+
+// A whole-domain flag field of T with one ghost layer; `stride` elements between cells in x (an
+// array of structures of `stride` members, the flags being the first).
+template <class T>
+struct Flags {
+  static constexpr int g = 1, nx = 8 + 2, ny = 6 + 2, nz = 4 + 2;
+  int stride = 1;
+  std::vector<T> f;
+  explicit Flags(int s = 1) : stride(s), f(std::size_t(s) * nx * ny * nz, T(0x7f)) {}  // ghosts: garbage
+  T& at(int i, int j, int k) {
+    return f[std::size_t(stride) * (((k + g - 1) * ny + (j + g - 1)) * nx + (i + g - 1))];
+  }
+  povstream_patch patch(povstream_value_type type) {
+    const int lo[3] = {1, 1, 1}, hi[3] = {8, 6, 4};
+    povstream_patch p;
+    povstream_patch_contiguous(&p, lo, hi, g, f.data(), type, 1, 1);
+    p.stride_x = stride;
+    p.stride_y = std::int64_t(stride) * nx;
+    p.stride_z = std::int64_t(stride) * nx * ny;
+    return p;
+  }
+};
+
+// Solid cells where (i + 2j + 3k) % 5 == 0, moving-wall bits on y = 6, fluid elsewhere.
+template <class T>
+Flags<T> channel_flags(int stride = 1) {
+  Flags<T> fl(stride);
+  for (int k = 1; k <= 4; ++k)
+    for (int j = 1; j <= 6; ++j)
+      for (int i = 1; i <= 8; ++i)
+        fl.at(i, j, k) = T(((i + 2 * j + 3 * k) % 5 == 0 ? 256 : 1) | (j == 6 ? 512 : 0));
+  return fl;
+}
+
+// The expected mask of a flag value over a box, x fastest.
+template <class T>
+std::vector<std::uint8_t> expected_mask(Flags<T>& fl, std::uint32_t value, const int lo[3], const int hi[3]) {
+  std::vector<std::uint8_t> m;
+  for (int k = lo[2]; k <= hi[2]; ++k)
+    for (int j = lo[1]; j <= hi[1]; ++j)
+      for (int i = lo[0]; i <= hi[0]; ++i) m.push_back((std::uint32_t(fl.at(i, j, k)) & value) == value);
+  return m;
+}
+
+struct CellPayload {
+  povstream::wire::Payload p;
+  std::string bulk;
+  std::vector<std::uint8_t> mask() const {
+    const auto& b = p.box();
+    const std::size_t n =
+        std::size_t(b.xhi() - b.xlo() + 1) * (b.yhi() - b.ylo() + 1) * (b.zhi() - b.zlo() + 1);
+    std::vector<std::uint8_t> m(n);
+    povstream::wire::decode_cell_mask(p.encoding(), reinterpret_cast<const std::uint8_t*>(bulk.data()),
+                                      bulk.size(), n, m.data());
+    return m;
+  }
+};
+
+std::vector<CellPayload> cell_payloads(const std::vector<std::vector<std::string>>& msgs) {
+  std::vector<CellPayload> out;
+  for (const auto& m : msgs) {
+    const auto h = header_of(m[0]);
+    if (!h.has_payload() || h.payload().kind() != povstream::wire::PAYLOAD_KIND_CELLFIELD) continue;
+    EXPECT_EQ(m.size(), 2u) << "a CellField payload has one bulk part, empty when unchanged";
+    out.push_back({h.payload(), m.size() > 1 ? m[1] : ""});
+  }
+  return out;
+}
+
+TEST(AdaptorCellField, MasksTravelOnceAndAgainWhenTheyChangeOrEveryFullMaskPeriod) {
+  TestServer server;
+  TempDir dir;
+  auto a = open_cells(dir, server.endpoint());
+  EXPECT_TRUE(a->needs_field("FLAG_FIELD"));
+  EXPECT_TRUE(a->needs_field("OTHER"));
+  auto fl = channel_flags<std::uint16_t>();
+  const int frames = POVSTREAM_FULL_MASK_EVERY + 3;
+  for (int step = 0; step < frames; ++step) {
+    ASSERT_TRUE(a->begin_frame(step));
+    if (step == 2) fl.at(4, 3, 2) = 256;  // one more solid cell (not on y = 6): only flag 0 changes
+    a->put_flags("FLAG_FIELD", fl.patch(POVSTREAM_UINT16));
+    a->end_frame();
+  }
+  a->close();
+  EXPECT_EQ(a->stats().frames_delivered, std::uint64_t(frames));
+  const auto cells = cell_payloads(server.messages());
+  ASSERT_EQ(cells.size(), std::size_t(3 * frames))
+      << "three flags of CellField 0 per frame, nothing of OTHER";
+  const int lo[3] = {2, 1, 1}, hi[3] = {7, 6, 4};
+  std::map<std::uint32_t, std::vector<std::uint64_t>> whole;  // flag -> frames it was sent whole
+  std::map<std::uint32_t, std::uint64_t> digest;
+  for (const auto& c : cells) {
+    EXPECT_EQ(c.p.item(), 0u);
+    EXPECT_EQ(c.p.patch(), 0u);
+    EXPECT_EQ(c.p.type(), povstream::wire::VALUE_TYPE_UINT8);
+    EXPECT_EQ(c.p.components(), 1u);
+    EXPECT_EQ(c.p.box().xlo(), 2);
+    EXPECT_EQ(c.p.box().xhi(), 7);
+    EXPECT_EQ(c.p.box().zhi(), 4);
+    EXPECT_TRUE(c.p.encoding() == povstream::wire::ENCODING_RUNS ||
+                c.p.encoding() == povstream::wire::ENCODING_BITMASK);
+    if (c.p.unchanged()) {
+      EXPECT_TRUE(c.bulk.empty());
+      EXPECT_EQ(c.p.digest(), digest[c.p.sub()]) << "frame " << c.p.frame();
+      continue;
+    }
+    whole[c.p.sub()].push_back(c.p.frame());
+    digest[c.p.sub()] = c.p.digest();
+    EXPECT_EQ(c.p.digest(),
+              povstream::wire::cell_mask_digest(
+                  c.p.encoding(), reinterpret_cast<const std::uint8_t*>(c.bulk.data()), c.bulk.size()));
+    // The mask of the flag field as it was in that frame.
+    auto then = channel_flags<std::uint16_t>();
+    if (c.p.frame() >= 2) then.at(4, 3, 2) = 256;
+    const std::uint32_t value = c.p.sub() == 2 ? 512 : c.p.sub() == 1 ? 768 : 256;
+    EXPECT_EQ(c.mask(), expected_mask(then, value, lo, hi))
+        << "flag " << c.p.sub() << " frame " << c.p.frame();
+  }
+  const std::uint64_t period = POVSTREAM_FULL_MASK_EVERY;
+  EXPECT_EQ(whole[0], (std::vector<std::uint64_t>{0, 2, 2 + period}));
+  EXPECT_EQ(whole[1], (std::vector<std::uint64_t>{0, period}));
+  EXPECT_EQ(whole[2], (std::vector<std::uint64_t>{0, period}));
+  // What travelled: far less than the raw u16 flags of the box per frame.
+  EXPECT_LT(a->stats().bytes_sent, std::uint64_t(frames) * 6 * 6 * 4 * 2 / 8);
+}
+
+TEST(AdaptorCellField, EveryTypeAndStrideGivesTheSameMasks) {
+  std::vector<std::string> masks[3];
+  int n = 0;
+  for (auto type : {POVSTREAM_UINT8, POVSTREAM_UINT16, POVSTREAM_UINT32}) {
+    TestServer server;
+    TempDir dir;
+    auto a = open_cells(dir, server.endpoint(), R"(
+lbm { domain <8,6,4>; }
+povray { close_timeout 5; CellField { flag { value 1; } flag { value 3; } } }
+)");
+    ASSERT_TRUE(a->begin_frame(0));
+    // u8: the flags in an array of structures of 3 bytes; u16 and u32: contiguous.
+    if (type == POVSTREAM_UINT8) {
+      auto fl = channel_flags<std::uint8_t>(3);  // 256 and 512 do not fit: the low bits stay
+      a->put_flags("FLAG_FIELD", fl.patch(type));
+    } else if (type == POVSTREAM_UINT16) {
+      auto fl = channel_flags<std::uint16_t>();
+      a->put_flags("FLAG_FIELD", fl.patch(type));
+    } else {
+      auto fl = channel_flags<std::uint32_t>();
+      a->put_flags("FLAG_FIELD", fl.patch(type));
+    }
+    a->end_frame();
+    a->close();
+    for (const auto& c : cell_payloads(server.messages())) {
+      const auto m = c.mask();
+      masks[n].push_back(std::string(m.begin(), m.end()));
+    }
+    ++n;
+  }
+  ASSERT_EQ(masks[0].size(), 2u);
+  EXPECT_EQ(masks[0], masks[1]);
+  EXPECT_EQ(masks[0], masks[2]);
+  auto fl = channel_flags<std::uint32_t>();
+  const int lo[3] = {1, 1, 1}, hi[3] = {8, 6, 4};
+  const auto fluid = expected_mask(fl, 1, lo, hi), none = expected_mask(fl, 3, lo, hi);
+  EXPECT_EQ(masks[0][0], std::string(fluid.begin(), fluid.end()));
+  EXPECT_EQ(masks[0][1], std::string(none.begin(), none.end()));  // no cell has both bits 1 and 2
+  EXPECT_EQ(std::count(masks[0][1].begin(), masks[0][1].end(), 1), 0);
+}
+
+TEST(AdaptorCellField, SeveralBlocksArePatchesOfTheirOwn) {
+  TestServer server;
+  TempDir dir;
+  auto a = open_cells(dir, server.endpoint());
+  auto fl = channel_flags<std::uint32_t>();
+  for (int step = 0; step < 2; ++step) {
+    ASSERT_TRUE(a->begin_frame(step));
+    // Two blocks of the same allocation: x 1..4 and x 5..8 (the CellField covers x 2..7).
+    auto left = fl.patch(POVSTREAM_UINT32), right = left;
+    left.hi[0] = 4;
+    right.lo[0] = 5;
+    right.data = &fl.at(4, 0, 0);  // cell (lo - ghost) of the right block in every dimension
+    a->put_flags("OTHER", left);       // CellField 1 (z 3..4), all of x
+    a->put_flags("FLAG_FIELD", left);
+    a->put_flags("FLAG_FIELD", right);
+    a->end_frame();
+  }
+  a->close();
+  const auto cells = cell_payloads(server.messages());
+  ASSERT_EQ(cells.size(), 2u * (1 + 3 + 3));
+  for (const auto& c : cells) {
+    if (c.p.item() == 1) {
+      EXPECT_EQ(c.p.patch(), 0u);
+      EXPECT_EQ(c.p.box().zlo(), 3);
+      EXPECT_EQ(c.p.box().xhi(), 4);
+      continue;
+    }
+    const bool is_left = c.p.box().xhi() == 4;
+    EXPECT_EQ(c.p.patch(), is_left ? 0u : 1u);
+    EXPECT_EQ(c.p.box().xlo(), is_left ? 2 : 5);
+    EXPECT_EQ(c.p.box().xhi(), is_left ? 4 : 7);
+    EXPECT_EQ(c.p.unchanged(), c.p.frame() == 1);
+    if (!c.p.unchanged()) {
+      const int lo[3] = {c.p.box().xlo(), 1, 1}, hi[3] = {c.p.box().xhi(), 6, 4};
+      EXPECT_EQ(c.mask(), expected_mask(fl, c.p.sub() == 2 ? 512 : c.p.sub() == 1 ? 768 : 256, lo, hi));
+    }
+  }
+}
+
+TEST(AdaptorCellField, RejectsBadFlagPatchesWithClearErrors) {
+  TempDir dir;
+  auto a = open_cells(dir, unused_endpoint());
+  auto fl = channel_flags<std::uint16_t>();
+  auto p = fl.patch(POVSTREAM_UINT16);
+  auto message = [&](const povstream_patch& q) {
+    try {
+      a->put_flags("FLAG_FIELD", q);
+    } catch (const povstream::AdaptorError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message(p).find("put_flags('FLAG_FIELD') outside a frame"), std::string::npos) << message(p);
+  ASSERT_TRUE(a->begin_frame(0));
+  auto q = p;
+  q.type = POVSTREAM_FLOAT64;
+  EXPECT_NE(message(q).find("a flag field has POVSTREAM_UINT8, UINT16 or UINT32 values"), std::string::npos);
+  q = p;
+  q.components = 3;
+  EXPECT_NE(message(q).find("a flag field has 1 component, got 3"), std::string::npos);
+  q = p;
+  q.type = static_cast<povstream_value_type>(9);
+  EXPECT_NE(message(q).find("unknown value type 9"), std::string::npos);
+  q = p;
+  q.hi[2] = 5;
+  EXPECT_NE(message(q).find("not inside the domain"), std::string::npos);
+  q = p;
+  q.stride_y = 0;
+  EXPECT_NE(message(q).find("a stride is 0"), std::string::npos);
+  // A flag field is not a field, and a field is not a flag field.
+  try {
+    a->put_field("FIELD_DENS", p);
+    ADD_FAILURE() << "put_field took integer flags";
+  } catch (const povstream::AdaptorError& e) {
+    EXPECT_NE(std::string(e.what()).find("flag fields go to put_flags"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(message(p), "accepted");
+  a->end_frame();
+}
+
+}  // namespace

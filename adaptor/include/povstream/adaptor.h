@@ -39,7 +39,14 @@ typedef enum povstream_status {
   POVSTREAM_DROPPED = -2 /* the frame was dropped (queue full); counted, nothing else happens */
 } povstream_status;
 
-typedef enum povstream_value_type { POVSTREAM_FLOAT32 = 1, POVSTREAM_FLOAT64 = 2 } povstream_value_type;
+/* Fields (put_field) are floating point; flag fields (put_flags) are unsigned integers. */
+typedef enum povstream_value_type {
+  POVSTREAM_FLOAT32 = 1,
+  POVSTREAM_FLOAT64 = 2,
+  POVSTREAM_UINT8 = 3,
+  POVSTREAM_UINT16 = 4,
+  POVSTREAM_UINT32 = 5
+} povstream_value_type;
 
 /* A local block of a field, as the solver stores it.
  * lo/hi: inclusive global cell interval of the block's interior, 1-based (the ghost layer is cell 0).
@@ -92,6 +99,13 @@ int povstream_begin_frame(povstream_adaptor* a, int64_t step);
 /* Hands over one local block of a field (any number of blocks per rank). The data is copied (only
  * the cells inside DensField boxes) before the call returns. */
 int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch);
+/* Hands over one local block of a flag field (u8, u16 or u32 flags, components 1, any strides: the same
+ * patch description as fields). `field` names the flag field; a CellField without `field` shows
+ * "FLAG_FIELD". Only each CellField flag's selection of the block's cells travels, and only when it
+ * changed since the last time it was sent (every POVSTREAM_FULL_MASK_EVERY frames it is sent whole, so a
+ * server that attaches later gets it). The flags are read before the call returns. */
+int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch);
+#define POVSTREAM_FULL_MASK_EVERY 32
 /* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
 /* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns

@@ -2,7 +2,8 @@
 // povstream adaptor, C++ API. The C API (adaptor.h) is a thin wrapper over this.
 //
 //   auto a = povstream::Adaptor::open({"run.prm", {nx, ny, nz}}, povstream::adaptor::make_mpi_comm(comm));
-//   if (a->begin_frame(step)) { a->put_field("FIELD_VELOCITY", patch); a->end_frame(); }
+//   if (a->begin_frame(step)) { a->put_field("FIELD_VELOCITY", patch); a->put_flags("FLAG_FIELD", flags);
+//                               a->end_frame(); }
 //   a->close();  // or let it go out of scope
 #include <array>
 #include <cstdint>
@@ -48,6 +49,10 @@ class Adaptor {
   // Copies the cells of `patch` that lie in DensField boxes fed by `field`. Throws AdaptorError on bad
   // arguments; a full queue is not an error (the frame is dropped and counted).
   void put_field(std::string_view field, const povstream_patch& patch);
+  // Copies, for every CellField fed by the flag field `field` (a CellField without `field` shows
+  // "FLAG_FIELD"), which cells of `patch` carry each of its flags; sent only when that changed (see
+  // povstream_put_flags). `patch.type` is POVSTREAM_UINT8, UINT16 or UINT32, one component.
+  void put_flags(std::string_view field, const povstream_patch& patch);
   FrameStatus end_frame(FrameStats* stats = nullptr);
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;

@@ -1,0 +1,111 @@
+#include "cellfield.hpp"
+
+#include <cstring>
+
+#include "povstream/wire/cell_mask.hpp"
+
+namespace povstream::adaptor {
+namespace {
+
+template <class T>
+void select_typed(const povstream_patch& p, const config::CellBox& box, const std::uint32_t* values,
+                  std::size_t flags, std::uint8_t* masks) {
+  const auto s = box.size();
+  const std::size_t n = static_cast<std::size_t>(box.cells());
+  const T* base = static_cast<const T*>(p.data);
+  const std::ptrdiff_t sx = p.stride_x, sy = p.stride_y, sz = p.stride_z;
+  std::size_t row = 0;
+  for (int z = box.lo[2]; z <= box.hi[2]; ++z)
+    for (int y = box.lo[1]; y <= box.hi[1]; ++y, row += s[0]) {
+      const T* src = base + (box.lo[0] - p.lo[0] + p.ghost) * sx + (y - p.lo[1] + p.ghost) * sy +
+                     (z - p.lo[2] + p.ghost) * sz;
+      // Flag by flag over a row that stays in cache: the inner loop vectorizes for unit strides.
+      for (std::size_t k = 0; k < flags; ++k) {
+        const T v = static_cast<T>(values[k]);
+        std::uint8_t* out = masks + k * n + row;
+        if (values[k] > T(~T(0))) {  // bits the field's type cannot hold: never selected
+          std::memset(out, 0, s[0]);
+        } else if (sx == 1) {
+          for (int i = 0; i < s[0]; ++i) out[i] = (src[i] & v) == v;
+        } else {
+          for (int i = 0; i < s[0]; ++i) out[i] = (src[i * sx] & v) == v;
+        }
+      }
+    }
+}
+
+}  // namespace
+
+void select_flags(const povstream_patch& p, const config::CellBox& box, const std::uint32_t* values,
+                  std::size_t flags, std::uint8_t* masks) {
+  switch (p.type) {
+    case POVSTREAM_UINT8:
+      return select_typed<std::uint8_t>(p, box, values, flags, masks);
+    case POVSTREAM_UINT16:
+      return select_typed<std::uint16_t>(p, box, values, flags, masks);
+    default:
+      return select_typed<std::uint32_t>(p, box, values, flags, masks);
+  }
+}
+
+CellFieldProducer::CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields)
+    : cellfields_(cellfields), patch_numbers_(cellfields.size(), 0) {}
+
+bool CellFieldProducer::needs(std::string_view field) const {
+  for (const auto& c : cellfields_)
+    if (c.field == field) return true;
+  return false;
+}
+
+void CellFieldProducer::put(std::string_view field, const povstream_patch& p, const config::CellBox& block,
+                            Frames& frames) {
+  if (counted_frame_ != frames.number()) {
+    counted_frame_ = frames.number();
+    patch_numbers_.assign(cellfields_.size(), 0);
+  }
+  for (const auto& cf : cellfields_) {
+    if (cf.field != field) continue;
+    const config::CellBox box = cf.box.intersect(block);
+    if (box.empty()) continue;
+    const std::uint32_t patch = patch_numbers_[cf.id]++;
+    if (frames.dropped()) continue;
+    const std::size_t n = static_cast<std::size_t>(box.cells()), flags = cf.flags.size();
+    std::uint32_t values[64];
+    std::vector<std::uint32_t> many;
+    std::uint32_t* v = values;
+    if (flags > 64) {
+      many.resize(flags);
+      v = many.data();
+    }
+    for (std::size_t k = 0; k < flags; ++k) v[k] = cf.flags[k].value;
+    masks_.resize(n * flags);
+    select_flags(p, box, v, flags, masks_.data());
+
+    for (std::size_t k = 0; k < flags; ++k) {
+      const wire::Encoding e = wire::encode_cell_mask(masks_.data() + k * n, n, encoded_);
+      const std::uint64_t digest = wire::cell_mask_digest(e, encoded_.data(), encoded_.size());
+      const auto key = std::make_tuple(cf.id, k, patch);
+      auto it = sent_.find(key);
+      const bool whole = it == sent_.end() || it->second.digest != digest || !(it->second.box == box) ||
+                         frames.number() - it->second.frame >= POVSTREAM_FULL_MASK_EVERY;
+      Bulk bytes = frames.reserve(whole ? encoded_.size() : 0);
+      if (!bytes.data()) break;  // the frame is dropped: the next frame sends what this one would have
+      if (whole) std::memcpy(bytes.data(), encoded_.data(), encoded_.size());
+      PayloadSpec spec;
+      spec.kind = wire::PAYLOAD_KIND_CELLFIELD;
+      spec.item = static_cast<std::uint32_t>(cf.id);
+      spec.sub = static_cast<std::uint32_t>(k);
+      spec.patch = patch;
+      spec.type = wire::VALUE_TYPE_UINT8;
+      spec.components = 1;
+      spec.box = &box;
+      spec.encoding = e;
+      spec.digest = digest;
+      spec.unchanged = !whole;
+      frames.send(spec, std::move(bytes));
+      if (whole) sent_[key] = Sent{box, digest, frames.number()};
+    }
+  }
+}
+
+}  // namespace povstream::adaptor

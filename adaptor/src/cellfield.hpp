@@ -1,0 +1,53 @@
+#pragma once
+// The producer of PAYLOAD_KIND_CELLFIELD: a put_flags goes to every CellField that shows the flag field;
+// one pass over the cells of the CellField's box inside the block computes each flag's selection mask
+// ((f & value) == value), which travels encoded (povstream/wire/cell_mask.hpp), one payload per CellField,
+// flag and block.
+//
+// Geometry is mostly static, so a mask is sent whole only when it differs from the last one sent for the
+// same (CellField, flag, patch), when its box changed, or when POVSTREAM_FULL_MASK_EVERY frames have passed
+// since (so a server that attaches during a run has every mask within that many frames). Otherwise the
+// payload says `unchanged` with the mask's digest and no bulk; the server's ingest puts its last mask of
+// that piece into the frame.
+#include <cstdint>
+#include <map>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+#include "frames.hpp"
+#include "povstream/adaptor.h"
+#include "povstream/config/povray_config.hpp"
+
+namespace povstream::adaptor {
+
+class CellFieldProducer {
+ public:
+  explicit CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields);
+
+  bool needs(std::string_view field) const;
+  // `block` is the patch's interior (validate_flag_patch).
+  void put(std::string_view field, const povstream_patch& patch, const config::CellBox& block,
+           Frames& frames);
+
+ private:
+  struct Sent {
+    config::CellBox box;
+    std::uint64_t digest = 0;
+    std::uint64_t frame = 0;  // when it was last sent whole
+  };
+  const std::vector<config::CellFieldSpec>& cellfields_;
+  // Patch numbers per CellField, counted per frame over every intersecting block, as for DensFields.
+  std::vector<std::uint32_t> patch_numbers_;
+  std::uint64_t counted_frame_ = ~std::uint64_t(0);
+  std::map<std::tuple<int, std::size_t, std::uint32_t>, Sent> sent_;  // (CellField, flag, patch)
+  std::vector<std::uint8_t> masks_;    // scratch: one mask per flag of the CellField, box.cells() each
+  std::vector<std::uint8_t> encoded_;  // scratch: one encoded mask
+};
+
+// Fills masks[k * n + i] (n = box.cells(), i x fastest) with whether cell i of `box` carries values[k]:
+// (f & values[k]) == values[k]. `box` lies inside the patch's interior.
+void select_flags(const povstream_patch& patch, const config::CellBox& box, const std::uint32_t* values,
+                  std::size_t flags, std::uint8_t* masks);
+
+}  // namespace povstream::adaptor
