@@ -7,6 +7,9 @@
 namespace povstream::adaptor {
 namespace {
 
+static_assert(POVSTREAM_FULL_MASK_EVERY == wire::kFullMaskEvery,
+              "the period the server names in its messages");
+
 template <class T>
 void select_typed(const povstream_patch& p, const config::CellBox& box, const std::uint32_t* values,
                   std::size_t flags, std::uint8_t* masks) {

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "povstream/wire/cell_mask.hpp"
+
 #ifndef POVSTREAM_VERSION
 #define POVSTREAM_VERSION "unknown"
 #endif
@@ -29,6 +31,10 @@ bool payload_kind(wire::PayloadKind k, PayloadKind* kind, bool* gridded) {
   switch (k) {
     case wire::PAYLOAD_KIND_DENSFIELD:
       *kind = PayloadKind::DensField;
+      *gridded = true;
+      return true;
+    case wire::PAYLOAD_KIND_CELLFIELD:
+      *kind = PayloadKind::CellField;
       *gridded = true;
       return true;
     default:
@@ -61,14 +67,46 @@ bool value_type(wire::ValueType t, ValueType* out) {
 constexpr std::uint32_t kMaxIndex = 1u << 20;       // item and patch numbers beyond this are absurd
 constexpr std::uint32_t kMaxComponents = 1u << 10;  // values per cell or record
 
+constexpr unsigned __int128 kMaxMaskCells = std::uint64_t(1)
+                                            << 40;  // a CellField piece beyond this is absurd
+
+// A CellField payload: a selection mask (cell_mask.hpp) of one flag over the box, or `unchanged` and no
+// bytes. Returns "" or the reason.
+std::string check_cell_mask_payload(const wire::Payload& w, const Payload& p, unsigned __int128 cells,
+                                    const zmq::message_t& bulk) {
+  if (w.encoding() != wire::ENCODING_BITMASK && w.encoding() != wire::ENCODING_RUNS)
+    return "a CellField payload with encoding " + std::to_string(w.encoding()) + " (BITMASK or RUNS)";
+  if (p.type != ValueType::UInt8 || p.components != 1)
+    return std::string("a CellField payload of ") + std::to_string(p.components) + " x " +
+           value_type_name(p.type) + " (a selection mask is 1 x uint8)";
+  if (w.sub() > kMaxIndex) return "a CellField payload for flag " + std::to_string(w.sub());
+  if (cells > kMaxMaskCells) return "a CellField payload with the absurd box " + p.box.str();
+  if (w.unchanged()) {
+    if (bulk.size() != 0)
+      return "an unchanged CellField payload with " + std::to_string(bulk.size()) + " bytes (it has none)";
+    return "";
+  }
+  const auto* data = bulk.data<std::uint8_t>();
+  const std::string why = wire::check_cell_mask(w.encoding(), data, bulk.size(), std::size_t(cells));
+  if (!why.empty()) return "a CellField mask of box " + p.box.str() + ": " + why;
+  if (wire::cell_mask_digest(w.encoding(), data, bulk.size()) != w.digest())
+    return "a CellField mask of box " + p.box.str() + " whose digest does not match its bytes";
+  return "";
+}
+
 // Checks a Payload header against its bulk part; fills `out` (all but the bulk). Returns "" or the reason.
-std::string check_payload(const wire::Payload& w, std::size_t bulk_bytes, Payload* out) {
+std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Payload* out) {
+  const std::size_t bulk_bytes = bulk.size();
   if (w.kind() == wire::PAYLOAD_KIND_UNSPECIFIED) return "a payload without a kind";
   bool gridded = false;
   if (!payload_kind(w.kind(), &out->kind, &gridded))
-    return "a payload of unknown kind " + std::to_string(w.kind()) + " (this server knows DENSFIELD)";
+    return "a payload of unknown kind " + std::to_string(w.kind()) +
+           " (this server knows DENSFIELD, CELLFIELD)";
   const char* kind = kind_name(out->kind);
-  if (w.encoding() != wire::ENCODING_RAW)
+  const bool mask = out->kind == PayloadKind::CellField;
+  out->encoding = static_cast<int>(w.encoding());
+  out->sub = static_cast<int>(w.sub());
+  if (!mask && w.encoding() != wire::ENCODING_RAW)
     return std::string("a ") + kind + " payload with encoding " + std::to_string(w.encoding()) +
            " (this server reads RAW only)";
   if (!value_type(w.type(), &out->type))
@@ -100,6 +138,7 @@ std::string check_payload(const wire::Payload& w, std::size_t bulk_bytes, Payloa
     out->records = w.records();
     values = w.records();
   }
+  if (mask) return check_cell_mask_payload(w, *out, values, bulk);
   const unsigned __int128 expect = values * w.components() * value_size(out->type);
   if (expect != bulk_bytes) {
     const std::string what = gridded ? "box " + out->box.str() : std::to_string(w.records()) + " records";
@@ -108,6 +147,31 @@ std::string check_payload(const wire::Payload& w, std::size_t bulk_bytes, Payloa
                                  : std::to_string(std::uint64_t(expect));
     return std::string("a ") + kind + " payload (" + what + ", " + std::to_string(w.components()) + " x " +
            value_type_name(out->type) + ") has " + std::to_string(bulk_bytes) + " bytes, it needs " + need;
+  }
+  return "";
+}
+
+// Where a CellField payload lies in the run's configuration: its CellField, flag and box. "" or the reason.
+std::string check_cellfield(const RunConfig& run, const Payload& p) {
+  const auto& cfs = run.povray.cellfields;
+  if (p.item < 0 || static_cast<std::size_t>(p.item) >= cfs.size())
+    return "a payload for CellField " + std::to_string(p.item) + ", the configuration has " +
+           std::to_string(cfs.size());
+  const config::CellFieldSpec& cf = cfs[static_cast<std::size_t>(p.item)];
+  if (p.sub < 0 || static_cast<std::size_t>(p.sub) >= cf.flags.size())
+    return "a payload for flag " + std::to_string(p.sub) + " of CellField " + std::to_string(p.item) +
+           ", which has " + std::to_string(cf.flags.size());
+  if (!cf.box.contains(p.box))
+    return "CellField " + std::to_string(p.item) + " payload box " + p.box.str() +
+           " is not inside the CellField's " + cf.box.str();
+  return "";
+}
+
+// Every CellField payload of a frame that was complete before the configuration came. "" or the reason.
+std::string check_cellfields(const RunConfig& run, const CompleteFrame& f) {
+  for (const Payload& p : f.of(PayloadKind::CellField)) {
+    const std::string why = check_cellfield(run, p);
+    if (!why.empty()) return "rank " + std::to_string(p.rank) + ": " + why;
   }
   return "";
 }
@@ -198,9 +262,9 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
       }
     return;
   }
-  spdlog::info("configuration {}: {} DensField(s), {} camera(s), {} resource(s), layout {}",
-               c.parameter_path(), run_->povray.densfields.size(), run_->povray.cameras.size(),
-               run_->povray.resources.size(),
+  spdlog::info("configuration {}: {} DensField(s), {} CellField(s), {} camera(s), {} resource(s), layout {}",
+               c.parameter_path(), run_->povray.densfields.size(), run_->povray.cellfields.size(),
+               run_->povray.cameras.size(), run_->povray.resources.size(),
                run_->povray.layout == config::Layout::Seamless ? "seamless" : "patches");
   // Ranks that said hello before the configuration came: the same digest, or their frames are refused.
   for (auto& [n, r] : rank_)
@@ -219,8 +283,11 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
         const auto it = rank_.find(static_cast<std::uint32_t>(p.rank));
         foreign = foreign || (it != rank_.end() && it->second.rejected);
       }
+    const std::string bad = foreign ? "" : check_cellfields(*run_, f);
     if (foreign)
       discarded(f.frame, f.step, "it holds data of a rank that runs another configuration");
+    else if (!bad.empty())
+      discarded(f.frame, f.step, bad);
     else
       deliver_(run_, std::move(f));
   }
@@ -245,10 +312,43 @@ void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<z
                    " with " + std::to_string(parts.size() - 2) + " bulk parts, expected 1");
   Payload p;
   p.rank = static_cast<int>(rank);
-  const std::string why = check_payload(w, parts[2].size(), &p);
+  const std::string why = check_payload(w, parts[2], &p);
   if (!why.empty())
     return reject_("payload of frame " + std::to_string(w.frame()) + " from rank " + std::to_string(rank) +
                    ": " + why);
+  if (p.kind == PayloadKind::CellField) {
+    if (run_) {
+      const std::string bad = check_cellfield(*run_, p);
+      if (!bad.empty()) {
+        if (assembler_.discard(w.frame()))
+          discarded(w.frame(), 0, "rank " + std::to_string(rank) + ": " + bad);
+        return;
+      }
+    }
+    // Static geometry: an unchanged mask is the last whole one of the same piece, put into the frame here
+    // so that the stages see a whole mask in every payload.
+    Mask& m = masks_[MaskKey{p.rank, p.item, p.sub, p.patch}];
+    if (!w.unchanged()) {
+      m = Mask{p.box, p.encoding, w.digest(), std::make_shared<zmq::message_t>(std::move(parts[2]))};
+    } else if (!m.bulk || m.digest != w.digest() || !(m.box == p.box)) {
+      const std::string have = !m.bulk ? "none (the server attached after it was sent?)"
+                                       : "one of digest " + hex(m.digest) + " over " + m.box.str();
+      if (assembler_.discard(w.frame()))
+        discarded(w.frame(), 0,
+                  "rank " + std::to_string(rank) + "'s CellField " + std::to_string(p.item) + " flag " +
+                      std::to_string(p.sub) + " patch " + std::to_string(p.patch) +
+                      " is unchanged from mask " + hex(w.digest()) + " over " + p.box.str() +
+                      ", and the last mask this server has is " + have +
+                      "; the adaptor sends it whole again within " + std::to_string(wire::kFullMaskEvery) +
+                      " frames");
+      return;
+    }
+    p.encoding = m.encoding;
+    p.bulk = m.bulk;
+    assembler_.add_payload(w.frame(), std::move(p));
+    log_abandoned();
+    return;
+  }
   p.bulk = std::make_shared<zmq::message_t>(std::move(parts[2]));
   assembler_.add_payload(w.frame(), std::move(p));
   log_abandoned();
@@ -314,6 +414,9 @@ void Ingest::deliver(CompleteFrame f) {
     waiting_.push_back(std::move(f));
     return;
   }
+  // Payloads that came before the configuration were not checked against it yet.
+  if (const std::string bad = check_cellfields(*run_, f); !bad.empty())
+    return discarded(f.frame, f.step, bad);
   deliver_(run_, std::move(f));
 }
 

@@ -11,8 +11,10 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <vector>
 #include <zmq.hpp>
@@ -53,6 +55,15 @@ class Ingest {
     std::chrono::steady_clock::time_point last_ack{};
   };
 
+  // The last whole mask of each CellField piece: what an `unchanged` payload stands for.
+  struct Mask {
+    config::CellBox box;
+    int encoding = 0;
+    std::uint64_t digest = 0;
+    std::shared_ptr<zmq::message_t> bulk;
+  };
+  using MaskKey = std::tuple<int, int, int, int>;  // rank, CellField, flag, patch
+
   void on_hello(const wire::Header& h, std::uint32_t rank, const zmq::message_t& identity);
   void on_config(const wire::Header& h, std::uint32_t rank);
   void on_payload(const wire::Header& h, std::uint32_t rank, std::vector<zmq::message_t>& parts);
@@ -77,6 +88,7 @@ class Ingest {
   std::unordered_map<std::uint32_t, Rank> rank_;
   std::shared_ptr<const RunConfig> run_;
   std::vector<CompleteFrame> waiting_;  // complete before the configuration arrived
+  std::map<MaskKey, Mask> masks_;
 
   std::vector<std::uint32_t> dirty_;  // ranks with frames received since their last Ack
   std::chrono::steady_clock::time_point next_scan_{};

@@ -3,3 +3,10 @@ add_executable(server_test wire_client.cpp frame_assembler_test.cpp server_test.
 target_link_libraries(server_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
 target_compile_definitions(server_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(server_test DISCOVERY_TIMEOUT 30)
+
+# Ingest of CellField masks, on the server's own Ingest class (its header is internal).
+add_executable(cellfield_ingest_test cellfield_ingest_test.cpp)
+target_include_directories(cellfield_ingest_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(cellfield_ingest_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
+                                                    GTest::gtest_main)
+gtest_discover_tests(cellfield_ingest_test DISCOVERY_TIMEOUT 30)

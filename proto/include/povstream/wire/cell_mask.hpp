@@ -13,6 +13,10 @@
 
 namespace povstream::wire {
 
+// An adaptor sends a CellField mask whole at least every kFullMaskEvery frames even when it did not
+// change, so a server that attaches during a run has every mask within that many frames.
+inline constexpr std::uint32_t kFullMaskEvery = 32;
+
 // Encodes mask (0/1 bytes; any non-zero byte counts as selected, n cells) into the bytes that travel,
 // replacing `out`; returns the encoding used (ENCODING_BITMASK or ENCODING_RUNS).
 Encoding encode_cell_mask(const std::uint8_t* mask, std::size_t n, std::vector<std::uint8_t>& out);
