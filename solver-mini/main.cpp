@@ -270,10 +270,13 @@ int run(int argc, char** argv) {
   }
   const bool need_rho = sink && sink->needs_field("FIELD_DENS");
   const bool need_u = sink && sink->needs_field("FIELD_VELOCITY");
+  const bool need_flags = sink && sink->needs_field("FLAG_FIELD");
   if (sink)
     out.say(std::string("lbm-mini: streaming") + (need_rho ? " FIELD_DENS" : "") +
-            (need_u ? " FIELD_VELOCITY" : "") +
-            (need_rho || need_u ? "" : " no field (the scene needs neither FIELD_DENS nor FIELD_VELOCITY)"));
+            (need_u ? " FIELD_VELOCITY" : "") + (need_flags ? " FLAG_FIELD" : "") +
+            (need_rho || need_u || need_flags
+                 ? ""
+                 : " no field (the scene needs none of FIELD_DENS, FIELD_VELOCITY, FLAG_FIELD)"));
 
   auto patch = [&](const double* data, int comps) {
     lbm_mini::FieldPatch fp;
@@ -308,6 +311,19 @@ int run(int argc, char** argv) {
         fresh = true;
         if (need_rho) sink->put_field("FIELD_DENS", patch(solver->density().data(), 1));
         if (need_u) sink->put_field("FIELD_VELOCITY", patch(solver->velocity().data(), 3));
+        if (need_flags) {
+          lbm_mini::FlagPatch fp;
+          for (int a = 0; a < 3; ++a) {
+            fp.lo[a] = blk.lo[a];
+            fp.hi[a] = blk.hi[a];
+          }
+          fp.ghost = blk.ghost;
+          fp.data = solver->flags().data();
+          fp.stride_x = blk.stride[0];
+          fp.stride_y = blk.stride[1];
+          fp.stride_z = blk.stride[2];
+          sink->put_flags("FLAG_FIELD", fp);
+        }
         sink->end_frame();
       }
       const bool last = step == settings.timesteps;

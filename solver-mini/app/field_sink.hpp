@@ -18,6 +18,14 @@ struct FieldPatch {
   std::int64_t stride_x = 1, stride_y = 0, stride_z = 0, stride_c = 0;
 };
 
+// One local block of the solver's flag field (16-bit bit flags, one component).
+struct FlagPatch {
+  int lo[3] = {1, 1, 1}, hi[3] = {0, 0, 0};
+  int ghost = 1;
+  const std::uint16_t* data = nullptr;
+  std::int64_t stride_x = 1, stride_y = 0, stride_z = 0;
+};
+
 struct SinkStats {
   std::uint64_t frames_produced = 0, frames_sent = 0, frames_dropped = 0, bytes_sent = 0;
   // Acknowledged by the server (lags frames_sent while running).
@@ -32,6 +40,7 @@ class FieldSink {
   // true: this step is written, put the fields. Throws std::runtime_error on an adaptor error.
   virtual bool begin_frame(std::int64_t step) = 0;
   virtual void put_field(const char* field, const FieldPatch& patch) = 0;
+  virtual void put_flags(const char* field, const FlagPatch& patch) = 0;
   virtual void end_frame() = 0;
   virtual SinkStats stats() const = 0;
   virtual void close() = 0;  // idempotent; never hangs

@@ -1,8 +1,11 @@
 #include "lbm_block.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
+#include <vector>
 
 #include "povstream/config/expression.hpp"
 
@@ -69,6 +72,95 @@ void read_face(const cfg::Key& key, const cfg::Domain& d, FaceCondition& face) {
     fail(v.where, "unknown boundary '" + v.text.substr(0, n) +
                       "': expected noslip, velocity <ux,uy,uz>, outflow [density] or periodic");
   }
+}
+
+// A 64-bit generator with a fixed definition (std::uniform_real_distribution is not the same on every
+// standard library): the same seed gives the same medium everywhere.
+struct SplitMix64 {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return double(next() >> 11) * 0x1p-53; }  // [0, 1)
+};
+
+// Random overlapping spheres in `region` until `solid` of its cells are covered (each rank computes the
+// same list from the parameter file).
+std::vector<povstream::lbm::Sphere> porous_medium(const povstream::lbm::CellBox3& region, double solid,
+                                                  double rmin, double rmax, std::uint64_t seed) {
+  std::array<int, 3> n;
+  for (int a = 0; a < 3; ++a) n[a] = region.hi[a] - region.lo[a] + 1;
+  const std::size_t cells = std::size_t(n[0]) * n[1] * n[2];
+  std::vector<unsigned char> covered(cells, 0);
+  std::size_t count = 0;
+  SplitMix64 rng{seed};
+  std::vector<povstream::lbm::Sphere> out;
+  while (double(count) < solid * double(cells) && out.size() < 10000000) {
+    povstream::lbm::Sphere s;
+    for (int a = 0; a < 3; ++a) s.center[a] = region.lo[a] - 1 + rng.uniform() * n[a];
+    s.radius = rmin + rng.uniform() * (rmax - rmin);
+    s.within = region;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max(region.lo[a], int(std::floor(s.center[a] - s.radius)));
+      hi[a] = std::min(region.hi[a], int(std::ceil(s.center[a] + s.radius)) + 1);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const double dx = x - 0.5 - s.center[0], dy = y - 0.5 - s.center[1], dz = z - 0.5 - s.center[2];
+          if (dx * dx + dy * dy + dz * dz > s.radius * s.radius) continue;
+          unsigned char& c = covered[(std::size_t(z - region.lo[2]) * n[1] + (y - region.lo[1])) * n[0] +
+                                     (x - region.lo[0])];
+          count += c == 0;
+          c = 1;
+        }
+    out.push_back(s);
+  }
+  return out;
+}
+
+void read_porous(const cfg::Block& b, const cfg::Domain& d, povstream::lbm::Params& p) {
+  double solid = 0.4, rmin = 4, rmax = 4;
+  std::uint64_t seed = 1;
+  povstream::lbm::CellBox3 region{{1, 1, 1}, p.domain};
+  for (const cfg::Key& k : b.keys) {
+    const std::string kn = cfg::canonical_name(k.name);
+    if (k.value.empty()) fail(k.where, "key '" + k.name + "' needs a value");
+    if (kn == "solid") {
+      solid = cfg::eval_number(k.value, d);
+      if (!(solid > 0 && solid < 1)) fail(k.value.where, "porous solid: a fraction between 0 and 1");
+    } else if (kn == "radius") {
+      if (k.value.text.find("..") != std::string::npos) {
+        const cfg::Range r = cfg::eval_range(k.value, d, false);
+        rmin = r.lo, rmax = r.hi;
+      } else {
+        rmin = rmax = cfg::eval_number(k.value, d);
+      }
+      if (!(rmin >= 0.5 && rmax >= rmin))
+        fail(k.value.where, "porous radius: a..b with 0.5 <= a <= b (cells)");
+    } else if (kn == "seed") {
+      const long long s = cfg::eval_integer(k.value, d);
+      if (s < 0) fail(k.value.where, "porous seed must be >= 0");
+      seed = std::uint64_t(s);
+    } else if (kn == "min") {
+      region.lo = int_vector(k.value, d, "porous min");
+    } else if (kn == "max") {
+      region.hi = int_vector(k.value, d, "porous max");
+    } else {
+      fail(k.where, "unknown key '" + k.name + "' in porous (solid, radius, seed, min, max)");
+    }
+  }
+  for (int a = 0; a < 3; ++a)
+    if (region.lo[a] > region.hi[a] || region.lo[a] < 1 || region.hi[a] > p.domain[a])
+      fail(b.where, std::string("porous: min..max must be non-empty and inside 1..") +
+                        std::to_string(p.domain[a]) + " along " + "xyz"[a]);
+  if (!b.blocks.empty()) fail(b.blocks.front().where, "unexpected block in porous");
+  const auto spheres = porous_medium(region, solid, rmin, rmax, seed);
+  p.spheres.insert(p.spheres.end(), spheres.begin(), spheres.end());
 }
 
 }  // namespace
@@ -190,6 +282,8 @@ RunSettings read_lbm_block(const cfg::Block& block) {
           fail(lo->value.where, std::string("obstacle: min..max must be non-empty and inside 1..") +
                                     std::to_string(p.domain[a]) + " along " + "xyz"[a]);
       p.obstacles.push_back(box);
+    } else if (name == "porous") {
+      read_porous(b, d, p);
     } else {
       fail(b.where, "unknown block '" + b.name + "' in block '" + block.name + "'");
     }
@@ -219,6 +313,8 @@ const char* lbm_block_help() {
       ymax outflow;             //   anti-bounce-back at fixed density (default 1: `outflow 1;`)
     }
     obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable
+    porous { solid 0.4; radius 3..6; seed 7; min <1,9,1>; max <64,56,16>; }
+                                // random overlapping spheres covering `solid` of the region's cells
     checkEvery 100;             // stop on NaN or |u| > maxVelocity, checked every N steps
     progressEvery 100;          // progress line every N steps (default checkEvery)
     maxVelocity 0.3;            // instability threshold of |u|
@@ -226,6 +322,8 @@ const char* lbm_block_help() {
     initialVelocity <0,0,0>;
     dx 1;                       // physical cell size, only for the povray block's non-`L` values
   }
+Obstacle cells carry the flag NOSLIP (256) in the flag field FLAG_FIELD, fluid cells FLUID (1): a
+CellField { flag { value NOSLIP; } } draws them.
 With a `povray { ... }` block in the same file the fields are streamed through the povstream adaptor
 (endpoint: $POVSTREAM_ENDPOINT, else the block's `server` key); without one the solver runs alone.
 )";

@@ -16,6 +16,12 @@
 //       ymax outflow;             // anti-bounce-back at fixed density, default 1 (`outflow 1.0;`)
 //     }
 //     obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable
+//     porous {                    // a porous medium: random overlapping spheres, reproducible
+//       solid 0.4;                //   fraction of the region's cells that become obstacles
+//       radius 3..6;              //   sphere radii, uniform in the range (or one value)
+//       seed 7;                   //   the random sequence (same seed, same medium)
+//       min <1,9,1>; max <X,Y-8,Z>; // the region (default: the whole domain)
+//     }
 //     checkEvery 100;             // instability check (NaN, |u| > maxVelocity) every N steps
 //     progressEvery 100;          // rank 0's progress line every N steps (default checkEvery)
 //     maxVelocity 0.3;            // instability threshold of |u|

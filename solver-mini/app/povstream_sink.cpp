@@ -39,6 +39,22 @@ class PovstreamSink final : public FieldSink {
     if (povstream_put_field(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_field");
   }
 
+  void put_flags(const char* field, const FlagPatch& p) override {
+    povstream_patch patch{};
+    for (int a = 0; a < 3; ++a) {
+      patch.lo[a] = p.lo[a];
+      patch.hi[a] = p.hi[a];
+    }
+    patch.ghost = p.ghost;
+    patch.data = p.data;
+    patch.type = POVSTREAM_UINT16;
+    patch.components = 1;
+    patch.stride_x = p.stride_x;
+    patch.stride_y = p.stride_y;
+    patch.stride_z = p.stride_z;
+    if (povstream_put_flags(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_flags");
+  }
+
   void end_frame() override {
     povstream_frame_stats s{};
     const int r = povstream_end_frame(a_, &s);

@@ -1,5 +1,6 @@
 #include "povstream/lbm/solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -88,9 +89,9 @@ Solver::Solver(const Params& params, Comm& comm) : params_(params), comm_(comm) 
 }
 
 bool Solver::is_obstacle(int x, int y, int z) const {
-  for (const auto& o : params_.obstacles)
-    if (o.contains(x, y, z)) return true;
-  return false;
+  const auto& N = params_.domain;
+  if (x < 1 || y < 1 || z < 1 || x > N[0] || y > N[1] || z > N[2]) return false;
+  return solid_[(std::size_t(z - 1) * N[1] + (y - 1)) * N[0] + (x - 1)] != 0;
 }
 
 void Solver::build_geometry() {
@@ -105,6 +106,33 @@ void Solver::build_geometry() {
   const int obstacle_rule = 6;
   for (int f = 0; f < 6; ++f)
     if (rules_[f].kind == K::Velocity) rules_[f].density = params_.initial_density;
+
+  // The obstacles of the whole domain, once: boxes and spheres rasterized over their bounding boxes, so
+  // the geometry costs their volume, not cells x obstacles.
+  solid_.assign(std::size_t(N[0]) * N[1] * N[2], 0);
+  auto solid = [&](int x, int y, int z) -> unsigned char& {
+    return solid_[(std::size_t(z - 1) * N[1] + (y - 1)) * N[0] + (x - 1)];
+  };
+  for (const auto& o : params_.obstacles)
+    for (int z = o.lo[2]; z <= o.hi[2]; ++z)
+      for (int y = o.lo[1]; y <= o.hi[1]; ++y)
+        for (int x = o.lo[0]; x <= o.hi[0]; ++x) solid(x, y, z) = 1;
+  for (const auto& sp : params_.spheres) {
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max({1, sp.within.lo[a], int(std::floor(sp.center[a] - sp.radius))});
+      hi[a] = std::min({N[a], sp.within.hi[a], int(std::ceil(sp.center[a] + sp.radius)) + 1});
+    }
+    const double r2 = sp.radius * sp.radius;
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const double dx = x - 0.5 - sp.center[0], dy = y - 0.5 - sp.center[1], dz = z - 0.5 - sp.center[2];
+          if (dx * dx + dy * dy + dz * dz <= r2) solid(x, y, z) = 1;
+        }
+  }
+  obstacle_cells_ = 0;
+  for (unsigned char c : solid_) obstacle_cells_ += c;
 
   fluid_.assign(std::size_t(b.cells), 0);
   runs_.clear();
@@ -145,6 +173,35 @@ void Solver::build_geometry() {
         }
       }
     }
+
+  // The flag field: interior cells fluid or obstacle, ghost cells outside the domain their face's flag.
+  auto face_flag = [&](int f) -> std::uint16_t {
+    switch (rules_[f].kind) {
+      case K::NoSlip:
+        return NOSLIP;
+      case K::Velocity:
+        return VELOCITY;
+      case K::Outflow:
+        return OUTFLOW;
+      default:
+        return 0;
+    }
+  };
+  flags_.assign(std::size_t(b.cells), 0);
+  for (int k = 0; k <= b.n[2] + 1; ++k)
+    for (int j = 0; j <= b.n[1] + 1; ++j)
+      for (int i = 0; i <= b.n[0] + 1; ++i) {
+        const int g[3] = {b.to_global(0, i), b.to_global(1, j), b.to_global(2, k)};
+        std::uint16_t f = 0;
+        bool inside = true;
+        for (int a = 0; a < 3; ++a)
+          if (g[a] < 1 || g[a] > N[a]) {
+            inside = false;
+            if (!params_.periodic[a]) f |= face_flag(2 * a + (g[a] > N[a] ? 1 : 0));
+          }
+        if (inside) f = is_obstacle(g[0], g[1], g[2]) ? NOSLIP : FLUID;
+        flags_[std::size_t(b.index(i, j, k))] = f;
+      }
 }
 
 void Solver::apply_boundaries() {

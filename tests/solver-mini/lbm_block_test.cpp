@@ -127,3 +127,54 @@ TEST(LbmBlock, ShippedCasesParse) {
   EXPECT_DOUBLE_EQ(r.params.faces[lbm::YMin].velocity[1], 0.01);
   EXPECT_EQ(r.params.faces[lbm::YMax].kind, K::Outflow);
 }
+
+namespace {
+
+TEST(LbmBlock, PorousMediumIsSeededAndCoversItsFraction) {
+  const std::string text =
+      "lbm { domain <40,40,10>; porous { solid 0.4; radius 2..4; seed 7; min <1,5,1>; max <40,35,10>; } }";
+  const auto a = read(text), b = read(text);
+  ASSERT_FALSE(a.params.spheres.empty());
+  ASSERT_EQ(a.params.spheres.size(), b.params.spheres.size());
+  for (std::size_t i = 0; i < a.params.spheres.size(); ++i) {
+    EXPECT_EQ(a.params.spheres[i].center, b.params.spheres[i].center);
+    EXPECT_EQ(a.params.spheres[i].radius, b.params.spheres[i].radius);
+    EXPECT_GE(a.params.spheres[i].radius, 2);
+    EXPECT_LE(a.params.spheres[i].radius, 4);
+    EXPECT_EQ(a.params.spheres[i].within.lo, (std::array<int, 3>{1, 5, 1}));
+  }
+  // The covered fraction of the region, counted as the solver rasterizes (cell centres in a sphere).
+  std::vector<unsigned char> solid(40 * 31 * 10, 0);
+  for (const auto& s : a.params.spheres)
+    for (int z = 1; z <= 10; ++z)
+      for (int y = 5; y <= 35; ++y)
+        for (int x = 1; x <= 40; ++x) {
+          const double dx = x - 0.5 - s.center[0], dy = y - 0.5 - s.center[1], dz = z - 0.5 - s.center[2];
+          if (dx * dx + dy * dy + dz * dz <= s.radius * s.radius)
+            solid[((z - 1) * 31 + (y - 5)) * 40 + (x - 1)] = 1;
+        }
+  double covered = 0;
+  for (auto c : solid) covered += c;
+  covered /= double(solid.size());
+  EXPECT_GE(covered, 0.4);
+  EXPECT_LT(covered, 0.43);
+  const auto other = read("lbm { domain <40,40,10>; porous { solid 0.4; radius 2..4; seed 8; } }");
+  EXPECT_NE(other.params.spheres[0].center, a.params.spheres[0].center);
+  EXPECT_NE(error_of("lbm { domain <8,8,8>; porous { solid 1.5; } }").find("porous solid: a fraction"),
+            std::string::npos);
+  EXPECT_NE(error_of("lbm { domain <8,8,8>; porous { radius 0.1; } }").find("porous radius"),
+            std::string::npos);
+  EXPECT_NE(error_of("lbm { domain <8,8,8>; porous { max <9,8,8>; } }").find("inside 1..8 along x"),
+            std::string::npos);
+  EXPECT_NE(error_of("lbm { domain <8,8,8>; porous { sold 0.4; } }").find("unknown key 'sold' in porous"),
+            std::string::npos);
+}
+
+TEST(LbmBlock, CellFieldCasesParse) {
+  for (const char* name : {"porous.prm", "obstacles.prm"}) {
+    const auto file = config::ParameterFile::load(std::string(LBM_SOLVER_CASES) + "/" + name);
+    EXPECT_NO_THROW(lbm_mini::read_lbm_block(*file.root().find_block("lbm"))) << name;
+  }
+}
+
+}  // namespace

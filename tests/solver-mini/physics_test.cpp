@@ -377,3 +377,49 @@ TEST(Params, Validation) {
   p.periodic[0] = true;
   EXPECT_NO_THROW(p.validate());
 }
+
+namespace {
+
+// The flag field: obstacle cells (boxes and spheres) NOSLIP, the others FLUID, ghost cells their face's
+// condition; the same for any decomposition.
+TEST(FlagField, ObstaclesSpheresAndFaces) {
+  Params p;
+  p.domain = {12, 10, 6};
+  p.faces[YMin].kind = K::Velocity;
+  p.faces[YMax].kind = K::Outflow;
+  p.obstacles.push_back({{2, 2, 2}, {3, 4, 5}});
+  Sphere s;
+  s.center = {8, 6, 3};
+  s.radius = 2;
+  p.spheres.push_back(s);
+  Comm comm(MPI_COMM_WORLD, p.domain, p.periodic);
+  Solver solver(p, comm);
+  const BlockGeometry& b = solver.block();
+  std::int64_t solid = 0, fluid = 0;
+  for (int k = 0; k <= b.n[2] + 1; ++k)
+    for (int j = 0; j <= b.n[1] + 1; ++j)
+      for (int i = 0; i <= b.n[0] + 1; ++i) {
+        const int g[3] = {b.to_global(0, i), b.to_global(1, j), b.to_global(2, k)};
+        const std::uint16_t f = solver.flags()[std::size_t(b.index(i, j, k))];
+        const bool inside = g[0] >= 1 && g[0] <= 12 && g[1] >= 1 && g[1] <= 10 && g[2] >= 1 && g[2] <= 6;
+        if (!inside) {
+          if (g[0] >= 1 && g[0] <= 12 && g[2] >= 1 && g[2] <= 6 && g[1] == 0) EXPECT_EQ(f, VELOCITY);
+          if (g[0] >= 1 && g[0] <= 12 && g[2] >= 1 && g[2] <= 6 && g[1] == 11) EXPECT_EQ(f, OUTFLOW);
+          continue;
+        }
+        const bool box = g[0] >= 2 && g[0] <= 3 && g[1] >= 2 && g[1] <= 4 && g[2] >= 2 && g[2] <= 5;
+        const double dx = g[0] - 0.5 - 8, dy = g[1] - 0.5 - 6, dz = g[2] - 0.5 - 3;
+        const bool ball = dx * dx + dy * dy + dz * dz <= 4;
+        EXPECT_EQ(f, box || ball ? NOSLIP : FLUID) << g[0] << "," << g[1] << "," << g[2];
+        EXPECT_EQ(solver.is_obstacle(g[0], g[1], g[2]), box || ball);
+        const bool own = i >= 1 && i <= b.n[0] && j >= 1 && j <= b.n[1] && k >= 1 && k <= b.n[2];
+        if (own) (f == NOSLIP ? solid : fluid) += 1;  // ghosts inside the domain are a neighbour's
+      }
+  std::int64_t total[2] = {solid, fluid}, all[2];
+  MPI_Allreduce(total, all, 2, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+  EXPECT_EQ(all[0], solver.obstacle_cells());
+  EXPECT_EQ(all[0] + all[1], 12 * 10 * 6);
+  EXPECT_EQ(all[0], 2 * 3 * 4 + 32);  // a radius-2 ball centred on a cell corner covers 32 cell centres
+}
+
+}  // namespace

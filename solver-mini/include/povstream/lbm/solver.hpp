@@ -50,6 +50,19 @@ struct CellBox3 {
   }
 };
 
+// The solver's flag field (waLBerla's FlagField: bit flags, one entry per allocated cell): interior
+// cells are FLUID or NOSLIP (an obstacle); ghost cells carry their face's condition. The values are the
+// ones povstream's CellField `value` names (config::flag_names()).
+enum Flag : std::uint16_t { FLUID = 1, NOSLIP = 256, VELOCITY = 512, INFLOW = 1024, OUTFLOW = 2048 };
+
+// A ball of obstacle cells: cell (x, y, z) (covering [x-1, x] etc.) is solid if its centre lies within
+// `radius` of `center` (lattice coordinates).
+struct Sphere {
+  std::array<double, 3> center{0, 0, 0};
+  double radius = 0;
+  CellBox3 within{{1, 1, 1}, {0x7fffffff, 0x7fffffff, 0x7fffffff}};  // only cells in here become solid
+};
+
 struct Params {
   std::array<int, 3> domain{10, 10, 10};
   Collision collision = Collision::TRT;
@@ -59,6 +72,7 @@ struct Params {
   std::array<bool, 3> periodic{false, false, false};
   std::array<FaceCondition, 6> faces{};  // ignored (periodic) on periodic axes
   std::vector<CellBox3> obstacles;
+  std::vector<Sphere> spheres;  // further obstacle cells (a porous medium)
   double initial_density = 1.0;
   std::array<double, 3> initial_velocity{0, 0, 0};
   double max_velocity = 0.3;  // instability threshold for |u|
@@ -118,6 +132,10 @@ class Solver {
   double omega_minus() const { return omega_minus_; }
   // Is global cell (x, y, z) (1-based; periodic axes wrapped) an obstacle cell?
   bool is_obstacle(int x, int y, int z) const;
+  // The flag field in the allocation layout of comm.block() (Flag values; one ghost layer).
+  const std::vector<std::uint16_t>& flags() const { return flags_; }
+  // Obstacle cells of the whole domain.
+  std::int64_t obstacle_cells() const { return obstacle_cells_; }
   std::int64_t boundary_links() const { return std::int64_t(links_.size()); }
 
   // Direct access for tests: the current (post-collision) populations, SoA.
@@ -153,6 +171,9 @@ class Solver {
   std::vector<double> src_, dst_;
   std::vector<double> rho_, u_;
   std::vector<unsigned char> fluid_;  // per allocated cell: 1 = fluid interior cell
+  std::vector<unsigned char> solid_;  // per global cell (x fastest): 1 = obstacle
+  std::vector<std::uint16_t> flags_;  // per allocated cell: Flag bits
+  std::int64_t obstacle_cells_ = 0;
   std::vector<Run> runs_;
   std::vector<Link> links_;
   std::vector<Rule> rules_;
