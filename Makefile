@@ -1,10 +1,11 @@
 # povstream: the two commands of the README.
 #   make demo   installs missing packages, builds, streams the canal case from 4 MPI ranks, renders, makes a movie
+#   make demo-porous   the same with the porous medium (CellField of the solid cells, velocity plane)
 #   make test   installs missing packages, builds, runs every test
 BUILD ?= build
 JOBS  ?= $(shell nproc)
 
-.PHONY: all deps configure build demo test bench clean format
+.PHONY: all deps configure build demo demo-porous test bench clean format
 
 all: build
 
@@ -19,6 +20,9 @@ build: configure
 
 demo: build
 	@./deploy/run-demo.sh
+
+demo-porous: build
+	@./deploy/run-demo-porous.sh
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600

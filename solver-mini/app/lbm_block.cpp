@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "povstream/config/expression.hpp"
+#include "povstream/config/povray_config.hpp"
 
 namespace lbm_mini {
 
@@ -272,11 +273,24 @@ RunSettings read_lbm_block(const cfg::Block& block) {
       if (!lo || !hi) fail(b.where, "obstacle needs `min <x,y,z>;` and `max <x,y,z>;` (cells, inclusive)");
       for (const cfg::Key& k : b.keys) {
         const std::string kn = cfg::canonical_name(k.name);
-        if (kn != "min" && kn != "max") fail(k.where, "unknown key '" + k.name + "' in obstacle");
+        if (kn != "min" && kn != "max" && kn != "flag")
+          fail(k.where, "unknown key '" + k.name + "' in obstacle (min, max, flag)");
       }
       povstream::lbm::CellBox3 box;
       box.lo = int_vector(lo->value, d, "obstacle min");
       box.hi = int_vector(hi->value, d, "obstacle max");
+      if (const cfg::Key* fk = b.find_key("flag")) {
+        // A flag name of povstream's vocabulary (NOSLIP, MOVING_WALL, ...) or a 16-bit value: which cells a
+        // CellField's `flag { value ...; }` selects. Every obstacle is a resting no-slip wall for the solver.
+        long long v = -1;
+        const std::string name = cfg::canonical_name(fk->value.text);
+        for (const auto& f : cfg::flag_names())
+          if (cfg::canonical_name(f.name) == name) v = f.value;
+        if (v < 0) v = cfg::eval_integer(fk->value, d);
+        if (v < 1 || v > 65535 || v == povstream::lbm::FLUID)
+          fail(fk->value.where, "obstacle flag: a flag name such as NOSLIP or a value from 2 to 65535");
+        box.flag = std::uint16_t(v);
+      }
       for (int a = 0; a < 3; ++a)
         if (box.lo[a] > box.hi[a] || box.lo[a] < 1 || box.hi[a] > p.domain[a])
           fail(lo->value.where, std::string("obstacle: min..max must be non-empty and inside 1..") +
@@ -312,7 +326,8 @@ const char* lbm_block_help() {
       ymin velocity <0,0.01,0>; //   bounce-back with momentum correction (velocity inflow)
       ymax outflow;             //   anti-bounce-back at fixed density (default 1: `outflow 1;`)
     }
-    obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable
+    obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable;
+                                // `flag MOVING_WALL;` (or a value) sets its cells' flag (default NOSLIP)
     porous { solid 0.4; radius 3..6; seed 7; min <1,9,1>; max <64,56,16>; }
                                 // random overlapping spheres covering `solid` of the region's cells
     checkEvery 100;             // stop on NaN or |u| > maxVelocity, checked every N steps

@@ -15,7 +15,8 @@
 //       ymin velocity <0,0.01,0>; // bounce-back with momentum correction, wall velocity u
 //       ymax outflow;             // anti-bounce-back at fixed density, default 1 (`outflow 1.0;`)
 //     }
-//     obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable
+//     obstacle { min <20,20,15>; max <30,30,35>; }   // cells, 1-based, inclusive; repeatable;
+//                                 // `flag MOVING_WALL;` sets the cells' flag (default NOSLIP, 256)
 //     porous {                    // a porous medium: random overlapping spheres, reproducible
 //       solid 0.4;                //   fraction of the region's cells that become obstacles
 //       radius 3..6;              //   sphere radii, uniform in the range (or one value)

@@ -110,13 +110,13 @@ void Solver::build_geometry() {
   // The obstacles of the whole domain, once: boxes and spheres rasterized over their bounding boxes, so
   // the geometry costs their volume, not cells x obstacles.
   solid_.assign(std::size_t(N[0]) * N[1] * N[2], 0);
-  auto solid = [&](int x, int y, int z) -> unsigned char& {
+  auto solid = [&](int x, int y, int z) -> std::uint16_t& {
     return solid_[(std::size_t(z - 1) * N[1] + (y - 1)) * N[0] + (x - 1)];
   };
   for (const auto& o : params_.obstacles)
     for (int z = o.lo[2]; z <= o.hi[2]; ++z)
       for (int y = o.lo[1]; y <= o.hi[1]; ++y)
-        for (int x = o.lo[0]; x <= o.hi[0]; ++x) solid(x, y, z) = 1;
+        for (int x = o.lo[0]; x <= o.hi[0]; ++x) solid(x, y, z) = o.flag ? o.flag : NOSLIP;
   for (const auto& sp : params_.spheres) {
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
@@ -128,11 +128,11 @@ void Solver::build_geometry() {
       for (int y = lo[1]; y <= hi[1]; ++y)
         for (int x = lo[0]; x <= hi[0]; ++x) {
           const double dx = x - 0.5 - sp.center[0], dy = y - 0.5 - sp.center[1], dz = z - 0.5 - sp.center[2];
-          if (dx * dx + dy * dy + dz * dz <= r2) solid(x, y, z) = 1;
+          if (dx * dx + dy * dy + dz * dz <= r2) solid(x, y, z) = NOSLIP;
         }
   }
   obstacle_cells_ = 0;
-  for (unsigned char c : solid_) obstacle_cells_ += c;
+  for (std::uint16_t c : solid_) obstacle_cells_ += c != 0;
 
   fluid_.assign(std::size_t(b.cells), 0);
   runs_.clear();
@@ -199,7 +199,10 @@ void Solver::build_geometry() {
             inside = false;
             if (!params_.periodic[a]) f |= face_flag(2 * a + (g[a] > N[a] ? 1 : 0));
           }
-        if (inside) f = is_obstacle(g[0], g[1], g[2]) ? NOSLIP : FLUID;
+        if (inside) {
+          const std::uint16_t o = solid_[(std::size_t(g[2] - 1) * N[1] + (g[1] - 1)) * N[0] + (g[0] - 1)];
+          f = o ? o : FLUID;
+        }
         flags_[std::size_t(b.index(i, j, k))] = f;
       }
 }

@@ -30,6 +30,21 @@ def main():
         fast = sum(1 for r, g, b in px if r > 180 and b < 120)
         print(f"slow {slow}, fast {fast}")
         assert slow > 0.005 * len(px) and fast > 0.02 * len(px), "no velocity profile visible"
+    elif what == "cells":
+        # Listing 10's CellField seen from above: the grey solid block covers the centre, the blue
+        # moving-wall bar lies above it (towards y = max), outside the domain the picture is black.
+        grey = lambda c: max(c) > 90 and max(c) - min(c) < 30
+        blue = lambda c: c[2] > 120 and c[2] > c[0] + 60
+        centre = at(w // 2, h // 2)
+        greys = sum(1 for c in px if grey(c))
+        blues = sum(1 for c in px if blue(c))
+        upper_blues = sum(1 for y in range(h // 2) for x in range(w) if blue(at(x, y)))
+        print(f"centre {centre}, grey {greys}, blue {blues} ({upper_blues} in the upper half)")
+        assert grey(centre), "the solid block (flag 256) is not in the centre"
+        assert greys > 0.04 * len(px), "too few grey pixels: the solid cells are missing"
+        assert blues > 0.005 * len(px), "no blue pixels: the moving-wall cells (flag 512) are missing"
+        assert upper_blues > 0.8 * blues, "the moving-wall cells are not on the y = max side"
+        assert all(max(c) < 30 for c in corners), "background is not black"
     else:
         raise SystemExit(f"unknown check {what}")
 

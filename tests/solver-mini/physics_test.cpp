@@ -388,6 +388,7 @@ TEST(FlagField, ObstaclesSpheresAndFaces) {
   p.faces[YMin].kind = K::Velocity;
   p.faces[YMax].kind = K::Outflow;
   p.obstacles.push_back({{2, 2, 2}, {3, 4, 5}});
+  p.obstacles.push_back({{10, 9, 6}, {11, 9, 6}, VELOCITY});  // given as a moving wall
   Sphere s;
   s.center = {8, 6, 3};
   s.radius = 2;
@@ -410,16 +411,17 @@ TEST(FlagField, ObstaclesSpheresAndFaces) {
         const bool box = g[0] >= 2 && g[0] <= 3 && g[1] >= 2 && g[1] <= 4 && g[2] >= 2 && g[2] <= 5;
         const double dx = g[0] - 0.5 - 8, dy = g[1] - 0.5 - 6, dz = g[2] - 0.5 - 3;
         const bool ball = dx * dx + dy * dy + dz * dz <= 4;
-        EXPECT_EQ(f, box || ball ? NOSLIP : FLUID) << g[0] << "," << g[1] << "," << g[2];
-        EXPECT_EQ(solver.is_obstacle(g[0], g[1], g[2]), box || ball);
+        const bool moving = g[0] >= 10 && g[0] <= 11 && g[1] == 9 && g[2] == 6;
+        EXPECT_EQ(f, moving ? VELOCITY : box || ball ? NOSLIP : FLUID) << g[0] << "," << g[1] << "," << g[2];
+        EXPECT_EQ(solver.is_obstacle(g[0], g[1], g[2]), box || ball || moving);
         const bool own = i >= 1 && i <= b.n[0] && j >= 1 && j <= b.n[1] && k >= 1 && k <= b.n[2];
-        if (own) (f == NOSLIP ? solid : fluid) += 1;  // ghosts inside the domain are a neighbour's
+        if (own) (f == FLUID ? fluid : solid) += 1;  // ghosts inside the domain are a neighbour's
       }
   std::int64_t total[2] = {solid, fluid}, all[2];
   MPI_Allreduce(total, all, 2, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
   EXPECT_EQ(all[0], solver.obstacle_cells());
   EXPECT_EQ(all[0] + all[1], 12 * 10 * 6);
-  EXPECT_EQ(all[0], 2 * 3 * 4 + 32);  // a radius-2 ball centred on a cell corner covers 32 cell centres
+  EXPECT_EQ(all[0], 2 * 3 * 4 + 32 + 2);  // a radius-2 ball centred on a cell corner covers 32 cell centres
 }
 
 }  // namespace

@@ -45,6 +45,7 @@ struct FaceCondition {
 // Inclusive global cell box, 1-based.
 struct CellBox3 {
   std::array<int, 3> lo{1, 1, 1}, hi{0, 0, 0};
+  std::uint16_t flag = 256;  // obstacles: the flag its cells carry in the flag field (NOSLIP by default)
   bool contains(int x, int y, int z) const {
     return x >= lo[0] && x <= hi[0] && y >= lo[1] && y <= hi[1] && z >= lo[2] && z <= hi[2];
   }
@@ -171,7 +172,7 @@ class Solver {
   std::vector<double> src_, dst_;
   std::vector<double> rho_, u_;
   std::vector<unsigned char> fluid_;  // per allocated cell: 1 = fluid interior cell
-  std::vector<unsigned char> solid_;  // per global cell (x fastest): 1 = obstacle
+  std::vector<std::uint16_t> solid_;  // per global cell (x fastest): 0 fluid, else the obstacle's flag
   std::vector<std::uint16_t> flags_;  // per allocated cell: Flag bits
   std::int64_t obstacle_cells_ = 0;
   std::vector<Run> runs_;
