@@ -50,3 +50,9 @@ if(POVSTREAM_BUILD_TESTS)
       FAIL_REGULAR_EXPRESSION "skipped|ERROR")
   endif()
 endif()
+
+# Not Google Benchmark: bytes on the wire of CellField masks against the raw flag field, printed.
+add_executable(bench_cell_mask_bytes cell_mask_bytes.cpp)
+target_link_libraries(bench_cell_mask_bytes PRIVATE povstream::adaptor povstream::config povstream::proto
+                                                    povstream::cell_mask)
+target_include_directories(bench_cell_mask_bytes PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)

@@ -16,30 +16,36 @@ std::size_t varint_size(std::uint64_t v) {
   return n;
 }
 
-void put_varint(std::uint64_t v, std::vector<std::uint8_t>& out) {
-  while (v >= 0x80) {
-    out.push_back(static_cast<std::uint8_t>(v | 0x80));
-    v >>= 7;
-  }
-  out.push_back(static_cast<std::uint8_t>(v));
+constexpr std::uint64_t kOnes = 0x0101010101010101ull;
+
+std::uint64_t word_at(const std::uint8_t* p) {
+  std::uint64_t w;
+  std::memcpy(&w, p, 8);
+  return w;
 }
 
-// Calls f(length) for each run, alternating unselected and selected, from an unselected run (maybe 0).
+// The end of the run of `value` cells that starts at i: eight cells at a time where the mask is 0/1
+// bytes (long runs are the common case of compact geometry), one at a time otherwise.
+std::size_t run_end(const std::uint8_t* mask, std::size_t n, std::size_t i, bool value) {
+  const std::uint64_t same = value ? kOnes : 0;
+  while (i + 8 <= n && word_at(mask + i) == same) i += 8;
+  if (value) {
+    while (i < n && mask[i]) ++i;
+  } else {
+    while (i < n && !mask[i]) ++i;
+  }
+  return i;
+}
+
+// Calls f(length) for each run, alternating unselected and selected, from an unselected run (maybe 0),
+// while f returns true.
 template <class F>
 void for_each_run(const std::uint8_t* mask, std::size_t n, F&& f) {
-  if (n == 0) return;
   bool value = false;
-  std::size_t i = 0;
-  while (i < n) {
-    std::size_t j = i;
-    if (value) {
-      while (j < n && mask[j]) ++j;
-    } else {
-      while (j < n && !mask[j]) ++j;
-    }
-    f(static_cast<std::uint64_t>(j - i));
+  for (std::size_t i = 0; i < n; value = !value) {
+    const std::size_t j = run_end(mask, n, i, value);
+    if (!f(static_cast<std::uint64_t>(j - i))) return;
     i = j;
-    value = !value;
   }
 }
 
@@ -109,27 +115,44 @@ std::size_t bitmask_size(std::size_t n) {
 
 std::size_t runs_size(const std::uint8_t* mask, std::size_t n) {
   std::size_t bytes = 0;
-  for_each_run(mask, n, [&](std::uint64_t len) { bytes += varint_size(len); });
+  for_each_run(mask, n, [&](std::uint64_t len) {
+    bytes += varint_size(len);
+    return true;
+  });
   return bytes;
 }
 
 Encoding encode_cell_mask(const std::uint8_t* mask, std::size_t n, std::vector<std::uint8_t>& out) {
-  out.clear();
   const std::size_t bits = bitmask_size(n);
-  // Counting the runs stops paying once they exceed the bit mask: a noisy mask costs one extra pass at most.
-  std::size_t runs = 0;
-  bool shorter = true;
+  // One pass: the run lengths are written until they reach the bit mask's size, which then wins.
+  out.resize(bits + 10);
+  std::uint8_t* w = out.data();
+  std::uint8_t* const limit = out.data() + bits;
+  bool shorter = n > 0;
   for_each_run(mask, n, [&](std::uint64_t len) {
-    runs += varint_size(len);
-    if (runs >= bits) shorter = false;
+    while (len >= 0x80) {
+      *w++ = static_cast<std::uint8_t>(len | 0x80);
+      len >>= 7;
+    }
+    *w++ = static_cast<std::uint8_t>(len);
+    return shorter = w < limit;
   });
-  if (n > 0 && shorter && runs < bits) {
-    out.reserve(runs);
-    for_each_run(mask, n, [&](std::uint64_t len) { put_varint(len, out); });
+  if (shorter) {
+    out.resize(static_cast<std::size_t>(w - out.data()));
     return ENCODING_RUNS;
   }
   out.assign(bits, 0);
-  for (std::size_t i = 0; i < n; ++i)
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const std::uint64_t v = word_at(mask + i);
+    if ((v & ~kOnes) == 0) {
+      out[i >> 3] = static_cast<std::uint8_t>((v * 0x0102040810204080ull) >> 56);  // 0/1 bytes to 8 bits
+    } else {
+      for (int k = 0; k < 8; ++k)
+        if (mask[i + k]) out[i >> 3] |= static_cast<std::uint8_t>(1u << k);
+    }
+  }
+  for (; i < n; ++i)
     if (mask[i]) out[i >> 3] |= static_cast<std::uint8_t>(1u << (i & 7));
   return ENCODING_BITMASK;
 }
