@@ -141,6 +141,10 @@ int check_file(const std::string& path) {
         if (df.field != "FIELD_DENS" && df.field != "FIELD_VELOCITY")
           c.warnings.push_back(df.where.str() + ": warning: lbm-mini does not produce " + df.field +
                                " (it streams FIELD_DENS and FIELD_VELOCITY)");
+      for (const auto& cf : c.cellfields)
+        if (cf.field != "FLAG_FIELD")
+          c.warnings.push_back(cf.where.str() + ": warning: lbm-mini does not produce the flag field " +
+                               cf.field + " (its flag field is FLAG_FIELD)");
       std::printf(
           "lbm-mini: block `%s` at %s: valid (%zu DensField(s), %zu camera(s), %zu resource(s) found)\n",
           pov->name.c_str(), pov->where.str().c_str(), c.densfields.size(), c.cameras.size(),

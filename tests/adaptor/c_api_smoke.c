@@ -1,8 +1,10 @@
-/* The C API from C, under MPI: open with no server listening, stream frames, count drops, close.
+/* The C API from C, under MPI: open with no server listening, stream frames (a field and a flag field),
+ * count drops, close.
  * Exit 0 only if every rank's counts add up, close returned, and nothing is said to be delivered. */
 #include <povstream/adaptor.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
@@ -26,6 +28,11 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 18 * 18 * 10; ++i) rho[i] = 1.0f;
   povstream_patch p;
   povstream_patch_contiguous(&p, lo, hi, 1, rho, POVSTREAM_FLOAT32, 1, 1);
+  /* Its flag field: u8, one ghost layer, an obstacle bit (256 does not fit in u8: flag 2 here). */
+  unsigned char* flags = malloc(18 * 18 * 10);
+  for (int i = 0; i < 18 * 18 * 10; ++i) flags[i] = (unsigned char)(i % 7 == 0 ? 2 : 1);
+  povstream_patch fp;
+  povstream_patch_contiguous(&fp, lo, hi, 1, flags, POVSTREAM_UINT8, 1, 1);
   povstream_frame_stats st = {0};
   int frames = 0;
   for (long step = 0; step < 400; ++step) {
@@ -36,12 +43,23 @@ int main(int argc, char** argv) {
       fprintf(stderr, "put failed: %s\n", povstream_last_error(a));
       return 1;
     }
+    if (povstream_put_flags(a, "FLAG_FIELD", &fp) != POVSTREAM_OK) {
+      fprintf(stderr, "put_flags failed: %s\n", povstream_last_error(a));
+      return 1;
+    }
+    /* A flag field of floats is refused with a reason, and the frame goes on. */
+    if (step == 0 && (povstream_put_flags(a, "FLAG_FIELD", &p) != POVSTREAM_ERROR ||
+                      !strstr(povstream_last_error(a), "a flag field has POVSTREAM_UINT8"))) {
+      fprintf(stderr, "put_flags took floats: %s\n", povstream_last_error(a));
+      return 1;
+    }
     if (povstream_end_frame(a, &st) == POVSTREAM_ERROR) return 1;
     ++frames;
   }
   povstream_frame_stats last = {0};
   povstream_close_stats(a, &last);
   free(rho);
+  free(flags);
   int ok = frames == 200 && st.frames_produced == 200 && st.frames_sent + st.frames_dropped == 200 &&
            last.frames_produced == 200 && last.frames_delivered == 0;
   if (!ok)
