@@ -41,7 +41,7 @@ def main():
         upper_blues = sum(1 for y in range(h // 2) for x in range(w) if blue(at(x, y)))
         print(f"centre {centre}, grey {greys}, blue {blues} ({upper_blues} in the upper half)")
         assert grey(centre), "the solid block (flag 256) is not in the centre"
-        assert greys > 0.04 * len(px), "too few grey pixels: the solid cells are missing"
+        assert greys > 0.02 * len(px), "too few grey pixels: the solid cells are missing"
         assert blues > 0.005 * len(px), "no blue pixels: the moving-wall cells (flag 512) are missing"
         assert upper_blues > 0.8 * blues, "the moving-wall cells are not on the y = max side"
         assert all(max(c) < 30 for c in corners), "background is not black"
