@@ -893,7 +893,7 @@ TEST(AdaptorCellField, SeveralBlocksArePatchesOfTheirOwn) {
     left.hi[0] = 4;
     right.lo[0] = 5;
     right.data = &fl.at(4, 0, 0);  // cell (lo - ghost) of the right block in every dimension
-    a->put_flags("OTHER", left);       // CellField 1 (z 3..4), all of x
+    a->put_flags("OTHER", left);   // CellField 1 (z 3..4), all of x
     a->put_flags("FLAG_FIELD", left);
     a->put_flags("FLAG_FIELD", right);
     a->end_frame();
