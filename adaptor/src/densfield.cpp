@@ -21,7 +21,9 @@ void DensFieldProducer::put(std::string_view field, const povstream_patch& p, co
   }
   for (const auto& df : densfields_) {
     if (df.field != field) continue;
-    const config::CellBox box = df.box.intersect(block);
+    // With interpolation on, also the layers around the box that POV-Ray's interpolation reads
+    // (`shipped`, clipped to the domain): the server builds every df3's halo from them.
+    const config::CellBox box = df.shipped.intersect(block);
     if (box.empty()) continue;
     PayloadSpec spec;
     spec.patch = patch_numbers_[df.id]++;

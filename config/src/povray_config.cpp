@@ -28,6 +28,16 @@ bool CellBox::contains(const CellBox& o) const {
   return true;
 }
 
+CellBox CellBox::grown(int layers) const {
+  if (empty()) return *this;
+  CellBox r = *this;
+  for (int a = 0; a < 3; ++a) {
+    r.lo[a] -= layers;
+    r.hi[a] += layers;
+  }
+  return r;
+}
+
 std::string CellBox::str() const {
   auto v = [](const std::array<int, 3>& p) {
     return "<" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ">";
@@ -60,7 +70,7 @@ const Vocabulary kVisType{"PovVisType",
                           {"id", "texture", "interior", "macro", "hollow", "no_shadow", "track", "force"},
                           {"photons"}};
 const Vocabulary kPhotons{"photons", {"collect", "target", "reflection", "refraction"}, {}};
-const Vocabulary kDensField{"DensField", {"x", "y", "z", "field", "range", "precision", "povvistype"}, {}};
+const Vocabulary kDensField{"DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
 
 // Evaluation errors know the value but not the key; prefix the key so the message stands alone.
 template <class F>
@@ -268,6 +278,13 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
     if (p != 1 && p != 2 && p != 4) bad_value(*k, "a precision of 1, 2 or 4 (bytes per voxel)");
     s.precision = p;
   }
+  if (const Key* k = b.find_key("interpolation")) {
+    const int i = integer(*k, d);
+    if (i < 0 || i > 2) bad_value(*k, "an interpolation of 0 (none), 1 (trilinear) or 2 (tricubic)");
+    s.interpolation = i;
+  }
+  const CellBox domain{{1, 1, 1}, d.cells};
+  s.shipped = s.box.grown(s.halo()).intersect(domain);
   vistype_key = b.find_key("povvistype");
   if (vistype_key) s.povvistype = integer(*vistype_key, d);
   return s;

@@ -6,6 +6,13 @@
 // outside the unit cube [0,1)^3; the patch function is called with the world point mapped into the
 // patch's cube, so an access function is the plain sum of its patches. Each include checks that its df3
 // files exist for the selected frame (`timestep`) and stops with an #error naming frame and file.
+//
+// Interpolation (the DensField's `interpolation`, h = 1 trilinear, 2 tricubic): POV-Ray's interpolating
+// lookup puts voxel n of S at n/S of the cube (the non-interpolating one fills [n/S, (n+1)/S)) and wraps
+// around at the faces. So each df3 then holds its cells plus h layers around them (real neighbour values,
+// the boundary cell repeated beyond the domain's walls), the lookup is shifted by half a voxel when
+// densfield<id>_interpolation > 0, so that every cell's value sits at its centre, and the patch function
+// counts only inside its own cells: the halo is read by the interpolation, never returned twice.
 #include <string>
 
 #include "povstream/scene/scene_writer.hpp"
@@ -23,16 +30,64 @@ std::string id_str(int v) {
   return std::to_string(v);
 }
 
+std::string shift_name(const config::DensFieldSpec& df) {
+  return "povstream_densfield" + id_str(df.id) + "_shift";
+}
+
+const char* interpolation_name(int i) {
+  return i == 0 ? "none" : i == 1 ? "trilinear" : "tricubic";
+}
+
+// The df3s were written for the DensField's interpolation: a higher one would read past their halo and
+// wrap around, so it stops POV-Ray with what to change; a lower one works. With a halo, the half-voxel
+// shift of the interpolating lookup.
+std::string interpolation_guard(const config::DensFieldSpec& df) {
+  const std::string var = "densfield" + id_str(df.id) + "_interpolation";
+  std::string t;
+  t += "#if (" + var + " > " + id_str(df.interpolation) + ")\n";
+  t += "   #error concat(\"povstream: DensField " + id_str(df.id) + " (" + df.field +
+       ") was written for interpolation " + id_str(df.interpolation) + " (" + interpolation_name(df.interpolation) +
+       "); " + var + " \", str(" + var + ",0,0), \" needs 'interpolation \", str(" + var +
+       ",0,0), \";' in its DensField block\\n\")\n";
+  t += "#end\n";
+  if (df.halo() > 0)
+    t += "#declare " + shift_name(df) + " = select(" + var +
+         ", 0, 0, 0.5); // interpolating: voxel n at the cell centre\n";
+  return t + "\n";
+}
+
+// The call of a df3's pattern function for the cells `b` of a DensField with a halo: the df3 covers
+// b.grown(h); voxel n lies at (n + shift)/S of the cube when interpolating (shift 0.5), fills
+// [n/S, (n+1)/S) otherwise (shift 0); outside b the call counts 0 (the halo belongs to the neighbours).
+std::string halo_call(const config::DensFieldSpec& df, const std::string& function, const config::CellBox& b) {
+  if (df.halo() == 0) return unit_cube_call(function, b);
+  const int h = df.halo();
+  const config::CellBox g = b.grown(h);
+  const auto s = g.size();
+  const std::string shift = shift_name(df);
+  // POV-Ray x is waLBerla x, POV-Ray z is waLBerla y, POV-Ray y is waLBerla z.
+  auto coord = [&](const char* axis, int a) {
+    return "(" + std::string(axis) + "-" + pov_number(g.lo[a] - 1) + "-" + shift + ")/" + id_str(s[a]);
+  };
+  auto inside = [&](const char* axis, int a) {
+    return "(" + std::string(axis) + ">=" + id_str(b.lo[a] - 1) + ")*(" + axis + "<" + id_str(b.hi[a]) + ")";
+  };
+  return function + "(" + coord("x", 0) + ", " + coord("z", 1) + ", " + coord("y", 2) + ")\n     * " +
+         inside("x", 0) + "*" + inside("z", 1) + "*" + inside("y", 2);
+}
+
 // The df3 of one patch: the file name for the frame, its existence check and the pattern function.
 // `file_prefix` is the df3 path up to the frame number, e.g. "dat/0/DensField0Patch0_".
 std::string patch_function(const config::DensFieldSpec& df, const std::string& label,
                            const std::string& function, const std::string& file_prefix,
                            const config::CellBox& box) {
-  const auto s = box.size();
+  const auto s = box.grown(df.halo()).size();
   const std::string var = "povstream_df3_file";
   std::string t;
   t += "// " + label + "cells " + cells_text(box) + ": " + id_str(s[0]) + "x" + id_str(s[1]) + "x" +
-       id_str(s[2]) + " voxels\n";
+       id_str(s[2]) + " voxels" +
+       (df.halo() > 0 ? " (with " + id_str(df.halo()) + " layer(s) around them for the interpolation)" : "") +
+       "\n";
   t += "#local " + var + " = concat(\"" + file_prefix + "\", " + frame_expr() + ", \".df3\");\n";
   t += "#if (!file_exists(" + var + "))\n";
   t += "   #error concat(\"povstream: DensField " + id_str(df.id) + " (" + df.field + "): frame \", " +
@@ -70,7 +125,7 @@ std::string densfield_inc_patches(const config::DensFieldSpec& df, int pid,
         "dat/" + id_str(pid) + "/DensField" + id_str(df.id) + "Patch" + std::to_string(n) + "_";
     t += patch_function(df, "patch " + std::to_string(n) + ", ", pf, prefix, boxes[n]);
     t += "\n";
-    sum += (sum.empty() ? "   " : "\n + ") + unit_cube_call(pf, boxes[n]);
+    sum += (sum.empty() ? "   " : "\n + ") + halo_call(df, pf, boxes[n]);
   }
   if (sum.empty()) sum = "   0 // no patches";
   t += "#declare " + fn + " = function{\n" + sum + "\n}\n";
@@ -83,6 +138,7 @@ std::string densfield_frame_inc(const config::DensFieldSpec& df, const ProcessPa
   std::string t =
       file_header(df, "frame " + std::to_string(frame) + ", layout patches: the access function " + fn +
                           "(x,y,z), the sum over the processes that hold a part of it.");
+  t += interpolation_guard(df);
   std::string sum;
   for (const auto& [pid, boxes] : patches) {
     bool any = false;
@@ -101,13 +157,14 @@ std::string densfield_inc_seamless(const config::DensFieldSpec& df) {
   const std::string fn = "densfunction" + id_str(df.id);
   std::string t =
       file_header(df, "the access function " + fn + "(x,y,z) of the df3 stitched from all ranks.");
+  t += interpolation_guard(df);
   if (df.box.empty()) {
     t += "#declare " + fn + " = function{ 0 } // empty DensField box\n";
     return t;
   }
   const std::string pf = fn + "patch";
   t += patch_function(df, "", pf, "dat/DensField" + id_str(df.id) + "_", df.box);
-  t += "\n#declare " + fn + " = function{\n   " + unit_cube_call(pf, df.box) + "\n}\n";
+  t += "\n#declare " + fn + " = function{\n   " + halo_call(df, pf, df.box) + "\n}\n";
   return t;
 }
 

@@ -49,13 +49,13 @@ void write_df3_of(const std::string& path, const config::DensFieldSpec& df, cons
 void write_frame(const std::string& dir, const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
                  const PatchMap& pm, const FieldFn& f, std::uint64_t frame) {
   if (cfg.layout == config::Layout::Seamless) {
-    write_df3_of(dir + "/" + df3_path_seamless(df.id, frame), df, df.box, f);
+    write_df3_of(dir + "/" + df3_path_seamless(df.id, frame), df, df.box.grown(df.halo()), f);
     write_text_atomic(dir, densfield_inc_path_seamless(df.id), densfield_inc_seamless(df));
     return;
   }
   for (const auto& [pid, boxes] : pm.at(df.id))
     for (std::size_t n = 0; n < boxes.size(); ++n)
-      write_df3_of(dir + "/" + df3_path_patch(df.id, pid, int(n), frame), df, boxes[n], f);
+      write_df3_of(dir + "/" + df3_path_patch(df.id, pid, int(n), frame), df, boxes[n].grown(df.halo()), f);
   write_text_atomic(dir, densfield_frame_inc_path(df.id, frame),
                     densfield_frame_inc(df, pm.at(df.id), frame));
 }
@@ -279,8 +279,12 @@ TEST(Render, Listing2VisTypeWithPhotonsRenders) {
 // --- Listing 9's isosurface on Listing 7's DensField ------------------------------------------------
 
 // The report's canal scene: Listings 4 and 7, camera and point light of Listing 1.
-config::PovrayConfig canal_config() {
+// Listing 9's isosurface wants the density interpolated (CellBox::grown: this test's f is defined beyond the
+// domain, so the halo holds f there instead of the boundary cell the server repeats).
+config::PovrayConfig canal_config(int interpolation = 1) {
   auto cfg = test::listings4and7_config(config::Layout::Patches);
+  cfg.densfields[1].interpolation = interpolation;
+  cfg.densfields[1].shipped = cfg.densfields[1].box.grown(interpolation);
   config::Camera cam;
   cam.id = 0;
   cam.position = {-25, -25, 75};
@@ -365,6 +369,26 @@ TEST(Render, Listing9IsosurfaceAsAppendedResourceRenders) {
   const auto run2 = render(via_resource.path(), 0, "Declare=densfield1_interpolation=1");
   ASSERT_EQ(run2.exit_code, 0) << run2.log;
   EXPECT_GT(red_pixels(test::read_ppm(via_resource / "out.ppm")), 40);
+}
+
+// The df3s carry the halo of the DensField's `interpolation`: asking POV-Ray for more would wrap around at
+// the faces, so it stops with what to change; asking for less works.
+TEST(Render, InterpolationAboveTheDensFieldsIsRefused) {
+  const auto cfg = canal_config(1);
+  const PatchMap pm = test::one_patch_each(cfg);
+  auto zero = [](double, double, double) { return 0.0; };
+  TempDir dir;
+  write_scene(dir.path(), cfg, pm);
+  write_frame(dir.path(), cfg, cfg.densfields[0], pm, zero, 0);
+  write_frame(dir.path(), cfg, cfg.densfields[1], pm, density, 0);
+  const auto higher = render(dir.path(), 0, "Declare=densfield1_interpolation=2");
+  EXPECT_NE(higher.exit_code, 0);
+  EXPECT_NE(squeeze(higher.log).find("povstream: DensField 1 (FIELD_DENS) was written for interpolation 1 (trilinear); "
+                            "densfield1_interpolation 2 needs 'interpolation 2;' in its DensField block"),
+            std::string::npos)
+      << higher.log;
+  const auto lower = render(dir.path(), 0, "Declare=densfield1_interpolation=0");
+  EXPECT_EQ(lower.exit_code, 0) << lower.log;
 }
 
 // --- The free-surface material as a resource (fixtures/water.prm and free-surface.inc) ---------------

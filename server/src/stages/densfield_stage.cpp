@@ -1,5 +1,7 @@
 #include "povstream/server/stages/densfield_stage.hpp"
 
+#include <cstring>
+
 #include "povstream/scene/df3.hpp"
 
 namespace povstream::server::stages {
@@ -28,8 +30,11 @@ bool valid(const RunConfig& run, const Payload& p, std::string* why) {
     return false;
   }
   const auto& df = dfs[p.item];
-  if (p.box.empty() || !df.box.contains(p.box)) {
-    *why = from(p) + " patch " + p.box.str() + " outside the DensField box " + df.box.str();
+  if (p.box.empty() || !df.shipped.contains(p.box)) {
+    *why = from(p) + " patch " + p.box.str() + " outside the DensField box " + df.box.str() +
+           (df.halo() > 0 ? " and the " + std::to_string(df.halo()) + " layer(s) around it that interpolation " +
+                                std::to_string(df.interpolation) + " reads, " + df.shipped.str()
+                          : std::string());
     return false;
   }
   const std::size_t expect = static_cast<std::size_t>(p.box.cells()) * value_size(p.type);
@@ -55,6 +60,71 @@ scene::QuantizeStats quantize_into(const scene::Quantizer& q, const Payload& p, 
   return q.run_box(p.data(), scene_type(p.type), p.box.size(), dst, row, slice);
 }
 
+// The cells of a patch's df3 in layout patches: its own part of the DensField box (a payload may carry
+// only halo cells for its neighbours, and then has no df3 of its own).
+config::CellBox own_box(const config::DensFieldSpec& df, const Payload& p) {
+  return p.box.intersect(df.box);
+}
+
+// The DensField box grown by the interpolation's halo, filled from every rank's shipped cells; the layers
+// beyond the domain's walls (outside `shipped`) repeat the boundary layer, so POV-Ray's interpolation
+// clamps to the boundary cell there instead of wrapping around to the opposite face.
+struct HaloVolume {
+  config::CellBox box;
+  std::vector<std::uint8_t> bytes;
+  std::int64_t covered = 0;  // shipped cells that arrived
+};
+
+HaloVolume halo_volume(const scene::Quantizer& q, const config::DensFieldSpec& df,
+                       const std::vector<const Payload*>& mine, scene::QuantizeStats& stats) {
+  HaloVolume v;
+  v.box = df.box.grown(df.halo());
+  const auto s = v.box.size();
+  const std::size_t vs = q.precision(), row = static_cast<std::size_t>(s[0]) * vs, slice = row * s[1];
+  v.bytes.assign(slice * s[2], 0);
+  for (const Payload* p : mine) {
+    stats += quantize_into(q, *p, v.box, v.bytes.data());
+    v.covered += p->box.cells();
+  }
+  if (df.halo() == 0) return v;
+  std::uint8_t* b = v.bytes.data();
+  const auto& in = df.shipped;
+  // x: within every row, then y: whole rows, then z: whole slices (each pass copies already-filled data).
+  const int x0 = in.lo[0] - v.box.lo[0], x1 = in.hi[0] - v.box.lo[0];
+  for (int k = 0; k < s[2]; ++k)
+    for (int j = 0; j < s[1]; ++j) {
+      std::uint8_t* r = b + k * slice + j * row;
+      for (int i = 0; i < x0; ++i) std::memcpy(r + i * vs, r + x0 * vs, vs);
+      for (int i = x1 + 1; i < s[0]; ++i) std::memcpy(r + i * vs, r + x1 * vs, vs);
+    }
+  const int y0 = in.lo[1] - v.box.lo[1], y1 = in.hi[1] - v.box.lo[1];
+  for (int k = 0; k < s[2]; ++k) {
+    std::uint8_t* sl = b + k * slice;
+    for (int j = 0; j < y0; ++j) std::memcpy(sl + j * row, sl + y0 * row, row);
+    for (int j = y1 + 1; j < s[1]; ++j) std::memcpy(sl + j * row, sl + y1 * row, row);
+  }
+  const int z0 = in.lo[2] - v.box.lo[2], z1 = in.hi[2] - v.box.lo[2];
+  for (int k = 0; k < z0; ++k) std::memcpy(b + k * slice, b + z0 * slice, slice);
+  for (int k = z1 + 1; k < s[2]; ++k) std::memcpy(b + k * slice, b + z1 * slice, slice);
+  return v;
+}
+
+// The part `sub` of a volume covering `vol`, as a contiguous df3 body.
+std::vector<std::uint8_t> cut(const HaloVolume& v, const config::CellBox& sub, int vs) {
+  const auto s = v.box.size(), t = sub.size();
+  const std::size_t row = static_cast<std::size_t>(s[0]) * vs, slice = row * s[1];
+  const std::size_t trow = static_cast<std::size_t>(t[0]) * vs;
+  std::vector<std::uint8_t> out(trow * t[1] * t[2]);
+  std::uint8_t* d = out.data();
+  for (int k = 0; k < t[2]; ++k)
+    for (int j = 0; j < t[1]; ++j, d += trow)
+      std::memcpy(d,
+                  v.bytes.data() + (sub.lo[2] - v.box.lo[2] + k) * slice + (sub.lo[1] - v.box.lo[1] + j) * row +
+                      static_cast<std::size_t>(sub.lo[0] - v.box.lo[0]) * vs,
+                  trow);
+  return out;
+}
+
 }  // namespace
 
 std::vector<const Payload*> valid_densfield_payloads(const RunConfig& run, const CompleteFrame& frame,
@@ -70,12 +140,12 @@ std::vector<const Payload*> valid_densfield_payloads(const RunConfig& run, const
   return out;
 }
 
-scene::PatchMap patch_map(const std::vector<const Payload*>& payloads) {
+scene::PatchMap patch_map(const RunConfig& run, const std::vector<const Payload*>& payloads) {
   scene::PatchMap map;
   for (const Payload* p : payloads) {
     auto& boxes = map[p->item][p->rank];
     if (static_cast<int>(boxes.size()) <= p->patch) boxes.resize(p->patch + 1);
-    boxes[p->patch] = p->box;
+    boxes[p->patch] = own_box(run.povray.densfields[p->item], *p);
   }
   return map;
 }
@@ -97,28 +167,38 @@ void DensFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
                            WrittenFrame& w) const {
   const auto& cfg = run.povray;
   const std::vector<const Payload*> valid = valid_densfield_payloads(run, frame, &w.problems);
-  const scene::PatchMap map = cfg.layout == config::Layout::Patches ? patch_map(valid) : scene::PatchMap{};
+  const scene::PatchMap map = cfg.layout == config::Layout::Patches ? patch_map(run, valid) : scene::PatchMap{};
   scene::QuantizeStats stats;
   for (const auto& df : cfg.densfields) {
     const scene::Quantizer q(df.range_lo, df.range_hi, df.precision);
     std::vector<const Payload*> mine;
     for (const Payload* p : valid)
       if (p->item == df.id) mine.push_back(p);
-    if (cfg.layout == config::Layout::Seamless) {
-      // One volume stitched from every rank: POV-Ray interpolates across what were patch borders.
-      std::vector<std::uint8_t> vol(static_cast<std::size_t>(df.box.cells()) * df.precision, 0);
-      std::int64_t covered = 0;
-      for (const Payload* p : mine) {
-        stats += quantize_into(q, *p, df.box, vol.data());
-        covered += p->box.cells();
+    if (cfg.layout == config::Layout::Seamless || df.halo() > 0) {
+      // One volume stitched from every rank (with interpolation, grown by its halo): POV-Ray
+      // interpolates across what were patch borders, and in layout patches every patch's halo is cut
+      // from it, so it holds the neighbours' real values.
+      const HaloVolume v = halo_volume(q, df, mine, stats);
+      if (v.covered != df.shipped.cells())
+        w.problems.push_back("DensField " + std::to_string(df.id) + ": " + std::to_string(v.covered) + " of " +
+                             std::to_string(df.shipped.cells()) + " cells arrived (the rest are 0)");
+      if (cfg.layout == config::Layout::Seamless) {
+        const std::string rel = scene::df3_path_seamless(df.id, frame.frame);
+        scene::write_df3(out_dir + "/" + rel, v.box.size(), df.precision, v.bytes.data());
+        w.files.push_back(rel);
+        w.bytes += v.bytes.size() + 6;
+      } else {
+        for (const Payload* p : mine) {
+          const config::CellBox own = own_box(df, *p);
+          if (own.empty()) continue;  // halo cells only: they are in its neighbours' df3s
+          const config::CellBox sub = own.grown(df.halo());
+          const std::vector<std::uint8_t> body = cut(v, sub, df.precision);
+          const std::string rel = scene::df3_path_patch(df.id, p->rank, p->patch, frame.frame);
+          scene::write_df3(out_dir + "/" + rel, sub.size(), df.precision, body.data());
+          w.files.push_back(rel);
+          w.bytes += body.size() + 6;
+        }
       }
-      if (covered != df.box.cells())
-        w.problems.push_back("DensField " + std::to_string(df.id) + ": " + std::to_string(covered) + " of " +
-                             std::to_string(df.box.cells()) + " cells arrived (the rest are 0)");
-      const std::string rel = scene::df3_path_seamless(df.id, frame.frame);
-      scene::write_df3(out_dir + "/" + rel, df.box.size(), df.precision, vol.data());
-      w.files.push_back(rel);
-      w.bytes += vol.size() + 6;
     } else {
       for (const Payload* p : mine) {
         std::vector<std::uint8_t> vol(static_cast<std::size_t>(p->box.cells()) * df.precision);
@@ -128,6 +208,8 @@ void DensFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
         w.files.push_back(rel);
         w.bytes += vol.size() + 6;
       }
+    }
+    if (cfg.layout == config::Layout::Patches) {
       // The frame's own include: which ranks and patches this frame has, and their sum.
       const auto it = map.find(df.id);
       w.scene_files.push_back({scene::densfield_frame_inc_path(df.id, frame.frame),

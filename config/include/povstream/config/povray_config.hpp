@@ -29,6 +29,7 @@ struct CellBox {
   }
   CellBox intersect(const CellBox& o) const;
   bool contains(const CellBox& o) const;
+  CellBox grown(int layers) const;  // `layers` more cells on every side (empty stays empty)
   bool operator==(const CellBox& o) const { return lo == o.lo && hi == o.hi; }
   std::string str() const;  // "<x0,y0,z0> to <x1,y1,z1>"
 };
@@ -42,6 +43,12 @@ struct DensFieldSpec {
   double range_lo = 0.0;  // fmin
   double range_hi = 1.0;  // fmax (> fmin)
   int precision = 1;      // bytes per df3 voxel: 1, 2 or 4
+  // POV-Ray's density_file interpolation the scene is built for: 0 none, 1 trilinear, 2 tricubic. It is
+  // also the number of cell layers around the box that interpolation reads (halo()): the adaptor ships
+  // them (`shipped`), the server writes them into the df3s (clamp-replicated beyond the domain's walls).
+  int interpolation = 0;
+  CellBox shipped;  // box.grown(halo()) clipped to the domain: the cells the ranks send
+  int halo() const { return interpolation; }
   std::optional<int> povvistype;
   SourceLocation where;
 };

@@ -22,7 +22,8 @@ class DensFieldStage : public Stage {
 // The DensField payloads of a frame that fit the configuration; the others are described in `problems`.
 std::vector<const Payload*> valid_densfield_payloads(const RunConfig& run, const CompleteFrame& frame,
                                                      std::vector<std::string>* problems);
-// Where those payloads lie, by DensField and rank, in patch order (what the frame's includes reference).
-scene::PatchMap patch_map(const std::vector<const Payload*>& payloads);
+// Where those payloads lie, by DensField and rank, in patch order (what the frame's includes reference):
+// each payload's part of its DensField box (without the halo cells shipped for interpolation).
+scene::PatchMap patch_map(const RunConfig& run, const std::vector<const Payload*>& payloads);
 
 }  // namespace povstream::server::stages
