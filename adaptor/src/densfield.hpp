@@ -1,7 +1,8 @@
 #pragma once
 // The producer of PAYLOAD_KIND_DENSFIELD: a put_field goes to every DensField that shows the field; the
-// cells of the DensField's box (grown by the layers its interpolation needs) inside the block are copied out (extract.hpp: a vector field as its norm,
-// the one value a DensField shows), one payload per DensField and block.
+// cells of the DensField's box (grown by the layers its interpolation needs) inside the block are copied out
+// (extract.hpp: a vector field as its norm, the one value a DensField shows), one payload per DensField and
+// block.
 #include <string_view>
 #include <vector>
 

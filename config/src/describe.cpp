@@ -95,11 +95,12 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   w.row("range", num(d.range_lo) + ".." + num(d.range_hi));
   w.row("precision", num(d.precision) + (d.precision == 1 ? " byte" : " bytes") + " per voxel");
   static const char* const kInterp[] = {"0 (none: each cell's value fills the cell)",
-                                        "1 (trilinear between cell centres)", "2 (tricubic between cell centres)"};
+                                        "1 (trilinear between cell centres)",
+                                        "2 (tricubic between cell centres)"};
   std::string interp = kInterp[d.interpolation];
   if (d.halo() > 0)
-    interp += ", " + num(d.halo()) + " more cell layer" + (d.halo() > 1 ? "s" : "") + " shipped: " +
-              d.shipped.str() + " = " + num(static_cast<double>(d.shipped.cells())) + " cells";
+    interp += ", " + num(d.halo()) + " more cell layer" + (d.halo() > 1 ? "s" : "") +
+              " shipped: " + d.shipped.str() + " = " + num(static_cast<double>(d.shipped.cells())) + " cells";
   w.row("interpolation", interp);
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
 }

@@ -70,7 +70,8 @@ const Vocabulary kVisType{"PovVisType",
                           {"id", "texture", "interior", "macro", "hollow", "no_shadow", "track", "force"},
                           {"photons"}};
 const Vocabulary kPhotons{"photons", {"collect", "target", "reflection", "refraction"}, {}};
-const Vocabulary kDensField{"DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
+const Vocabulary kDensField{
+    "DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
 
 // Evaluation errors know the value but not the key; prefix the key so the message stands alone.
 template <class F>

@@ -46,9 +46,9 @@ std::string interpolation_guard(const config::DensFieldSpec& df) {
   std::string t;
   t += "#if (" + var + " > " + id_str(df.interpolation) + ")\n";
   t += "   #error concat(\"povstream: DensField " + id_str(df.id) + " (" + df.field +
-       ") was written for interpolation " + id_str(df.interpolation) + " (" + interpolation_name(df.interpolation) +
-       "); " + var + " \", str(" + var + ",0,0), \" needs 'interpolation \", str(" + var +
-       ",0,0), \";' in its DensField block\\n\")\n";
+       ") was written for interpolation " + id_str(df.interpolation) + " (" +
+       interpolation_name(df.interpolation) + "); " + var + " \", str(" + var +
+       ",0,0), \" needs 'interpolation \", str(" + var + ",0,0), \";' in its DensField block\\n\")\n";
   t += "#end\n";
   if (df.halo() > 0)
     t += "#declare " + shift_name(df) + " = select(" + var +
@@ -59,7 +59,8 @@ std::string interpolation_guard(const config::DensFieldSpec& df) {
 // The call of a df3's pattern function for the cells `b` of a DensField with a halo: the df3 covers
 // b.grown(h); voxel n lies at (n + shift)/S of the cube when interpolating (shift 0.5), fills
 // [n/S, (n+1)/S) otherwise (shift 0); outside b the call counts 0 (the halo belongs to the neighbours).
-std::string halo_call(const config::DensFieldSpec& df, const std::string& function, const config::CellBox& b) {
+std::string halo_call(const config::DensFieldSpec& df, const std::string& function,
+                      const config::CellBox& b) {
   if (df.halo() == 0) return unit_cube_call(function, b);
   const int h = df.halo();
   const config::CellBox g = b.grown(h);
@@ -67,7 +68,10 @@ std::string halo_call(const config::DensFieldSpec& df, const std::string& functi
   const std::string shift = shift_name(df);
   // POV-Ray x is waLBerla x, POV-Ray z is waLBerla y, POV-Ray y is waLBerla z.
   auto coord = [&](const char* axis, int a) {
-    return "(" + std::string(axis) + "-" + pov_number(g.lo[a] - 1) + "-" + shift + ")/" + id_str(s[a]);
+    // Never "x--1": POV-Ray reads that as x - (-1 - shift).
+    const int o = g.lo[a] - 1;
+    const std::string offset = o > 0 ? "-" + id_str(o) : o < 0 ? "+" + id_str(-o) : "";
+    return "(" + std::string(axis) + offset + "-" + shift + ")/" + id_str(s[a]);
   };
   auto inside = [&](const char* axis, int a) {
     return "(" + std::string(axis) + ">=" + id_str(b.lo[a] - 1) + ")*(" + axis + "<" + id_str(b.hi[a]) + ")";

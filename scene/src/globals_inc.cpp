@@ -103,7 +103,8 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
   t += "      #declare " + interp + " = densfunction" + id + "_interpolation;\n";
   t += "   #else\n";
   // The default is the DensField's `interpolation`, the one its df3s carry the halo for.
-  t += "      #declare " + interp + "=" + id_str(df.interpolation) + "; // per patch interpolation of field values\n";
+  t += "      #declare " + interp + "=" + id_str(df.interpolation) +
+       "; // per patch interpolation of field values\n";
   t += "   #end\n";
   t += "#end\n";
 
@@ -175,7 +176,8 @@ std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vect
   t += "// DensFields (Sec. 5): densfield<id>(x,y,z) is the density 0..1 of DensField <id>, and\n";
   t += "// FIELD_<NAME><id>(x,y,z) = fmin + densfield<id>(x,y,z)*(fmax-fmin) the original value.\n";
   t += "// densfield<id>_interpolation (0 none, 1 trilinear, 2 tricubic) defaults to the DensField's\n";
-  t += "// `interpolation`, which the df3s are written for; declare it before including this file to lower it.\n";
+  t += "// `interpolation`, which the df3s are written for; declare it before including this file to lower "
+       "it.\n";
   t += "// Either way each cell's value sits at its centre. The data layout of this output is `";
   t += cfg.layout == config::Layout::Patches ? "patches" : "seamless";
   t += "`:\n";

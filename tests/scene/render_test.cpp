@@ -383,8 +383,9 @@ TEST(Render, InterpolationAboveTheDensFieldsIsRefused) {
   write_frame(dir.path(), cfg, cfg.densfields[1], pm, density, 0);
   const auto higher = render(dir.path(), 0, "Declare=densfield1_interpolation=2");
   EXPECT_NE(higher.exit_code, 0);
-  EXPECT_NE(squeeze(higher.log).find("povstream: DensField 1 (FIELD_DENS) was written for interpolation 1 (trilinear); "
-                            "densfield1_interpolation 2 needs 'interpolation 2;' in its DensField block"),
+  EXPECT_NE(squeeze(higher.log)
+                .find("povstream: DensField 1 (FIELD_DENS) was written for interpolation 1 (trilinear); "
+                      "densfield1_interpolation 2 needs 'interpolation 2;' in its DensField block"),
             std::string::npos)
       << higher.log;
   const auto lower = render(dir.path(), 0, "Declare=densfield1_interpolation=0");

@@ -3,3 +3,11 @@ add_executable(server_test wire_client.cpp frame_assembler_test.cpp server_test.
 target_link_libraries(server_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
 target_compile_definitions(server_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(server_test DISCOVERY_TIMEOUT 30)
+
+# Where POV-Ray puts interpolated DensField values (real server, real povray): its own program, so that
+# its cases show up on their own.
+add_executable(interpolation_test wire_client.cpp interpolation_test.cpp)
+target_link_libraries(interpolation_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
+target_compile_definitions(interpolation_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
+  ISOSURFACE_INC="${PROJECT_SOURCE_DIR}/solver-mini/cases/Isosurface.inc")
+gtest_discover_tests(interpolation_test DISCOVERY_TIMEOUT 30)

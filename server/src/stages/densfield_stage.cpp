@@ -31,10 +31,11 @@ bool valid(const RunConfig& run, const Payload& p, std::string* why) {
   }
   const auto& df = dfs[p.item];
   if (p.box.empty() || !df.shipped.contains(p.box)) {
-    *why = from(p) + " patch " + p.box.str() + " outside the DensField box " + df.box.str() +
-           (df.halo() > 0 ? " and the " + std::to_string(df.halo()) + " layer(s) around it that interpolation " +
-                                std::to_string(df.interpolation) + " reads, " + df.shipped.str()
-                          : std::string());
+    *why =
+        from(p) + " patch " + p.box.str() + " outside the DensField box " + df.box.str() +
+        (df.halo() > 0 ? " and the " + std::to_string(df.halo()) + " layer(s) around it that interpolation " +
+                             std::to_string(df.interpolation) + " reads, " + df.shipped.str()
+                       : std::string());
     return false;
   }
   const std::size_t expect = static_cast<std::size_t>(p.box.cells()) * value_size(p.type);
@@ -119,7 +120,8 @@ std::vector<std::uint8_t> cut(const HaloVolume& v, const config::CellBox& sub, i
   for (int k = 0; k < t[2]; ++k)
     for (int j = 0; j < t[1]; ++j, d += trow)
       std::memcpy(d,
-                  v.bytes.data() + (sub.lo[2] - v.box.lo[2] + k) * slice + (sub.lo[1] - v.box.lo[1] + j) * row +
+                  v.bytes.data() + (sub.lo[2] - v.box.lo[2] + k) * slice +
+                      (sub.lo[1] - v.box.lo[1] + j) * row +
                       static_cast<std::size_t>(sub.lo[0] - v.box.lo[0]) * vs,
                   trow);
   return out;
@@ -167,7 +169,8 @@ void DensFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
                            WrittenFrame& w) const {
   const auto& cfg = run.povray;
   const std::vector<const Payload*> valid = valid_densfield_payloads(run, frame, &w.problems);
-  const scene::PatchMap map = cfg.layout == config::Layout::Patches ? patch_map(run, valid) : scene::PatchMap{};
+  const scene::PatchMap map =
+      cfg.layout == config::Layout::Patches ? patch_map(run, valid) : scene::PatchMap{};
   scene::QuantizeStats stats;
   for (const auto& df : cfg.densfields) {
     const scene::Quantizer q(df.range_lo, df.range_hi, df.precision);
@@ -180,8 +183,8 @@ void DensFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
       // from it, so it holds the neighbours' real values.
       const HaloVolume v = halo_volume(q, df, mine, stats);
       if (v.covered != df.shipped.cells())
-        w.problems.push_back("DensField " + std::to_string(df.id) + ": " + std::to_string(v.covered) + " of " +
-                             std::to_string(df.shipped.cells()) + " cells arrived (the rest are 0)");
+        w.problems.push_back("DensField " + std::to_string(df.id) + ": " + std::to_string(v.covered) +
+                             " of " + std::to_string(df.shipped.cells()) + " cells arrived (the rest are 0)");
       if (cfg.layout == config::Layout::Seamless) {
         const std::string rel = scene::df3_path_seamless(df.id, frame.frame);
         scene::write_df3(out_dir + "/" + rel, v.box.size(), df.precision, v.bytes.data());
