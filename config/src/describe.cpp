@@ -97,11 +97,11 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   static const char* const kInterp[] = {"0 (none: each cell's value fills the cell)",
                                         "1 (trilinear between cell centres)",
                                         "2 (tricubic between cell centres)"};
-  std::string interp = kInterp[d.interpolation];
+  w.row("interpolate", kInterp[d.interpolation]);
   if (d.halo() > 0)
-    interp += ", " + num(d.halo()) + " more cell layer" + (d.halo() > 1 ? "s" : "") +
-              " shipped: " + d.shipped.str() + " = " + num(static_cast<double>(d.shipped.cells())) + " cells";
-  w.row("interpolation", interp);
+    w.row("shipped", d.shipped.str() + " = " + num(static_cast<double>(d.shipped.cells())) +
+                         " cells: " + num(d.halo()) + " more cell layer" + (d.halo() > 1 ? "s" : "") +
+                         " around the box for the interpolation, within the domain");
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
 }
 

@@ -56,6 +56,22 @@ TEST(Describe, DensFieldWithResolvedCells) {
   EXPECT_EQ(s.find(" \n"), std::string::npos) << "no trailing blanks:\n" << s;
 }
 
+TEST(Describe, InterpolationAndTheLayersItShips) {
+  const auto f = ParameterFile::parse(
+      "povray {\n  DensField { field F; x L 2..5; interpolation 1; }\n  DensField { field F; z L 3..3; "
+      "}\n}\n",
+      "interp.prm");
+  const std::string s = describe(f, load_povray(f, cube(8)), cube(8));
+  EXPECT_TRUE(has_line(s, "  interpolate  1 (trilinear between cell centres)")) << s;
+  EXPECT_TRUE(has_line(s,
+                       "  shipped      <1,1,1> to <6,8,8> = 384 cells: 1 more cell layer around the box for "
+                       "the interpolation, within the domain"))
+      << s;
+  EXPECT_TRUE(has_line(s, "  interpolate  0 (none: each cell's value fills the cell)")) << s;
+  EXPECT_EQ(s.find("shipped", s.find("DensField 1")), std::string::npos)
+      << "nothing more without interpolation";
+}
+
 TEST(Describe, AnAxisWithoutExtentSaysTheFullExtentWasUsed) {
   const std::string s = describe_fixture("densfield-density.prm");
   EXPECT_TRUE(has_line(s, "  cells        <10,10,1> to <40,25,50>   31 x 16 x 50 = 24800 cells")) << s;

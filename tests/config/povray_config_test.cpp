@@ -391,6 +391,37 @@ TEST(PovrayError, DensFieldPrecision) {
   EXPECT_NO_THROW(load(pov("DensField { field F; precision 4; }")));
 }
 
+// `interpolation` says which POV-Ray interpolation the df3s are written for, and so how many cell layers
+// around the box the ranks ship (clipped to the domain).
+TEST(PovrayConfig, DensFieldInterpolationAndTheCellsItShips) {
+  const auto c =
+      load(pov("DensField { field F; x L 10..40; y L 1..25; z L 25..25; }\n"
+               "  DensField { field F; x L 10..40; y L 1..25; z L 25..25; interpolation 1; }\n"
+               "  DensField { field F; x L 10..40; y L 1..25; z L 49..50; interpolation 2; }"));
+  ASSERT_EQ(c.densfields.size(), 3u);
+  EXPECT_EQ(c.densfields[0].interpolation, 0);
+  EXPECT_EQ(c.densfields[0].shipped, (CellBox{{10, 1, 25}, {40, 25, 25}}));  // nothing more
+  EXPECT_EQ(c.densfields[1].interpolation, 1);
+  EXPECT_EQ(c.densfields[1].halo(), 1);
+  EXPECT_EQ(c.densfields[1].shipped, (CellBox{{9, 1, 24}, {41, 26, 26}}));  // y 0 is beyond the wall
+  EXPECT_EQ(c.densfields[2].halo(), 2);
+  EXPECT_EQ(c.densfields[2].shipped, (CellBox{{8, 1, 47}, {42, 27, 50}}));
+  EXPECT_EQ(c.densfields[2].box, (CellBox{{10, 1, 49}, {40, 25, 50}}));  // the box itself is unchanged
+}
+
+TEST(PovrayError, DensFieldInterpolation) {
+  const auto e = load_error(pov("DensField { field F; interpolation 3; }"));
+  EXPECT_EQ(at(e), "2:38");
+  EXPECT_EQ(
+      e.message(),
+      "in 'interpolation': expected an interpolation of 0 (none), 1 (trilinear) or 2 (tricubic), found '3'");
+  EXPECT_EQ(
+      load_error(pov("DensField { field F; interpolation -1; }")).message(),
+      "in 'interpolation': expected an interpolation of 0 (none), 1 (trilinear) or 2 (tricubic), found '-1'");
+  EXPECT_THROW(load(pov("DensField { field F; interpolation 1.5; }")), ConfigError);
+  EXPECT_THROW(load(pov("DensField { field F; interpolation trilinear; }")), ConfigError);
+}
+
 TEST(PovrayError, DensFieldExpressionErrorsKeepTheirPlace) {
   const auto e = load_error(pov("DensField { field F; x L 0..'domainW'; }"));
   EXPECT_EQ(at(e), "2:31");
