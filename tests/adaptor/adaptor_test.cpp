@@ -290,9 +290,11 @@ TEST(Adaptor, StreamsHelloConfigPayloadsAndEndOfFrameToARealServer) {
   const std::string log = testing::internal::GetCapturedStderr();
   // close waited for the server's answer to Bye: everything is there, and both frames are delivered.
   EXPECT_EQ(a->stats().frames_delivered, 2u);
-  EXPECT_EQ(lines_with(log, "closed: 2 frames produced, 2 sent, 2 delivered (acknowledged by the server), 0 dropped;")
-                .size(),
-            1u)
+  EXPECT_EQ(
+      lines_with(log,
+                 "closed: 2 frames produced, 2 sent, 2 delivered (acknowledged by the server), 0 dropped;")
+          .size(),
+      1u)
       << log;
   EXPECT_TRUE(lines_with(log, "warning").empty()) << log;
 
@@ -381,6 +383,83 @@ TEST(Adaptor, EndOfFrameCountsEveryPayloadOfTheFrame) {
   EXPECT_EQ(counted, 3u);
 }
 
+// With `interpolation`, each block ships its part of the box grown by the layers the interpolation reads
+// (clipped to the domain), also a block that holds only such layers; without it, nothing more.
+TEST(Adaptor, InterpolatedDensFieldsShipTheLayersAroundTheirBox) {
+  TestServer server;
+  TempDir dir;
+  povstream::AdaptorOptions o;
+  o.parameter_file = dir.file("interp.prm", R"(
+povray {
+  close_timeout 5;
+  DensField { x L 3..4; y L 2..5; z L 2..2; field FIELD_VELOCITY; range 0..1; precision 4; interpolation 1; }
+  DensField { x L 1..4; y L 0..'domainY'; z L 3..4; field FIELD_VELOCITY; range 0..1; precision 4; interpolation 2; }
+  DensField { x L 3..4; y L 2..5; z L 2..2; field FIELD_VELOCITY; range 0..1; precision 4; }
+  camera { position L <4,3,20>; lookAt L <4,3,2>; }
+}
+)");
+  o.domain = {8, 6, 4};
+  o.endpoint = server.endpoint();
+  auto a = povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+  Velocity whole = moving_velocity();
+  // Two blocks, split in x at 4|5: the second one holds only DensField 0's and 1's layers.
+  std::vector<std::vector<double>> halves(2);
+  ASSERT_TRUE(a->begin_frame(0));
+  for (int h = 0; h < 2; ++h) {
+    constexpr int nx = 4 + 2, ny = 6 + 2, nz = 4 + 2;
+    halves[h].assign(3 * nx * ny * nz, 0.0);
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k <= 5; ++k)
+        for (int j = 0; j <= 7; ++j)
+          for (int i = 0; i <= 5; ++i)
+            halves[h][((c * nz + k) * ny + j) * nx + i] =
+                whole.v[((c * Velocity::nz + k) * Velocity::ny + j) * Velocity::nx + (i + 4 * h)];
+    const int lo[3] = {1 + 4 * h, 1, 1}, hi[3] = {4 + 4 * h, 6, 4};
+    povstream_patch p;
+    povstream_patch_contiguous(&p, lo, hi, 1, halves[h].data(), POVSTREAM_FLOAT64, 3, 0);
+    a->put_field("FIELD_VELOCITY", p);
+  }
+  ASSERT_EQ(a->end_frame(), povstream::FrameStatus::Ok);
+  a->close();
+  struct Got {
+    std::uint32_t item, patch;
+    std::vector<int> box;
+  };
+  std::vector<Got> got;
+  for (const auto& m : server.messages()) {
+    const auto h = header_of(m[0]);
+    if (!h.has_payload()) continue;
+    const auto& b = h.payload().box();
+    got.push_back(
+        {h.payload().item(), h.payload().patch(), {b.xlo(), b.ylo(), b.zlo(), b.xhi(), b.yhi(), b.zhi()}});
+    // The values are the solver's, cell by cell (the norm of the velocity).
+    ASSERT_EQ(m[1].size(), std::size_t(b.xhi() - b.xlo() + 1) * (b.yhi() - b.ylo() + 1) *
+                               (b.zhi() - b.zlo() + 1) * sizeof(double));
+    const double* v = reinterpret_cast<const double*>(m[1].data());
+    for (int k = b.zlo(); k <= b.zhi(); ++k)
+      for (int j = b.ylo(); j <= b.yhi(); ++j)
+        for (int i = b.xlo(); i <= b.xhi(); ++i)
+          EXPECT_DOUBLE_EQ(*v++, std::sqrt(0.01 * i * i + 1e-4 * j * j + 1e-6 * k * k))
+              << i << "," << j << "," << k;
+  }
+  ASSERT_EQ(got.size(), 5u);
+  // DensField 0: cells 3..4 x 2..5 x 2..2 and one layer: x 2..5, y 1..6, z 1..3.
+  EXPECT_EQ(got[0].item, 0u);
+  EXPECT_EQ(got[0].box, (std::vector<int>{2, 1, 1, 4, 6, 3}));
+  // DensField 1: cells 1..4 x 1..6 x 3..4 and two layers, clipped to the domain: x 1..6, y 1..6, z 1..4.
+  EXPECT_EQ(got[1].item, 1u);
+  EXPECT_EQ(got[1].box, (std::vector<int>{1, 1, 1, 4, 6, 4}));
+  // DensField 2, no interpolation: its box only, and from the first block only.
+  EXPECT_EQ(got[2].item, 2u);
+  EXPECT_EQ(got[2].box, (std::vector<int>{3, 2, 2, 4, 5, 2}));
+  // The second block: only layers of DensFields 0 and 1.
+  EXPECT_EQ(got[3].item, 0u);
+  EXPECT_EQ(got[3].patch, 1u);
+  EXPECT_EQ(got[3].box, (std::vector<int>{5, 1, 1, 5, 6, 3}));
+  EXPECT_EQ(got[4].item, 1u);
+  EXPECT_EQ(got[4].box, (std::vector<int>{5, 1, 1, 6, 6, 4}));
+}
+
 // Delivered frames are the ones the server counted that were not dropped; the counts follow the server's
 // Acks during the run, read by the courier.
 TEST(Adaptor, DeliveredCountsFollowTheServersAcksAndLeaveDroppedFramesOut) {
@@ -419,7 +498,8 @@ TEST(Adaptor, DeliveredCountsFollowTheServersAcksAndLeaveDroppedFramesOut) {
   EXPECT_EQ(st.frames_produced, 6u);
   EXPECT_EQ(st.frames_dropped, 2u);
   EXPECT_EQ(st.frames_delivered, 4u);
-  EXPECT_EQ(lines_with(log, "closed: 6 frames produced, 4 sent, 4 delivered (acknowledged by the server), 2 dropped")
+  EXPECT_EQ(lines_with(
+                log, "closed: 6 frames produced, 4 sent, 4 delivered (acknowledged by the server), 2 dropped")
                 .size(),
             1u)
       << log;
@@ -475,9 +555,10 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToAnOlderServer) {
   const std::string log = testing::internal::GetCapturedStderr();
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   EXPECT_EQ(
-      lines_with(log, "warning: the server at " + endpoint +
-                          " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a connection was "
-                          "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
+      lines_with(log,
+                 "warning: the server at " + endpoint +
+                     " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a connection was "
+                     "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
           .size(),
       1u)
       << log;
@@ -496,10 +577,11 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToARouterThatNeverAnswers) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
-                             "accepted the connection but never answered; is a povstream server listening "
-                             "there?)"),
-            std::string::npos)
+  EXPECT_NE(
+      warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a ZeroMQ ROUTER "
+                       "accepted the connection but never answered; is a povstream server listening "
+                       "there?)"),
+      std::string::npos)
       << log;
 }
 
@@ -545,7 +627,8 @@ TEST(Adaptor, AcksOfAnotherRunAreIgnored) {
   EXPECT_EQ(a->stats().frames_delivered, 0u);
   const auto warnings = lines_with(log, "warning");
   ASSERT_EQ(warnings.size(), 1u) << log;
-  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered"), std::string::npos) << log;
+  EXPECT_NE(warnings[0].find("never answered: 1 frames produced, 1 sent, 0 delivered"), std::string::npos)
+      << log;
   EXPECT_NE(warnings[0].find("2 messages from the server ignored (an Ack of another run)"), std::string::npos)
       << log;
 }
