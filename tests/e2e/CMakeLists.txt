@@ -4,3 +4,9 @@ foreach(t stream_4_ranks ranks_identical server_after_solver no_server df3_tool_
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE
     ENVIRONMENT "POVSTREAM_SHARED_DIR=${POVSTREAM_SHARED_DIR}")
 endforeach()
+
+# A linear field through the public adaptor API, a real server and POV-Ray's interpolation.
+add_executable(povstream_linear_solver interp/linear_solver.cpp)
+target_link_libraries(povstream_linear_solver PRIVATE povstream::adaptor MPI::MPI_C)
+add_test(NAME e2e.interp_linear COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interp_linear.sh $<TARGET_FILE_DIR:povstream>)
+set_tests_properties(e2e.interp_linear PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)

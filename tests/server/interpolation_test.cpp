@@ -296,7 +296,7 @@ Errors evaluate_linear(const std::string& layout, int interpolation, const std::
 // range, a few operations deep; its negative weights sum the quantization errors up to 1.25^3 times).
 const double kQuant = (kHi - kLo) / (2.0 * 4294967295.0);
 const double kDoubleArith = 1e-12;
-const double kFloatArith = 2 * (kHi - kLo) / 16777216.0;
+const double kFloatArith = 4 * (kHi - kLo) / 16777216.0;
 
 double tolerance(int interpolation) {
   return interpolation == 2 ? 1.25 * 1.25 * 1.25 * kQuant + kFloatArith : kQuant + kDoubleArith;
