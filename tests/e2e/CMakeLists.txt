@@ -8,5 +8,8 @@ endforeach()
 # A linear field through the public adaptor API, a real server and POV-Ray's interpolation.
 add_executable(povstream_linear_solver interp/linear_solver.cpp)
 target_link_libraries(povstream_linear_solver PRIVATE povstream::adaptor MPI::MPI_C)
-add_test(NAME e2e.interp_linear COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interp_linear.sh $<TARGET_FILE_DIR:povstream>)
-set_tests_properties(e2e.interp_linear PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
+# The solver's own density at the cell centres of an interpolated DensField (lbm-mini --dump-fields).
+foreach(t interp_linear interp_lbm_centres)
+  add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
+  set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
+endforeach()

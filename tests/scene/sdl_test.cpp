@@ -90,6 +90,31 @@ TEST(Sdl, SeamlessAccessFunction) {
   EXPECT_TRUE(contains_tokens(inc, "concat(\"dat/DensField0_\", str(timestep,0,0), \".df3\")")) << inc;
 }
 
+// With interpolation the df3 holds h more layers, the lookup is shifted by half a voxel when POV-Ray
+// interpolates, the patch counts only inside its own cells, and a higher interpolation stops POV-Ray.
+TEST(Sdl, InterpolatedAccessFunctionReadsTheHaloAndShiftsHalfAVoxel) {
+  auto df = test::listing7_densfield(1);  // cells <10,10,1> to <40,25,50>
+  df.interpolation = 1;
+  const std::string inc = densfield_inc_seamless(df);
+  EXPECT_TRUE(contains_tokens(
+      inc, "#declare povstream_densfield1_shift = select(densfield1_interpolation, 0, 0, 0.5);"))
+      << inc;
+  EXPECT_TRUE(contains_tokens(inc,
+                              "#declare densfunction1 = function{ "
+                              "densfunction1patch((x-8-povstream_densfield1_shift)/33, "
+                              "(z-8-povstream_densfield1_shift)/18, (y+1-povstream_densfield1_shift)/52) "
+                              "* (x>=9)*(x<40)*(z>=9)*(z<25)*(y>=0)*(y<50) }"))
+      << inc;
+  EXPECT_TRUE(contains(inc, "33x18x52 voxels")) << inc;
+  EXPECT_TRUE(contains_tokens(inc, "#if (densfield1_interpolation > 1)")) << inc;
+  EXPECT_FALSE(contains(inc, "--")) << "POV-Ray reads x--1-s as x-(-1-s):\n" << inc;
+  // Without interpolation: the report's text, no shift, and any interpolation is refused.
+  df.interpolation = 0;
+  const std::string plain = densfield_inc_seamless(df);
+  EXPECT_FALSE(contains(plain, "povstream_densfield1_shift")) << plain;
+  EXPECT_TRUE(contains_tokens(plain, "#if (densfield1_interpolation > 0)")) << plain;
+}
+
 TEST(Sdl, SeamlessSection) {
   const auto cfg = test::listing4_config(config::Layout::Seamless);
   const std::string s = densfield_section(cfg, cfg.densfields[0]);
