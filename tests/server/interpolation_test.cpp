@@ -13,8 +13,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -283,7 +286,8 @@ Errors evaluate_linear(const std::string& layout, int interpolation, const std::
   if (got.size() != probes.size()) return {};
   for (std::size_t n = 0; n < probes.size(); ++n) {
     const double err = std::fabs(got[n] - probes[n].expect);
-    if (err > *probes[n].worst && err > 1e-3 && std::getenv("DBG"))
+    // POVSTREAM_DEBUG_PROBES=1 names the points where the error grows past 1e-3 (to read a failure).
+    if (err > *probes[n].worst && err > 1e-3 && std::getenv("POVSTREAM_DEBUG_PROBES"))
       std::printf("DF%d at %g,%g,%g: %.9g, expected %.9g\n", probes[n].id, probes[n].p.x, probes[n].p.y,
                   probes[n].p.z, got[n], probes[n].expect);
     *probes[n].worst = std::max(*probes[n].worst, err);
