@@ -328,19 +328,19 @@ TEST_P(Interpolation, LinearFieldAtCellCentresAndBetweenThem) {
 
 // The DensField was written for tricubic; a Declare lowering densfield<id>_interpolation to trilinear
 // or none still puts the values at the right place.
-TEST_P(Interpolation, LoweredOnTheCommandLine) {
-  const auto [layout, mode] = GetParam();
-  if (mode != 2) GTEST_SKIP() << "lowering from tricubic";
-  for (int lower : {1, 0}) {
-    const std::string d = "Declare=densfield0_interpolation=" + std::to_string(lower) +
-                          " Declare=densfield1_interpolation=" + std::to_string(lower);
-    const Errors e = evaluate_linear(layout, 2, d, lower);
-    if (HasFailure()) return;
-    EXPECT_LE(e.centre, tolerance(lower)) << "lowered to " << lower;
-    EXPECT_LE(e.linear, tolerance(lower)) << "lowered to " << lower;
-    EXPECT_EQ(e.outside, 0.0) << "lowered to " << lower;
+TEST(InterpolationLowered, OnTheCommandLineValuesStayAtTheCellCentres) {
+  for (const std::string layout : {"seamless", "patches"}) {
+    for (int lower : {1, 0}) {
+      const std::string d = "Declare=densfield0_interpolation=" + std::to_string(lower) +
+                            " Declare=densfield1_interpolation=" + std::to_string(lower);
+      const Errors e = evaluate_linear(layout, 2, d, lower);
+      if (HasFailure()) return;
+      EXPECT_LE(e.centre, tolerance(lower)) << layout << ", lowered to " << lower;
+      EXPECT_LE(e.linear, tolerance(lower)) << layout << ", lowered to " << lower;
+      EXPECT_EQ(e.outside, 0.0) << layout << ", lowered to " << lower;
+    }
+    if (!HasFailure()) fs::remove_all(out_dir(layout, 2));
   }
-  if (!HasFailure()) fs::remove_all(out_dir(layout, mode));
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, Interpolation,
