@@ -6,7 +6,7 @@ gtest_discover_tests(server_test DISCOVERY_TIMEOUT 30)
 
 # Where POV-Ray puts interpolated DensField values (real server, real povray): its own program, so that
 # its cases show up on their own.
-add_executable(interpolation_test wire_client.cpp interpolation_test.cpp)
+add_executable(interpolation_test wire_client.cpp interpolation_test.cpp densfield_halo_test.cpp)
 target_link_libraries(interpolation_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
 target_compile_definitions(interpolation_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
   ISOSURFACE_INC="${PROJECT_SOURCE_DIR}/solver-mini/cases/Isosurface.inc")
