@@ -109,8 +109,16 @@ std::string file_header(const config::DensFieldSpec& df, const std::string& what
   t += "// Written by povstream; included by Globals.inc, which declares timestep and densfield" +
        id_str(df.id) + "_interpolation.\n";
   t += "// A df3 keeps waLBerla's axis order (x fastest, then y, then z): the POV-Ray point <x,y,z>\n";
-  t += "// is looked up at <x, z, y> in the patch's unit cube. Outside [0,1)^3 a pattern is 0, so the\n";
-  t += "// patches of a sum do not overlap.\n\n";
+  if (df.halo() == 0) {
+    t += "// is looked up at <x, z, y> in the patch's unit cube. Outside [0,1)^3 a pattern is 0, so the\n";
+    t += "// patches of a sum do not overlap.\n\n";
+  } else {
+    t += "// is looked up at <x, z, y> in the patch's unit cube. Each df3 also holds the " +
+         id_str(df.halo()) + " cell layer(s)\n";
+    t += "// around its cells that the interpolation reads; a patch counts only inside its own cells, so "
+         "the\n";
+    t += "// patches of a sum do not overlap. Every cell's value sits at its centre.\n\n";
+  }
   return t;
 }
 
