@@ -94,6 +94,14 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   if (!whole.empty()) w.row("not given", whole + ": the full extent of the domain is used");
   w.row("range", num(d.range_lo) + ".." + num(d.range_hi));
   w.row("precision", num(d.precision) + (d.precision == 1 ? " byte" : " bytes") + " per voxel");
+  static const char* const kInterp[] = {"0 (none: each cell's value fills the cell)",
+                                        "1 (trilinear between cell centres)",
+                                        "2 (tricubic between cell centres)"};
+  w.row("interpolate", kInterp[d.interpolation]);
+  if (d.halo() > 0)
+    w.row("shipped", d.shipped.str() + " = " + num(static_cast<double>(d.shipped.cells())) +
+                         " cells: " + num(d.halo()) + " more cell layer" + (d.halo() > 1 ? "s" : "") +
+                         " around the box for the interpolation, within the domain");
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
 }
 
