@@ -3,6 +3,8 @@
 add_library(povstream_scene
   src/atomic_file.cpp
   src/camera_pov.cpp
+  src/cellfield_geometry.cpp
+  src/cellfield_sdl.cpp
   src/densfield_inc.cpp
   src/df3_io.cpp
   src/df3_tool.cpp

@@ -46,6 +46,22 @@ struct DensFieldSpec {
   SourceLocation where;
 };
 
+// A flag of a CellField (report Sec. 6, Listing 10): the cells that carry `value` are drawn as boxes.
+struct CellFlagSpec {
+  std::uint32_t value = 0;        // the flag's integer value (Listing 10: 256, 512)
+  std::optional<int> povvistype;  // PovVisType id; none: the default grey texture
+  bool wireframe = false;
+  SourceLocation where;
+};
+
+struct CellFieldSpec {
+  int id = 0;                        // order of definition, as DensFields
+  CellBox box;                       // clamped to the domain as DensFields are
+  std::vector<CellFlagSpec> flags;   // in order of definition; flag index = position here
+  bool merge = true;                 // `merge off;` keeps one box per cell, as the report does
+  SourceLocation where;
+};
+
 struct Photons {
   bool collect = false, target = false, reflection = false, refraction = false;
 };
@@ -109,6 +125,7 @@ struct PovrayConfig {
   double close_timeout_s = 10;  // close: longest wait to flush
   Layout layout = Layout::Seamless;
   std::vector<DensFieldSpec> densfields;
+  std::vector<CellFieldSpec> cellfields;
   std::map<int, VisType> vistypes;
   std::vector<Camera> cameras;
   std::vector<Resource> resources;

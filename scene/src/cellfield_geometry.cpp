@@ -1,0 +1,147 @@
+// The CellField builder: a 3-D selection mask to few large boxes (cellfield.hpp says when that is exact).
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+#include "povstream/scene/cellfield.hpp"
+
+namespace povstream::scene {
+
+namespace {
+
+struct Dims {
+  std::size_t x, y, z;
+  std::size_t at(std::size_t i, std::size_t j, std::size_t k) const { return (k * y + j) * x + i; }
+};
+
+Dims dims_of(const config::CellBox& box) {
+  const auto s = box.size();
+  return {std::size_t(s[0]), std::size_t(s[1]), std::size_t(s[2])};
+}
+
+// Cells enclosed on all six sides by selected cells of the mask; cells on the box's faces never are
+// (what lies outside the box is not known here, so it counts as empty).
+std::vector<std::uint8_t> enclosed(const std::uint8_t* m, const Dims& d) {
+  std::vector<std::uint8_t> e(d.x * d.y * d.z, 0);
+  if (d.x < 3 || d.y < 3 || d.z < 3) return e;
+  const std::size_t sy = d.x, sz = d.x * d.y;
+  for (std::size_t k = 1; k + 1 < d.z; ++k)
+    for (std::size_t j = 1; j + 1 < d.y; ++j) {
+      const std::size_t row = d.at(0, j, k);
+      for (std::size_t i = 1; i + 1 < d.x; ++i) {
+        const std::size_t c = row + i;
+        e[c] = m[c] & m[c - 1] & m[c + 1] & m[c - sy] & m[c + sy] & m[c - sz] & m[c + sz];
+      }
+    }
+  return e;
+}
+
+config::CellBox global_box(const config::CellBox& box, std::size_t i0, std::size_t j0, std::size_t k0,
+                           std::size_t i1, std::size_t j1, std::size_t k1) {
+  config::CellBox b;
+  b.lo = {box.lo[0] + int(i0), box.lo[1] + int(j0), box.lo[2] + int(k0)};
+  b.hi = {box.lo[0] + int(i1), box.lo[1] + int(j1), box.lo[2] + int(k1)};
+  return b;
+}
+
+}  // namespace
+
+CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox& box,
+                                 const CellBuildOptions& o) {
+  CellGeometry g;
+  if (box.empty()) return g;
+  const Dims d = dims_of(box);
+  const std::size_t n = d.x * d.y * d.z;
+  for (std::size_t c = 0; c < n; ++c) {
+    if (mask[c] > 1)
+      throw std::invalid_argument("cell mask byte " + std::to_string(c) + " is " + std::to_string(mask[c]) +
+                                  ", not 0 or 1");
+    g.cells += mask[c];
+  }
+  const std::vector<std::uint8_t> hidden =
+      o.cull_hidden ? enclosed(mask, d) : std::vector<std::uint8_t>(n, 0);
+
+  if (!o.merge) {
+    for (std::size_t k = 0; k < d.z; ++k)
+      for (std::size_t j = 0; j < d.y; ++j)
+        for (std::size_t i = 0; i < d.x; ++i) {
+          const std::size_t c = d.at(i, j, k);
+          if (!mask[c]) continue;
+          if (hidden[c]) {
+            ++g.hidden;
+            continue;
+          }
+          g.boxes.push_back(global_box(box, i, j, k, i, j, k));
+        }
+    return g;
+  }
+
+  // Greedy maximal boxes: from each cell that must be drawn and is not yet covered, grow along x, then
+  // the whole row along y, then the whole rectangle along z, over selected cells not yet covered.
+  // Enclosed cells never start a box but may be covered by one (a larger box, nothing else changes).
+  // `free_` is 1 for selected, uncovered cells.
+  std::vector<std::uint8_t> free_(mask, mask + n);
+  auto row_free = [&](std::size_t i0, std::size_t i1, std::size_t j, std::size_t k) {
+    const std::uint8_t* p = free_.data() + d.at(i0, j, k);
+    for (std::size_t i = 0; i <= i1 - i0; ++i)
+      if (!p[i]) return false;
+    return true;
+  };
+  for (std::size_t k = 0; k < d.z; ++k)
+    for (std::size_t j = 0; j < d.y; ++j)
+      for (std::size_t i = 0; i < d.x; ++i) {
+        const std::size_t c = d.at(i, j, k);
+        if (!free_[c] || hidden[c]) continue;
+        std::size_t i1 = i;
+        while (i1 + 1 < d.x && free_[c + (i1 + 1 - i)]) ++i1;
+        std::size_t j1 = j;
+        while (j1 + 1 < d.y && row_free(i, i1, j1 + 1, k)) ++j1;
+        std::size_t k1 = k;
+        for (bool grow = true; grow && k1 + 1 < d.z;) {
+          for (std::size_t jj = j; jj <= j1 && grow; ++jj) grow = row_free(i, i1, jj, k1 + 1);
+          if (grow) ++k1;
+        }
+        for (std::size_t kk = k; kk <= k1; ++kk)
+          for (std::size_t jj = j; jj <= j1; ++jj) std::memset(free_.data() + d.at(i, jj, kk), 0, i1 - i + 1);
+        g.boxes.push_back(global_box(box, i, j, k, i1, j1, k1));
+      }
+  for (std::size_t c = 0; c < n; ++c) g.hidden += free_[c];  // enclosed cells no box reached
+  return g;
+}
+
+std::vector<CellEdge> cell_edges(const std::uint8_t* mask, const config::CellBox& box) {
+  std::vector<CellEdge> edges;
+  if (box.empty()) return edges;
+  const Dims d = dims_of(box);
+  const std::size_t n[3] = {d.x, d.y, d.z};
+  // Cell (i,j,k) or 0 outside the box.
+  auto sel = [&](long i, long j, long k) {
+    if (i < 0 || j < 0 || k < 0 || i >= long(d.x) || j >= long(d.y) || k >= long(d.z)) return false;
+    return mask[d.at(i, j, k)] != 0;
+  };
+  for (int axis = 0; axis < 3; ++axis) {
+    // An edge along `axis` from lattice point p (local, 0..n) is shared by the four cells around it
+    // in the two other axes; it is drawn if any of them is selected.
+    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+    std::size_t lim[3] = {n[0] + 1, n[1] + 1, n[2] + 1};
+    lim[axis] = n[axis];
+    for (std::size_t k = 0; k < lim[2]; ++k)
+      for (std::size_t j = 0; j < lim[1]; ++j)
+        for (std::size_t i = 0; i < lim[0]; ++i) {
+          long p[3] = {long(i), long(j), long(k)};
+          bool any = false;
+          for (int da = -1; da <= 0 && !any; ++da)
+            for (int db = -1; db <= 0 && !any; ++db) {
+              long c[3] = {p[0], p[1], p[2]};
+              c[a] += da;
+              c[b] += db;
+              any = sel(c[0], c[1], c[2]);
+            }
+          if (any)
+            edges.push_back({{box.lo[0] - 1 + int(i), box.lo[1] - 1 + int(j), box.lo[2] - 1 + int(k)}, axis});
+        }
+  }
+  return edges;
+}
+
+}  // namespace povstream::scene
