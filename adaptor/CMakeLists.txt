@@ -19,7 +19,7 @@ target_include_directories(povstream_adaptor PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(povstream_adaptor
   PUBLIC MPI::MPI_C
-  PRIVATE povstream::config povstream::proto cppzmq Threads::Threads)
+  PRIVATE povstream::config povstream::proto povstream::cell_mask cppzmq Threads::Threads)
 # The norm of vector fields is the one per-cell computation on the solver's side: let it vectorize.
 # No FMA contraction: the AVX2/AVX-512 clones of the norm must give the bits the baseline one gives, so
 # a field's df3 does not depend on the CPU of the rank that shipped it.

@@ -2,7 +2,7 @@
 #
 #   P/bin/povstream, P/bin/lbm-mini
 #   P/include/povstream/adaptor.h, adaptor.hpp, adaptor/comm.hpp     (the adaptor's public API only)
-#   P/lib/libpovstream_adaptor.a, plus libpovstream_config.a and libpovstream_proto.a, which the static
+#   P/lib/libpovstream_adaptor.a, plus libpovstream_config.a, libpovstream_proto.a and libpovstream_cell_mask.a, which the static
 #       adaptor needs at link time (their headers are internal and not installed)
 #   P/lib/cmake/povstream/povstreamConfig.cmake ...                  find_package(povstream) -> povstream::adaptor
 #
@@ -16,7 +16,7 @@ set(POVSTREAM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/povstream)
 if(NOT POVSTREAM_ADAPTOR_ONLY)
   install(TARGETS povstream lbm-mini RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
-install(TARGETS povstream_adaptor povstream_config povstream_proto EXPORT povstreamTargets
+install(TARGETS povstream_adaptor povstream_config povstream_proto povstream_cell_mask EXPORT povstreamTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES adaptor/include/povstream/adaptor.h adaptor/include/povstream/adaptor.hpp
