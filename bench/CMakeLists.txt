@@ -50,3 +50,6 @@ if(POVSTREAM_BUILD_TESTS)
       FAIL_REGULAR_EXPRESSION "skipped|ERROR")
   endif()
 endif()
+
+# Not Google Benchmark: seeded synthetic flag fields for bench_cells.sh and the CellField render tests.
+add_executable(gen_cells gen_cells.cpp)

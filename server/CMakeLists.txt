@@ -12,6 +12,7 @@ add_library(povstream_server
   src/render_pool.cpp
   src/run.cpp
   src/server.cpp
+  src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -28,5 +29,6 @@ add_executable(povstream
   cli/render.cpp
   cli/movie.cpp
   cli/df3.cpp
-  cli/check.cpp)
+  cli/check.cpp
+  cli/cells.cpp)
 target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config CLI11::CLI11 spdlog::spdlog)

@@ -1,4 +1,5 @@
 // The CellField builder: a 3-D selection mask to few large boxes (cellfield.hpp says when that is exact).
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <vector>
@@ -76,36 +77,49 @@ CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox
     return g;
   }
 
-  // Greedy maximal boxes: from each cell that must be drawn and is not yet covered, grow along x, then
-  // the whole row along y, then the whole rectangle along z, over selected cells not yet covered.
-  // Enclosed cells never start a box but may be covered by one (a larger box, nothing else changes).
-  // `free_` is 1 for selected, uncovered cells.
-  std::vector<std::uint8_t> free_(mask, mask + n);
-  auto row_free = [&](std::size_t i0, std::size_t i1, std::size_t j, std::size_t k) {
-    const std::uint8_t* p = free_.data() + d.at(i0, j, k);
-    for (std::size_t i = 0; i <= i1 - i0; ++i)
-      if (!p[i]) return false;
+  // Greedy maximal boxes: from each cell that must be drawn and is not yet covered, grow the box one
+  // axis after the other while the next slab is all selected, over covered cells too (boxes of an
+  // opaque union may overlap: a face inside another box is never seen); of the six axis orders the
+  // largest box wins. Enclosed cells never start a box but may be covered by one.
+  // `todo` is 1 for selected cells no box covers yet.
+  std::vector<std::uint8_t> todo(mask, mask + n);
+  const std::size_t lim[3] = {d.x, d.y, d.z};
+  auto slab_selected = [&](const std::size_t* lo, const std::size_t* hi, int axis, std::size_t at) {
+    std::size_t l[3] = {lo[0], lo[1], lo[2]}, h[3] = {hi[0], hi[1], hi[2]};
+    l[axis] = h[axis] = at;
+    for (std::size_t k = l[2]; k <= h[2]; ++k)
+      for (std::size_t j = l[1]; j <= h[1]; ++j) {
+        const std::uint8_t* p = mask + d.at(l[0], j, k);
+        for (std::size_t i = 0; i <= h[0] - l[0]; ++i)
+          if (!p[i]) return false;
+      }
     return true;
   };
+  static const int kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   for (std::size_t k = 0; k < d.z; ++k)
     for (std::size_t j = 0; j < d.y; ++j)
       for (std::size_t i = 0; i < d.x; ++i) {
         const std::size_t c = d.at(i, j, k);
-        if (!free_[c] || hidden[c]) continue;
-        std::size_t i1 = i;
-        while (i1 + 1 < d.x && free_[c + (i1 + 1 - i)]) ++i1;
-        std::size_t j1 = j;
-        while (j1 + 1 < d.y && row_free(i, i1, j1 + 1, k)) ++j1;
-        std::size_t k1 = k;
-        for (bool grow = true; grow && k1 + 1 < d.z;) {
-          for (std::size_t jj = j; jj <= j1 && grow; ++jj) grow = row_free(i, i1, jj, k1 + 1);
-          if (grow) ++k1;
+        if (!todo[c] || hidden[c]) continue;
+        const std::size_t lo[3] = {i, j, k};
+        std::size_t best[3] = {i, j, k};
+        std::size_t best_volume = 0;
+        for (const auto& order : kOrders) {
+          std::size_t hi[3] = {i, j, k};
+          for (int a : order)
+            while (hi[a] + 1 < lim[a] && slab_selected(lo, hi, a, hi[a] + 1)) ++hi[a];
+          const std::size_t v = (hi[0] - i + 1) * (hi[1] - j + 1) * (hi[2] - k + 1);
+          if (v > best_volume) {
+            best_volume = v;
+            std::copy(hi, hi + 3, best);
+          }
         }
-        for (std::size_t kk = k; kk <= k1; ++kk)
-          for (std::size_t jj = j; jj <= j1; ++jj) std::memset(free_.data() + d.at(i, jj, kk), 0, i1 - i + 1);
-        g.boxes.push_back(global_box(box, i, j, k, i1, j1, k1));
+        for (std::size_t kk = k; kk <= best[2]; ++kk)
+          for (std::size_t jj = j; jj <= best[1]; ++jj)
+            std::memset(todo.data() + d.at(i, jj, kk), 0, best[0] - i + 1);
+        g.boxes.push_back(global_box(box, i, j, k, best[0], best[1], best[2]));
       }
-  for (std::size_t c = 0; c < n; ++c) g.hidden += free_[c];  // enclosed cells no box reached
+  for (std::size_t c = 0; c < n; ++c) g.hidden += todo[c];  // enclosed cells no box reached
   return g;
 }
 

@@ -126,8 +126,8 @@ std::string cellfield_frame_inc(const config::CellFieldSpec& cf, std::size_t fla
   const auto& f = cf.flags.at(flag);
   const std::string macro = cellfield_look_macro(cf.id, flag);
   std::string s;
-  s += "// CellField " + id_str(cf.id) + " flag " + std::to_string(flag) + " (value " + std::to_string(f.value) +
-       ") in " + cells_text(box) + ": " + std::to_string(g.cells) + " cells as " +
+  s += "// CellField " + id_str(cf.id) + " flag " + std::to_string(flag) + " (value " +
+       std::to_string(f.value) + ") in " + cells_text(box) + ": " + std::to_string(g.cells) + " cells as " +
        std::to_string(g.boxes.size()) + " boxes";
   if (g.hidden) s += ", " + std::to_string(g.hidden) + " enclosed cells left out";
   s += "\n";
@@ -176,8 +176,9 @@ std::string cellfield_declarations(const config::PovrayConfig& cfg, const config
     t += " * flag " + std::to_string(i) + ": value " + std::to_string(f.value);
     if (f.povvistype) t += ", povvistype " + std::to_string(*f.povvistype);
     if (f.wireframe) t += ", wireframe";
-    t += o.merge ? ": merged boxes, enclosed cells left out (opaque)"
-                 : (cf.merge ? ": one box per cell (the vis type may show inner faces)" : ": one box per cell");
+    t += o.merge
+             ? ": merged boxes, enclosed cells left out (opaque)"
+             : (cf.merge ? ": one box per cell (the vis type may show inner faces)" : ": one box per cell");
     t += "\n";
   }
   t += " ****************************************************/\n";

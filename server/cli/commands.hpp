@@ -16,6 +16,7 @@ Command add_render(CLI::App& app);
 Command add_movie(CLI::App& app);
 Command add_df3(CLI::App& app);
 Command add_check(CLI::App& app);
+Command add_cells(CLI::App& app);
 
 // "640x480" -> {640, 480}.
 std::pair<int, int> parse_size(const std::string& text);

@@ -6,6 +6,8 @@ const char* kind_name(PayloadKind k) {
   switch (k) {
     case PayloadKind::DensField:
       return "DensField";
+    case PayloadKind::CellField:
+      return "CellField";
   }
   return "unknown kind";
 }

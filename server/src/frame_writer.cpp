@@ -1,6 +1,7 @@
 #include "povstream/server/frame_writer.hpp"
 
 #include "povstream/scene/scene_writer.hpp"
+#include "povstream/server/stages/cellfield_stage.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
 
 namespace povstream::server {
@@ -8,6 +9,7 @@ namespace povstream::server {
 std::vector<std::unique_ptr<Stage>> default_stages() {
   std::vector<std::unique_ptr<Stage>> s;
   s.push_back(std::make_unique<stages::DensFieldStage>());
+  s.push_back(std::make_unique<stages::CellFieldStage>());
   return s;
 }
 

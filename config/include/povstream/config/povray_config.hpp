@@ -55,10 +55,10 @@ struct CellFlagSpec {
 };
 
 struct CellFieldSpec {
-  int id = 0;                        // order of definition, as DensFields
-  CellBox box;                       // clamped to the domain as DensFields are
-  std::vector<CellFlagSpec> flags;   // in order of definition; flag index = position here
-  bool merge = true;                 // `merge off;` keeps one box per cell, as the report does
+  int id = 0;                       // order of definition, as DensFields
+  CellBox box;                      // clamped to the domain as DensFields are
+  std::vector<CellFlagSpec> flags;  // in order of definition; flag index = position here
+  bool merge = true;                // `merge off;` keeps one box per cell, as the report does
   SourceLocation where;
 };
 

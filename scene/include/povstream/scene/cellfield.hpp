@@ -37,7 +37,8 @@ struct CellGeometry {
 };
 
 // mask: box.cells() 0/1 bytes, x fastest; returns the boxes to draw. Every selected cell that is not
-// enclosed is covered by exactly one box; boxes cover selected cells only and do not overlap.
+// enclosed is covered; boxes cover selected cells only. Merged boxes may overlap (exact for the opaque
+// union they are drawn as); one box per cell (merge false) does not.
 CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox& box,
                                  const CellBuildOptions& o);
 

@@ -14,8 +14,8 @@
 namespace povstream::server {
 
 // What a payload is (the wire's PayloadKind). Each kind has one stage that writes it (stage.hpp).
-enum class PayloadKind { DensField = 1 };
-const char* kind_name(PayloadKind k);  // "DensField"
+enum class PayloadKind { DensField = 1, CellField = 2 };
+const char* kind_name(PayloadKind k);  // "DensField", "CellField"
 
 // The value types of the wire. Which ones a kind accepts is its stage's decision.
 enum class ValueType { Float32, Float64, UInt8, UInt16, UInt32 };
@@ -25,8 +25,10 @@ const char* value_type_name(ValueType t);  // "float32", ..., "uint32"
 struct Payload {
   int rank = 0;
   PayloadKind kind = PayloadKind::DensField;
-  int item = 0;   // which object of its kind (DensField id, ...)
-  int patch = 0;  // the rank's patch number for the item
+  int item = 0;      // which object of its kind (DensField id, ...)
+  int patch = 0;     // the rank's patch number for the item
+  int sub = 0;       // CellField: the flag index within the CellField
+  int encoding = 1;  // the wire's Encoding of the bulk (1 raw; CellField masks: 2 bitmask, 3 runs)
   ValueType type = ValueType::Float32;
   int components = 1;         // values per cell or record
   bool gridded = true;        // box (true) or records (false)
