@@ -13,6 +13,7 @@ add_executable(povstream_scene_tests
   sdl_test.cpp
   listings_test.cpp
   render_test.cpp
+  cellfield_test.cpp
 )
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE
