@@ -46,21 +46,33 @@ struct DensFieldSpec {
   SourceLocation where;
 };
 
-// A flag of a CellField (report Sec. 6, Listing 10): the cells that carry `value` are drawn as boxes.
+// One `flag { value V; povvistype N; wireframe; }` of a CellField. A cell carries the flag when every bit
+// of `value` is set in its flag field entry ((f & value) == value: waLBerla's flags are bit flags, so a
+// value of one bit selects the cells with that bit, whatever else they carry; docs/SCENE.md).
 struct CellFlagSpec {
-  std::uint32_t value = 0;        // the flag's integer value (Listing 10: 256, 512)
+  std::uint32_t value = 0;        // the flag's integer value (Listing 10: 256, 512), never 0
   std::optional<int> povvistype;  // PovVisType id; none: the default grey texture
-  bool wireframe = false;
+  bool wireframe = false;         // draw the edges of every selected cell
   SourceLocation where;
 };
 
+// A `CellField { x ..; y ..; z ..; flag { ... } ... }` (report section 6).
 struct CellFieldSpec {
-  int id = 0;                       // order of definition, as DensFields
-  CellBox box;                      // clamped to the domain as DensFields are
+  int id = 0;                        // order of definition, as DensFields
+  std::string field = "FLAG_FIELD";  // the solver's flag field it shows (`field`, optional)
+  CellBox box;                       // clamped to the domain as DensFields are
+  std::array<bool, 3> whole_axis{false, false, false};
   std::vector<CellFlagSpec> flags;  // in order of definition; flag index = position here
   bool merge = true;                // `merge off;` keeps one box per cell, as the report does
   SourceLocation where;
 };
+
+// The flag names a `value` may use instead of a number (docs/SCENE.md); lbm-mini's flag field uses them.
+struct FlagName {
+  const char* name;
+  std::uint32_t value;
+};
+const std::vector<FlagName>& flag_names();
 
 struct Photons {
   bool collect = false, target = false, reflection = false, refraction = false;
@@ -131,7 +143,7 @@ struct PovrayConfig {
   std::vector<Resource> resources;
   std::vector<std::string> warnings;  // "file:line:col: warning: ..." (blocks of later issues, ...)
 
-  // Field names the scene needs (the solver may skip the others).
+  // Field names the scene needs (the solver may skip the others), flag fields of CellFields included.
   std::set<std::string> fields() const;
 };
 

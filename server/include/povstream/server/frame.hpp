@@ -25,10 +25,10 @@ const char* value_type_name(ValueType t);  // "float32", ..., "uint32"
 struct Payload {
   int rank = 0;
   PayloadKind kind = PayloadKind::DensField;
-  int item = 0;      // which object of its kind (DensField id, ...)
-  int patch = 0;     // the rank's patch number for the item
+  int item = 0;      // which object of its kind (DensField id, CellField id, ...)
   int sub = 0;       // CellField: the flag index within the CellField
-  int encoding = 1;  // the wire's Encoding of the bulk (1 raw; CellField masks: 2 bitmask, 3 runs)
+  int patch = 0;     // the rank's patch number for the item
+  int encoding = 1;  // the wire's Encoding of the bulk: 1 RAW; CellField 2 BITMASK or 3 RUNS (cell_mask.hpp)
   ValueType type = ValueType::Float32;
   int components = 1;         // values per cell or record
   bool gridded = true;        // box (true) or records (false)
