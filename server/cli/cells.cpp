@@ -42,22 +42,24 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// A cell is selected when its value is one of `flags` (bits: when it has every bit of one of them set, the
+// server's rule for waLBerla's bit flags).
 template <class T>
-void select(const std::string& raw, const std::vector<std::uint32_t>& flags, std::uint8_t* mask) {
+void select(const std::string& raw, const std::vector<std::uint32_t>& flags, bool bits, std::uint8_t* mask) {
   const std::size_t n = raw.size() / sizeof(T);
   const unsigned char* p = reinterpret_cast<const unsigned char*>(raw.data());
   for (std::size_t c = 0; c < n; ++c) {
     std::uint32_t v = 0;
     for (std::size_t b = 0; b < sizeof(T); ++b) v |= std::uint32_t(p[c * sizeof(T) + b]) << (8 * b);
     std::uint8_t s = 0;
-    for (const auto f : flags) s |= (v == f);
+    for (const auto f : flags) s |= bits ? (v & f) == f : v == f;
     mask[c] = s;
   }
 }
 
 int run_cells(const std::string& in, const std::string& dims_text, const std::string& type,
-              const std::string& flag_text, const std::string& out, const std::string& merge,
-              bool wireframe) {
+              const std::string& flag_text, const std::string& out, const std::string& merge, bool wireframe,
+              bool bits) {
   std::array<int, 3> dims;
   std::size_t vsize;
   std::vector<std::uint32_t> flags;
@@ -105,15 +107,16 @@ int run_cells(const std::string& in, const std::string& dims_text, const std::st
   const auto t_build = std::chrono::steady_clock::now();
   std::vector<std::uint8_t> mask(n);
   if (vsize == 1)
-    select<std::uint8_t>(raw, flags, mask.data());
+    select<std::uint8_t>(raw, flags, bits, mask.data());
   else if (vsize == 2)
-    select<std::uint16_t>(raw, flags, mask.data());
+    select<std::uint16_t>(raw, flags, bits, mask.data());
   else
-    select<std::uint32_t>(raw, flags, mask.data());
+    select<std::uint32_t>(raw, flags, bits, mask.data());
   const scene::CellGeometry g =
       scene::build_cell_geometry(mask.data(), cf.box, scene::cell_build_options(cfg, cf, 0));
   std::string text = "// povstream cells --in " + in + " --dims " + dims_text + " --type " + type +
-                     " --flag " + flag_text + " --merge " + merge + (wireframe ? " --wireframe" : "") + "\n";
+                     " --flag " + flag_text + " --merge " + merge + (wireframe ? " --wireframe" : "") +
+                     (bits ? " --bits" : "") + "\n";
   text +=
       "// Cells in the server's world coordinates: cell i covers [i-1, i]; waLBerla <x,y,z> is POV-Ray "
       "<x,z,y>.\n";
@@ -142,19 +145,25 @@ Command add_cells(CLI::App& app) {
       "that carry given values, merged into few boxes as the server's CellFields are");
   struct Opts {
     std::string in, out, dims, type = "u8", flags, merge = "on";
-    bool wireframe = false;
+    bool wireframe = false, bits = false;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--in", o->in, "raw voxel file, x fastest, little-endian")->required();
   sub->add_option("--dims", o->dims, "dimensions X,Y,Z")->required();
   sub->add_option("--type", o->type, "u8, u16 or u32")->capture_default_str();
-  sub->add_option("--flag", o->flags, "V[,V...]: the cells whose value is one of these")->required();
+  sub->add_option("--flag", o->flags, "V[,V...]: the cells whose value is one of these (see --bits)")
+      ->required();
   sub->add_option("--out", o->out, "include file to write (atomically)")->required();
   sub->add_option("--merge", o->merge, "on: merge cells into large boxes; off: one box per cell")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   sub->add_flag("--wireframe", o->wireframe, "also draw every selected cell's edges");
-  return {sub, [o] { return run_cells(o->in, o->dims, o->type, o->flags, o->out, o->merge, o->wireframe); }};
+  sub->add_flag("--bits", o->bits,
+                "select the cells that have every bit of a V set (bit flags, as the server's CellFields), "
+                "not the cells whose value is V");
+  return {sub, [o] {
+            return run_cells(o->in, o->dims, o->type, o->flags, o->out, o->merge, o->wireframe, o->bits);
+          }};
 }
 
 }  // namespace povstream::cli

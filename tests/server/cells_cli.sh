@@ -48,6 +48,11 @@ expect 0 "c16.inc: 180 objects \(180 boxes\) for 180 of 720 cells" \
 expect 0 "wireframe cylinders" "$POVSTREAM" cells --in f16.raw --dims 12,10,6 --type u16 --flag 7 --out w.inc --wireframe
 expect 0 "wireframe cylinders" "$POVSTREAM" cells --in f16.raw --dims 12,10,6 --type u16 --flag 7 --out wc.inc \
   --wireframe --merge off
+# --bits: the server's rule for bit flags (every bit of V set). Value 7 has bits 1, 2 and 4; 256 and 512 none.
+n7=$(python3 -c "import struct; v=struct.unpack('<720H', open('f16.raw','rb').read()); print(sum(c == 7 for c in v))")
+expect 0 "for $n7 of 720 cells" "$POVSTREAM" cells --in f16.raw --dims 12,10,6 --type u16 --flag 2 --bits --out b.inc
+expect 0 "for 0 of 720 cells" "$POVSTREAM" cells --in f16.raw --dims 12,10,6 --type u16 --flag 2 --out b.inc
+expect 0 "for 144 of 720 cells" "$POVSTREAM" cells --in f16.raw --dims 12,10,6 --type u16 --flag 256 --bits --out b.inc
 boxes() { grep -c '^box{' "$1" || true; }
 [[ $(boxes m8.inc) -lt 40 ]] || failed "m8.inc has $(boxes m8.inc) boxes for 180 cells"
 grep '^box{' m8.inc > m8.body; grep '^box{' m16.inc > m16.body; grep '^box{' m32.inc > m32.body
