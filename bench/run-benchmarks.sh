@@ -7,6 +7,8 @@
 #   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
 #   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
 #   CLI_RUNS=20        runs of `povstream df3` in the CLI timing loop (0 skips it)
+#   POVSTREAM_BENCH_CELLS=1  also bench/bench_cells.sh (CellFields merged vs one box per cell, needs povray;
+#                      POVSTREAM_BENCH_CELLS_FULL=1 adds the 941x941x45 case: minutes and 5 GB per cell)
 #   POVSTREAM_FUEL64   the fuel-64.txt volume (default ../shared/data/fuel-64.txt next to the repo, optional:
 #                      without it bench_quantize and the df3 timing use a generated volume like it, and say so)
 #
@@ -110,6 +112,12 @@ EOF
 else
   echo
   echo "(povstream df3 CLI timing skipped: CLI_RUNS=0 or no python3)"
+fi
+if [[ ${POVSTREAM_BENCH_CELLS:-0} == 1 ]]; then
+  echo
+  echo "## CellFields: merged boxes vs one box per cell (bench/bench_cells.sh)"
+  echo
+  "$root/bench/bench_cells.sh" "$build" || status=1
 fi
 echo
 echo "total: $(( $(date +%s) - start )) s"
