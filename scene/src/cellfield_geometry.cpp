@@ -20,21 +20,19 @@ Dims dims_of(const config::CellBox& box) {
   return {std::size_t(s[0]), std::size_t(s[1]), std::size_t(s[2])};
 }
 
-// Cells enclosed on all six sides by selected cells of the mask; cells on the box's faces never are
-// (what lies outside the box is not known here, so it counts as empty).
-std::vector<std::uint8_t> enclosed(const std::uint8_t* m, const Dims& d) {
-  std::vector<std::uint8_t> e(d.x * d.y * d.z, 0);
-  if (d.x < 3 || d.y < 3 || d.z < 3) return e;
+// Sets bit 1 of st for the cells enclosed on all six sides by selected cells of the mask; cells on the
+// box's faces never are (what lies outside the box is not known here, so it counts as empty).
+void mark_enclosed(const std::uint8_t* m, const Dims& d, std::uint8_t* st) {
+  if (d.x < 3 || d.y < 3 || d.z < 3) return;
   const std::size_t sy = d.x, sz = d.x * d.y;
   for (std::size_t k = 1; k + 1 < d.z; ++k)
     for (std::size_t j = 1; j + 1 < d.y; ++j) {
       const std::size_t row = d.at(0, j, k);
       for (std::size_t i = 1; i + 1 < d.x; ++i) {
         const std::size_t c = row + i;
-        e[c] = m[c] & m[c - 1] & m[c + 1] & m[c - sy] & m[c + sy] & m[c - sz] & m[c + sz];
+        st[c] |= (m[c] & m[c - 1] & m[c + 1] & m[c - sy] & m[c + sy] & m[c - sz] & m[c + sz]) << 1;
       }
     }
-  return e;
 }
 
 config::CellBox global_box(const config::CellBox& box, std::size_t i0, std::size_t j0, std::size_t k0,
@@ -59,16 +57,18 @@ CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox
                                   ", not 0 or 1");
     g.cells += mask[c];
   }
-  const std::vector<std::uint8_t> hidden =
-      o.cull_hidden ? enclosed(mask, d) : std::vector<std::uint8_t>(n, 0);
+  // Per cell: bit 0 selected and not yet covered by a box, bit 1 enclosed (one array: the masks are large).
+  std::vector<std::uint8_t> st(mask, mask + n);
+  if (o.cull_hidden) mark_enclosed(mask, d, st.data());
 
   if (!o.merge) {
+    g.boxes.reserve(g.cells);
     for (std::size_t k = 0; k < d.z; ++k)
       for (std::size_t j = 0; j < d.y; ++j)
         for (std::size_t i = 0; i < d.x; ++i) {
           const std::size_t c = d.at(i, j, k);
           if (!mask[c]) continue;
-          if (hidden[c]) {
+          if (st[c] & 2) {
             ++g.hidden;
             continue;
           }
@@ -81,8 +81,6 @@ CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox
   // axis after the other while the next slab is all selected, over covered cells too (boxes of an
   // opaque union may overlap: a face inside another box is never seen); of the six axis orders the
   // largest box wins. Enclosed cells never start a box but may be covered by one.
-  // `todo` is 1 for selected cells no box covers yet.
-  std::vector<std::uint8_t> todo(mask, mask + n);
   const std::size_t lim[3] = {d.x, d.y, d.z};
   auto slab_selected = [&](const std::size_t* lo, const std::size_t* hi, int axis, std::size_t at) {
     std::size_t l[3] = {lo[0], lo[1], lo[2]}, h[3] = {hi[0], hi[1], hi[2]};
@@ -100,7 +98,7 @@ CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox
     for (std::size_t j = 0; j < d.y; ++j)
       for (std::size_t i = 0; i < d.x; ++i) {
         const std::size_t c = d.at(i, j, k);
-        if (!todo[c] || hidden[c]) continue;
+        if (st[c] != 1) continue;  // covered, unselected, or enclosed
         const std::size_t lo[3] = {i, j, k};
         std::size_t best[3] = {i, j, k};
         std::size_t best_volume = 0;
@@ -116,10 +114,10 @@ CellGeometry build_cell_geometry(const std::uint8_t* mask, const config::CellBox
         }
         for (std::size_t kk = k; kk <= best[2]; ++kk)
           for (std::size_t jj = j; jj <= best[1]; ++jj)
-            std::memset(todo.data() + d.at(i, jj, kk), 0, best[0] - i + 1);
+            std::memset(st.data() + d.at(i, jj, kk), 0, best[0] - i + 1);
         g.boxes.push_back(global_box(box, i, j, k, best[0], best[1], best[2]));
       }
-  for (std::size_t c = 0; c < n; ++c) g.hidden += todo[c];  // enclosed cells no box reached
+  for (std::size_t c = 0; c < n; ++c) g.hidden += st[c] & 1;  // enclosed cells no box reached
   return g;
 }
 
