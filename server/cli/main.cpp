@@ -14,8 +14,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   spdlog::set_pattern("[%H:%M:%S.%e] [povstream] [%^%l%$] %v");
   using namespace povstream::cli;
-  const Command commands[] = {add_serve(app), add_render(app), add_movie(app), add_df3(app), add_check(app),
-                              add_cells(app)};
+  const Command commands[] = {add_serve(app), add_render(app), add_movie(app),
+                              add_df3(app),   add_check(app),  add_cells(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
