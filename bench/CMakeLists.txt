@@ -56,3 +56,6 @@ add_executable(bench_cell_mask_bytes cell_mask_bytes.cpp)
 target_link_libraries(bench_cell_mask_bytes PRIVATE povstream::adaptor povstream::config povstream::proto
                                                     povstream::cell_mask)
 target_include_directories(bench_cell_mask_bytes PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+
+# Not Google Benchmark: seeded synthetic flag fields for bench_cells.sh and the CellField render tests.
+add_executable(gen_cells gen_cells.cpp)
