@@ -4,6 +4,7 @@
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ PUSH/PULL of the same messages
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
+#   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
 set(POVSTREAM_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "benchmark inputs (fuel-64.txt)")
 
 add_library(povstream_bench_common INTERFACE)
@@ -31,3 +32,11 @@ target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::ser
 add_executable(bench_quantize bench_quantize.cpp)
 target_link_libraries(bench_quantize PRIVATE povstream_bench_common povstream::scene)
 target_compile_definitions(bench_quantize PRIVATE POVSTREAM_FUEL64="${POVSTREAM_BENCH_DATA}/fuel-64.txt")
+
+# Not Google Benchmark: an MPI program that prints its own table row; run-benchmarks.sh starts the server.
+add_executable(bench_insitu bench_insitu.cpp ${PROJECT_SOURCE_DIR}/solver-mini/app/lbm_block.cpp)
+target_link_libraries(bench_insitu PRIVATE povstream_bench_common povstream::adaptor povstream::config
+                                           povstream::lbm povstream::scene)
+target_include_directories(bench_insitu PRIVATE ${PROJECT_SOURCE_DIR}/solver-mini/app)
+target_compile_definitions(bench_insitu PRIVATE
+                           POVSTREAM_CANAL_PRM="${PROJECT_SOURCE_DIR}/solver-mini/cases/canal.prm")

@@ -4,10 +4,14 @@
 #   bench/run-benchmarks.sh [BUILD_DIR]        BUILD_DIR: default $BUILD, else build/ (relative to the repo)
 #
 # Environment:
+#   ONLY="a b"         run only these of bench_adaptor bench_solver_frame bench_ingest bench_quantize
+#                      bench_insitu cli (default: all), e.g. ONLY=bench_insitu
 #   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
 #   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
 #   CLI_RUNS=20        runs of `povstream df3` in the CLI timing loop (0 skips it)
 #   POVSTREAM_FUEL64   the fuel-64.txt volume (default ../shared/data/fuel-64.txt next to the repo)
+#   INSITU_FRAMES=100  frames of each kind per repetition of bench_insitu (0 skips it)
+#   INSITU_RANKS="1 4" rank counts of bench_insitu (mpiexec --oversubscribe)
 #
 # The full Google Benchmark output of each program goes to BUILD_DIR/bench-results/<program>.txt (and .json);
 # only the summary tables are printed. Benchmarks are not tests: this script fails only if a program
@@ -24,8 +28,10 @@ cli_runs=${CLI_RUNS:-20}
 fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
 export POVSTREAM_FUEL64="$fuel"
 
-for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize povstream; do
-  if [[ ! -x $bin/$b ]]; then
+only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_insitu cli} "
+selected() { [[ $only == *" $1 "* ]]; }
+for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_insitu povstream; do
+  if { selected "$b" || [[ $b = povstream ]]; } && [[ ! -x $bin/$b ]]; then
     echo "run-benchmarks: $bin/$b is missing: build first (make build, or cmake --build $build)" >&2
     exit 1
   fi
@@ -46,6 +52,7 @@ echo "- repetitions: $reps (interleaved at random); every ratio is measured with
 status=0
 start=$(date +%s)
 for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize; do
+  selected "$b" || continue
   t0=$(date +%s)
   # shellcheck disable=SC2086
   if ! "$bin/$b" --benchmark_repetitions="$reps" --benchmark_enable_random_interleaving=true \
@@ -59,8 +66,49 @@ for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize; do
   echo "($b: $(( $(date +%s) - t0 )) s, load average after: $(cut -d' ' -f1-3 /proc/loadavg); full output $out/$b.txt)"
 done
 
+# Streaming vs in situ (bench_insitu): lbm-mini's canal on each rank count, streaming to a real
+# `povstream serve --render none` on loopback, writing in situ to a directory on the local disk.
+insitu_frames=${INSITU_FRAMES:-100}
+if (( insitu_frames > 0 )) && selected bench_insitu; then
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_mpi_yield_when_idle=1
+  work=$(mktemp -d /tmp/povstream-bench-insitu.XXXXXX)
+  header=""
+  t0=$(date +%s)
+  : >"$out/bench_insitu.txt"
+  for ranks in ${INSITU_RANKS:-1 4}; do
+    port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+    "$bin/povstream" serve --listen "tcp://127.0.0.1:$port" --out "$work/server-$ranks" --render none \
+      --exit-after-run >"$work/server-$ranks.log" 2>&1 &
+    server=$!
+    # shellcheck disable=SC2086
+    if mpiexec --oversubscribe -n "$ranks" "$bin/bench_insitu" --endpoint "tcp://127.0.0.1:$port" \
+        --out "$work/insitu-$ranks" --frames "$insitu_frames" --reps "$reps" $header \
+        >"$work/insitu-$ranks.txt" 2>&1 && wait "$server"; then
+      # Every streamed frame must have been written by the server (delivered, not just queued).
+      streamed=$(sed -n 's/^streamed frames: //p' "$work/insitu-$ranks.txt")
+      written=$(grep -vc '^#' "$work/server-$ranks/manifest.tsv" || true)
+      if [[ $streamed != "$written" ]]; then
+        echo "**bench_insitu on $ranks rank(s): $streamed frames streamed, $written written by the server**"
+        status=1
+      fi
+    else
+      kill "$server" 2>/dev/null || true
+      echo "**bench_insitu on $ranks rank(s) failed** (output: $out/bench_insitu.txt)"
+      status=1
+    fi
+    cat "$work/insitu-$ranks.txt" "$work/server-$ranks.log" >>"$out/bench_insitu.txt"
+    grep -v '^streamed frames:\|^\[povstream' "$work/insitu-$ranks.txt" || true
+    header=--no-header
+  done
+  rm -rf "$work"
+  echo
+  echo "(bench_insitu: $(( $(date +%s) - t0 )) s, load average after: $(cut -d' ' -f1-3 /proc/loadavg); full output $out/bench_insitu.txt)"
+fi
+
 # `povstream df3` end to end on fuel-64: process start, read, quantize, write, per run.
-if (( cli_runs > 0 )) && [[ -f $fuel ]] && command -v python3 >/dev/null; then
+if ! selected cli; then
+  :
+elif (( cli_runs > 0 )) && [[ -f $fuel ]] && command -v python3 >/dev/null; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
   python3 - "$fuel" "$tmp/fuel.raw" <<'EOF'
