@@ -79,8 +79,8 @@ std::vector<T> make_block(const Case& c) {
 }
 
 // The extraction loops of adaptor/src/extract.cpp (norm accumulated in double, stored as T; SoA, AoS with
-// stride 3, generic strides; without its range check of double norms, fused into its loops, which costs the
-// interleaved double norm 5-10 %), for `extract`: built for the x86-64 baseline (SSE2, the adaptor's
+// stride 3, generic strides; without its range check of double norms, which is fused into its loops), for
+// `extract`: built for the x86-64 baseline (SSE2, the adaptor's
 // "default" clone), and again for AVX2 and AVX-512 (its other two clones).
 template <class T>
 inline __attribute__((always_inline)) void extract_loops(const povstream_patch& p, int zlo, int zhi, T* out) {
@@ -147,12 +147,10 @@ bool has_avx2() {
 // Untimed, after every operation that writes through the caches: writes its dirty lines back to memory
 // (clwb), so that no operation pays for another's write-backs. This loop leaves up to ~12 MiB dirty per
 // iteration (memcpys, malloc+memcpy, three extract variants); without the step the streaming stores of
-// whatever runs next compete with those write-backs: f64 dens 94-96 us a frame without it, 67 us with it,
-// in the same build (POVSTREAM_BENCH_WRITE_BACK=0 turns it off; docs/BENCHMARKS.md §1). Streaming stores
-// leave nothing dirty, so the adaptor's frame and its unsent extraction need no write-back. Only outputs of
-// 512 KiB and more: on this CPU clwb also evicts, and a 32 KiB memcpy into a written-back buffer runs at
-// 0.62-0.66 us instead of 0.25 us (from L1/L2), while for 1-2 MiB it makes no difference
-// (build/bin/probe_writeback).
+// whatever runs next compete with those write-backs (POVSTREAM_BENCH_WRITE_BACK=0 turns it off; the A/B is
+// in docs/BENCHMARKS.md §1). Streaming stores leave nothing dirty, so the adaptor's frame and its unsent
+// extraction need no write-back. Only outputs of 512 KiB and more: clwb also evicts, which slows a small
+// memcpy into a written-back buffer but not a 1-2 MiB one (build/bin/probe_writeback).
 constexpr std::size_t kWriteBackFrom = std::size_t(512) << 10;
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target("clwb"))) void write_back_lines(const void* p, std::size_t bytes) {

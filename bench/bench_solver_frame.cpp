@@ -193,7 +193,7 @@ void register_all() {
         ->UseManualTime()
         ->Unit(benchmark::kMicrosecond)
         ->Iterations(std::getenv("BENCH_FRAMES") ? std::atoi(std::getenv("BENCH_FRAMES"))
-                                                 : 100);  // 4 steps of 5-20 ms per iteration
+                                                 : 100);  // 4 time steps per iteration
 }
 
 }  // namespace

@@ -173,8 +173,8 @@ POVSTREAM_AVX2 void kernel_avx2(const void* s, bool f32, int prec, std::size_t n
   run_all(s, f32, prec, n, d, p, c);
 }
 
-// AVX-512: count and convert in one pass, 16 values per step in registers. (GCC's vectorization of the two
-// loops above reached only ~0.4x memcpy speed on float32 input in L2.) The counts are popcounts of compare
+// AVX-512: count and convert in one pass, 16 values per step in registers (GCC's vectorization of the two
+// loops above is far slower on input in L2: docs/BENCHMARKS.md §3). The counts are popcounts of compare
 // masks, on the integer units; the conversions to integers are the 64-bit ones with saturating narrowing
 // (the 32-bit double->int conversions have 2/3 of their throughput). The codes are bit-identical to
 // convert(): the same double subtraction and multiplication (no FMA), then an exact equivalent of its
@@ -272,9 +272,9 @@ POVSTREAM_AVX512 POVSTREAM_INLINE void store8(std::uint8_t* dst, __m512i q, __mm
 template <typename In, int P, bool Masked>
 POVSTREAM_AVX512 POVSTREAM_INLINE void step16(const In* s, std::uint8_t* d, __mmask16 k, const Consts& c,
                                               Tally& t) {
-  // Double input from DRAM needs prefetching (into L2) 4 KiB ahead to keep up with memcpy: measured 1.2-1.5x
-  // memcpy speed with it, 0.75-1.25x without (the hardware prefetchers fall behind). For float input it
-  // costs more than it gains, and it costs a little on input already in the caches.
+  // Double input from DRAM needs prefetching (into L2) 4 KiB ahead to keep up with memcpy: the hardware
+  // prefetchers fall behind (A/B in docs/BENCHMARKS.md §3). For float input it costs more than it gains,
+  // and it costs a little on input already in the caches.
   if constexpr (!Masked && sizeof(In) == 8)
     for (std::uintptr_t b = 0; b < 16 * sizeof(In); b += 64)
       _mm_prefetch(reinterpret_cast<const char*>(reinterpret_cast<std::uintptr_t>(s) + b + 4096),

@@ -262,9 +262,9 @@ class Server::Impl {
   }
 
   // Blocks while the writer is behind (frames or bytes): the socket stops being read and ZeroMQ pushes
-  // back on the ranks. The writer is not woken per frame: waking a thread on another CPU costs the waker
-  // 12-30 us here, more than ingesting a frame. It polls the queue on its own timer instead (write_loop)
-  // and is woken only when a backlog builds up.
+  // back on the ranks. The writer is not woken per frame: waking a thread on another CPU can cost the
+  // waker more than ingesting a frame (docs/BENCHMARKS.md, Machine). It polls the queue on its own timer
+  // instead (write_loop) and is woken only when a backlog builds up.
   void enqueue(CompleteFrame f) {
     const std::size_t bytes = bytes_of(f);
     std::unique_lock<std::mutex> lock(mutex_);

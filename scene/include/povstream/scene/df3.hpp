@@ -43,7 +43,7 @@ class Quantizer {
   // Quantizes a block of size[0]*size[1]*size[2] values, contiguous in src (x fastest, then y, then z),
   // into dst where consecutive x-rows start row_stride bytes apart and consecutive z-slices slice_stride
   // bytes apart: e.g. a patch into its place inside a stitched volume. Same bytes and counts as run() row
-  // by row, but short rows are quantized together through a staging buffer (much faster for rows of ~50).
+  // by row, but short rows are quantized together through a staging buffer (docs/BENCHMARKS.md §3).
   QuantizeStats run_box(const void* src, ValueType type, const std::array<int, 3>& size, std::uint8_t* dst,
                         std::size_t row_stride, std::size_t slice_stride) const;
   // The value POV-Ray's function returns for a code: lo + code/(2^(8p)-1) * (hi - lo). Inline: error
