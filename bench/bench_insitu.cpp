@@ -145,7 +145,7 @@ struct InSituField {
 };
 
 struct Phases {
-  double quantize = 0, df3 = 0, include = 0, fsync = 0;
+  double quantize = 0, df3_write = 0, df3_fsync = 0, inc_write = 0, inc_fsync = 0;
 };
 
 class InSitu {
@@ -169,7 +169,7 @@ class InSitu {
   // Writes frame `frame` of every DensField from the solver's fields; returns the time of each phase.
   Phases write(const lbm::Solver& solver, std::uint64_t frame) {
     Phases p;
-    std::vector<std::string> written;
+    std::vector<std::string> df3s, incs;
     for (auto& f : fields_) {
       auto t0 = pb::Clock::now();
       if (!f.local.empty()) {
@@ -179,21 +179,23 @@ class InSitu {
       p.quantize += pb::seconds_since(t0);
       t0 = pb::Clock::now();
       if (!f.local.empty()) {
-        const std::string df3 = dir_ + "/" + scene::df3_path_patch(f.spec.id, pid_, 0, frame);
-        scene::write_df3(df3, f.local.size(), f.spec.precision, f.voxels.data());
-        written.push_back(df3);
+        df3s.push_back(dir_ + "/" + scene::df3_path_patch(f.spec.id, pid_, 0, frame));
+        scene::write_df3(df3s.back(), f.local.size(), f.spec.precision, f.voxels.data());
       }
-      p.df3 += pb::seconds_since(t0);
-      // Rewritten every frame, as a per-frame scene needs it (and write_text_atomic would skip it).
+      p.df3_write += pb::seconds_since(t0);
+      // Rewritten every frame (atomically, over the previous one), as a scene that may change between
+      // frames needs it; write_text_atomic would skip an unchanged file.
       t0 = pb::Clock::now();
-      const std::string inc = dir_ + "/" + scene::densfield_inc_path_patch(f.spec.id, pid_);
-      scene::write_file_atomic(inc, f.include_text.data(), f.include_text.size());
-      written.push_back(inc);
-      p.include += pb::seconds_since(t0);
+      incs.push_back(dir_ + "/" + scene::densfield_inc_path_patch(f.spec.id, pid_));
+      scene::write_file_atomic(incs.back(), f.include_text.data(), f.include_text.size());
+      p.inc_write += pb::seconds_since(t0);
     }
-    const auto t0 = pb::Clock::now();
-    for (const auto& path : written) fsync_file(path);
-    p.fsync = pb::seconds_since(t0);
+    auto t0 = pb::Clock::now();
+    for (const auto& path : df3s) fsync_file(path);
+    p.df3_fsync = pb::seconds_since(t0);
+    t0 = pb::Clock::now();
+    for (const auto& path : incs) fsync_file(path);
+    p.inc_fsync = pb::seconds_since(t0);
     return p;
   }
 
@@ -254,9 +256,21 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-struct Rep {
-  double stream = 0, insitu = 0, quantize = 0, df3 = 0, include = 0, fsync = 0, step = 0;  // s per frame
+// Per frame, each the slowest rank's: the two ways of writing it, the in-situ work without the include
+// files (as if they were written once per run), the in-situ phases, and the time step.
+enum Metric {
+  kStream,
+  kInSitu,
+  kDf3Only,
+  kQuantize,
+  kDf3Write,
+  kDf3Fsync,
+  kIncWrite,
+  kIncFsync,
+  kStep,
+  kMetrics
 };
+using Rep = std::array<double, kMetrics>;  // seconds per frame (kStep: per step)
 
 int run(int argc, char** argv) {
   int rank = 0, size = 1;
@@ -343,32 +357,29 @@ int run(int argc, char** argv) {
   // Warm-up frames of both kinds (first touches, connection, first files), not timed.
   for (int i = 0; i < 3; ++i) step(), stream(), step(), insitu.write(solver, insitu_frame++);
   for (int r = 0; r < o.reps; ++r) {
-    Rep rep;
-    double step_sum = 0;
+    Rep rep{};
     for (int f = 0; f < o.frames; ++f) {
-      // [stream, insitu, quantize, df3, include, fsync, step]: this rank's times, then the slowest rank's.
-      std::array<double, 7> t{};
+      Rep t{};  // this rank's times, then the slowest rank's
       for (int op : order.next()) {
-        t[6] += step();
+        t[kStep] += step();
         MPI_Barrier(MPI_COMM_WORLD);
         if (op == 0) {
-          t[0] = stream();
+          t[kStream] = stream();
         } else {
           const auto t0 = pb::Clock::now();
           const Phases p = insitu.write(solver, insitu_frame++);
-          t[1] = pb::seconds_since(t0);
-          t[2] = p.quantize, t[3] = p.df3, t[4] = p.include, t[5] = p.fsync;
+          t[kInSitu] = pb::seconds_since(t0);
+          t[kDf3Only] = p.quantize + p.df3_write + p.df3_fsync;
+          t[kQuantize] = p.quantize, t[kDf3Write] = p.df3_write, t[kDf3Fsync] = p.df3_fsync;
+          t[kIncWrite] = p.inc_write, t[kIncFsync] = p.inc_fsync;
         }
       }
-      std::array<double, 7> slowest{};
-      MPI_Allreduce(t.data(), slowest.data(), 7, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-      rep.stream += slowest[0], rep.insitu += slowest[1], rep.quantize += slowest[2];
-      rep.df3 += slowest[3], rep.include += slowest[4], rep.fsync += slowest[5];
-      step_sum += slowest[6];
+      Rep slowest{};
+      MPI_Allreduce(t.data(), slowest.data(), kMetrics, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+      for (int m = 0; m < kMetrics; ++m) rep[m] += slowest[m];
     }
-    const double n = o.frames;
-    rep.stream /= n, rep.insitu /= n, rep.quantize /= n, rep.df3 /= n, rep.include /= n, rep.fsync /= n;
-    rep.step = step_sum / (2 * n);
+    for (int m = 0; m < kMetrics; ++m) rep[m] /= o.frames;
+    rep[kStep] /= 2;  // two steps per frame
     reps.push_back(rep);
   }
   adaptor->close();
@@ -379,13 +390,14 @@ int run(int argc, char** argv) {
   MPI_Reduce(&shipped, &shipped_total, 1, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
 
   if (rank == 0) {
-    std::vector<double> ratio, ins, str, q, w, inc, s, stp;
-    for (const auto& r : reps) {
-      ratio.push_back(r.insitu / r.stream);
-      ins.push_back(r.insitu), str.push_back(r.stream), q.push_back(r.quantize), w.push_back(r.df3);
-      inc.push_back(r.include);
-      s.push_back(r.fsync), stp.push_back(r.step);
-    }
+    auto med = [&](Metric m) {
+      std::vector<double> v;
+      for (const auto& r : reps) v.push_back(r[m]);
+      return 1e3 * median(v);
+    };
+    std::vector<double> ratio, df3_ratio;
+    for (const auto& r : reps)
+      ratio.push_back(r[kInSitu] / r[kStream]), df3_ratio.push_back(r[kDf3Only] / r[kStream]);
     const double m = median(ratio);
     if (o.header) {
       std::printf(
@@ -394,20 +406,19 @@ int run(int argc, char** argv) {
           std::filesystem::path(o.prm).filename().c_str(), settings.params.domain[0],
           settings.params.domain[1], settings.params.domain[2]);
       std::printf(
-          "| ranks | frames | in situ ms | gather+quantize ms | write df3 ms | write inc ms | fsync ms | "
-          "df3 KiB | stream ms | shipped KiB | LBM step ms | drops | in situ / stream (min..max) | "
-          "target >= 20 |\n"
-          "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+          "| ranks | frames | in situ ms | gather+quantize ms | df3 write ms | df3 fsync ms | inc write ms | "
+          "inc fsync ms | df3 KiB | stream ms | shipped KiB | LBM step ms | drops | df3 only / stream | "
+          "in situ / stream (min..max) | target >= 20 |\n"
+          "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     }
     std::printf(
-        "| %d (%dx%dx%d) | %d x %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f | %.3f | %.0f | %.2f | %llu | "
-        "**%.1f** "
-        "(%.1f..%.1f) | %s |\n",
-        size, comm.dims()[0], comm.dims()[1], comm.dims()[2], o.reps, o.frames, 1e3 * median(ins),
-        1e3 * median(q), 1e3 * median(w), 1e3 * median(inc), 1e3 * median(s), total[1] / 1024.0,
-        1e3 * median(str), shipped_total / 1024.0, 1e3 * median(stp),
-        static_cast<unsigned long long>(total[0]), m, *std::min_element(ratio.begin(), ratio.end()),
-        *std::max_element(ratio.begin(), ratio.end()),
+        "| %d (%dx%dx%d) | %d x %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f | %.3f | %.0f | %.2f | "
+        "%llu | "
+        "%.1f | **%.1f** (%.1f..%.1f) | %s |\n",
+        size, comm.dims()[0], comm.dims()[1], comm.dims()[2], o.reps, o.frames, med(kInSitu), med(kQuantize),
+        med(kDf3Write), med(kDf3Fsync), med(kIncWrite), med(kIncFsync), total[1] / 1024.0, med(kStream),
+        shipped_total / 1024.0, med(kStep), static_cast<unsigned long long>(total[0]), median(df3_ratio), m,
+        *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()),
         total[0] ? "**invalid: drops**" : (m >= 20 ? "met" : "**missed**"));
     std::printf("streamed frames: %llu\n", static_cast<unsigned long long>(streamed));
     std::fflush(stdout);
