@@ -15,8 +15,10 @@
 //   bench_insitu --endpoint tcp://127.0.0.1:PORT --out DIR [--prm FILE] [--frames N] [--reps R]
 //                [--warmup STEPS] [--no-header]
 //
-// Prints one markdown table row per run (and the header unless --no-header), then a line
-// "streamed frames: N" that the script checks against the server's manifest. Exit 0 ok, 1 a measurement
+// Prints one markdown table row per run (and the header unless --no-header), then the lines
+// "streamed frames: N", which the script checks against the server's manifest, and "same fields: server
+// frame S, in-situ frame F": a last frame written both ways from the same fields, whose df3 files the
+// script compares (on one rank). Exit 0 ok, 1 a measurement
 // is invalid (a frame was dropped) or a write failed, 2 usage or parameter-file error.
 #include <fcntl.h>
 #include <mpi.h>
@@ -331,7 +333,7 @@ int run(int argc, char** argv) {
   InSitu insitu(config, blk, rank, o.out);
   const std::int64_t spacing = config.spacing;
   std::int64_t stream_step = 0;
-  std::uint64_t insitu_frame = 0, streamed = 0;
+  std::uint64_t insitu_frame = 0, streamed = 0, last_streamed = 0;
 
   // One time step (max over ranks), then the fields as lbm-mini computes them for a written step.
   auto step = [&] {
@@ -347,7 +349,9 @@ int run(int argc, char** argv) {
       throw std::runtime_error("begin_frame did not take a step that is a multiple of `spacing`");
     if (need_rho) adaptor->put_field("FIELD_DENS", rho);
     if (need_u) adaptor->put_field("FIELD_VELOCITY", u);
-    adaptor->end_frame();
+    povstream::FrameStats fs{};
+    adaptor->end_frame(&fs);
+    last_streamed = fs.frame;
     ++streamed;
     return pb::seconds_since(t0);
   };
@@ -382,6 +386,10 @@ int run(int argc, char** argv) {
     rep[kStep] /= 2;  // two steps per frame
     reps.push_back(rep);
   }
+  // One more frame of each kind from the same fields (no step between them), untimed: the script
+  // compares the in-situ df3 files with the server's (on one rank, one patch is the whole box).
+  stream();
+  insitu.write(solver, insitu_frame++);
   adaptor->close();
   const auto st = adaptor->stats();
   std::uint64_t local[2] = {st.frames_dropped, insitu.df3_bytes()}, total[2] = {0, 0};
@@ -421,6 +429,9 @@ int run(int argc, char** argv) {
         *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()),
         total[0] ? "**invalid: drops**" : (m >= 20 ? "met" : "**missed**"));
     std::printf("streamed frames: %llu\n", static_cast<unsigned long long>(streamed));
+    std::printf("same fields: server frame %llu, in-situ frame %llu\n",
+                static_cast<unsigned long long>(last_streamed),
+                static_cast<unsigned long long>(insitu_frame - 1));
     std::fflush(stdout);
   }
   return total[0] && rank == 0 ? 1 : 0;

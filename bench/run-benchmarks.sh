@@ -91,13 +91,29 @@ if (( insitu_frames > 0 )) && selected bench_insitu; then
         echo "**bench_insitu on $ranks rank(s): $streamed frames streamed, $written written by the server**"
         status=1
       fi
+      # On one rank the in-situ patch is the whole DensField box: its df3 must be the server's, byte for byte.
+      read -r sf isf < <(sed -n 's/^same fields: server frame \([0-9]*\), in-situ frame \([0-9]*\)$/\1 \2/p' \
+        "$work/insitu-$ranks.txt")
+      if [[ $ranks = 1 ]]; then
+        compared=0
+        for f in "$work/insitu-$ranks"/dat/0/DensField*Patch0_"$isf".df3; do
+          id=${f##*/DensField}
+          id=${id%%Patch*}
+          if ! cmp -s "$f" "$work/server-$ranks/dat/DensField${id}_$sf.df3"; then
+            echo "**bench_insitu: DensField $id written in situ differs from the server's**"
+            status=1
+          fi
+          compared=$((compared + 1))
+        done
+        (( compared > 0 )) || { echo "**bench_insitu: no in-situ df3 to compare**"; status=1; }
+      fi
     else
       kill "$server" 2>/dev/null || true
       echo "**bench_insitu on $ranks rank(s) failed** (output: $out/bench_insitu.txt)"
       status=1
     fi
     cat "$work/insitu-$ranks.txt" "$work/server-$ranks.log" >>"$out/bench_insitu.txt"
-    grep -v '^streamed frames:\|^\[povstream' "$work/insitu-$ranks.txt" || true
+    grep -v '^streamed frames:\|^same fields:\|^\[povstream' "$work/insitu-$ranks.txt" || true
     header=--no-header
   done
   rm -rf "$work"
