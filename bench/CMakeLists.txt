@@ -3,8 +3,9 @@
 # `make bench` (bench/run-benchmarks.sh) builds and runs them all; docs/BENCHMARKS.md has the numbers.
 #   bench_adaptor   adaptor time per frame vs memcpy of the shipped bytes
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
-#   bench_ingest    server ingest rate vs raw ZeroMQ PUSH/PULL of the same messages
+#   bench_ingest    server ingest rate vs raw ZeroMQ DEALER/ROUTER of the same messages
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
+#   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
 # Optional inputs: fuel-64.txt, a real CFD volume. Without it bench_quantize generates a volume like it
 # (and says so); POVSTREAM_FUEL64=FILE or POVSTREAM_FUEL64=generated choose at run time.
 set(POVSTREAM_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "optional benchmark inputs (fuel-64.txt)")
@@ -59,3 +60,11 @@ target_include_directories(bench_cell_mask_bytes PRIVATE ${PROJECT_SOURCE_DIR}/a
 
 # Not Google Benchmark: seeded synthetic flag fields for bench_cells.sh and the CellField render tests.
 add_executable(gen_cells gen_cells.cpp)
+
+# Not Google Benchmark: an MPI program that prints its own table row; run-benchmarks.sh starts the server.
+add_executable(bench_insitu bench_insitu.cpp ${PROJECT_SOURCE_DIR}/solver-mini/app/lbm_block.cpp)
+target_link_libraries(bench_insitu PRIVATE povstream_bench_common povstream::adaptor povstream::config
+                                           povstream::lbm povstream::scene)
+target_include_directories(bench_insitu PRIVATE ${PROJECT_SOURCE_DIR}/solver-mini/app)
+target_compile_definitions(bench_insitu PRIVATE
+                           POVSTREAM_CANAL_PRM="${PROJECT_SOURCE_DIR}/solver-mini/cases/canal.prm")
