@@ -75,6 +75,10 @@ insitu_frames=${INSITU_FRAMES:-100}
 if (( insitu_frames > 0 )) && selected bench_insitu; then
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_mpi_yield_when_idle=1
   work=$(mktemp -d /tmp/povstream-bench-insitu.XXXXXX)
+  # The report's module writes only the cells of each box; the canal's density box asks for trilinear
+  # interpolation, for which the stream also ships a halo. Both ways write the same cells here.
+  cp -r "$root/solver-mini/cases" "$work/cases"
+  sed -i -E 's/interpolation [12];//' "$work/cases/canal.prm"
   header=""
   t0=$(date +%s)
   : >"$out/bench_insitu.txt"
@@ -85,7 +89,7 @@ if (( insitu_frames > 0 )) && selected bench_insitu; then
     server=$!
     # shellcheck disable=SC2086
     if mpiexec --oversubscribe -n "$ranks" "$bin/bench_insitu" --endpoint "tcp://127.0.0.1:$port" \
-        --out "$work/insitu-$ranks" --frames "$insitu_frames" --reps "$reps" $header \
+        --out "$work/insitu-$ranks" --prm "$work/cases/canal.prm" --frames "$insitu_frames" --reps "$reps" $header \
         >"$work/insitu-$ranks.txt" 2>&1 && wait "$server"; then
       # Every streamed frame must have been written by the server (delivered, not just queued).
       streamed=$(sed -n 's/^streamed frames: //p' "$work/insitu-$ranks.txt")
