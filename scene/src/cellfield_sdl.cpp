@@ -23,18 +23,6 @@ bool contains_word(const std::string& text, const char* word) {
   return text.find(word) != std::string::npos;
 }
 
-// The same rules as the DensFields' box modifiers: a text starting with its keyword and '{' is verbatim.
-std::string wrap(const std::string& keyword, const std::string& text) {
-  const auto i = text.find_first_not_of(" \t\r\n", keyword.size());
-  if (text.compare(0, keyword.size(), keyword) == 0 && i != std::string::npos && text[i] == '{')
-    return "   " + text + "\n";
-  return "   " + keyword + " {\n      " + text + "\n   }\n";
-}
-
-std::string on_off(bool b) {
-  return b ? "on" : "off";
-}
-
 const char* kDefaultLook = "   texture { pigment { rgb <0.6, 0.6, 0.6> } }\n";
 
 // The object modifiers of a flag's objects: its vis type (Listing 2), or the default grey.
@@ -46,19 +34,8 @@ std::string look(const config::PovrayConfig& cfg, const config::CellFlagSpec& f)
       t += "   // povvistype " + std::to_string(*f.povvistype) + " is not defined: the default grey\n";
     return t + kDefaultLook;
   }
-  if (!vt->texture.empty()) t += wrap("texture", vt->texture);
-  if (!vt->interior.empty()) t += wrap("interior", vt->interior);
   // A vis type's macro takes a DensField's function; a CellField has none, so it gets 0.
-  if (!vt->macro.empty()) t += "   " + vt->macro + "(function { 0 })\n";
-  if (vt->hollow) t += "   hollow\n";
-  if (vt->no_shadow) t += "   no_shadow\n";
-  if (vt->photons) {
-    const auto& p = *vt->photons;
-    t += "   photons {";
-    if (p.target) t += " target";
-    t += " reflection " + on_off(p.reflection) + " refraction " + on_off(p.refraction) + " collect " +
-         on_off(p.collect) + " }\n";
-  }
+  t += detail::vis_type_modifiers(*vt, "function { 0 }");
   return t;
 }
 

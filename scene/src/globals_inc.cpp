@@ -16,22 +16,6 @@ std::string id_str(int v) {
   return std::to_string(v);
 }
 
-// True if text starts with the keyword followed by '{' (e.g. "texture { ... }"): then it is used verbatim.
-bool starts_with_block(const std::string& text, const std::string& keyword) {
-  if (text.compare(0, keyword.size(), keyword) != 0) return false;
-  const auto i = text.find_first_not_of(" \t\r\n", keyword.size());
-  return i != std::string::npos && text[i] == '{';
-}
-
-std::string wrap(const std::string& keyword, const std::string& text) {
-  if (starts_with_block(text, keyword)) return "   " + text + "\n";
-  return "   " + keyword + " {\n      " + text + "\n   }\n";
-}
-
-std::string on_off(bool b) {
-  return b ? "on" : "off";
-}
-
 // The object modifiers of the DensField's box: the visualization type, or the report's default.
 std::string box_modifiers(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
                           const std::string& densfield) {
@@ -58,19 +42,7 @@ std::string box_modifiers(const config::PovrayConfig& cfg, const config::DensFie
     t += "   hollow\n";
     return t;
   }
-  if (!vt->texture.empty()) t += wrap("texture", vt->texture);
-  if (!vt->interior.empty()) t += wrap("interior", vt->interior);
-  if (!vt->macro.empty()) t += "   " + vt->macro + "(" + densfield + ")\n";
-  if (vt->hollow) t += "   hollow\n";
-  if (vt->no_shadow) t += "   no_shadow\n";
-  if (vt->photons) {
-    const auto& p = *vt->photons;
-    t += "   photons {";
-    if (p.target) t += " target";
-    t += " reflection " + on_off(p.reflection) + " refraction " + on_off(p.refraction) + " collect " +
-         on_off(p.collect) + " }\n";
-  }
-  return t;
+  return t + detail::vis_type_modifiers(*vt, densfield);
 }
 
 std::string resource_include(const config::Resource& r) {
@@ -224,5 +196,45 @@ std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vect
   }
   return t;
 }
+
+namespace detail {
+
+namespace {
+// True if text starts with the keyword followed by '{' (e.g. "texture { ... }"): then it is used verbatim.
+bool starts_with_block(const std::string& text, const std::string& keyword) {
+  if (text.compare(0, keyword.size(), keyword) != 0) return false;
+  const auto i = text.find_first_not_of(" \t\r\n", keyword.size());
+  return i != std::string::npos && text[i] == '{';
+}
+
+std::string wrap(const std::string& keyword, const std::string& text) {
+  if (starts_with_block(text, keyword)) return "   " + text + "\n";
+  return "   " + keyword + " {\n      " + text + "\n   }\n";
+}
+
+std::string on_off(bool b) {
+  return b ? "on" : "off";
+}
+
+}  // namespace
+
+std::string vis_type_modifiers(const config::VisType& vt, const std::string& macro_argument) {
+  std::string t;
+  if (!vt.texture.empty()) t += wrap("texture", vt.texture);
+  if (!vt.interior.empty()) t += wrap("interior", vt.interior);
+  if (!vt.macro.empty()) t += "   " + vt.macro + "(" + macro_argument + ")\n";
+  if (vt.hollow) t += "   hollow\n";
+  if (vt.no_shadow) t += "   no_shadow\n";
+  if (vt.photons) {
+    const auto& p = *vt.photons;
+    t += "   photons {";
+    if (p.target) t += " target";
+    t += " reflection " + on_off(p.reflection) + " refraction " + on_off(p.refraction) + " collect " +
+         on_off(p.collect) + " }\n";
+  }
+  return t;
+}
+
+}  // namespace detail
 
 }  // namespace povstream::scene

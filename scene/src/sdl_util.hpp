@@ -15,5 +15,8 @@ std::string pov_box_corners(const config::CellBox& b);
 std::string unit_cube_call(const std::string& function, const config::CellBox& b);
 // The frame number as SDL text: str(timestep,0,0).
 std::string frame_expr();
+// The object modifiers of a PovVisType (Listing 2): texture, interior (a text that already starts with its
+// keyword and '{' is used verbatim), macro(macro_argument), hollow, no_shadow, photons.
+std::string vis_type_modifiers(const config::VisType& vt, const std::string& macro_argument);
 
 }  // namespace povstream::scene::detail
