@@ -9,6 +9,24 @@
 namespace lbm_mini {
 namespace {
 
+// The adaptor's description of one of the solver's blocks (fields and flags share its layout).
+template <class Patch>
+povstream_patch block_patch(const Patch& p, povstream_value_type type, int components) {
+  povstream_patch patch{};
+  for (int a = 0; a < 3; ++a) {
+    patch.lo[a] = p.lo[a];
+    patch.hi[a] = p.hi[a];
+  }
+  patch.ghost = p.ghost;
+  patch.data = p.data;
+  patch.type = type;
+  patch.components = components;
+  patch.stride_x = p.stride_x;
+  patch.stride_y = p.stride_y;
+  patch.stride_z = p.stride_z;
+  return patch;
+}
+
 class PovstreamSink final : public FieldSink {
  public:
   explicit PovstreamSink(povstream_adaptor* a) : a_(a) {}
@@ -23,35 +41,13 @@ class PovstreamSink final : public FieldSink {
   }
 
   void put_field(const char* field, const FieldPatch& p) override {
-    povstream_patch patch{};
-    for (int a = 0; a < 3; ++a) {
-      patch.lo[a] = p.lo[a];
-      patch.hi[a] = p.hi[a];
-    }
-    patch.ghost = p.ghost;
-    patch.data = p.data;
-    patch.type = POVSTREAM_FLOAT64;
-    patch.components = p.components;
-    patch.stride_x = p.stride_x;
-    patch.stride_y = p.stride_y;
-    patch.stride_z = p.stride_z;
+    povstream_patch patch = block_patch(p, POVSTREAM_FLOAT64, p.components);
     patch.stride_c = p.stride_c;
     if (povstream_put_field(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_field");
   }
 
   void put_flags(const char* field, const FlagPatch& p) override {
-    povstream_patch patch{};
-    for (int a = 0; a < 3; ++a) {
-      patch.lo[a] = p.lo[a];
-      patch.hi[a] = p.hi[a];
-    }
-    patch.ghost = p.ghost;
-    patch.data = p.data;
-    patch.type = POVSTREAM_UINT16;
-    patch.components = 1;
-    patch.stride_x = p.stride_x;
-    patch.stride_y = p.stride_y;
-    patch.stride_z = p.stride_z;
+    const povstream_patch patch = block_patch(p, POVSTREAM_UINT16, 1);
     if (povstream_put_flags(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_flags");
   }
 
