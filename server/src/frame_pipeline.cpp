@@ -30,8 +30,11 @@ void FramePipeline::enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame 
   queue_.push_back(Item{next_seq_++, std::move(run), std::move(frame), bytes});
   ++in_flight_;
   in_flight_bytes_ += bytes;
-  if (sleeping_ > 0 && (queue_.size() >= kWakeBacklog || in_flight_bytes_ >= o_.max_bytes / 2))
+  if (!polling_) {
+    if (parked_ > 0) park_.notify_one();  // every awake writer is busy: one of the parked takes this frame
+  } else if (sleeping_ > 0 && (queue_.size() >= kWakeBacklog || in_flight_bytes_ >= o_.max_bytes / 2)) {
     work_.notify_one();
+  }
 }
 
 bool FramePipeline::can_take() const {
@@ -41,23 +44,43 @@ bool FramePipeline::can_take() const {
 
 void FramePipeline::work() {
   std::chrono::milliseconds poll = kPollBusy;
+  bool poller = false;  // this writer has the polling role
   for (;;) {
     Item item;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      ++sleeping_;
-      // Busy: poll every 1 ms; idle: back off to 16 ms (a frame after a pause is written at most 16 ms
-      // late; an idle server's writers wake ~60 times a second each).
-      if (!work_.wait_for(lock, poll, [&] { return can_take() || (closing_ && queue_.empty()); }))
-        poll = std::min(2 * poll, kPollIdle);
-      --sleeping_;
+      const auto ready = [&] { return can_take() || (closing_ && queue_.empty()); };
+      if (!poller && !polling_) polling_ = poller = true;
+      if (poller) {
+        ++sleeping_;
+        // Busy: poll every 1 ms; idle: back off to 16 ms (a frame after a pause is written at most 16 ms
+        // late; an idle server's polling writer wakes ~60 times a second).
+        if (!work_.wait_for(lock, poll, ready)) poll = std::min(2 * poll, kPollIdle);
+        --sleeping_;
+      } else {
+        ++parked_;
+        park_.wait(lock, [&] { return ready() || !polling_; });
+        --parked_;
+        if (!can_take() && !(closing_ && queue_.empty())) continue;  // to take over the polling
+      }
       if (!can_take()) {
-        if (closing_ && queue_.empty()) return;
+        if (closing_ && queue_.empty()) {
+          if (poller) {
+            polling_ = false;
+            park_.notify_all();  // the parked writers stop too
+          }
+          return;
+        }
         continue;
       }
       poll = kPollBusy;
       item = std::move(queue_.front());
       queue_.pop_front();
+      if (o_.write && poller) {
+        // Busy with this frame: another writer polls meanwhile, and takes the next frame now if there is one.
+        polling_ = poller = false;
+        if (parked_ > 0) park_.notify_one();
+      }
       if (!o_.write) {
         // Gather only (benchmarks of ingest): nothing to write or commit, one lock per frame as ingest's.
         --in_flight_;
@@ -136,6 +159,7 @@ void FramePipeline::close() {
     closing_ = true;
   }
   work_.notify_all();
+  park_.notify_all();
   for (auto& t : threads_) t.join();
   threads_.clear();
 }

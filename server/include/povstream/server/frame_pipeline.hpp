@@ -76,14 +76,18 @@ class FramePipeline {
   Manifest manifest_;
 
   std::mutex mutex_;
-  std::condition_variable work_, space_;
+  // work_: the one writer that polls the queue on a timer; park_: the other idle writers, woken only
+  // when every awake writer is busy with a frame (so idle writers do not all wake every millisecond).
+  std::condition_variable work_, park_, space_;
   std::deque<Item> queue_;
   std::size_t in_flight_ = 0, in_flight_bytes_ = 0;  // queued or being written
   std::uint64_t next_seq_ = 0, next_commit_ = 0;
   std::deque<std::optional<Done>> done_;  // done_[i]: frame seq next_commit_ + i, once written
   std::size_t window_;                    // frames taken ahead of the next commit, at most
   bool committing_ = false, closing_ = false;
-  int sleeping_ = 0;
+  int sleeping_ = 0;      // the polling writer waits (0 or 1)
+  bool polling_ = false;  // a writer has the polling role (waiting, or taking frames without writing)
+  int parked_ = 0;        // writers waiting on park_
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> written_{0}, failed_{0};
 
