@@ -322,14 +322,26 @@ void Solver::sweep() {
   }
 }
 
+void Solver::set_covered(std::ptrdiff_t cell, bool covered) {
+  if (covered_.empty()) {
+    if (!covered) return;
+    covered_.assign(std::size_t(block().cells), 0);
+    static_flags_ = flags_;
+  }
+  covered_[std::size_t(cell)] = covered ? 1 : 0;
+  flags_[std::size_t(cell)] = covered ? std::uint16_t(VELOCITY) : static_flags_[std::size_t(cell)];
+}
+
 void Solver::step() {
   comm_.exchange_populations(src_.data());
   apply_boundaries();
+  for (MovingBoundary* m : moving_) m->before_sweep(src_.data());
   const auto& F = params_.force;
   if (F[0] != 0 || F[1] != 0 || F[2] != 0)
     sweep<true>();
   else
     sweep<false>();
+  for (MovingBoundary* m : moving_) m->after_sweep(dst_.data());
   src_.swap(dst_);
   ++step_;
 }
@@ -343,7 +355,7 @@ void Solver::compute_macroscopic() {
     for (int j = 1; j <= b.n[1]; ++j)
       for (int i = 1; i <= b.n[0]; ++i) {
         const std::ptrdiff_t x = b.index(i, j, k);
-        if (!fluid_[x]) {
+        if (!live(x)) {
           rho_[x] = params_.initial_density;
           u_[3 * x] = u_[3 * x + 1] = u_[3 * x + 2] = 0.0;
           continue;
@@ -373,7 +385,7 @@ Diagnostics Solver::diagnostics() const {
     for (int j = 1; j <= b.n[1]; ++j)
       for (int i = 1; i <= b.n[0]; ++i) {
         const std::ptrdiff_t x = b.index(i, j, k);
-        if (!fluid_[x]) continue;
+        if (!live(x)) continue;
         mass += rho_[x];
         rmin = std::min(rmin, rho_[x]);
         rmax = std::max(rmax, rho_[x]);
@@ -402,7 +414,7 @@ std::optional<Instability> Solver::check() const {
     for (int j = 1; j <= b.n[1] && first == none; ++j)
       for (int i = 1; i <= b.n[0]; ++i) {
         const std::ptrdiff_t x = b.index(i, j, k);
-        if (!fluid_[x]) continue;
+        if (!live(x)) continue;
         const double* u = &u_[3 * x];
         const double speed = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         const double rho = rho_[x];

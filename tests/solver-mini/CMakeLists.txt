@@ -5,10 +5,13 @@ add_executable(povstream_lbm_tests
   mpi_gtest_main.cpp
   lattice_test.cpp
   physics_test.cpp
+  moving_sphere_test.cpp
 )
 target_link_libraries(povstream_lbm_tests PRIVATE povstream::lbm GTest::gtest)
 povstream_add_mpi_test(lbm.unit.1rank 1 $<TARGET_FILE:povstream_lbm_tests>)
 povstream_add_mpi_test(lbm.unit.3ranks 3 $<TARGET_FILE:povstream_lbm_tests>)
+# The moving sphere on 4 ranks as well (its force against one rank's, its owner while it crosses blocks).
+povstream_add_mpi_test(lbm.sphere.4ranks 4 $<TARGET_FILE:povstream_lbm_tests> --gtest_filter=MovingSphere*)
 
 # The `lbm { }` block parser of the executable (solver-mini/app), with the real config parser; no MPI.
 add_executable(povstream_lbm_block_tests

@@ -99,6 +99,19 @@ struct Diagnostics {
   std::int64_t fluid_cells = 0;
 };
 
+class Solver;
+
+// A boundary that moves through the lattice (moving_sphere.hpp). Solver::step() calls before_sweep()
+// after the halo exchange and the static boundaries, with the post-collision populations `src` (it writes
+// the values the fluid pulls from its cells, as the static rules do), and after_sweep() with the new
+// post-collision populations `dst`, before they become `src`.
+class MovingBoundary {
+ public:
+  virtual ~MovingBoundary() = default;
+  virtual void before_sweep(double* src) = 0;
+  virtual void after_sweep(double* dst) = 0;
+};
+
 class Solver {
  public:
   using L = D3Q19;
@@ -138,6 +151,20 @@ class Solver {
   // Obstacle cells of the whole domain.
   std::int64_t obstacle_cells() const { return obstacle_cells_; }
   std::int64_t boundary_links() const { return std::int64_t(links_.size()); }
+
+  // Moving boundaries (not owned; each must outlive the steps it takes part in), called in order.
+  void add_moving_boundary(MovingBoundary* boundary) { moving_.push_back(boundary); }
+  // Cells covered by a moving boundary (allocation index, ghosts included): they count as obstacle
+  // cells in the macroscopic fields, diagnostics and check, and carry flag VELOCITY (MOVING_WALL) in the
+  // flag field. Only cells of the static fluid may be covered.
+  void set_covered(std::ptrdiff_t cell, bool covered);
+  bool covered(std::ptrdiff_t cell) const { return !covered_.empty() && covered_[std::size_t(cell)]; }
+  // An interior cell of the static geometry's fluid (walls and obstacle boxes excluded).
+  bool static_fluid(std::ptrdiff_t cell) const { return fluid_[std::size_t(cell)] != 0; }
+  // Allocation offset of the neighbour along c_q.
+  std::ptrdiff_t offset(int q) const { return offset_[std::size_t(q)]; }
+  // Changes the body force density from the next step on (e.g. a momentum balance in a periodic box).
+  void set_force(const std::array<double, 3>& force) { params_.force = force; }
 
   // Direct access for tests: the current (post-collision) populations, SoA.
   std::vector<double>& populations() { return src_; }
@@ -179,6 +206,10 @@ class Solver {
   std::vector<Link> links_;
   std::vector<Rule> rules_;
   std::array<std::ptrdiff_t, 19> offset_{};  // allocation offset of c_q
+  std::vector<MovingBoundary*> moving_;
+  std::vector<unsigned char> covered_;       // per allocated cell, empty until a cell is covered
+  std::vector<std::uint16_t> static_flags_;  // flags_ before any cell was covered
+  bool live(std::ptrdiff_t x) const { return fluid_[std::size_t(x)] && !covered(x); }
 };
 
 }  // namespace povstream::lbm
