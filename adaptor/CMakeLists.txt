@@ -10,6 +10,7 @@ add_library(povstream_adaptor
   src/extract.cpp
   src/frames.cpp
   src/log.cpp
+  src/objects.cpp
   src/patch.cpp
   src/resources.cpp
   src/sender.cpp

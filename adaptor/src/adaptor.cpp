@@ -1,6 +1,7 @@
 // The adaptor's orchestration: open (collective), Hello and Config, routing calls to the frame handling
-// (frames.hpp) and the producers (densfield.hpp, cellfield.hpp), Bye and the close report. Everything on the
-// solver's thread is bounded: extraction of the needed cells, a zero-copy hand-over to ZeroMQ, counters.
+// (frames.hpp) and the producers (densfield.hpp, cellfield.hpp, objects.hpp), Bye and the close report.
+// Everything on the solver's thread is bounded: extraction of the needed cells, a zero-copy hand-over to
+// ZeroMQ, counters.
 #include "povstream/adaptor.hpp"
 
 #include <unistd.h>
@@ -16,6 +17,7 @@
 #include "densfield.hpp"
 #include "frames.hpp"
 #include "log.hpp"
+#include "objects.hpp"
 #include "patch.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
@@ -43,7 +45,8 @@ class Adaptor::Impl {
                 [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); }),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
-        cellfields_(cfg_.cellfields) {
+        cellfields_(cfg_.cellfields),
+        objects_(rank_) {
     wire::Header hello = adaptor::make_header(run_id_, rank_);
     auto* h = hello.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
@@ -80,6 +83,15 @@ class Adaptor::Impl {
     cellfields_.put(field, p, block, frames_);
   }
 
+  std::size_t put_objects(const povstream_object* objects, std::size_t count) {
+    const Busy busy(frames_.seconds());
+    if (!frames_.open()) throw error("put_objects outside a frame: call begin_frame first");
+    if (!objects && count > 0)
+      throw error("put_objects: objects is NULL with count " + std::to_string(count));
+    return objects_.put(objects, count, frames_);
+  }
+  const std::string& last_objects_error() const { return objects_.error(); }
+
   FrameStatus end_frame(FrameStats* out) {
     FrameStatus status;
     {
@@ -90,7 +102,11 @@ class Adaptor::Impl {
     return status;
   }
 
-  FrameStats stats() const { return frames_.stats(); }
+  FrameStats stats() const {
+    FrameStats s = frames_.stats();
+    s.objects_rejected = objects_.rejected();
+    return s;
+  }
 
   void close() {
     if (closed_) return;
@@ -183,6 +199,7 @@ class Adaptor::Impl {
   adaptor::Frames frames_;
   adaptor::DensFieldProducer densfields_;
   adaptor::CellFieldProducer cellfields_;
+  adaptor::ObjectProducer objects_;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };
@@ -295,6 +312,12 @@ void Adaptor::put_field(std::string_view f, const povstream_patch& p) {
 }
 void Adaptor::put_flags(std::string_view f, const povstream_patch& p) {
   impl_->put_flags(f, p);
+}
+std::size_t Adaptor::put_objects(const povstream_object* objects, std::size_t count) {
+  return impl_->put_objects(objects, count);
+}
+const std::string& Adaptor::last_objects_error() const {
+  return impl_->last_objects_error();
 }
 FrameStatus Adaptor::end_frame(FrameStats* s) {
   return impl_->end_frame(s);

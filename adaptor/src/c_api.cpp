@@ -105,6 +105,16 @@ int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream
   });
 }
 
+int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects, size_t count) {
+  return guarded(a, [&] {
+    if (a->impl->put_objects(objects, count) > 0) {
+      a->last_error = a->impl->last_objects_error();
+      return int(POVSTREAM_ERROR);
+    }
+    return a->impl->stats().dropped ? int(POVSTREAM_DROPPED) : int(POVSTREAM_OK);
+  });
+}
+
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats) {
   return guarded(a, [&] {
     return a->impl->end_frame(stats) == povstream::FrameStatus::Ok ? int(POVSTREAM_OK)

@@ -1,6 +1,7 @@
-/* The C API from C, under MPI: open with no server listening, stream frames (a field and a flag field),
- * count drops, close.
+/* The C API from C, under MPI: open with no server listening, stream frames (a field, a flag field and
+ * objects), count drops and rejected objects, close.
  * Exit 0 only if every rank's counts add up, close returned, and nothing is said to be delivered. */
+#include <math.h>
 #include <povstream/adaptor.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -53,6 +54,31 @@ int main(int argc, char** argv) {
       fprintf(stderr, "put_flags took floats: %s\n", povstream_last_error(a));
       return 1;
     }
+    /* Objects: a valid one travels (or the frame is dropped), a NaN one is refused with its cause. */
+    povstream_object obj[2];
+    memset(obj, 0, sizeof obj);
+    for (int k = 0; k < 2; ++k) {
+      obj[k].id = (uint64_t)(10 * rank + k);
+      obj[k].shape = POVSTREAM_SPHERE;
+      obj[k].size[0] = 2.0;
+      obj[k].position[0] = obj[k].position[1] = 8.0;
+      obj[k].position[2] = 8.0 * rank + 4.0;
+      obj[k].rotation[0] = 1.0;
+    }
+    int ro = povstream_put_objects(a, obj, 1);
+    if (ro != POVSTREAM_OK && ro != POVSTREAM_DROPPED) {
+      fprintf(stderr, "put_objects failed: %s\n", povstream_last_error(a));
+      return 1;
+    }
+    if (step == 0) {
+      obj[1].position[2] = NAN;
+      if (povstream_put_objects(a, obj, 2) != POVSTREAM_ERROR ||
+          !strstr(povstream_last_error(a), "object 1 (id ") ||
+          !strstr(povstream_last_error(a), "position[2] is nan")) {
+        fprintf(stderr, "put_objects took a NaN position: %s\n", povstream_last_error(a));
+        return 1;
+      }
+    }
     if (povstream_end_frame(a, &st) == POVSTREAM_ERROR) return 1;
     ++frames;
   }
@@ -61,7 +87,8 @@ int main(int argc, char** argv) {
   free(rho);
   free(flags);
   int ok = frames == 200 && st.frames_produced == 200 && st.frames_sent + st.frames_dropped == 200 &&
-           last.frames_produced == 200 && last.frames_delivered == 0;
+           last.frames_produced == 200 && last.frames_delivered == 0 && st.objects_rejected == 1 &&
+           last.objects_rejected == 1;
   if (!ok)
     fprintf(stderr, "rank %d: frames %d produced %llu sent %llu dropped %llu, after close delivered %llu\n",
             rank, frames, (unsigned long long)st.frames_produced, (unsigned long long)st.frames_sent,

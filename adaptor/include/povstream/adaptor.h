@@ -75,7 +75,32 @@ typedef struct povstream_frame_stats {
   /* Frames the server has acknowledged reading (dropped ones not counted). The server answers every so
    * often while frames arrive, so this lags frames_sent during a run; final after close. */
   uint64_t frames_delivered;
+  /* Objects put_objects refused on this rank (not finite, unknown shape, size not positive, quaternion not
+   * unit), over the run. */
+  uint64_t objects_rejected;
 } povstream_frame_stats;
+
+/* Rigid objects (Listing 3). Units: lattice cells, in the solver's frame (x, y, z; not POV-Ray's): the
+ * cell with 1-based global index i spans [i - 1, i] along each axis, so its centre is at i - 0.5. */
+typedef enum povstream_shape {
+  POVSTREAM_SPHERE = 1,   /* size[0] = radius */
+  POVSTREAM_BOX = 2,      /* size = full edge lengths along the body's x, y, z axes */
+  POVSTREAM_CAPSULE = 3,  /* size[0] = radius, size[1] = length of the cylindrical part, along the body's x axis */
+  POVSTREAM_CYLINDER = 4, /* size[0] = radius, size[1] = length, along the body's x axis */
+  POVSTREAM_PLANE = 5     /* through `position`, normal = the body's +z axis; size unused */
+} povstream_shape;
+
+typedef struct povstream_object {
+  uint64_t id;                 /* the user's id (object<id>_position in the scene); < 2^53 */
+  int shape;                   /* povstream_shape */
+  int vis_type;                /* PovVisType id, 0 = none (a default texture) */
+  double size[3];
+  double position[3];          /* centre of mass */
+  double rotation[4];          /* unit quaternion w, x, y, z: body -> solver frame */
+  double velocity[3];
+  double angular_velocity[3];
+  double force[3];             /* net force on the object */
+} povstream_object;
 
 /* Fills `patch` for a contiguous array with x fastest (component fastest when interleaved != 0,
  * i.e. array-of-structures; else one component plane after the other). */
@@ -106,6 +131,13 @@ int povstream_put_field(povstream_adaptor* a, const char* field, const povstream
  * server that attaches later gets it). The flags are read before the call returns. */
 int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 #define POVSTREAM_FULL_MASK_EVERY 32
+/* Puts object states this rank owns for the current frame (any number of calls per frame). Each object
+ * is validated: finite numbers, known shape, positive size, |q| within 1e-3 of 1 (normalized then);
+ * an invalid one is not sent, counted (stats.objects_rejected) and named in povstream_last_error;
+ * the valid ones travel. Returns POVSTREAM_OK, POVSTREAM_DROPPED, or POVSTREAM_ERROR if any was rejected.
+ * The solver calls it on the rank that owns each object (e.g. the rank whose block holds its centre): the
+ * server keys objects by id, and of two ranks reporting the same id in one frame keeps the lower rank's. */
+int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects, size_t count);
 /* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
 /* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns

@@ -53,6 +53,14 @@ class Adaptor {
   // "FLAG_FIELD"), which cells of `patch` carry each of its flags; sent only when that changed (see
   // povstream_put_flags). `patch.type` is POVSTREAM_UINT8, UINT16 or UINT32, one component.
   void put_flags(std::string_view field, const povstream_patch& patch);
+  // Copies the states of `count` objects this rank owns (see povstream_put_objects). An invalid object is
+  // not sent: it is counted (stats().objects_rejected), described in last_objects_error(), and the valid
+  // ones travel; nothing is thrown for it. Returns the number rejected. Throws AdaptorError outside a
+  // frame or for objects == nullptr with count > 0.
+  std::size_t put_objects(const povstream_object* objects, std::size_t count);
+  // Why the last put_objects rejected objects ("" if it rejected none): one line per object (at most 8,
+  // then how many more), each naming the object's index in the call, its id and the cause.
+  const std::string& last_objects_error() const;
   FrameStatus end_frame(FrameStats* stats = nullptr);
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;

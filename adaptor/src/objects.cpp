@@ -1,0 +1,140 @@
+#include "objects.hpp"
+
+#include <cmath>
+#include <cstring>
+
+#include "log.hpp"
+#include "povstream/wire/object_record.hpp"
+
+namespace povstream::adaptor {
+namespace {
+
+namespace rec = wire::object_record;
+
+static_assert(rec::kShapeSphere == POVSTREAM_SPHERE && rec::kShapeBox == POVSTREAM_BOX &&
+                  rec::kShapeCapsule == POVSTREAM_CAPSULE && rec::kShapeCylinder == POVSTREAM_CYLINDER &&
+                  rec::kShapePlane == POVSTREAM_PLANE,
+              "the wire's shape numbers are the C API's");
+
+// "position[1] is nan" or "".
+std::string not_finite(const char* what, const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i]))
+      return std::string(what) + "[" + std::to_string(i) + "] is " +
+             (std::isnan(v[i]) ? "nan"
+              : v[i] > 0       ? "inf"
+                               : "-inf");
+  return "";
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+constexpr std::size_t kMaxLines = 8;  // objects named in one call's error; the rest are counted
+
+}  // namespace
+
+std::string check_object(const povstream_object& o, double* r) {
+  if (o.id >= std::uint64_t(1) << 53) return "id " + std::to_string(o.id) + " is not below 2^53";
+  if (o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE)
+    return "unknown shape " + std::to_string(o.shape) + " (1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane)";
+  if (o.vis_type < 0) return "vis_type " + std::to_string(o.vis_type) + " is negative (0 = none)";
+  std::string why;
+  if (!(why = not_finite("position", o.position, 3)).empty() ||
+      !(why = not_finite("rotation", o.rotation, 4)).empty() ||
+      !(why = not_finite("velocity", o.velocity, 3)).empty() ||
+      !(why = not_finite("angular_velocity", o.angular_velocity, 3)).empty() ||
+      !(why = not_finite("force", o.force, 3)).empty())
+    return why;
+  // The size entries each shape uses; the others are ignored (and travel as 0).
+  double size[3] = {0, 0, 0};
+  const int used = o.shape == POVSTREAM_BOX      ? 3
+                   : o.shape == POVSTREAM_SPHERE ? 1
+                   : o.shape == POVSTREAM_PLANE  ? 0
+                                                 : 2;
+  if (!(why = not_finite("size", o.size, used)).empty()) return why;
+  for (int i = 0; i < used; ++i) {
+    size[i] = o.size[i];
+    // A capsule's cylindrical part may be empty (a sphere); every other used size is positive.
+    const bool may_be_zero = o.shape == POVSTREAM_CAPSULE && i == 1;
+    if (size[i] < 0 || (size[i] == 0 && !may_be_zero))
+      return "size[" + std::to_string(i) + "] is " + number(size[i]) + " (must be " +
+             (may_be_zero ? "zero or positive" : "positive") + ")";
+  }
+  const double* q = o.rotation;
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (!(std::fabs(norm - 1.0) <= kQuaternionTolerance))
+    return "rotation <" + number(q[0]) + ", " + number(q[1]) + ", " + number(q[2]) + ", " + number(q[3]) +
+           "> has norm " + number(norm) + " (a unit quaternion w, x, y, z within 1e-3)";
+
+  r[rec::kId] = static_cast<double>(o.id);
+  r[rec::kShape] = o.shape;
+  r[rec::kVisType] = o.vis_type;
+  for (int i = 0; i < 3; ++i) {
+    r[rec::kSize + i] = size[i];
+    r[rec::kPosition + i] = o.position[i];
+    r[rec::kVelocity + i] = o.velocity[i];
+    r[rec::kAngularVelocity + i] = o.angular_velocity[i];
+    r[rec::kForce + i] = o.force[i];
+  }
+  for (int i = 0; i < 4; ++i) r[rec::kRotation + i] = q[i] / norm;
+  return "";
+}
+
+std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t count, Frames& frames) {
+  if (counted_frame_ != frames.number()) {
+    counted_frame_ = frames.number();
+    calls_ = 0;
+  }
+  const std::uint32_t patch = calls_++;
+  error_.clear();
+  valid_.clear();
+  std::size_t bad = 0;
+  double scratch[rec::kDoubles];
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::string why = check_object(objects[i], scratch);
+    if (why.empty()) {
+      valid_.push_back(i);
+      continue;
+    }
+    if (++bad <= kMaxLines)
+      error_ += std::string(error_.empty() ? "" : "\n") + tag(rank_) + " put_objects: object " +
+                std::to_string(i) + " (id " + std::to_string(objects[i].id) + ") rejected: " + why;
+  }
+  if (bad > kMaxLines) error_ += "\n... and " + std::to_string(bad - kMaxLines) + " more objects rejected";
+  if (bad) {
+    const std::uint64_t before = rejected_;
+    rejected_ += bad;
+    // The first rejection and then every power of two: visible in the solver's log without flooding it.
+    for (std::uint64_t p = 1; p <= rejected_; p <<= 1)
+      if (p > before) {
+        log_warning(rank_, "frame " + std::to_string(frames.number()) + ": " + std::to_string(bad) +
+                               " object(s) rejected (" + std::to_string(rejected_) +
+                               " so far); first: " + error_.substr(0, error_.find('\n')));
+        break;
+      }
+  }
+  if (valid_.empty() || frames.dropped()) return bad;
+  const std::size_t bytes = valid_.size() * rec::kDoubles * sizeof(double);
+  Bulk values = frames.reserve(bytes);
+  if (!values.data()) return bad;
+  double* out = reinterpret_cast<double*>(values.data());
+  for (std::size_t i : valid_) {
+    check_object(objects[i], out);
+    out += rec::kDoubles;
+  }
+  PayloadSpec spec;
+  spec.kind = wire::PAYLOAD_KIND_OBJECTS;
+  spec.item = 0;
+  spec.patch = patch;
+  spec.type = wire::VALUE_TYPE_FLOAT64;
+  spec.components = rec::kDoubles;
+  spec.records = valid_.size();
+  frames.send(spec, std::move(values));
+  return bad;
+}
+
+}  // namespace povstream::adaptor

@@ -1,0 +1,42 @@
+#pragma once
+// The producer of PAYLOAD_KIND_OBJECTS: the rigid objects a rank owns, one record of 22 doubles per object
+// (povstream/wire/object_record.hpp, layout in povstream.proto), one payload per put_objects call.
+//
+// Every object is checked on the rank, before anything travels: finite numbers, a known shape, a positive
+// size, a unit quaternion (|q| within kQuaternionTolerance of 1; it travels normalized), an id below 2^53.
+// An invalid object is left out, counted and described; the valid ones of the same call still travel, so a
+// single broken object never costs the frame.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "frames.hpp"
+#include "povstream/adaptor.h"
+
+namespace povstream::adaptor {
+
+inline constexpr double kQuaternionTolerance = 1e-3;
+
+// "" if the object can travel, else the cause ("position[1] is nan", "unknown shape 9", ...). On success
+// `record` (22 doubles) holds what travels: the quaternion normalized, unused size entries zero.
+std::string check_object(const povstream_object& o, double* record);
+
+class ObjectProducer {
+ public:
+  explicit ObjectProducer(int rank) : rank_(rank) {}
+  // Sends the valid objects of the call as one payload. Returns how many were rejected; error() says why.
+  std::size_t put(const povstream_object* objects, std::size_t count, Frames& frames);
+  const std::string& error() const { return error_; }
+  std::uint64_t rejected() const { return rejected_; }  // over the run
+
+ private:
+  int rank_;
+  std::uint32_t calls_ = 0;  // put calls in the current frame: the payload's patch number
+  std::uint64_t counted_frame_ = ~std::uint64_t(0);
+  std::uint64_t rejected_ = 0;
+  std::string error_;
+  std::vector<std::size_t> valid_;  // scratch: indices of the valid objects of a call
+};
+
+}  // namespace povstream::adaptor
