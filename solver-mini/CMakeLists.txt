@@ -19,6 +19,7 @@ target_compile_options(povstream_lbm PRIVATE -O3 -ffp-contract=off)
 add_executable(lbm-mini
   main.cpp
   app/lbm_block.cpp       # the `lbm { }` block -> povstream::lbm::Params
+  app/inner_block.cpp     # the `inner { sphere { } }` blocks (Listing 3) -> moving spheres
   app/povstream_sink.cpp  # FieldSink over the adaptor's C API
 )
 target_include_directories(lbm-mini PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)

@@ -10,6 +10,8 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -20,16 +22,19 @@
 #include <vector>
 
 #include "field_sink.hpp"
+#include "inner_block.hpp"
 #include "lbm_block.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
 #include "povstream/config/resources.hpp"
+#include "povstream/lbm/moving_sphere.hpp"
 #include "povstream/lbm/solver.hpp"
 
 namespace {
 
 using povstream::lbm::Collision;
 using povstream::lbm::Comm;
+using povstream::lbm::MovingSphere;
 using povstream::lbm::Solver;
 
 // povstream's convention: 0 ok, 1 runtime failure, 2 usage or configuration error; and 3 when the
@@ -48,7 +53,8 @@ struct Options {
 const char* kUsage =
     "usage: lbm-mini FILE.prm [--steps N] [--dump-fields PREFIX]\n"
     "       lbm-mini --check FILE.prm\n"
-    "  FILE.prm             parameter file with an `lbm { ... }` block (and optionally `povray { ... }`)\n"
+    "  FILE.prm             parameter file with an `lbm { ... }` block (optionally `inner { sphere {...} }`\n"
+    "                       with moving spheres, and `povray { ... }`)\n"
     "  --steps N            run N time steps instead of the block's `timesteps`\n"
     "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
     "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell)\n"
@@ -119,6 +125,15 @@ bool write_raw(const std::string& path, const std::vector<double>& v) {
   return bool(out);
 }
 
+// What the inner block's expressions see: the lbm block's domain and its dx (for values without `L`).
+povstream::config::Domain object_domain(const povstream::config::ParameterFile& file,
+                                        const povstream::lbm::Params& p) {
+  povstream::config::Domain d;
+  if (auto found = povstream::config::find_domain(file)) d = *found;
+  d.cells = p.domain;
+  return d;
+}
+
 // lbm-mini --check: what a run would read, validated without MPI (a run would start the MPI job, decompose
 // the domain and open the adaptor before a bad povray block showed). The povray block is typed against
 // the domain of the lbm block, as the adaptor does in a run.
@@ -133,6 +148,13 @@ int check_file(const std::string& path) {
     std::printf("lbm-mini: block `%s` at %s: valid (domain %dx%dx%d, %lld steps, %s tau %.6g)\n",
                 block->name.c_str(), block->where.str().c_str(), p.domain[0], p.domain[1], p.domain[2],
                 (long long)settings.timesteps, p.collision == Collision::TRT ? "TRT" : "BGK", p.tau);
+    for (const auto& s : lbm_mini::read_inner_blocks(file.root(), object_domain(file, p), p))
+      std::printf(
+          "lbm-mini: sphere %llu at %s: valid (radius %.6g at <%.6g,%.6g,%.6g>, %s, povvistype %d)\n",
+          (unsigned long long)s.physics.id, s.where.str().c_str(), s.physics.radius, s.physics.position[0],
+          s.physics.position[1], s.physics.position[2],
+          s.physics.motion == povstream::lbm::MovingSphereParams::Motion::Free ? "free" : "prescribed",
+          s.vis_type);
     const cfg::Block* pov = file.root().find_block("povray");
     if (pov) {
       cfg::Domain d;
@@ -157,8 +179,8 @@ int check_file(const std::string& path) {
     }
     for (const cfg::Block& b : file.root().blocks) {
       const std::string name = cfg::canonical_name(b.name);
-      if (name != "lbm" && name != "povray")
-        std::printf("lbm-mini: block `%s` at %s: not checked (lbm-mini reads only lbm and povray)\n",
+      if (name != "lbm" && name != "povray" && name != "inner")
+        std::printf("lbm-mini: block `%s` at %s: not checked (lbm-mini reads only lbm, inner and povray)\n",
                     b.name.c_str(), b.where.str().c_str());
     }
     return kCheckValid;
@@ -215,12 +237,14 @@ int run(int argc, char** argv) {
     return kExitUsage;
   }
   if (opt.help) {
-    if (rank == 0) std::printf("%s\n%s", kUsage, lbm_mini::lbm_block_help());
+    if (rank == 0)
+      std::printf("%s\n%s\n%s", kUsage, lbm_mini::lbm_block_help(), lbm_mini::inner_block_help());
     return 0;
   }
 
   // Every rank reads the (small) file itself: the same text gives the same decisions everywhere.
   lbm_mini::RunSettings settings;
+  std::vector<lbm_mini::SphereSpec> sphere_specs;
   bool has_povray = false;
   try {
     const auto file = povstream::config::ParameterFile::load(opt.file);
@@ -228,6 +252,8 @@ int run(int argc, char** argv) {
     if (!block)
       throw povstream::config::ConfigError({opt.file, 1, 1}, "no `lbm { ... }` block (see lbm-mini --help)");
     settings = lbm_mini::read_lbm_block(*block);
+    sphere_specs =
+        lbm_mini::read_inner_blocks(file.root(), object_domain(file, settings.params), settings.params);
     has_povray = file.root().find_block("povray") != nullptr;
   } catch (const povstream::config::ConfigError& e) {
     out.complain(e.what());
@@ -238,9 +264,12 @@ int run(int argc, char** argv) {
 
   std::unique_ptr<Comm> comm;
   std::unique_ptr<Solver> solver;
+  std::vector<std::unique_ptr<MovingSphere>> spheres;
   try {
     comm = std::make_unique<Comm>(MPI_COMM_WORLD, p.domain, p.periodic);
     solver = std::make_unique<Solver>(p, *comm);
+    for (const auto& spec : sphere_specs)
+      spheres.push_back(std::make_unique<MovingSphere>(*solver, spec.physics));
   } catch (const std::exception& e) {
     out.complain(e.what());
     return kExitUsage;
@@ -300,6 +329,40 @@ int run(int argc, char** argv) {
     return fp;
   };
 
+  // The force an object's state carries: the hydrodynamic force averaged over the steps since the last
+  // frame (the momentum the fluid gave it over that time, per step), which the per-step momentum
+  // exchange of covered and uncovered cells makes far steadier than a single step's.
+  std::vector<std::array<double, 3>> force_sum(spheres.size(), {0, 0, 0});
+  std::int64_t force_steps = 0;
+  auto put_objects = [&](std::int64_t step) {
+    std::vector<lbm_mini::ObjectRecord> mine;
+    for (std::size_t i = 0; i < spheres.size(); ++i) {
+      if (!spheres[i]->owned()) continue;
+      const auto& st = spheres[i]->state();
+      lbm_mini::ObjectRecord r;
+      r.id = sphere_specs[i].physics.id;
+      r.shape = 1;  // POVSTREAM_SPHERE
+      r.vis_type = sphere_specs[i].vis_type;
+      r.size[0] = sphere_specs[i].physics.radius;
+      for (int a = 0; a < 3; ++a) {
+        r.position[a] = st.position[a];
+        r.velocity[a] = st.velocity[a];
+        r.angular_velocity[a] = st.angular_velocity[a];
+        r.force[a] = force_sum[i][a] / double(std::max<std::int64_t>(force_steps, 1));
+      }
+      for (int a = 0; a < 4; ++a) r.rotation[a] = st.rotation[a];
+      mine.push_back(r);
+    }
+    std::string why;
+    if (sink->put_objects(mine.data(), mine.size(), why)) {
+      std::fprintf(stderr, "lbm-mini: rank %d: step %lld: the adaptor rejected object states: %s\n", rank,
+                   (long long)step, why.c_str());
+      std::fflush(stderr);
+    }
+    for (auto& f : force_sum) f = {0, 0, 0};
+    force_steps = 0;
+  };
+
   const double cells = double(p.domain[0]) * p.domain[1] * p.domain[2];
   double t_solver = 0;  // this rank's time in Solver::step
   const double t_start = MPI_Wtime();
@@ -311,6 +374,9 @@ int run(int argc, char** argv) {
       const double t0 = MPI_Wtime();
       solver->step();
       t_solver += MPI_Wtime() - t0;
+      for (std::size_t i = 0; i < spheres.size(); ++i)
+        for (int a = 0; a < 3; ++a) force_sum[i][a] += spheres[i]->state().force[a];
+      ++force_steps;
       bool fresh = false;  // macroscopic fields computed for this step
       if (sink && sink->begin_frame(step)) {
         solver->compute_macroscopic();
@@ -330,6 +396,7 @@ int run(int argc, char** argv) {
           fp.stride_z = blk.stride[2];
           sink->put_flags("FLAG_FIELD", fp);
         }
+        if (!spheres.empty()) put_objects(step);
         sink->end_frame();
       }
       const bool last = step == settings.timesteps;
@@ -360,6 +427,16 @@ int run(int argc, char** argv) {
           std::snprintf(line, sizeof line, "  frames delivered %llu dropped %llu  adaptor %.2f ms/frame",
                         (unsigned long long)st.frames_delivered, (unsigned long long)st.frames_dropped,
                         st.frames_produced ? 1e3 * st.seconds / double(st.frames_produced) : 0.0);
+          s += line;
+        }
+        for (std::size_t i = 0; i < spheres.size() && i < 2; ++i) {
+          const auto& st = spheres[i]->state();
+          std::snprintf(line, sizeof line, "  sphere %llu <%.4f,%.4f,%.4f> |U| %.4g F <%.4g,%.4g,%.4g>",
+                        (unsigned long long)sphere_specs[i].physics.id, st.position[0], st.position[1],
+                        st.position[2],
+                        std::sqrt(st.velocity[0] * st.velocity[0] + st.velocity[1] * st.velocity[1] +
+                                  st.velocity[2] * st.velocity[2]),
+                        st.force[0], st.force[1], st.force[2]);
           s += line;
         }
         out.say(s);
@@ -394,6 +471,15 @@ int run(int argc, char** argv) {
         if (exit_code == 0) exit_code = kExitRuntime;
       }
     }
+  }
+  if (sink && !spheres.empty()) {
+    const auto st = sink->stats();
+    double counts[2] = {double(st.objects_put), double(st.objects_rejected)};
+    comm->sum_in_place(counts, 2);
+    char line[200];
+    std::snprintf(line, sizeof line, "lbm-mini: object states put %.0f, rejected %.0f (all ranks)", counts[0],
+                  counts[1]);
+    out.say(line);
   }
   if (sink) sink->close();
   return exit_code;

@@ -3,6 +3,7 @@
 // The one real implementation (povstream_sink.cpp) forwards to the povstream adaptor's C API.
 #include <mpi.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -26,11 +27,26 @@ struct FlagPatch {
   std::int64_t stride_x = 1, stride_y = 0, stride_z = 0;
 };
 
+// One rigid object's state for the frame (povstream_object): solver frame, lattice units.
+struct ObjectRecord {
+  std::uint64_t id = 0;
+  int shape = 1;  // povstream_shape: 1 = sphere (size[0] = radius)
+  int vis_type = 0;
+  double size[3] = {0, 0, 0};
+  double position[3] = {0, 0, 0};
+  double rotation[4] = {1, 0, 0, 0};  // unit quaternion w, x, y, z: body -> solver frame
+  double velocity[3] = {0, 0, 0};
+  double angular_velocity[3] = {0, 0, 0};
+  double force[3] = {0, 0, 0};
+};
+
 struct SinkStats {
   std::uint64_t frames_produced = 0, frames_sent = 0, frames_dropped = 0, bytes_sent = 0;
   // Acknowledged by the server (lags frames_sent while running).
   std::uint64_t frames_delivered = 0;
-  double seconds = 0;  // wall time spent in the consumer's calls
+  double seconds = 0;                  // wall time spent in the consumer's calls
+  std::uint64_t objects_put = 0;       // object states handed over on this rank
+  std::uint64_t objects_rejected = 0;  // of those, refused by the adaptor (not finite, ...) on this rank
 };
 
 class FieldSink {
@@ -41,6 +57,10 @@ class FieldSink {
   virtual bool begin_frame(std::int64_t step) = 0;
   virtual void put_field(const char* field, const FieldPatch& patch) = 0;
   virtual void put_flags(const char* field, const FlagPatch& patch) = 0;
+  // The states of objects this rank owns. Objects the adaptor rejects (not finite, ...) are left out of
+  // the frame, counted in stats().objects_rejected (after end_frame) and described in `rejected`; then
+  // it returns true. The frame goes on either way.
+  virtual bool put_objects(const ObjectRecord* objects, std::size_t count, std::string& rejected) = 0;
   virtual void end_frame() = 0;
   virtual SinkStats stats() const = 0;
   virtual void close() = 0;  // idempotent; never hangs

@@ -3,6 +3,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "field_sink.hpp"
 
@@ -51,6 +52,35 @@ class PovstreamSink final : public FieldSink {
     if (povstream_put_flags(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_flags");
   }
 
+  bool put_objects(const ObjectRecord* objects, std::size_t count, std::string& rejected) override {
+    rejected.clear();
+    if (count == 0) return false;
+    objects_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      const ObjectRecord& r = objects[i];
+      povstream_object& o = objects_[i];
+      o = povstream_object{};
+      o.id = r.id;
+      o.shape = r.shape;
+      o.vis_type = r.vis_type;
+      for (int a = 0; a < 3; ++a) {
+        o.size[a] = r.size[a];
+        o.position[a] = r.position[a];
+        o.velocity[a] = r.velocity[a];
+        o.angular_velocity[a] = r.angular_velocity[a];
+        o.force[a] = r.force[a];
+      }
+      for (int a = 0; a < 4; ++a) o.rotation[a] = r.rotation[a];
+    }
+    stats_.objects_put += count;
+    if (povstream_put_objects(a_, objects_.data(), count) != POVSTREAM_ERROR) return false;
+    // POVSTREAM_ERROR: the adaptor refused objects (the call is made inside a frame with valid
+    // pointers, its only other failure); their count arrives with the frame's stats.
+    const char* e = povstream_last_error(a_);
+    rejected = e && *e ? e : "objects rejected";
+    return true;
+  }
+
   void end_frame() override {
     povstream_frame_stats s{};
     const int r = povstream_end_frame(a_, &s);
@@ -61,6 +91,7 @@ class PovstreamSink final : public FieldSink {
     stats_.frames_dropped = s.frames_dropped;
     stats_.bytes_sent = s.bytes_sent;
     stats_.seconds = s.seconds;
+    stats_.objects_rejected = s.objects_rejected;
   }
 
   SinkStats stats() const override { return stats_; }
@@ -77,6 +108,7 @@ class PovstreamSink final : public FieldSink {
   }
   povstream_adaptor* a_ = nullptr;
   SinkStats stats_;
+  std::vector<povstream_object> objects_;
 };
 
 }  // namespace

@@ -16,7 +16,9 @@ povstream_add_mpi_test(lbm.sphere.4ranks 4 $<TARGET_FILE:povstream_lbm_tests> --
 # The `lbm { }` block parser of the executable (solver-mini/app), with the real config parser; no MPI.
 add_executable(povstream_lbm_block_tests
   lbm_block_test.cpp
+  inner_block_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/../../solver-mini/app/lbm_block.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/../../solver-mini/app/inner_block.cpp
 )
 target_include_directories(povstream_lbm_block_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../solver-mini/app)
 target_compile_definitions(povstream_lbm_block_tests PRIVATE
