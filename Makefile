@@ -1,11 +1,12 @@
 # povstream: the two commands of the README.
 #   make demo   installs missing packages, builds, streams the canal case from 4 MPI ranks, renders, makes a movie
 #   make demo-porous   the same with the porous medium (CellField of the solid cells, velocity plane)
+#   make demo-sphere   a sphere moving through the fluid, drawn with its track and force (Listing 3)
 #   make test   installs missing packages, builds, runs every test
 BUILD ?= build
 JOBS  ?= $(shell nproc)
 
-.PHONY: all deps configure build demo demo-porous test bench clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere test bench clean format
 
 all: build
 
@@ -23,6 +24,9 @@ demo: build
 
 demo-porous: build
 	@./deploy/run-demo-porous.sh
+
+demo-sphere: build
+	@./deploy/run-demo-sphere.sh
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600

@@ -431,9 +431,11 @@ int run(int argc, char** argv) {
         }
         for (std::size_t i = 0; i < spheres.size() && i < 2; ++i) {
           const auto& st = spheres[i]->state();
-          std::snprintf(line, sizeof line, "  sphere %llu <%.4f,%.4f,%.4f> |U| %.4g F <%.4g,%.4g,%.4g>",
-                        (unsigned long long)sphere_specs[i].physics.id, st.position[0], st.position[1],
-                        st.position[2],
+          const std::int64_t owner = comm->min(spheres[i]->owned() ? comm->rank() : comm->size());
+          std::snprintf(line, sizeof line,
+                        "  sphere %llu on rank %lld <%.4f,%.4f,%.4f> |U| %.4g F <%.4g,%.4g,%.4g>",
+                        (unsigned long long)sphere_specs[i].physics.id, (long long)owner, st.position[0],
+                        st.position[1], st.position[2],
                         std::sqrt(st.velocity[0] * st.velocity[0] + st.velocity[1] * st.velocity[1] +
                                   st.velocity[2] * st.velocity[2]),
                         st.force[0], st.force[1], st.force[2]);
