@@ -44,6 +44,20 @@ foreach(n 2 3 4)
   set_tests_properties(lbm.decomp.compare${n} PROPERTIES FIXTURES_REQUIRED "lbm_decomp_1;lbm_decomp_${n}")
 endforeach()
 
+# A moving sphere across the block borders: the same fields bit for bit on 1, 2 and 4 ranks.
+foreach(n 1 2 4)
+  povstream_add_mpi_test(lbm.sphere_decomp.run${n} ${n} $<TARGET_FILE:lbm-mini> ${LBM_CASES}/sphere_decomposition.prm
+                         --dump-fields ${LBM_OUT}/sphere_decomp${n})
+  set_tests_properties(lbm.sphere_decomp.run${n} PROPERTIES FIXTURES_SETUP lbm_sphere_decomp_${n})
+endforeach()
+foreach(n 2 4)
+  add_test(NAME lbm.sphere_decomp.compare${n}
+           COMMAND ${CMAKE_COMMAND} -DA=${LBM_OUT}/sphere_decomp1 -DB=${LBM_OUT}/sphere_decomp${n}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/compare_dumps.cmake)
+  set_tests_properties(lbm.sphere_decomp.compare${n} PROPERTIES
+                       FIXTURES_REQUIRED "lbm_sphere_decomp_1;lbm_sphere_decomp_${n}")
+endforeach()
+
 # The shipped validation case: plane Poiseuille on 2 ranks against the analytic parabola.
 povstream_add_mpi_test(lbm.poiseuille.run 2 $<TARGET_FILE:lbm-mini>
                        ${CMAKE_CURRENT_SOURCE_DIR}/../../solver-mini/cases/poiseuille.prm --dump-fields ${LBM_OUT}/poiseuille)
@@ -67,6 +81,7 @@ lbm_expect(lbm.unstable 2 3 "lbm-mini: instability at step [0-9]+ in cell <[0-9]
 lbm_expect(lbm.help 1 0 "usage: lbm-mini FILE.prm.*lbm {.*domain" --help)
 lbm_expect(lbm.no_file 1 2 "lbm-mini: no parameter file given")
 lbm_expect(lbm.bad_key 1 2 "bad_key.prm:5:3: unknown key 'tua' in block 'lbm'" ${LBM_CASES}/bad_key.prm)
+lbm_expect(lbm.bad_sphere 2 2 "bad_sphere.prm:5:5: unknown key 'speed' in sphere" ${LBM_CASES}/bad_sphere.prm)
 lbm_expect(lbm.bad_boundary 1 2 "bad_boundary.prm:4:19: unknown boundary 'slip'" ${LBM_CASES}/bad_boundary.prm)
 
 # The adaptor path: a povray block, frames put from 4 ranks to an endpoint where nothing listens

@@ -110,6 +110,68 @@ TEST(MovingSphere, StokesDragWithHasimotoCorrection) {
   EXPECT_LT(r.momentum, 2e-3);
 }
 
+// A sphere turning at Omega about z at a fixed place in a periodic box: the steady torque against
+// Stokes' -8 pi mu R^3 Omega (the periodic images of a rotlet act at O(R^3 / L^3) = O(c)).
+TEST(MovingSphere, StokesTorqueOnARotatingSphere) {
+  Params p;
+  p.domain = {32, 32, 32};
+  p.periodic = {true, true, true};
+  p.tau = 1.0;
+  Comm comm(MPI_COMM_WORLD, p.domain, p.periodic);
+  Solver s(p, comm);
+  MovingSphereParams sp;
+  sp.radius = 4;
+  sp.position = {16.0, 16.0, 16.0};
+  sp.angular_velocity = {0, 0, 1e-3};
+  MovingSphere sphere(s, sp);
+  for (int t = 0; t < 800; ++t) s.step();
+  const double mu = p.initial_density * p.viscosity();
+  const double stokes = -8 * kPi * mu * 64.0 * 1e-3;
+  const double ratio = sphere.state().torque[2] / stokes;
+  // T ~ R^3 makes the torque sensitive to where the staircase surface acts: the hydrodynamic radius
+  // R_h = R ratio^(1/3) lies a constant offset outside R (0.077 at R = 4, 0.073 at R = 6 and L = 48).
+  const double offset = sp.radius * (std::cbrt(ratio) - 1);
+  if (world_rank() == 0)
+    std::printf(
+        "[   NOTE   ] rotating sphere R 4, L 32: T_z / (-8 pi mu R^3 Omega) = %.5f (R_h = R + %.3f), "
+        "|F| %.2g\n",
+        ratio, offset, std::hypot(sphere.state().force[0], sphere.state().force[1], sphere.state().force[2]));
+  EXPECT_GT(offset, 0.0);
+  EXPECT_LT(offset, 0.15);
+  EXPECT_NEAR(sphere.state().torque[0] / stokes, 0.0, 1e-9);
+  EXPECT_NEAR(sphere.state().torque[1] / stokes, 0.0, 1e-9);
+  EXPECT_LT(std::hypot(sphere.state().force[0], sphere.state().force[1], sphere.state().force[2]), 1e-10);
+}
+
+// A sphere moving with the fluid (both at U) feels no force: the link terms and the momentum of the
+// cells it covers and uncovers cancel (Galilean invariance of the momentum exchange, to O(U^2)).
+TEST(MovingSphere, CoMovingWithTheFluidFeelsNoDrag) {
+  Params p;
+  p.domain = {16, 16, 16};
+  p.periodic = {true, true, true};
+  p.tau = 1.0;
+  const double U = 0.02;
+  p.initial_velocity = {U, 0, 0};
+  Comm comm(MPI_COMM_WORLD, p.domain, p.periodic);
+  Solver s(p, comm);
+  MovingSphereParams sp;
+  sp.radius = 3;
+  sp.position = {8.3, 8.1, 7.8};
+  sp.velocity = {U, 0, 0};
+  MovingSphere sphere(s, sp);
+  double sum = 0;
+  const int steps = 200;  // four cells
+  for (int t = 0; t < steps; ++t) {
+    s.step();
+    sum += sphere.state().force[0];
+  }
+  const double mu = p.initial_density * p.viscosity();
+  const double drag_scale = 6 * kPi * mu * sp.radius * U;
+  if (world_rank() == 0)
+    std::printf("[   NOTE   ] co-moving sphere: mean F_x / (6 pi mu R U) = %.3g\n", sum / steps / drag_scale);
+  EXPECT_LT(std::fabs(sum / steps) / drag_scale, 0.02);
+}
+
 struct History {
   std::vector<double> values;  // per step: force, torque, position, velocity, angular velocity (15)
   std::vector<double> rho;     // final density, whole domain (rank 0)
