@@ -9,6 +9,7 @@ add_library(povstream_scene
   src/df3_io.cpp
   src/df3_tool.cpp
   src/globals_inc.cpp
+  src/objects_sdl.cpp
   src/quantize.cpp
   src/sdl_format.cpp)
 add_library(povstream::scene ALIAS povstream_scene)

@@ -14,6 +14,7 @@ add_executable(povstream_scene_tests
   listings_test.cpp
   render_test.cpp
   cellfield_test.cpp
+  objects_test.cpp
 )
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE
