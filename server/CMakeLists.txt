@@ -13,7 +13,8 @@ add_library(povstream_server
   src/run.cpp
   src/server.cpp
   src/stages/cellfield_stage.cpp
-  src/stages/densfield_stage.cpp)
+  src/stages/densfield_stage.cpp
+  src/stages/objects_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server

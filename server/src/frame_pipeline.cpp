@@ -131,7 +131,7 @@ void FramePipeline::commit_ready(std::unique_lock<std::mutex>& lock) {
 }
 
 void FramePipeline::commit(Done& d) {
-  const WrittenFrame& w = d.w;
+  WrittenFrame& w = d.w;
   if (!d.error.empty()) {
     ++failed_;
     spdlog::error("frame {} not written: {}", w.frame, d.error);

@@ -3,6 +3,7 @@
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/stages/cellfield_stage.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
+#include "povstream/server/stages/objects_stage.hpp"
 
 namespace povstream::server {
 
@@ -10,6 +11,7 @@ std::vector<std::unique_ptr<Stage>> default_stages() {
   std::vector<std::unique_ptr<Stage>> s;
   s.push_back(std::make_unique<stages::DensFieldStage>());
   s.push_back(std::make_unique<stages::CellFieldStage>());
+  s.push_back(std::make_unique<stages::ObjectsStage>());
   return s;
 }
 
@@ -41,8 +43,9 @@ void FrameWriter::write_scene(const RunConfig& run) {
   scene_run_ = run.run_id;
 }
 
-void FrameWriter::commit(const RunConfig& run, const WrittenFrame& w) {
+void FrameWriter::commit(const RunConfig& run, WrittenFrame& w) {
   if (!scene_written_ || scene_run_ != run.run_id) write_scene(run);
+  for (const auto& stage : stages_) stage->commit(run, w);
   for (const auto& f : w.scene_files) scene::write_text_atomic(out_, f.path, f.text);
 }
 

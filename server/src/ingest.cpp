@@ -37,6 +37,10 @@ bool payload_kind(wire::PayloadKind k, PayloadKind* kind, bool* gridded) {
       *kind = PayloadKind::CellField;
       *gridded = true;
       return true;
+    case wire::PAYLOAD_KIND_OBJECTS:  // one record per object (the Objects stage reads them)
+      *kind = PayloadKind::Objects;
+      *gridded = false;
+      return true;
     default:
       return false;
   }
@@ -101,7 +105,7 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
   bool gridded = false;
   if (!payload_kind(w.kind(), &out->kind, &gridded))
     return "a payload of unknown kind " + std::to_string(w.kind()) +
-           " (this server knows DENSFIELD, CELLFIELD)";
+           " (this server knows DENSFIELD, CELLFIELD, OBJECTS)";
   const char* kind = kind_name(out->kind);
   const bool mask = out->kind == PayloadKind::CellField;
   out->encoding = static_cast<int>(w.encoding());

@@ -14,8 +14,8 @@
 namespace povstream::server {
 
 // What a payload is (the wire's PayloadKind). Each kind has one stage that writes it (stage.hpp).
-enum class PayloadKind { DensField = 1, CellField = 2 };
-const char* kind_name(PayloadKind k);  // "DensField", "CellField"
+enum class PayloadKind { DensField = 1, CellField = 2, Objects = 3 };
+const char* kind_name(PayloadKind k);  // "DensField", "CellField", "Objects"
 
 // The value types of the wire. Which ones a kind accepts is its stage's decision.
 enum class ValueType { Float32, Float64, UInt8, UInt16, UInt32 };

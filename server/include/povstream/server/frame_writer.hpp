@@ -22,7 +22,8 @@ class FrameWriter {
   // Every stage's data files of the frame. Thread-safe. Throws std::runtime_error on I/O failure.
   WrittenFrame write(const RunConfig& run, const CompleteFrame& frame) const;
   // Makes a written frame visible (one caller at a time, frames in order). Throws on I/O failure.
-  void commit(const RunConfig& run, const WrittenFrame& frame);
+  // Runs every stage's ordered commit step on it first.
+  void commit(const RunConfig& run, WrittenFrame& frame);
   // The run's static scene files (also what commit writes before a run's first frame).
   void write_scene(const RunConfig& run);
 

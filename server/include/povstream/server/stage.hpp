@@ -3,6 +3,7 @@
 // A frame is written by every stage in order; each writes its own per-frame files and contributes its
 // own section of Globals.inc. docs/ARCHITECTURE.md ("How to add a kind of data") says how to add one.
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,6 +27,8 @@ struct WrittenFrame {
   std::uint64_t bytes = 0;
   std::vector<SceneFile> scene_files;  // the frame's scene files, written when the frame is committed
   std::vector<std::string> problems;   // invalid payloads skipped, cells not covered, NaNs
+  // What a stage's write() leaves for its ordered commit() step, by kind (the stage's own type).
+  std::map<PayloadKind, std::shared_ptr<void>> ordered;
 };
 
 class Stage {
@@ -44,6 +47,14 @@ class Stage {
   // std::runtime_error (naming the file) on I/O failure.
   virtual void write(const RunConfig& run, const CompleteFrame& frame, const std::string& out_dir,
                      WrittenFrame& out) const = 0;
+  // The ordered step: called for every written frame in frame order (the order frames completed), one
+  // frame at a time, after its write() and before its scene files are written. State that spans frames
+  // (the Objects stage's tracks and the run's largest force) lives here, so it does not depend on which
+  // writer thread wrote which frame. It may append to out.scene_files and out.problems. Default: nothing.
+  virtual void commit(const RunConfig& run, WrittenFrame& out) {
+    (void)run;
+    (void)out;
+  }
 };
 
 // The stages of every kind the server knows, in the order they write a frame and appear in Globals.inc.

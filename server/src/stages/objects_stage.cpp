@@ -1,0 +1,244 @@
+#include "povstream/server/stages/objects_stage.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <iterator>
+#include <memory>
+
+#include "povstream/wire/object_record.hpp"
+
+namespace povstream::server::stages {
+namespace {
+
+namespace rec = wire::object_record;
+
+// One frame's objects after write(): by id, each the lowest rank's record.
+struct FrameObjects {
+  std::map<std::uint64_t, std::pair<int, scene::ObjectState>> by_id;  // id -> (rank, state)
+  std::vector<std::string> notes;                                     // for the include's head
+};
+
+constexpr std::size_t kMaxNamed = 8;  // records named per frame in problems and notes; the rest counted
+
+std::string from(const Payload& p) {
+  return "rank " + std::to_string(p.rank) + "'s objects (patch " + std::to_string(p.patch) + ")";
+}
+
+bool integral(double v, double lo, double hi) {
+  return v >= lo && v < hi && std::floor(v) == v;
+}
+
+// The record's object, or why not. The adaptor checks the same on the rank; a record from another client
+// is checked again here, since the scene text must never hold a NaN.
+// "position[1]": the name of a record's value (povstream.proto).
+std::string field_name(std::size_t i) {
+  static const struct {
+    std::size_t at;
+    const char* name;
+  } fields[] = {{rec::kId, "id"},
+                {rec::kShape, "shape"},
+                {rec::kVisType, "vis type"},
+                {rec::kSize, "size"},
+                {rec::kPosition, "position"},
+                {rec::kRotation, "rotation"},
+                {rec::kVelocity, "velocity"},
+                {rec::kAngularVelocity, "angular velocity"},
+                {rec::kForce, "force"}};
+  std::size_t k = 0;
+  while (k + 1 < std::size(fields) && fields[k + 1].at <= i) ++k;
+  const bool vector = i > rec::kVisType;
+  return std::string(fields[k].name) + (vector ? "[" + std::to_string(i - fields[k].at) + "]" : "");
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string decode(const double* r, scene::ObjectState& s) {
+  for (std::size_t i = 0; i < rec::kDoubles; ++i)
+    if (!std::isfinite(r[i])) return field_name(i) + " is " + number(r[i]);
+  if (!integral(r[rec::kId], 0, rec::kMaxId))
+    return "id " + number(r[rec::kId]) + " is not an integer below 2^53";
+  if (!integral(r[rec::kShape], rec::kShapeSphere, rec::kShapePlane + 1))
+    return "unknown shape " + number(r[rec::kShape]) + " (1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane)";
+  if (!integral(r[rec::kVisType], 0, 2147483648.0))
+    return "vis type " + number(r[rec::kVisType]) + " is not a PovVisType id";
+  s.id = static_cast<std::uint64_t>(r[rec::kId]);
+  s.shape = static_cast<int>(r[rec::kShape]);
+  s.vis_type = static_cast<int>(r[rec::kVisType]);
+  const auto vec = [&](std::size_t at) { return config::Vec3{r[at], r[at + 1], r[at + 2]}; };
+  s.size = vec(rec::kSize);
+  s.position = vec(rec::kPosition);
+  s.velocity = vec(rec::kVelocity);
+  s.angular_velocity = vec(rec::kAngularVelocity);
+  s.force = vec(rec::kForce);
+  const double* q = r + rec::kRotation;
+  const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (!(std::fabs(n - 1) <= 1e-3))
+    return "rotation quaternion of norm " + number(n) + " (a unit quaternion within 1e-3)";
+  for (int i = 0; i < 4; ++i) s.rotation[i] = q[i] / n;
+  const double need =
+      s.shape == rec::kShapePlane ? 1 : s.size.x;  // every shape but a plane has a radius/edge
+  const bool box_ok = s.shape != rec::kShapeBox || (s.size.y > 0 && s.size.z > 0);
+  const bool length_ok = s.shape != rec::kShapeCylinder || s.size.y > 0;
+  if (!(need > 0) || !box_ok || !length_ok || (s.shape == rec::kShapeCapsule && s.size.y < 0))
+    return std::string("size of a ") + scene::shape_name(s.shape) + " is not positive";
+  return "";
+}
+
+double magnitude(const config::Vec3& v) {
+  return std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+}
+
+bool has(const RunConfig& run, int vis_type, bool config::VisType::*flag) {
+  const auto it = run.povray.vistypes.find(vis_type);
+  return it != run.povray.vistypes.end() && it->second.*flag;
+}
+
+// True when n is 1 or a power of two: logged then, so repeated events do not flood the log.
+bool worth_logging(std::uint64_t before, std::uint64_t after) {
+  for (std::uint64_t p = 1; p <= after && p != 0; p <<= 1)
+    if (p > before) return true;
+  return false;
+}
+
+}  // namespace
+
+double ObjectsStage::force_length(const RunConfig& run) {
+  const auto& c = run.domain.cells;
+  return 0.25 * std::max({c[0], c[1], c[2], 1});
+}
+
+std::string ObjectsStage::globals_section(const RunConfig& run) const {
+  return scene::objects_section(run.povray);
+}
+
+std::vector<SceneFile> ObjectsStage::static_files(const RunConfig&) const {
+  return {};
+}
+
+void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std::string&,
+                         WrittenFrame& w) const {
+  auto out = std::make_shared<FrameObjects>();
+  std::vector<const Payload*> payloads;
+  for (const auto& p : frame.of(PayloadKind::Objects)) payloads.push_back(&p);
+  // Lowest rank first (then patch): the first record of an id is the one kept, whatever the arrival order.
+  std::stable_sort(payloads.begin(), payloads.end(), [](const Payload* a, const Payload* b) {
+    return a->rank != b->rank ? a->rank < b->rank : a->patch < b->patch;
+  });
+  std::uint64_t refused = 0, duplicate = 0;
+  std::map<std::uint64_t, std::vector<int>> duplicate_ranks;
+  for (const Payload* p : payloads) {
+    if (p->gridded || p->type != ValueType::Float64 || p->components != int(rec::kDoubles)) {
+      w.problems.push_back(from(*p) + " as " + std::to_string(p->components) + " x " +
+                           value_type_name(p->type) + (p->gridded ? " over a cell box" : " records") +
+                           ": objects are records of " + std::to_string(rec::kDoubles) +
+                           " float64 values (povstream.proto)");
+      refused += p->records;
+      continue;
+    }
+    // The bulk is a ZeroMQ message: copy each record out, its alignment is not guaranteed.
+    const auto* bytes = static_cast<const unsigned char*>(p->data());
+    double r[rec::kDoubles];
+    for (std::uint64_t k = 0; k < p->records; ++k) {
+      std::memcpy(r, bytes + k * sizeof r, sizeof r);
+      scene::ObjectState s;
+      const std::string why = decode(r, s);
+      if (!why.empty()) {
+        if (++refused <= kMaxNamed)
+          w.problems.push_back(from(*p) + " record " + std::to_string(k) + ": " + why);
+        continue;
+      }
+      const auto [it, fresh] = out->by_id.emplace(s.id, std::make_pair(p->rank, s));
+      if (!fresh) {
+        ++duplicate;
+        auto& ranks = duplicate_ranks[s.id];
+        if (ranks.empty()) ranks.push_back(it->second.first);
+        ranks.push_back(p->rank);
+      }
+    }
+  }
+  if (refused > kMaxNamed)
+    w.problems.push_back(std::to_string(refused - kMaxNamed) + " more object records refused");
+  if (duplicate) {
+    std::string ids;
+    std::size_t named = 0;
+    for (const auto& [id, ranks] : duplicate_ranks) {
+      if (named++ == kMaxNamed) {
+        ids += ", ...";
+        break;
+      }
+      ids += (ids.empty() ? "" : ", ") + std::to_string(id) + " (ranks";
+      for (int r : ranks) ids += " " + std::to_string(r);
+      ids += ")";
+    }
+    out->notes.push_back(std::to_string(duplicate) + " duplicate record(s) of " +
+                         std::to_string(duplicate_ranks.size()) +
+                         " id(s) in this frame, the lowest rank's kept: " + ids);
+    const std::uint64_t before = duplicates_.fetch_add(duplicate);
+    if (worth_logging(before, before + duplicate))
+      spdlog::info("frame {}: {} (objects reported by two ranks; {} so far in this run)", frame.frame,
+                   out->notes.back(), before + duplicate);
+  }
+  rejected_ += refused;
+  w.ordered[PayloadKind::Objects] = out;
+}
+
+void ObjectsStage::commit(const RunConfig& run, WrittenFrame& w) {
+  if (!started_ || run_id_ != run.run_id) {
+    // A new run: its history starts with its first frame that reaches this server.
+    started_ = true;
+    run_id_ = run.run_id;
+    history_from_ = w.frame;
+    max_force_ = 0;
+    known_.clear();
+    if (w.frame > 0)
+      spdlog::info(
+          "objects: the first frame this server received is frame {}: tracks start there (the frames "
+          "before it were not received)",
+          w.frame);
+  }
+  const auto it = w.ordered.find(PayloadKind::Objects);
+  const auto* fo = it == w.ordered.end() ? nullptr : static_cast<const FrameObjects*>(it->second.get());
+  for (auto& [id, k] : known_) k.present = false;
+  if (fo)
+    for (const auto& [id, entry] : fo->by_id) {
+      const scene::ObjectState& s = entry.second;
+      Known& k = known_[id];
+      if (k.track.empty()) k.track_from = w.frame;
+      k.state = s;
+      k.present = true;
+      if (has(run, s.vis_type, &config::VisType::track)) k.track.push_back(s.position);
+      if (has(run, s.vis_type, &config::VisType::force))
+        max_force_ = std::max(max_force_, magnitude(s.force));
+    }
+  if (known_.empty()) return;  // no object so far in this run: no include (Globals.inc checks for it)
+
+  scene::ObjectsFrame f;
+  f.frame = w.frame;
+  f.step = w.step;
+  f.history_from = history_from_;
+  f.max_force = max_force_;
+  f.force_length = force_length(run);
+  if (fo) f.notes = fo->notes;
+  f.objects.reserve(known_.size());
+  for (const auto& [id, k] : known_) {
+    scene::FrameObject o;
+    o.state = k.state;
+    o.present = k.present;
+    o.track = k.track.data();
+    o.track_points = k.track.size();
+    o.track_from = k.track_from;
+    f.objects.push_back(o);
+  }
+  w.scene_files.push_back({scene::objects_frame_inc_path(w.frame), scene::objects_frame_inc(run.povray, f)});
+  w.ordered.erase(PayloadKind::Objects);
+}
+
+}  // namespace povstream::server::stages
