@@ -3,6 +3,7 @@
 add_library(povstream_lbm STATIC
   src/comm.cpp
   src/solver.cpp
+  src/moving_sphere.cpp
 )
 add_library(povstream::lbm ALIAS povstream_lbm)
 target_include_directories(povstream_lbm PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -18,6 +19,7 @@ target_compile_options(povstream_lbm PRIVATE -O3 -ffp-contract=off)
 add_executable(lbm-mini
   main.cpp
   app/lbm_block.cpp       # the `lbm { }` block -> povstream::lbm::Params
+  app/inner_block.cpp     # the `inner { sphere { } }` blocks (Listing 3) -> moving spheres
   app/povstream_sink.cpp  # FieldSink over the adaptor's C API
 )
 target_include_directories(lbm-mini PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
