@@ -14,3 +14,12 @@ foreach(t interp_linear interp_lbm_centres)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
+
+# Listing 3's objects through the public adaptor API on 2 ranks, a real server and POV-Ray's pixels.
+add_executable(povstream_listing3_solver objects/listing3_solver.cpp)
+target_link_libraries(povstream_listing3_solver PRIVATE povstream::adaptor povstream::config MPI::MPI_C)
+add_test(NAME e2e.objects_listing3
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/objects_listing3.sh $<TARGET_FILE_DIR:povstream>
+                 $<TARGET_FILE:povstream_listing3_solver>)
+set_tests_properties(e2e.objects_listing3 PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE
+  ENVIRONMENT "POVSTREAM_SHARED_DIR=${POVSTREAM_SHARED_DIR}")
