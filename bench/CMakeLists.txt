@@ -5,6 +5,7 @@
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ DEALER/ROUTER of the same messages
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
+#   bench_objects   rigid objects: adaptor per object, Objects stage per frame
 #   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
 # Optional inputs: fuel-64.txt, a real CFD volume. Without it bench_quantize generates a volume like it
 # (and says so); POVSTREAM_FUEL64=FILE or POVSTREAM_FUEL64=generated choose at run time.
@@ -25,6 +26,12 @@ add_executable(bench_solver_frame bench_solver_frame.cpp)
 target_link_libraries(bench_solver_frame PRIVATE povstream_bench_common povstream::adaptor povstream::config
                                                  povstream::lbm povstream::proto cppzmq)
 target_include_directories(bench_solver_frame PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+
+# Rigid objects: the adaptor per object, the server's Objects stage per frame (bench_objects_parse.sh adds
+# POV-Ray's parse time of the scenes bench_objects --write-scene writes).
+add_executable(bench_objects bench_objects.cpp)
+target_link_libraries(bench_objects PRIVATE povstream_bench_common povstream::adaptor povstream::server
+                                            povstream::proto povstream::cell_mask cppzmq)
 
 # Not Google Benchmark: the machine facts behind bench_adaptor's write-back step, printed (BENCHMARKS.md §1).
 add_executable(probe_writeback probe_writeback.cpp)

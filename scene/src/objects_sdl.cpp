@@ -256,15 +256,25 @@ std::string objects_frame_inc(const config::PovrayConfig& cfg, const ObjectsFram
   for (const auto& n : f.notes) t += "// " + n + "\n";
   t += "\n";
   // Declarations first, of every object known: a camera that follows an object still parses in a frame
-  // where it is absent (it keeps its last known state).
+  // where it is absent (it keeps its last known state). POV-Ray's symbol table has a fixed number of hash
+  // buckets, so each identifier costs parse time in proportion to how many exist: a scene of 100 000
+  // particles can leave them out (`Declare=object_declarations=0`); the objects are drawn with the same
+  // numbers written out, so they do not need them.
+  std::vector<std::string> rotations;
+  rotations.reserve(f.objects.size());
+  t += "#ifndef (object_declarations)\n   #declare object_declarations = 1;\n#end\n";
+  t += "#if (object_declarations)\n";
   for (const auto& o : f.objects) {
     const std::string id = std::to_string(o.state.id);
-    t += "#declare object" + id + "_position = " + pov_vector(o.state.position) + ";\n";
     const Vec3 a = object_rotation_angles(o.state.rotation);
-    t += "#declare object" + id + "_rotation = " + pov_xyz(a.x, a.y, a.z) + ";\n";
+    rotations.push_back(pov_xyz(a.x, a.y, a.z));
+    t += "#declare object" + id + "_position = " + pov_vector(o.state.position) + ";\n";
+    t += "#declare object" + id + "_rotation = " + rotations.back() + ";\n";
     t += "#declare object" + id + "_present = " + (o.present ? "true" : "false") + ";\n";
   }
-  for (const auto& o : f.objects) {
+  t += "#end\n";
+  for (std::size_t i = 0; i < f.objects.size(); ++i) {
+    const FrameObject& o = f.objects[i];
     if (!o.present) continue;
     const ObjectState& s = o.state;
     const std::string id = std::to_string(s.id);
@@ -275,8 +285,8 @@ std::string objects_frame_inc(const config::PovrayConfig& cfg, const ObjectsFram
       continue;
     }
     t += body + object_modifiers(cfg, s);
-    t += "   rotate object" + id + "_rotation\n";
-    t += "   translate object" + id + "_position\n";
+    t += "   rotate " + rotations[i] + " // object" + id + "_rotation\n";
+    t += "   translate " + pov_vector(s.position) + " // object" + id + "_position\n";
     t += "}\n";
     const config::VisType* vt = vis_type_of(cfg, s.vis_type);
     if (vt && (vt->track || vt->force)) {

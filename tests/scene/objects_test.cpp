@@ -197,7 +197,7 @@ TEST(ObjectsInclude, EveryShapeWithItsVisTypeOrTheDefaultTexture) {
   EXPECT_NE(
       t.find(
           "sphere { <0, 0, 0>, 1\n   texture {\n      T_Stone1\n   }\n   interior { ior 1.3 }\n   no_shadow\n"
-          "   rotate object1_rotation\n   translate object1_position\n}"),
+          "   rotate <0, 0, 0> // object1_rotation\n   translate <1, 3, 2> // object1_position\n}"),
       std::string::npos)
       << "the vis type's modifiers, then the object's place " << t;
   EXPECT_NE(
@@ -207,7 +207,7 @@ TEST(ObjectsInclude, EveryShapeWithItsVisTypeOrTheDefaultTexture) {
   EXPECT_NE(t.find("// object 3: capsule, vis type 0\nsphere { <0, 0, 0>, 0.5\n"), std::string::npos) << t;
   EXPECT_NE(t.find("cylinder { <-1, 0, 0>, <1, 0, 0>, 1\n"), std::string::npos) << t;
   EXPECT_NE(t.find("plane { <0, 1, 0>, 0\n"), std::string::npos) << t;
-  EXPECT_EQ(count(t, "   rotate object"), 5u);
+  EXPECT_EQ(count(t, "_rotation\n   translate <"), 5u);
   EXPECT_NE(t.find("#declare object2_position = <1, 3, 2>;\n#declare object2_rotation = <0, 0, 0>;\n"
                    "#declare object2_present = true;"),
             std::string::npos)
@@ -335,6 +335,11 @@ TEST(ObjectsInclude, EveryShapeTrackAndForceRendersInPovRay) {
       "camera { location <5, 20, -20> look_at <3, 0, 2> }\nlight_source { <0, 50, -50> rgb 1 }\n");
   const auto run = test::run_povray(dir.path(), "+W32 +H24 +Iall.pov +Oall.png");
   EXPECT_EQ(run.exit_code, 0) << run.log;
+  // Without the declarations (a scene of very many objects): the objects do not need them.
+  const auto bare =
+      test::run_povray(dir.path(), "+W32 +H24 Declare=object_declarations=0 +Iall.pov +Obare.png");
+  EXPECT_EQ(bare.exit_code, 0) << bare.log;
+  EXPECT_EQ(test::read_bytes(dir / "all.png"), test::read_bytes(dir / "bare.png")) << "the same picture";
 }
 
 }  // namespace
