@@ -107,18 +107,20 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
     return "a payload of unknown kind " + std::to_string(w.kind()) +
            " (this server knows DENSFIELD, CELLFIELD, OBJECTS)";
   const char* kind = kind_name(out->kind);
+  const std::string a_kind =
+      (std::string("AEIOU").find(kind[0]) != std::string::npos ? "an " : "a ") + std::string(kind);
   const bool mask = out->kind == PayloadKind::CellField;
   out->encoding = static_cast<int>(w.encoding());
   out->sub = static_cast<int>(w.sub());
   if (!mask && w.encoding() != wire::ENCODING_RAW)
-    return std::string("a ") + kind + " payload with encoding " + std::to_string(w.encoding()) +
+    return a_kind + " payload with encoding " + std::to_string(w.encoding()) +
            " (this server reads RAW only)";
   if (!value_type(w.type(), &out->type))
-    return std::string("a ") + kind + " payload with unknown value type " + std::to_string(w.type());
+    return a_kind + " payload with unknown value type " + std::to_string(w.type());
   if (w.components() < 1 || w.components() > kMaxComponents)
-    return std::string("a ") + kind + " payload with " + std::to_string(w.components()) +
-           " components per value (1 to " + std::to_string(kMaxComponents) + ")";
-  if (w.item() > kMaxIndex) return std::string("a ") + kind + " payload for item " + std::to_string(w.item());
+    return a_kind + " payload with " + std::to_string(w.components()) + " components per value (1 to " +
+           std::to_string(kMaxComponents) + ")";
+  if (w.item() > kMaxIndex) return a_kind + " payload for item " + std::to_string(w.item());
   if (w.patch() > kMaxIndex) return "patch number " + std::to_string(w.patch()) + " is absurd";
   out->item = static_cast<int>(w.item());
   out->patch = static_cast<int>(w.patch());
@@ -127,18 +129,17 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
   unsigned __int128 values = 0;
   if (gridded) {
     if (w.extent_case() != wire::Payload::kBox)
-      return std::string("a ") + kind + " payload without a cell box" +
+      return a_kind + " payload without a cell box" +
              (w.extent_case() == wire::Payload::kRecords ? " (it has a record count)" : "");
     const auto& b = w.box();
     out->box.lo = {b.xlo(), b.ylo(), b.zlo()};
     out->box.hi = {b.xhi(), b.yhi(), b.zhi()};
-    if (out->box.empty()) return std::string("a ") + kind + " payload with an empty box " + out->box.str();
+    if (out->box.empty()) return a_kind + " payload with an empty box " + out->box.str();
     values = 1;
     for (int a = 0; a < 3; ++a)
       values *= static_cast<unsigned __int128>(std::int64_t(out->box.hi[a]) - out->box.lo[a] + 1);
   } else {
-    if (w.extent_case() != wire::Payload::kRecords)
-      return std::string("a ") + kind + " payload without a record count";
+    if (w.extent_case() != wire::Payload::kRecords) return a_kind + " payload without a record count";
     out->records = w.records();
     values = w.records();
   }
@@ -149,7 +150,7 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
     const std::string need = expect > std::numeric_limits<std::uint64_t>::max()
                                  ? "more than 2^64"
                                  : std::to_string(std::uint64_t(expect));
-    return std::string("a ") + kind + " payload (" + what + ", " + std::to_string(w.components()) + " x " +
+    return a_kind + " payload (" + what + ", " + std::to_string(w.components()) + " x " +
            value_type_name(out->type) + ") has " + std::to_string(bulk_bytes) + " bytes, it needs " + need;
   }
   return "";

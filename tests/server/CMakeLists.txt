@@ -29,5 +29,6 @@ add_test(NAME server.cells_cli
 add_executable(objects_server_test wire_client.cpp objects_stage_test.cpp)
 target_link_libraries(objects_server_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
                                                   GTest::gtest_main)
+target_include_directories(objects_server_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_compile_definitions(objects_server_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(objects_server_test DISCOVERY_TIMEOUT 30)

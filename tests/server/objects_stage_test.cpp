@@ -17,6 +17,7 @@
 #include <regex>
 #include <thread>
 
+#include "ingest.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/frame_pipeline.hpp"
@@ -345,4 +346,78 @@ TEST(ObjectsServer, AnObjectAcrossARankBorderIsOneObjectWithOneUnbrokenTrack) {
     std::string log;
     EXPECT_EQ(povray_parse(out, f, &log), 0) << "frame " << f << "\n" << log;
   }
+}
+
+// --- ingest: Objects payloads are records ------------------------------------------------------------------
+
+TEST(ObjectsIngest, RecordPayloadsAreCheckedAgainstTheirCountAndABoxIsRefused) {
+  zmq::context_t ctx(1);
+  zmq::socket_t router(ctx, zmq::socket_type::router);
+  router.bind("inproc://objects-ingest");
+  std::vector<std::string> rejected;
+  std::vector<CompleteFrame> delivered;
+  Ingest ingest(
+      router, 16, [&](const std::string& why) { rejected.push_back(why); },
+      [&](std::shared_ptr<const RunConfig>, CompleteFrame f) { delivered.push_back(std::move(f)); });
+  const auto header = [] {
+    povstream::wire::Header h;
+    h.set_version(povstream::wire::VERSION_CURRENT);
+    h.set_run_id(kRun);
+    h.set_rank(0);
+    return h;
+  };
+  const auto handle = [&](const povstream::wire::Header& h, const std::string* bulk = nullptr) {
+    std::vector<zmq::message_t> parts;
+    parts.emplace_back(std::string("id"));
+    parts.emplace_back(h.SerializeAsString());
+    if (bulk) parts.emplace_back(bulk->data(), bulk->size());
+    ingest.handle(parts);
+  };
+  auto h = header();
+  h.mutable_hello()->set_size(1);
+  h.mutable_hello()->set_config_digest(kDigest);
+  handle(h);
+  h = header();
+  auto* c = h.mutable_config();
+  c->set_parameter_text(kPrm);
+  for (int n : {64, 32, 16}) c->add_domain(n);
+  c->set_dx(1);
+  c->set_config_digest(kDigest);
+  handle(h);
+  const std::vector<Record> two{sphere(1, 1, 2, 3), sphere(2, 4, 5, 6)};
+  const std::string bulk(reinterpret_cast<const char*>(two.data()), two.size() * sizeof(Record));
+  auto payload = [&](std::uint64_t records) {
+    auto p = header();
+    auto* w = p.mutable_payload();
+    w->set_frame(0);
+    w->set_kind(povstream::wire::PAYLOAD_KIND_OBJECTS);
+    w->set_encoding(povstream::wire::ENCODING_RAW);
+    w->set_type(povstream::wire::VALUE_TYPE_FLOAT64);
+    w->set_components(rec::kDoubles);
+    w->set_records(records);
+    return p;
+  };
+  auto boxed = payload(2);
+  auto* b = boxed.mutable_payload()->mutable_box();
+  b->set_xlo(1), b->set_ylo(1), b->set_zlo(1), b->set_xhi(2), b->set_yhi(1), b->set_zhi(1);
+  handle(boxed, &bulk);
+  handle(payload(3), &bulk);
+  ASSERT_EQ(rejected.size(), 2u);
+  EXPECT_NE(rejected[0].find("an Objects payload without a record count"), std::string::npos) << rejected[0];
+  EXPECT_NE(rejected[1].find("an Objects payload (3 records, 22 x float64) has 352 bytes, it needs 528"),
+            std::string::npos)
+      << rejected[1];
+  handle(payload(2), &bulk);
+  h = header();
+  auto* e = h.mutable_end_of_frame();
+  e->set_frame(0);
+  e->set_messages(1);
+  e->set_config_digest(kDigest);
+  handle(h);
+  ASSERT_EQ(delivered.size(), 1u);
+  const auto& got = delivered[0].of(PayloadKind::Objects);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_FALSE(got[0].gridded);
+  EXPECT_EQ(got[0].records, 2u);
+  EXPECT_EQ(got[0].bytes(), bulk.size());
 }
