@@ -10,6 +10,8 @@
 //
 //   bench_objects --write-scene DIR N [FRAMES]   writes a scene of N objects (FRAMES frames, tracks on if
 //                                                FRAMES > 1) for bench_objects_parse.sh, and exits.
+#include <time.h>
+
 #include <cstring>
 #include <vector>
 
@@ -26,6 +28,13 @@ namespace rec = povstream::wire::object_record;
 namespace {
 
 constexpr int kN = 256;  // domain edge (cells)
+
+// CPU time of the calling thread: on a loaded machine the wall time also holds the waits for a core.
+double thread_cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 pb::TempDir& scratch() {
   static pb::TempDir d("objects");
@@ -110,18 +119,20 @@ void BM_Adaptor(benchmark::State& state) {
   const std::size_t bytes = n * rec::kDoubles * sizeof(double);
   std::vector<std::uint8_t> dst(bytes, 1);
   std::uint64_t step = 0, frames = 0, drops = 0, shipped = 0;
-  double t_adaptor = 0, t_memcpy = 0;
+  double t_adaptor = 0, t_memcpy = 0, t_cpu = 0;
   pb::Order<2> order;
   for (auto _ : state) {
     double ta = 0;
     for (int op : order.next()) {
       if (op == 0) {
         const auto before = a->stats().bytes_sent;
+        const double c0 = thread_cpu_seconds();
         const auto t0 = pb::Clock::now();
         a->begin_frame(static_cast<std::int64_t>(step++));
         a->put_objects(objs.data(), objs.size());
         drops += a->end_frame() == povstream::FrameStatus::Dropped;
         ta = pb::seconds_since(t0);
+        t_cpu += thread_cpu_seconds() - c0;
         shipped += a->stats().bytes_sent - before;
         // Untimed: the next frame starts with an empty queue.
         while (drain().bulk_bytes() < shipped || a->stats().bytes_in_flight > 0)
@@ -142,6 +153,7 @@ void BM_Adaptor(benchmark::State& state) {
   state.counters["objects"] = double(n);
   state.counters["adaptor_us"] = 1e6 * t_adaptor / f;
   state.counters["per_object_ns"] = 1e9 * t_adaptor / f / double(n);
+  state.counters["cpu_per_object_ns"] = 1e9 * t_cpu / f / double(n);
   state.counters["memcpy_us"] = 1e6 * t_memcpy / f;
   state.counters["x_memcpy"] = t_adaptor / t_memcpy;
   state.counters["KiB"] = bytes / 1024.0;
@@ -157,22 +169,25 @@ void BM_Stage(benchmark::State& state, bool track) {
   povstream::server::FrameWriter writer(out.path.string(), std::move(stages));
   writer.write_scene(*run);
   std::uint64_t frame = 0;
-  double t = 0, bytes = 0;
+  double t = 0, cpu = 0, bytes = 0;
   for (auto _ : state) {
     state.PauseTiming();
     const auto r = records(scattered(n, track ? 2 : 1, int(frame)));
     const auto cf = frame_of(r, frame);
     state.ResumeTiming();
+    const double c0 = thread_cpu_seconds();
     const auto t0 = pb::Clock::now();
     auto w = writer.write(*run, cf);
     writer.commit(*run, w);
     t += pb::seconds_since(t0);
+    cpu += thread_cpu_seconds() - c0;
     for (const auto& s : w.scene_files) bytes += double(s.text.size());
     ++frame;
   }
   state.counters["objects"] = double(n);
   state.counters["stage_ms"] = 1e3 * t / double(frame);
   state.counters["per_object_ns"] = 1e9 * t / double(frame) / double(n);
+  state.counters["cpu_ms"] = 1e3 * cpu / double(frame);
   state.counters["include_MB"] = bytes / double(frame) / 1e6;
 }
 
@@ -216,6 +231,7 @@ int main(int argc, char** argv) {
         {"KiB", "KiB shipped", "%.1f"},
         {"adaptor_us", "adaptor us", "%.1f"},
         {"per_object_ns", "ns per object", "%.1f"},
+        {"cpu_per_object_ns", "CPU ns per object", "%.1f"},
         {"memcpy_us", "memcpy us", "%.2f"},
         {"x_memcpy", "adaptor / memcpy", "%.1f"},
         {"drops", "drops", "%.0f"}},
@@ -224,6 +240,7 @@ int main(int argc, char** argv) {
        "Server: the Objects stage, one frame of N objects (force drawn, no track)",
        {{"objects", "objects", "%.0f"},
         {"stage_ms", "stage ms per frame", "%.3f"},
+        {"cpu_ms", "CPU ms per frame", "%.3f"},
         {"per_object_ns", "ns per object", "%.0f"},
         {"include_MB", "include MB", "%.2f"}},
        {}},
@@ -231,6 +248,7 @@ int main(int argc, char** argv) {
        "Server: the Objects stage with tracks, mean over the first 50 frames",
        {{"objects", "objects", "%.0f"},
         {"stage_ms", "stage ms per frame", "%.3f"},
+        {"cpu_ms", "CPU ms per frame", "%.3f"},
         {"per_object_ns", "ns per object", "%.0f"},
         {"include_MB", "include MB", "%.2f"}},
        {}}});

@@ -5,12 +5,14 @@
 #
 # Environment:
 #   ONLY="a b"         run only these of bench_adaptor bench_solver_frame bench_ingest bench_quantize
-#                      bench_insitu cli (default: all), e.g. ONLY=bench_insitu
+#                      bench_objects bench_insitu cli (default: all), e.g. ONLY=bench_insitu
 #   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
 #   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
 #   CLI_RUNS=20        runs of `povstream df3` in the CLI timing loop (0 skips it)
 #   POVSTREAM_BENCH_CELLS=1  also bench/bench_cells.sh (CellFields merged vs one box per cell, needs povray;
 #                      POVSTREAM_BENCH_CELLS_FULL=1 adds the 941x941x45 case: minutes and 5 GB per cell)
+#   POVSTREAM_BENCH_OBJECTS_PARSE=1  also bench/bench_objects_parse.sh (POV-Ray's parse time of 1 to 100000
+#                      objects, needs povray; minutes)
 #   POVSTREAM_FUEL64   the fuel-64.txt volume (default ../shared/data/fuel-64.txt next to the repo, optional:
 #                      without it bench_quantize and the df3 timing use a generated volume like it, and say so)
 #   INSITU_FRAMES=100  frames of each kind per repetition of bench_insitu (0 skips it)
@@ -31,9 +33,9 @@ cli_runs=${CLI_RUNS:-20}
 fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
 if [[ -n ${POVSTREAM_FUEL64:-} || -f $fuel ]]; then export POVSTREAM_FUEL64="$fuel"; fi
 
-only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_insitu cli} "
+only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_objects bench_insitu cli} "
 selected() { [[ $only == *" $1 "* ]]; }
-for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_insitu povstream; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_objects bench_insitu povstream; do
   if { selected "$b" || [[ $b = povstream ]]; } && [[ ! -x $bin/$b ]]; then
     echo "run-benchmarks: $bin/$b is missing: build first (make build, or cmake --build $build)" >&2
     exit 1
@@ -54,7 +56,7 @@ echo "- repetitions: $reps (interleaved at random); every ratio is measured with
 
 status=0
 start=$(date +%s)
-for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_objects; do
   selected "$b" || continue
   t0=$(date +%s)
   # shellcheck disable=SC2086
@@ -186,6 +188,12 @@ if [[ ${POVSTREAM_BENCH_CELLS:-0} == 1 ]]; then
   echo "## CellFields: merged boxes vs one box per cell (bench/bench_cells.sh)"
   echo
   "$root/bench/bench_cells.sh" "$build" || status=1
+fi
+if [[ ${POVSTREAM_BENCH_OBJECTS_PARSE:-0} == 1 ]]; then
+  echo
+  echo "## Objects: POV-Ray's parse time (bench/bench_objects_parse.sh)"
+  echo
+  "$root/bench/bench_objects_parse.sh" "$build" || status=1
 fi
 echo
 echo "total: $(( $(date +%s) - start )) s"

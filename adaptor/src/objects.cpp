@@ -35,6 +35,47 @@ std::string number(double v) {
 
 constexpr std::size_t kMaxLines = 8;  // objects named in one call's error; the rest are counted
 
+int used_sizes(int shape) {
+  return shape == POVSTREAM_BOX ? 3 : shape == POVSTREAM_SPHERE ? 1 : shape == POVSTREAM_PLANE ? 0 : 2;
+}
+
+// check_object's checks without their messages (the path every valid object takes, with no string
+// built); on success *norm is |q|. x * 0 is 0 for finite x and NaN for NaN and infinities.
+bool object_ok(const povstream_object& o, double* norm) {
+  if (o.id >= std::uint64_t(1) << 53 || o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE ||
+      o.vis_type < 0)
+    return false;
+  double zero = 0;
+  for (int i = 0; i < 3; ++i)
+    zero += o.position[i] * 0 + o.velocity[i] * 0 + o.angular_velocity[i] * 0 + o.force[i] * 0;
+  for (int i = 0; i < 4; ++i) zero += o.rotation[i] * 0;
+  if (zero != 0) return false;
+  const int used = used_sizes(o.shape);
+  for (int i = 0; i < used; ++i)
+    if (!(o.size[i] > 0 || (o.shape == POVSTREAM_CAPSULE && i == 1 && o.size[i] == 0)) ||
+        !std::isfinite(o.size[i]))
+      return false;
+  const double* q = o.rotation;
+  *norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  return std::fabs(*norm - 1.0) <= kQuaternionTolerance;
+}
+
+// The record of a valid object (layout in povstream.proto).
+void write_record(const povstream_object& o, double norm, double* r) {
+  const int used = used_sizes(o.shape);
+  r[rec::kId] = static_cast<double>(o.id);
+  r[rec::kShape] = o.shape;
+  r[rec::kVisType] = o.vis_type;
+  for (int i = 0; i < 3; ++i) {
+    r[rec::kSize + i] = i < used ? o.size[i] : 0.0;
+    r[rec::kPosition + i] = o.position[i];
+    r[rec::kVelocity + i] = o.velocity[i];
+    r[rec::kAngularVelocity + i] = o.angular_velocity[i];
+    r[rec::kForce + i] = o.force[i];
+  }
+  for (int i = 0; i < 4; ++i) r[rec::kRotation + i] = o.rotation[i] / norm;
+}
+
 }  // namespace
 
 std::string check_object(const povstream_object& o, double* r) {
@@ -70,17 +111,7 @@ std::string check_object(const povstream_object& o, double* r) {
     return "rotation <" + number(q[0]) + ", " + number(q[1]) + ", " + number(q[2]) + ", " + number(q[3]) +
            "> has norm " + number(norm) + " (a unit quaternion w, x, y, z within 1e-3)";
 
-  r[rec::kId] = static_cast<double>(o.id);
-  r[rec::kShape] = o.shape;
-  r[rec::kVisType] = o.vis_type;
-  for (int i = 0; i < 3; ++i) {
-    r[rec::kSize + i] = size[i];
-    r[rec::kPosition + i] = o.position[i];
-    r[rec::kVelocity + i] = o.velocity[i];
-    r[rec::kAngularVelocity + i] = o.angular_velocity[i];
-    r[rec::kForce + i] = o.force[i];
-  }
-  for (int i = 0; i < 4; ++i) r[rec::kRotation + i] = q[i] / norm;
+  write_record(o, norm, r);
   return "";
 }
 
@@ -95,8 +126,13 @@ std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t cou
   std::size_t bad = 0;
   double scratch[rec::kDoubles];
   for (std::size_t i = 0; i < count; ++i) {
+    double norm;
+    if (object_ok(objects[i], &norm)) {
+      valid_.push_back(i);
+      continue;
+    }
     const std::string why = check_object(objects[i], scratch);
-    if (why.empty()) {
+    if (why.empty()) {  // the two checks agree (tests); should they not, the object is not lost
       valid_.push_back(i);
       continue;
     }
@@ -123,7 +159,8 @@ std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t cou
   if (!values.data()) return bad;
   double* out = reinterpret_cast<double*>(values.data());
   for (std::size_t i : valid_) {
-    check_object(objects[i], out);
+    const double* q = objects[i].rotation;
+    write_record(objects[i], std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), out);
     out += rec::kDoubles;
   }
   PayloadSpec spec;
