@@ -1,6 +1,7 @@
 // The SDL of rigid objects: the frame's include dat/Objects_<frame>.inc and Globals.inc's objects section
 // (report Sec. 4). The rotation convention and the drawing rules are in objects.hpp.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <string>
 
@@ -23,9 +24,18 @@ double norm(const Vec3& v) {
   return std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
 }
 
+std::string number(double v) {
+  return pov_number_fast(v);
+}
+
 // "<x, y, z>" as written (no axis swap): vectors already in POV-Ray's axes.
 std::string pov_xyz(double x, double y, double z) {
-  return "<" + pov_number(x) + ", " + pov_number(y) + ", " + pov_number(z) + ">";
+  return "<" + number(x) + ", " + number(y) + ", " + number(z) + ">";
+}
+
+// A solver point as POV-Ray's "<x, z, y>" (pov_vector's text).
+std::string point(const Vec3& v) {
+  return pov_xyz(v.x, v.z, v.y);
 }
 
 const config::VisType* vis_type_of(const config::PovrayConfig& cfg, int id) {
@@ -63,21 +73,21 @@ std::string shape_body(const ObjectState& s) {
   const Vec3& z = s.size;
   switch (s.shape) {
     case 1:
-      return "sphere { <0, 0, 0>, " + pov_number(z.x) + "\n";
+      return "sphere { <0, 0, 0>, " + number(z.x) + "\n";
     case 2:
       return "box { " + pov_xyz(-z.x / 2, -z.z / 2, -z.y / 2) + ", " + pov_xyz(z.x / 2, z.z / 2, z.y / 2) +
              "\n";
     case 3: {
       // Along the body's x axis (POV-Ray's x too). Without a cylindrical part a capsule is a sphere (a
       // cylinder of length 0 is an error in POV-Ray).
-      if (!(z.y > 0)) return "sphere { <0, 0, 0>, " + pov_number(z.x) + "\n";
-      const std::string a = pov_xyz(-z.y / 2, 0, 0), b = pov_xyz(z.y / 2, 0, 0), r = pov_number(z.x);
+      if (!(z.y > 0)) return "sphere { <0, 0, 0>, " + number(z.x) + "\n";
+      const std::string a = pov_xyz(-z.y / 2, 0, 0), b = pov_xyz(z.y / 2, 0, 0), r = number(z.x);
       return "merge {\n   cylinder { " + a + ", " + b + ", " + r + " }\n   sphere { " + a + ", " + r +
              " }\n   sphere { " + b + ", " + r + " }\n";
     }
     case 4:
-      return "cylinder { " + pov_xyz(-z.y / 2, 0, 0) + ", " + pov_xyz(z.y / 2, 0, 0) + ", " +
-             pov_number(z.x) + "\n";
+      return "cylinder { " + pov_xyz(-z.y / 2, 0, 0) + ", " + pov_xyz(z.y / 2, 0, 0) + ", " + number(z.x) +
+             "\n";
     case 5:
       // The body's +z axis is POV-Ray's +y axis in the body's swapped axes.
       return "plane { <0, 1, 0>, 0\n";
@@ -93,16 +103,16 @@ std::string track_sdl(const std::string& id, const FrameObject& o, const std::st
   pts.reserve(o.track_points);
   for (std::size_t i = 0; i < o.track_points; ++i)
     if (pts.empty() || norm(sub(o.track[i], *pts.back())) >= kTrackMinStep) pts.push_back(&o.track[i]);
-  const std::string rs = pov_number(r);
+  const std::string rs = number(r);
   if (pts.size() == 1) {
-    t += "sphere { " + pov_vector(*pts[0]) + ", " + rs + "\n" + texture + "   no_shadow\n}\n";
+    t += "sphere { " + point(*pts[0]) + ", " + rs + "\n" + texture + "   no_shadow\n}\n";
     return t;
   }
   t += "union {\n";
-  t += "   sphere { " + pov_vector(*pts[0]) + ", " + rs + " }\n";
+  t += "   sphere { " + point(*pts[0]) + ", " + rs + " }\n";
   for (std::size_t i = 1; i < pts.size(); ++i) {
-    const std::string b = pov_vector(*pts[i]);
-    t += "   cylinder { " + pov_vector(*pts[i - 1]) + ", " + b + ", " + rs + " }\n";
+    const std::string b = point(*pts[i]);
+    t += "   cylinder { " + point(*pts[i - 1]) + ", " + b + ", " + rs + " }\n";
     t += "   sphere { " + b + ", " + rs + " }\n";
   }
   t += texture + "   no_shadow\n}\n";
@@ -113,18 +123,30 @@ std::string force_sdl(const std::string& id, const ObjectsFrame& f, const Object
                       const std::string& texture) {
   const double magnitude = norm(s.force);
   if (!(magnitude > 0) || !(f.max_force > 0) || magnitude < kForceMinFraction * f.max_force)
-    return "// force of object " + id + ": " + pov_number(magnitude) + ", not drawn\n";
+    return "// force of object " + id + ": " + number(magnitude) + ", not drawn\n";
   const double length = f.force_length * std::min(1.0, magnitude / f.max_force);
   const Vec3 d{s.force.x / magnitude, s.force.y / magnitude, s.force.z / magnitude};
   const Vec3 tip{s.position.x + length * d.x, s.position.y + length * d.y, s.position.z + length * d.z};
-  std::string t = "// force of object " + id + ": |F| " + pov_number(magnitude) + " of the run's largest " +
-                  pov_number(f.max_force) + "\n";
-  t += "cone { " + pov_vector(s.position) + ", " + pov_number(length / 10) + ", " + pov_vector(tip) + ", 0\n";
+  std::string t = "// force of object " + id + ": |F| " + number(magnitude) + " of the run's largest " +
+                  number(f.max_force) + "\n";
+  t += "cone { " + point(s.position) + ", " + number(length / 10) + ", " + point(tip) + ", 0\n";
   t += texture + "}\n";
   return t;
 }
 
 }  // namespace
+
+std::string pov_number_fast(double v) {
+  if (!std::isfinite(v)) return pov_number(v);  // throws
+  if (v == 0) return "0";
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 13);
+  double back = 0;
+  std::from_chars(buf, r.ptr, back);
+  if (std::fabs(back - v) > 1e-14 * std::fabs(v))
+    r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 15);
+  return std::string(buf, r.ptr);
+}
 
 const char* shape_name(int shape) {
   switch (shape) {
@@ -251,7 +273,7 @@ std::string objects_frame_inc(const config::PovrayConfig& cfg, const ObjectsFram
   t += "// Tracks start at frame " + std::to_string(f.history_from) +
        (f.history_from > 0 ? ", the first frame this server received (it attached during the run)\n"
                            : ", the first of the run\n");
-  t += "// Forces: a cone of length " + pov_number(f.force_length) + " * |F| / " + pov_number(f.max_force) +
+  t += "// Forces: a cone of length " + number(f.force_length) + " * |F| / " + number(f.max_force) +
        " (the run's largest |F| so far)\n";
   for (const auto& n : f.notes) t += "// " + n + "\n";
   t += "\n";
@@ -268,7 +290,7 @@ std::string objects_frame_inc(const config::PovrayConfig& cfg, const ObjectsFram
     const std::string id = std::to_string(o.state.id);
     const Vec3 a = object_rotation_angles(o.state.rotation);
     rotations.push_back(pov_xyz(a.x, a.y, a.z));
-    t += "#declare object" + id + "_position = " + pov_vector(o.state.position) + ";\n";
+    t += "#declare object" + id + "_position = " + point(o.state.position) + ";\n";
     t += "#declare object" + id + "_rotation = " + rotations.back() + ";\n";
     t += "#declare object" + id + "_present = " + (o.present ? "true" : "false") + ";\n";
   }
@@ -286,7 +308,7 @@ std::string objects_frame_inc(const config::PovrayConfig& cfg, const ObjectsFram
     }
     t += body + object_modifiers(cfg, s);
     t += "   rotate " + rotations[i] + " // object" + id + "_rotation\n";
-    t += "   translate " + pov_vector(s.position) + " // object" + id + "_position\n";
+    t += "   translate " + point(s.position) + " // object" + id + "_position\n";
     t += "}\n";
     const config::VisType* vt = vis_type_of(cfg, s.vis_type);
     if (vt && (vt->track || vt->force)) {

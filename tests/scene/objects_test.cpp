@@ -297,6 +297,18 @@ TEST(ObjectsInclude, ForcesScaleWithTheRunsLargestAndZeroOrTinyForcesDrawNothing
   EXPECT_EQ(t.find("nan"), std::string::npos);
 }
 
+TEST(ObjectsInclude, NumbersAreWrittenAsPovNumberWritesThem) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::uniform_int_distribution<int> e(-30, 30);
+  std::vector<double> values{
+      0.0,  -0.0,   1.0, 0.1, 0.3, 1.015 - 0.995, 1e-300, 5e-324, 1.7976931348623157e308, 123456789.123456789,
+      -2.5, 1.0 / 3};
+  for (int i = 0; i < 100000; ++i) values.push_back(u(rng) * std::pow(10.0, e(rng)));
+  for (double v : values) ASSERT_EQ(pov_number_fast(v), pov_number(v)) << v;
+  EXPECT_THROW(pov_number_fast(std::nan("")), std::invalid_argument);
+}
+
 TEST(ObjectsInclude, GlobalsSectionIncludesTheFrameByTimestepWhenItExists) {
   const std::string s = objects_section(config::PovrayConfig{});
   EXPECT_NE(s.find("#if (file_exists(concat(\"dat/Objects_\", str(timestep,0,0), \".inc\")))\n"
@@ -333,13 +345,13 @@ TEST(ObjectsInclude, EveryShapeTrackAndForceRendersInPovRay) {
       dir / "all.pov",
       "#version 3.7;\n#include \"colors.inc\"\n#include \"stones.inc\"\n#include \"dat/Objects_0.inc\"\n"
       "camera { location <5, 20, -20> look_at <3, 0, 2> }\nlight_source { <0, 50, -50> rgb 1 }\n");
-  const auto run = test::run_povray(dir.path(), "+W32 +H24 +Iall.pov +Oall.png");
+  const auto run = test::run_povray(dir.path(), "+W32 +H24 +FP +Iall.pov +Oall.ppm");
   EXPECT_EQ(run.exit_code, 0) << run.log;
   // Without the declarations (a scene of very many objects): the objects do not need them.
   const auto bare =
-      test::run_povray(dir.path(), "+W32 +H24 Declare=object_declarations=0 +Iall.pov +Obare.png");
+      test::run_povray(dir.path(), "+W32 +H24 +FP Declare=object_declarations=0 +Iall.pov +Obare.ppm");
   EXPECT_EQ(bare.exit_code, 0) << bare.log;
-  EXPECT_EQ(test::read_bytes(dir / "all.png"), test::read_bytes(dir / "bare.png")) << "the same picture";
+  EXPECT_EQ(test::read_ppm(dir / "all.ppm").rgb, test::read_ppm(dir / "bare.ppm").rgb) << "the same picture";
 }
 
 }  // namespace

@@ -86,6 +86,11 @@ std::string objects_frame_inc_path(std::uint64_t frame);
 // The objects' section of Globals.inc: includes the frame's file, selected by timestep, when it exists
 // (a run without objects has none).
 std::string objects_section(const config::PovrayConfig& cfg);
+// pov_number's text (15 significant digits, 13 where they say it to within 1e-14) by std::to_chars and
+// std::from_chars, which print and read as printf and strtod do at a fraction of their cost: an include of
+// 100 000 objects holds 2 million numbers. Throws std::invalid_argument for NaN and infinities.
+std::string pov_number_fast(double v);
+
 // The texture of objects without a vis type (or with one that has no texture).
 std::string default_object_texture();
 
