@@ -3,6 +3,7 @@
 add_library(povstream_lbm STATIC
   src/comm.cpp
   src/solver.cpp
+  src/free_surface.cpp  # the free-surface solver (breaking dam)
 )
 add_library(povstream::lbm ALIAS povstream_lbm)
 target_include_directories(povstream_lbm PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

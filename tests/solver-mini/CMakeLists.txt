@@ -10,6 +10,15 @@ target_link_libraries(povstream_lbm_tests PRIVATE povstream::lbm GTest::gtest)
 povstream_add_mpi_test(lbm.unit.1rank 1 $<TARGET_FILE:povstream_lbm_tests>)
 povstream_add_mpi_test(lbm.unit.3ranks 3 $<TARGET_FILE:povstream_lbm_tests>)
 
+# The free-surface solver (breaking dam): mass, the interface layer, a pool at rest, decompositions.
+add_executable(povstream_lbm_free_surface_tests
+  mpi_gtest_main.cpp
+  free_surface_test.cpp
+)
+target_link_libraries(povstream_lbm_free_surface_tests PRIVATE povstream::lbm GTest::gtest)
+povstream_add_mpi_test(lbm.free_surface.1rank 1 $<TARGET_FILE:povstream_lbm_free_surface_tests>)
+povstream_add_mpi_test(lbm.free_surface.3ranks 3 $<TARGET_FILE:povstream_lbm_free_surface_tests>)
+
 # The `lbm { }` block parser of the executable (solver-mini/app), with the real config parser; no MPI.
 add_executable(povstream_lbm_block_tests
   lbm_block_test.cpp
