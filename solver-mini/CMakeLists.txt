@@ -20,6 +20,7 @@ add_executable(lbm-mini
   main.cpp
   app/lbm_block.cpp       # the `lbm { }` block -> povstream::lbm::Params
   app/povstream_sink.cpp  # FieldSink over the adaptor's C API
+  app/free_surface_run.cpp  # the time loop of a free-surface run (breaking dam)
 )
 target_include_directories(lbm-mini PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(lbm-mini PRIVATE povstream::lbm povstream::config povstream::adaptor)

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "field_sink.hpp"
+#include "free_surface_run.hpp"
 #include "lbm_block.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
@@ -51,7 +52,8 @@ const char* kUsage =
     "  FILE.prm             parameter file with an `lbm { ... }` block (and optionally `povray { ... }`)\n"
     "  --steps N            run N time steps instead of the block's `timesteps`\n"
     "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
-    "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell)\n"
+    "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell;\n"
+    "                       a free-surface run also writes the fill levels to PREFIX.fill)\n"
     "  --check              validate the file's lbm and povray blocks and its resource files, then exit\n"
     "                       without running (no MPI needed): 0 valid, 2 invalid\n"
     "  --help               this text\n";
@@ -133,6 +135,9 @@ int check_file(const std::string& path) {
     std::printf("lbm-mini: block `%s` at %s: valid (domain %dx%dx%d, %lld steps, %s tau %.6g)\n",
                 block->name.c_str(), block->where.str().c_str(), p.domain[0], p.domain[1], p.domain[2],
                 (long long)settings.timesteps, p.collision == Collision::TRT ? "TRT" : "BGK", p.tau);
+    if (const auto& fs = settings.free_surface)
+      std::printf("lbm-mini: free surface: %zu liquid box(es), gravity <%g,%g,%g>, gasDensity %g\n",
+                  fs->liquid.size(), fs->gravity[0], fs->gravity[1], fs->gravity[2], fs->gas_density);
     const cfg::Block* pov = file.root().find_block("povray");
     if (pov) {
       cfg::Domain d;
@@ -234,6 +239,8 @@ int run(int argc, char** argv) {
     return kExitUsage;
   }
   if (opt.steps >= 0) settings.timesteps = opt.steps;
+  if (settings.free_surface)
+    return lbm_mini::run_free_surface({opt.file, opt.dump_prefix, has_povray}, settings);
   const auto& p = settings.params;
 
   std::unique_ptr<Comm> comm;

@@ -164,6 +164,27 @@ void read_porous(const cfg::Block& b, const cfg::Domain& d, povstream::lbm::Para
   p.spheres.insert(p.spheres.end(), spheres.begin(), spheres.end());
 }
 
+// `liquid { min <x,y,z>; max <x,y,z>; }`: a box of initially liquid cells (1-based, inclusive).
+povstream::lbm::CellBox3 read_liquid(const cfg::Block& b, const cfg::Domain& d,
+                                     const std::array<int, 3>& domain) {
+  const cfg::Key* lo = b.find_key("min");
+  const cfg::Key* hi = b.find_key("max");
+  if (!lo || !hi) fail(b.where, "liquid needs `min <x,y,z>;` and `max <x,y,z>;` (cells, inclusive)");
+  for (const cfg::Key& k : b.keys) {
+    const std::string kn = cfg::canonical_name(k.name);
+    if (kn != "min" && kn != "max") fail(k.where, "unknown key '" + k.name + "' in liquid (min, max)");
+  }
+  if (!b.blocks.empty()) fail(b.blocks.front().where, "unexpected block in liquid");
+  povstream::lbm::CellBox3 box;
+  box.lo = int_vector(lo->value, d, "liquid min");
+  box.hi = int_vector(hi->value, d, "liquid max");
+  for (int a = 0; a < 3; ++a)
+    if (box.lo[a] > box.hi[a] || box.lo[a] < 1 || box.hi[a] > domain[a])
+      fail(lo->value.where, std::string("liquid: min..max must be non-empty and inside 1..") +
+                                std::to_string(domain[a]) + " along " + "xyz"[a]);
+  return box;
+}
+
 }  // namespace
 
 RunSettings read_lbm_block(const cfg::Block& block) {
@@ -180,6 +201,8 @@ RunSettings read_lbm_block(const cfg::Block& block) {
 
   bool have_tau = false, have_nu = false, have_progress = false;
   const cfg::Key* tau_key = nullptr;
+  povstream::lbm::FreeSurfaceParams fs;
+  const cfg::Key *gravity_key = nullptr, *fs_key = nullptr, *force_key = nullptr;
   for (const cfg::Key& k : block.keys) {
     const std::string name = cfg::canonical_name(k.name);
     const cfg::Value& v = k.value;
@@ -211,6 +234,7 @@ RunSettings read_lbm_block(const cfg::Block& block) {
       if (!(p.magic > 0)) fail(v.where, "magic (TRT Lambda) must be > 0");
     } else if (name == "force") {
       p.force = vec(v, d);
+      force_key = &k;
     } else if (name == "periodic") {
       const auto per = int_vector(v, d, "periodic");
       for (int a = 0; a < 3; ++a) {
@@ -238,6 +262,17 @@ RunSettings read_lbm_block(const cfg::Block& block) {
       // The physical cell size, for the povray block's plain (non-`L`) values (config::find_domain);
       // the solver itself works in lattice units.
       if (!(cfg::eval_number(v, d) > 0)) fail(v.where, "dx must be > 0");
+    } else if (name == "gravity") {
+      fs.gravity = vec(v, d);
+      gravity_key = &k;
+    } else if (name == "gasdensity") {
+      fs.gas_density = cfg::eval_number(v, d);
+      if (!(fs.gas_density > 0)) fail(v.where, "gasDensity must be > 0");
+      fs_key = &k;
+    } else if (name == "fillthreshold") {
+      fs.threshold = cfg::eval_number(v, d);
+      if (!(fs.threshold >= 0 && fs.threshold < 0.5)) fail(v.where, "fillThreshold must be in [0, 0.5)");
+      fs_key = &k;
     } else {
       fail(k.where, "unknown key '" + k.name + "' in block '" + block.name + "'");
     }
@@ -298,6 +333,8 @@ RunSettings read_lbm_block(const cfg::Block& block) {
       p.obstacles.push_back(box);
     } else if (name == "porous") {
       read_porous(b, d, p);
+    } else if (name == "liquid") {
+      fs.liquid.push_back(read_liquid(b, d, p.domain));
     } else {
       fail(b.where, "unknown block '" + b.name + "' in block '" + block.name + "'");
     }
@@ -306,6 +343,38 @@ RunSettings read_lbm_block(const cfg::Block& block) {
     p.validate();
   } catch (const std::invalid_argument& e) {
     fail(block.where, e.what());
+  }
+  if (!fs.liquid.empty()) {
+    // The free-surface solver has no-slip walls and periodic axes only, gravity instead of a force.
+    for (int f = 0; f < 6; ++f)
+      if (!p.periodic[f / 2] && p.faces[f].kind != FaceCondition::Kind::NoSlip)
+        fail(block.find_block("boundary")->where,
+             std::string("a free-surface run (liquid { }) has no-slip walls only; face ") +
+                 povstream::lbm::face_name(f) + " is not noslip");
+    if (!p.obstacles.empty() || !p.spheres.empty())
+      fail(block.where, "a free-surface run (liquid { }) takes no obstacle or porous blocks");
+    if (force_key && (p.force[0] != 0 || p.force[1] != 0 || p.force[2] != 0))
+      fail(force_key->where,
+           "a free-surface run (liquid { }) takes `gravity` (an acceleration), not `force`");
+    fs.domain = p.domain;
+    fs.collision = p.collision;
+    fs.tau = p.tau;
+    fs.magic = p.magic;
+    fs.periodic = p.periodic;
+    fs.initial_density = p.initial_density;
+    fs.max_velocity = p.max_velocity;
+    try {
+      fs.validate();
+    } catch (const std::invalid_argument& e) {
+      fail(gravity_key && std::string(e.what()).rfind("gravity", 0) == 0 ? gravity_key->value.where
+                                                                         : block.where,
+           e.what());
+    }
+    run.free_surface = fs;
+  } else if (gravity_key || fs_key) {
+    const cfg::Key* k = gravity_key ? gravity_key : fs_key;
+    fail(k->where,
+         "'" + k->name + "' belongs to a free-surface run: add a `liquid { min <..>; max <..>; }` block");
   }
   return run;
 }
@@ -336,7 +405,15 @@ const char* lbm_block_help() {
     initialDensity 1;           // initial equilibrium state (and reference density of inflows)
     initialVelocity <0,0,0>;
     dx 1;                       // physical cell size, only for the povray block's non-`L` values
+    // A free-surface run (the breaking dam, cases/dam.prm): `liquid` boxes switch it on.
+    liquid { min <1,1,1>; max <24,20,36>; }   // initial liquid cells, inclusive; repeatable
+    gravity <0,0,-1e-4>;        // acceleration (lattice units, |g| <= 0.01 per component)
+    gasDensity 1;               // rho_G: the gas pressure is rho_G / 3 (default 1)
+    fillThreshold 1e-3;         // kappa: interface cells fill above (1 + kappa) rho, empty below -kappa rho
   }
+A free-surface run has no-slip walls on the non-periodic faces, no obstacles, and streams the fill levels
+(0 gas .. 1 liquid) of its blocks for the scene's `freesurface { }` block; FIELD_DENS and FIELD_VELOCITY too
+if the scene asks for them (gas cells: rho_G, u = 0).
 Obstacle cells carry the flag NOSLIP (256) in the flag field FLAG_FIELD, fluid cells FLUID (1): a
 CellField { flag { value NOSLIP; } } draws them.
 With a `povray { ... }` block in the same file the fields are streamed through the povstream adaptor

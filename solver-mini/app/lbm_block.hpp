@@ -29,11 +29,19 @@
 //     initialDensity 1;           // initial equilibrium density; also rho0 of velocity walls ...
 //     initialVelocity <0,0,0>;    // ... and velocity
 //     dx 1;                       // physical cell size: only for the povray block's non-`L` values
+//     // A free-surface run (the breaking dam): one or more `liquid` boxes switch it on.
+//     liquid { min <1,1,1>; max <24,20,36>; }   // initial liquid cells, 1-based, inclusive; repeatable
+//     gravity <0,0,-1e-4>;        // acceleration, lattice units (free surface only)
+//     gasDensity 1;               // rho_G, the gas pressure rho_G / 3 (default 1)
+//     fillThreshold 1e-3;         // kappa: an interface cell fills above (1 + kappa) rho, empties below
+//     -kappa rho
 //   }
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "povstream/config/parameter_file.hpp"
+#include "povstream/lbm/free_surface.hpp"
 #include "povstream/lbm/solver.hpp"
 
 namespace lbm_mini {
@@ -43,6 +51,9 @@ struct RunSettings {
   std::int64_t timesteps = 1000;
   int check_every = 100;
   int progress_every = 100;
+  // Set when the block has `liquid` boxes: the free-surface solver runs instead of Solver (its lattice,
+  // collision and limits copied from `params`).
+  std::optional<povstream::lbm::FreeSurfaceParams> free_surface;
 };
 
 // Throws povstream::config::ConfigError ("file:line:column: message").

@@ -51,6 +51,12 @@ class PovstreamSink final : public FieldSink {
     if (povstream_put_flags(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_flags");
   }
 
+  bool needs_fill_levels() const override { return false; }
+
+  void put_fill_levels(const FieldPatch&) override {
+    throw std::runtime_error("povstream_put_fill_levels: not available in this adaptor");
+  }
+
   void end_frame() override {
     povstream_frame_stats s{};
     const int r = povstream_end_frame(a_, &s);

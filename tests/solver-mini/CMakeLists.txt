@@ -81,3 +81,19 @@ set_tests_properties(lbm.stream_smoke PROPERTIES ENVIRONMENT "${LBM_ENV};POVSTRE
 lbm_expect(lbm.no_endpoint 2 2 "lbm-mini: cannot open the povstream adaptor: .*no server endpoint"
            ${LBM_CASES}/../../../solver-mini/cases/canal.prm)
 set_tests_properties(lbm.no_endpoint PROPERTIES ENVIRONMENT "${LBM_ENV};POVSTREAM_ENDPOINT=")
+
+# The breaking dam (free surface) on 1, 2 and 4 ranks: fill levels, density and velocity bit for bit.
+foreach(n 1 2 4)
+  povstream_add_mpi_test(lbm.dam.run${n} ${n} $<TARGET_FILE:lbm-mini> ${LBM_CASES}/dam_small.prm
+                         --dump-fields ${LBM_OUT}/dam${n})
+  set_tests_properties(lbm.dam.run${n} PROPERTIES FIXTURES_SETUP lbm_dam_${n}
+                       PASS_REGULAR_EXPRESSION "largest relative mass drift ([0-9.]+e-(1[2-9]|[2-9][0-9])|0)\n")
+endforeach()
+foreach(n 2 4)
+  add_test(NAME lbm.dam.compare${n}
+           COMMAND ${CMAKE_COMMAND} -DA=${LBM_OUT}/dam1 -DB=${LBM_OUT}/dam${n} "-DEXTS=rho;u;fill"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/compare_dumps.cmake)
+  set_tests_properties(lbm.dam.compare${n} PROPERTIES FIXTURES_REQUIRED "lbm_dam_1;lbm_dam_${n}")
+endforeach()
+lbm_expect(lbm.dam.check 1 0 "free surface: 1 liquid box\\(es\\), gravity <0,0,-0.0002>"
+           "--check ${CMAKE_CURRENT_SOURCE_DIR}/../../solver-mini/cases/dam.prm")

@@ -1,5 +1,9 @@
-# cmake -DA=prefix1 -DB=prefix2 -P compare_dumps.cmake: the .rho and .u dumps must be identical bytes.
-foreach(ext rho u)
+# cmake -DA=prefix1 -DB=prefix2 [-DEXTS="rho;u;fill"] -P compare_dumps.cmake: the dumps (default .rho and
+# .u) must be identical bytes.
+if(NOT DEFINED EXTS)
+  set(EXTS rho u)
+endif()
+foreach(ext ${EXTS})
   if(NOT EXISTS "${A}.${ext}" OR NOT EXISTS "${B}.${ext}")
     message(FATAL_ERROR "missing dump ${A}.${ext} or ${B}.${ext}")
   endif()

@@ -178,3 +178,56 @@ TEST(LbmBlock, CellFieldCasesParse) {
 }
 
 }  // namespace
+
+TEST(LbmBlock, FreeSurfaceKeys) {
+  const auto r = read(
+      "lbm { domain <16,8,12>; tau 0.6; gravity <0,0,-1e-4>; gasDensity 1.01; fillThreshold 0.01;\n"
+      "  liquid { min <1,1,1>; max <6,8,10>; }\n  liquid { min <10,1,1>; max <16,8,3>; }\n  periodic "
+      "<0,1,0>; }");
+  ASSERT_TRUE(r.free_surface.has_value());
+  const auto& fs = *r.free_surface;
+  EXPECT_EQ(fs.domain, (std::array<int, 3>{16, 8, 12}));
+  EXPECT_DOUBLE_EQ(fs.tau, 0.6);
+  EXPECT_DOUBLE_EQ(fs.gravity[2], -1e-4);
+  EXPECT_DOUBLE_EQ(fs.gas_density, 1.01);
+  EXPECT_DOUBLE_EQ(fs.threshold, 0.01);
+  ASSERT_EQ(fs.liquid.size(), 2u);
+  EXPECT_EQ(fs.liquid[1].lo, (std::array<int, 3>{10, 1, 1}));
+  EXPECT_EQ(fs.liquid[1].hi, (std::array<int, 3>{16, 8, 3}));
+  EXPECT_TRUE(fs.periodic[1]);
+  EXPECT_FALSE(read("lbm { domain <8,8,8>; }").free_surface.has_value());
+}
+
+TEST(LbmBlock, FreeSurfaceErrorsNameThePlace) {
+  EXPECT_EQ(error_of("lbm { domain <8,8,8>;\n  liquid { min <1,1,1>; max <4,4,4>; depth 3; } }"),
+            "t.prm:2:38: unknown key 'depth' in liquid (min, max)");
+  EXPECT_EQ(error_of("lbm { domain <8,8,8>;\n  liquid { min <1,1,1>; max <9,4,4>; } }"),
+            "t.prm:2:16: liquid: min..max must be non-empty and inside 1..8 along x");
+  EXPECT_EQ(error_of("lbm { domain <8,8,8>;\n  liquid { max <4,4,4>; } }"),
+            "t.prm:2:3: liquid needs `min <x,y,z>;` and `max <x,y,z>;` (cells, inclusive)");
+  EXPECT_EQ(
+      error_of("lbm { domain <8,8,8>;\n  gravity <0,0,-1e-4>; }"),
+      "t.prm:2:3: 'gravity' belongs to a free-surface run: add a `liquid { min <..>; max <..>; }` block");
+  EXPECT_EQ(error_of("lbm { domain <8,8,8>; liquid { min <1,1,1>; max <4,4,4>; }\n  force <0,0,-1e-5>; }"),
+            "t.prm:2:3: a free-surface run (liquid { }) takes `gravity` (an acceleration), not `force`");
+  EXPECT_NE(error_of("lbm { domain <8,8,8>; liquid { min <1,1,1>; max <4,4,4>; }\n"
+                     "  boundary { ymax outflow; } }")
+                .find("no-slip walls only; face ymax is not noslip"),
+            std::string::npos);
+  EXPECT_NE(error_of("lbm { domain <8,8,8>; liquid { min <1,1,1>; max <4,4,4>; }\n"
+                     "  obstacle { min <6,6,6>; max <7,7,7>; } }")
+                .find("takes no obstacle"),
+            std::string::npos);
+  EXPECT_EQ(error_of("lbm { domain <8,8,8>; liquid { min <1,1,1>; max <4,4,4>; }\n  gravity <0,0,-0.5>; }"),
+            "t.prm:2:11: gravity: each component finite and at most 0.01 (lattice units)");
+  EXPECT_EQ(error_of("lbm { domain <8,8,8>; liquid { min <1,1,1>; max <4,4,4>; }\n  gasDensity 0; }"),
+            "t.prm:2:14: gasDensity must be > 0");
+}
+
+TEST(LbmBlock, DamCaseParses) {
+  const auto file = config::ParameterFile::load(std::string(LBM_SOLVER_CASES) + "/dam.prm");
+  const auto r = lbm_mini::read_lbm_block(*file.root().find_block("lbm"));
+  ASSERT_TRUE(r.free_surface.has_value());
+  EXPECT_EQ(r.free_surface->domain, (std::array<int, 3>{64, 32, 48}));
+  EXPECT_LT(r.free_surface->gravity[2], 0);
+}
