@@ -13,6 +13,7 @@ add_library(povstream_adaptor
   src/patch.cpp
   src/resources.cpp
   src/sender.cpp
+  src/surface.cpp
   src/wire.cpp)
 add_library(povstream::adaptor ALIAS povstream_adaptor)
 set_target_properties(povstream_adaptor PROPERTIES EXPORT_NAME adaptor)

@@ -21,6 +21,7 @@
 #include "povstream/config/povray_config.hpp"
 #include "resources.hpp"
 #include "sender.hpp"
+#include "surface.hpp"
 #include "wire.hpp"
 
 namespace povstream {
@@ -43,7 +44,8 @@ class Adaptor::Impl {
                 [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); }),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
-        cellfields_(cfg_.cellfields) {
+        cellfields_(cfg_.cellfields),
+        surface_(cfg_.freesurface, options_.domain) {
     wire::Header hello = adaptor::make_header(run_id_, rank_);
     auto* h = hello.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
@@ -78,6 +80,23 @@ class Adaptor::Impl {
       throw error("put_flags('" + std::string(field) + "') outside a frame: call begin_frame first");
     const config::CellBox block = adaptor::validate_flag_patch(field, p, options_.domain, rank_);
     cellfields_.put(field, p, block, frames_);
+  }
+
+  void put_fill_levels(const povstream_patch& fill, const povstream_patch* normals) {
+    const Busy busy(frames_.seconds());
+    if (!frames_.open()) throw error("put_fill_levels outside a frame: call begin_frame first");
+    if (!surface_.active())
+      throw error(
+          "put_fill_levels: the parameter file has no freesurface block (report Listing 12: "
+          "`freesurface { povvistype N; smoothsurface 0.5; }`)");
+    const config::CellBox block = adaptor::validate_fill_patch("fill", fill, 1, options_.domain, rank_);
+    if (normals) {
+      const config::CellBox nb = adaptor::validate_fill_patch("normals", *normals, 3, options_.domain, rank_);
+      if (!(nb == block))
+        throw error("put_fill_levels: the normals' block " + nb.str() + " is not the fill levels' " +
+                    block.str());
+    }
+    surface_.put(fill, normals, block, frames_);
   }
 
   FrameStatus end_frame(FrameStats* out) {
@@ -183,6 +202,7 @@ class Adaptor::Impl {
   adaptor::Frames frames_;
   adaptor::DensFieldProducer densfields_;
   adaptor::CellFieldProducer cellfields_;
+  adaptor::SurfaceProducer surface_;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };
@@ -295,6 +315,9 @@ void Adaptor::put_field(std::string_view f, const povstream_patch& p) {
 }
 void Adaptor::put_flags(std::string_view f, const povstream_patch& p) {
   impl_->put_flags(f, p);
+}
+void Adaptor::put_fill_levels(const povstream_patch& fill, const povstream_patch* normals) {
+  impl_->put_fill_levels(fill, normals);
 }
 FrameStatus Adaptor::end_frame(FrameStats* s) {
   return impl_->end_frame(s);

@@ -105,6 +105,15 @@ int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream
   });
 }
 
+int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill,
+                              const povstream_patch* normals) {
+  return guarded(a, [&] {
+    if (!fill) throw povstream::AdaptorError("[povstream adaptor] put_fill_levels: fill is NULL");
+    a->impl->put_fill_levels(*fill, normals);
+    return a->impl->stats().dropped ? int(POVSTREAM_DROPPED) : int(POVSTREAM_OK);
+  });
+}
+
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats) {
   return guarded(a, [&] {
     return a->impl->end_frame(stats) == povstream::FrameStatus::Ok ? int(POVSTREAM_OK)

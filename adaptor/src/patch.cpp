@@ -53,4 +53,14 @@ config::CellBox validate_flag_patch(std::string_view field, const povstream_patc
   return validate("put_flags", field, p, domain, rank, true);
 }
 
+config::CellBox validate_fill_patch(const char* what, const povstream_patch& p, int components,
+                                    const std::array<int, 3>& domain, int rank) {
+  const config::CellBox b = validate("put_fill_levels", what, p, domain, rank, false);
+  if (p.components != components)
+    throw AdaptorError(tag(rank) + " put_fill_levels('" + what + "'): " +
+                       (components == 1 ? "fill levels" : "normals") + " have " + std::to_string(components) +
+                       " component" + (components == 1 ? "" : "s") + ", got " + std::to_string(p.components));
+  return b;
+}
+
 }  // namespace povstream::adaptor

@@ -17,4 +17,8 @@ config::CellBox validate_patch(std::string_view field, const povstream_patch& pa
 config::CellBox validate_flag_patch(std::string_view field, const povstream_patch& patch,
                                     const std::array<int, 3>& domain, int rank);
 
+// The same for put_fill_levels: `what` is "fill" or "normals"; floating point, `components` (1 or 3).
+config::CellBox validate_fill_patch(const char* what, const povstream_patch& patch, int components,
+                                    const std::array<int, 3>& domain, int rank);
+
 }  // namespace povstream::adaptor

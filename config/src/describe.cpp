@@ -132,6 +132,18 @@ void describe_cellfield(Writer& w, const CellFieldSpec& c) {
   }
 }
 
+void describe_freesurface(Writer& w, const FreeSurfaceSpec& f) {
+  w.heading("freesurface (" + line_of(f.where) + ")");
+  if (f.smoothsurface)
+    w.row("mode", "mesh: one welded triangle mesh where the fill level crosses " + num(*f.smoothsurface) +
+                      " (smoothsurface), per frame dat/FreeSurface_<frame>.inc");
+  else
+    w.row("mode",
+          "glyphs: surface points (fill level 0.5) with their normals as small cones (no "
+          "smoothsurface), per frame dat/FreeSurface_<frame>.inc");
+  w.row("vis type", f.povvistype ? num(*f.povvistype) : "(default: a light blue texture)");
+}
+
 void describe_vistype(Writer& w, const VisType& v) {
   w.heading("PovVisType " + num(v.id) + " (" + line_of(v.where) + ")");
   if (!v.texture.empty()) w.row("texture", v.texture);
@@ -212,7 +224,7 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   for (const Block& b : file.root().blocks) width = std::max(width, b.name.size());
   bool first = true;
   for (const Block& b : file.root().blocks) {
-    const bool pov = canonical_name(b.name) == "povray";
+    const bool pov = canonical_name(b.name) == "povray" || canonical_name(b.name) == "freesurface";
     w.row(first ? "blocks" : "",
           pad(b.name, width + 2) + pad(line_of(b.where), 10) + (pov ? "" : "(not checked: see below)"));
     first = false;
@@ -222,6 +234,7 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   describe_povray(w, c);
   for (const DensFieldSpec& df : c.densfields) describe_densfield(w, df);
   for (const CellFieldSpec& cf : c.cellfields) describe_cellfield(w, cf);
+  if (c.freesurface) describe_freesurface(w, *c.freesurface);
   for (const auto& [id, v] : c.vistypes) describe_vistype(w, v);
   if (c.cameras.empty()) {
     w.heading("cameras");
@@ -231,7 +244,7 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   describe_resources(w, c.resources);
   bool any_unchecked = false;
   for (const Block& b : file.root().blocks) {
-    if (canonical_name(b.name) == "povray") continue;
+    if (canonical_name(b.name) == "povray" || canonical_name(b.name) == "freesurface") continue;
     if (!any_unchecked) w.heading("not checked");
     any_unchecked = true;
     w.line(not_checked(b, file.path()));

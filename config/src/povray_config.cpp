@@ -83,6 +83,7 @@ const Vocabulary kDensField{
     "DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
 const Vocabulary kCellField{"CellField", {"x", "y", "z", "field", "merge"}, {"flag"}};
 const Vocabulary kCellFlag{"flag", {"value", "povvistype", "wireframe"}, {}};
+const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface"}, {}};
 
 // Evaluation errors know the value but not the key; prefix the key so the message stands alone.
 template <class F>
@@ -361,6 +362,21 @@ CellFieldSpec cellfield(const Block& b, const Domain& d, int id, std::vector<con
   return s;
 }
 
+FreeSurfaceSpec freesurface(const Block& b, const Domain& d, const Key*& vistype_key,
+                            std::vector<std::string>& warnings) {
+  detail::check_vocabulary(b, kFreeSurface, warnings);
+  FreeSurfaceSpec s;
+  s.where = b.where;
+  if ((vistype_key = b.find_key("povvistype"))) s.povvistype = integer(*vistype_key, d, 0);
+  if (const Key* k = b.find_key("smoothsurface")) {
+    const double iso = number(*k, d);
+    // Outside (0, 1) every fill level is on one side: there would never be a surface.
+    if (!(iso > 0 && iso < 1)) bad_value(*k, "a fill level strictly between 0 and 1 (e.g. 0.5)");
+    s.smoothsurface = iso;
+  }
+  return s;
+}
+
 Resource resource(const Block& b, int& next_user_index, std::vector<std::string>& warnings) {
   detail::check_vocabulary(b, kResource, warnings);
   Resource r;
@@ -440,6 +456,14 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
           cellfield(b, domain, static_cast<int>(c.cellfields.size()), flag_vistype_refs, c.warnings));
     }
   }
+  // The free surface is the solver's top-level block (Listing 12), beside povray.
+  const Key* freesurface_vistype_ref = nullptr;
+  if (const std::vector<const Block*> fs = file.root().find_blocks("freesurface"); !fs.empty()) {
+    if (fs.size() > 1)
+      throw ConfigError(fs[1]->where, "second 'freesurface' block (the first is at line " +
+                                          std::to_string(fs[0]->where.line) + "); use a single one");
+    c.freesurface = freesurface(*fs[0], domain, freesurface_vistype_ref, c.warnings);
+  }
   // Checked after the loop: a DensField or CellField may name a PovVisType defined further down (listing
   // 4 does).
   auto check_vistype = [&](const std::optional<int>& id, const Key* ref) {
@@ -456,6 +480,7 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
   std::size_t flag_ref = 0;
   for (const CellFieldSpec& cf : c.cellfields)
     for (const CellFlagSpec& f : cf.flags) check_vistype(f.povvistype, flag_vistype_refs[flag_ref++]);
+  if (c.freesurface) check_vistype(c.freesurface->povvistype, freesurface_vistype_ref);
   return c;
 }
 

@@ -2,6 +2,13 @@ add_executable(adaptor_test adaptor_test.cpp)
 target_link_libraries(adaptor_test PRIVATE povstream::adaptor povstream::proto povstream::cell_mask cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_test DISCOVERY_TIMEOUT 30)
 
+# put_fill_levels against a real ROUTER, and its band encoder through its own header.
+add_executable(adaptor_surface_test surface_test.cpp)
+target_include_directories(adaptor_surface_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+target_link_libraries(adaptor_surface_test PRIVATE povstream::adaptor povstream::config povstream::proto
+                                                   povstream::cell_mask cppzmq GTest::gtest_main)
+gtest_discover_tests(adaptor_surface_test DISCOVERY_TIMEOUT 30)
+
 # Internals of the adaptor (extraction, the sender's pool and courier), tested through their own headers.
 add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp)
 target_include_directories(adaptor_internals_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)

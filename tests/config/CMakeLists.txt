@@ -11,6 +11,7 @@ add_executable(povstream_config_tests
   describe_test.cpp
   listings_test.cpp
   cellfield_test.cpp
+  freesurface_test.cpp
 )
 target_link_libraries(povstream_config_tests PRIVATE povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_config_tests PRIVATE

@@ -126,15 +126,29 @@ TEST(Describe, WarningsAndBlocksItDoesNotCheck) {
   const auto pov = ParameterFile::parse("povray {\n  spacing 2;\n  spacing 3;\n}\n", "w.prm");
   const std::string w = describe(pov, load_povray(pov, cube(50)), cube(50));
   EXPECT_NE(w.find("warnings\n  w.prm:3:3: warning: 'spacing' is given twice"), std::string::npos) << w;
-  const std::string path = (kFixtures / "freesurface.prm").string();
   const std::string f = describe_fixture("freesurface.prm");
   EXPECT_TRUE(has_line(f, "  blocks       povray       line 3")) << f;
-  EXPECT_TRUE(has_line(f, "               freesurface  line 19   (not checked: see below)")) << f;
+  EXPECT_TRUE(has_line(f, "               freesurface  line 19")) << f;
   EXPECT_TRUE(has_line(f, "  photons      target, reflection, refraction")) << f;
-  EXPECT_TRUE(has_line(f, "not checked")) << f;
-  EXPECT_TRUE(has_line(
-      f, "  block `freesurface` at " + path + ":19:1: not checked by povstream check (left to the solver)"))
+  EXPECT_FALSE(has_line(f, "not checked")) << f;
+}
+
+// The freesurface block (Listing 12) is povstream's: `check` lists it with its mode.
+TEST(Describe, FreeSurfaceBlockWithItsMode) {
+  const std::string f = describe_fixture("freesurface.prm");
+  EXPECT_TRUE(has_line(f, "freesurface (line 19)")) << f;
+  EXPECT_TRUE(has_line(f,
+                       "  mode         mesh: one welded triangle mesh where the fill level crosses 0.5 "
+                       "(smoothsurface), per frame dat/FreeSurface_<frame>.inc"))
       << f;
+  EXPECT_TRUE(has_line(f, "  vis type     2")) << f;
+  const auto pov = ParameterFile::parse("povray { }\nFreeSurface { }\n", "g.prm");
+  const std::string g = describe(pov, load_povray(pov, cube(50)), cube(50));
+  EXPECT_NE(
+      g.find("  mode         glyphs: surface points (fill level 0.5) with their normals as small cones"),
+      std::string::npos)
+      << g;
+  EXPECT_NE(g.find("  vis type     (default: a light blue texture)"), std::string::npos) << g;
 }
 
 TEST(Describe, AnAppendedResourceKeepsItsColumns) {

@@ -226,7 +226,7 @@ TEST_F(Listings, Listing10CellField) {
   EXPECT_TRUE(c.warnings.empty());
 }
 
-TEST_F(Listings, Listing12FreesurfaceBlockIsLeftToTheSolver) {
+TEST_F(Listings, Listing12FreesurfaceBlockIsTyped) {
   const auto f = listing("listing12-freesurface.prm");
   ASSERT_NE(f.root().find_block("freesurface"), nullptr);
   EXPECT_EQ(f.root().find_block("freesurface")->find_key("smoothsurface")->value.text, "0.5");
@@ -238,6 +238,9 @@ TEST_F(Listings, Listing12FreesurfaceBlockIsLeftToTheSolver) {
   ASSERT_TRUE(v.photons.has_value());
   EXPECT_FALSE(v.photons->collect);  // commented out in the listing
   EXPECT_TRUE(v.photons->target && v.photons->reflection && v.photons->refraction);
+  ASSERT_TRUE(c.freesurface.has_value());
+  EXPECT_EQ(c.freesurface->povvistype, 2);
+  EXPECT_EQ(c.freesurface->smoothsurface, 0.5);
 }
 
 // Robustness: every one-character deletion from a listing either still loads or fails with a

@@ -186,7 +186,7 @@ TEST(PovrayConfig, DuplicateKeyWarnsAndLastWins) {
 
 TEST(PovrayConfig, OtherTopLevelBlocksAreIgnored) {
   const auto c =
-      load("freesurface { povvistype 2; bogus key; }\npovray { spacing 5; }\ninner { sphere { id 1; } }");
+      load("solver { povvistype 2; bogus key; }\npovray { spacing 5; }\ninner { sphere { id 1; } }");
   EXPECT_EQ(c.spacing, 5);
   EXPECT_TRUE(c.warnings.empty());
 }

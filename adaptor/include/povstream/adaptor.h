@@ -106,6 +106,11 @@ int povstream_put_field(povstream_adaptor* a, const char* field, const povstream
  * server that attaches later gets it). The flags are read before the call returns. */
 int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 #define POVSTREAM_FULL_MASK_EVERY 32
+/* Puts one local block of fill levels (0 gas .. 1 liquid; FLOAT32 or FLOAT64, one component) for the
+ * `freesurface` block, and optionally the solver's interface normals (3 components, same block; NULL if
+ * none). Only the band of cells the surface can pass through travels, plus a compact description of the
+ * rest. Returns POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. */
+int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill, const povstream_patch* normals);
 /* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
 /* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns

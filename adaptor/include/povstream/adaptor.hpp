@@ -53,6 +53,11 @@ class Adaptor {
   // "FLAG_FIELD"), which cells of `patch` carry each of its flags; sent only when that changed (see
   // povstream_put_flags). `patch.type` is POVSTREAM_UINT8, UINT16 or UINT32, one component.
   void put_flags(std::string_view field, const povstream_patch& patch);
+  // Hands over one block of fill levels (0 gas .. 1 liquid, FLOAT32 or FLOAT64, one component) for the
+  // `freesurface` block, and optionally the solver's interface normals (3 components, the same block).
+  // Only the band the surface's mesh reads travels, with a liquid/gas mask of the rest (docs/SCENE.md).
+  // Throws AdaptorError on bad arguments or without a freesurface block; a full queue drops the frame.
+  void put_fill_levels(const povstream_patch& fill, const povstream_patch* normals = nullptr);
   FrameStatus end_frame(FrameStats* stats = nullptr);
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;

@@ -81,6 +81,17 @@ struct FlagName {
 };
 const std::vector<FlagName>& flag_names();
 
+// The solver's top-level `freesurface { povvistype N; smoothsurface ISO; }` block (report Listing 12). With
+// `smoothsurface` the free surface is one welded triangle mesh at that fill level; without it, glyph mode:
+// the surface's points drawn with their normals as small cones (at fill level 0.5).
+struct FreeSurfaceSpec {
+  std::optional<int> povvistype;        // PovVisType id of the surface (mesh) or of its glyphs
+  std::optional<double> smoothsurface;  // the iso level, 0 < ISO < 1; none: glyph mode
+  bool glyphs() const { return !smoothsurface; }
+  double iso() const { return smoothsurface.value_or(0.5); }  // what inside (liquid) means: fill > iso
+  SourceLocation where;
+};
+
 struct Photons {
   bool collect = false, target = false, reflection = false, refraction = false;
 };
@@ -145,6 +156,7 @@ struct PovrayConfig {
   Layout layout = Layout::Seamless;
   std::vector<DensFieldSpec> densfields;
   std::vector<CellFieldSpec> cellfields;
+  std::optional<FreeSurfaceSpec> freesurface;  // the top-level freesurface block, if there is one
   std::map<int, VisType> vistypes;
   std::vector<Camera> cameras;
   std::vector<Resource> resources;
