@@ -8,6 +8,7 @@ add_library(povstream_scene
   src/densfield_inc.cpp
   src/df3_io.cpp
   src/df3_tool.cpp
+  src/freesurface_sdl.cpp
   src/globals_inc.cpp
   src/quantize.cpp
   src/sdl_format.cpp)
