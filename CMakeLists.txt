@@ -3,7 +3,7 @@ project(povstream VERSION 0.1.0 LANGUAGES C CXX)
 
 # povstream: in-transit POV-Ray visualization for block-structured fluid solvers.
 # One library target per folder, exported as povstream::<folder>; dependencies point one way:
-#   solver-mini -> adaptor -> {proto, config}      server -> scene -> config, server -> proto
+#   solver-mini -> adaptor -> {proto, config}      server -> scene -> config, server -> {proto, mesh}
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -46,6 +46,7 @@ if(POVSTREAM_ADAPTOR_ONLY)
   return()
 endif()
 add_subdirectory(scene)
+add_subdirectory(mesh)
 add_subdirectory(server)
 add_subdirectory(solver-mini)
 

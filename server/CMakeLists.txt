@@ -31,5 +31,7 @@ add_executable(povstream
   cli/movie.cpp
   cli/df3.cpp
   cli/check.cpp
-  cli/cells.cpp)
-target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config CLI11::CLI11 spdlog::spdlog)
+  cli/cells.cpp
+  cli/mesh.cpp)
+target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config povstream::mesh
+                                         CLI11::CLI11 spdlog::spdlog)

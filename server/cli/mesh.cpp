@@ -1,0 +1,119 @@
+// `povstream mesh`: a raw volume -> the mesh2 the server's FreeSurface stage writes for it.
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include "commands.hpp"
+#include "povstream/mesh/marching_cubes.hpp"
+#include "povstream/scene/atomic_file.hpp"
+#include "povstream/scene/df3_tool.hpp"
+
+namespace povstream::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+template <typename F>
+auto option(const char* name, F&& parse) {
+  try {
+    return parse();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string(name) + ": " + e.what());
+  }
+}
+
+template <class T>
+std::vector<T> read_raw(const std::string& path, std::size_t count) {
+  std::vector<T> v(count);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open: " + std::strerror(errno));
+  in.read(reinterpret_cast<char*>(v.data()), std::streamsize(count * sizeof(T)));
+  if (in.gcount() != std::streamsize(count * sizeof(T)))
+    throw std::runtime_error(path + ": read " + std::to_string(in.gcount()) + " of " +
+                             std::to_string(count * sizeof(T)) + " bytes");
+#if __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+  for (auto& x : v) {
+    auto* b = reinterpret_cast<unsigned char*>(&x);
+    std::reverse(b, b + sizeof(T));
+  }
+#endif
+  return v;
+}
+
+template <class T>
+mesh::Mesh mesh_file(const std::string& path, const std::array<int, 3>& dims, const mesh::ExtractOptions& o) {
+  const auto values = read_raw<T>(path, std::size_t(dims[0]) * dims[1] * dims[2]);
+  mesh::VolumeView<T> v;
+  v.values = values.data();
+  v.dims = dims;
+  return mesh::extract(v, o);
+}
+
+}  // namespace
+
+Command add_mesh(CLI::App& app) {
+  auto* sub = app.add_subcommand(
+      "mesh", "Mesh a raw volume (marching cubes) into the POV-Ray mesh2 the server writes for it");
+  sub->footer(
+      "Sample i (from 1) along each axis is cell i, centred at i - 0.5; the mesh2 is in POV-Ray's <x, z, "
+      "y>.\n"
+      "Inside is value > ISO; NaN and Inf are gas; the volume's outside is gas, so the mesh is closed.\n"
+      "A volume with no surface writes an empty file (no mesh2: POV-Ray rejects an empty one).");
+  struct Opts {
+    std::string in, out, dims, type = "f32", normals = "gradient";
+    double iso = 0.5;
+    int threads = 1;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("--in", o->in, "raw little-endian volume, x fastest")->required()->check(regular_file());
+  sub->add_option("--dims", o->dims, "dimensions X,Y,Z")->required();
+  sub->add_option("--type", o->type, "f32 or f64")->capture_default_str();
+  sub->add_option("--iso", o->iso, "threshold: inside is value > ISO (finite)")->capture_default_str();
+  sub->add_option("--normals", o->normals, "vertex normals: gradient (3x3x3 Sobel) or none")
+      ->check(CLI::IsMember({"gradient", "none"}))
+      ->capture_default_str();
+  sub->add_option("--threads", o->threads, "worker threads (the mesh is the same for any number)")
+      ->check(int_range(1, kMaxWorkers))
+      ->capture_default_str();
+  sub->add_option("--out", o->out,
+                  "mesh2 include file to write (atomically; missing directories are created)")
+      ->required()
+      ->check(not_empty("name the .inc file"));
+  return {sub, [o] {
+            const auto dims = option("--dims", [&] { return scene::parse_dims(o->dims); });
+            const auto type = option("--type", [&] { return scene::parse_value_type(o->type); });
+            if (!std::isfinite(o->iso))
+              throw UsageError("--iso: must be finite, got " + std::to_string(o->iso));
+            if (fs::is_directory(o->out))
+              throw UsageError("--out: " + o->out + " is a directory; name the .inc file");
+            const std::size_t width = type == scene::ValueType::Float32 ? 4 : 8;
+            const std::uint64_t expect =
+                std::uint64_t(dims[0]) * std::uint64_t(dims[1]) * std::uint64_t(dims[2]) * width;
+            if (const auto size = fs::file_size(o->in); size != expect)
+              throw UsageError("--in: " + o->in + " has " + std::to_string(size) + " bytes; --dims " +
+                               o->dims + " of " + o->type + " needs " + std::to_string(expect));
+            mesh::ExtractOptions opt;
+            opt.iso = o->iso;
+            opt.normals = o->normals == "none" ? mesh::NormalSource::None : mesh::NormalSource::Gradient;
+            opt.threads = o->threads;
+            const auto m = type == scene::ValueType::Float32 ? mesh_file<float>(o->in, dims, opt)
+                                                             : mesh_file<double>(o->in, dims, opt);
+            const auto text = mesh::mesh2_sdl(m);
+            if (const auto parent = fs::path(o->out).parent_path(); !parent.empty())
+              fs::create_directories(parent);
+            scene::write_file_atomic(o->out, text.data(), text.size());
+            if (m.empty())
+              std::printf(
+                  "%s: no surface (no sample above %g): no mesh2 written; %llu non-finite samples as gas\n",
+                  o->out.c_str(), o->iso, static_cast<unsigned long long>(m.non_finite_samples));
+            else
+              std::printf("%s: %zu vertices, %zu triangles, %zu bytes; %llu non-finite samples as gas\n",
+                          o->out.c_str(), m.vertices.size(), m.triangles.size(), text.size(),
+                          static_cast<unsigned long long>(m.non_finite_samples));
+            return kExitOk;
+          }};
+}
+
+}  // namespace povstream::cli

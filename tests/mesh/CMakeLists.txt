@@ -1,0 +1,12 @@
+# Tests of povstream::mesh: the case table, topology of random and hard fields, accuracy of vertices and
+# normals, the mesh2 text read by the real POV-Ray, and `povstream mesh`.
+# POVRAY_EXECUTABLE comes from tests/CMakeLists.txt.
+add_executable(povstream_mesh_tests
+  check.cpp
+  topology_test.cpp
+)
+target_link_libraries(povstream_mesh_tests PRIVATE povstream::mesh GTest::gtest_main)
+target_compile_definitions(povstream_mesh_tests PRIVATE
+  POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
+  POVSTREAM_EXE="$<TARGET_FILE:povstream>")
+gtest_discover_tests(povstream_mesh_tests TEST_PREFIX "mesh." DISCOVERY_TIMEOUT 30)
