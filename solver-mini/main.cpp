@@ -156,13 +156,25 @@ int check_file(const std::string& path) {
           "lbm-mini: block `%s` at %s: valid (%zu DensField(s), %zu camera(s), %zu resource(s) found)\n",
           pov->name.c_str(), pov->where.str().c_str(), c.densfields.size(), c.cameras.size(),
           c.resources.size());
+      if (c.freesurface && !settings.free_surface)
+        c.warnings.push_back(
+            c.freesurface->where.str() +
+            ": warning: lbm-mini streams fill levels only in a free-surface run (`liquid { }` in "
+            "the lbm block): this scene's free surface stays empty");
+      if (settings.free_surface && !c.freesurface)
+        c.warnings.push_back(path +
+                             ": warning: a free-surface run without a `freesurface { }` block: the fill "
+                             "levels are not streamed");
       for (const std::string& w : c.warnings) std::printf("%s\n", w.c_str());
     } else {
       std::printf("lbm-mini: %s: no povray block: a run goes without visualization\n", path.c_str());
     }
     for (const cfg::Block& b : file.root().blocks) {
       const std::string name = cfg::canonical_name(b.name);
-      if (name != "lbm" && name != "povray")
+      if (name == "freesurface" && pov)
+        std::printf("lbm-mini: block `%s` at %s: valid (with the povray block)\n", b.name.c_str(),
+                    b.where.str().c_str());
+      else if (name != "lbm" && name != "povray")
         std::printf("lbm-mini: block `%s` at %s: not checked (lbm-mini reads only lbm and povray)\n",
                     b.name.c_str(), b.where.str().c_str());
     }
@@ -226,7 +238,7 @@ int run(int argc, char** argv) {
 
   // Every rank reads the (small) file itself: the same text gives the same decisions everywhere.
   lbm_mini::RunSettings settings;
-  bool has_povray = false;
+  bool has_povray = false, has_freesurface = false;
   try {
     const auto file = povstream::config::ParameterFile::load(opt.file);
     const auto* block = file.root().find_block("lbm");
@@ -234,13 +246,14 @@ int run(int argc, char** argv) {
       throw povstream::config::ConfigError({opt.file, 1, 1}, "no `lbm { ... }` block (see lbm-mini --help)");
     settings = lbm_mini::read_lbm_block(*block);
     has_povray = file.root().find_block("povray") != nullptr;
+    has_freesurface = file.root().find_block("freesurface") != nullptr;
   } catch (const povstream::config::ConfigError& e) {
     out.complain(e.what());
     return kExitUsage;
   }
   if (opt.steps >= 0) settings.timesteps = opt.steps;
   if (settings.free_surface)
-    return lbm_mini::run_free_surface({opt.file, opt.dump_prefix, has_povray}, settings);
+    return lbm_mini::run_free_surface({opt.file, opt.dump_prefix, has_povray, has_freesurface}, settings);
   const auto& p = settings.params;
 
   std::unique_ptr<Comm> comm;

@@ -41,9 +41,8 @@ class FieldSink {
   virtual bool begin_frame(std::int64_t step) = 0;
   virtual void put_field(const char* field, const FieldPatch& patch) = 0;
   virtual void put_flags(const char* field, const FlagPatch& patch) = 0;
-  // Free surfaces: does the scene draw one (a `freesurface { }` block), and the fill levels of this
-  // rank's block (one component, 0 gas .. 1 liquid) for the current frame.
-  virtual bool needs_fill_levels() const = 0;
+  // The fill levels of this rank's block (one component, 0 gas .. 1 liquid) for the scene's
+  // `freesurface { }` block, for the current frame.
   virtual void put_fill_levels(const FieldPatch& fill) = 0;
   virtual void end_frame() = 0;
   virtual SinkStats stats() const = 0;

@@ -87,7 +87,7 @@ int run_free_surface(const FreeSurfaceRun& run, const RunSettings& settings) {
   }
   const bool need_rho = sink && sink->needs_field("FIELD_DENS");
   const bool need_u = sink && sink->needs_field("FIELD_VELOCITY");
-  const bool need_fill = sink && sink->needs_fill_levels();
+  const bool need_fill = sink && run.has_freesurface;
   if (sink)
     say(std::string("lbm-mini: streaming") + (need_fill ? " fill levels" : "") +
         (need_rho ? " FIELD_DENS" : "") + (need_u ? " FIELD_VELOCITY" : "") +

@@ -11,6 +11,7 @@ struct FreeSurfaceRun {
   std::string parameter_file;
   std::string dump_prefix;  // --dump-fields: PREFIX.rho, PREFIX.u and PREFIX.fill
   bool has_povray = false;
+  bool has_freesurface = false;  // the file's top-level `freesurface { }` block: stream the fill levels
 };
 
 // Collective over MPI_COMM_WORLD. Returns lbm-mini's exit code (0, 1 runtime, 2 usage/config, 3 unstable).

@@ -51,10 +51,9 @@ class PovstreamSink final : public FieldSink {
     if (povstream_put_flags(a_, field, &patch) == POVSTREAM_ERROR) fail("povstream_put_flags");
   }
 
-  bool needs_fill_levels() const override { return false; }
-
-  void put_fill_levels(const FieldPatch&) override {
-    throw std::runtime_error("povstream_put_fill_levels: not available in this adaptor");
+  void put_fill_levels(const FieldPatch& p) override {
+    const povstream_patch patch = block_patch(p, POVSTREAM_FLOAT64, 1);
+    if (povstream_put_fill_levels(a_, &patch, nullptr) == POVSTREAM_ERROR) fail("povstream_put_fill_levels");
   }
 
   void end_frame() override {
