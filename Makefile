@@ -1,11 +1,12 @@
 # povstream: the two commands of the README.
 #   make demo   installs missing packages, builds, streams the canal case from 4 MPI ranks, renders, makes a movie
 #   make demo-porous   the same with the porous medium (CellField of the solid cells, velocity plane)
+#   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
 BUILD ?= build
 JOBS  ?= $(shell nproc)
 
-.PHONY: all deps configure build demo demo-porous test bench clean format
+.PHONY: all deps configure build demo demo-porous demo-dam test bench clean format
 
 all: build
 
@@ -23,6 +24,9 @@ demo: build
 
 demo-porous: build
 	@./deploy/run-demo-porous.sh
+
+demo-dam: build
+	@./deploy/run-demo-dam.sh
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600
