@@ -14,3 +14,8 @@ foreach(t interp_linear interp_lbm_centres)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
+
+# The breaking dam (issue 11): lbm-mini's free surface through the server, rendered with the water of
+# Listings 11-12 and photons; the pixels against the solver's fill levels.
+add_test(NAME e2e.dam_freesurface COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dam_freesurface.sh $<TARGET_FILE_DIR:povstream>)
+set_tests_properties(e2e.dam_freesurface PROPERTIES TIMEOUT 600 PROCESSORS 2 RUN_SERIAL TRUE)
