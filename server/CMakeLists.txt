@@ -13,11 +13,12 @@ add_library(povstream_server
   src/run.cpp
   src/server.cpp
   src/stages/cellfield_stage.cpp
-  src/stages/densfield_stage.cpp)
+  src/stages/densfield_stage.cpp
+  src/stages/surface_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server
-  PUBLIC povstream::scene povstream::config cppzmq Threads::Threads
+  PUBLIC povstream::scene povstream::config povstream::mesh cppzmq Threads::Threads
   PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog)
 # The Ack's server name ("povstream serve 0.1.0 (protocol 2)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")

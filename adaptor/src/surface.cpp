@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "povstream/wire/cell_mask.hpp"
 
@@ -85,7 +86,6 @@ void classify_typed(const povstream_patch& p, const config::CellBox& b, const st
         out.sides[(std::size_t(z) * pn[1] + y) * pn[0] + x] = inside ? (kLiquid | kGas) : kGas;
       }
   // One pass over the block's values: side and default-ness (kept in band[] until the band is known).
-  const T level = static_cast<T>(iso);
   std::uint64_t non_finite = 0;
   std::size_t i = 0;
   for (int z = b.lo[2]; z <= b.hi[2]; ++z)
@@ -95,7 +95,8 @@ void classify_typed(const povstream_patch& p, const config::CellBox& b, const st
           out.sides.data() + (std::size_t(z - b.lo[2] + R) * pn[1] + (y - b.lo[1] + R)) * pn[0] + R;
       for (int x = 0; x < s[0]; ++x, ++i) {
         const T v = src[std::ptrdiff_t(x) * p.stride_x];
-        const bool liquid = v > level;  // false for NaN: gas, as the mesher counts it
+        // As the mesher decides (compared in double; NaN and +-Inf are gas).
+        const bool liquid = double(v) > iso && v <= std::numeric_limits<T>::max();
         out.liquid[i] = liquid;
         side[x] = liquid ? kLiquid : kGas;
         const bool finite = std::isfinite(v);

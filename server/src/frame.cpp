@@ -8,6 +8,8 @@ const char* kind_name(PayloadKind k) {
       return "DensField";
     case PayloadKind::CellField:
       return "CellField";
+    case PayloadKind::Surface:
+      return "Surface";
   }
   return "unknown kind";
 }

@@ -3,6 +3,7 @@
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/stages/cellfield_stage.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
+#include "povstream/server/stages/surface_stage.hpp"
 
 namespace povstream::server {
 
@@ -10,6 +11,7 @@ std::vector<std::unique_ptr<Stage>> default_stages() {
   std::vector<std::unique_ptr<Stage>> s;
   s.push_back(std::make_unique<stages::DensFieldStage>());
   s.push_back(std::make_unique<stages::CellFieldStage>());
+  s.push_back(std::make_unique<stages::SurfaceStage>());
   return s;
 }
 

@@ -37,6 +37,10 @@ bool payload_kind(wire::PayloadKind k, PayloadKind* kind, bool* gridded) {
       *kind = PayloadKind::CellField;
       *gridded = true;
       return true;
+    case wire::PAYLOAD_KIND_SURFACE:  // masks over the block (gridded), band values and normals (records)
+      *kind = PayloadKind::Surface;
+      *gridded = true;
+      return true;
     default:
       return false;
   }
@@ -74,13 +78,16 @@ constexpr unsigned __int128 kMaxMaskCells = std::uint64_t(1)
 // bytes. Returns "" or the reason.
 std::string check_cell_mask_payload(const wire::Payload& w, const Payload& p, unsigned __int128 cells,
                                     const zmq::message_t& bulk) {
+  const std::string kind = kind_name(p.kind);
   if (w.encoding() != wire::ENCODING_BITMASK && w.encoding() != wire::ENCODING_RUNS)
-    return "a CellField payload with encoding " + std::to_string(w.encoding()) + " (BITMASK or RUNS)";
+    return "a " + kind + " payload with encoding " + std::to_string(w.encoding()) + " (BITMASK or RUNS)";
   if (p.type != ValueType::UInt8 || p.components != 1)
-    return std::string("a CellField payload of ") + std::to_string(p.components) + " x " +
-           value_type_name(p.type) + " (a selection mask is 1 x uint8)";
+    return "a " + kind + " payload of " + std::to_string(p.components) + " x " + value_type_name(p.type) +
+           " (a selection mask is 1 x uint8)";
   if (w.sub() > kMaxIndex) return "a CellField payload for flag " + std::to_string(w.sub());
-  if (cells > kMaxMaskCells) return "a CellField payload with the absurd box " + p.box.str();
+  if (cells > kMaxMaskCells) return "a " + kind + " payload with the absurd box " + p.box.str();
+  if (w.unchanged() && p.kind != PayloadKind::CellField)
+    return "an unchanged " + kind + " mask (never sent so)";
   if (w.unchanged()) {
     if (bulk.size() != 0)
       return "an unchanged CellField payload with " + std::to_string(bulk.size()) + " bytes (it has none)";
@@ -88,9 +95,9 @@ std::string check_cell_mask_payload(const wire::Payload& w, const Payload& p, un
   }
   const auto* data = bulk.data<std::uint8_t>();
   const std::string why = wire::check_cell_mask(w.encoding(), data, bulk.size(), std::size_t(cells));
-  if (!why.empty()) return "a CellField mask of box " + p.box.str() + ": " + why;
+  if (!why.empty()) return "a " + kind + " mask of box " + p.box.str() + ": " + why;
   if (wire::cell_mask_digest(w.encoding(), data, bulk.size()) != w.digest())
-    return "a CellField mask of box " + p.box.str() + " whose digest does not match its bytes";
+    return "a " + kind + " mask of box " + p.box.str() + " whose digest does not match its bytes";
   return "";
 }
 
@@ -101,9 +108,16 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
   bool gridded = false;
   if (!payload_kind(w.kind(), &out->kind, &gridded))
     return "a payload of unknown kind " + std::to_string(w.kind()) +
-           " (this server knows DENSFIELD, CELLFIELD)";
+           " (this server knows DENSFIELD, CELLFIELD, SURFACE)";
   const char* kind = kind_name(out->kind);
-  const bool mask = out->kind == PayloadKind::CellField;
+  // A Surface block's parts: its masks are gridded, its band values and normals records.
+  if (out->kind == PayloadKind::Surface) {
+    if (w.sub() > wire::SURFACE_PART_NORMALS)
+      return "a Surface payload of unknown part " + std::to_string(w.sub()) + " (0 to 4: LIQUID to NORMALS)";
+    gridded = w.sub() == wire::SURFACE_PART_LIQUID || w.sub() == wire::SURFACE_PART_BAND ||
+              w.sub() == wire::SURFACE_PART_NORMAL_BAND;
+  }
+  const bool mask = out->kind == PayloadKind::CellField || (out->kind == PayloadKind::Surface && gridded);
   out->encoding = static_cast<int>(w.encoding());
   out->sub = static_cast<int>(w.sub());
   if (!mask && w.encoding() != wire::ENCODING_RAW)

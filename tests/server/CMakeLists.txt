@@ -23,3 +23,14 @@ gtest_discover_tests(interpolation_test DISCOVERY_TIMEOUT 30)
 # `povstream cells` on a raw voxel file: usage and file errors, and its includes rendered by POV-Ray.
 add_test(NAME server.cells_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_cli.sh $<TARGET_FILE:povstream> ${POVRAY_EXECUTABLE})
+
+# The free surface: band == dense, 1/2/4/8 ranks through the real server, `povstream mesh` against the
+# server, and the real POV-Ray on Listings 11-12 (fixtures/). It encodes with the adaptor's band encoder.
+add_executable(surface_stage_test wire_client.cpp surface_stage_test.cpp)
+target_include_directories(surface_stage_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+target_link_libraries(surface_stage_test PRIVATE povstream::server povstream::adaptor povstream::config povstream::mesh
+                                                 povstream::proto povstream::cell_mask cppzmq GTest::gtest_main)
+target_compile_definitions(surface_stage_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
+  POVSTREAM_EXE="$<TARGET_FILE:povstream>" SURFACE_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+add_dependencies(surface_stage_test povstream)
+gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)

@@ -1,0 +1,478 @@
+// The free surface from fill levels, end to end: each rank's block is encoded by the adaptor's band
+// encoder (adaptor/src/surface.hpp) and sent by raw DEALER ranks (wire_client.hpp) to the real server,
+// whose FreeSurface stage rebuilds the frame's volume and meshes it once.
+//   - band == dense: the volume rebuilt from the bands gives the mesh of the dense field, bitwise
+//   - 1, 2, 4 and 8 ranks give the same dat/FreeSurface_0.inc, byte for byte
+//   - `povstream mesh` on the dense volume writes the server's mesh2 text, byte for byte
+//   - the real POV-Ray renders Listing 11's water with Listing 12's block where the surface is, the glyph
+//     mode, an empty frame, and an early frame after later ones (timestep)
+#include "povstream/server/stages/surface_stage.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <thread>
+
+#include "povstream/config/parameter_file.hpp"
+#include "povstream/mesh/marching_cubes.hpp"
+#include "povstream/scene/atomic_file.hpp"
+#include "povstream/server/server.hpp"
+#include "povstream/wire/cell_mask.hpp"
+#include "surface.hpp"
+#include "wire_client.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono;
+using povstream::config::CellBox;
+using povstream::server::test::box;
+using povstream::server::test::WireClient;
+namespace wire = povstream::wire;
+namespace mesh = povstream::mesh;
+
+namespace {
+
+constexpr std::uint64_t kRun = 0x5eaf, kDigest = 0x5eaf5;
+constexpr std::array<int, 3> kDomain{24, 20, 16};
+const fs::path kFixtures = SURFACE_FIXTURES;
+
+std::size_t cells() {
+  return std::size_t(kDomain[0]) * kDomain[1] * kDomain[2];
+}
+std::size_t index(int i, int j, int k) {
+  return (std::size_t(k - 1) * kDomain[1] + (j - 1)) * kDomain[0] + (i - 1);
+}
+
+// A breaking dam's fill levels: a water column x <= ~9.3, z <= `height`, a droplet, and the hard values:
+// a NaN and an infinity near the surface, a value exactly at the iso level, a one-cell sheet.
+std::vector<float> dam(double height, bool droplet = true) {
+  std::vector<float> f(cells(), 0.f);
+  for (int k = 1; k <= kDomain[2]; ++k)
+    for (int j = 1; j <= kDomain[1]; ++j)
+      for (int i = 1; i <= kDomain[0]; ++i) {
+        const double col = std::min(std::clamp(9.8 - i + 0.13 * std::sin(j), 0.0, 1.0),
+                                    std::clamp(height + 0.5 - k, 0.0, 1.0));
+        const double d =
+            std::sqrt((i - 17.3) * (i - 17.3) + (j - 10.1) * (j - 10.1) + (k - 11.2) * (k - 11.2));
+        f[index(i, j, k)] = float(std::max(col, droplet ? std::clamp(2.7 - d, 0.0, 1.0) : 0.0));
+      }
+  if (height > 3) {
+    f[index(9, 5, 2)] = std::numeric_limits<float>::quiet_NaN();
+    f[index(10, 6, 2)] = std::numeric_limits<float>::infinity();
+    f[index(9, 12, 3)] = 0.5f;
+    for (int j = 14; j <= 18; ++j) f[index(20, j, 2)] = 1.f;  // a sheet one cell thick
+    // In open air: liquid at iso 0.1 only if compared as the mesher does (in double: 0.1f > 0.1).
+    f[index(21, 4, 13)] = 0.1f;
+  }
+  return f;
+}
+
+// The blocks of n ranks (uneven splits, so rank borders fall anywhere).
+std::vector<CellBox> blocks(int n) {
+  const int sx = n >= 2 ? 11 : kDomain[0], sy = n >= 4 ? 9 : kDomain[1], sz = n >= 8 ? 7 : kDomain[2];
+  std::vector<CellBox> b;
+  for (int z0 : {1, sz + 1})
+    for (int y0 : {1, sy + 1})
+      for (int x0 : {1, sx + 1}) {
+        if (x0 > kDomain[0] || y0 > kDomain[1] || z0 > kDomain[2]) continue;
+        b.push_back(box({x0, y0, z0},
+                        {x0 == 1 ? sx : kDomain[0], y0 == 1 ? sy : kDomain[1], z0 == 1 ? sz : kDomain[2]}));
+      }
+  return b;
+}
+
+// The block as the solver hands it over: a patch into the whole-domain array (no ghost layers).
+povstream_patch patch_of(const std::vector<float>& f, const CellBox& b) {
+  povstream_patch p{};
+  for (int a = 0; a < 3; ++a) p.lo[a] = b.lo[a], p.hi[a] = b.hi[a];
+  p.ghost = 0;
+  p.data = f.data() + index(b.lo[0], b.lo[1], b.lo[2]);
+  p.type = POVSTREAM_FLOAT32;
+  p.components = 1;
+  p.stride_x = 1;
+  p.stride_y = kDomain[0];
+  p.stride_z = std::int64_t(kDomain[0]) * kDomain[1];
+  return p;
+}
+
+// One block's payloads as the adaptor makes them: (header, bulk) in order LIQUID, BAND, VALUES.
+struct Message {
+  wire::Payload p;
+  std::string bulk;
+};
+std::vector<Message> encode_block(const std::vector<float>& f, const CellBox& b, std::uint64_t frame,
+                                  std::uint32_t patch, double iso) {
+  povstream::adaptor::SurfaceBand band;
+  const povstream_patch p = patch_of(f, b);
+  povstream::adaptor::classify_band(p, b, kDomain, iso, false, band);
+  std::vector<Message> out;
+  auto mask = [&](const std::vector<std::uint8_t>& m, wire::SurfacePart part) {
+    std::vector<std::uint8_t> enc;
+    const wire::Encoding e = wire::encode_cell_mask(m.data(), m.size(), enc);
+    Message msg;
+    msg.p.set_frame(frame);
+    msg.p.set_kind(wire::PAYLOAD_KIND_SURFACE);
+    msg.p.set_sub(part);
+    msg.p.set_patch(patch);
+    msg.p.set_encoding(e);
+    msg.p.set_type(wire::VALUE_TYPE_UINT8);
+    msg.p.set_components(1);
+    auto* w = msg.p.mutable_box();
+    w->set_xlo(b.lo[0]), w->set_ylo(b.lo[1]), w->set_zlo(b.lo[2]);
+    w->set_xhi(b.hi[0]), w->set_yhi(b.hi[1]), w->set_zhi(b.hi[2]);
+    msg.p.set_digest(wire::cell_mask_digest(e, enc.data(), enc.size()));
+    msg.bulk.assign(enc.begin(), enc.end());
+    out.push_back(msg);
+  };
+  mask(band.liquid, wire::SURFACE_PART_LIQUID);
+  mask(band.band, wire::SURFACE_PART_BAND);
+  Message v;
+  v.p.set_frame(frame);
+  v.p.set_kind(wire::PAYLOAD_KIND_SURFACE);
+  v.p.set_sub(wire::SURFACE_PART_VALUES);
+  v.p.set_patch(patch);
+  v.p.set_encoding(wire::ENCODING_RAW);
+  v.p.set_type(wire::VALUE_TYPE_FLOAT32);
+  v.p.set_components(1);
+  v.p.set_records(band.band_cells);
+  v.bulk.resize(band.band_cells * sizeof(float));
+  povstream::adaptor::gather_band_values(p, b, band.band, v.bulk.data());
+  out.push_back(v);
+  return out;
+}
+
+// The frame as the server's ingest would hand it to the stage (for the in-process tests).
+povstream::server::CompleteFrame frame_of(const std::vector<float>& f, int ranks, double iso) {
+  povstream::server::CompleteFrame frame;
+  const auto bs = blocks(ranks);
+  for (std::size_t r = 0; r < bs.size(); ++r)
+    for (const Message& m : encode_block(f, bs[r], 0, 0, iso)) {
+      povstream::server::Payload p;
+      p.rank = int(r);
+      p.kind = povstream::server::PayloadKind::Surface;
+      p.sub = int(m.p.sub());
+      p.patch = 0;
+      p.encoding = int(m.p.encoding());
+      p.gridded = m.p.has_box();
+      if (p.gridded) {
+        p.type = povstream::server::ValueType::UInt8;
+        p.box = bs[r];
+      } else {
+        p.type = povstream::server::ValueType::Float32;
+        p.records = m.p.records();
+      }
+      p.bulk = std::make_shared<zmq::message_t>(m.bulk.data(), m.bulk.size());
+      frame.payloads[p.kind].push_back(std::move(p));
+    }
+  return frame;
+}
+
+mesh::Mesh dense_mesh(const std::vector<float>& f, double iso) {
+  mesh::VolumeView<float> v;
+  v.values = f.data();
+  v.dims = kDomain;
+  mesh::ExtractOptions o;
+  o.iso = iso;
+  return mesh::extract(v, o);
+}
+
+bool bitwise_equal(const mesh::Mesh& a, const mesh::Mesh& b) {
+  auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  return same(a.vertices, b.vertices) && same(a.normals, b.normals) && same(a.triangles, b.triangles) &&
+         a.non_finite_samples == b.non_finite_samples;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(SurfaceBand, TheVolumeRebuiltFromBandsMeshesAsTheDenseField) {
+  for (double iso : {0.5, 0.25, 0.1}) {
+    const auto f = dam(11.2);
+    const mesh::Mesh want = dense_mesh(f, iso);
+    ASSERT_FALSE(want.empty());
+    EXPECT_EQ(want.non_finite_samples, 2u);
+    povstream::server::RunConfig run;
+    run.domain.cells = kDomain;
+    for (int ranks : {1, 2, 4, 8}) {
+      std::vector<std::string> problems;
+      const auto vol = povstream::server::stages::rebuild_fill_levels(run, frame_of(f, ranks, iso), problems);
+      EXPECT_TRUE(problems.empty()) << problems[0];
+      EXPECT_EQ(vol.blocks, blocks(ranks).size());
+      const mesh::Mesh got = povstream::server::stages::mesh_fill_levels(vol, iso);
+      EXPECT_TRUE(bitwise_equal(got, want)) << ranks << " ranks, iso " << iso << ": " << got.triangles.size()
+                                            << " triangles, dense " << want.triangles.size();
+      EXPECT_EQ(mesh::mesh2_sdl(got), mesh::mesh2_sdl(want));
+    }
+  }
+}
+
+// --- through the real server -----------------------------------------------------------------------------
+
+const char* kMeshPrm = R"(
+povray {
+  PovVisType { id 2; texture pigment { rgb <0.2, 0.4, 1> }; }
+}
+freesurface { povvistype 2; smoothsurface 0.5; }
+)";
+
+struct Resource {
+  std::string file, content;
+};
+
+// Serves the frames (each a whole-domain field) from `ranks` raw ranks; the server's output in `out`.
+void serve(const std::string& prm, const std::vector<Resource>& resources,
+           const std::vector<std::vector<float>>& frames, int ranks, const fs::path& out, double iso = 0.5) {
+  povstream::server::ServeOptions o;
+  o.listen = "tcp://127.0.0.1:*";
+  o.out = out.string();
+  o.exit_after_run = true;
+  povstream::server::Server server(o);
+  std::atomic<bool> stop{false};
+  std::atomic<int> rc{-2};
+  std::thread t([&] { rc = server.run(stop); });
+  {
+    const auto bs = blocks(ranks);
+    const auto n = static_cast<std::uint32_t>(bs.size());
+    std::vector<std::unique_ptr<WireClient>> rs;
+    for (std::uint32_t r = 0; r < n; ++r) {
+      rs.push_back(std::make_unique<WireClient>(server.bound_endpoint(), r, kRun));
+      rs.back()->hello(n, kDigest);
+    }
+    auto h = rs[0]->header();
+    auto* c = h.mutable_config();
+    c->set_parameter_path("run.prm");
+    c->set_parameter_text(prm);
+    for (int d : kDomain) c->add_domain(d);
+    c->set_dx(1.0);
+    c->set_config_digest(kDigest);
+    for (std::size_t i = 0; i < resources.size(); ++i) {
+      auto* res = c->add_resources();
+      res->set_index(std::uint32_t(i));
+      res->set_file(resources[i].file);
+      res->set_content(resources[i].content);
+    }
+    rs[0]->send(h);
+    for (std::size_t fr = 0; fr < frames.size(); ++fr)
+      for (std::uint32_t r = 0; r < n; ++r) {
+        const auto msgs = encode_block(frames[fr], bs[r], fr, 0, iso);
+        for (const Message& m : msgs) {
+          auto hh = rs[r]->header();
+          *hh.mutable_payload() = m.p;
+          rs[r]->send(hh, m.bulk.data(), m.bulk.size());
+        }
+        rs[r]->end_of_frame(fr, std::int64_t(fr), std::uint32_t(msgs.size()), kDigest);
+      }
+    for (auto& r : rs) r->bye(frames.size(), frames.size(), 0);
+    for (auto& r : rs)
+      for (auto end = steady_clock::now() + seconds(60); steady_clock::now() < end;) {
+        const auto a = r->receive(milliseconds(100));
+        if (a && a->has_ack() && a->ack().bye()) break;
+      }
+  }
+  t.join();
+  ASSERT_EQ(rc, 0);
+  ASSERT_EQ(server.counters().frames_written, frames.size());
+}
+
+fs::path temp(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("povstream-surface-" + std::to_string(getpid()) + "-" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+// The mesh2 text of a frame's include: what follows its `#declare povstream_freesurface =` line.
+std::string mesh2_of(const std::string& inc) {
+  const std::string decl = "#declare povstream_freesurface =\n";
+  const auto at = inc.find(decl);
+  return at == std::string::npos ? "" : inc.substr(at + decl.size());
+}
+
+TEST(SurfaceStage, OneTwoFourAndEightRanksWriteTheSameMeshAsPovstreamMesh) {
+  const auto f = dam(11.2);
+  std::string first;
+  for (int ranks : {1, 2, 4, 8}) {
+    const fs::path out = temp("ranks" + std::to_string(ranks));
+    serve(kMeshPrm, {}, {f}, ranks, out);
+    if (HasFatalFailure()) return;
+    const std::string inc = slurp(out / "dat/FreeSurface_0.inc");
+    ASSERT_NE(inc.find("mesh2 {"), std::string::npos) << inc.substr(0, 400);
+    if (first.empty())
+      first = inc;
+    else
+      EXPECT_TRUE(inc == first) << ranks << " ranks wrote another mesh than 1 rank";
+    const std::string globals = slurp(out / "Globals.inc");
+    EXPECT_NE(globals.find("#include concat(\"dat/FreeSurface_\", str(timestep,0,0), \".inc\")"),
+              std::string::npos)
+        << globals;
+    fs::remove_all(out);
+  }
+  // `povstream mesh` on the dense volume: the same bytes.
+  const fs::path dir = temp("cli");
+  fs::create_directories(dir);
+  {
+    std::ofstream raw(dir / "dam.raw", std::ios::binary);
+    raw.write(reinterpret_cast<const char*>(f.data()), std::streamsize(f.size() * sizeof(float)));
+  }
+  const std::string cmd = "'" POVSTREAM_EXE "' mesh --in '" + (dir / "dam.raw").string() +
+                          "' --dims 24,20,16 --type f32 --iso 0.5 --out '" + (dir / "dam.inc").string() +
+                          "' > '" + (dir / "log").string() + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "log");
+  const std::string cli = slurp(dir / "dam.inc");
+  ASSERT_FALSE(cli.empty());
+  EXPECT_TRUE(mesh2_of(first) == cli) << "the server's mesh2 differs from povstream mesh's";
+  EXPECT_EQ(cli, mesh::mesh2_sdl(dense_mesh(f, 0.5)));
+  fs::remove_all(dir);
+}
+
+TEST(SurfaceStage, RefusesWhatItCannotUseWithAReason) {
+  povstream::server::RunConfig run;
+  run.domain.cells = kDomain;
+  auto frame = frame_of(dam(11.2), 2, 0.5);
+  auto& ps = frame.payloads[povstream::server::PayloadKind::Surface];
+  // Rank 1 loses its VALUES part; rank 0's band values are cut short.
+  ps.erase(std::remove_if(ps.begin(), ps.end(),
+                          [](const auto& p) { return p.rank == 1 && p.sub == wire::SURFACE_PART_VALUES; }),
+           ps.end());
+  for (auto& p : ps)
+    if (p.rank == 0 && p.sub == wire::SURFACE_PART_VALUES) p.records -= 1;
+  std::vector<std::string> problems;
+  const auto vol = povstream::server::stages::rebuild_fill_levels(run, frame, problems);
+  ASSERT_EQ(problems.size(), 3u);
+  EXPECT_EQ(problems[0], "rank 1 surface block 0 has no SURFACE_PART_VALUES part: skipped");
+  EXPECT_NE(problems[1].find("rank 0 surface block 0: "), std::string::npos) << problems[1];
+  EXPECT_NE(problems[1].find(" band values for a band of "), std::string::npos) << problems[1];
+  EXPECT_EQ(problems[2],
+            "the frame's surface blocks cover 0 cells of the 7680 in the domain (the others count as gas)");
+  EXPECT_EQ(vol.blocks, 0u);
+}
+
+// --- pictures --------------------------------------------------------------------------------------------
+
+struct Picture {
+  int w = 0, h = 0;
+  std::string rgb;
+  std::string log;
+  bool ok = false;
+  // Mean colour over cells (x0..x1, z0..z1) of the domain (orthographic view along +y).
+  std::array<double, 3> mean(double x0, double x1, double z0, double z1) const {
+    std::array<double, 3> s{0, 0, 0};
+    int n = 0;
+    for (int py = 0; py < h; ++py)
+      for (int px = 0; px < w; ++px) {
+        const double x = (px + 0.5) * kDomain[0] / w, z = kDomain[2] - (py + 0.5) * kDomain[2] / h;
+        if (x < x0 || x > x1 || z < z0 || z > z1) continue;
+        for (int c = 0; c < 3; ++c)
+          s[c] += static_cast<unsigned char>(rgb[3 * (std::size_t(py) * w + px) + c]) / 255.0;
+        ++n;
+      }
+    for (double& c : s) c /= std::max(n, 1);
+    return s;
+  }
+  // Share of pixels in the region that are not the white background.
+  double covered(double x0, double x1, double z0, double z1) const {
+    int n = 0, hit = 0;
+    for (int py = 0; py < h; ++py)
+      for (int px = 0; px < w; ++px) {
+        const double x = (px + 0.5) * kDomain[0] / w, z = kDomain[2] - (py + 0.5) * kDomain[2] / h;
+        if (x < x0 || x > x1 || z < z0 || z > z1) continue;
+        ++n;
+        const unsigned char* p =
+            reinterpret_cast<const unsigned char*>(rgb.data()) + 3 * (std::size_t(py) * w + px);
+        hit += (p[0] < 230 || p[1] < 230 || p[2] < 230);
+      }
+    return double(hit) / std::max(n, 1);
+  }
+};
+
+// Renders frame `timestep` of the server's output: Globals.inc, an orthographic camera looking along the
+// solver's +y at the whole x-z face of the domain, a white background and a light.
+Picture render(const fs::path& out, int timestep) {
+  std::ofstream(out / "view.pov") << "#include \"Globals.inc\"\n"
+                                     "camera { orthographic location <12, 8, -60> look_at <12, 8, 0>\n"
+                                     "         right <24, 0, 0> up <0, 16, 0> }\n"
+                                     "light_source { <12, 40, -60> rgb 1 }\n"
+                                     "background { rgb 1 }\n";
+  Picture p;
+  p.w = 96;
+  p.h = 64;
+  const std::string png = "view" + std::to_string(timestep) + ".ppm";
+  const std::string cmd = "cd '" + out.string() + "' && '" POVRAY_EXECUTABLE "' -D +FP +W96 +H64 -A " +
+                          "Declare=timestep=" + std::to_string(timestep) + " +Iview.pov +O" + png +
+                          " > povray.log 2>&1 < /dev/null";
+  const int status = std::system(cmd.c_str());
+  p.log = slurp(out / "povray.log");
+  p.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  const std::string ppm = slurp(out / png);
+  const auto at = ppm.find("\n255\n");
+  if (at != std::string::npos) p.rgb = ppm.substr(at + 5);
+  p.ok = p.ok && p.rgb.size() == std::size_t(p.w) * p.h * 3;
+  return p;
+}
+
+// Listing 12's povray block with Listing 11's material as its resource.
+std::string listing12_prm(bool smooth) {
+  std::string prm = slurp(kFixtures / "listing12-freesurface.prm");
+  const auto at = prm.find("povray {");
+  prm.insert(at + 8, "\n   resource { file listing11-freesurface-material.inc; }\n");
+  if (!smooth) prm.replace(prm.find("smoothsurface 0.5;"), 18, "");
+  return prm;
+}
+
+TEST(SurfaceRender, Listing11WaterShowsWhereTheSurfaceIsAndAnOldFrameKeepsItsOwn) {
+  const fs::path out = temp("render");
+  const std::vector<Resource> res{
+      {"listing11-freesurface-material.inc", slurp(kFixtures / "listing11-freesurface-material.inc")}};
+  // Frame 0: a low pool; frame 1: the full dam; frame 2: nothing at all.
+  serve(listing12_prm(true), res, {dam(5.2, false), dam(11.2, false), std::vector<float>(cells(), 0.f)}, 4,
+        out);
+  if (HasFatalFailure()) return;
+  EXPECT_EQ(slurp(out / "dat/FreeSurface_2.inc").find("mesh2 {"), std::string::npos)
+      << "an empty surface writes no mesh2";
+  const Picture full = render(out, 1), low = render(out, 0), empty = render(out, 2);
+  ASSERT_TRUE(full.ok) << full.log;
+  ASSERT_TRUE(low.ok) << low.log;
+  ASSERT_TRUE(empty.ok) << "an empty frame renders: " << empty.log;
+  // Through 20 cells of water the background loses red and green to WaterInt's absorption.
+  const auto water = full.mean(1, 7, 1, 9), air = full.mean(13, 23, 1, 14);
+  EXPECT_GT(water[2] - water[0], 0.25) << "water " << water[0] << " " << water[1] << " " << water[2];
+  EXPECT_LT(air[2] - air[0], 0.02) << "air " << air[0] << " " << air[1] << " " << air[2];
+  // Frame 0, rendered after frame 1 was written: water only up to ~5.
+  const auto low_water = low.mean(1, 7, 1, 4), low_air = low.mean(1, 7, 7, 9);
+  EXPECT_GT(low_water[2] - low_water[0], 0.25);
+  EXPECT_LT(low_air[2] - low_air[0], 0.02) << "frame 0 shows frame 1's water";
+  EXPECT_LT(empty.covered(0, 24, 0, 16), 0.01);
+  if (!HasFailure() && !std::getenv("KEEP")) fs::remove_all(out);
+}
+
+TEST(SurfaceRender, GlyphModeDrawsConesOnTheSurface) {
+  const fs::path out = temp("glyphs");
+  const std::vector<Resource> res{
+      {"listing11-freesurface-material.inc", slurp(kFixtures / "listing11-freesurface-material.inc")}};
+  std::string prm = listing12_prm(false);
+  prm.replace(prm.find("povvistype 2;", prm.find("freesurface")), 13, "");  // the default look: opaque
+  serve(prm, res, {dam(11.2, false)}, 2, out);
+  if (HasFatalFailure()) return;
+  const std::string inc = slurp(out / "dat/FreeSurface_0.inc");
+  EXPECT_NE(inc.find("cone {"), std::string::npos);
+  EXPECT_EQ(inc.find("mesh2 {"), std::string::npos);
+  const Picture p = render(out, 0);
+  ASSERT_TRUE(p.ok) << p.log;
+  EXPECT_GT(p.covered(1, 8, 1, 10), 0.15) << "glyphs on the dam's front face";
+  EXPECT_LT(p.covered(13, 23, 1, 14), 0.01) << "nothing where there is no surface";
+  if (!HasFailure() && !std::getenv("KEEP")) fs::remove_all(out);
+}
+
+}  // namespace
