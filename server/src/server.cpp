@@ -47,7 +47,7 @@ class Server::Impl {
     po.max_frames = o_.writer_queue;
     po.max_bytes = o_.writer_queue_bytes;
     po.write = o_.write;
-    pipeline_ = std::make_unique<FramePipeline>(po, pool_.get());
+    pipeline_ = std::make_unique<FramePipeline>(po, pool_.get(), o_.stages ? o_.stages() : default_stages());
   }
 
   std::string bound() { return router_.get(zmq::sockopt::last_endpoint); }
@@ -161,7 +161,8 @@ class Server::Impl {
     if (ingest_.pending() > 0)
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", ingest_.pending());
     if (ingest_.waiting() > 0)
-      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived", ingest_.waiting());
+      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived",
+                   ingest_.waiting());
   }
 
   void log_summary(bool interrupted, std::uint64_t not_rendered) {

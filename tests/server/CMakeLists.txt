@@ -26,7 +26,7 @@ add_test(NAME server.cells_cli
 
 # The free surface: band == dense, 1/2/4/8 ranks through the real server, `povstream mesh` against the
 # server, and the real POV-Ray on Listings 11-12 (fixtures/). It encodes with the adaptor's band encoder.
-add_executable(surface_stage_test wire_client.cpp surface_stage_test.cpp)
+add_executable(surface_stage_test wire_client.cpp surface_stage_test.cpp surface_backpressure_test.cpp)
 target_include_directories(surface_stage_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 target_link_libraries(surface_stage_test PRIVATE povstream::server povstream::adaptor povstream::config povstream::mesh
                                                  povstream::proto povstream::cell_mask cppzmq GTest::gtest_main)

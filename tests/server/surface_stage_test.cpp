@@ -359,6 +359,54 @@ TEST(SurfaceStage, RefusesWhatItCannotUseWithAReason) {
   EXPECT_EQ(vol.blocks, 0u);
 }
 
+TEST(SurfaceIngest, RefusesMalformedSurfacePayloadsWithAReason) {
+  povstream::server::ServeOptions o;
+  o.listen = "tcp://127.0.0.1:*";
+  o.out = temp("ingest").string();
+  o.exit_after_run = true;
+  povstream::server::Server server(o);
+  std::atomic<bool> stop{false};
+  std::atomic<int> rc{-2};
+  std::thread t([&] { rc = server.run(stop); });
+  {
+    WireClient r(server.bound_endpoint(), 0, kRun);
+    r.hello(1, kDigest);
+    r.config(kMeshPrm, kDomain, kDigest);
+    const auto f = dam(11.2);
+    auto msgs = encode_block(f, blocks(1)[0], 0, 0, 0.5);
+    auto send = [&](Message m) {
+      auto h = r.header();
+      *h.mutable_payload() = m.p;
+      r.send(h, m.bulk.data(), m.bulk.size());
+    };
+    Message bad_part = msgs[0];
+    bad_part.p.set_sub(7);
+    send(bad_part);
+    Message bad_digest = msgs[1];
+    bad_digest.p.set_digest(bad_digest.p.digest() + 1);
+    send(bad_digest);
+    Message short_values = msgs[2];
+    short_values.bulk.resize(short_values.bulk.size() - 4);
+    send(short_values);
+    Message values_as_box = msgs[2];
+    *values_as_box.p.mutable_box() = msgs[0].p.box();
+    send(values_as_box);
+    for (const Message& m : msgs) send(m);  // and the good ones: the frame is written
+    r.end_of_frame(0, 0, 3, kDigest);
+    r.bye(1, 1, 0);
+    for (auto end = steady_clock::now() + seconds(60); steady_clock::now() < end;) {
+      const auto a = r.receive(milliseconds(100));
+      if (a && a->has_ack() && a->ack().bye()) break;
+    }
+  }
+  t.join();
+  ASSERT_EQ(rc, 0);
+  EXPECT_EQ(server.counters().rejected, 4u);
+  EXPECT_EQ(server.counters().frames_written, 1u);
+  EXPECT_NE(slurp(fs::path(o.out) / "dat/FreeSurface_0.inc").find("mesh2 {"), std::string::npos);
+  fs::remove_all(o.out);
+}
+
 // --- pictures --------------------------------------------------------------------------------------------
 
 struct Picture {

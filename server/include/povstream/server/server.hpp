@@ -5,10 +5,13 @@
 // it and, through ZeroMQ, on the adaptors' drop/block policy.
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "povstream/server/render_pool.hpp"
+#include "povstream/server/stage.hpp"
 
 namespace povstream::server {
 
@@ -24,6 +27,8 @@ struct ServeOptions {
   std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
   bool write = true;  // false: gather only (benchmarks of the ingest path)
+  // The stages that write a frame (empty: default_stages()); tests and benchmarks put in slow ones.
+  std::function<std::vector<std::unique_ptr<Stage>>()> stages;
 };
 
 struct ServeCounters {
