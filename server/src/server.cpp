@@ -161,8 +161,7 @@ class Server::Impl {
     if (ingest_.pending() > 0)
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", ingest_.pending());
     if (ingest_.waiting() > 0)
-      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived",
-                   ingest_.waiting());
+      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived", ingest_.waiting());
   }
 
   void log_summary(bool interrupted, std::uint64_t not_rendered) {
