@@ -68,3 +68,14 @@ target_link_libraries(bench_insitu PRIVATE povstream_bench_common povstream::ada
 target_include_directories(bench_insitu PRIVATE ${PROJECT_SOURCE_DIR}/solver-mini/app)
 target_compile_definitions(bench_insitu PRIVATE
                            POVSTREAM_CANAL_PRM="${PROJECT_SOURCE_DIR}/solver-mini/cases/canal.prm")
+
+# Not Google Benchmark: the free surface's band on the rank (time against memcpy, bytes against dense),
+# and the frame rate the server's FreeSurface stage sustains while frames keep arriving; both printed.
+add_executable(bench_surface_band surface_band.cpp)
+target_link_libraries(bench_surface_band PRIVATE povstream::adaptor povstream::config povstream::proto
+                                                 povstream::cell_mask)
+target_include_directories(bench_surface_band PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+add_executable(bench_surface_stage surface_stage.cpp)
+target_link_libraries(bench_surface_stage PRIVATE povstream::server povstream::adaptor povstream::config
+                                                  povstream::mesh povstream::proto povstream::cell_mask cppzmq)
+target_include_directories(bench_surface_stage PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)

@@ -1,5 +1,6 @@
 #include "surface.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -19,48 +20,72 @@ const T* cell_ptr(const povstream_patch& p, int x, int y, int z) {
          std::ptrdiff_t(z - p.lo[2] + p.ghost) * p.stride_z;
 }
 
+// The bits of T's 1 and 0: a value is its side's default when its bits are (-0.0 is not 0.0 to the mesh).
 template <class T>
-bool is_default(T v, bool liquid) {
-  const T d = liquid ? T(1) : T(0);
-  return std::memcmp(&v, &d, sizeof v) == 0;  // bitwise: -0.0 is not 0.0 to the mesh's bits
-}
+struct Bits;
+template <>
+struct Bits<float> {
+  using U = std::uint32_t;
+};
+template <>
+struct Bits<double> {
+  using U = std::uint64_t;
+};
 
-// out = OR over [-1, 1] along `axis` of in, over a box of dims n (cells beyond the box ignored).
-void dilate_axis(const std::uint8_t* in, std::uint8_t* out, const std::array<int, 3>& n, int axis) {
+// out = OR over [-r, r] along `axis` of in, over a box of dims n (cells beyond the box ignored).
+void dilate_axis(const std::uint8_t* in, std::uint8_t* out, const std::array<int, 3>& n, int axis, int r) {
   const std::ptrdiff_t step = axis == 0 ? 1 : axis == 1 ? n[0] : std::ptrdiff_t(n[0]) * n[1];
   const int len = n[axis];
   for (int z = 0; z < n[2]; ++z)
     for (int y = 0; y < n[1]; ++y) {
       const std::ptrdiff_t row = (std::ptrdiff_t(z) * n[1] + y) * n[0];
+      const std::uint8_t* a = in + row;
+      std::uint8_t* o = out + row;
       if (axis == 0) {
-        const std::uint8_t* a = in + row;
-        std::uint8_t* o = out + row;
-        o[0] = a[0] | (len > 1 ? a[1] : 0);
-        for (int i = 1; i + 1 < len; ++i) o[i] = a[i - 1] | a[i] | a[i + 1];
-        if (len > 1) o[len - 1] = a[len - 2] | a[len - 1];
+        for (int i = 0; i < len; ++i) {
+          if (i >= r && i + r < len) break;
+          std::uint8_t v = 0;
+          for (int d = -r; d <= r; ++d)
+            if (i + d >= 0 && i + d < len) v |= a[i + d];
+          o[i] = v;
+        }
+        if (r == 1)
+          for (int i = 1; i + 1 < len; ++i) o[i] = a[i - 1] | a[i] | a[i + 1];
+        else
+          for (int i = 2; i + 2 < len; ++i) o[i] = a[i - 2] | a[i - 1] | a[i] | a[i + 1] | a[i + 2];
+        for (int i = std::max(r, len - r); i < len; ++i) {
+          std::uint8_t v = 0;
+          for (int d = -r; d <= r; ++d)
+            if (i + d >= 0 && i + d < len) v |= a[i + d];
+          o[i] = v;
+        }
       } else {
         const int c = axis == 1 ? y : z;
-        const std::uint8_t* a = in + row;
-        std::uint8_t* o = out + row;
-        const std::uint8_t* lo = c > 0 ? a - step : a;
-        const std::uint8_t* hi = c + 1 < len ? a + step : a;
-        for (int i = 0; i < n[0]; ++i) o[i] = lo[i] | a[i] | hi[i];
+        std::memcpy(o, a, std::size_t(n[0]));
+        for (int d = -r; d <= r; ++d) {
+          if (d == 0 || c + d < 0 || c + d >= len) continue;
+          const std::uint8_t* b = a + d * step;
+          for (int i = 0; i < n[0]; ++i) o[i] |= b[i];
+        }
       }
     }
 }
 
-// A box dilation of radius 1 in place (via `tmp`).
-void dilate(std::vector<std::uint8_t>& m, std::vector<std::uint8_t>& tmp, const std::array<int, 3>& n) {
-  tmp.resize(m.size());
-  dilate_axis(m.data(), tmp.data(), n, 0);
-  dilate_axis(tmp.data(), m.data(), n, 1);
-  dilate_axis(m.data(), tmp.data(), n, 2);
-  m.swap(tmp);
+// A box dilation of radius r from `in` into `out` (via `tmp`).
+void dilate(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& out,
+            std::vector<std::uint8_t>& tmp, const std::array<int, 3>& n, int r) {
+  tmp.resize(in.size());
+  out.resize(in.size());
+  dilate_axis(in.data(), tmp.data(), n, 0, r);
+  dilate_axis(tmp.data(), out.data(), n, 1, r);
+  dilate_axis(out.data(), tmp.data(), n, 2, r);
+  out.swap(tmp);
 }
 
 template <class T>
 void classify_typed(const povstream_patch& p, const config::CellBox& b, const std::array<int, 3>& domain,
                     double iso, bool normals, SurfaceBand& out) {
+  using U = typename Bits<T>::U;
   const auto s = b.size();
   const std::size_t n = static_cast<std::size_t>(b.cells());
   constexpr int R = kValueReach;
@@ -69,23 +94,33 @@ void classify_typed(const povstream_patch& p, const config::CellBox& b, const st
   out.liquid.resize(n);
   out.band.resize(n);
   out.sides.resize(pcells);
-  // The padding: cells of other ranks are unknown (both sides), beyond the domain gas.
+  // The padding: cells of other ranks are unknown (both sides), beyond the domain gas. Row by row: a
+  // padded row lies beyond the domain (y or z outside) or holds, left and right of the block, R cells
+  // each beyond the block (other ranks' or beyond the domain).
+  auto outside = [&](int a, int g) { return g < 1 || g > domain[a]; };
   for (int z = 0; z < pn[2]; ++z)
-    for (int y = 0; y < pn[1]; ++y)
-      for (int x = 0; x < pn[0]; ++x) {
-        const int g[3] = {b.lo[0] - R + x, b.lo[1] - R + y, b.lo[2] - R + z};
-        bool inside = true, in_block = true;
-        for (int a = 0; a < 3; ++a) {
-          inside = inside && g[a] >= 1 && g[a] <= domain[a];
-          in_block = in_block && g[a] >= b.lo[a] && g[a] <= b.hi[a];
-        }
-        if (in_block) {
-          x += s[0] - 1;  // the block's own cells are filled below
-          continue;
-        }
-        out.sides[(std::size_t(z) * pn[1] + y) * pn[0] + x] = inside ? (kLiquid | kGas) : kGas;
+    for (int y = 0; y < pn[1]; ++y) {
+      std::uint8_t* row = out.sides.data() + (std::size_t(z) * pn[1] + y) * pn[0];
+      const int gy = b.lo[1] - R + y, gz = b.lo[2] - R + z;
+      if (outside(1, gy) || outside(2, gz)) {
+        std::memset(row, kGas, std::size_t(pn[0]));
+        continue;
       }
-  // One pass over the block's values: side and default-ness (kept in band[] until the band is known).
+      const bool in_block = gy >= b.lo[1] && gy <= b.hi[1] && gz >= b.lo[2] && gz <= b.hi[2];
+      for (int x = 0; x < pn[0]; ++x) {
+        if (in_block && x == R) x += s[0];  // the block's own cells are filled below
+        if (x >= pn[0]) break;
+        row[x] = outside(0, b.lo[0] - R + x) ? kGas : (kLiquid | kGas);
+      }
+    }
+  // One pass over the block's values: side and default-ness (kept in band[] until the band is known:
+  // 2 always travels, 1 travels if the mesher may read it, 0 never).
+  const U one = [] {
+    const T v = 1;
+    U u;
+    std::memcpy(&u, &v, sizeof u);
+    return u;
+  }();
   std::uint64_t non_finite = 0;
   std::size_t i = 0;
   for (int z = b.lo[2]; z <= b.hi[2]; ++z)
@@ -93,16 +128,23 @@ void classify_typed(const povstream_patch& p, const config::CellBox& b, const st
       const T* src = cell_ptr<T>(p, b.lo[0], y, z);
       std::uint8_t* side =
           out.sides.data() + (std::size_t(z - b.lo[2] + R) * pn[1] + (y - b.lo[1] + R)) * pn[0] + R;
-      for (int x = 0; x < s[0]; ++x, ++i) {
-        const T v = src[std::ptrdiff_t(x) * p.stride_x];
+      std::uint8_t* liq = out.liquid.data() + i;
+      std::uint8_t* band = out.band.data() + i;
+      const std::ptrdiff_t sx = p.stride_x;
+      for (int x = 0; x < s[0]; ++x) {
+        const T v = src[std::ptrdiff_t(x) * sx];
+        U u;
+        std::memcpy(&u, &v, sizeof u);
         // As the mesher decides (compared in double; NaN and +-Inf are gas).
-        const bool liquid = double(v) > iso && v <= std::numeric_limits<T>::max();
-        out.liquid[i] = liquid;
-        side[x] = liquid ? kLiquid : kGas;
+        const bool liquid = (double(v) > iso) & (v <= std::numeric_limits<T>::max());
         const bool finite = std::isfinite(v);
+        const bool dflt = u == (liquid ? one : U(0));
+        liq[x] = liquid;
+        side[x] = liquid ? kLiquid : kGas;
+        band[x] = !finite ? 2 : dflt ? 0 : 1;
         non_finite += !finite;
-        out.band[i] = !finite ? 2 : is_default(v, liquid) ? 0 : 1;  // 2: always, 1: if read, 0: never
       }
+      i += std::size_t(s[0]);
     }
   out.non_finite = non_finite;
 
@@ -112,25 +154,36 @@ void classify_typed(const povstream_patch& p, const config::CellBox& b, const st
     for (int z = 0; z < s[2]; ++z)
       for (int y = 0; y < s[1]; ++y) {
         const std::uint8_t* d = out.dilated.data() + (std::size_t(z + R) * pn[1] + (y + R)) * pn[0] + R;
-        for (int x = 0; x < s[0]; ++x, ++k) {
-          const bool mixed = d[x] == (kLiquid | kGas);
-          const std::uint8_t m = values ? (out.band[k] == 2 || (out.band[k] == 1 && mixed)) : mixed;
-          dst[k] = m;
-          count += m;
+        std::uint8_t* o = dst.data() + k;
+        std::size_t c = 0;
+        if (values) {
+          for (int x = 0; x < s[0]; ++x) {
+            const std::uint8_t m = (o[x] >> 1) | (o[x] & (d[x] == (kLiquid | kGas)));
+            o[x] = m;
+            c += m;
+          }
+        } else {
+          for (int x = 0; x < s[0]; ++x) {
+            const std::uint8_t m = d[x] == (kLiquid | kGas);
+            o[x] = m;
+            c += m;
+          }
         }
+        count += c;
+        k += std::size_t(s[0]);
       }
   };
-  out.dilated = out.sides;
-  std::vector<std::uint8_t> tmp;
-  dilate(out.dilated, tmp, pn);  // 3x3x3
   if (normals) {
+    dilate(out.sides, out.dilated, out.tmp, pn, 1);  // 3x3x3
     out.normal_band.resize(n);
     mixed_of(out.normal_band, out.normal_cells, false);
+    dilate(out.dilated, out.dilated2, out.tmp, pn, 1);  // 5x5x5
+    out.dilated.swap(out.dilated2);
   } else {
     out.normal_band.clear();
     out.normal_cells = 0;
+    dilate(out.sides, out.dilated, out.tmp, pn, 2);  // 5x5x5
   }
-  dilate(out.dilated, tmp, pn);  // 5x5x5
   mixed_of(out.band, out.band_cells, true);
 }
 

@@ -36,7 +36,7 @@ struct SurfaceBand {
   std::size_t band_cells = 0, normal_cells = 0;
   std::uint64_t non_finite = 0;
   // scratch for the dilations: the block grown by kValueReach
-  std::vector<std::uint8_t> sides, dilated;
+  std::vector<std::uint8_t> sides, dilated, dilated2, tmp;
 };
 
 // Classifies `fill` (FLOAT32 or FLOAT64, one component; `block` its interior inside `domain`).
