@@ -32,11 +32,11 @@ grep -rqs "WaterInt" "$out/Globals.inc" "$inc" || fail "the free surface does no
 grep -rqs "FreeSurface" "$out/Globals.inc" || fail "Globals.inc does not draw the free surface"
 grep -rqs "photons" "$out/Globals.inc" "$out/res" || fail "no photons in the scene"
 
-# The frame, and the same frame without its free surface (an empty include: no mesh2).
+# The frame, and the same frame without its free surface (the include of a frame whose mesh is empty).
 "$BIN/povstream" render "$out" --frames 1..1 --size 160x120 || fail "render failed"
 cp -r "$out" "$WORK/dry"
 rm -rf "$WORK/dry/png"
-: > "$WORK/dry/dat/FreeSurface_1.inc"
+echo "#declare povstream_freesurface_triangles = 0;" > "$WORK/dry/dat/FreeSurface_1.inc"
 "$BIN/povstream" render "$WORK/dry" --frames 1..1 --size 160x120 || fail "render without the surface failed"
 for d in "$out" "$WORK/dry"; do [[ -f "$d/png/Cam0_1.png" ]] || fail "no $d/png/Cam0_1.png"; done
 ffmpeg -loglevel error -y -i "$out/png/Cam0_1.png" -f image2 -vcodec ppm "$WORK/wet.ppm"
