@@ -6,4 +6,5 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 export POVSTREAM_DEMO_CASE="${POVSTREAM_DEMO_CASE:-$root/solver-mini/cases/dam.prm}"
 export POVSTREAM_DEMO_OUT="${POVSTREAM_DEMO_OUT:-$root/demo-dam-out}"
+export POVSTREAM_DEMO_SIZE="${POVSTREAM_DEMO_SIZE:-400x300}"  # photons and dispersion: each pixel costs
 exec "$root/deploy/run-demo.sh"

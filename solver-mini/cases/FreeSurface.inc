@@ -2,7 +2,8 @@
 // used by the PovVisType of dam.prm), and the photon map the refracting, reflecting water needs.
 global_settings {
    photons {
-      spacing 0.25          // in lattice cells: a few photons per cell of the water's surface
+      spacing 0.6           // lattice cells between photons; with Listing 11's dispersion (7 wavelengths)
+                            // a frame of the demo still renders in well under a minute
       autostop 0
       jitter 0.4
    }
