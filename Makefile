@@ -2,11 +2,12 @@
 #   make demo   installs missing packages, builds, streams the canal case from 4 MPI ranks, renders, makes a movie
 #   make demo-porous   the same with the porous medium (CellField of the solid cells, velocity plane)
 #   make demo-sphere   a sphere moving through the fluid, drawn with its track and force (Listing 3)
+#   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
 BUILD ?= build
 JOBS  ?= $(shell nproc)
 
-.PHONY: all deps configure build demo demo-porous demo-sphere test bench clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test bench clean format
 
 all: build
 
@@ -27,6 +28,8 @@ demo-porous: build
 
 demo-sphere: build
 	@./deploy/run-demo-sphere.sh
+demo-dam: build
+	@./deploy/run-demo-dam.sh
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600

@@ -14,11 +14,12 @@ add_library(povstream_server
   src/server.cpp
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
-  src/stages/objects_stage.cpp)
+  src/stages/objects_stage.cpp
+  src/stages/surface_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server
-  PUBLIC povstream::scene povstream::config cppzmq Threads::Threads
+  PUBLIC povstream::scene povstream::config povstream::mesh cppzmq Threads::Threads
   PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog)
 # The Ack's server name ("povstream serve 0.1.0 (protocol 2)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
@@ -32,5 +33,7 @@ add_executable(povstream
   cli/movie.cpp
   cli/df3.cpp
   cli/check.cpp
-  cli/cells.cpp)
-target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config CLI11::CLI11 spdlog::spdlog)
+  cli/cells.cpp
+  cli/mesh.cpp)
+target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config povstream::mesh
+                                         CLI11::CLI11 spdlog::spdlog)

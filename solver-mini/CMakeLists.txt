@@ -4,6 +4,7 @@ add_library(povstream_lbm STATIC
   src/comm.cpp
   src/solver.cpp
   src/moving_sphere.cpp
+  src/free_surface.cpp  # the free-surface solver (breaking dam)
 )
 add_library(povstream::lbm ALIAS povstream_lbm)
 target_include_directories(povstream_lbm PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -21,6 +22,7 @@ add_executable(lbm-mini
   app/lbm_block.cpp       # the `lbm { }` block -> povstream::lbm::Params
   app/inner_block.cpp     # the `inner { sphere { } }` blocks (Listing 3) -> moving spheres
   app/povstream_sink.cpp  # FieldSink over the adaptor's C API
+  app/free_surface_run.cpp  # the time loop of a free-surface run (breaking dam)
 )
 target_include_directories(lbm-mini PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(lbm-mini PRIVATE povstream::lbm povstream::config povstream::adaptor)

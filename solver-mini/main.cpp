@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "field_sink.hpp"
+#include "free_surface_run.hpp"
 #include "inner_block.hpp"
 #include "lbm_block.hpp"
 #include "povstream/config/parameter_file.hpp"
@@ -57,7 +58,8 @@ const char* kUsage =
     "                       with moving spheres, and `povray { ... }`)\n"
     "  --steps N            run N time steps instead of the block's `timesteps`\n"
     "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
-    "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell)\n"
+    "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell;\n"
+    "                       a free-surface run also writes the fill levels to PREFIX.fill)\n"
     "  --check              validate the file's lbm and povray blocks and its resource files, then exit\n"
     "                       without running (no MPI needed): 0 valid, 2 invalid\n"
     "  --help               this text\n";
@@ -155,6 +157,9 @@ int check_file(const std::string& path) {
           s.physics.position[1], s.physics.position[2],
           s.physics.motion == povstream::lbm::MovingSphereParams::Motion::Free ? "free" : "prescribed",
           s.vis_type);
+    if (const auto& fs = settings.free_surface)
+      std::printf("lbm-mini: free surface: %zu liquid box(es), gravity <%g,%g,%g>, gasDensity %g\n",
+                  fs->liquid.size(), fs->gravity[0], fs->gravity[1], fs->gravity[2], fs->gas_density);
     const cfg::Block* pov = file.root().find_block("povray");
     if (pov) {
       cfg::Domain d;
@@ -173,13 +178,25 @@ int check_file(const std::string& path) {
           "lbm-mini: block `%s` at %s: valid (%zu DensField(s), %zu camera(s), %zu resource(s) found)\n",
           pov->name.c_str(), pov->where.str().c_str(), c.densfields.size(), c.cameras.size(),
           c.resources.size());
+      if (c.freesurface && !settings.free_surface)
+        c.warnings.push_back(
+            c.freesurface->where.str() +
+            ": warning: lbm-mini streams fill levels only in a free-surface run (`liquid { }` in "
+            "the lbm block): this scene's free surface stays empty");
+      if (settings.free_surface && !c.freesurface)
+        c.warnings.push_back(path +
+                             ": warning: a free-surface run without a `freesurface { }` block: the fill "
+                             "levels are not streamed");
       for (const std::string& w : c.warnings) std::printf("%s\n", w.c_str());
     } else {
       std::printf("lbm-mini: %s: no povray block: a run goes without visualization\n", path.c_str());
     }
     for (const cfg::Block& b : file.root().blocks) {
       const std::string name = cfg::canonical_name(b.name);
-      if (name != "lbm" && name != "povray" && name != "inner")
+      if (name == "freesurface" && pov)
+        std::printf("lbm-mini: block `%s` at %s: valid (with the povray block)\n", b.name.c_str(),
+                    b.where.str().c_str());
+      else if (name != "lbm" && name != "povray" && name != "inner")
         std::printf("lbm-mini: block `%s` at %s: not checked (lbm-mini reads only lbm, inner and povray)\n",
                     b.name.c_str(), b.where.str().c_str());
     }
@@ -245,7 +262,7 @@ int run(int argc, char** argv) {
   // Every rank reads the (small) file itself: the same text gives the same decisions everywhere.
   lbm_mini::RunSettings settings;
   std::vector<lbm_mini::SphereSpec> sphere_specs;
-  bool has_povray = false;
+  bool has_povray = false, has_freesurface = false;
   try {
     const auto file = povstream::config::ParameterFile::load(opt.file);
     const auto* block = file.root().find_block("lbm");
@@ -255,11 +272,19 @@ int run(int argc, char** argv) {
     sphere_specs =
         lbm_mini::read_inner_blocks(file.root(), object_domain(file, settings.params), settings.params);
     has_povray = file.root().find_block("povray") != nullptr;
+    has_freesurface = file.root().find_block("freesurface") != nullptr;
   } catch (const povstream::config::ConfigError& e) {
     out.complain(e.what());
     return kExitUsage;
   }
   if (opt.steps >= 0) settings.timesteps = opt.steps;
+  if (settings.free_surface && !sphere_specs.empty()) {
+    out.complain(opt.file + ": moving spheres (`inner { sphere { } }`) and a free surface (the lbm block's "
+                 "liquid boxes) cannot be combined in one run");
+    return kExitUsage;
+  }
+  if (settings.free_surface)
+    return lbm_mini::run_free_surface({opt.file, opt.dump_prefix, has_povray, has_freesurface}, settings);
   const auto& p = settings.params;
 
   std::unique_ptr<Comm> comm;

@@ -23,6 +23,7 @@
 #include "povstream/config/povray_config.hpp"
 #include "resources.hpp"
 #include "sender.hpp"
+#include "surface.hpp"
 #include "wire.hpp"
 
 namespace povstream {
@@ -46,7 +47,8 @@ class Adaptor::Impl {
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
         cellfields_(cfg_.cellfields),
-        objects_(rank_) {
+        objects_(rank_),
+        surface_(cfg_.freesurface, options_.domain) {
     wire::Header hello = adaptor::make_header(run_id_, rank_);
     auto* h = hello.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
@@ -91,6 +93,23 @@ class Adaptor::Impl {
     return objects_.put(objects, count, frames_);
   }
   const std::string& last_objects_error() const { return objects_.error(); }
+
+  void put_fill_levels(const povstream_patch& fill, const povstream_patch* normals) {
+    const Busy busy(frames_.seconds());
+    if (!frames_.open()) throw error("put_fill_levels outside a frame: call begin_frame first");
+    if (!surface_.active())
+      throw error(
+          "put_fill_levels: the parameter file has no freesurface block (report Listing 12: "
+          "`freesurface { povvistype N; smoothsurface 0.5; }`)");
+    const config::CellBox block = adaptor::validate_fill_patch("fill", fill, 1, options_.domain, rank_);
+    if (normals) {
+      const config::CellBox nb = adaptor::validate_fill_patch("normals", *normals, 3, options_.domain, rank_);
+      if (!(nb == block))
+        throw error("put_fill_levels: the normals' block " + nb.str() + " is not the fill levels' " +
+                    block.str());
+    }
+    surface_.put(fill, normals, block, frames_);
+  }
 
   FrameStatus end_frame(FrameStats* out) {
     FrameStatus status;
@@ -200,6 +219,7 @@ class Adaptor::Impl {
   adaptor::DensFieldProducer densfields_;
   adaptor::CellFieldProducer cellfields_;
   adaptor::ObjectProducer objects_;
+  adaptor::SurfaceProducer surface_;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };
@@ -318,6 +338,9 @@ std::size_t Adaptor::put_objects(const povstream_object* objects, std::size_t co
 }
 const std::string& Adaptor::last_objects_error() const {
   return impl_->last_objects_error();
+}
+void Adaptor::put_fill_levels(const povstream_patch& fill, const povstream_patch* normals) {
+  impl_->put_fill_levels(fill, normals);
 }
 FrameStatus Adaptor::end_frame(FrameStats* s) {
   return impl_->end_frame(s);

@@ -10,6 +10,8 @@ const char* kind_name(PayloadKind k) {
       return "CellField";
     case PayloadKind::Objects:
       return "Objects";
+    case PayloadKind::Surface:
+      return "Surface";
   }
   return "unknown kind";
 }

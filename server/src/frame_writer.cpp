@@ -4,6 +4,7 @@
 #include "povstream/server/stages/cellfield_stage.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
 #include "povstream/server/stages/objects_stage.hpp"
+#include "povstream/server/stages/surface_stage.hpp"
 
 namespace povstream::server {
 
@@ -12,6 +13,7 @@ std::vector<std::unique_ptr<Stage>> default_stages() {
   s.push_back(std::make_unique<stages::DensFieldStage>());
   s.push_back(std::make_unique<stages::CellFieldStage>());
   s.push_back(std::make_unique<stages::ObjectsStage>());
+  s.push_back(std::make_unique<stages::SurfaceStage>());
   return s;
 }
 

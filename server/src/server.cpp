@@ -47,7 +47,7 @@ class Server::Impl {
     po.max_frames = o_.writer_queue;
     po.max_bytes = o_.writer_queue_bytes;
     po.write = o_.write;
-    pipeline_ = std::make_unique<FramePipeline>(po, pool_.get());
+    pipeline_ = std::make_unique<FramePipeline>(po, pool_.get(), o_.stages ? o_.stages() : default_stages());
   }
 
   std::string bound() { return router_.get(zmq::sockopt::last_endpoint); }

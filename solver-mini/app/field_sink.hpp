@@ -61,6 +61,9 @@ class FieldSink {
   // the frame, counted in stats().objects_rejected (after end_frame) and described in `rejected`; then
   // it returns true. The frame goes on either way.
   virtual bool put_objects(const ObjectRecord* objects, std::size_t count, std::string& rejected) = 0;
+  // The fill levels of this rank's block (one component, 0 gas .. 1 liquid) for the scene's
+  // `freesurface { }` block, for the current frame.
+  virtual void put_fill_levels(const FieldPatch& fill) = 0;
   virtual void end_frame() = 0;
   virtual SinkStats stats() const = 0;
   virtual void close() = 0;  // idempotent; never hangs

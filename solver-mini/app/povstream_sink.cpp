@@ -81,6 +81,11 @@ class PovstreamSink final : public FieldSink {
     return true;
   }
 
+  void put_fill_levels(const FieldPatch& p) override {
+    const povstream_patch patch = block_patch(p, POVSTREAM_FLOAT64, 1);
+    if (povstream_put_fill_levels(a_, &patch, nullptr) == POVSTREAM_ERROR) fail("povstream_put_fill_levels");
+  }
+
   void end_frame() override {
     povstream_frame_stats s{};
     const int r = povstream_end_frame(a_, &s);

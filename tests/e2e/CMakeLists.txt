@@ -23,3 +23,7 @@ add_test(NAME e2e.objects_listing3
                  $<TARGET_FILE:povstream_listing3_solver>)
 set_tests_properties(e2e.objects_listing3 PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE
   ENVIRONMENT "POVSTREAM_SHARED_DIR=${POVSTREAM_SHARED_DIR}")
+# The breaking dam (issue 11): lbm-mini's free surface through the server, rendered with the water of
+# Listings 11-12 and photons; the pixels against the solver's fill levels.
+add_test(NAME e2e.dam_freesurface COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dam_freesurface.sh $<TARGET_FILE_DIR:povstream>)
+set_tests_properties(e2e.dam_freesurface PROPERTIES TIMEOUT 600 PROCESSORS 2 RUN_SERIAL TRUE)

@@ -32,3 +32,13 @@ target_link_libraries(objects_server_test PRIVATE povstream::server povstream::p
 target_include_directories(objects_server_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_compile_definitions(objects_server_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(objects_server_test DISCOVERY_TIMEOUT 30)
+# The free surface: band == dense, 1/2/4/8 ranks through the real server, `povstream mesh` against the
+# server, and the real POV-Ray on Listings 11-12 (fixtures/). It encodes with the adaptor's band encoder.
+add_executable(surface_stage_test wire_client.cpp surface_stage_test.cpp surface_backpressure_test.cpp)
+target_include_directories(surface_stage_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+target_link_libraries(surface_stage_test PRIVATE povstream::server povstream::adaptor povstream::config povstream::mesh
+                                                 povstream::proto povstream::cell_mask cppzmq GTest::gtest_main)
+target_compile_definitions(surface_stage_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
+  POVSTREAM_EXE="$<TARGET_FILE:povstream>" SURFACE_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+add_dependencies(surface_stage_test povstream)
+gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)

@@ -138,6 +138,11 @@ int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream
  * The solver calls it on the rank that owns each object (e.g. the rank whose block holds its centre): the
  * server keys objects by id, and of two ranks reporting the same id in one frame keeps the lower rank's. */
 int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects, size_t count);
+/* Puts one local block of fill levels (0 gas .. 1 liquid; FLOAT32 or FLOAT64, one component) for the
+ * `freesurface` block, and optionally the solver's interface normals (3 components, same block; NULL if
+ * none). Only the band of cells the surface can pass through travels, plus a compact description of the
+ * rest. Returns POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. */
+int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill, const povstream_patch* normals);
 /* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
 /* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns

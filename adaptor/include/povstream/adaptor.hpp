@@ -61,6 +61,11 @@ class Adaptor {
   // Why the last put_objects rejected objects ("" if it rejected none): one line per object (at most 8,
   // then how many more), each naming the object's index in the call, its id and the cause.
   const std::string& last_objects_error() const;
+  // Hands over one block of fill levels (0 gas .. 1 liquid, FLOAT32 or FLOAT64, one component) for the
+  // `freesurface` block, and optionally the solver's interface normals (3 components, the same block).
+  // Only the band the surface's mesh reads travels, with a liquid/gas mask of the rest (docs/SCENE.md).
+  // Throws AdaptorError on bad arguments or without a freesurface block; a full queue drops the frame.
+  void put_fill_levels(const povstream_patch& fill, const povstream_patch* normals = nullptr);
   FrameStatus end_frame(FrameStats* stats = nullptr);
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;
