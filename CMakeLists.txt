@@ -22,6 +22,17 @@ option(POVSTREAM_BUILD_BENCH "Build the benchmarks" ON)
 # Compute nodes need only what a solver links: the adaptor (with config and proto) and its package.
 # Nothing of the server side is looked for (spdlog, CLI11, POV-Ray, FFmpeg), nor GoogleTest or Benchmark.
 option(POVSTREAM_ADAPTOR_ONLY "Build only the adaptor library and its find_package(povstream) package" OFF)
+# The Fortran module over the C API (adaptor/fortran) is built and installed when a Fortran compiler exists.
+option(POVSTREAM_FORTRAN "Build the Fortran module povstream if a Fortran compiler is found" ON)
+if(POVSTREAM_FORTRAN)
+  include(CheckLanguage)
+  check_language(Fortran)
+  if(CMAKE_Fortran_COMPILER)
+    enable_language(Fortran)
+  else()
+    message(STATUS "povstream: no Fortran compiler found: the Fortran module is not built")
+  endif()
+endif()
 
 find_package(Threads REQUIRED)
 find_package(cppzmq REQUIRED)

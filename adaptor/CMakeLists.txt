@@ -25,3 +25,7 @@ target_link_libraries(povstream_adaptor
 # No FMA contraction: the AVX2/AVX-512 clones of the norm must give the bits the baseline one gives, so
 # a field's df3 does not depend on the CPU of the rank that shipped it.
 target_compile_options(povstream_adaptor PRIVATE -O3 -fno-math-errno -ffp-contract=off)
+
+if(CMAKE_Fortran_COMPILER_LOADED)
+  add_subdirectory(fortran)  # module povstream over the C API -> povstream::adaptor_fortran
+endif()

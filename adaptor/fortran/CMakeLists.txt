@@ -1,0 +1,10 @@
+# povstream::adaptor_fortran — module povstream (iso_c_binding over the C API), a static library beside the
+# adaptor. The .mod is the compiler's own format: a solver uses the Fortran compiler this was built with.
+add_library(povstream_fortran povstream.f90)
+add_library(povstream::adaptor_fortran ALIAS povstream_fortran)
+set(POVSTREAM_FORTRAN_MODULE_DIR ${CMAKE_CURRENT_BINARY_DIR}/mod)
+set_target_properties(povstream_fortran PROPERTIES EXPORT_NAME adaptor_fortran
+                                                   Fortran_MODULE_DIRECTORY ${POVSTREAM_FORTRAN_MODULE_DIR})
+target_include_directories(povstream_fortran PUBLIC
+  $<BUILD_INTERFACE:${POVSTREAM_FORTRAN_MODULE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/povstream/fortran>)
+target_link_libraries(povstream_fortran PUBLIC povstream_adaptor)
