@@ -5,6 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
+  gfortran
   libzmq3-dev cppzmq-dev
   protobuf-compiler libprotobuf-dev
   libopenmpi-dev openmpi-bin

@@ -1,6 +1,13 @@
-# The installed package, used from outside the tree (run.sh): cmake --install, a consumer solver built with
-# find_package(povstream), streaming to the installed `povstream serve`.
-add_test(NAME install.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run.sh ${PROJECT_BINARY_DIR})
+# The installed package, used from outside the tree (run.sh): cmake --install, consumer solvers built with
+# find_package(povstream) (C, C++, and Fortran when the build has the module) and with a plain Makefile
+# through pkg-config (C, Fortran), streaming to the installed `povstream serve`.
+if(CMAKE_Fortran_COMPILER_LOADED)
+  set(POVSTREAM_INSTALL_TEST_FORTRAN 1)
+else()
+  set(POVSTREAM_INSTALL_TEST_FORTRAN 0)
+endif()
+add_test(NAME install.consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run.sh ${PROJECT_BINARY_DIR} ${POVSTREAM_INSTALL_TEST_FORTRAN})
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 # The compute-node build (POVSTREAM_ADAPTOR_ONLY=ON), configured from this source tree in a fresh directory
 # without spdlog, CLI11, GoogleTest, Benchmark, POV-Ray or FFmpeg, installed, and used by the consumer.

@@ -44,7 +44,7 @@ done
 cmake --install "$work/build" --prefix "$work/prefix" > "$work/install.log" 2>&1 ||
   { cat "$work/install.log"; fail "cmake --install"; }
 for f in include/povstream/adaptor.h include/povstream/adaptor.hpp include/povstream/adaptor/comm.hpp \
-    lib/libpovstream_adaptor.a lib/cmake/povstream/povstreamConfig.cmake; do
+    lib/libpovstream_adaptor.a lib/cmake/povstream/povstreamConfig.cmake lib/pkgconfig/povstream-adaptor.pc; do
   [[ -e $work/prefix/$f ]] || fail "the install has no $f"
 done
 [[ ! -e $work/prefix/bin ]] || fail "the adaptor-only install has programs: $(ls "$work/prefix/bin")"
