@@ -1,5 +1,6 @@
 ! povstream adaptor for Fortran solvers: module povstream over the C API (povstream/adaptor.h), with
-! iso_c_binding only (no MPI module is needed to build it; the communicator is a Fortran handle).
+! iso_c_binding only (no MPI module is needed to build it; the communicator is a Fortran handle). Fortran
+! 2018 (is_contiguous): gfortran 9 or later.
 !
 !   use mpi
 !   use povstream

@@ -1,7 +1,7 @@
 # The installed package, used from outside the tree (run.sh): cmake --install, consumer solvers built with
 # find_package(povstream) (C, C++, and Fortran when the build has the module) and with a plain Makefile
 # through pkg-config (C, Fortran), streaming to the installed `povstream serve`.
-if(CMAKE_Fortran_COMPILER_LOADED)
+if(TARGET povstream_fortran)
   set(POVSTREAM_INSTALL_TEST_FORTRAN 1)
 else()
   set(POVSTREAM_INSTALL_TEST_FORTRAN 0)
