@@ -148,6 +148,20 @@ bool is_identifier(const std::string& s) {
   return !s.empty() && detail::is_name_start(s[0]) && std::all_of(s.begin(), s.end(), detail::is_name_char);
 }
 
+// `object<id>_position`, the name dat/Objects_<frame>.inc declares (POV-Ray identifiers are
+// case-sensitive): the id, else nullopt.
+std::optional<std::uint64_t> followed_object(const std::string& text) {
+  const std::string prefix = "object", suffix = "_position";
+  if (text.size() <= prefix.size() + suffix.size() || text.compare(0, prefix.size(), prefix) != 0 ||
+      text.compare(text.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return std::nullopt;
+  const std::string digits = text.substr(prefix.size(), text.size() - prefix.size() - suffix.size());
+  if (digits.size() > 16 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
+  return std::stoull(digits);
+}
+
 Camera camera(const Block& b, const Domain& d, int id, std::vector<std::string>& warnings) {
   detail::check_vocabulary(b, kCamera, warnings);
   Camera cam;
@@ -155,8 +169,13 @@ Camera camera(const Block& b, const Domain& d, int id, std::vector<std::string>&
   cam.where = b.where;
   cam.position = vector(required(b, "position", "where the camera stands"), d, true);
   const Key& look = required(b, "lookAt", "the point the camera looks at");
-  cam.look_at = vector(look, d, true);
-  if (cam.look_at == cam.position)
+  if (const auto id = followed_object(look.value.text)) {
+    cam.follow = id;
+    cam.look_at = {d.cells[0] / 2.0, d.cells[1] / 2.0, d.cells[2] / 2.0};
+  } else {
+    cam.look_at = vector(look, d, true);
+  }
+  if (!cam.follow && cam.look_at == cam.position)
     throw ConfigError(look.value.where, "camera 'lookAt' equals its 'position': no direction to look in");
   if (const Key* k = b.find_key("sky")) {
     cam.sky = vector(*k, d, false);  // a direction, not a place: no unit conversion

@@ -23,7 +23,18 @@ std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& ca
   t += "   right x*image_width/image_height\n";
   if (cam.sky) t += "   sky " + pov_vector(*cam.sky) + "\n";
   if (cam.angle) t += "   angle " + pov_number(*cam.angle) + "\n";
-  t += "   look_at " + pov_vector(cam.look_at) + "\n";
+  if (cam.follow) {
+    // Follows the object: dat/Objects_<frame>.inc (included by Globals.inc) declares its position from
+    // the first frame that knows it on; before that the camera looks at the domain's centre.
+    const std::string name = "object" + std::to_string(*cam.follow) + "_position";
+    t += "#ifdef (" + name + ")\n";
+    t += "   look_at " + name + "\n";
+    t += "#else\n";
+    t += "   look_at " + pov_vector(cam.look_at) + "\n";
+    t += "#end\n";
+  } else {
+    t += "   look_at " + pov_vector(cam.look_at) + "\n";
+  }
   t += "}\n";
 
   for (const auto& l : cam.point_lights)

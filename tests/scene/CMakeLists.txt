@@ -15,6 +15,7 @@ add_executable(povstream_scene_tests
   render_test.cpp
   cellfield_test.cpp
   objects_test.cpp
+  camera_follow_test.cpp
 )
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE

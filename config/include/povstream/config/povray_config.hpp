@@ -111,6 +111,9 @@ struct AreaLight {
 struct Camera {
   int id = 0;  // order of definition: Cam<id>.pov
   Vec3 position, look_at;
+  // `lookAt object<id>_position;` (report Sec. 4): the camera looks at object <id> as dat/Objects_<frame>.inc
+  // declares it; look_at is then the domain's centre, for frames in which no such object is known yet.
+  std::optional<std::uint64_t> follow;
   std::optional<Vec3> sky;
   std::optional<double> angle;
   std::vector<PointLight> point_lights;
