@@ -334,6 +334,7 @@ int run(int argc, char** argv) {
   // exchange of covered and uncovered cells makes far steadier than a single step's.
   std::vector<std::array<double, 3>> force_sum(spheres.size(), {0, 0, 0});
   std::int64_t force_steps = 0;
+  int rejected_reports = 0;
   auto put_objects = [&](std::int64_t step) {
     std::vector<lbm_mini::ObjectRecord> mine;
     for (std::size_t i = 0; i < spheres.size(); ++i) {
@@ -354,9 +355,11 @@ int run(int argc, char** argv) {
       mine.push_back(r);
     }
     std::string why;
-    if (sink->put_objects(mine.data(), mine.size(), why)) {
-      std::fprintf(stderr, "lbm-mini: rank %d: step %lld: the adaptor rejected object states: %s\n", rank,
-                   (long long)step, why.c_str());
+    if (sink->put_objects(mine.data(), mine.size(), why) && ++rejected_reports <= 3) {
+      // The first few are told, the rest counted (the summary at the end has them all).
+      std::fprintf(stderr, "lbm-mini: rank %d: step %lld: the adaptor rejected object states: %s%s\n", rank,
+                   (long long)step, why.c_str(),
+                   rejected_reports == 3 ? " (further rejections on this rank are only counted)" : "");
       std::fflush(stderr);
     }
     for (auto& f : force_sum) f = {0, 0, 0};

@@ -88,6 +88,11 @@ lbm_expect(lbm.bad_boundary 1 2 "bad_boundary.prm:4:19: unknown boundary 'slip'"
 # (port 1: connection refused, the adaptor keeps going and close gives up after close_timeout 1 s).
 lbm_expect(lbm.stream_smoke 4 0 "step 30/30 .*frames delivered 0 dropped [0-9]+.*never answered: 3 frames produced, [0-9]+ sent, 0 delivered" ${LBM_CASES}/stream_smoke.prm)
 set_tests_properties(lbm.stream_smoke PROPERTIES ENVIRONMENT "${LBM_ENV};POVSTREAM_ENDPOINT=tcp://127.0.0.1:1")
+# A sphere whose force turns NaN: the adaptor rejects its states on the rank, lbm-mini tells the first ones,
+# counts all, and stops at the instability check (exit 3).
+lbm_expect(lbm.sphere_rejected 2 3 "object states put 200, rejected [1-9][0-9]* \\(all ranks\\).*rank [01]: step [0-9]+: the adaptor rejected object states: .*object 0 \\(id 5\\) rejected: force\\[0\\] is nan \\(further rejections on this rank are only counted\\)"
+           ${LBM_CASES}/sphere_unstable.prm)
+set_tests_properties(lbm.sphere_rejected PROPERTIES ENVIRONMENT "${LBM_ENV};POVSTREAM_ENDPOINT=tcp://127.0.0.1:1")
 # A povray block but no endpoint anywhere: the adaptor's error, exit code 2.
 lbm_expect(lbm.no_endpoint 2 2 "lbm-mini: cannot open the povstream adaptor: .*no server endpoint"
            ${LBM_CASES}/../../../solver-mini/cases/canal.prm)
