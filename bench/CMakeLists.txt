@@ -68,3 +68,18 @@ target_link_libraries(bench_insitu PRIVATE povstream_bench_common povstream::ada
 target_include_directories(bench_insitu PRIVATE ${PROJECT_SOURCE_DIR}/solver-mini/app)
 target_compile_definitions(bench_insitu PRIVATE
                            POVSTREAM_CANAL_PRM="${PROJECT_SOURCE_DIR}/solver-mini/cases/canal.prm")
+
+# Not Google Benchmark: marching cubes against VTK's vtkFlyingEdges3D (optional: only when VTK is found;
+# POVSTREAM_WITH_VTK=1 deploy/install-deps.sh installs it) and the mesh accuracy tables, printed.
+add_executable(bench_mesh bench_mesh.cpp)
+target_link_libraries(bench_mesh PRIVATE povstream::mesh)
+find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel FiltersCore)
+if(VTK_FOUND)
+  message(STATUS "povstream: bench_mesh compares with VTK ${VTK_VERSION}")
+  add_library(povstream_bench_mesh_vtk STATIC mesh_vtk.cpp)
+  target_link_libraries(povstream_bench_mesh_vtk PRIVATE ${VTK_LIBRARIES})
+  target_link_libraries(bench_mesh PRIVATE povstream_bench_mesh_vtk)
+  target_compile_definitions(bench_mesh PRIVATE POVSTREAM_HAVE_VTK=1)
+else()
+  message(STATUS "povstream: VTK not found: bench_mesh runs without the vtkFlyingEdges3D reference")
+endif()

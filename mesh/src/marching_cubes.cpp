@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <thread>
@@ -12,8 +13,6 @@ namespace povstream::mesh {
 namespace {
 
 using detail::cube_cases;
-
-constexpr std::uint32_t kTag = 0x80000000u;  // a vertex of the next chunk's first plane (local index below)
 
 // The volume seen through one layer of gas samples (index -1 and dims on each axis) when outside_is_gas.
 template <class T>
@@ -42,13 +41,27 @@ class Field {
   }
   // 3x3x3 Sobel (Youngs) gradient: central differences smoothed with (1, 2, 1) across.
   std::array<double, 3> gradient(int x, int y, int z) const {
+    double s[3][3][3];  // s[c][b][a]: the value at (x + a - 1, y + b - 1, z + c - 1)
+    if (x >= 1 && y >= 1 && z >= 1 && x + 1 < n_[0] && y + 1 < n_[1] && z + 1 < n_[2]) {
+      const T* p = values_ + index(x - 1, y - 1, z - 1);
+      for (int c = 0; c < 3; ++c)
+        for (int b = 0; b < 3; ++b)
+          for (int a = 0; a < 3; ++a) {
+            const double v = p[c * sz_ + b * sy_ + a];
+            s[c][b][a] = std::isfinite(v) ? v : gas_;
+          }
+    } else {
+      for (int c = 0; c < 3; ++c)
+        for (int b = 0; b < 3; ++b)
+          for (int a = 0; a < 3; ++a) s[c][b][a] = value(x + a - 1, y + b - 1, z + c - 1);
+    }
     std::array<double, 3> g{0, 0, 0};
-    for (int b = -1; b <= 1; ++b)
-      for (int a = -1; a <= 1; ++a) {
-        const double w = (2 - std::abs(a)) * (2 - std::abs(b));
-        g[0] += w * (value(x + 1, y + a, z + b) - value(x - 1, y + a, z + b));
-        g[1] += w * (value(x + a, y + 1, z + b) - value(x + a, y - 1, z + b));
-        g[2] += w * (value(x + a, y + b, z + 1) - value(x + a, y + b, z - 1));
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) {
+        const double w = (1 + (i == 1)) * (1 + (j == 1));
+        g[0] += w * (s[j][i][2] - s[j][i][0]);
+        g[1] += w * (s[j][2][i] - s[j][0][i]);
+        g[2] += w * (s[2][j][i] - s[0][j][i]);
       }
     return g;
   }
@@ -62,88 +75,285 @@ class Field {
   std::int64_t sx_, sy_, sz_;
 };
 
-struct Chunk {
-  std::vector<std::array<double, 3>> vertices;
-  std::vector<std::array<float, 3>> normals;
-  std::vector<std::uint8_t> normal_ok;
-  std::vector<std::array<std::uint32_t, 3>> triangles;
-  std::uint64_t non_finite = 0;
+// Inside/outside of the volume as bit rows, one plane per padded z (-1 .. nz): row y + 1 (y = -1 .. ny)
+// holds bit x + 1 for sample x (x = -1 .. nx); the padding bits are 0 (gas). Crossed edges and active
+// cubes are found 64 samples at a time with shifts and XORs, and only they are visited.
+class Bits {
+ public:
+  Bits(std::array<int, 3> dims)
+      : words_((dims[0] + 2 + 1 + 63) / 64),
+        rows_(dims[1] + 2),
+        bits_(std::size_t(dims[2] + 2) * rows_ * words_, 0) {}
+  int words() const { return words_; }
+  const std::uint64_t* row(int y, int z) const {
+    return bits_.data() + (std::size_t(z + 1) * rows_ + (y + 1)) * words_;
+  }
+  std::uint64_t* row(int y, int z) { return bits_.data() + (std::size_t(z + 1) * rows_ + (y + 1)) * words_; }
+
+ private:
+  int words_, rows_;
+  std::vector<std::uint64_t> bits_;
 };
+
+// Bits b + 1 .. b + 64 of a row as one word (b = 64 w): the right-hand neighbours of word w's bits.
+inline std::uint64_t next_bits(const std::uint64_t* r, int w, int words) {
+  return (r[w] >> 1) | (w + 1 < words ? r[w + 1] << 63 : 0);
+}
+
+inline int lowest_bit(std::uint64_t v) {
+  return __builtin_ctzll(v);
+}
+
+// Sobel gradients of the samples of two planes, computed on first use (a sample is an endpoint of up
+// to six crossed edges).
+struct GradientCache {
+  std::vector<std::array<float, 3>> g[2];
+  std::vector<int> stamp[2];  // plane index + 2 of the value held (0: none)
+};
+
+// Runs f(0) .. f(n - 1) on n threads (n = 1: on this one); rethrows the first failure.
+template <class F>
+void parallel(int n, F&& f) {
+  if (n == 1) return f(0);
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(n);
+  for (int c = 0; c < n; ++c)
+    pool.emplace_back([&, c] {
+      try {
+        f(c);
+      } catch (...) {
+        errors[c] = std::current_exception();
+      }
+    });
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
 
 template <class T>
 class Extractor {
  public:
-  Extractor(const VolumeView<T>& v, const ExtractOptions& o) : view_(v), opt_(o), f_(v, o) {
+  Extractor(const VolumeView<T>& v, const ExtractOptions& o, Mesh& m)
+      : view_(v), opt_(o), f_(v, o), bits_(v.dims), m_(m) {
     const int pad = o.outside_is_gas ? 1 : 0;
     for (int i = 0; i < 3; ++i) lo_[i] = -pad, hi_[i] = v.dims[i] - 1 + pad;
     px_ = v.dims[0] + 2;
     py_ = v.dims[1] + 2;
+    words_ = bits_.words();
+    // Cubes and x-edges start at bits lo + 1 .. hi (their left sample).
+    edge_valid_.assign(words_, 0);
+    for (int b = lo_[0] + 1; b <= hi_[0]; ++b) edge_valid_[b / 64] |= std::uint64_t(1) << (b % 64);
   }
 
-  // Planes z0 .. z1-1 (padded indices) own their vertices; slabs z0 .. z1-1 are meshed.
-  void run(int z0, int z1, Chunk& out) {
-    const std::size_t plane = std::size_t(px_) * py_;
-    // Classes of planes p - 1, p, p + 1 (by p mod 3); vertex ids of planes p - 1 and p (by p mod 2).
-    std::vector<std::uint8_t> cls[3];
-    for (auto& c : cls) c.assign(plane, 0);
-    std::vector<std::uint32_t> ids[2][3];
-    for (auto& p : ids)
-      for (auto& a : p) a.assign(plane, 0);
-    classify(z0, cls[0], &out.non_finite);
-    std::uint32_t counter = 0;
-    for (int p = z0; p <= z1 && p <= hi_[2]; ++p) {
-      const int c = (p - z0) % 3, cn = (p - z0 + 1) % 3, cp = (p - z0 + 2) % 3;
-      const int d = (p - z0) & 1;
-      const bool own = p < z1;  // plane z1 belongs to the next chunk: only its ids are needed
-      const bool has_next = p + 1 <= hi_[2];
-      if (has_next) classify(p + 1, cls[cn], p + 1 < z1 ? &out.non_finite : nullptr);
-      if (!own) counter = 0;
-      plane_vertices(p, cls[c], has_next ? &cls[cn] : nullptr, ids[d], counter, own ? &out : nullptr);
-      if (p > z0) slab(cls[cp], cls[c], ids[d ^ 1], ids[d], out);
+  void run(int threads) {
+    const int planes = hi_[2] - lo_[2] + 1;
+    threads = std::max(1, std::min(threads, planes / 2));
+    std::vector<int> first(threads + 1);
+    for (int c = 0; c <= threads; ++c) first[c] = lo_[2] + int(std::int64_t(planes) * c / threads);
+    // 1: classify the samples; 2: count each plane's vertices and each slab's triangles; 3: with every
+    // offset known, make them in place (the order is the same for any number of threads).
+    std::vector<std::uint64_t> non_finite(threads, 0);
+    parallel(threads, [&](int c) {
+      std::vector<std::uint8_t> bytes(std::size_t(words_) * 64 + 8, 0);
+      for (int z = std::max(0, first[c]); z < std::min(view_.dims[2], first[c + 1]); ++z)
+        non_finite[c] += classify(z, bytes);
+    });
+    for (auto n : non_finite) m_.non_finite_samples += n;
+    vertex_offset_.assign(planes + 1, 0);
+    triangle_offset_.assign(planes + 1, 0);
+    parallel(threads, [&](int c) {
+      for (int z = first[c]; z < first[c + 1]; ++z) {
+        vertex_offset_[z - lo_[2] + 1] = count_vertices(z);
+        if (z < hi_[2]) triangle_offset_[z - lo_[2] + 1] = count_triangles(z);
+      }
+    });
+    for (int i = 0; i < planes; ++i) {
+      vertex_offset_[i + 1] += vertex_offset_[i];
+      triangle_offset_[i + 1] += triangle_offset_[i];
     }
+    const std::uint64_t nv = vertex_offset_[planes], nt = triangle_offset_[planes];
+    if (nt == 0) return;
+    if (nv >= (std::uint64_t(1) << 32)) throw std::length_error("mesh: more than 2^32 vertices");
+    m_.vertices.resize(nv);
+    m_.triangles.resize(nt);
+    if (opt_.normals != NormalSource::None) m_.normals.resize(nv), normal_ok_.resize(nv);
+    parallel(threads, [&](int c) { make(first[c], first[c + 1]); });
   }
+
+  const std::vector<std::uint8_t>& normal_ok() const { return normal_ok_; }
 
  private:
   std::size_t at(int x, int y) const { return std::size_t(y + 1) * px_ + std::size_t(x + 1); }
 
-  void classify(int z, std::vector<std::uint8_t>& cls, std::uint64_t* non_finite) const {
-    std::fill(cls.begin(), cls.end(), 0);
-    if (z < 0 || z >= view_.dims[2]) return;
-    const T* v = view_.values + std::int64_t(z) * view_.dims[0] * view_.dims[1];
+  std::uint64_t classify(int z, std::vector<std::uint8_t>& bytes) {
+    const int nx = view_.dims[0];
+    const T* v = view_.values + std::int64_t(z) * nx * view_.dims[1];
     const T iso = static_cast<T>(opt_.iso);
+    // A float threshold that rounds differently from the double one compares in double.
     const bool exact_iso = static_cast<double>(iso) == opt_.iso;
     std::uint64_t bad = 0;
     for (int y = 0; y < view_.dims[1]; ++y) {
-      std::uint8_t* row = &cls[at(0, y)];
-      const T* vr = v + std::int64_t(y) * view_.dims[0];
-      for (int x = 0; x < view_.dims[0]; ++x) {
-        const T s = vr[x];
-        const bool finite = std::abs(s) <= std::numeric_limits<T>::max();
-        bad += !finite;
-        row[x] = finite && (exact_iso ? s > iso : double(s) > opt_.iso);
+      const T* vr = v + std::int64_t(y) * nx;
+      std::uint8_t* out = bytes.data() + 1;  // byte x + 1 for sample x; byte 0 and the tail stay 0
+      if (exact_iso) {
+        for (int x = 0; x < nx; ++x) {
+          const T s = vr[x];
+          const bool finite = std::abs(s) <= std::numeric_limits<T>::max();
+          bad += !finite;
+          out[x] = finite & (s > iso);
+        }
+      } else {
+        for (int x = 0; x < nx; ++x) {
+          const T s = vr[x];
+          const bool finite = std::abs(s) <= std::numeric_limits<T>::max();
+          bad += !finite;
+          out[x] = finite & (double(s) > opt_.iso);
+        }
+      }
+      std::uint64_t* row = bits_.row(y, z);
+      for (int w = 0; w < words_; ++w) {
+        std::uint64_t word = 0;
+        for (int k = 0; k < 8; ++k) {
+          std::uint64_t chunk;
+          std::memcpy(&chunk, bytes.data() + 64 * w + 8 * k, 8);
+          // Eight 0/1 bytes -> eight bits (byte i -> bit i).
+          word |= ((chunk * 0x0102040810204080ull) >> 56) << (8 * k);
+        }
+        row[w] = word;
       }
     }
-    if (non_finite) *non_finite += bad;
+    return bad;
   }
 
-  // Assigns ids (own: chunk-local and creates the vertex; else: tagged plane-local) to the crossed edges
-  // that plane z owns: x- and y-edges in it, z-edges to plane z + 1; in the order y, x, then x, y, z.
-  void plane_vertices(int z, const std::vector<std::uint8_t>& c0, const std::vector<std::uint8_t>* c1,
-                      std::vector<std::uint32_t> (&ids)[3], std::uint32_t& counter, Chunk* out) {
+  // The crossed edges plane z owns (x- and y-edges in it, z-edges to plane z + 1) of row y, word w.
+  struct Crossed {
+    std::uint64_t x, y, z;
+  };
+  Crossed crossed(int y, int z, int w) const {
+    const std::uint64_t* r = bits_.row(y, z);
+    Crossed c;
+    c.x = (r[w] ^ next_bits(r, w, words_)) & edge_valid_[w];
+    c.y = y < hi_[1] ? r[w] ^ bits_.row(y + 1, z)[w] : 0;
+    c.z = z < hi_[2] ? r[w] ^ bits_.row(y, z + 1)[w] : 0;
+    return c;
+  }
+
+  std::uint64_t count_vertices(int z) const {
+    std::uint64_t n = 0;
     for (int y = lo_[1]; y <= hi_[1]; ++y)
-      for (int x = lo_[0]; x <= hi_[0]; ++x) {
+      for (int w = 0; w < words_; ++w) {
+        const auto c = crossed(y, z, w);
+        n += __builtin_popcountll(c.x) + __builtin_popcountll(c.y) + __builtin_popcountll(c.z);
+      }
+    return n;
+  }
+
+  // Calls f(x, y, case) for every active cube of slab z (between planes z and z + 1).
+  template <class F>
+  void cubes(int z, F&& f) const {
+    for (int y = lo_[1]; y < hi_[1]; ++y) {
+      const std::uint64_t *ra = bits_.row(y, z), *rb = bits_.row(y + 1, z), *rc = bits_.row(y, z + 1),
+                          *rd = bits_.row(y + 1, z + 1);
+      for (int w = 0; w < words_; ++w) {
+        const std::uint64_t a = ra[w], b = rb[w], c = rc[w], d = rd[w];
+        const std::uint64_t an = next_bits(ra, w, words_), bn = next_bits(rb, w, words_),
+                            cn = next_bits(rc, w, words_), dn = next_bits(rd, w, words_);
+        // A cube is active unless its 8 corners agree.
+        std::uint64_t act =
+            ((a ^ b) | (a ^ c) | (a ^ d) | (a ^ an) | (a ^ bn) | (a ^ cn) | (a ^ dn)) & edge_valid_[w];
+        for (; act; act &= act - 1) {
+          const int j = lowest_bit(act);
+          const int k = int((a >> j) & 1) | int((an >> j) & 1) << 1 | int((b >> j) & 1) << 2 |
+                        int((bn >> j) & 1) << 3 | int((c >> j) & 1) << 4 | int((cn >> j) & 1) << 5 |
+                        int((d >> j) & 1) << 6 | int((dn >> j) & 1) << 7;
+          f(64 * w + j - 1, y, k);
+        }
+      }
+    }
+  }
+
+  std::uint64_t count_triangles(int z) const {
+    const auto& cases = cube_cases();
+    std::uint64_t n = 0;
+    cubes(z, [&](int, int, int k) { n += cases[k].triangles; });
+    return n;
+  }
+
+  // Planes z0 .. z1 - 1 make their vertices and slabs z0 .. z1 - 1 their triangles.
+  void make(int z0, int z1) {
+    const std::size_t plane = std::size_t(px_) * py_;
+    std::vector<std::uint32_t> ids[2][3];  // vertex ids of planes z and z + 1 (by z mod 2)
+    for (auto& p : ids)
+      for (auto& a : p) a.assign(plane, 0);
+    GradientCache cache;
+    if (opt_.normals == NormalSource::Gradient)
+      for (int k = 0; k < 2; ++k) cache.g[k].resize(plane), cache.stamp[k].assign(plane, 0);
+    const auto& cases = cube_cases();
+    for (int p = z0; p <= z1 && p <= hi_[2]; ++p) {
+      auto& id = ids[p & 1];
+      // Plane z1 belongs to the next chunk: only its ids are needed here.
+      plane_vertices(p, id, p < z1 ? &cache : nullptr);
+      if (p == z0) continue;
+      const int z = p - 1;
+      const auto &i0 = ids[z & 1], &i1 = id;
+      auto* tri = m_.triangles.data() + triangle_offset_[z - lo_[2]];
+      cubes(z, [&](int x, int y, int k) {
         const std::size_t i = at(x, y);
-        const bool a = c0[i];
-        if (x < hi_[0] && a != c0[i + 1]) ids[0][i] = make(x, y, z, 0, counter, out);
-        if (y < hi_[1] && a != c0[i + px_]) ids[1][i] = make(x, y, z, 1, counter, out);
-        if (c1 && a != (*c1)[i]) ids[2][i] = make(x, y, z, 2, counter, out);
+        const auto& cc = cases[k];
+        std::uint32_t v[12];
+        const std::uint16_t e = cc.edges;
+        if (e & 0x001) v[0] = i0[0][i];
+        if (e & 0x002) v[1] = i0[0][i + px_];
+        if (e & 0x004) v[2] = i1[0][i];
+        if (e & 0x008) v[3] = i1[0][i + px_];
+        if (e & 0x010) v[4] = i0[1][i];
+        if (e & 0x020) v[5] = i0[1][i + 1];
+        if (e & 0x040) v[6] = i1[1][i];
+        if (e & 0x080) v[7] = i1[1][i + 1];
+        if (e & 0x100) v[8] = i0[2][i];
+        if (e & 0x200) v[9] = i0[2][i + 1];
+        if (e & 0x400) v[10] = i0[2][i + px_];
+        if (e & 0x800) v[11] = i0[2][i + px_ + 1];
+        for (int t = 0; t < cc.triangles; ++t)
+          *tri++ = {v[cc.edge[t][0]], v[cc.edge[t][1]], v[cc.edge[t][2]]};
+      });
+    }
+  }
+
+  // Gives the crossed edges plane z owns their ids, in the order y, x, then x-, y-, z-edge; and with a
+  // cache (the plane is this chunk's), makes their vertices.
+  void plane_vertices(int z, std::vector<std::uint32_t> (&ids)[3], GradientCache* cache) {
+    std::uint32_t next = std::uint32_t(vertex_offset_[z - lo_[2]]);
+    for (int y = lo_[1]; y <= hi_[1]; ++y)
+      for (int w = 0; w < words_; ++w) {
+        const auto c = crossed(y, z, w);
+        for (std::uint64_t any = c.x | c.y | c.z; any; any &= any - 1) {
+          const int j = lowest_bit(any);
+          const std::uint64_t bit = std::uint64_t(1) << j;
+          const int x = 64 * w + j - 1;
+          const std::size_t i = at(x, y);
+          for (int axis = 0; axis < 3; ++axis)
+            if ((axis == 0 ? c.x : axis == 1 ? c.y : c.z) & bit) {
+              if (cache) vertex(next, x, y, z, axis, *cache);
+              ids[axis][i] = next++;
+            }
+        }
       }
   }
 
-  std::uint32_t make(int x, int y, int z, int axis, std::uint32_t& counter, Chunk* out) {
-    const std::uint32_t id = counter++;
-    if (counter >= kTag) throw std::length_error("mesh: more than 2^31 vertices");
-    if (!out) return id | kTag;
+  const std::array<float, 3>& gradient(int x, int y, int z, GradientCache& cache) const {
+    const int slot = z & 1;
+    const std::size_t i = at(x, y);
+    auto& g = cache.g[slot][i];
+    if (cache.stamp[slot][i] != z + 2) {
+      cache.stamp[slot][i] = z + 2;
+      const auto d = f_.gradient(x, y, z);
+      g = {float(d[0]), float(d[1]), float(d[2])};
+    }
+    return g;
+  }
+
+  void vertex(std::uint32_t id, int x, int y, int z, int axis, GradientCache& cache) {
     int b[3] = {x, y, z};
     b[axis] += 1;
     const double va = f_.value(x, y, z), vb = f_.value(b[0], b[1], b[2]);
@@ -153,13 +363,14 @@ class Extractor {
     std::array<double, 3> p{double(x), double(y), double(z)};
     p[axis] += t;
     for (int k = 0; k < 3; ++k) p[k] += view_.first_cell[k] - 0.5;
-    out->vertices.push_back(p);
-    if (opt_.normals == NormalSource::None) return id;
+    m_.vertices[id] = p;
+    if (opt_.normals == NormalSource::None) return;
     // The direction out of the liquid along this edge: a normal pointing against it is not trusted.
-    const double exit = f_.inside(x, y, z) ? 1.0 : -1.0;
+    const double exit = va > vb ? 1.0 : -1.0;
     std::array<double, 3> n{0, 0, 0};
     if (opt_.normals == NormalSource::Gradient) {
-      const auto ga = f_.gradient(x, y, z), gb = f_.gradient(b[0], b[1], b[2]);
+      const auto& ga = gradient(x, y, z, cache);
+      const auto& gb = gradient(b[0], b[1], b[2], cache);
       for (int k = 0; k < 3; ++k) n[k] = -((1 - t) * ga[k] + t * gb[k]);
     } else {
       const bool ia = f_.in_range(x, y, z), ib = f_.in_range(b[0], b[1], b[2]);
@@ -173,46 +384,21 @@ class Extractor {
     }
     const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     const bool ok = std::isfinite(len) && len > 1e-12 && n[axis] * exit > 0;
-    out->normals.push_back(ok ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
-                              : std::array<float, 3>{0, 0, 0});
-    out->normal_ok.push_back(ok);
-    return id;
-  }
-
-  void slab(const std::vector<std::uint8_t>& c0, const std::vector<std::uint8_t>& c1,
-            const std::vector<std::uint32_t> (&i0)[3], const std::vector<std::uint32_t> (&i1)[3],
-            Chunk& out) {
-    const auto& cases = cube_cases();
-    for (int y = lo_[1]; y < hi_[1]; ++y)
-      for (int x = lo_[0]; x < hi_[0]; ++x) {
-        const std::size_t i = at(x, y);
-        const int k = c0[i] | c0[i + 1] << 1 | c0[i + px_] << 2 | c0[i + px_ + 1] << 3 | c1[i] << 4 |
-                      c1[i + 1] << 5 | c1[i + px_] << 6 | c1[i + px_ + 1] << 7;
-        if (k == 0 || k == 255) continue;
-        std::uint32_t v[12];
-        v[0] = i0[0][i];
-        v[1] = i0[0][i + px_];
-        v[2] = i1[0][i];
-        v[3] = i1[0][i + px_];
-        v[4] = i0[1][i];
-        v[5] = i0[1][i + 1];
-        v[6] = i1[1][i];
-        v[7] = i1[1][i + 1];
-        v[8] = i0[2][i];
-        v[9] = i0[2][i + 1];
-        v[10] = i0[2][i + px_];
-        v[11] = i0[2][i + px_ + 1];
-        const auto& cc = cases[k];
-        for (int t = 0; t < cc.triangles; ++t)
-          out.triangles.push_back({v[cc.edge[t][0]], v[cc.edge[t][1]], v[cc.edge[t][2]]});
-      }
+    m_.normals[id] = ok ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
+                        : std::array<float, 3>{0, 0, 0};
+    normal_ok_[id] = ok;
   }
 
   const VolumeView<T>& view_;
   const ExtractOptions& opt_;
   Field<T> f_;
+  Bits bits_;
+  Mesh& m_;
   int lo_[3], hi_[3];
-  int px_, py_;
+  int px_, py_, words_;
+  std::vector<std::uint64_t> edge_valid_;
+  std::vector<std::uint64_t> vertex_offset_, triangle_offset_;  // by plane / slab - lo_[2], prefix sums
+  std::vector<std::uint8_t> normal_ok_;
 };
 
 template <class T>
@@ -234,7 +420,7 @@ void validate(const VolumeView<T>& v, const ExtractOptions& o) {
 // its triangles' normals.
 void fallback_normals(Mesh& m, const std::vector<std::uint8_t>& ok) {
   if (std::all_of(ok.begin(), ok.end(), [](std::uint8_t b) { return b != 0; })) return;
-  std::vector<std::array<double, 3>> sum(m.vertices.size(), {0, 0, 0});
+  // The unusable normals are 0: sum the face normals into them.
   for (const auto& t : m.triangles) {
     if (ok[t[0]] && ok[t[1]] && ok[t[2]]) continue;
     const auto &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
@@ -243,14 +429,14 @@ void fallback_normals(Mesh& m, const std::vector<std::uint8_t>& ok) {
     const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
     for (const auto v : t)
       if (!ok[v])
-        for (int k = 0; k < 3; ++k) sum[v][k] += n[k];
+        for (int k = 0; k < 3; ++k) m.normals[v][k] += float(n[k]);
   }
   for (std::size_t v = 0; v < ok.size(); ++v) {
     if (ok[v]) continue;
-    const auto& s = sum[v];
-    const double len = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    m.normals[v] = len > 0 ? std::array<float, 3>{float(s[0] / len), float(s[1] / len), float(s[2] / len)}
-                           : std::array<float, 3>{0, 0, 1};
+    auto& s = m.normals[v];
+    const double len = std::sqrt(double(s[0]) * s[0] + double(s[1]) * s[1] + double(s[2]) * s[2]);
+    s = len > 0 ? std::array<float, 3>{float(s[0] / len), float(s[1] / len), float(s[2] / len)}
+                : std::array<float, 3>{0, 0, 1};
   }
 }
 
@@ -263,61 +449,10 @@ double gas_value(double iso) {
 template <class T>
 Mesh extract(const VolumeView<T>& volume, const ExtractOptions& options) {
   validate(volume, options);
-  Extractor<T> ex(volume, options);
-  const int pad = options.outside_is_gas ? 1 : 0;
-  const int z_lo = -pad, z_end = volume.dims[2] + pad;  // planes z_lo .. z_end - 1
-  const int planes = z_end - z_lo;
-  int threads =
-      options.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : options.threads;
-  threads = std::max(1, std::min(threads, planes / 2));
-  std::vector<Chunk> chunks(threads);
-  std::vector<int> first(threads + 1);
-  for (int c = 0; c <= threads; ++c) first[c] = z_lo + int(std::int64_t(planes) * c / threads);
-  if (threads == 1) {
-    ex.run(first[0], first[1], chunks[0]);
-  } else {
-    std::vector<std::thread> pool;
-    std::vector<std::exception_ptr> errors(threads);
-    for (int c = 0; c < threads; ++c)
-      pool.emplace_back([&, c] {
-        try {
-          ex.run(first[c], first[c + 1], chunks[c]);
-        } catch (...) {
-          errors[c] = std::current_exception();
-        }
-      });
-    for (auto& t : pool) t.join();
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
-  }
   Mesh m;
-  std::vector<std::uint8_t> ok;
-  std::size_t nv = 0, nt = 0;
-  for (const auto& c : chunks) nv += c.vertices.size(), nt += c.triangles.size();
-  if (nv >= kTag) throw std::length_error("mesh: more than 2^31 vertices");
-  m.vertices.reserve(nv);
-  m.triangles.reserve(nt);
-  std::uint32_t offset = 0;
-  for (std::size_t c = 0; c < chunks.size(); ++c) {
-    auto& ch = chunks[c];
-    const std::uint32_t next = offset + std::uint32_t(ch.vertices.size());
-    for (auto t : ch.triangles) {
-      for (auto& v : t) v = (v & kTag) ? next + (v & ~kTag) : offset + v;
-      m.triangles.push_back(t);
-    }
-    m.vertices.insert(m.vertices.end(), ch.vertices.begin(), ch.vertices.end());
-    m.normals.insert(m.normals.end(), ch.normals.begin(), ch.normals.end());
-    ok.insert(ok.end(), ch.normal_ok.begin(), ch.normal_ok.end());
-    m.non_finite_samples += ch.non_finite;
-    offset = next;
-    std::vector<std::array<double, 3>>().swap(ch.vertices);
-  }
-  if (m.triangles.empty()) {
-    m.vertices.clear();
-    m.normals.clear();
-  } else if (options.normals != NormalSource::None) {
-    fallback_normals(m, ok);
-  }
+  Extractor<T> ex(volume, options, m);
+  ex.run(options.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : options.threads);
+  if (!m.triangles.empty() && options.normals != NormalSource::None) fallback_normals(m, ex.normal_ok());
   return m;
 }
 
