@@ -1,9 +1,12 @@
 // Marching cubes throughput: povstream::mesh::extract against VTK's vtkFlyingEdges3D (when built with
 // VTK) on the same float32 volumes, both with vertex normals; and the zero-area triangles each emits on
 // values exactly at the threshold. Prints markdown tables (docs/BENCHMARKS.md, section "Meshing").
-//   bench_mesh [--sizes 128,256] [--reps 3] [--threads 2]
-// Each time is the median of --reps runs of the whole extraction (ours: into povstream::mesh::Mesh; VTK:
-// Update() into a vtkPolyData), after one untimed run.
+//   bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid]
+// Times are of the whole extraction (ours: into a povstream::mesh::Mesh; VTK: Update() into a
+// vtkPolyData): the best and the median wall time of --reps runs after one untimed run, the meshers taking
+// turns; and the process CPU time, which a loaded machine disturbs less than the wall time.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -41,54 +44,54 @@ std::size_t zero_area(const mesh::Mesh& m) {
   return n;
 }
 
+double cpu_now() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 struct Row {
   std::string field, tool;
   int n = 0, threads = 1;
-  double seconds = 0;
+  std::vector<double> wall, cpu;
   std::size_t vertices = 0, triangles = 0;
 };
 
 void print(const Row& r) {
   const double voxels = double(r.n) * r.n * r.n;
-  std::printf("| %s | %d³ | %s | %d | %.1f | %.0f | %.2f | %zu | %zu |\n", r.field.c_str(), r.n,
-              r.tool.c_str(), r.threads, r.seconds * 1e3, voxels / r.seconds / 1e6,
-              double(r.triangles) / r.seconds / 1e6, r.triangles, r.vertices);
+  const double best = *std::min_element(r.wall.begin(), r.wall.end());
+  std::printf("| %s | %d³ | %s | %d | %.1f | %.1f | %.1f | %.0f | %.2f | %zu | %zu |\n", r.field.c_str(), r.n,
+              r.tool.c_str(), r.threads, best * 1e3, median(r.wall) * 1e3,
+              *std::min_element(r.cpu.begin(), r.cpu.end()) * 1e3, voxels / best / 1e6,
+              double(r.triangles) / best / 1e6, r.triangles, r.vertices);
   std::fflush(stdout);
 }
 
-Row ours(const std::string& field, const std::vector<float>& v, int n, double iso, int threads, int reps) {
+void ours(Row& r, const std::vector<float>& v, double iso, bool timed) {
   mesh::VolumeView<float> view;
   view.values = v.data();
-  view.dims = {n, n, n};
+  view.dims = {r.n, r.n, r.n};
   mesh::ExtractOptions o;
   o.iso = iso;
-  o.threads = threads;
-  Row r{field, "povstream::mesh", n, threads};
-  std::vector<double> t;
-  for (int i = 0; i <= reps; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto m = mesh::extract(view, o);
-    const auto t1 = std::chrono::steady_clock::now();
-    if (i) t.push_back(std::chrono::duration<double>(t1 - t0).count());
-    r.vertices = m.vertices.size();
-    r.triangles = m.triangles.size();
-  }
-  r.seconds = median(t);
-  return r;
+  o.threads = r.threads;
+  const double c0 = cpu_now();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto m = mesh::extract(view, o);
+  const auto t1 = std::chrono::steady_clock::now();
+  const double c1 = cpu_now();
+  if (timed) r.wall.push_back(std::chrono::duration<double>(t1 - t0).count()), r.cpu.push_back(c1 - c0);
+  r.vertices = m.vertices.size();
+  r.triangles = m.triangles.size();
 }
 
 #ifdef POVSTREAM_HAVE_VTK
-Row vtk(const std::string& field, const std::vector<float>& v, int n, double iso, int threads, int reps) {
-  Row r{field, "vtkFlyingEdges3D", n, threads};
-  std::vector<double> t;
-  for (int i = 0; i <= reps; ++i) {
-    const auto res = bench::vtk_flying_edges(v.data(), {n, n, n}, iso, true, threads);
-    if (i) t.push_back(res.seconds);
-    r.vertices = res.vertices;
-    r.triangles = res.triangles;
-  }
-  r.seconds = median(t);
-  return r;
+void vtk(Row& r, const std::vector<float>& v, double iso, bool timed) {
+  const double c0 = cpu_now();
+  const auto res = bench::vtk_flying_edges(v.data(), {r.n, r.n, r.n}, iso, true, r.threads);
+  const double c1 = cpu_now();
+  if (timed) r.wall.push_back(res.seconds), r.cpu.push_back(c1 - c0);
+  r.vertices = res.vertices;
+  r.triangles = res.triangles;
 }
 #endif
 
@@ -105,16 +108,20 @@ std::vector<int> parse_list(const char* s) {
 int main(int argc, char** argv) {
   std::vector<int> sizes{128, 256};
   int reps = 3, threads = 2;
+  std::string only;  // --field sphere|gyroid: one field only
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc)
       sizes = parse_list(argv[++i]);
     else if (a == "--reps" && i + 1 < argc)
       reps = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--field" && i + 1 < argc)
+      only = argv[++i];
     else if (a == "--threads" && i + 1 < argc)
       threads = std::max(1, std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: bench_mesh [--sizes 128,256] [--reps 3] [--threads 2]\n");
+      std::fprintf(stderr,
+                   "usage: bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid]\n");
       return 2;
     }
   }
@@ -124,20 +131,35 @@ int main(int argc, char** argv) {
   std::printf("Reference: none (built without VTK: install libvtk9-dev and reconfigure).\n\n");
 #endif
   std::printf(
-      "| field | volume | mesher | threads | ms | Mvoxel/s | Mtriangles/s | triangles | vertices |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+      "| field | volume | mesher | threads | best ms | median ms | CPU ms (best) | Mvoxel/s | Mtriangles/s | "
+      "triangles | vertices |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int n : sizes) {
     const struct {
       const char* name;
       std::vector<float> values;
     } fields[] = {{"sphere SDF", bench::sphere_sdf(n, 0.4 * n)}, {"gyroid", bench::gyroid(n, n / 32.0)}};
     for (const auto& f : fields) {
-      print(ours(f.name, f.values, n, 0.0, 1, reps));
-      if (threads > 1) print(ours(f.name, f.values, n, 0.0, threads, reps));
+      if (!only.empty() && std::string(f.name).find(only) == std::string::npos) continue;
+      // The meshers take turns, so a change in the machine's load hits all of them alike.
+      std::vector<Row> rows;
+      for (int t : threads > 1 ? std::vector<int>{1, threads} : std::vector<int>{1}) {
+        rows.push_back(Row{f.name, "povstream::mesh", n, t, {}, {}});
 #ifdef POVSTREAM_HAVE_VTK
-      print(vtk(f.name, f.values, n, 0.0, 1, reps));
-      if (threads > 1) print(vtk(f.name, f.values, n, 0.0, threads, reps));
+        rows.push_back(Row{f.name, "vtkFlyingEdges3D", n, t, {}, {}});
 #endif
+      }
+      for (int rep = 0; rep <= reps; ++rep)
+        for (auto& r : rows) {
+#ifdef POVSTREAM_HAVE_VTK
+          if (r.tool != "povstream::mesh") {
+            vtk(r, f.values, 0.0, rep > 0);
+            continue;
+          }
+#endif
+          ours(r, f.values, 0.0, rep > 0);
+        }
+      for (const auto& r : rows) print(r);
     }
   }
   // Values exactly at the threshold.

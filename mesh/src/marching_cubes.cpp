@@ -7,6 +7,10 @@
 #include <stdexcept>
 #include <thread>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include "case_table.hpp"
 
 namespace povstream::mesh {
@@ -111,6 +115,22 @@ struct GradientCache {
   std::vector<int> stamp[2];  // plane index + 2 of the value held (0: none)
 };
 
+// The output arrays are large and written once, front to back: on Linux they are asked for transparent
+// huge pages, so that first touch faults once per 2 MiB instead of once per 4 KiB (page faults, not the
+// meshing, otherwise dominate on virtual machines).
+template <class V>
+void huge_pages(V& v) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const auto end = begin + v.capacity() * sizeof(typename V::value_type);
+  const auto first = (begin + kHuge - 1) & ~(kHuge - 1), last = end & ~(kHuge - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // advice only
+#else
+  (void)v;
+#endif
+}
+
 // Runs f(0) .. f(n - 1) on n threads (n = 1: on this one); rethrows the first failure.
 template <class F>
 void parallel(int n, F&& f) {
@@ -174,9 +194,20 @@ class Extractor {
     const std::uint64_t nv = vertex_offset_[planes], nt = triangle_offset_[planes];
     if (nt == 0) return;
     if (nv >= (std::uint64_t(1) << 32)) throw std::length_error("mesh: more than 2^32 vertices");
-    m_.vertices.resize(nv);
-    m_.triangles.resize(nt);
-    if (opt_.normals != NormalSource::None) m_.normals.resize(nv), normal_ok_.resize(nv);
+    // One thread appends in id order (the arrays' pages are touched once); several write in place.
+    append_ = threads == 1;
+    const bool normals = opt_.normals != NormalSource::None;
+    m_.vertices.reserve(nv);
+    m_.triangles.reserve(nt);
+    if (normals) m_.normals.reserve(nv), normal_ok_.reserve(nv);
+    huge_pages(m_.vertices);
+    huge_pages(m_.triangles);
+    huge_pages(m_.normals);
+    if (!append_) {
+      m_.vertices.resize(nv);
+      m_.triangles.resize(nt);
+      if (normals) m_.normals.resize(nv), normal_ok_.resize(nv);
+    }
     parallel(threads, [&](int c) { make(first[c], first[c + 1]); });
   }
 
@@ -296,7 +327,7 @@ class Extractor {
       if (p == z0) continue;
       const int z = p - 1;
       const auto &i0 = ids[z & 1], &i1 = id;
-      auto* tri = m_.triangles.data() + triangle_offset_[z - lo_[2]];
+      auto* tri = append_ ? nullptr : m_.triangles.data() + triangle_offset_[z - lo_[2]];
       cubes(z, [&](int x, int y, int k) {
         const std::size_t i = at(x, y);
         const auto& cc = cases[k];
@@ -314,8 +345,13 @@ class Extractor {
         if (e & 0x200) v[9] = i0[2][i + 1];
         if (e & 0x400) v[10] = i0[2][i + px_];
         if (e & 0x800) v[11] = i0[2][i + px_ + 1];
-        for (int t = 0; t < cc.triangles; ++t)
-          *tri++ = {v[cc.edge[t][0]], v[cc.edge[t][1]], v[cc.edge[t][2]]};
+        for (int t = 0; t < cc.triangles; ++t) {
+          const std::array<std::uint32_t, 3> tv{v[cc.edge[t][0]], v[cc.edge[t][1]], v[cc.edge[t][2]]};
+          if (append_)
+            m_.triangles.push_back(tv);
+          else
+            *tri++ = tv;
+        }
       });
     }
   }
@@ -363,7 +399,10 @@ class Extractor {
     std::array<double, 3> p{double(x), double(y), double(z)};
     p[axis] += t;
     for (int k = 0; k < 3; ++k) p[k] += view_.first_cell[k] - 0.5;
-    m_.vertices[id] = p;
+    if (append_)
+      m_.vertices.push_back(p);
+    else
+      m_.vertices[id] = p;
     if (opt_.normals == NormalSource::None) return;
     // The direction out of the liquid along this edge: a normal pointing against it is not trusted.
     const double exit = va > vb ? 1.0 : -1.0;
@@ -384,9 +423,15 @@ class Extractor {
     }
     const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     const bool ok = std::isfinite(len) && len > 1e-12 && n[axis] * exit > 0;
-    m_.normals[id] = ok ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
-                        : std::array<float, 3>{0, 0, 0};
-    normal_ok_[id] = ok;
+    const auto unit = ok ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
+                         : std::array<float, 3>{0, 0, 0};
+    if (append_) {
+      m_.normals.push_back(unit);
+      normal_ok_.push_back(ok);
+    } else {
+      m_.normals[id] = unit;
+      normal_ok_[id] = ok;
+    }
   }
 
   const VolumeView<T>& view_;
@@ -399,6 +444,7 @@ class Extractor {
   std::vector<std::uint64_t> edge_valid_;
   std::vector<std::uint64_t> vertex_offset_, triangle_offset_;  // by plane / slab - lo_[2], prefix sums
   std::vector<std::uint8_t> normal_ok_;
+  bool append_ = false;
 };
 
 template <class T>
