@@ -73,6 +73,8 @@ target_compile_definitions(bench_insitu PRIVATE
 # POVSTREAM_WITH_VTK=1 deploy/install-deps.sh installs it) and the mesh accuracy tables, printed.
 add_executable(bench_mesh bench_mesh.cpp)
 target_link_libraries(bench_mesh PRIVATE povstream::mesh)
+add_executable(bench_mesh_accuracy mesh_accuracy.cpp)
+target_link_libraries(bench_mesh_accuracy PRIVATE povstream::mesh)
 find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel FiltersCore)
 if(VTK_FOUND)
   message(STATUS "povstream: bench_mesh compares with VTK ${VTK_VERSION}")

@@ -189,7 +189,8 @@ class InSitu {
       // frames needs it; write_text_atomic would skip an unchanged file.
       t0 = pb::Clock::now();
       // The report's per-process include, dat/<pid>/DensField<id>.inc.
-      incs.push_back(dir_ + "/dat/" + std::to_string(pid_) + "/DensField" + std::to_string(f.spec.id) + ".inc");
+      incs.push_back(dir_ + "/dat/" + std::to_string(pid_) + "/DensField" + std::to_string(f.spec.id) +
+                     ".inc");
       scene::write_file_atomic(incs.back(), f.include_text.data(), f.include_text.size());
       p.inc_write += pb::seconds_since(t0);
     }

@@ -50,4 +50,30 @@ inline std::vector<float> exact_iso_ball(int n, double radius) {
   return v;
 }
 
+// Volume fractions of a sphere (centre c, radius r) in an n^3 box: sub^3 samples where a cell is cut.
+inline std::vector<double> sphere_fill(int n, const double c[3], double radius, int sub) {
+  std::vector<double> v(std::size_t(n) * n * n);
+  std::size_t i = 0;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x, ++i) {
+        const double dx = x + 0.5 - c[0], dy = y + 0.5 - c[1], dz = z + 0.5 - c[2];
+        const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (d < radius - 0.87 || d > radius + 0.87) {
+          v[i] = d < radius ? 1 : 0;
+          continue;
+        }
+        int in = 0;
+        for (int k = 0; k < sub; ++k)
+          for (int j = 0; j < sub; ++j)
+            for (int l = 0; l < sub; ++l) {
+              const double px = x + (l + 0.5) / sub - c[0], py = y + (j + 0.5) / sub - c[1],
+                           pz = z + (k + 0.5) / sub - c[2];
+              in += px * px + py * py + pz * pz < radius * radius;
+            }
+        v[i] = double(in) / (sub * sub * sub);
+      }
+  return v;
+}
+
 }  // namespace povstream::bench

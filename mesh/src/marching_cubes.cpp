@@ -79,6 +79,9 @@ class Field {
   std::int64_t sx_, sy_, sz_;
 };
 
+// How a vertex's own normal came out (normal_ok).
+constexpr std::uint8_t kUnusable = 0, kOutward = 1, kInward = 2;
+
 // Inside/outside of the volume as bit rows, one plane per padded z (-1 .. nz): row y + 1 (y = -1 .. ny)
 // holds bit x + 1 for sample x (x = -1 .. nx); the padding bits are 0 (gas). Crossed edges and active
 // cubes are found 64 samples at a time with shifts and XORs, and only they are visited.
@@ -417,14 +420,20 @@ class Extractor {
       const float* nb = ib ? opt_.given_normals + 3 * f_.index(b[0], b[1], b[2]) : nullptr;
       const double wa = na ? (nb ? 1 - t : 1.0) : 0.0, wb = nb ? (na ? t : 1.0) : 0.0;
       for (int k = 0; k < 3; ++k) n[k] = (na ? wa * na[k] : 0.0) + (nb ? wb * nb[k] : 0.0);
-      // The solver's convention may point either way: orient each out of the liquid along its edge.
-      if (n[axis] * exit < 0)
-        for (double& c : n) c = -c;
     }
     const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    const bool ok = std::isfinite(len) && len > 1e-12 && n[axis] * exit > 0;
-    const auto unit = ok ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
-                         : std::array<float, 3>{0, 0, 0};
+    // A gradient against the edge's way out of the liquid (a vanishing one across a one-cell sheet) is not
+    // trusted. The solver's normals are, whichever way they point: kOutward/kInward record how they meet
+    // the edge, and the majority decides the solver's convention for all of them (extract()).
+    const bool usable = std::isfinite(len) && len > 1e-12;
+    const bool along = n[axis] * exit > 0;
+    const std::uint8_t ok = !usable                               ? kUnusable
+                            : opt_.normals == NormalSource::Given ? (along ? kOutward : kInward)
+                            : along                               ? kOutward
+                                                                  : kUnusable;
+    const auto unit = ok != kUnusable
+                          ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
+                          : std::array<float, 3>{0, 0, 0};
     if (append_) {
       m_.normals.push_back(unit);
       normal_ok_.push_back(ok);
@@ -465,7 +474,7 @@ void validate(const VolumeView<T>& v, const ExtractOptions& o) {
 // Where a vertex's own normal is unusable (vanishing or inward gradient), the area-weighted average of
 // its triangles' normals.
 void fallback_normals(Mesh& m, const std::vector<std::uint8_t>& ok) {
-  if (std::all_of(ok.begin(), ok.end(), [](std::uint8_t b) { return b != 0; })) return;
+  if (std::find(ok.begin(), ok.end(), kUnusable) == ok.end()) return;
   // The unusable normals are 0: sum the face normals into them.
   for (const auto& t : m.triangles) {
     if (ok[t[0]] && ok[t[1]] && ok[t[2]]) continue;
@@ -498,7 +507,19 @@ Mesh extract(const VolumeView<T>& volume, const ExtractOptions& options) {
   Mesh m;
   Extractor<T> ex(volume, options, m);
   ex.run(options.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : options.threads);
-  if (!m.triangles.empty() && options.normals != NormalSource::None) fallback_normals(m, ex.normal_ok());
+  if (!m.triangles.empty() && options.normals != NormalSource::None) {
+    const auto& ok = ex.normal_ok();
+    if (options.normals == NormalSource::Given) {
+      // The solver's normals point into the liquid when most of them do (a count: deterministic).
+      const auto inward = std::count(ok.begin(), ok.end(), kInward),
+                 outward = std::count(ok.begin(), ok.end(), kOutward);
+      if (inward > outward)
+        for (std::size_t i = 0; i < ok.size(); ++i)
+          if (ok[i] != kUnusable)
+            for (float& c : m.normals[i]) c = -c;
+    }
+    fallback_normals(m, ok);
+  }
   return m;
 }
 

@@ -5,6 +5,7 @@ add_executable(povstream_mesh_tests
   check.cpp
   topology_test.cpp
   hard_cases_test.cpp
+  accuracy_test.cpp
 )
 target_link_libraries(povstream_mesh_tests PRIVATE povstream::mesh GTest::gtest_main)
 target_compile_definitions(povstream_mesh_tests PRIVATE
