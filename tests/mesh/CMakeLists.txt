@@ -6,8 +6,11 @@ add_executable(povstream_mesh_tests
   topology_test.cpp
   hard_cases_test.cpp
   accuracy_test.cpp
+  sdl_test.cpp
+  cli_test.cpp
 )
 target_link_libraries(povstream_mesh_tests PRIVATE povstream::mesh GTest::gtest_main)
+add_dependencies(povstream_mesh_tests povstream)  # cli_test runs the real program
 target_compile_definitions(povstream_mesh_tests PRIVATE
   POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
   POVSTREAM_EXE="$<TARGET_FILE:povstream>")
