@@ -182,23 +182,26 @@ class Extractor {
         non_finite[c] += classify(z, bytes);
     });
     for (auto n : non_finite) m_.non_finite_samples += n;
+    // One thread appends in id order (the arrays' pages are touched once) and needs no triangle offsets;
+    // several write in place.
+    append_ = threads == 1;
     vertex_offset_.assign(planes + 1, 0);
     triangle_offset_.assign(planes + 1, 0);
     parallel(threads, [&](int c) {
       for (int z = first[c]; z < first[c + 1]; ++z) {
         vertex_offset_[z - lo_[2] + 1] = count_vertices(z);
-        if (z < hi_[2]) triangle_offset_[z - lo_[2] + 1] = count_triangles(z);
+        if (z < hi_[2] && !append_) triangle_offset_[z - lo_[2] + 1] = count_triangles(z);
       }
     });
     for (int i = 0; i < planes; ++i) {
       vertex_offset_[i + 1] += vertex_offset_[i];
       triangle_offset_[i + 1] += triangle_offset_[i];
     }
-    const std::uint64_t nv = vertex_offset_[planes], nt = triangle_offset_[planes];
-    if (nt == 0) return;
+    const std::uint64_t nv = vertex_offset_[planes];
+    // A closed surface has F = 2 (V - chi) triangles: about 2 V, a little more where it has handles.
+    const std::uint64_t nt = append_ ? 2 * nv + nv / 32 + 64 : triangle_offset_[planes];
+    if (nv == 0 || (!append_ && nt == 0)) return;
     if (nv >= (std::uint64_t(1) << 32)) throw std::length_error("mesh: more than 2^32 vertices");
-    // One thread appends in id order (the arrays' pages are touched once); several write in place.
-    append_ = threads == 1;
     const bool normals = opt_.normals != NormalSource::None;
     m_.vertices.reserve(nv);
     m_.triangles.reserve(nt);
@@ -507,6 +510,8 @@ Mesh extract(const VolumeView<T>& volume, const ExtractOptions& options) {
   Mesh m;
   Extractor<T> ex(volume, options, m);
   ex.run(options.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : options.threads);
+  if (m.triangles.empty())
+    return Mesh{{}, {}, {}, m.non_finite_samples};  // vertices without cubes (thin, open)
   if (!m.triangles.empty() && options.normals != NormalSource::None) {
     const auto& ok = ex.normal_ok();
     if (options.normals == NormalSource::Given) {
