@@ -1,7 +1,7 @@
 // Marching cubes throughput: povstream::mesh::extract against VTK's vtkFlyingEdges3D (when built with
 // VTK) on the same float32 volumes, both with vertex normals; and the zero-area triangles each emits on
 // values exactly at the threshold. Prints markdown tables (docs/BENCHMARKS.md, section "Meshing").
-//   bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid]
+//   bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid] [--raw FILE]
 // Times are of the whole extraction (ours: into a povstream::mesh::Mesh; VTK: Update() into a
 // vtkPolyData): the best and the median wall time of --reps runs after one untimed run, the meshers taking
 // turns; and the process CPU time, which a loaded machine disturbs less than the wall time.
@@ -109,21 +109,34 @@ int main(int argc, char** argv) {
   std::vector<int> sizes{128, 256};
   int reps = 3, threads = 2;
   std::string only;  // --field sphere|gyroid: one field only
+  std::string raw;   // --raw FILE: write the field (of the first size) as raw float32 and stop
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc)
       sizes = parse_list(argv[++i]);
     else if (a == "--reps" && i + 1 < argc)
       reps = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--raw" && i + 1 < argc)
+      raw = argv[++i];
     else if (a == "--field" && i + 1 < argc)
       only = argv[++i];
     else if (a == "--threads" && i + 1 < argc)
       threads = std::max(1, std::atoi(argv[++i]));
     else {
       std::fprintf(stderr,
-                   "usage: bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid]\n");
+                   "usage: bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid] [--raw FILE]\n");
       return 2;
     }
+  }
+  if (!raw.empty()) {  // for `povstream mesh` and POV-Ray's parse of its output
+    const int n = sizes.at(0);
+    const auto v = only == "gyroid" ? bench::gyroid(n, n / 32.0) : bench::sphere_sdf(n, 0.4 * n);
+    FILE* f = std::fopen(raw.c_str(), "wb");
+    if (!f || std::fwrite(v.data(), sizeof(float), v.size(), f) != v.size() || std::fclose(f) != 0) {
+      std::fprintf(stderr, "bench_mesh: cannot write %s\n", raw.c_str());
+      return 1;
+    }
+    return 0;
   }
 #ifdef POVSTREAM_HAVE_VTK
   std::printf("Reference: VTK %s vtkFlyingEdges3D, ComputeNormals on.\n\n", bench::vtk_version());
