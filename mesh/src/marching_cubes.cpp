@@ -38,11 +38,6 @@ class Field {
     const double v = values_[index(x, y, z)];
     return std::isfinite(v) ? v : gas_;
   }
-  bool inside(int x, int y, int z) const {
-    if (!in_range(x, y, z)) return false;
-    const double v = values_[index(x, y, z)];
-    return v > iso_ && v <= std::numeric_limits<double>::max();
-  }
   // 3x3x3 Sobel (Youngs) gradient: central differences smoothed with (1, 2, 1) across.
   std::array<double, 3> gradient(int x, int y, int z) const {
     double s[3][3][3];  // s[c][b][a]: the value at (x + a - 1, y + b - 1, z + c - 1)
@@ -69,7 +64,6 @@ class Field {
       }
     return g;
   }
-  const std::array<int, 3>& dims() const { return n_; }
   double iso() const { return iso_; }
 
  private:

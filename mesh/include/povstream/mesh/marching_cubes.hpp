@@ -23,8 +23,8 @@ template <class T>
 struct VolumeView {                  // T = float or double
   const T* values = nullptr;         // x fastest, then y, then z
   std::array<int, 3> dims{0, 0, 0};  // samples per axis
-  std::array<int, 3> first_cell{
-      1, 1, 1};  // global 1-based cell index of sample 0 (its centre is at first_cell - 0.5)
+  // Global 1-based cell index of sample 0 (its centre is at first_cell - 0.5).
+  std::array<int, 3> first_cell{1, 1, 1};
 };
 
 enum class NormalSource { None, Gradient /* 3x3x3 Sobel-type of the values */, Given };
@@ -54,7 +54,7 @@ inline constexpr double kEdgeMargin = 1.0 / 1024;
 double gas_value(double iso);
 
 // Throws std::invalid_argument naming the cause for a bad view (no values, a dimension not in 1..2^28),
-// a non-finite iso, Given normals without given_normals or threads < 0; std::length_error beyond 2^31
+// a non-finite iso, Given normals without given_normals or threads < 0; std::length_error beyond 2^32
 // vertices.
 template <class T>
 Mesh extract(const VolumeView<T>& volume, const ExtractOptions& options);
