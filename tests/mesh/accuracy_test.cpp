@@ -118,6 +118,31 @@ TEST(Accuracy, GivenNormalsAreInterpolatedAndOrientedOutward) {
   EXPECT_LT(rms_normal_error(f, c), 10.0);
 }
 
+TEST(Accuracy, GivenNormalsKeepTheirConventionWhereTheFillLevelSurfaceLeansAway) {
+  // Fill levels put the 0.5 surface up to ~0.09 cells off the sphere, so some cut edges meet the exact
+  // normal at a slightly negative angle: orienting each normal by its own edge would flip those.
+  const int n = 40;
+  const std::array<double, 3> c{20.13, 19.79, 20.05};
+  const auto fill = test::sphere_fill({n, n, n}, c, 16, 16);
+  std::vector<float> normals(3 * fill.size());
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double d[3] = {x + 0.5 - c[0], y + 0.5 - c[1], z + 0.5 - c[2]};
+        const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        for (int k = 0; k < 3; ++k) normals[3 * (x + n * (y + n * std::size_t(z))) + k] = float(d[k] / len);
+      }
+  ExtractOptions o;
+  o.normals = NormalSource::Given;
+  o.given_normals = normals.data();
+  const auto m = extract(view(fill, {n, n, n}), o);
+  double worst = 0;
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    worst = std::max(worst, test::normal_error_deg(m.normals[i], m.vertices[i], c));
+  EXPECT_LT(worst, 2.0);
+  EXPECT_LT(rms_normal_error(m, c), 0.2);
+}
+
 TEST(Accuracy, NormalsOffWritesNone) {
   const auto fill = test::sphere_fill({10, 10, 10}, {5, 5, 5}, 3);
   ExtractOptions o;
