@@ -53,7 +53,23 @@ int main(int argc, char** argv) {
       fprintf(stderr, "put_flags took floats: %s\n", povstream_last_error(a));
       return 1;
     }
+    /* Fill levels (all liquid here): OK, or DROPPED once the tiny queue is full; normals of one
+     * component are refused with a reason. */
+    const int fill = povstream_put_fill_levels(a, &p, NULL);
+    if (fill == POVSTREAM_ERROR) {
+      fprintf(stderr, "put_fill_levels failed: %s\n", povstream_last_error(a));
+      return 1;
+    }
+    if (step == 0 && (povstream_put_fill_levels(a, &p, &p) != POVSTREAM_ERROR ||
+                      !strstr(povstream_last_error(a), "normals have 3 components, got 1"))) {
+      fprintf(stderr, "put_fill_levels took scalar normals: %s\n", povstream_last_error(a));
+      return 1;
+    }
     if (povstream_end_frame(a, &st) == POVSTREAM_ERROR) return 1;
+    if (fill == POVSTREAM_DROPPED && !st.dropped) {
+      fprintf(stderr, "put_fill_levels said DROPPED in a frame that was not dropped\n");
+      return 1;
+    }
     ++frames;
   }
   povstream_frame_stats last = {0};
