@@ -20,6 +20,8 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include <sys/resource.h>
+
 #include "povstream.pb.h"
 #include "povstream/mesh/marching_cubes.hpp"
 #include "povstream/scene/freesurface.hpp"
@@ -118,6 +120,14 @@ void send(zmq::socket_t& s, const wire::Header& h, const std::string& bulk, bool
   if (with_bulk) s.send(zmq::buffer(bulk));
 }
 
+// CPU seconds this process has used (every thread): on a loaded machine the frame rate measures the
+// neighbours too, the CPU time per frame does not.
+double cpu_seconds() {
+  rusage u;
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -204,6 +214,7 @@ int main(int argc, char** argv) {
   send(dealer, c, "", false);
 
   const auto start = Clock::now();
+  const double cpu0 = cpu_seconds();
   for (int fr = 0; fr < frames; ++fr) {
     for (const Part& p : encoded[fr]) send(dealer, p.h, p.bulk, true);
     wire::Header e;
@@ -226,12 +237,13 @@ int main(int argc, char** argv) {
   while (server.counters().frames_written < std::uint64_t(frames) && rc == -2)
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   const auto done = Clock::now();
+  const double cpu = cpu_seconds() - cpu0;
   t.join();
   std::printf(
       "%d frames of %d^3 (%.1f MB of bands, %.3f of dense), %d writers: sent in %.2f s, written in "
-      "%.2f s: %.2f frames/s sustained\n",
+      "%.2f s: %.2f frames/s sustained; %.2f CPU s per frame (ingest, writers, ZeroMQ)\n",
       frames, n, bytes / 1e6, double(bytes) / (double(frames) * n * n * n * 4), writers, seconds(start, sent),
-      seconds(start, done), frames / seconds(start, done));
+      seconds(start, done), frames / seconds(start, done), cpu / frames);
   fs::remove_all(out);
   return rc == 0 ? 0 : 1;
 }
