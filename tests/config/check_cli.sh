@@ -45,6 +45,13 @@ expect 0 "not given +z: the full extent of the domain is used" "$POVSTREAM" chec
 expect 0 "densfield-velocity.prm:4:11: warning: --domain 50,50,50 overrides the file's domain <60,40,30>" \
   "$POVSTREAM" check "$FIXTURES/densfield-velocity.prm" --domain 50,50,50
 
+# The freesurface block (Listing 12) is checked and listed; a bad iso level is an error at its place.
+expect 0 "mode +mesh: one welded triangle mesh where the fill level crosses 0.5" \
+  "$POVSTREAM" check --domain 64,64,64 "$FIXTURES/listing12-freesurface.prm"
+printf 'povray { }\nfreesurface {\n  smoothsurface 2;\n}\n' > fs.prm
+expect 2 "^fs.prm:3:17: in 'smoothsurface': expected a fill level strictly between 0 and 1" \
+  "$POVSTREAM" check fs.prm --domain 10,10,10
+
 # The solver's block is not checked here, and the summary says which command checks it.
 printf 'lbm { domain <10,10,10>; tua 0.8; }\npovray { spacing 2; }\n' > lbm.prm
 expect 0 "block \`lbm\` at lbm.prm:1:1: not checked by povstream check \(the solver's own block; \`lbm-mini --check lbm.prm\` checks it\)" \
