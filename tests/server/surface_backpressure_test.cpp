@@ -41,6 +41,7 @@ class SlowSurface : public povstream::server::stages::SurfaceStage {
       std::unique_lock<std::mutex> lock(gate_.m);
       ++gate_.entered;
       gate_.most_inside = std::max(gate_.most_inside, ++gate_.inside);
+      gate_.cv.notify_all();
       gate_.cv.wait(lock, [&] { return gate_.open; });
       --gate_.inside;
     }
@@ -102,13 +103,23 @@ TEST(SurfaceBackPressure, MeshingSlowerThanTheSolverQueuesWithinItsBoundThenTheR
   ASSERT_GT(a->stats().frames_dropped, 0u) << step << " frames and the rank never felt the slow stage";
   for (int i = 0; i < 20; ++i) frame();
   {
-    std::lock_guard<std::mutex> lock(gate.m);
+    // The one writer takes the first frame when it next looks at the queue (it may not have yet).
+    std::unique_lock<std::mutex> lock(gate.m);
+    gate.cv.wait_for(lock, seconds(300), [&] { return gate.entered > 0; });
     EXPECT_EQ(gate.most_inside, 1) << "one writer: one frame in the stage at a time";
     EXPECT_EQ(gate.entered, 1u);
     EXPECT_EQ(server.counters().frames_written, 0u);
     gate.open = true;
   }
   gate.cv.notify_all();
+  // Every frame reaches the server, written or (its EndOfFrame says dropped) discarded, before the rank
+  // closes: close gives up after a second without progress, which a loaded machine can take.
+  const std::uint64_t produced = a->stats().frames_produced;
+  for (auto end = steady_clock::now() + seconds(300); steady_clock::now() < end;) {
+    const auto c = server.counters();
+    if (c.frames_written + c.frames_discarded >= produced) break;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
   a->close();
   t.join();
   ASSERT_EQ(rc, 0);
