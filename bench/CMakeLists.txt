@@ -86,6 +86,7 @@ add_executable(bench_surface_stage surface_stage.cpp)
 target_link_libraries(bench_surface_stage PRIVATE povstream::server povstream::adaptor povstream::config
                                                   povstream::mesh povstream::proto povstream::cell_mask cppzmq)
 target_include_directories(bench_surface_stage PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
+
 # Not Google Benchmark: marching cubes against VTK's vtkFlyingEdges3D (optional: only when VTK is found;
 # POVSTREAM_WITH_VTK=1 deploy/install-deps.sh installs it) and the mesh accuracy tables, printed.
 add_executable(bench_mesh bench_mesh.cpp)
