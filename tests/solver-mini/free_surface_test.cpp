@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "povstream/lbm/comm.hpp"
@@ -207,6 +208,37 @@ TEST(FreeSurface, PeriodicAxisAcrossTheDam) {
           const std::size_t b = std::size_t(z) * p.domain[1] * p.domain[0] + x;
           ASSERT_NEAR(fill[a], fill[b], 1e-9) << x + 1 << "," << y + 1 << "," << z + 1;
         }
+}
+
+// The surge front of a collapsing column against Martin & Moyce (1952), column width a, height 2a
+// (n^2 = 2), a 2D dam (y periodic): front Z = x / a at T = t sqrt(2 g / a). Their measured Z(T) is
+// about 2.33 at T = 2 and 3.67 at T = 3. With a = 24 cells the front lags it by 7-10 % (a no-slip floor
+// at this resolution; it converges towards it with a and 1/viscosity); the bound is 15 % below, 5 % above.
+TEST(FreeSurface, DamFrontFollowsMartinMoyce) {
+  const int a = 24;
+  FreeSurfaceParams p;
+  p.domain = {10 * a, 2, 3 * a};
+  p.periodic = {false, true, false};
+  p.tau = 0.55;
+  p.gravity = {0, 0, -2e-4};
+  p.liquid = {{{1, 1, 1}, {a, 2, 2 * a}}};
+  Comm comm(MPI_COMM_WORLD, p.domain, p.periodic);
+  FreeSurfaceSolver s(p, comm);
+  const double time_scale = std::sqrt(2 * 2e-4 / a);
+  const std::array<std::pair<double, double>, 2> martin_moyce{{{2.0, 2.33}, {3.0, 3.67}}};
+  std::int64_t t = 0;
+  for (const auto& [T, Z_mm] : martin_moyce) {
+    while (double(t) * time_scale < T) s.step(), ++t;
+    const auto fill = s.gather_fill_levels();
+    if (world_rank() != 0) continue;
+    int front = 0;
+    for (int x = 0; x < p.domain[0]; ++x)
+      if (fill[std::size_t(x)] > 0.5) front = x + 1;  // the floor row (z = 1, y = 1)
+    const double Z = double(front) / a;
+    note("dam front at T = %.2f: Z = %.3f (Martin & Moyce %.2f)", T, Z, Z_mm);
+    EXPECT_GT(Z, 0.85 * Z_mm) << "T = " << T;
+    EXPECT_LT(Z, 1.05 * Z_mm) << "T = " << T;
+  }
 }
 
 TEST(FreeSurface, RejectsBadParameters) {
