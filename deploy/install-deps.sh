@@ -13,6 +13,8 @@ PACKAGES=(
   povray povray-includes
   ffmpeg
   python3
+  # The render farm's tests run a real single-node Slurm cluster (tests/slurm/cluster.sh).
+  slurm-wlm munge
 )
 # VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
 if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then
