@@ -10,6 +10,7 @@ add_library(povstream_server
   src/movie.cpp
   src/process.cpp
   src/render_pool.cpp
+  src/render_slurm.cpp
   src/run.cpp
   src/server.cpp
   src/stages/cellfield_stage.cpp
@@ -28,6 +29,7 @@ add_executable(povstream
   cli/signals.cpp
   cli/serve.cpp
   cli/render.cpp
+  cli/render_options.cpp
   cli/movie.cpp
   cli/df3.cpp
   cli/check.cpp

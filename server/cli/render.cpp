@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/render_pool.hpp"
+#include "render_options.hpp"
 #include "signals.hpp"
 
 namespace povstream::cli {
@@ -97,10 +98,10 @@ class Progress {
 Command add_render(CLI::App& app) {
   auto* sub = app.add_subcommand("render", "Render an output directory's frames with POV-Ray into png/");
   struct Opts {
-    std::string dir, frames, size = "640x480";
-    int camera = -1, workers = 1;  // camera -1: all
-    double antialias = 0;
+    std::string dir, frames;
+    int camera = -1;  // -1: all
     bool force = false;
+    RenderQueueCli queue;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("DIR", o->dir, "output directory written by povstream serve")
@@ -109,22 +110,19 @@ Command add_render(CLI::App& app) {
   sub->add_option("--camera", o->camera, "only this camera (default: all Cam<N>.pov)")
       ->check(int_range(0, 1 << 20));
   sub->add_option("--frames", o->frames, "frames A..B or N (default: every frame in manifest.tsv)");
-  sub->add_option("--workers", o->workers,
-                  "povray processes at once (1.." + std::to_string(kMaxWorkers) + ")")
-      ->check(int_range(1, kMaxWorkers))
-      ->capture_default_str();
-  sub->add_option("--size", o->size, size_help())->capture_default_str();
-  sub->add_option("--antialias", o->antialias, "POV-Ray antialiasing threshold (0: off)");
+  add_render_queue_options(sub, o->queue, "--backend", "local");
   sub->add_flag("--force", o->force, "render again frames that already have a picture");
   sub->footer(
       "Pictures are written as png/.Cam<N>_<frame>.<pid>.tmp.png and renamed when complete; temporaries "
-      "of killed renders are removed by the next run. SIGINT/SIGTERM stops the povray processes, removes "
-      "their temporaries and exits 130/143.");
+      "of killed renders are removed by the next run. Each render's POV-Ray output (all its attempts) is "
+      "kept in log/render_<frame>_<cam>.log and every attempt is a line of log/jobs.tsv. --backend none "
+      "lists the renders that would run. --backend slurm submits one sbatch job per picture (SLURM_CONF "
+      "and the cluster's defaults apply) and follows it with squeue/scontrol. SIGINT/SIGTERM stops the "
+      "povray processes (slurm: scancel), removes their temporaries and exits 130/143.");
   return {
       sub, [o] {
-        server::RenderSettings s;
-        std::tie(s.width, s.height) = parse_size(o->size);
-        s.antialias = o->antialias;
+        finish_render_queue_options(o->queue, "--backend");
+        const auto& q = o->queue.queue;
         const auto cams = cameras_in(o->dir);
         if (cams.empty())
           throw UsageError("no Cam<N>.pov in " + o->dir + ": not a povstream output directory");
@@ -151,9 +149,23 @@ Command add_render(CLI::App& app) {
         if (selected == 0)
           throw UsageError("no frame " + (first == last ? std::to_string(first) : "in " + o->frames) +
                            " in " + o->dir + ": manifest.tsv lists frames " + describe_frames(entries));
-        const auto& stop = stop_on_signals("stopping the povray processes (Ctrl-C again to quit at once)");
+        for (const auto& [cam, settings] : q.cameras)
+          if (std::find(cams.begin(), cams.end(), cam) == cams.end())
+            throw UsageError("--cam-settings names camera " + std::to_string(cam) + ", but " + o->dir +
+                             " has " + list_cameras(cams));
+        if (q.backend == server::RenderBackend::None) {
+          std::sort(jobs.begin(), jobs.end(), [&](const server::RenderJob& a, const server::RenderJob& b) {
+            if (a.frame != b.frame)
+              return q.order == server::RenderOrder::NewestFirst ? a.frame > b.frame : a.frame < b.frame;
+            return a.camera < b.camera;
+          });
+          for (const auto& j : jobs) std::printf("%s\n", server::png_path(j.camera, j.frame).c_str());
+          std::fprintf(stderr, "--backend none: %zu render(s) not done\n", jobs.size());
+          return kExitOk;
+        }
+        const auto& stop = stop_on_signals("stopping the renders (Ctrl-C again to quit at once)");
         Progress progress(jobs.size());
-        server::RenderPool pool(o->dir, o->workers, s);
+        server::RenderPool pool(o->dir, q);
         if (pool.stale_removed())
           std::fprintf(stderr, "removed %zu temporary picture(s) of killed renders from %s/png\n",
                        pool.stale_removed(), o->dir.c_str());
@@ -165,6 +177,10 @@ Command add_render(CLI::App& app) {
         }
         pool.on_done([&](const server::RenderJob& j, const std::string& err) {
           progress.done(server::png_path(j.camera, j.frame), err);
+        });
+        pool.on_retry([&](const server::RenderJob& j, const std::string& err) {
+          std::fprintf(stderr, "%s: attempt %d of %d failed, queued again: %s\n",
+                       server::png_path(j.camera, j.frame).c_str(), j.attempt, q.retries + 1, err.c_str());
         });
         for (const auto& j : jobs) pool.submit(j);
         if (!pool.drain_unless(stop)) {

@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "povstream/server/server.hpp"
+#include "render_options.hpp"
 #include "signals.hpp"
 
 namespace povstream::cli {
@@ -12,7 +13,7 @@ Command add_serve(CLI::App& app) {
   auto* sub =
       app.add_subcommand("serve", "Gather frames from a running solver's ranks, write the scene, render it");
   auto o = std::make_shared<server::ServeOptions>();
-  auto size = std::make_shared<std::string>("640x480");
+  auto queue = std::make_shared<RenderQueueCli>();
   auto verbose = std::make_shared<bool>(false);
   sub->add_option("--listen", o->listen,
                   "ZeroMQ endpoint to bind: tcp://HOST:PORT (PORT 1..65535, or * for any free port) or "
@@ -23,20 +24,11 @@ Command add_serve(CLI::App& app) {
                   "output directory (Globals.inc, Cam<N>.pov, dat/, res/, png/); created if missing")
       ->required()
       ->check(not_empty("name a directory (. for the current one)"));
-  sub->add_option("--render", o->render,
-                  "render completed frames: none or local (a pool of povray processes)")
-      ->check(CLI::IsMember({"none", "local"}))
-      ->capture_default_str();
-  sub->add_option("--workers", o->workers,
-                  "povray processes for --render local (1.." + std::to_string(kMaxWorkers) + ")")
-      ->check(int_range(1, kMaxWorkers))
-      ->capture_default_str();
   sub->add_option("--writers", o->writers,
                   "writer threads: frames are written in parallel and committed in frame order (1..64)")
       ->check(int_range(1, 64))
       ->capture_default_str();
-  sub->add_option("--size", *size, size_help())->capture_default_str();
-  sub->add_option("--antialias", o->render_settings.antialias, "POV-Ray antialiasing threshold (0: off)");
+  add_render_queue_options(sub, *queue, "--render", "none");
   sub->add_flag("--exit-after-run", o->exit_after_run,
                 "exit when every rank of the run has closed and all is written");
   sub->add_option("--max-pending", o->max_pending,
@@ -48,11 +40,16 @@ Command add_serve(CLI::App& app) {
   sub->footer(
       "Stopping: the first SIGINT (Ctrl-C) or SIGTERM reads what has already arrived for at most 2 s, writes "
       "the frames that are complete and manifest.tsv, stops the povray processes (within 2 s), prints a "
-      "summary and exits 0. A second signal exits at once with 130 (SIGINT) or 143 (SIGTERM).");
-  return {sub, [o, size, verbose] {
-            auto [w, h] = parse_size(*size);
-            o->render_settings.width = w;
-            o->render_settings.height = h;
+      "summary and exits 0 (slurm: the render jobs in the batch system are cancelled). A second signal exits "
+      "at once with 130 (SIGINT) or 143 (SIGTERM). Each committed frame becomes one render job per camera; "
+      "POV-Ray's output of each is kept in OUT/log/render_<frame>_<cam>.log, every attempt in "
+      "OUT/log/jobs.tsv.");
+  return {sub, [o, queue, verbose] {
+            finish_render_queue_options(*queue, "--render");
+            o->render = queue->backend;
+            o->workers = queue->queue.workers;
+            o->render_settings = queue->queue.settings;
+            o->render_queue = queue->queue;
             if (*verbose) spdlog::set_level(spdlog::level::debug);
             const auto& stop = stop_on_signals(
                 "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");

@@ -4,11 +4,16 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 
 #include "povstream/server/process.hpp"
+#include "render_backend.hpp"
 
 namespace povstream::server {
 namespace fs = std::filesystem;
@@ -17,9 +22,113 @@ std::string png_path(int camera, std::uint64_t frame) {
   return "png/Cam" + std::to_string(camera) + "_" + std::to_string(frame) + ".png";
 }
 
-namespace {
+std::string log_path(int camera, std::uint64_t frame) {
+  return "log/render_" + std::to_string(frame) + "_" + std::to_string(camera) + ".log";
+}
 
-// POV-Ray's own messages for the lines that matter: errors and the file/line they name.
+RenderSettings CameraSettings::apply(RenderSettings s) const {
+  if (width) s.width = *width;
+  if (height) s.height = *height;
+  if (quality) s.quality = *quality;
+  if (antialias) s.antialias = *antialias;
+  if (photons) s.photons = *photons;
+  return s;
+}
+
+std::pair<int, CameraSettings> parse_camera_settings(const std::string& text) {
+  const auto bad = [&](const std::string& why) {
+    return std::invalid_argument("'" + text + "': " + why +
+                                 " (expected N:size=WxH,antialias=A,quality=Q,photons=on|off)");
+  };
+  const auto colon = text.find(':');
+  if (colon == std::string::npos || colon == 0) throw bad("no camera number before ':'");
+  const std::string cam = text.substr(0, colon);
+  if (cam.find_first_not_of("0123456789") != std::string::npos || cam.size() > 7)
+    throw bad("camera '" + cam + "' is not a camera number");
+  CameraSettings c;
+  std::istringstream items(text.substr(colon + 1));
+  std::string item;
+  int n = 0;
+  while (std::getline(items, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) throw bad("'" + item + "' is not KEY=VALUE");
+    const std::string k = item.substr(0, eq), v = item.substr(eq + 1);
+    std::istringstream in(v);
+    if (k == "size") {
+      long long w = 0, h = 0;
+      char x = 0;
+      if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || in.peek() != EOF || w < 1 || h < 1 ||
+          w > kMaxImageSide || h > kMaxImageSide)
+        throw bad("size '" + v + "' is not WIDTHxHEIGHT with sides 1.." + std::to_string(kMaxImageSide));
+      c.width = static_cast<int>(w);
+      c.height = static_cast<int>(h);
+    } else if (k == "antialias") {
+      double a = -1;
+      if (!(in >> a) || in.peek() != EOF || !(a >= 0 && a <= 3))
+        throw bad("antialias '" + v + "' is not a threshold 0..3 (0: off)");
+      c.antialias = a;
+    } else if (k == "quality") {
+      int q = -1;
+      if (!(in >> q) || in.peek() != EOF || q < 0 || q > 11) throw bad("quality '" + v + "' is not 0..11");
+      c.quality = q;
+    } else if (k == "photons") {
+      if (v != "on" && v != "off") throw bad("photons '" + v + "' is not on or off");
+      c.photons = v == "on";
+    } else {
+      throw bad("unknown key '" + k + "'");
+    }
+    ++n;
+  }
+  if (n == 0) throw bad("no setting after ':'");
+  return {std::stoi(cam), c};
+}
+
+RenderBackend parse_backend(const std::string& name) {
+  if (name == "none") return RenderBackend::None;
+  if (name == "local") return RenderBackend::Local;
+  if (name == "slurm") return RenderBackend::Slurm;
+  throw std::invalid_argument("unknown render backend '" + name + "' (none, local or slurm)");
+}
+
+std::string backend_name(RenderBackend b) {
+  switch (b) {
+    case RenderBackend::None:
+      return "none";
+    case RenderBackend::Local:
+      return "local";
+    case RenderBackend::Slurm:
+      return "slurm";
+  }
+  return "?";
+}
+
+namespace detail {
+
+std::string temporary_png(const RenderJob& job) {
+  return "png/.Cam" + std::to_string(job.camera) + "_" + std::to_string(job.frame) + "." +
+         std::to_string(getpid()) + ".tmp.png";
+}
+
+std::vector<std::string> povray_argv(const RenderJob& job, const RenderSettings& s,
+                                     const std::string& output) {
+  std::vector<std::string> argv{
+      "povray", "+ICam" + std::to_string(job.camera) + ".pov", "+O" + output, "+W" + std::to_string(s.width),
+      "+H" + std::to_string(s.height), "+Q" + std::to_string(s.quality), "+FN", "-D", "-P",
+      // No statistics, render or debug streams. Not -GA: that also drops the
+      // parser's "File 'x' line N: Parse Error" line, which +GF does not bring back.
+      "-GS", "-GR", "-GD", "Declare=timestep=" + std::to_string(job.frame),
+      std::string("Declare=povstream_photons=") + (s.photons ? "1" : "0")};
+  if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
+  if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
+  return argv;
+}
+
+std::string join_command(const std::vector<std::string>& argv) {
+  std::string s;
+  for (const auto& a : argv) s += (s.empty() ? "" : " ") + a;
+  return s;
+}
+
 std::string error_lines(const std::string& output) {
   std::istringstream in(output);
   std::string line, out;
@@ -31,7 +140,39 @@ std::string error_lines(const std::string& output) {
   return out.empty() ? output.substr(output.size() > 400 ? output.size() - 400 : 0) : out;
 }
 
-}  // namespace
+RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
+                           const std::atomic<bool>* cancel) {
+  RenderOutcome o;
+  std::error_code ec;
+  fs::create_directories(fs::path(out_dir) / "png", ec);
+  const std::string final_rel = png_path(job.camera, job.frame);
+  const std::string tmp_rel = temporary_png(job);
+  const auto argv = povray_argv(job, s, tmp_rel);
+  o.command = join_command(argv);
+  const auto t0 = std::chrono::steady_clock::now();
+  const ProcessResult r = run_process(argv, out_dir, s.timeout, cancel);
+  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  o.exit_code = r.exit_code;
+  o.output = r.output;
+  const auto fail = [&](std::string state, std::string error) {
+    fs::remove(fs::path(out_dir) / tmp_rel, ec);
+    o.state = std::move(state);
+    o.error = std::move(error);
+    return o;
+  };
+  if (r.cancelled) return fail("CANCELLED", "cancelled");
+  if (r.timed_out)
+    return fail("TIMEOUT", "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s");
+  if (r.exit_code != 0 || !fs::exists(fs::path(out_dir) / tmp_rel))
+    return fail("FAILED",
+                "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output));
+  fs::rename(fs::path(out_dir) / tmp_rel, fs::path(out_dir) / final_rel, ec);
+  if (ec) return fail("FAILED", "cannot rename " + tmp_rel + ": " + ec.message());
+  o.state = "COMPLETED";
+  return o;
+}
+
+}  // namespace detail
 
 std::size_t remove_stale_temporaries(const std::string& out_dir) {
   const std::regex re("\\.Cam[0-9]+_[0-9]+(\\.([0-9]+))?\\.tmp\\.png");
@@ -54,49 +195,34 @@ std::size_t remove_stale_temporaries(const std::string& out_dir) {
 
 std::string render_one(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
                        const std::atomic<bool>* cancel) {
-  std::error_code ec;
-  fs::create_directories(fs::path(out_dir) / "png", ec);
-  const std::string final_rel = png_path(job.camera, job.frame);
-  const std::string tmp_rel = "png/.Cam" + std::to_string(job.camera) + "_" + std::to_string(job.frame) +
-                              "." + std::to_string(getpid()) + ".tmp.png";
-  std::vector<std::string> argv{"povray",
-                                "+ICam" + std::to_string(job.camera) + ".pov",
-                                "+O" + tmp_rel,
-                                "+W" + std::to_string(s.width),
-                                "+H" + std::to_string(s.height),
-                                "+Q" + std::to_string(s.quality),
-                                "+FN",
-                                "-D",
-                                "-P",
-                                "-GA",  // no statistics/banners on the console; errors still come
-                                "+GF",
-                                "Declare=timestep=" + std::to_string(job.frame)};
-  if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
-  if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
-  const ProcessResult r = run_process(argv, out_dir, s.timeout, cancel);
-  if (r.cancelled) {
-    fs::remove(fs::path(out_dir) / tmp_rel, ec);
-    return "cancelled";
-  }
-  if (r.timed_out) {
-    fs::remove(fs::path(out_dir) / tmp_rel, ec);
-    return "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s";
-  }
-  if (r.exit_code != 0 || !fs::exists(fs::path(out_dir) / tmp_rel)) {
-    fs::remove(fs::path(out_dir) / tmp_rel, ec);
-    return "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output);
-  }
-  fs::rename(fs::path(out_dir) / tmp_rel, fs::path(out_dir) / final_rel, ec);
-  if (ec) return "cannot rename " + tmp_rel + ": " + ec.message();
-  return "";
+  return detail::render_local(out_dir, job, s, cancel).error;
 }
 
+namespace {
+RenderQueueOptions local_options(int workers, RenderSettings settings) {
+  RenderQueueOptions o;
+  o.workers = workers;
+  o.settings = settings;
+  return o;
+}
+}  // namespace
+
 RenderPool::RenderPool(std::string out_dir, int workers, RenderSettings settings)
-    : out_(std::move(out_dir)), settings_(settings) {
+    : RenderPool(std::move(out_dir), local_options(workers, settings)) {}
+
+RenderPool::RenderPool(std::string out_dir, RenderQueueOptions options)
+    : out_(std::move(out_dir)), o_(options) {
+  if (o_.backend == RenderBackend::None)
+    throw std::invalid_argument("a render queue needs a backend, not none");
   stale_removed_ = remove_stale_temporaries(out_);
-  workers = std::max(1, workers);
-  if (settings_.threads <= 0)
-    settings_.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / workers);
+  std::error_code ec;
+  fs::create_directories(fs::path(out_) / "log", ec);
+  const int workers = std::max(1, o_.workers);
+  if (o_.settings.threads <= 0)
+    o_.settings.threads = o_.backend == RenderBackend::Slurm
+                              ? 1
+                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / workers);
+  o_.retries = std::clamp(o_.retries, 0, kMaxRetries);
   for (int i = 0; i < workers; ++i) threads_.emplace_back([this] { work(); });
 }
 
@@ -109,6 +235,11 @@ RenderPool::~RenderPool() {
   for (auto& t : threads_) t.join();
 }
 
+RenderPool::Key RenderPool::key(const RenderJob& j) const {
+  const std::uint64_t f = o_.order == RenderOrder::NewestFirst ? UINT64_MAX - j.frame : j.frame;
+  return {j.attempt, f, j.camera};
+}
+
 void RenderPool::submit(const RenderJob& job) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -116,7 +247,10 @@ void RenderPool::submit(const RenderJob& job) {
       ++cancelled_;
       return;
     }
-    queue_.push_back(job);
+    RenderJob j = job;
+    j.attempt = 1;
+    // The same picture asked for twice while queued is rendered once.
+    if (!queue_.emplace(key(j), j).second) return;
   }
   wake_.notify_one();
 }
@@ -143,6 +277,40 @@ std::uint64_t RenderPool::cancel() {
   return cancelled_;
 }
 
+RenderOutcome RenderPool::attempt(const RenderJob& job) {
+  RenderSettings s = o_.settings;
+  if (auto c = o_.cameras.find(job.camera); c != o_.cameras.end()) s = c->second.apply(s);
+  if (o_.backend == RenderBackend::Slurm) return detail::render_slurm(out_, job, s, o_.slurm, cancel_);
+  return detail::render_local(out_, job, s, &cancel_);
+}
+
+// The job's log holds every attempt of its last run (the first attempt starts it afresh); jobs.tsv one
+// line per attempt, in the order they ended.
+void RenderPool::record(const RenderJob& job, const RenderOutcome& r) {
+  const fs::path log = fs::path(out_) / log_path(job.camera, job.frame);
+  {
+    std::ofstream f(log, job.attempt == 1 ? std::ios::trunc : std::ios::app);
+    f << "# attempt " << job.attempt << " of " << (o_.retries + 1) << ", " << backend_name(o_.backend)
+      << (r.job_id.empty() ? "" : " job " + r.job_id) << ": " << r.command << "\n"
+      << r.output << (r.output.empty() || r.output.back() == '\n' ? "" : "\n") << "# " << r.state << ", exit "
+      << r.exit_code << ", " << r.seconds << " s" << (r.error.empty() ? "" : ": " + r.error) << "\n";
+  }
+  std::lock_guard<std::mutex> lock(record_mutex_);
+  const fs::path tsv = fs::path(out_) / kJobsFile;
+  const bool fresh = !fs::exists(tsv);
+  std::ofstream f(tsv, std::ios::app);
+  if (fresh) f << "# frame\tcamera\tattempt\tbackend\tjob_id\tstate\texit\tseconds\tpng\tlog\terror\n";
+  std::string error = r.error;
+  for (char& c : error)
+    if (c == '\t' || c == '\n') c = ' ';
+  char secs[32];
+  std::snprintf(secs, sizeof secs, "%.3f", r.seconds);
+  f << job.frame << '\t' << job.camera << '\t' << job.attempt << '\t' << backend_name(o_.backend) << '\t'
+    << (r.job_id.empty() ? "-" : r.job_id) << '\t' << r.state << '\t' << r.exit_code << '\t' << secs << '\t'
+    << (r.error.empty() ? png_path(job.camera, job.frame) : "-") << '\t' << log_path(job.camera, job.frame)
+    << '\t' << (error.empty() ? "-" : error) << '\n';
+}
+
 void RenderPool::work() {
   for (;;) {
     RenderJob job;
@@ -150,21 +318,36 @@ void RenderPool::work() {
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
       if (queue_.empty()) return;  // stop requested and nothing left
-      job = queue_.front();
-      queue_.pop_front();
+      job = queue_.begin()->second;
+      queue_.erase(queue_.begin());
       ++busy_;
     }
-    const std::string error = render_one(out_, job, settings_, &cancel_);
-    if (!error.empty() && cancel_)
+    const RenderOutcome r = attempt(job);
+    record(job, r);
+    bool requeued = false;
+    if (!r.error.empty() && cancel_) {
       ++cancelled_;  // stopped on purpose: not a failure of the scene
-    else {
-      (error.empty() ? rendered_ : failed_)++;
-      if (on_done_) on_done_(job, error);
+    } else if (!r.error.empty() && job.attempt <= o_.retries) {
+      if (on_retry_) on_retry_(job, r.error);
+      RenderJob again = job;
+      ++again.attempt;
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (cancel_) {
+        ++cancelled_;
+      } else {
+        ++retried_;
+        queue_.emplace(key(again), again);
+        requeued = true;
+      }
+    } else {
+      (r.error.empty() ? rendered_ : failed_)++;
+      if (on_done_) on_done_(job, r.error);
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
       --busy_;
     }
+    if (requeued) wake_.notify_one();
     idle_.notify_all();
   }
 }

@@ -32,13 +32,22 @@ class Server::Impl {
     router_.set(zmq::sockopt::linger, 1000);
     router_.bind(o_.listen);
     std::filesystem::create_directories(std::filesystem::path(o_.out) / "png");
-    if (o_.render == "local") {
-      pool_ = std::make_unique<RenderPool>(o_.out, o_.workers, o_.render_settings);
+    if (o_.render != "none") {
+      RenderQueueOptions q = o_.render_queue;
+      q.backend = parse_backend(o_.render);
+      q.workers = o_.workers;
+      q.settings = o_.render_settings;
+      pool_ = std::make_unique<RenderPool>(o_.out, q);
       pool_->on_done([](const RenderJob& j, const std::string& err) {
         if (err.empty())
           spdlog::info("rendered {}", png_path(j.camera, j.frame));
         else
-          spdlog::error("render of camera {} frame {} failed: {}", j.camera, j.frame, err);
+          spdlog::error("render of camera {} frame {} failed: {} (log: {})", j.camera, j.frame, err,
+                        log_path(j.camera, j.frame));
+      });
+      pool_->on_retry([retries = q.retries](const RenderJob& j, const std::string& err) {
+        spdlog::warn("render of camera {} frame {} failed (attempt {} of {}), queued again: {}", j.camera,
+                     j.frame, j.attempt, retries + 1, err);
       });
     }
     PipelineOptions po;
@@ -161,7 +170,8 @@ class Server::Impl {
     if (ingest_.pending() > 0)
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", ingest_.pending());
     if (ingest_.waiting() > 0)
-      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived", ingest_.waiting());
+      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived",
+                   ingest_.waiting());
   }
 
   void log_summary(bool interrupted, std::uint64_t not_rendered) {

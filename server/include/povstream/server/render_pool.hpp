@@ -1,15 +1,24 @@
 #pragma once
-// `--render local`: a pool of N povray processes rendering (frame, camera) jobs into
-// png/Cam<N>_<frame>.png (written as png/.Cam<N>_<frame>.<pid>.tmp.png, then renamed).
+// The render queue: (frame, camera) jobs, ordered by priority, retried on failure, run by a backend:
+//   local: a pool of N povray processes on this machine;
+//   slurm: one sbatch job per render against the cluster's slurmctld, at most N in the batch system at
+//          once, followed with squeue and `scontrol show job` (sacct when the job has left slurmctld).
+// Pictures go to png/Cam<N>_<frame>.png: POV-Ray writes png/.Cam<N>_<frame>.<pid>.tmp.png (pid: this
+// process's), renamed when the render succeeded, so a picture in png/ is always complete.
+// Every attempt is kept: POV-Ray's output in log/render_<frame>_<cam>.log (all attempts of the job's
+// last run) and one line in log/jobs.tsv (frame, camera, attempt, backend, job id, state, exit status,
+// seconds, error).
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <functional>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 namespace povstream::server {
@@ -19,22 +28,76 @@ struct RenderSettings {
   int height = 480;
   double antialias = 0.0;  // 0: off; else POV-Ray's +A threshold
   int quality = 9;         // POV-Ray +Q
-  int threads = 0;         // POV-Ray +WT per process; 0: cores / workers
-  std::chrono::milliseconds timeout{std::chrono::minutes(10)};
+  int threads = 0;  // POV-Ray +WT per render (slurm: also --cpus-per-task); 0: local cores / workers, slurm 1
+  // POV-Ray has no switch for photons: every render declares povstream_photons (1 or 0); a scene turns its
+  // photons block on it (`#if (povstream_photons) photons { ... } #end` in global_settings).
+  bool photons = true;
+  std::chrono::milliseconds timeout{std::chrono::minutes(10)};  // per attempt (slurm: the job's --time)
+};
+
+// One camera's departures from the queue's settings (--cam-settings).
+struct CameraSettings {
+  std::optional<int> width, height, quality;
+  std::optional<double> antialias;
+  std::optional<bool> photons;
+  RenderSettings apply(RenderSettings s) const;
+};
+
+// "N:size=WxH,antialias=A,quality=Q,photons=on|off" (any of the keys, at least one) -> {N, settings}.
+// Throws std::invalid_argument naming the part that is wrong.
+std::pair<int, CameraSettings> parse_camera_settings(const std::string& text);
+
+enum class RenderBackend { None, Local, Slurm };
+enum class RenderOrder {
+  InOrder,     // oldest frame first (a movie grows from its start)
+  NewestFirst  // the latest frame first (watching a running job)
+};
+RenderBackend parse_backend(const std::string& name);  // none | local | slurm; throws std::invalid_argument
+std::string backend_name(RenderBackend b);
+
+struct SlurmSettings {
+  std::string partition;                 // "" : the cluster's default
+  std::vector<std::string> sbatch_args;  // passed to every sbatch as they are (--account=..., --qos=...)
+  std::chrono::milliseconds poll{1000};  // squeue interval per job in flight
+};
+
+struct RenderQueueOptions {
+  RenderBackend backend = RenderBackend::Local;
+  int workers = 1;          // local: povray processes at once; slurm: jobs in the batch system at once
+  RenderSettings settings;  // the queue's
+  std::map<int, CameraSettings> cameras;  // per camera id, over `settings`
+  RenderOrder order = RenderOrder::InOrder;
+  int retries = 1;  // further attempts of a failed render; first attempts of other jobs go before them
+  SlurmSettings slurm;
 };
 
 struct RenderJob {
   std::uint64_t frame = 0;
   int camera = 0;
+  int attempt = 1;  // set by the queue
 };
 
 std::string png_path(int camera, std::uint64_t frame);  // relative: png/Cam<N>_<frame>.png
+std::string log_path(int camera, std::uint64_t frame);  // relative: log/render_<frame>_<cam>.log
+inline constexpr const char* kJobsFile = "log/jobs.tsv";
 
 // Image size limit per side (POV-Ray holds the whole picture in memory: 16384^2 is ~3 GB of RGBA floats).
 inline constexpr int kMaxImageSide = 16384;
+inline constexpr int kMaxRetries = 10;
 
-// Renders one job synchronously. Returns "" on success, else the reason with POV-Ray's error lines.
-// When `cancel` becomes true POV-Ray is stopped and its temporary picture removed.
+// One attempt of a render, whatever ran it.
+struct RenderOutcome {
+  std::string error;    // "" on success, else the reason with POV-Ray's error lines
+  std::string state;    // COMPLETED, FAILED, TIMEOUT, CANCELLED (slurm: the job's state)
+  int exit_code = -1;   // POV-Ray's (or the batch job's) exit status, -1 if none
+  std::string job_id;   // slurm's job id, "" for local
+  std::string command;  // what ran (the povray command line)
+  std::string output;   // POV-Ray's output
+  double seconds = 0;
+};
+
+// Renders one job locally, synchronously. Returns "" on success, else the reason with POV-Ray's error
+// lines. When `cancel` becomes true POV-Ray is stopped and its temporary picture removed.
 std::string render_one(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
                        const std::atomic<bool>* cancel = nullptr);
 
@@ -44,38 +107,50 @@ std::size_t remove_stale_temporaries(const std::string& out_dir);
 
 class RenderPool {
  public:
-  RenderPool(std::string out_dir, int workers, RenderSettings settings);
+  RenderPool(std::string out_dir, int workers, RenderSettings settings);  // local
+  RenderPool(std::string out_dir, RenderQueueOptions options);
   ~RenderPool();  // finishes the queued jobs (none after cancel)
   RenderPool(const RenderPool&) = delete;
   RenderPool& operator=(const RenderPool&) = delete;
 
   void submit(const RenderJob& job);
   void drain();  // blocks until every submitted job is done
-  // Drops the queued jobs, stops the running povray processes (within kTermGrace) and blocks until they
-  // are gone; jobs submitted afterwards are dropped too. Returns the jobs not rendered so far.
+  // Drops the queued jobs, stops the running renders (povray within kTermGrace; slurm: scancel) and
+  // blocks until they are gone; jobs submitted afterwards are dropped too. Returns the jobs not rendered.
   std::uint64_t cancel();
   // Like drain(), but returns early (false) once `stop` is true.
   bool drain_unless(const std::atomic<bool>& stop);
   std::uint64_t rendered() const { return rendered_; }
-  std::uint64_t failed() const { return failed_; }
+  std::uint64_t failed() const { return failed_; }  // after their last attempt
+  std::uint64_t retried() const { return retried_; }
   std::uint64_t cancelled() const { return cancelled_; }
   std::size_t stale_removed() const { return stale_removed_; }  // by the constructor
-  // Called (from a worker) after each job; for progress display.
+  const RenderQueueOptions& options() const { return o_; }
+  // Called (from a worker) after each job's last attempt; for progress display.
   void on_done(std::function<void(const RenderJob&, const std::string& error)> f) { on_done_ = std::move(f); }
+  // Called (from a worker) when a failed attempt is queued again.
+  void on_retry(std::function<void(const RenderJob&, const std::string& error)> f) {
+    on_retry_ = std::move(f);
+  }
 
  private:
+  // Queue order: first attempts before retries, then the frame order, then the camera.
+  using Key = std::tuple<int, std::uint64_t, int>;
+  Key key(const RenderJob& j) const;
   void work();
+  RenderOutcome attempt(const RenderJob& job);
+  void record(const RenderJob& job, const RenderOutcome& r);
   std::string out_;
-  RenderSettings settings_;
-  std::mutex mutex_;
+  RenderQueueOptions o_;
+  std::mutex mutex_, record_mutex_;
   std::condition_variable wake_, idle_;
-  std::deque<RenderJob> queue_;
+  std::map<Key, RenderJob> queue_;
   int busy_ = 0;
   bool stop_ = false;
   std::atomic<bool> cancel_{false};
   std::size_t stale_removed_ = 0;
-  std::atomic<std::uint64_t> rendered_{0}, failed_{0}, cancelled_{0};
-  std::function<void(const RenderJob&, const std::string&)> on_done_;
+  std::atomic<std::uint64_t> rendered_{0}, failed_{0}, retried_{0}, cancelled_{0};
+  std::function<void(const RenderJob&, const std::string&)> on_done_, on_retry_;
   std::vector<std::thread> threads_;
 };
 

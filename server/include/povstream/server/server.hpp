@@ -15,13 +15,15 @@ namespace povstream::server {
 struct ServeOptions {
   std::string listen = "tcp://127.0.0.1:5555";
   std::string out = "povray-out";
-  std::string render = "none";  // none | local
+  std::string render = "none";  // none | local | slurm
   int workers = 1;
   RenderSettings render_settings;
-  bool exit_after_run = false;    // stop once every rank of the run said goodbye (and all is written)
-  std::size_t max_pending = 16;   // frames gathered at once
-  int writers = 2;                // writer threads: frames are written in parallel, committed in order
-  std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
+  RenderQueueOptions render_queue;  // order, retries, per-camera settings, slurm (backend, workers and
+                                    // settings come from the three fields above)
+  bool exit_after_run = false;      // stop once every rank of the run said goodbye (and all is written)
+  std::size_t max_pending = 16;     // frames gathered at once
+  int writers = 2;                  // writer threads: frames are written in parallel, committed in order
+  std::size_t writer_queue = 64;    // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
   bool write = true;  // false: gather only (benchmarks of the ingest path)
 };
