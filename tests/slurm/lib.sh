@@ -2,6 +2,7 @@
 # plus a private single-node cluster (cluster.sh) stopped when the test ends, however it ends.
 source "$(dirname "$0")/../e2e/lib.sh"
 CASES="$HERE/../e2e/cases"
+BIN=$(cd "$BIN" && pwd)  # batch jobs run elsewhere
 if ! why=$("$HERE/cluster.sh" can-run); then
   echo "SKIP: $why"
   exit 77
