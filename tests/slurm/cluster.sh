@@ -68,14 +68,35 @@ stop() {
     w=$(cat "$dir/watchdog.pid")
     [[ "$w" =~ ^[0-9]+$ && "$w" != "$$" ]] && kill "$w" 2> /dev/null || true
   fi
+  # The jobs first: slurmd leaves its job steps running when it stops.
+  if [[ -f "$dir/run/slurmctld.pid" && -f "$dir/slurm.conf" ]]; then
+    local ids i
+    ids=$(SLURM_CONF="$dir/slurm.conf" squeue -h -o %A 2> /dev/null || true)
+    if [[ -n "$ids" ]]; then
+      # shellcheck disable=SC2086  # job ids are words
+      SLURM_CONF="$dir/slurm.conf" scancel $ids 2> /dev/null || true
+      for ((i = 0; i < 100; ++i)); do
+        [[ -z "$(SLURM_CONF="$dir/slurm.conf" squeue -h -o %A 2> /dev/null)" ]] && break
+        sleep 0.2
+      done
+    fi
+  fi
   stop_pidfile "$dir/run/slurmd.pid"
   stop_pidfile "$dir/run/slurmctld.pid"
   stop_pidfile "$dir/run/munged.pid"
-  # Job steps left by a killed slurmd (slurmstepd and what it ran) belong to this cluster's spool.
+  # What is left of a job step of this cluster (slurmstepd works in its log directory): it and what it ran.
   local p
   for p in $(pgrep -x slurmstepd || true); do
-    if tr '\0' ' ' < "/proc/$p/cmdline" 2> /dev/null | grep -q -- "$dir"; then kill -KILL "$p" 2> /dev/null || true; fi
+    [[ "$(readlink "/proc/$p/cwd" 2> /dev/null)" == "$dir"/* ]] && kill_tree "$p"
   done
+  return 0
+}
+
+# kill_tree PID: SIGKILL to PID and its descendants.
+kill_tree() {
+  local c
+  for c in $(pgrep -P "$1" || true); do kill_tree "$c"; done
+  kill -KILL "$1" 2> /dev/null || true
 }
 
 start() {
