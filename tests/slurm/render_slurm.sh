@@ -2,7 +2,8 @@
 # `povstream render --backend slurm` against a real single-node Slurm cluster (munged, slurmctld, slurmd):
 # the pictures come from sbatch jobs running POV-Ray and show the scene; every attempt has its line in
 # log/jobs.tsv and its output in the job's log; a render that fails is retried (bounded) and reported with
-# POV-Ray's error lines; a job killed in the batch system (scancel) is submitted again and succeeds.
+# POV-Ray's error lines; a job killed in the batch system (scancel) is submitted again and succeeds;
+# an interrupted render cancels its jobs.
 source "$(dirname "$0")/lib.sh"
 out="$WORK/out"
 make_frames "$out"
@@ -73,4 +74,22 @@ cat "$WORK/r3.log"
 line=$(jobs_tsv "$out" 3 0 2)
 [[ $(tsv_field 6 <<< "$line") == COMPLETED && $(tsv_field 5 <<< "$line") != "$first" ]] || fail "attempt 2: $line"
 [[ -f "$out/png/Cam0_3.png" ]] || fail "no picture after the retry"
+
+# 4. SIGINT while a job waits in the batch system: scancel, exit 130, nothing left in the queue or png/.
+scontrol update nodename=localhost state=drain reason=povstream-test
+"${R[@]}" --frames 2 > "$WORK/r4.log" 2>&1 &
+pid=$!
+pending() { squeue -h -n povstream-2-0 -t PENDING -o %i | grep -q .; }
+wait_for 120 "the render job was not queued" pending
+kill -INT "$pid"
+rc=0
+wait "$pid" || rc=$?
+cat "$WORK/r4.log"
+[[ $rc == 130 ]] || fail "interrupted slurm render: exit $rc, expected 130"
+[[ -z "$(squeue -h -n povstream-2-0 -o %i)" ]] || fail "the job outlived the interrupted render: $(squeue -n povstream-2-0)"
+[[ $(jobs_tsv "$out" 2 0 1 | tsv_field 6) == CANCELLED && -z "$(jobs_tsv "$out" 2 0 2)" ]] ||
+  fail "a stopped render is not retried: $(jobs_tsv "$out" 2 0 1)"
+grep -q "stopped: 0 rendered, 0 failed, 1 not rendered" "$WORK/r4.log" || fail "no account of what was not rendered"
+scontrol update nodename=localhost state=resume
+[[ ! -e "$out/png/Cam0_2.png" && -z "$(ls -a "$out/png" | grep tmp || true)" ]] || fail "png/ after the stop: $(ls -a "$out/png")"
 echo "PASS"
