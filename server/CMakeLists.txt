@@ -8,6 +8,7 @@ add_library(povstream_server
   src/ingest.cpp
   src/manifest.cpp
   src/movie.cpp
+  src/preview.cpp
   src/process.cpp
   src/render_pool.cpp
   src/run.cpp
@@ -31,5 +32,7 @@ add_executable(povstream
   cli/movie.cpp
   cli/df3.cpp
   cli/check.cpp
-  cli/cells.cpp)
+  cli/cells.cpp
+  cli/preview_options.cpp
+  cli/progress.cpp)
 target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config CLI11::CLI11 spdlog::spdlog)

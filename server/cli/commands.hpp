@@ -35,7 +35,7 @@ inline constexpr int kMaxWorkers = 256;
 inline constexpr int kMaxPending = 100000;
 
 // "640x480" -> {640, 480}; each side 1..server::kMaxImageSide.
-std::pair<int, int> parse_size(const std::string& text);
+std::pair<int, int> parse_size(const std::string& text, const std::string& option = "--size");
 std::string size_help();
 
 // Validators with messages that say what is wrong and what is expected.

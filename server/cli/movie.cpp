@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace povstream::cli {
 
@@ -26,7 +27,18 @@ Command add_movie(CLI::App& app) {
             if (server::movie_frames(o->dir, o->m.camera).empty())
               throw UsageError("no png/Cam" + std::to_string(o->m.camera) + "_<frame>.png in " + o->dir +
                                " (povstream render " + o->dir + " makes them)");
-            std::printf("%s\n", server::make_movie(o->dir, o->m).c_str());
+            Progress progress(server::movie_frames(o->dir, o->m.camera).size(), "encoded");
+            server::MovieOptions m = o->m;
+            m.progress = [&](std::size_t n, std::size_t) { progress.at(n, "video frames"); };
+            std::string movie;
+            try {
+              movie = server::make_movie(o->dir, m);
+            } catch (...) {
+              progress.finish();  // the error on a line of its own
+              throw;
+            }
+            progress.finish();
+            std::printf("%s\n", movie.c_str());
             return kExitOk;
           }};
 }

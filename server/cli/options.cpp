@@ -12,16 +12,16 @@ std::string size_help() {
   return "image size WIDTHxHEIGHT, each side 1.." + max;
 }
 
-std::pair<int, int> parse_size(const std::string& text) {
+std::pair<int, int> parse_size(const std::string& text, const std::string& option) {
   std::istringstream in(text);
   long long w = 0, h = 0;
   char x = 0;
   if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || w <= 0 || h <= 0 || in.peek() != EOF)
-    throw CLI::ValidationError("--size", "expected WIDTHxHEIGHT (each side 1.." +
-                                             std::to_string(server::kMaxImageSide) + "), got '" + text + "'");
+    throw CLI::ValidationError(option, "expected WIDTHxHEIGHT (each side 1.." +
+                                           std::to_string(server::kMaxImageSide) + "), got '" + text + "'");
   if (w > server::kMaxImageSide || h > server::kMaxImageSide)
-    throw CLI::ValidationError("--size", text + " is larger than the limit of " +
-                                             std::to_string(server::kMaxImageSide) + " pixels per side");
+    throw CLI::ValidationError(option, text + " is larger than the limit of " +
+                                           std::to_string(server::kMaxImageSide) + " pixels per side");
   return {static_cast<int>(w), static_cast<int>(h)};
 }
 

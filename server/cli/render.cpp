@@ -8,10 +8,14 @@
 #include <filesystem>
 #include <mutex>
 #include <regex>
+#include <thread>
 
 #include "commands.hpp"
 #include "povstream/server/manifest.hpp"
+#include "povstream/server/preview.hpp"
 #include "povstream/server/render_pool.hpp"
+#include "preview_options.hpp"
+#include "progress.hpp"
 #include "signals.hpp"
 
 namespace povstream::cli {
@@ -62,36 +66,6 @@ std::string describe_frames(const std::vector<server::ManifestEntry>& entries) {
   return s;
 }
 
-// One line, rewritten in place on a terminal; plain log lines otherwise.
-class Progress {
- public:
-  explicit Progress(std::size_t total) : total_(total), tty_(isatty(STDERR_FILENO)), start_(clock::now()) {}
-  void done(const std::string& what, const std::string& error) {
-    std::lock_guard<std::mutex> lock(m_);
-    ++n_;
-    const double s = std::chrono::duration<double>(clock::now() - start_).count();
-    const double eta = n_ ? s / n_ * (total_ - n_) : 0;
-    if (!error.empty())
-      std::fprintf(stderr, "%serror: %s: %s\n", tty_ ? "\r\033[K" : "", what.c_str(), error.c_str());
-    if (tty_) {
-      const int width = 30, filled = static_cast<int>(width * n_ / std::max<std::size_t>(total_, 1));
-      std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu  %.0f s elapsed, ETA %.0f s",
-                   std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), n_, total_, s,
-                   eta);
-      if (n_ == total_) std::fprintf(stderr, "\n");
-    } else if (error.empty()) {
-      std::fprintf(stderr, "rendered %s (%zu/%zu, ETA %.0f s)\n", what.c_str(), n_, total_, eta);
-    }
-  }
-
- private:
-  using clock = std::chrono::steady_clock;
-  std::mutex m_;
-  std::size_t total_, n_ = 0;
-  bool tty_;
-  clock::time_point start_;
-};
-
 }  // namespace
 
 Command add_render(CLI::App& app) {
@@ -103,6 +77,7 @@ Command add_render(CLI::App& app) {
     bool force = false;
   };
   auto o = std::make_shared<Opts>();
+  auto preview = std::make_shared<PreviewCli>();
   sub->add_option("DIR", o->dir, "output directory written by povstream serve")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -116,12 +91,13 @@ Command add_render(CLI::App& app) {
   sub->add_option("--size", o->size, size_help())->capture_default_str();
   sub->add_option("--antialias", o->antialias, "POV-Ray antialiasing threshold (0: off)");
   sub->add_flag("--force", o->force, "render again frames that already have a picture");
+  add_preview_options(sub, *preview);
   sub->footer(
       "Pictures are written as png/.Cam<N>_<frame>.<pid>.tmp.png and renamed when complete; temporaries "
       "of killed renders are removed by the next run. SIGINT/SIGTERM stops the povray processes, removes "
       "their temporaries and exits 130/143.");
   return {
-      sub, [o] {
+      sub, [o, preview] {
         server::RenderSettings s;
         std::tie(s.width, s.height) = parse_size(o->size);
         s.antialias = o->antialias;
@@ -151,8 +127,30 @@ Command add_render(CLI::App& app) {
         if (selected == 0)
           throw UsageError("no frame " + (first == last ? std::to_string(first) : "in " + o->frames) +
                            " in " + o->dir + ": manifest.tsv lists frames " + describe_frames(entries));
+        // --preview: every selected frame, in order, in a lane of its own ahead of the renders.
+        std::unique_ptr<server::PreviewLane> lane;
+        if (preview->finish()) {
+          auto& po = preview->options;
+          po.newest_only = false;
+          if (po.camera < 0) po.camera = o->camera >= 0 ? o->camera : cams.front();
+          if (std::find(cams.begin(), cams.end(), po.camera) == cams.end())
+            throw UsageError("no camera " + std::to_string(po.camera) + " in " + o->dir +
+                             " for --preview-camera: it has " + list_cameras(cams));
+          try {
+            lane = std::make_unique<server::PreviewLane>(o->dir, po);
+          } catch (const std::invalid_argument& e) {
+            throw UsageError(e.what());
+          }
+          const auto times = server::frame_write_times(o->dir);
+          for (const auto& e : entries) {
+            if (e.frame < first || e.frame > last) continue;
+            const auto t = times.find(e.frame);
+            lane->offer({e.frame, e.step, po.camera,
+                         t != times.end() ? t->second : std::chrono::system_clock::now()});
+          }
+        }
         const auto& stop = stop_on_signals("stopping the povray processes (Ctrl-C again to quit at once)");
-        Progress progress(jobs.size());
+        Progress progress(jobs.size(), "rendered");
         server::RenderPool pool(o->dir, o->workers, s);
         if (pool.stale_removed())
           std::fprintf(stderr, "removed %zu temporary picture(s) of killed renders from %s/png\n",
@@ -161,20 +159,35 @@ Command add_render(CLI::App& app) {
           std::fprintf(stderr,
                        "nothing to render in %s: all %zu picture(s) exist (--force renders them again)\n",
                        o->dir.c_str(), selected);
-          return kExitOk;
+          if (!lane) return kExitOk;
         }
         pool.on_done([&](const server::RenderJob& j, const std::string& err) {
           progress.done(server::png_path(j.camera, j.frame), err);
         });
         for (const auto& j : jobs) pool.submit(j);
-        if (!pool.drain_unless(stop)) {
+        if (!jobs.empty() && !pool.drain_unless(stop)) {
+          if (lane) lane->cancel();
           const auto left = pool.cancel();
           std::fprintf(stderr, "stopped: %llu rendered, %llu failed, %llu not rendered\n",
                        static_cast<unsigned long long>(pool.rendered()),
                        static_cast<unsigned long long>(pool.failed()), static_cast<unsigned long long>(left));
           return 128 + stop_signal();
         }
-        return pool.failed() ? kExitFailed : kExitOk;
+        if (lane) {
+          while (!lane->idle())  // the signal handler cannot notify: look at the flag every 100 ms
+            if (stop.load()) {
+              lane->cancel();
+              std::fprintf(stderr, "stopped: the previews not done are not rendered\n");
+              return 128 + stop_signal();
+            } else {
+              std::this_thread::sleep_for(std::chrono::milliseconds(100));
+            }
+          lane->close();
+          std::fprintf(stderr, "previews in %s: %llu rendered, %llu failed\n", lane->dir().c_str(),
+                       static_cast<unsigned long long>(lane->rendered()),
+                       static_cast<unsigned long long>(lane->failed()));
+        }
+        return pool.failed() || (lane && lane->failed()) ? kExitFailed : kExitOk;
       }};
 }
 

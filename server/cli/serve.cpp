@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "povstream/server/server.hpp"
+#include "preview_options.hpp"
 #include "signals.hpp"
 
 namespace povstream::cli {
@@ -14,6 +15,7 @@ Command add_serve(CLI::App& app) {
   auto o = std::make_shared<server::ServeOptions>();
   auto size = std::make_shared<std::string>("640x480");
   auto verbose = std::make_shared<bool>(false);
+  auto preview = std::make_shared<PreviewCli>();
   sub->add_option("--listen", o->listen,
                   "ZeroMQ endpoint to bind: tcp://HOST:PORT (PORT 1..65535, or * for any free port) or "
                   "ipc://PATH; loopback by default")
@@ -45,15 +47,17 @@ Command add_serve(CLI::App& app) {
       ->check(int_range(1, kMaxPending))
       ->capture_default_str();
   sub->add_flag("-v,--verbose", *verbose, "debug messages");
+  add_preview_options(sub, *preview);
   sub->footer(
       "Stopping: the first SIGINT (Ctrl-C) or SIGTERM reads what has already arrived for at most 2 s, writes "
       "the frames that are complete and manifest.tsv, stops the povray processes (within 2 s), prints a "
       "summary and exits 0. A second signal exits at once with 130 (SIGINT) or 143 (SIGTERM).");
-  return {sub, [o, size, verbose] {
+  return {sub, [o, size, verbose, preview] {
             auto [w, h] = parse_size(*size);
             o->render_settings.width = w;
             o->render_settings.height = h;
             if (*verbose) spdlog::set_level(spdlog::level::debug);
+            if (preview->finish()) o->preview = preview->options;
             const auto& stop = stop_on_signals(
                 "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");
             std::unique_ptr<server::Server> s;
@@ -61,6 +65,8 @@ Command add_serve(CLI::App& app) {
               s = std::make_unique<server::Server>(*o);
             } catch (const zmq::error_t& e) {
               throw std::runtime_error("cannot listen on " + o->listen + ": " + e.what());
+            } catch (const std::invalid_argument& e) {
+              throw UsageError(e.what());  // --preview names the output directory
             }
             return s->run(stop);
           }};

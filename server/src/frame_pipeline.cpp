@@ -149,6 +149,7 @@ void FramePipeline::commit(Done& d) {
   spdlog::info("frame {} (step {}) written: {} file(s), {:.2f} MB", w.frame, w.step, w.files.size(),
                w.bytes / 1e6);
   ++written_;
+  if (o_.on_commit) o_.on_commit(*d.run, w);
   if (renders_)
     for (const auto& cam : d.run->povray.cameras) renders_->submit({w.frame, cam.id});
 }

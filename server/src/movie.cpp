@@ -3,10 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <stdexcept>
+#include <thread>
 
 #include "povstream/server/process.hpp"
 
@@ -67,7 +71,34 @@ std::string make_movie(const std::string& dir, const MovieOptions& o) {
                                       "-r",
                                       fps,
                                       fs::absolute(tmp).string()};
-  const ProcessResult r = run_process(argv, seq.string(), std::chrono::minutes(10));
+  // ffmpeg's -progress writes `frame=N` blocks to a file while it encodes; read it for the caller's
+  // progress display while ffmpeg runs on its own thread.
+  ProcessResult r;
+  if (!o.progress) {
+    r = run_process(argv, seq.string(), std::chrono::minutes(10));
+  } else {
+    const fs::path progress = fs::absolute(seq / ".progress");
+    std::vector<std::string> with = argv;
+    with.insert(with.end() - 1, {"-nostats", "-progress", progress.string()});
+    std::atomic<bool> finished{false};
+    std::thread encoder([&] {
+      r = run_process(with, seq.string(), std::chrono::minutes(10));
+      finished = true;
+    });
+    std::size_t last = 0;
+    o.progress(0, frames.size());
+    while (!finished.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      std::ifstream in(progress);
+      std::string line;
+      std::size_t n = last;
+      while (std::getline(in, line))
+        if (line.rfind("frame=", 0) == 0) n = std::strtoull(line.c_str() + 6, nullptr, 10);
+      if (n > last) o.progress(last = std::min(n, frames.size()), frames.size());
+    }
+    encoder.join();
+    if (r.exit_code == 0 && last < frames.size()) o.progress(frames.size(), frames.size());
+  }
   std::error_code ec;
   fs::remove_all(seq, ec);
   if (r.exit_code != 0) {

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <mutex>
@@ -41,7 +43,15 @@ class Server::Impl {
           spdlog::error("render of camera {} frame {} failed: {}", j.camera, j.frame, err);
       });
     }
+    if (!o_.preview.dir.empty()) {
+      preview_ = std::make_unique<PreviewLane>(o_.out, o_.preview);
+      spdlog::info("preview of each frame in {}/index.html ({}x{}, +Q{}, photons {}; the latest {} kept)",
+                   o_.preview.dir, o_.preview.settings.width, o_.preview.settings.height,
+                   o_.preview.settings.quality, o_.preview.settings.photons ? "on" : "off", o_.preview.strip);
+    }
     PipelineOptions po;
+    if (preview_)
+      po.on_commit = [this](const RunConfig& run, const WrittenFrame& w) { offer_preview(run, w); };
     po.out = o_.out;
     po.writers = o_.writers;
     po.max_frames = o_.writer_queue;
@@ -72,6 +82,7 @@ class Server::Impl {
       // The renders go first: stopping povray takes at most its grace period; what is left can be
       // rendered later with `povstream render`.
       if (pool_) pool_->cancel();
+      if (preview_) preview_->cancel();
       const auto until = std::chrono::steady_clock::now() + kDrainFor;
       while (std::chrono::steady_clock::now() < until && receive(256) == 256) {
       }
@@ -79,6 +90,7 @@ class Server::Impl {
     }
     finish_pending();
     pipeline_->close();
+    if (preview_) preview_->close();  // the newest frame's preview, if one is waiting
     if (pool_) {
       if (!interrupted) pool_->drain();
       not_rendered = pool_->cancelled();
@@ -98,6 +110,11 @@ class Server::Impl {
     if (pool_) {
       c.renders_ok = pool_->rendered();
       c.renders_failed = pool_->failed();
+    }
+    if (preview_) {
+      c.previews_ok = preview_->rendered();
+      c.previews_skipped = preview_->skipped();
+      c.previews_failed = preview_->failed();
     }
     return c;
   }
@@ -156,12 +173,30 @@ class Server::Impl {
     ingest_.handle(parts);
   }
 
+  // The commit hook: the frame's preview, of the camera asked for (or the run's lowest one).
+  void offer_preview(const RunConfig& run, const WrittenFrame& w) {
+    const auto& cams = run.povray.cameras;
+    if (cams.empty()) return;
+    int cam = cams.front().id;
+    for (const auto& c : cams) cam = std::min(cam, c.id);
+    if (o_.preview.camera >= 0) {
+      bool found = false;
+      for (const auto& c : cams) found = found || c.id == o_.preview.camera;
+      if (found)
+        cam = o_.preview.camera;
+      else if (!preview_camera_warned_.exchange(true))
+        spdlog::warn("preview: the run has no camera {}; previews show camera {}", o_.preview.camera, cam);
+    }
+    preview_->offer({w.frame, w.step, cam, std::chrono::system_clock::now()});
+  }
+
   void finish_pending() {
     incomplete_ = ingest_.pending() + ingest_.waiting();
     if (ingest_.pending() > 0)
       spdlog::warn("{} frame(s) still incomplete at shutdown, not written", ingest_.pending());
     if (ingest_.waiting() > 0)
-      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived", ingest_.waiting());
+      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived",
+                   ingest_.waiting());
   }
 
   void log_summary(bool interrupted, std::uint64_t not_rendered) {
@@ -174,12 +209,17 @@ class Server::Impl {
         not_rendered
             ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered, o_.out)
             : "");
+    if (preview_)
+      spdlog::info("previews in {}: {} rendered, {} skipped (newer frames came first), {} failed",
+                   o_.preview.dir, c.previews_ok, c.previews_skipped, c.previews_failed);
   }
 
   ServeOptions o_;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
   std::unique_ptr<RenderPool> pool_;
+  std::unique_ptr<PreviewLane> preview_;  // before pipeline_: the pipeline's writers offer it frames
+  std::atomic<bool> preview_camera_warned_{false};
   std::unique_ptr<FramePipeline> pipeline_;  // complete frames to files, renders (frame_pipeline.hpp)
   Ingest ingest_;                            // the ingest thread's protocol state (ingest.hpp)
 

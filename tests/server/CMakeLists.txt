@@ -23,3 +23,8 @@ gtest_discover_tests(interpolation_test DISCOVERY_TIMEOUT 30)
 # `povstream cells` on a raw voxel file: usage and file errors, and its includes rendered by POV-Ray.
 add_test(NAME server.cells_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_cli.sh $<TARGET_FILE:povstream> ${POVRAY_EXECUTABLE})
+
+# The preview lane (--preview DIR): real POV-Ray renders, the files and the page it writes.
+add_executable(preview_test preview_test.cpp)
+target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
+gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)

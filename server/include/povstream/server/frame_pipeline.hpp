@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -35,6 +36,8 @@ struct PipelineOptions {
   std::size_t max_frames = 64;                   // frames queued or being written, at most
   std::size_t max_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
   bool write = true;                             // false: count frames only (benchmarks of ingest)
+  // Called for every committed frame, before its render jobs are queued (the preview lane's hook).
+  std::function<void(const RunConfig&, const WrittenFrame&)> on_commit;
 };
 
 class FramePipeline {

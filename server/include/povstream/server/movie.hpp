@@ -2,6 +2,7 @@
 // `povstream movie DIR`: the report's GenerateMPG.py — png/Cam<N>_<frame>.png in frame order to an MP4
 // with exactly one video frame per picture.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -12,6 +13,8 @@ struct MovieOptions {
   int camera = 0;
   double fps = 10;
   std::string out;  // default DIR/Cam<N>.mp4; missing directories are created
+  // Called while ffmpeg encodes (from the calling thread): video frames encoded so far, of `total`.
+  std::function<void(std::size_t encoded, std::size_t total)> progress;
 };
 
 // The camera's pictures in DIR/png in numeric frame order: (frame, file name).

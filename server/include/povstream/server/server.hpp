@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "povstream/server/preview.hpp"
 #include "povstream/server/render_pool.hpp"
 
 namespace povstream::server {
@@ -23,13 +24,15 @@ struct ServeOptions {
   int writers = 2;                // writer threads: frames are written in parallel, committed in order
   std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
-  bool write = true;  // false: gather only (benchmarks of the ingest path)
+  bool write = true;       // false: gather only (benchmarks of the ingest path)
+  PreviewOptions preview;  // preview.dir empty: no preview lane
 };
 
 struct ServeCounters {
   std::uint64_t messages = 0, bytes = 0, rejected = 0;
   std::uint64_t frames_written = 0, frames_discarded = 0;
   std::uint64_t renders_ok = 0, renders_failed = 0;
+  std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
 };
 
 class Server {

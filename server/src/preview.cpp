@@ -1,0 +1,422 @@
+#include "povstream/server/preview.hpp"
+
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+#include "povstream/scene/atomic_file.hpp"
+#include "povstream/scene/scene_writer.hpp"
+#include "povstream/server/process.hpp"
+
+namespace povstream::server {
+namespace fs = std::filesystem;
+
+void PreviewQueue::push(const PreviewFrame& f) {
+  if (newest_only_ && !waiting_.empty()) {
+    skipped_ += waiting_.size();
+    skipped_since_pop_ += waiting_.size();
+    waiting_.clear();
+  }
+  waiting_.push_back(f);
+}
+
+std::optional<PreviewFrame> PreviewQueue::pop(std::uint64_t* skipped_before) {
+  if (waiting_.empty()) return std::nullopt;
+  PreviewFrame f = waiting_.front();
+  waiting_.pop_front();
+  if (skipped_before) *skipped_before = skipped_since_pop_;
+  skipped_since_pop_ = 0;
+  return f;
+}
+
+namespace {
+
+std::string utc_text(std::chrono::system_clock::time_point t) {
+  const std::time_t s = std::chrono::system_clock::to_time_t(t);
+  std::tm tm{};
+  gmtime_r(&s, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", &tm);
+  return buf;
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+// A POV-Ray string literal.
+std::string pov_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// POV-Ray's own messages for the lines that matter: errors and the file/line they name.
+std::string error_lines(const std::string& output) {
+  std::istringstream in(output);
+  std::string line, out;
+  bool in_error = false;
+  while (std::getline(in, line)) {
+    if (in_error && !line.empty() && line[0] == ' ') {
+      out += line;  // POV-Ray wraps long messages onto lines that start with a space
+    } else if (line.find("rror") != std::string::npos || line.find("File '") != std::string::npos) {
+      out += (out.empty() ? "" : " | ") + line;
+      in_error = true;
+    } else {
+      in_error = false;
+    }
+  }
+  return out.empty() ? output.substr(output.size() > 400 ? output.size() - 400 : 0) : out;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string settings_text(const PreviewSettings& s) {
+  std::ostringstream t;
+  t << s.width << "x" << s.height << ", +Q" << s.quality << ", antialias "
+    << (s.antialias > 0 ? std::to_string(s.antialias) : std::string("off")) << ", photons "
+    << (s.photons ? "as the scene says" : "off");
+  return t.str();
+}
+
+std::string frame_caption(const PreviewFrame& f) {
+  return "frame " + std::to_string(f.frame) + " · step " + std::to_string(f.step);
+}
+
+}  // namespace
+
+std::string strip_file(const PreviewFrame& f) {
+  return "strip/Cam" + std::to_string(f.camera) + "_" + std::to_string(f.frame) + ".png";
+}
+
+std::string preview_page(const PreviewState& s) {
+  std::string t;
+  t += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
+  // A static page that reloads itself: no server, opens from a file:// URL. Every file it names is
+  // complete before the page that names it is renamed into place.
+  t += "<meta http-equiv=\"refresh\" content=\"" + std::to_string(s.refresh_s) + "\">\n";
+  t += "<title>povstream preview" + (s.latest ? ": " + frame_caption(*s.latest) : std::string()) +
+       "</title>\n";
+  t += "<style>\n"
+       "body { margin: 8px; background: #202020; color: #e0e0e0; font: 14px sans-serif; }\n"
+       "#latest { display: block; width: 640px; max-width: 100%; image-rendering: auto; background: #000; }\n"
+       "#info { margin: 6px 0; font-size: 18px; }\n"
+       ".meta { margin: 4px 0; color: #a0a0a0; }\n"
+       ".error { margin: 4px 0; color: #ff8080; }\n"
+       "#strip { display: flex; flex-wrap: wrap; gap: 6px; margin-top: 8px; }\n"
+       "#strip figure { margin: 0; }\n"
+       "#strip img { display: block; height: 72px; }\n"
+       "#strip figcaption { font-size: 11px; color: #a0a0a0; }\n"
+       "</style>\n</head>\n<body>\n";
+  if (!s.latest) {
+    t += "<p id=\"info\">waiting for the first frame</p>\n";
+  } else {
+    const PreviewFrame& f = *s.latest;
+    // The query string makes each new picture a new URL, so the browser does not show a cached one.
+    t += "<img id=\"latest\" src=\"latest.png?frame=" + std::to_string(f.frame) + "\" alt=\"" +
+         frame_caption(f) + "\">\n";
+    t += "<p id=\"info\" data-frame=\"" + std::to_string(f.frame) + "\" data-step=\"" +
+         std::to_string(f.step) + "\">" + frame_caption(f) + " · written " + utc_text(f.written) +
+         " · camera " + std::to_string(f.camera) + "</p>\n";
+  }
+  t += "<p class=\"meta\" id=\"counts\">previews: " + std::to_string(s.rendered) + " rendered, " +
+       std::to_string(s.skipped) + " skipped (newer frames came first), " + std::to_string(s.failed) +
+       " failed · " + html_escape(settings_text(s.settings)) + " · reloads every " +
+       std::to_string(s.refresh_s) + " s</p>\n";
+  if (!s.last_error.empty())
+    t += "<p class=\"error\" id=\"error\">last preview failed: " + html_escape(s.last_error) + "</p>\n";
+  t += "<div id=\"strip\">\n";
+  for (const auto& f : s.strip)
+    t += "<figure><img src=\"" + strip_file(f) + "\" alt=\"" + frame_caption(f) + "\"><figcaption>" +
+         frame_caption(f) + "</figcaption></figure>\n";
+  t += "</div>\n</body>\n</html>\n";
+  return t;
+}
+
+std::string preview_json(const PreviewState& s) {
+  std::ostringstream t;
+  t << "{\n";
+  if (s.latest) {
+    const PreviewFrame& f = *s.latest;
+    t << "  \"frame\": " << f.frame << ",\n  \"step\": " << f.step << ",\n  \"camera\": " << f.camera
+      << ",\n  \"written\": \"" << utc_text(f.written) << "\",\n  \"written_unix\": "
+      << std::chrono::duration_cast<std::chrono::seconds>(f.written.time_since_epoch()).count() << ",\n";
+  }
+  t << "  \"rendered\": " << s.rendered << ",\n  \"skipped\": " << s.skipped
+    << ",\n  \"failed\": " << s.failed << ",\n  \"last_error\": \"" << json_escape(s.last_error)
+    << "\",\n  \"settings\": {\"width\": " << s.settings.width << ", \"height\": " << s.settings.height
+    << ", \"quality\": " << s.settings.quality << ", \"antialias\": " << s.settings.antialias
+    << ", \"photons\": " << (s.settings.photons ? "true" : "false") << "},\n  \"strip\": [";
+  for (std::size_t i = 0; i < s.strip.size(); ++i)
+    t << (i ? ", " : "") << "{\"frame\": " << s.strip[i].frame << ", \"step\": " << s.strip[i].step
+      << ", \"file\": \"" << strip_file(s.strip[i]) << "\"}";
+  t << "]\n}\n";
+  return t.str();
+}
+
+std::string render_preview(const std::string& out_dir, const PreviewFrame& f, const PreviewSettings& s,
+                           std::string& png, const std::atomic<bool>* cancel) {
+  const std::string cam = "Cam" + std::to_string(f.camera);
+  if (!fs::exists(fs::path(out_dir) / (cam + ".pov"))) return "no " + cam + ".pov in " + out_dir;
+  // The camera's scene as it is, then (photons off) a global photon spacing of 0: POV-Ray merges
+  // global_settings, and with that spacing it shoots no photons whatever the scene asked for.
+  std::string wrapper = "// povstream's preview of " + cam + ".pov (written by --preview; safe to delete)\n";
+  wrapper += "#version 3.7;\n#include " + pov_string(cam + ".pov") + "\n";
+  if (!s.photons) wrapper += "global_settings { photons { spacing 0 } }\n";
+  const std::string wrapper_rel = ".preview-" + cam + ".pov";
+  scene::write_text_atomic(out_dir, wrapper_rel, wrapper);
+
+  const std::string tmp_rel =
+      ".preview-" + cam + "_" + std::to_string(f.frame) + "." + std::to_string(getpid()) + ".tmp.png";
+  std::vector<std::string> argv{
+      "povray",
+      "+I" + wrapper_rel,
+      "+O" + tmp_rel,
+      "+W" + std::to_string(s.width),
+      "+H" + std::to_string(s.height),
+      "+Q" + std::to_string(s.quality),
+      "+FN",
+      "-D",
+      "-P",
+      "-GS",  // no statistics, no render messages; parse errors with their file and line
+      "-GR",
+      "Declare=timestep=" + std::to_string(f.frame)};
+  if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
+  if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
+  const ProcessResult r = run_process(argv, out_dir, s.timeout, cancel);
+  const fs::path tmp = fs::path(out_dir) / tmp_rel;
+  std::error_code ec;
+  std::string error;
+  if (r.cancelled)
+    error = "cancelled";
+  else if (r.timed_out)
+    error = "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s";
+  else if (r.exit_code != 0 || !fs::exists(tmp))
+    error = "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output);
+  else
+    png = read_file(tmp);
+  fs::remove(tmp, ec);
+  return error;
+}
+
+std::map<std::uint64_t, std::chrono::system_clock::time_point> frame_write_times(const std::string& out_dir) {
+  std::map<std::uint64_t, std::chrono::system_clock::time_point> times;
+  const std::regex re(".*_([0-9]{1,18})\\.(inc|df3)");
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(fs::path(out_dir) / "dat", ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    std::smatch m;
+    const std::string name = it->path().filename().string();
+    if (!std::regex_match(name, m, re)) continue;
+    struct stat st {};
+    if (::stat(it->path().c_str(), &st) != 0) continue;
+    const auto t = std::chrono::system_clock::from_time_t(st.st_mtime);
+    auto& slot = times[std::stoull(m[1])];
+    slot = std::max(slot, t);
+  }
+  return times;
+}
+
+PreviewLane::PreviewLane(std::string out_dir, PreviewOptions o)
+    : out_(std::move(out_dir)), o_(std::move(o)), queue_(o_.newest_only) {
+  std::error_code ec;
+  const auto normal = [&](const std::string& p) {
+    fs::path n = fs::weakly_canonical(fs::absolute(p), ec).lexically_normal();
+    return n.has_filename() ? n : n.parent_path();  // "a/b/" as "a/b"
+  };
+  const fs::path dir = normal(o_.dir), out = normal(out_);
+  if (dir == out || dir == out / "png")
+    throw std::invalid_argument("--preview " + o_.dir + " is the output directory" +
+                                std::string(dir == out ? "" : "'s png/") +
+                                ": name a directory of its own (e.g. " + (out / "preview").string() + ")");
+  fs::create_directories(fs::path(o_.dir) / "strip", ec);
+  if (ec) throw std::runtime_error("cannot create the preview directory " + o_.dir + ": " + ec.message());
+  // The strip of an earlier run would mix with this one's: its pictures go (only files named like ours).
+  const std::regex ours("Cam[0-9]+_[0-9]+\\.png|\\..*\\.tmp.*");
+  for (const auto& e : fs::directory_iterator(fs::path(o_.dir) / "strip", ec))
+    if (std::regex_match(e.path().filename().string(), ours)) fs::remove(e.path(), ec);
+  o_.strip = std::max<std::size_t>(o_.strip, 1);
+  state_.settings = o_.settings;
+  state_.refresh_s = o_.refresh_s;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    write_page();
+  }
+  thread_ = std::thread([this] { work(); });
+}
+
+PreviewLane::~PreviewLane() {
+  close();
+}
+
+void PreviewLane::offer(const PreviewFrame& f) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closing_) return;
+    queue_.push(f);
+  }
+  wake_.notify_one();
+}
+
+void PreviewLane::close() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closing_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void PreviewLane::cancel() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closing_ = true;
+    queue_.clear();
+    cancel_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+bool PreviewLane::idle() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return queue_.empty() && !busy_;
+}
+
+std::uint64_t PreviewLane::rendered() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return state_.rendered;
+}
+std::uint64_t PreviewLane::skipped() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return queue_.skipped();
+}
+std::uint64_t PreviewLane::failed() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return state_.failed;
+}
+
+void PreviewLane::work() {
+  for (;;) {
+    PreviewFrame f;
+    std::uint64_t skipped = 0;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      busy_ = false;
+      wake_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+      if (cancel_ || queue_.empty()) return;
+      f = *queue_.pop(&skipped);
+      busy_ = true;
+    }
+    if (skipped > 0)
+      spdlog::info(
+          "preview: frame {} (step {}), skipping {} older frame(s) that came while a preview rendered",
+          f.frame, f.step, skipped);
+    std::string png;
+    const std::string error = render_preview(out_, f, o_.settings, png, &cancel_);
+    if (cancel_) return;
+    if (error.empty()) {
+      try {
+        publish(f, png);
+        continue;
+      } catch (const std::exception& e) {
+        spdlog::error("preview of frame {} not written to {}: {}", f.frame, o_.dir, e.what());
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++state_.failed;
+        state_.last_error = e.what();
+        continue;
+      }
+    }
+    spdlog::error("preview of camera {} frame {} failed: {}", f.camera, f.frame, error);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++state_.failed;
+    state_.last_error = "frame " + std::to_string(f.frame) + ": " + error;
+    try {
+      write_page();
+    } catch (const std::exception& e) {
+      spdlog::error("preview page not written to {}: {}", o_.dir, e.what());
+    }
+  }
+}
+
+void PreviewLane::publish(const PreviewFrame& f, const std::string& png) {
+  // The strip picture first, then latest.png, then the pages that name them: whatever a reader loads,
+  // the files it names are complete.
+  const fs::path dir(o_.dir);
+  scene::write_file_atomic((dir / strip_file(f)).string(), png.data(), png.size());
+  scene::write_file_atomic((dir / "latest.png").string(), png.data(), png.size());
+  std::lock_guard<std::mutex> lock(mutex_);
+  state_.latest = f;
+  auto& strip = state_.strip;
+  for (auto it = strip.begin(); it != strip.end();)  // the same frame again: one place in the strip
+    it = strip_file(*it) == strip_file(f) ? strip.erase(it) : std::next(it);
+  strip.push_front(f);
+  while (strip.size() > o_.strip) {
+    std::error_code ec;
+    fs::remove(dir / strip_file(strip.back()), ec);
+    strip.pop_back();
+  }
+  ++state_.rendered;
+  state_.last_error.clear();
+  write_page();
+  spdlog::debug("preview of frame {} (step {}) in {}", f.frame, f.step, o_.dir);
+}
+
+void PreviewLane::write_page() {
+  state_.skipped = queue_.skipped();
+  scene::write_text_atomic(o_.dir, "latest.json", preview_json(state_));
+  scene::write_text_atomic(o_.dir, "index.html", preview_page(state_));
+}
+
+}  // namespace povstream::server

@@ -1,0 +1,293 @@
+// The preview lane (--preview DIR): which frames it renders, the files and the page it writes, and that
+// its renders are real POV-Ray pictures without photons.
+#include "povstream/server/preview.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <utime.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using namespace std::chrono;
+using namespace povstream::server;
+
+namespace {
+
+struct TempDir {
+  fs::path path =
+      fs::temp_directory_path() / ("povstream-preview-" + std::to_string(getpid()) + "-" +
+                                   std::to_string(steady_clock::now().time_since_epoch().count()));
+  TempDir() { fs::create_directories(path); }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void put(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+
+// The picture's RGB bytes, decoded by ffmpeg (PNG files differ in their metadata, pictures must not).
+std::string pixels(const std::string& png) {
+  const fs::path tmp =
+      fs::temp_directory_path() / ("povstream-preview-px-" + std::to_string(getpid()) + ".png");
+  std::ofstream(tmp, std::ios::binary) << png;
+  const std::string cmd = "ffmpeg -loglevel error -i '" + tmp.string() + "' -f rawvideo -pix_fmt rgb24 -";
+  std::string out;
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[65536];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+    pclose(p);
+  }
+  fs::remove(tmp);
+  return out;
+}
+
+PreviewFrame frame(std::uint64_t f, std::int64_t step, int cam = 0) {
+  return {f, step, cam, system_clock::from_time_t(1797355831)};  // 2026-12-15 17:30:31 UTC
+}
+
+// Cam0.pov of a scene whose colour is the frame: red rgb <timestep/10, 0, 0>, no lights needed.
+void colour_scene(const fs::path& out) {
+  put(out / "Cam0.pov",
+      "#version 3.7;\nglobal_settings { assumed_gamma 1.0 }\n"
+      "camera { location <0, 0, -5> look_at 0 }\n"
+      "background { rgb <timestep / 10, 0, 0> }\n");
+}
+
+}  // namespace
+
+TEST(PreviewQueue, NewestOnlyReplacesTheWaitingFramesAndCountsThem) {
+  PreviewQueue q(true);
+  q.push(frame(1, 10));
+  q.push(frame(2, 20));
+  q.push(frame(3, 30));
+  EXPECT_EQ(q.size(), 1u);
+  EXPECT_EQ(q.skipped(), 2u);
+  std::uint64_t skipped = 99;
+  auto f = q.pop(&skipped);
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->frame, 3u);
+  EXPECT_EQ(skipped, 2u);
+  EXPECT_FALSE(q.pop());
+  q.push(frame(4, 40));
+  f = q.pop(&skipped);
+  EXPECT_EQ(f->frame, 4u);
+  EXPECT_EQ(skipped, 0u);  // nothing replaced since the last pop
+  EXPECT_EQ(q.skipped(), 2u);
+}
+
+TEST(PreviewQueue, EveryFrameInOrderWhenNotNewestOnly) {
+  PreviewQueue q(false);
+  for (std::uint64_t i = 0; i < 5; ++i) q.push(frame(i, 10 * i));
+  for (std::uint64_t i = 0; i < 5; ++i) EXPECT_EQ(q.pop()->frame, i);
+  EXPECT_EQ(q.skipped(), 0u);
+}
+
+TEST(PreviewPage, ShowsTheLatestFrameItsStepAndTimeAndTheStrip) {
+  PreviewState s;
+  s.latest = frame(7, 700);
+  s.strip = {frame(7, 700), frame(5, 500), frame(2, 200)};
+  s.rendered = 3;
+  s.skipped = 4;
+  s.refresh_s = 3;
+  s.last_error = "povray failed: <parse error> & more";
+  const std::string page = preview_page(s);
+  EXPECT_NE(page.find("<meta http-equiv=\"refresh\" content=\"3\">"), std::string::npos);
+  EXPECT_NE(page.find("src=\"latest.png?frame=7\""), std::string::npos);
+  EXPECT_NE(page.find("frame 7 · step 700 · written 2026-12-15 17:30:31 UTC"), std::string::npos);
+  EXPECT_NE(page.find("3 rendered, 4 skipped"), std::string::npos);
+  EXPECT_NE(page.find("&lt;parse error&gt; &amp; more"), std::string::npos);
+  EXPECT_EQ(page.find("<parse error>"), std::string::npos);
+  // The strip newest first.
+  const auto a = page.find("strip/Cam0_7.png"), b = page.find("strip/Cam0_5.png"),
+             c = page.find("strip/Cam0_2.png");
+  ASSERT_NE(c, std::string::npos);
+  EXPECT_LT(a, b);
+  EXPECT_LT(b, c);
+  // Relative links only: the page works from a file:// URL wherever DIR is.
+  EXPECT_EQ(page.find("http://"), std::string::npos);
+  EXPECT_EQ(page.find("src=\"/"), std::string::npos);
+
+  PreviewState empty;
+  EXPECT_NE(preview_page(empty).find("waiting for the first frame"), std::string::npos);
+  EXPECT_EQ(preview_page(empty).find("latest.png"), std::string::npos);
+}
+
+TEST(PreviewPage, JsonHasTheLatestFrameAndTheCounts) {
+  PreviewState s;
+  s.latest = frame(7, 700);
+  s.strip = {frame(7, 700)};
+  s.rendered = 1;
+  s.last_error = "a \"quoted\"\nline";
+  const std::string j = preview_json(s);
+  EXPECT_NE(j.find("\"frame\": 7,"), std::string::npos);
+  EXPECT_NE(j.find("\"step\": 700,"), std::string::npos);
+  EXPECT_NE(j.find("\"written_unix\": 1797355831,"), std::string::npos);
+  EXPECT_NE(j.find("\"last_error\": \"a \\\"quoted\\\"\\u000aline\""), std::string::npos);
+  EXPECT_NE(j.find("\"strip\": [{\"frame\": 7, \"step\": 700, \"file\": \"strip/Cam0_7.png\"}]"),
+            std::string::npos);
+}
+
+// Photons off means the picture of the same scene without its global photons block, pixel for pixel.
+TEST(RenderPreview, PhotonsOffGivesThePictureWithoutPhotons) {
+  TempDir with, without;
+  const std::string scene =
+      "camera { location <0, 3, -5> look_at 0 }\n"
+      "light_source { <5, 10, -5> color rgb 1 photons { refraction on reflection on } }\n"
+      "plane { y, -1 pigment { rgb 1 } }\n"
+      "sphere { 0, 1 pigment { rgbf <1, 1, 1, 0.9> } interior { ior 1.5 }\n"
+      "  photons { target refraction on reflection on } }\n";
+  put(with.path / "Cam0.pov",
+      "#version 3.7;\nglobal_settings { assumed_gamma 1.0 photons { count 20000 } }\n" + scene);
+  put(without.path / "Cam0.pov", "#version 3.7;\nglobal_settings { assumed_gamma 1.0 }\n" + scene);
+  PreviewSettings s;
+  s.width = 64;
+  s.height = 48;
+  std::string off, on, none;
+  ASSERT_EQ(render_preview(with.path.string(), frame(0, 0), s, off), "");
+  ASSERT_EQ(render_preview(without.path.string(), frame(0, 0), s, none), "");
+  s.photons = true;
+  ASSERT_EQ(render_preview(with.path.string(), frame(0, 0), s, on), "");
+  const std::string p_off = pixels(off), p_on = pixels(on), p_none = pixels(none);
+  ASSERT_EQ(p_none.size(), 64u * 48u * 3u);
+  EXPECT_EQ(p_off, p_none) << "photons off still shows photons";
+  EXPECT_NE(p_on, p_none) << "the scene's photons do not show even when asked for (the test scene is wrong)";
+  // No temporaries are left in the output directory.
+  for (const auto& e : fs::directory_iterator(with.path))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(RenderPreview, ErrorsNameTheCauseWithPovRaysLines) {
+  TempDir out;
+  std::string png;
+  EXPECT_NE(render_preview(out.path.string(), frame(0, 0, 3), PreviewSettings{}, png).find("no Cam3.pov"),
+            std::string::npos);
+  put(out.path / "Cam0.pov", "#version 3.7;\nsphere { 0, 1 pigment { rgb nonsense_identifier } }\n");
+  const std::string e = render_preview(out.path.string(), frame(0, 0), PreviewSettings{}, png);
+  EXPECT_NE(e.find("povray failed"), std::string::npos) << e;
+  EXPECT_NE(e.find("nonsense_identifier"), std::string::npos) << e;
+  EXPECT_TRUE(png.empty());
+}
+
+// Every offered frame in order (render DIR --preview): the strip keeps the newest `strip`, latest.png is
+// the last frame's picture, the older strip pictures are removed, and the page names exactly the strip.
+TEST(PreviewLane, WritesLatestTheBoundedStripAndThePage) {
+  TempDir out, prev;
+  colour_scene(out.path);
+  fs::create_directories(prev.path / "strip");
+  put(prev.path / "strip" / "Cam0_99.png", "an earlier run's preview");
+  put(prev.path / "strip" / "notes.txt", "not ours");
+  PreviewOptions o;
+  o.dir = prev.path.string();
+  o.strip = 3;
+  o.newest_only = false;
+  o.settings.width = 16;
+  o.settings.height = 12;
+  {
+    PreviewLane lane(out.path.string(), o);
+    EXPECT_NE(slurp(prev.path / "index.html").find("waiting for the first frame"), std::string::npos);
+    EXPECT_FALSE(fs::exists(prev.path / "strip" / "Cam0_99.png"));  // the earlier run's strip is gone
+    EXPECT_TRUE(fs::exists(prev.path / "strip" / "notes.txt"));     // and nothing else
+    for (std::uint64_t f = 0; f < 6; ++f) lane.offer(frame(f, 100 * f));
+    lane.close();
+    EXPECT_EQ(lane.rendered(), 6u);
+    EXPECT_EQ(lane.skipped(), 0u);
+    EXPECT_EQ(lane.failed(), 0u);
+  }
+  std::vector<std::string> strip;
+  for (const auto& e : fs::directory_iterator(prev.path / "strip"))
+    if (e.path().extension() == ".png") strip.push_back(e.path().filename().string());
+  std::sort(strip.begin(), strip.end());
+  EXPECT_EQ(strip, (std::vector<std::string>{"Cam0_3.png", "Cam0_4.png", "Cam0_5.png"}));
+  const std::string latest = slurp(prev.path / "latest.png");
+  EXPECT_EQ(latest, slurp(prev.path / "strip" / "Cam0_5.png"));
+  // Frame 5's colour: red 0.5 (gamma 1.0 written as sRGB by POV-Ray: well above half of 255).
+  const std::string px = pixels(latest);
+  ASSERT_EQ(px.size(), 16u * 12u * 3u);
+  EXPECT_GT(static_cast<unsigned char>(px[0]), 150);
+  EXPECT_LT(static_cast<unsigned char>(px[1]), 10);
+  EXPECT_NE(pixels(slurp(prev.path / "strip" / "Cam0_3.png")), px);
+  const std::string page = slurp(prev.path / "index.html");
+  EXPECT_NE(page.find("frame 5 · step 500"), std::string::npos);
+  for (const char* f : {"Cam0_3", "Cam0_4", "Cam0_5"}) EXPECT_NE(page.find(f), std::string::npos) << f;
+  EXPECT_EQ(page.find("Cam0_2"), std::string::npos);
+  EXPECT_NE(slurp(prev.path / "latest.json").find("\"frame\": 5,"), std::string::npos);
+}
+
+TEST(PreviewLane, AFailedPreviewIsCountedAndShown) {
+  TempDir out, prev;
+  colour_scene(out.path);
+  PreviewOptions o;
+  o.dir = prev.path.string();
+  o.newest_only = false;
+  o.settings.width = 8;
+  o.settings.height = 8;
+  PreviewLane lane(out.path.string(), o);
+  lane.offer(frame(0, 0, 4));  // no Cam4.pov
+  lane.close();
+  EXPECT_EQ(lane.failed(), 1u);
+  EXPECT_NE(slurp(prev.path / "index.html").find("last preview failed: frame 0: no Cam4.pov"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(prev.path / "latest.png"));
+}
+
+TEST(PreviewLane, RefusesTheOutputDirectoryAndItsPng) {
+  TempDir out;
+  colour_scene(out.path);
+  PreviewOptions o;
+  o.dir = out.path.string();
+  EXPECT_THROW(PreviewLane(out.path.string(), o), std::invalid_argument);
+  o.dir = (out.path / "png" / ".").string();
+  EXPECT_THROW(PreviewLane(out.path.string(), o), std::invalid_argument);
+  o.dir = out.path.string() + "/png/";
+  EXPECT_THROW(PreviewLane(out.path.string(), o), std::invalid_argument);
+  o.dir = (out.path / "preview").string();
+  EXPECT_NO_THROW(PreviewLane(out.path.string(), o));
+}
+
+TEST(PreviewLane, CancelStopsWithoutRenderingWhatWaits) {
+  TempDir out, prev;
+  colour_scene(out.path);
+  PreviewOptions o;
+  o.dir = prev.path.string();
+  o.newest_only = false;
+  o.settings.width = 8;
+  o.settings.height = 8;
+  PreviewLane lane(out.path.string(), o);
+  for (std::uint64_t f = 0; f < 50; ++f) lane.offer(frame(f, f));
+  lane.cancel();
+  EXPECT_LT(lane.rendered(), 50u);
+  lane.offer(frame(60, 60));  // after cancel: dropped
+  lane.close();
+  EXPECT_FALSE(fs::exists(prev.path / "strip" / "Cam0_60.png"));
+}
+
+TEST(FrameWriteTimes, TheNewestFileOfEachFrameInDat) {
+  TempDir out;
+  const auto touch = [&](const fs::path& p, std::time_t t) {
+    put(p, "x");
+    utimbuf u{t, t};
+    ASSERT_EQ(utime(p.c_str(), &u), 0);
+  };
+  touch(out.path / "dat" / "DensField0_3.inc", 1000);
+  touch(out.path / "dat" / "0" / "DensField0Patch1_3.df3", 2000);
+  touch(out.path / "dat" / "CellField0_12.inc", 3000);
+  touch(out.path / "dat" / "unrelated.txt", 5000);
+  const auto t = frame_write_times(out.path.string());
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(system_clock::to_time_t(t.at(3)), 2000);
+  EXPECT_EQ(system_clock::to_time_t(t.at(12)), 3000);
+}
