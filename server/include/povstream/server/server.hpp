@@ -24,8 +24,10 @@ struct ServeOptions {
   int writers = 2;                // writer threads: frames are written in parallel, committed in order
   std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
-  bool write = true;       // false: gather only (benchmarks of the ingest path)
-  PreviewOptions preview;  // preview.dir empty: no preview lane
+  bool write = true;  // false: gather only (benchmarks of the ingest path)
+
+  // --preview DIR: a fast preview of each frame (preview.hpp); preview.dir empty: none.
+  PreviewOptions preview;
 };
 
 struct ServeCounters {
