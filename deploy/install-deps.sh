@@ -13,6 +13,7 @@ PACKAGES=(
   povray povray-includes
   ffmpeg
   python3
+  chromium  # headless, for the test of the --preview page
 )
 # VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
 if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then
