@@ -315,7 +315,10 @@ void PreviewLane::close() {
     closing_ = true;
   }
   wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  if (thread_.joinable()) {
+    thread_.join();
+    final_page();
+  }
 }
 
 void PreviewLane::cancel() {
@@ -326,7 +329,20 @@ void PreviewLane::cancel() {
     cancel_ = true;
   }
   wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  if (thread_.joinable()) {
+    thread_.join();
+    final_page();
+  }
+}
+
+void PreviewLane::final_page() {
+  // The counts as they ended (frames skipped after the last preview are in no page yet).
+  std::lock_guard<std::mutex> lock(mutex_);
+  try {
+    write_page();
+  } catch (const std::exception& e) {
+    spdlog::error("preview page not written to {}: {}", o_.dir, e.what());
+  }
 }
 
 bool PreviewLane::idle() const {

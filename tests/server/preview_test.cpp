@@ -270,6 +270,9 @@ TEST(PreviewLane, CancelStopsWithoutRenderingWhatWaits) {
   for (std::uint64_t f = 0; f < 50; ++f) lane.offer(frame(f, f));
   lane.cancel();
   EXPECT_LT(lane.rendered(), 50u);
+  // The page has the counts as the lane ended.
+  EXPECT_NE(slurp(prev.path / "latest.json").find("\"rendered\": " + std::to_string(lane.rendered()) + ","),
+            std::string::npos);
   lane.offer(frame(60, 60));  // after cancel: dropped
   lane.close();
   EXPECT_FALSE(fs::exists(prev.path / "strip" / "Cam0_60.png"));

@@ -116,6 +116,7 @@ class PreviewLane {
   void work();
   void publish(const PreviewFrame& f, const std::string& png);  // lane thread only
   void write_page();                                            // under mutex_
+  void final_page();
 
   std::string out_;
   PreviewOptions o_;
