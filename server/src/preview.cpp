@@ -247,6 +247,8 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
   else
     png = read_file(tmp);
   fs::remove(tmp, ec);
+  // POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
+  fs::remove(fs::path(tmp).replace_extension(".pov-state"), ec);
   return error;
 }
 

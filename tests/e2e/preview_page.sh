@@ -17,8 +17,9 @@ run_solver 4 "$ep" "$HERE/cases/cellfield-listing10.prm" > "$WORK/solver.log" 2>
   { cat "$WORK/solver.log"; fail "solver failed"; }
 wait_server "$SERVER_PID" 120
 cat "$out.log"
-# Frame 0 finds the lane idle, frame 1 waits for it: both are previewed, none skipped.
-grep -q "previews in $prev: 2 rendered, 0 skipped" "$out.log" || fail "the summary does not count 2 previews"
+# Frame 1 is always previewed; frame 0 too unless frame 1 came before the lane took it (then it is skipped).
+grep -Eq "previews in $prev: (2 rendered, 0 skipped|1 rendered, 1 skipped) \(newer frames came first\), 0 failed" "$out.log" ||
+  fail "the summary does not count 2 frames previewed or skipped"
 for f in index.html latest.png latest.json; do [[ -s "$prev/$f" ]] || fail "no $prev/$f"; done
 grep -q '"frame": 1,' "$prev/latest.json" || fail "latest.json is not frame 1: $(cat "$prev/latest.json")"
 grep -q '"step": 20,' "$prev/latest.json" || fail "latest.json has not frame 1's step 20"
@@ -104,9 +105,10 @@ while True:
                 frames.append(f)
     if last:
         break
+# How many versions the reader catches depends on the machine's speed; that none is partial does not.
 print(f"{reads} complete reads of latest.png, {len(versions)} different pictures; the page showed frames {frames}")
-if len(versions) < 2 or len(frames) < 2:
-    sys.exit("the preview did not change while the frames arrived")
+if not versions or not frames or frames[-1] != 11:
+    sys.exit("the reader did not see the preview of the last frame")
 PY
 reader=$!
 start_server "$ep" "$out" --preview "$prev"
@@ -160,4 +162,32 @@ set +e
 "$BIN/povstream" serve --out "$WORK/x" --preview "$WORK/p" --preview-size 0x5 > "$WORK/err.log" 2>&1
 [[ $? == 2 ]] && grep -q -- "--preview-size" "$WORK/err.log" || { cat "$WORK/err.log"; fail "--preview-size 0x5 is not refused"; }
 set -e
+
+# --- 4. Ctrl-C while a (big, slow) preview renders: exit 0, its povray stopped, no temporaries ----------
+ep=$(free_endpoint)
+out="$WORK/stop"
+prev="$WORK/stop-preview"
+sed 's/timesteps 300;/timesteps 1000000;/; s/progressEvery 300;/progressEvery 1000000;/' \
+  "$HERE/cases/canal-small.prm" > "$WORK/long.prm"
+"$BIN/povstream" serve --listen "$ep" --out "$out" --preview "$prev" --preview-size 3200x2400 > "$out.log" 2>&1 &
+pid=$!
+SERVERS+=("$pid")
+wait_for 60 "the server did not start" grep -q "listening on" "$out.log"
+POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 1 "$BIN/lbm-mini" "$WORK/long.prm" > "$WORK/solver.log" 2>&1 &
+solver=$!
+SERVERS+=("$solver")
+previewing() { [[ -n "$(povray_children "$pid")" ]]; }
+wait_for 120 "no preview povray started by the server" previewing
+kill -INT "$pid"
+rc=0
+wait "$pid" || rc=$?
+kill "$solver" 2> /dev/null || true
+wait "$solver" 2> /dev/null || true
+tail -3 "$out.log"
+[[ $rc == 0 ]] || fail "SIGINT with a preview rendering: exit $rc, expected 0"
+[[ -z "$(povray_in "$out")" ]] || fail "povray still running in $out after the server exited"
+grep -q "previews in $prev: [0-9]* rendered, [0-9]* skipped (newer frames came first), 0 failed" "$out.log" ||
+  fail "no preview summary after SIGINT (a cancelled preview is no failure)"
+[[ -z "$(find "$out" "$prev" -name '*.tmp*')" ]] || fail "temporaries left: $(find "$out" "$prev" -name '*.tmp*')"
+grep -q "</html>" "$prev/index.html" || fail "no complete index.html after SIGINT"
 echo "PASS"
