@@ -7,10 +7,12 @@
 #include <unistd.h>
 #include <utime.h>
 
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
@@ -180,6 +182,37 @@ TEST(RenderPreview, ErrorsNameTheCauseWithPovRaysLines) {
   EXPECT_NE(e.find("povray failed"), std::string::npos) << e;
   EXPECT_NE(e.find("nonsense_identifier"), std::string::npos) << e;
   EXPECT_TRUE(png.empty());
+}
+
+// A preview stopped half way leaves nothing behind: neither its picture nor POV-Ray's .pov-state (which
+// POV-Ray writes from the start of a render and removes only when the render ends by itself).
+TEST(RenderPreview, CancelledLeavesNoTemporaries) {
+  TempDir out;
+  put(out.path / "Cam0.pov",
+      "#version 3.7;\ncamera { location <0, 0, -5> look_at 0 }\nlight_source { <5, 5, -5> color rgb 1 }\n"
+      "sphere { 0, 1 pigment { rgb 1 } finish { reflection 0.5 } }\nplane { y, -1 pigment { checker } }\n");
+  PreviewSettings s;
+  s.width = 4000;
+  s.height = 3000;
+  s.antialias = 0.01;
+  std::atomic<bool> cancel{false}, saw_state{false};
+  std::thread stopper([&] {
+    for (int i = 0; i < 1200 && !saw_state; ++i) {
+      for (const auto& e : fs::directory_iterator(out.path))
+        if (e.path().extension() == ".pov-state") saw_state = true;
+      std::this_thread::sleep_for(milliseconds(100));
+    }
+    cancel = true;
+  });
+  std::string png;
+  const std::string e = render_preview(out.path.string(), frame(0, 0), s, png, &cancel);
+  stopper.join();
+  EXPECT_EQ(e, "cancelled");
+  ASSERT_TRUE(saw_state) << "POV-Ray wrote no .pov-state while rendering: this test tests nothing";
+  for (const auto& f : fs::directory_iterator(out.path)) {
+    const std::string name = f.path().filename().string();
+    EXPECT_TRUE(name == "Cam0.pov" || name == ".preview-Cam0.pov") << "left behind: " << name;
+  }
 }
 
 // Every offered frame in order (render DIR --preview): the strip keeps the newest `strip`, latest.png is
