@@ -16,6 +16,7 @@ PACKAGES=(
   python3
   # The render farm's tests run a real single-node Slurm cluster (tests/slurm/cluster.sh).
   slurm-wlm munge
+  chromium  # headless, for the test of the --preview page
 )
 # VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
 if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then

@@ -8,6 +8,7 @@ add_library(povstream_server
   src/ingest.cpp
   src/manifest.cpp
   src/movie.cpp
+  src/preview.cpp
   src/process.cpp
   src/render_pool.cpp
   src/render_slurm.cpp
@@ -36,6 +37,8 @@ add_executable(povstream
   cli/df3.cpp
   cli/check.cpp
   cli/cells.cpp
-  cli/mesh.cpp)
+  cli/mesh.cpp
+  cli/preview_options.cpp
+  cli/progress.cpp)
 target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config povstream::mesh
                                          CLI11::CLI11 spdlog::spdlog)

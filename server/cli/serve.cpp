@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "povstream/server/server.hpp"
+#include "preview_options.hpp"
 #include "render_options.hpp"
 #include "signals.hpp"
 
@@ -15,6 +16,7 @@ Command add_serve(CLI::App& app) {
   auto o = std::make_shared<server::ServeOptions>();
   auto queue = std::make_shared<RenderQueueCli>();
   auto verbose = std::make_shared<bool>(false);
+  auto preview = std::make_shared<PreviewCli>();
   sub->add_option("--listen", o->listen,
                   "ZeroMQ endpoint to bind: tcp://HOST:PORT (PORT 1..65535, or * for any free port) or "
                   "ipc://PATH; loopback by default")
@@ -37,6 +39,7 @@ Command add_serve(CLI::App& app) {
       ->check(int_range(1, kMaxPending))
       ->capture_default_str();
   sub->add_flag("-v,--verbose", *verbose, "debug messages");
+  add_preview_options(sub, *preview);
   sub->footer(
       "Stopping: the first SIGINT (Ctrl-C) or SIGTERM reads what has already arrived for at most 2 s, writes "
       "the frames that are complete and manifest.tsv, stops the povray processes (within 2 s), prints a "
@@ -44,13 +47,14 @@ Command add_serve(CLI::App& app) {
       "at once with 130 (SIGINT) or 143 (SIGTERM). Each committed frame becomes one render job per camera; "
       "POV-Ray's output of each is kept in OUT/log/render_<frame>_<cam>.log, every attempt in "
       "OUT/log/jobs.tsv.");
-  return {sub, [o, queue, verbose] {
+  return {sub, [o, queue, verbose, preview] {
             finish_render_queue_options(*queue, "--render");
             o->render = queue->backend;
             o->workers = queue->queue.workers;
             o->render_settings = queue->queue.settings;
             o->render_queue = queue->queue;
             if (*verbose) spdlog::set_level(spdlog::level::debug);
+            if (preview->finish()) o->preview = preview->options;
             const auto& stop = stop_on_signals(
                 "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");
             std::unique_ptr<server::Server> s;
@@ -58,6 +62,8 @@ Command add_serve(CLI::App& app) {
               s = std::make_unique<server::Server>(*o);
             } catch (const zmq::error_t& e) {
               throw std::runtime_error("cannot listen on " + o->listen + ": " + e.what());
+            } catch (const std::invalid_argument& e) {
+              throw UsageError(e.what());  // --preview names the output directory
             }
             return s->run(stop);
           }};

@@ -42,3 +42,7 @@ target_compile_definitions(surface_stage_test PRIVATE POVRAY_EXECUTABLE="${POVRA
   POVSTREAM_EXE="$<TARGET_FILE:povstream>" SURFACE_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
 add_dependencies(surface_stage_test povstream)
 gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
+# The preview lane (--preview DIR): real POV-Ray renders, the files and the page it writes.
+add_executable(preview_test preview_test.cpp)
+target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
+gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)

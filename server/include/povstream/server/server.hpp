@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "povstream/server/preview.hpp"
 #include "povstream/server/render_pool.hpp"
 #include "povstream/server/stage.hpp"
 
@@ -31,12 +32,16 @@ struct ServeOptions {
   bool write = true;  // false: gather only (benchmarks of the ingest path)
   // The stages that write a frame (empty: default_stages()); tests and benchmarks put in slow ones.
   std::function<std::vector<std::unique_ptr<Stage>>()> stages;
+
+  // --preview DIR: a fast preview of each frame (preview.hpp); preview.dir empty: none.
+  PreviewOptions preview;
 };
 
 struct ServeCounters {
   std::uint64_t messages = 0, bytes = 0, rejected = 0;
   std::uint64_t frames_written = 0, frames_discarded = 0;
   std::uint64_t renders_ok = 0, renders_failed = 0;
+  std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
 };
 
 class Server {
