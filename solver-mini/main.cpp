@@ -279,7 +279,8 @@ int run(int argc, char** argv) {
   }
   if (opt.steps >= 0) settings.timesteps = opt.steps;
   if (settings.free_surface && !sphere_specs.empty()) {
-    out.complain(opt.file + ": moving spheres (`inner { sphere { } }`) and a free surface (the lbm block's "
+    out.complain(opt.file +
+                 ": moving spheres (`inner { sphere { } }`) and a free surface (the lbm block's "
                  "liquid boxes) cannot be combined in one run");
     return kExitUsage;
   }
@@ -338,21 +339,7 @@ int run(int argc, char** argv) {
                  ? ""
                  : " no field (the scene needs none of FIELD_DENS, FIELD_VELOCITY, FLAG_FIELD)"));
 
-  auto patch = [&](const double* data, int comps) {
-    lbm_mini::FieldPatch fp;
-    for (int a = 0; a < 3; ++a) {
-      fp.lo[a] = blk.lo[a];
-      fp.hi[a] = blk.hi[a];
-    }
-    fp.ghost = blk.ghost;
-    fp.data = data;
-    fp.components = comps;
-    fp.stride_x = comps * blk.stride[0];
-    fp.stride_y = comps * blk.stride[1];
-    fp.stride_z = comps * blk.stride[2];
-    fp.stride_c = 1;  // u: ux, uy, uz interleaved per cell
-    return fp;
-  };
+  auto patch = [&](const double* data, int comps) { return lbm_mini::block_field_patch(blk, data, comps); };
 
   // The force an object's state carries: the hydrodynamic force averaged over the steps since the last
   // frame (the momentum the fluid gave it over that time, per step), which the per-step momentum

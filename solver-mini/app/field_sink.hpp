@@ -8,6 +8,8 @@
 #include <memory>
 #include <string>
 
+#include "povstream/lbm/comm.hpp"
+
 namespace lbm_mini {
 
 // One local block of a double field in the solver's allocation (see povstream_patch).
@@ -18,6 +20,25 @@ struct FieldPatch {
   int components = 1;
   std::int64_t stride_x = 1, stride_y = 0, stride_z = 0, stride_c = 0;
 };
+
+// A field of `components` interleaved doubles per cell in the allocation layout of `blk` (lbm-mini's
+// density, velocity and fill levels all are).
+inline FieldPatch block_field_patch(const povstream::lbm::BlockGeometry& blk, const double* data,
+                                    int components) {
+  FieldPatch fp;
+  for (int a = 0; a < 3; ++a) {
+    fp.lo[a] = blk.lo[a];
+    fp.hi[a] = blk.hi[a];
+  }
+  fp.ghost = blk.ghost;
+  fp.data = data;
+  fp.components = components;
+  fp.stride_x = components * blk.stride[0];
+  fp.stride_y = components * blk.stride[1];
+  fp.stride_z = components * blk.stride[2];
+  fp.stride_c = 1;
+  return fp;
+}
 
 // One local block of the solver's flag field (16-bit bit flags, one component).
 struct FlagPatch {

@@ -94,21 +94,7 @@ int run_free_surface(const FreeSurfaceRun& run, const RunSettings& settings) {
         (need_fill || need_rho || need_u ? ""
                                          : " nothing (the scene has no freesurface block and no DensField)"));
 
-  auto patch = [&](const double* data, int comps) {
-    FieldPatch fp;
-    for (int a = 0; a < 3; ++a) {
-      fp.lo[a] = blk.lo[a];
-      fp.hi[a] = blk.hi[a];
-    }
-    fp.ghost = blk.ghost;
-    fp.data = data;
-    fp.components = comps;
-    fp.stride_x = comps * blk.stride[0];
-    fp.stride_y = comps * blk.stride[1];
-    fp.stride_z = comps * blk.stride[2];
-    fp.stride_c = 1;
-    return fp;
-  };
+  auto patch = [&](const double* data, int comps) { return lbm_mini::block_field_patch(blk, data, comps); };
 
   const double cells = double(p.domain[0]) * p.domain[1] * p.domain[2];
   const double m0 = d0.mass;
