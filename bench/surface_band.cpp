@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "dam_field.hpp"
 #include "povstream.pb.h"
 #include "povstream/wire/cell_mask.hpp"
 #include "surface.hpp"
@@ -27,28 +28,6 @@ double cpu_now() {
   timespec t;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
-// A breaking dam at time `t` (0..1) on an n^3 domain, float32, x fastest.
-std::vector<float> dam(int n, double t) {
-  std::vector<float> f(std::size_t(n) * n * n, 0.f);
-  const double front = n * (0.35 + 0.4 * t), top = n * (0.6 - 0.25 * t);
-  for (int k = 1; k <= n; ++k)
-    for (int j = 1; j <= n; ++j)
-      for (int i = 1; i <= n; ++i) {
-        const double x = i - 0.5, y = j - 0.5, z = k - 0.5;
-        const double h = top * (1 - 0.5 * std::max(0.0, x - 0.3 * n) / n) + 2.0 * std::sin(0.15 * y + 5 * t);
-        const double col = std::min(std::clamp(front - x + 0.5, 0.0, 1.0), std::clamp(h - z + 0.5, 0.0, 1.0));
-        double drop = 0;
-        for (int d = 0; d < 6; ++d) {
-          const double cx = n * (0.5 + 0.07 * d), cy = n * (0.15 + 0.13 * d), cz = n * (0.75 - 0.05 * d);
-          const double r = 2 + d % 3,
-                       dist = std::sqrt((x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz));
-          drop = std::max(drop, std::clamp(r - dist + 0.5, 0.0, 1.0));
-        }
-        f[(std::size_t(k - 1) * n + (j - 1)) * n + (i - 1)] = float(std::max(col, drop));
-      }
-  return f;
 }
 
 struct Result {
@@ -121,7 +100,7 @@ int main(int argc, char** argv) {
       "memcpy ms | encode / memcpy |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (int n : sizes) {
-    const auto f = dam(n, 0.3);
+    const auto f = povstream::bench::dam(n, 0.3);
     std::vector<povstream::config::CellBox> blocks;
     const int cut = ranks >= 8 ? 2 : 1, h = n / cut;
     for (int z = 0; z < cut; ++z)

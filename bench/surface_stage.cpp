@@ -8,6 +8,8 @@
 //   bench_surface_stage [N] [FRAMES] [WRITERS] [OUT_DIR]     (default: 256 24 2 /tmp/povstream-bench-surface)
 #include "povstream/server/stages/surface_stage.hpp"
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -20,8 +22,7 @@
 #include <vector>
 #include <zmq.hpp>
 
-#include <sys/resource.h>
-
+#include "dam_field.hpp"
 #include "povstream.pb.h"
 #include "povstream/mesh/marching_cubes.hpp"
 #include "povstream/scene/freesurface.hpp"
@@ -36,28 +37,6 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr std::uint64_t kRun = 0xbe4c, kDigest = 0xbe4c5;
-
-// The same field as bench_surface_band: a breaking dam at time t.
-std::vector<float> dam(int n, double t) {
-  std::vector<float> f(std::size_t(n) * n * n, 0.f);
-  const double front = n * (0.35 + 0.4 * t), top = n * (0.6 - 0.25 * t);
-  for (int k = 1; k <= n; ++k)
-    for (int j = 1; j <= n; ++j)
-      for (int i = 1; i <= n; ++i) {
-        const double x = i - 0.5, y = j - 0.5, z = k - 0.5;
-        const double h = top * (1 - 0.5 * std::max(0.0, x - 0.3 * n) / n) + 2.0 * std::sin(0.15 * y + 5 * t);
-        const double col = std::min(std::clamp(front - x + 0.5, 0.0, 1.0), std::clamp(h - z + 0.5, 0.0, 1.0));
-        double drop = 0;
-        for (int d = 0; d < 6; ++d) {
-          const double cx = n * (0.5 + 0.07 * d), cy = n * (0.15 + 0.13 * d), cz = n * (0.75 - 0.05 * d);
-          const double r = 2 + d % 3,
-                       dist = std::sqrt((x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz));
-          drop = std::max(drop, std::clamp(r - dist + 0.5, 0.0, 1.0));
-        }
-        f[(std::size_t(k - 1) * n + (j - 1)) * n + (i - 1)] = float(std::max(col, drop));
-      }
-  return f;
-}
 
 struct Part {
   wire::Header h;
@@ -125,7 +104,8 @@ void send(zmq::socket_t& s, const wire::Header& h, const std::string& bulk, bool
 double cpu_seconds() {
   rusage u;
   getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 double seconds(Clock::time_point a, Clock::time_point b) {
@@ -141,7 +121,7 @@ int main(int argc, char** argv) {
   const fs::path out = argc > 4 ? argv[4] : "/tmp/povstream-bench-surface";
   constexpr int kDistinct = 4;  // distinct fields, sent in turn
   std::vector<std::vector<float>> fields;
-  for (int d = 0; d < kDistinct; ++d) fields.push_back(dam(n, 0.1 + 0.2 * d));
+  for (int d = 0; d < kDistinct; ++d) fields.push_back(povstream::bench::dam(n, 0.1 + 0.2 * d));
   std::vector<std::vector<Part>> encoded;
   std::size_t bytes = 0;
   for (int fr = 0; fr < frames; ++fr) {
