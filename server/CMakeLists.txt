@@ -1,6 +1,7 @@
 # povstream::server — ingest, frame assembly, writing, rendering; and the `povstream` executable
 # (serve, render, movie, df3, check) built on it.
 add_library(povstream_server
+  src/decode.cpp
   src/frame.cpp
   src/frame_assembler.cpp
   src/frame_pipeline.cpp

@@ -131,7 +131,7 @@ Sender::State::~State() {
   for (std::uint8_t* p : pool) free_payload(p);
 }
 
-Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox)
+Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox, SocketSetup setup)
     : max_(max_in_flight),
       state_(std::make_shared<State>()),
       context_(1),
@@ -150,6 +150,7 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inb
     monitor_.set(zmq::sockopt::linger, 0);
     monitor_.connect(kMonitor);
   }
+  if (setup) setup(socket_);  // security (CURVE keys) and other options that must precede connect
   socket_.connect(endpoint);
   queue_.reserve(256);
   courier_ = std::thread([this] { courier(); });

@@ -64,7 +64,10 @@ class Sender {
   // skipped). Must be quick and must not throw.
   using Inbox = std::function<void(const std::uint8_t* data, std::size_t size)>;
 
-  Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox = {});
+  // Called with the socket before it connects (socket options such as CURVE keys). May throw.
+  using SocketSetup = std::function<void(zmq::socket_t&)>;
+
+  Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox = {}, SocketSetup setup = {});
   ~Sender();
   Sender(const Sender&) = delete;
   Sender& operator=(const Sender&) = delete;

@@ -102,6 +102,9 @@ void FramePipeline::work() {
     }
     d.w.frame = item.frame.frame;
     d.w.step = item.frame.step;
+    d.w.ranks = item.frame.ranks;
+    d.w.ranks_heard = item.frame.ranks_heard;
+    d.w.complete = item.frame.complete;
     item.frame = CompleteFrame{};  // the payloads go back to ZeroMQ before the next frame is taken
     {
       std::unique_lock<std::mutex> lock(mutex_);

@@ -35,6 +35,8 @@ class Ingest {
 
   // One multipart message as the ROUTER socket read it: parts[0] is the sender's routing id.
   void handle(std::vector<zmq::message_t>& parts);
+  // The same, its header already decoded (decode_header): the server reads the run id to find the run.
+  void handle(const wire::Header& h, std::vector<zmq::message_t>& parts);
   // Sends the Acks that are due. Cheap when none is; call it after every batch of messages and when idle.
   void send_due_acks(std::chrono::steady_clock::time_point now);
 

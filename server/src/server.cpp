@@ -11,6 +11,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "decode.hpp"
 #include "ingest.hpp"
 #include "povstream/server/frame_pipeline.hpp"
 #include "povstream/server/manifest.hpp"
@@ -179,7 +180,9 @@ class Server::Impl {
       for (std::size_t i = 1; i < parts.size(); ++i)
         counters_.bytes += parts[i].size();  // not the routing id
     }
-    ingest_.handle(parts);
+    wire::Header h;
+    if (const std::string why = decode_header(parts, &h); !why.empty()) return reject(why);
+    ingest_.handle(h, parts);
   }
 
   // The commit hook: the frame's preview, of the camera asked for (or the run's lowest one).

@@ -42,6 +42,11 @@ struct Payload {
 struct CompleteFrame {
   std::uint64_t frame = 0;
   std::int64_t step = 0;
+  // A frame closed by a timeout (a rank died or stopped sending) holds what arrived: complete = false,
+  // ranks_heard < ranks. The manifest records both.
+  int ranks = 0;        // ranks in the run (0: not filled in)
+  int ranks_heard = 0;  // ranks whose part of the frame arrived whole
+  bool complete = true;
   std::map<PayloadKind, std::vector<Payload>> payloads;  // by kind, in order of arrival
   const std::vector<Payload>& of(PayloadKind k) const;   // empty if none arrived
   std::size_t bytes() const;                             // of every payload's values

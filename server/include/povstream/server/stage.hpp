@@ -23,6 +23,8 @@ struct SceneFile {
 struct WrittenFrame {
   std::uint64_t frame = 0;
   std::int64_t step = 0;
+  int ranks = 0, ranks_heard = 0;  // as in its CompleteFrame
+  bool complete = true;
   std::vector<std::string> files;  // data files written, relative to the output directory
   std::uint64_t bytes = 0;
   std::vector<SceneFile> scene_files;  // the frame's scene files, written when the frame is committed
