@@ -22,10 +22,11 @@ bool same(const std::string& s, const zmq::message_t& m) {
 
 }  // namespace
 
-Ingest::Ingest(zmq::socket_t& router, std::size_t max_pending, Reject reject, Deliver deliver)
+Ingest::Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deliver deliver)
     : socket_(router),
-      assembler_(max_pending),
-      max_pending_(max_pending),
+      options_(options),
+      assembler_(options.max_pending),
+      max_pending_(options.max_pending),
       reject_(std::move(reject)),
       deliver_(std::move(deliver)),
       server_name_(std::string("povstream serve ") + POVSTREAM_VERSION + " (protocol " +
@@ -307,6 +308,7 @@ void Ingest::send_ack(std::uint32_t rank, Rank& r, bool bye) {
   a->set_last_frame(r.last_frame);
   a->set_bye(bye);
   a->set_server(server_name_);
+  a->set_instance(options_.instance);
   const std::string bytes = h.SerializeAsString();
   r.dirty = false;
   r.last_ack = std::chrono::steady_clock::now();

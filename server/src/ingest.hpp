@@ -25,13 +25,28 @@
 
 namespace povstream::server {
 
+// How the ingest thread treats one run's ranks and frames.
+struct IngestOptions {
+  std::size_t max_pending = 16;  // frames gathered at once; older incomplete ones are given up
+  // A frame not complete this long after its first message is closed with what arrived (a rank died or
+  // stopped sending): written and marked incomplete (write_incomplete) or discarded.
+  std::chrono::milliseconds frame_timeout{10000};
+  // A rank silent this long (no message, not even a Heartbeat) counts as gone: frames stop waiting for it
+  // until it sends again.
+  std::chrono::milliseconds rank_timeout{10000};
+  bool write_incomplete = true;
+  std::uint64_t instance = 0;  // this server process's Ack.instance
+};
+
 class Ingest {
  public:
   using Reject = std::function<void(const std::string& why)>;
   // A complete frame of a run whose configuration is known.
   using Deliver = std::function<void(std::shared_ptr<const RunConfig>, CompleteFrame)>;
 
-  Ingest(zmq::socket_t& router, std::size_t max_pending, Reject reject, Deliver deliver);
+  Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deliver deliver);
+  Ingest(zmq::socket_t& router, std::size_t max_pending, Reject reject, Deliver deliver)
+      : Ingest(router, IngestOptions{max_pending}, std::move(reject), std::move(deliver)) {}
 
   // One multipart message as the ROUTER socket read it: parts[0] is the sender's routing id.
   void handle(std::vector<zmq::message_t>& parts);
@@ -79,6 +94,7 @@ class Ingest {
   void send_ack(std::uint32_t rank, Rank& r, bool bye);
 
   zmq::socket_t& socket_;
+  IngestOptions options_;
   FrameAssembler assembler_;
   std::size_t max_pending_;
   Reject reject_;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <mutex>
+#include <random>
 #include <thread>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
@@ -18,6 +19,26 @@
 #include "povstream/server/run.hpp"
 
 namespace povstream::server {
+namespace {
+
+// Random per server process: the ranks tell a restarted or replacing server from the one before.
+std::uint64_t new_instance() {
+  std::random_device rd;
+  return (std::uint64_t(rd()) << 32) ^ rd() ^
+         std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
+}
+
+IngestOptions ingest_options(const ServeOptions& o) {
+  IngestOptions i;
+  i.max_pending = o.max_pending;
+  i.frame_timeout = std::chrono::milliseconds(static_cast<long long>(o.frame_timeout_s * 1000));
+  i.rank_timeout = std::chrono::milliseconds(static_cast<long long>(o.rank_timeout_s * 1000));
+  i.write_incomplete = o.write_incomplete;
+  i.instance = new_instance();
+  return i;
+}
+
+}  // namespace
 
 class Server::Impl {
  public:
@@ -25,7 +46,7 @@ class Server::Impl {
       : o_(std::move(o)),
         router_(ctx_, zmq::socket_type::router),
         ingest_(
-            router_, o_.max_pending, [this](const std::string& why) { reject(why); },
+            router_, ingest_options(o_), [this](const std::string& why) { reject(why); },
             [this](std::shared_ptr<const RunConfig> run, CompleteFrame f) {
               pipeline_->enqueue(std::move(run), std::move(f));
             }) {
