@@ -7,6 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   gfortran
   libzmq3-dev cppzmq-dev
+  zlib1g-dev  # manifest checksums (CRC-32)
   protobuf-compiler libprotobuf-dev
   libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev

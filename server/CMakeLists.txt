@@ -1,5 +1,7 @@
 # povstream::server — ingest, frame assembly, writing, rendering; and the `povstream` executable
 # (serve, render, movie, df3, check) built on it.
+# manifest.tsv checksums: CRC-32 from zlib.
+find_package(ZLIB REQUIRED)
 add_library(povstream_server
   src/decode.cpp
   src/frame.cpp
@@ -14,7 +16,9 @@ add_library(povstream_server
   src/render_pool.cpp
   src/render_slurm.cpp
   src/run.cpp
+  src/run_dir.cpp
   src/server.cpp
+  src/session.cpp
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp
@@ -23,7 +27,7 @@ add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server
   PUBLIC povstream::scene povstream::config povstream::mesh cppzmq Threads::Threads
-  PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog)
+  PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog ZLIB::ZLIB)
 # The Ack's server name ("povstream serve 0.1.0 (protocol 2)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
 

@@ -11,8 +11,13 @@ FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders,
     : o_(std::move(o)),
       renders_(renders),
       writer_(o_.out, std::move(stages)),
-      manifest_(o_.out),
+      manifest_(o_.out, o_.run_id),
       window_(std::max<std::size_t>(o_.max_frames, static_cast<std::size_t>(std::max(o_.writers, 1)))) {
+  if (o_.resume) {
+    for (const auto& [frame, e] : manifest_.resume()) taken_.insert(frame);
+    resumed_frames_ = taken_.size();
+    resumed_last_ = taken_.empty() ? 0 : *taken_.rbegin();
+  }
   const int n = std::max(o_.writers, 1);
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { work(); });
 }
@@ -21,9 +26,16 @@ FramePipeline::~FramePipeline() {
   close();
 }
 
-void FramePipeline::enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame) {
+bool FramePipeline::enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame) {
   const std::size_t bytes = frame.bytes();
   std::unique_lock<std::mutex> lock(mutex_);
+  if (!taken_.insert(frame.frame).second) {
+    // A completed frame is never overwritten: its files and manifest line stay as they are.
+    ++repeated_;
+    spdlog::warn("frame {} (step {}) is already in {}/manifest.tsv: not written again", frame.frame,
+                 frame.step, o_.out);
+    return false;
+  }
   space_.wait(lock, [&] {
     return in_flight_ == 0 || (in_flight_ < o_.max_frames && in_flight_bytes_ + bytes <= o_.max_bytes);
   });
@@ -35,6 +47,7 @@ void FramePipeline::enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame 
   } else if (sleeping_ > 0 && (queue_.size() >= kWakeBacklog || in_flight_bytes_ >= o_.max_bytes / 2)) {
     work_.notify_one();
   }
+  return true;
 }
 
 bool FramePipeline::can_take() const {
@@ -97,6 +110,8 @@ void FramePipeline::work() {
     d.run = item.run;
     try {
       d.w = writer_.write(*item.run, item.frame);
+      // Read back here, on the writer thread in parallel with other frames, not in the serial commit.
+      for (const auto& f : d.w.files) d.checksums.push_back(file_crc32(o_.out + "/" + f));
     } catch (const std::exception& e) {
       d.error = e.what();
     }
@@ -142,7 +157,21 @@ void FramePipeline::commit(Done& d) {
   }
   try {
     writer_.commit(*d.run, w);
-    manifest_.add({w.frame, w.step, w.files.size(), w.bytes});
+    ManifestEntry e;
+    e.frame = w.frame;
+    e.step = w.step;
+    e.bytes = w.bytes;
+    e.ranks = w.ranks;
+    e.ranks_heard = w.ranks_heard;
+    e.complete = w.complete;
+    e.paths = w.files;
+    e.checksums = d.checksums;
+    for (const auto& f : w.scene_files) {
+      e.paths.push_back(f.path);
+      e.checksums.push_back(text_crc32(f.text));
+    }
+    e.files = e.paths.size();
+    manifest_.add(e);
   } catch (const std::exception& e) {
     ++failed_;
     spdlog::error("frame {} not written: {}", w.frame, e.what());

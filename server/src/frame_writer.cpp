@@ -1,5 +1,8 @@
 #include "povstream/server/frame_writer.hpp"
 
+#include <fstream>
+#include <sstream>
+
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/stages/cellfield_stage.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
@@ -7,6 +10,21 @@
 #include "povstream/server/stages/surface_stage.hpp"
 
 namespace povstream::server {
+namespace {
+
+// A restarted server resuming a run finds its static scene in place: a file with the same bytes is left
+// alone (renders of earlier frames may be reading it), a missing or different one is written.
+void put_static(const std::string& dir, const std::string& path, const std::string& text) {
+  std::ifstream in(dir + "/" + path, std::ios::binary);
+  if (in) {
+    std::ostringstream have;
+    have << in.rdbuf();
+    if (have.str() == text) return;
+  }
+  scene::write_text_atomic(dir, path, text);
+}
+
+}  // namespace
 
 std::vector<std::unique_ptr<Stage>> default_stages() {
   std::vector<std::unique_ptr<Stage>> s;
@@ -31,16 +49,16 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
 void FrameWriter::write_scene(const RunConfig& run) {
   const auto& cfg = run.povray;
   for (const auto& [index, content] : run.resources)
-    scene::write_text_atomic(out_, scene::resource_path(index), content);
+    put_static(out_, scene::resource_path(index), content);
   std::vector<std::string> sections;
   for (const auto& stage : stages_) {
-    for (const auto& f : stage->static_files(run)) scene::write_text_atomic(out_, f.path, f.text);
+    for (const auto& f : stage->static_files(run)) put_static(out_, f.path, f.text);
     sections.push_back(stage->globals_section(run));
   }
   for (const auto& cam : cfg.cameras)
-    scene::write_text_atomic(out_, scene::camera_path(cam.id), scene::camera_pov(cfg, cam));
+    put_static(out_, scene::camera_path(cam.id), scene::camera_pov(cfg, cam));
   // Globals.inc last: once it names a file that is static over the run, that file exists.
-  scene::write_text_atomic(out_, scene::globals_inc_path(), scene::compose_globals_inc(cfg, sections));
+  put_static(out_, scene::globals_inc_path(), scene::compose_globals_inc(cfg, sections));
   scene_written_ = true;
   scene_run_ = run.run_id;
 }

@@ -1,11 +1,75 @@
 #include "povstream/server/manifest.hpp"
 
+#include <zlib.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "povstream/scene/scene_writer.hpp"
 
 namespace povstream::server {
+namespace {
+
+constexpr const char* kRunLine = "# povstream manifest: run ";
+constexpr const char* kColumns = "# frame\tstep\tranks\tstatus\tfiles\tbytes\tchecksums";
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::size_t at = 0;
+  for (;;) {
+    const std::size_t end = s.find(sep, at);
+    out.push_back(s.substr(at, end == std::string::npos ? std::string::npos : end - at));
+    if (end == std::string::npos) return out;
+    at = end + 1;
+  }
+}
+
+template <typename T>
+bool number(const std::string& s, T* v, int base = 10) {
+  if (s.empty()) return false;
+  std::istringstream in(s);
+  if (base == 16) in >> std::hex;
+  in >> *v;
+  return in && in.peek() == EOF;
+}
+
+// A line of the current format (7 tab-separated columns); false if it is not one.
+bool parse_line(const std::string& line, ManifestEntry* e) {
+  const auto c = split(line, '\t');
+  if (c.size() != 7) return false;
+  if (!number(c[0], &e->frame) || !number(c[1], &e->step) || !number(c[5], &e->bytes)) return false;
+  const auto r = split(c[2], '/');
+  if (r.size() != 2 || !number(r[0], &e->ranks_heard) || !number(r[1], &e->ranks)) return false;
+  if (c[3] != "complete" && c[3] != "incomplete") return false;
+  e->complete = c[3] == "complete";
+  if (c[4] != "-") e->paths = split(c[4], ',');
+  e->files = e->paths.size();
+  if (c[6] != "-")
+    for (const auto& x : split(c[6], ',')) {
+      std::uint32_t v = 0;
+      if (x.size() != 8 || !number(x, &v, 16)) return false;
+      e->checksums.push_back(v);
+    }
+  return e->checksums.empty() || e->checksums.size() == e->paths.size();
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s.empty() ? "-" : s;
+}
+
+}  // namespace
+
+const std::map<std::uint64_t, ManifestEntry>& Manifest::resume() {
+  for (auto& e : read_file(out_).entries) entries_[e.frame] = std::move(e);
+  return entries_;
+}
 
 void Manifest::add(const ManifestEntry& e) {
   entries_[e.frame] = e;
@@ -13,24 +77,96 @@ void Manifest::add(const ManifestEntry& e) {
 }
 
 void Manifest::write() const {
+  scene::write_text_atomic(out_, "manifest.tsv", text(run_, entries_));
+}
+
+std::string Manifest::text(std::optional<std::uint64_t> run,
+                           const std::map<std::uint64_t, ManifestEntry>& es) {
   std::ostringstream s;
-  s << "# frame\tstep\tfiles\tbytes\n";
-  for (const auto& [f, m] : entries_)
-    s << m.frame << '\t' << m.step << '\t' << m.files << '\t' << m.bytes << '\n';
-  scene::write_text_atomic(out_, "manifest.tsv", s.str());
+  if (run) {
+    char id[17];
+    std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(*run));
+    s << kRunLine << id << '\n';
+  }
+  s << kColumns << '\n';
+  for (const auto& [f, m] : es) {
+    std::string sums;
+    for (std::uint32_t c : m.checksums) {
+      char x[9];
+      std::snprintf(x, sizeof x, "%08x", static_cast<unsigned>(c));
+      sums += (sums.empty() ? "" : ",") + std::string(x);
+    }
+    s << m.frame << '\t' << m.step << '\t' << m.ranks_heard << '/' << m.ranks << '\t'
+      << (m.complete ? "complete" : "incomplete") << '\t' << join(m.paths) << '\t' << m.bytes << '\t'
+      << (sums.empty() ? "-" : sums) << '\n';
+  }
+  return s.str();
+}
+
+ManifestFile Manifest::parse(const std::string& text) {
+  ManifestFile out;
+  out.exists = true;
+  std::istringstream in(text);
+  std::string line;
+  std::map<std::uint64_t, std::size_t> at;  // a frame listed twice: the later line wins
+  while (std::getline(in, line)) {
+    if (line.rfind(kRunLine, 0) == 0) {
+      std::uint64_t id = 0;
+      if (number(line.substr(std::strlen(kRunLine)), &id, 16)) out.run = id;
+      continue;
+    }
+    if (line.empty() || line[0] == '#') continue;
+    ManifestEntry e;
+    if (!parse_line(line, &e)) {
+      // The format before run manifests: frame step files bytes.
+      e = ManifestEntry{};
+      std::istringstream l(line);
+      if (!(l >> e.frame >> e.step >> e.files >> e.bytes)) continue;
+    }
+    if (const auto it = at.find(e.frame); it != at.end()) {
+      out.entries[it->second] = std::move(e);
+    } else {
+      at[e.frame] = out.entries.size();
+      out.entries.push_back(std::move(e));
+    }
+  }
+  return out;
+}
+
+ManifestFile Manifest::read_file(const std::string& out_dir) {
+  std::ifstream in(out_dir + "/manifest.tsv", std::ios::binary);
+  if (!in) return {};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parse(s.str());
 }
 
 std::vector<ManifestEntry> Manifest::read(const std::string& out_dir) {
-  std::vector<ManifestEntry> out;
-  std::ifstream in(out_dir + "/manifest.tsv");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream l(line);
-    ManifestEntry e;
-    if (l >> e.frame >> e.step >> e.files >> e.bytes) out.push_back(e);
+  return read_file(out_dir).entries;
+}
+
+std::uint32_t file_crc32(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw std::runtime_error("cannot read " + path + " for its checksum: " + std::strerror(errno));
+  uLong crc = crc32(0L, Z_NULL, 0);
+  std::vector<unsigned char> buf(1 << 20);
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0)
+    crc = crc32(crc, buf.data(), static_cast<uInt>(n));
+  const bool bad = std::ferror(f);
+  std::fclose(f);
+  if (bad) throw std::runtime_error("cannot read " + path + " for its checksum");
+  return static_cast<std::uint32_t>(crc);
+}
+
+std::uint32_t text_crc32(const std::string& text) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  // zlib takes uInt lengths: feed it in pieces.
+  for (std::size_t at = 0; at < text.size(); at += 1u << 30) {
+    const std::size_t n = std::min<std::size_t>(text.size() - at, 1u << 30);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(text.data() + at), static_cast<uInt>(n));
   }
-  return out;
+  return static_cast<std::uint32_t>(crc);
 }
 
 }  // namespace povstream::server

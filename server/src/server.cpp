@@ -5,20 +5,26 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <filesystem>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <random>
+#include <set>
 #include <thread>
+#include <unordered_map>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
 #include "decode.hpp"
-#include "ingest.hpp"
-#include "povstream/server/frame_pipeline.hpp"
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/run.hpp"
+#include "run_dir.hpp"
+#include "session.hpp"
 
 namespace povstream::server {
+namespace fs = std::filesystem;
 namespace {
 
 // Random per server process: the ranks tell a restarted or replacing server from the one before.
@@ -28,14 +34,25 @@ std::uint64_t new_instance() {
          std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
 }
 
-IngestOptions ingest_options(const ServeOptions& o) {
+IngestOptions ingest_options(const ServeOptions& o, std::uint64_t instance) {
   IngestOptions i;
   i.max_pending = o.max_pending;
   i.frame_timeout = std::chrono::milliseconds(static_cast<long long>(o.frame_timeout_s * 1000));
   i.rank_timeout = std::chrono::milliseconds(static_cast<long long>(o.rank_timeout_s * 1000));
   i.write_incomplete = o.write_incomplete;
-  i.instance = new_instance();
+  i.instance = instance;
   return i;
+}
+
+void add(ServeCounters& c, const SessionCounters& s) {
+  c.frames_written += s.frames_written;
+  c.frames_discarded += s.frames_discarded;
+  c.frames_repeated += s.frames_repeated;
+  c.renders_ok += s.renders_ok;
+  c.renders_failed += s.renders_failed;
+  c.previews_ok += s.previews_ok;
+  c.previews_skipped += s.previews_skipped;
+  c.previews_failed += s.previews_failed;
 }
 
 }  // namespace
@@ -43,116 +60,90 @@ IngestOptions ingest_options(const ServeOptions& o) {
 class Server::Impl {
  public:
   explicit Impl(ServeOptions o)
-      : o_(std::move(o)),
-        router_(ctx_, zmq::socket_type::router),
-        ingest_(
-            router_, ingest_options(o_), [this](const std::string& why) { reject(why); },
-            [this](std::shared_ptr<const RunConfig> run, CompleteFrame f) {
-              pipeline_->enqueue(std::move(run), std::move(f));
-            }) {
+      : o_(std::move(o)), instance_(new_instance()), router_(ctx_, zmq::socket_type::router) {
     router_.set(zmq::sockopt::rcvhwm, 10000);
     // Long enough for the Acks of the last Byes to leave at shutdown; bounded, so a gone peer cannot hold
     // the server.
     router_.set(zmq::sockopt::linger, 1000);
     router_.bind(o_.listen);
     std::filesystem::create_directories(std::filesystem::path(o_.out) / "png");
-    if (o_.render != "none") {
-      RenderQueueOptions q = o_.render_queue;
-      q.backend = parse_backend(o_.render);
-      q.workers = o_.workers;
-      q.settings = o_.render_settings;
-      pool_ = std::make_unique<RenderPool>(o_.out, q);
-      pool_->on_done([](const RenderJob& j, const std::string& err) {
-        if (err.empty())
-          spdlog::info("rendered {}", png_path(j.camera, j.frame));
-        else
-          spdlog::error("render of camera {} frame {} failed: {} (log: {})", j.camera, j.frame, err,
-                        log_path(j.camera, j.frame));
-      });
-      pool_->on_retry([retries = q.retries](const RenderJob& j, const std::string& err) {
-        spdlog::warn("render of camera {} frame {} failed (attempt {} of {}), queued again: {}", j.camera,
-                     j.frame, j.attempt, retries + 1, err);
-      });
-    }
     if (!o_.preview.dir.empty()) {
-      preview_ = std::make_unique<PreviewLane>(o_.out, o_.preview);
+      // Made now: a bad --preview is a usage error at startup, and the page is there before the first run.
+      root_preview_ = std::make_unique<PreviewLane>(o_.out, o_.preview);
       spdlog::info("preview of each frame in {}/index.html ({}x{}, +Q{}, photons {}; the latest {} kept)",
                    o_.preview.dir, o_.preview.settings.width, o_.preview.settings.height,
                    o_.preview.settings.quality, o_.preview.settings.photons ? "on" : "off", o_.preview.strip);
     }
-    PipelineOptions po;
-    if (preview_)
-      po.on_commit = [this](const RunConfig& run, const WrittenFrame& w) { offer_preview(run, w); };
-    po.out = o_.out;
-    po.writers = o_.writers;
-    po.max_frames = o_.writer_queue;
-    po.max_bytes = o_.writer_queue_bytes;
-    po.write = o_.write;
-    pipeline_ = std::make_unique<FramePipeline>(po, pool_.get(), o_.stages ? o_.stages() : default_stages());
   }
+
+  ~Impl() { stop_sessions(true); }
 
   std::string bound() { return router_.get(zmq::sockopt::last_endpoint); }
 
   int run(const std::atomic<bool>& stop) {
     spdlog::info("listening on {}, writing to {}, render {}", bound(), o_.out, o_.render);
-    // The writers are stopped on every way out, exceptions included.
-    struct ClosePipeline {
-      FramePipeline& p;
-      ~ClosePipeline() { p.close(); }
-    } close_pipeline{*pipeline_};
+    bool first_over = false;
     while (!stop.load()) {
       if (wait_input(std::chrono::milliseconds(100))) receive(256);
-      ingest_.send_due_acks(std::chrono::steady_clock::now());
-      if (o_.exit_after_run && ingest_.run_over()) break;
+      const auto now = std::chrono::steady_clock::now();
+      for (auto& [id, s] : sessions_) s->send_due_acks(now);
+      first_over = end_sessions();
+      if (o_.exit_after_run && first_over) break;
+      reap(false);
     }
     const bool interrupted = stop.load();
-    std::uint64_t not_rendered = 0;
     if (interrupted) {
       spdlog::info("stopping: reading what has arrived for at most {} s, then writing the complete frames",
                    kDrainFor.count());
       // The renders go first: stopping povray takes at most its grace period; what is left can be
       // rendered later with `povstream render`.
-      if (pool_) pool_->cancel();
-      if (preview_) preview_->cancel();
+      for_all([](Session& s) { s.cancel_renders(); });
+      if (root_preview_) root_preview_->cancel();
       const auto until = std::chrono::steady_clock::now() + kDrainFor;
       while (std::chrono::steady_clock::now() < until && receive(256) == 256) {
       }
-      ingest_.send_due_acks(std::chrono::steady_clock::now());
+      const auto now = std::chrono::steady_clock::now();
+      for (auto& [id, s] : sessions_) s->send_due_acks(now);
     }
-    finish_pending();
-    pipeline_->close();
-    if (preview_) preview_->close();  // the newest frame's preview, if one is waiting
-    if (pool_) {
-      if (!interrupted) pool_->drain();
-      not_rendered = pool_->cancelled();
+    for (auto& [id, s] : sessions_) {
+      const std::size_t n = s->not_written();
+      incomplete_ += n;
+      if (n > 0)
+        spdlog::warn(
+            "run {}: {} frame(s) not written at shutdown (incomplete, or rank 0's configuration never "
+            "arrived)",
+            hex(id), n);
     }
+    stop_sessions(interrupted);
+    if (root_preview_) root_preview_->close();
     // An idle server leaves an empty manifest in a fresh directory (each commit writes it otherwise).
-    if (o_.write && !std::filesystem::exists(std::filesystem::path(o_.out) / "manifest.tsv"))
-      Manifest(o_.out).write();
-    log_summary(interrupted, not_rendered);
+    if (o_.write && !fs::exists(fs::path(o_.out) / "manifest.tsv")) Manifest(o_.out).write();
+    log_summary(interrupted);
     return 0;
   }
 
   ServeCounters counters() const {
     std::lock_guard<std::mutex> lock(mutex_);
     ServeCounters c = counters_;
-    c.frames_written = pipeline_->written();
-    c.frames_discarded = ingest_.frames_discarded() + pipeline_->failed();
-    if (pool_) {
-      c.renders_ok = pool_->rendered();
-      c.renders_failed = pool_->failed();
-    }
-    if (preview_) {
-      c.previews_ok = preview_->rendered();
-      c.previews_skipped = preview_->skipped();
-      c.previews_failed = preview_->failed();
-    }
+    for (const auto& [id, s] : sessions_) add(c, s->counters());
+    for (const auto& f : finishing_) add(c, f->session->counters());
+    c.runs_live = sessions_.size();
     return c;
   }
 
  private:
   static constexpr std::chrono::seconds kDrainFor{2};  // reading after a stop request, at most
   static constexpr std::uint64_t kRejectsLogged = 10;  // in full; after them only every 100th
+  static constexpr std::size_t kFinishedKept = 4096;   // run ids remembered as finished
+  static constexpr std::chrono::seconds kResendEvery{1};
+
+  // A session whose ranks all said Bye: flushed (its frames written, renders done) on a thread of its own,
+  // so that the ingest thread goes on serving the other runs.
+  struct Finishing {
+    std::unique_ptr<Session> session;
+    std::thread thread;
+    std::atomic<bool> done{false};
+  };
 
   // False on timeout and on a signal (EINTR): the caller looks at its stop flag either way.
   bool wait_input(std::chrono::milliseconds timeout) {
@@ -203,63 +194,216 @@ class Server::Impl {
     }
     wire::Header h;
     if (const std::string why = decode_header(parts, &h); !why.empty()) return reject(why);
-    ingest_.handle(h, parts);
-  }
-
-  // The commit hook: the frame's preview, of the camera asked for (or the run's lowest one).
-  void offer_preview(const RunConfig& run, const WrittenFrame& w) {
-    const auto& cams = run.povray.cameras;
-    if (cams.empty()) return;
-    int cam = cams.front().id;
-    for (const auto& c : cams) cam = std::min(cam, c.id);
-    if (o_.preview.camera >= 0) {
-      bool found = false;
-      for (const auto& c : cams) found = found || c.id == o_.preview.camera;
-      if (found)
-        cam = o_.preview.camera;
-      else if (!preview_camera_warned_.exchange(true))
-        spdlog::warn("preview: the run has no camera {}; previews show camera {}", o_.preview.camera, cam);
+    const std::uint64_t id = h.run_id();
+    if (const auto it = sessions_.find(id); it != sessions_.end()) return it->second->handle(h, parts);
+    const std::string who = "rank " + std::to_string(h.rank()) + " of run " + hex(id);
+    if (finished_.count(id))
+      return reject("message from " + who + ", which has finished (every rank said goodbye)");
+    if (!h.has_hello()) {
+      // This server does not know the run: it was restarted, or replaces another one. The rank is asked to
+      // say hello again (and rank 0 to send its configuration), then the run resumes.
+      ask_resend(h, parts[0]);
+      return reject("message from " + who + " that has not said hello");
     }
-    preview_->offer({w.frame, w.step, cam, std::chrono::system_clock::now()});
+    if (sessions_.size() >= o_.max_runs)
+      return reject("hello from " + who + ": " + std::to_string(o_.max_runs) +
+                    " runs are being served already, the most at once");
+    auto s = std::make_unique<Session>(id, session_env());
+    s->handle(h, parts);
+    if (s->last_rejected()) return;  // a refused Hello starts no run
+    spdlog::info("run {}: {} ranks ({} run(s) now being served)", hex(id), h.hello().size(),
+                 sessions_.size() + 1);
+    if (!first_run_) first_run_ = id;
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++counters_.runs;
+    sessions_.emplace(id, std::move(s));
   }
 
-  void finish_pending() {
-    incomplete_ = ingest_.pending() + ingest_.waiting();
-    if (ingest_.pending() > 0)
-      spdlog::warn("{} frame(s) still incomplete at shutdown, not written", ingest_.pending());
-    if (ingest_.waiting() > 0)
-      spdlog::warn("{} complete frame(s) not written: rank 0's configuration never arrived",
-                   ingest_.waiting());
+  // Ack{resend} on the sender's connection, at most once a second per connection, never waiting.
+  void ask_resend(const wire::Header& from, const zmq::message_t& identity) {
+    const auto now = std::chrono::steady_clock::now();
+    std::string key(identity.data<char>(), identity.size());
+    if (const auto it = last_resend_.find(key); it != last_resend_.end() && now - it->second < kResendEvery)
+      return;
+    if (last_resend_.size() >= 4096)  // bounded: forget the connections not asked within the last second
+      for (auto it = last_resend_.begin(); it != last_resend_.end();)
+        it = now - it->second >= kResendEvery ? last_resend_.erase(it) : std::next(it);
+    if (last_resend_.size() >= 4096) return;
+    last_resend_[key] = now;
+    wire::Header h;
+    h.set_version(wire::VERSION_CURRENT);
+    h.set_run_id(from.run_id());
+    h.set_rank(from.rank());
+    h.mutable_ack()->set_resend(true);
+    h.mutable_ack()->set_instance(instance_);
+    h.mutable_ack()->set_server("povstream serve");
+    const std::string bytes = h.SerializeAsString();
+    try {
+      zmq::message_t id(identity.data(), identity.size());
+      if (!router_.send(id, zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return;
+      router_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+    } catch (const zmq::error_t& e) {
+      spdlog::debug("resend request to rank {} not sent: {}", from.rank(), e.what());
+      return;
+    }
+    std::uint64_t n;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      n = ++counters_.resend_requests;
+    }
+    if (n <= kRejectsLogged)
+      spdlog::info("run {} is not known here (the server was restarted?): asked rank {} to say hello again",
+                   hex(from.run_id()), from.rank());
   }
 
-  void log_summary(bool interrupted, std::uint64_t not_rendered) {
+  SessionEnv session_env() {
+    SessionEnv e;
+    e.router = &router_;
+    e.options = &o_;
+    e.ingest = ingest_options(o_, instance_);
+    e.reject = [this](const std::string& why) { reject(why); };
+    e.claim_dir = [this](std::uint64_t id, const RunConfig& run) {
+      const RunDir d = choose_run_dir(o_.out, id, run.povray.filename, [this, id](const std::string& p) {
+        const auto it = dirs_.find(p);
+        return it != dirs_.end() && it->second != id;
+      });
+      dirs_[d.path] = id;
+      if (d.resume) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.runs_resumed;
+      }
+      return d;
+    };
+    e.take_root_preview = [this] { return std::move(root_preview_); };
+    return e;
+  }
+
+  // Moves the sessions whose ranks all said Bye to their own threads, to be flushed and removed. Returns
+  // whether the server's first run is among them (--exit-after-run: then they stay, for run() to close).
+  bool end_sessions() {
+    for (auto it = sessions_.begin(); it != sessions_.end();) {
+      Session& s = *it->second;
+      if (!s.over()) {
+        ++it;
+        continue;
+      }
+      if (o_.exit_after_run && it->first == first_run_) return true;
+      finish(it->first);
+      spdlog::info("run {} is over (every rank said goodbye): writing its last frames{}", hex(it->first),
+                   o_.render != "none" ? " and rendering them" : "");
+      auto f = std::make_unique<Finishing>();
+      f->session = std::move(it->second);
+      Finishing* p = f.get();
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        it = sessions_.erase(it);
+        finishing_.push_back(std::move(f));
+      }
+      p->thread = std::thread([p] {
+        p->session->close(false);
+        p->done = true;
+      });
+    }
+    return false;
+  }
+
+  void finish(std::uint64_t id) {
+    finished_.insert(id);
+    finished_order_.push_back(id);
+    if (finished_order_.size() > kFinishedKept) {
+      finished_.erase(finished_order_.front());
+      finished_order_.pop_front();
+    }
+  }
+
+  // Removes the finished sessions whose flush is done (all: waits for them).
+  void reap(bool all) {
+    for (auto it = finishing_.begin(); it != finishing_.end();) {
+      Finishing& f = **it;
+      if (!all && !f.done) {
+        ++it;
+        continue;
+      }
+      f.thread.join();
+      const SessionCounters c = f.session->counters();
+      release_dir(f.session->dir());
+      spdlog::info(
+          "run {} done: {} frames written to {}, {} discarded{}", hex(f.session->run_id()), c.frames_written,
+          f.session->dir().empty() ? "(none)" : f.session->dir(), c.frames_discarded,
+          c.frames_repeated ? fmt::format(", {} already there not written again", c.frames_repeated) : "");
+      std::lock_guard<std::mutex> lock(mutex_);
+      add(counters_, c);
+      not_rendered_ += c.renders_not_done;
+      it = finishing_.erase(it);
+    }
+  }
+
+  void release_dir(const std::string& d) {
+    if (!d.empty()) dirs_.erase(d);
+  }
+
+  template <typename F>
+  void for_all(F f) {
+    for (auto& [id, s] : sessions_) f(*s);
+    for (auto& x : finishing_) f(*x->session);
+  }
+
+  // Closes every session (the live ones in parallel: each flushes its own writers), then removes them.
+  void stop_sessions(bool interrupted) {
+    if (interrupted) for_all([](Session& s) { s.cancel_renders(); });
+    std::vector<std::thread> closing;
+    for (auto& [id, s] : sessions_)
+      closing.emplace_back([&session = *s, interrupted] { session.close(interrupted); });
+    for (auto& t : closing) t.join();
+    reap(true);
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& [id, s] : sessions_) {
+      const SessionCounters c = s->counters();
+      add(counters_, c);
+      not_rendered_ += c.renders_not_done;
+    }
+    sessions_.clear();
+  }
+
+  void log_summary(bool interrupted) {
     const ServeCounters c = counters();
     spdlog::info(
         "{}: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} incomplete, "
         "{} rendered, {} render failures{}",
         interrupted ? "stopped" : "done", c.messages, c.bytes / 1e6, c.rejected, c.frames_written,
         c.frames_discarded, incomplete_, c.renders_ok, c.renders_failed,
-        not_rendered
-            ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered, o_.out)
+        not_rendered_
+            ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered_, o_.out)
             : "");
-    if (preview_)
+    spdlog::info(
+        "{} run(s) served ({} resumed), {} frame(s) already written not written again, {} request(s) to "
+        "say hello again",
+        c.runs, c.runs_resumed, c.frames_repeated, c.resend_requests);
+    if (!o_.preview.dir.empty())
       spdlog::info("previews in {}: {} rendered, {} skipped (newer frames came first), {} failed",
                    o_.preview.dir, c.previews_ok, c.previews_skipped, c.previews_failed);
   }
 
   ServeOptions o_;
+  std::uint64_t instance_;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
-  std::unique_ptr<RenderPool> pool_;
-  std::unique_ptr<PreviewLane> preview_;  // before pipeline_: the pipeline's writers offer it frames
-  std::atomic<bool> preview_camera_warned_{false};
-  std::unique_ptr<FramePipeline> pipeline_;  // complete frames to files, renders (frame_pipeline.hpp)
-  Ingest ingest_;                            // the ingest thread's protocol state (ingest.hpp)
+  std::unique_ptr<PreviewLane> root_preview_;  // until the first run writing to --out takes it
 
-  std::size_t incomplete_ = 0;  // frames not written at shutdown
+  // Ingest thread; changes to the two containers are made under mutex_ (counters() reads them).
+  std::map<std::uint64_t, std::unique_ptr<Session>> sessions_;  // live runs by run id
+  std::vector<std::unique_ptr<Finishing>> finishing_;
+  std::map<std::string, std::uint64_t> dirs_;  // directories in use by a run (live or finishing)
+  std::set<std::uint64_t> finished_;
+  std::deque<std::uint64_t> finished_order_;
+  std::unordered_map<std::string, std::chrono::steady_clock::time_point> last_resend_;  // by routing id
+  std::optional<std::uint64_t> first_run_;
+
+  std::size_t incomplete_ = 0;      // frames not written at shutdown
+  std::uint64_t not_rendered_ = 0;  // under mutex_
 
   mutable std::mutex mutex_;
-  ServeCounters counters_;
+  ServeCounters counters_;  // messages, rejections, and what finished sessions counted
 };
 
 Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}

@@ -6,6 +6,8 @@
 //            stage delays only its own frame while the other writers go on.
 //   commit   strictly in the order frames were enqueued, one at a time, on whichever writer finished the
 //            next frame: the frame's scene files, its manifest line, its render jobs.
+// One pipeline writes one run's directory. A frame number already in its manifest (a restarted server
+// resuming the run) or enqueued before is never written again.
 // Writers are not woken per frame: waking a thread on another CPU costs the waker more than ingesting a
 // frame. They poll the queue on their own timer (1 ms while frames come, backing off to 16 ms when
 // idle) and are woken early only when a backlog builds up.
@@ -18,6 +20,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -36,6 +39,8 @@ struct PipelineOptions {
   std::size_t max_frames = 64;                   // frames queued or being written, at most
   std::size_t max_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
   bool write = true;                             // false: count frames only (benchmarks of ingest)
+  std::optional<std::uint64_t> run_id;           // the run, named in the manifest's first line
+  bool resume = false;  // keep the entries of the directory's manifest.tsv (a restarted server)
   // Called for every committed frame, before its render jobs are queued (the preview lane's hook).
   std::function<void(const RunConfig&, const WrittenFrame&)> on_commit;
 };
@@ -49,12 +54,17 @@ class FramePipeline {
   FramePipeline(const FramePipeline&) = delete;
   FramePipeline& operator=(const FramePipeline&) = delete;
 
-  void enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame);
+  // False (and logged) if the frame's number is in the manifest or was enqueued already: not written again.
+  bool enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame);
   // Writes and commits every frame enqueued so far, then stops the writers. Idempotent.
   void close();
 
   std::uint64_t written() const { return written_.load(); }
-  std::uint64_t failed() const { return failed_.load(); }  // not written: I/O errors
+  std::uint64_t failed() const { return failed_.load(); }      // not written: I/O errors
+  std::uint64_t repeated() const { return repeated_.load(); }  // refused: the frame number was taken
+  // What the manifest held when the pipeline started (resume): how many frames, and the newest.
+  std::size_t resumed_frames() const { return resumed_frames_; }
+  std::uint64_t resumed_last() const { return resumed_last_; }
 
  private:
   struct Item {
@@ -66,7 +76,8 @@ class FramePipeline {
   struct Done {
     std::shared_ptr<const RunConfig> run;
     WrittenFrame w;
-    std::string error;  // write failed
+    std::vector<std::uint32_t> checksums;  // CRC-32 of w.files
+    std::string error;                     // write failed
   };
   void work();
   bool can_take() const;                                  // under mutex_
@@ -92,7 +103,10 @@ class FramePipeline {
   bool polling_ = false;  // a writer has the polling role (waiting, or taking frames without writing)
   int parked_ = 0;        // writers waiting on park_
   std::vector<std::thread> threads_;
-  std::atomic<std::uint64_t> written_{0}, failed_{0};
+  std::atomic<std::uint64_t> written_{0}, failed_{0}, repeated_{0};
+  std::set<std::uint64_t> taken_;  // frame numbers in the manifest or enqueued (under mutex_)
+  std::size_t resumed_frames_ = 0;
+  std::uint64_t resumed_last_ = 0;
 
   static constexpr std::size_t kWakeBacklog = 8;  // frames queued before a writer is woken early
   static constexpr std::chrono::milliseconds kPollBusy{1}, kPollIdle{16};

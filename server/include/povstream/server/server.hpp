@@ -1,8 +1,10 @@
 #pragma once
 // `povstream serve`: binds a ROUTER socket (the ranks' DEALERs dial in), gathers frames from every rank
-// of a run and acknowledges them to each rank, writes them (a pool of writer threads, committed in frame
-// order) and renders them (render pool), each stage bounded so a slow stage pushes back on the one before
-// it and, through ZeroMQ, on the adaptors' drop/block policy.
+// of a run and acknowledges them to each rank (many runs, one after another or at once, each in a
+// directory of its own: run_dir.hpp; a rank of a run the server does not know is asked to say hello
+// again, and the run resumes where its manifest ends), writes them (a pool of writer threads, committed in
+// frame order) and renders them (render pool), each stage bounded so a slow stage pushes back on the one
+// before it and, through ZeroMQ, on the adaptors' drop/block policy.
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -24,7 +26,8 @@ struct ServeOptions {
   RenderSettings render_settings;
   RenderQueueOptions render_queue;  // order, retries, per-camera settings, slurm (backend, workers and
                                     // settings come from the three fields above)
-  bool exit_after_run = false;      // stop once every rank of the run said goodbye (and all is written)
+  bool exit_after_run = false;      // stop once every rank of the first run said goodbye (and all is written)
+  std::size_t max_runs = 64;        // runs served at once; a Hello of one more is refused
   std::size_t max_pending = 16;     // frames gathered at once
   double frame_timeout_s = 10;      // a frame not complete after this is closed with what arrived
   double rank_timeout_s = 10;       // a rank silent this long counts as gone (frames stop waiting for it)
@@ -43,6 +46,9 @@ struct ServeOptions {
 struct ServeCounters {
   std::uint64_t messages = 0, bytes = 0, rejected = 0;
   std::uint64_t frames_written = 0, frames_discarded = 0;
+  std::uint64_t frames_repeated = 0;  // already in the run's manifest: not written again
+  std::uint64_t runs = 0, runs_resumed = 0, runs_live = 0;
+  std::uint64_t resend_requests = 0;  // Ack{resend} sent to ranks of runs the server did not know
   std::uint64_t renders_ok = 0, renders_failed = 0;
   std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
 };

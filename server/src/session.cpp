@@ -1,0 +1,204 @@
+#include "session.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "decode.hpp"
+
+namespace povstream::server {
+namespace fs = std::filesystem;
+
+Session::Session(std::uint64_t run_id, SessionEnv env)
+    : run_id_(run_id),
+      env_(std::move(env)),
+      ingest_(
+          *env_.router, env_.ingest,
+          [this](const std::string& why) {
+            last_rejected_ = true;
+            env_.reject(why);
+          },
+          [this](std::shared_ptr<const RunConfig> run, CompleteFrame f) {
+            deliver(std::move(run), std::move(f));
+          }) {}
+
+Session::~Session() {
+  close(true);
+}
+
+void Session::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
+  last_rejected_ = false;
+  const bool hello = h.has_hello();
+  ingest_.handle(h, parts);
+  if (hello && !last_rejected_ && ranks_ == 0) ranks_ = h.hello().size();
+}
+
+std::size_t Session::not_written() const {
+  return ingest_.pending() + ingest_.waiting();
+}
+
+void Session::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) {
+  if (!pipeline_ && !broken_) {
+    try {
+      open_outputs(*run);
+    } catch (const std::exception& e) {
+      broken_ = true;
+      spdlog::error("run {}: its frames cannot be written: {}", hex(run_id_), e.what());
+    }
+  }
+  if (broken_) {
+    ++lost_;
+    return;
+  }
+  // A frame that completed in the usual way holds every rank; ingest may not have said so.
+  if (f.ranks == 0) f.ranks = f.ranks_heard = static_cast<int>(ranks_);
+  pipeline_->enqueue(std::move(run), std::move(f));
+}
+
+void Session::open_outputs(const RunConfig& run) {
+  const ServeOptions& o = *env_.options;
+  const RunDir d = env_.claim_dir(run_id_, run);
+  if (!d.note.empty()) spdlog::warn("run {}: {}", hex(run_id_), d.note);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    dir_ = d.path;
+  }
+  std::error_code ec;
+  fs::create_directories(fs::path(d.path) / "png", ec);
+  if (ec) throw std::runtime_error("cannot create " + d.path + ": " + ec.message());
+  std::unique_ptr<RenderPool> pool;
+  std::unique_ptr<PreviewLane> preview;
+  if (o.render != "none") {
+    RenderQueueOptions q = o.render_queue;
+    q.backend = parse_backend(o.render);
+    q.workers = o.workers;
+    q.settings = o.render_settings;
+    pool = std::make_unique<RenderPool>(d.path, q);
+    const std::string where = fs::path(d.path) == fs::path(o.out) ? "" : d.path + "/";
+    pool->on_done([where](const RenderJob& j, const std::string& err) {
+      if (err.empty())
+        spdlog::info("rendered {}{}", where, png_path(j.camera, j.frame));
+      else
+        spdlog::error("render of {}camera {} frame {} failed: {} (log: {}{})", where, j.camera, j.frame, err,
+                      where, log_path(j.camera, j.frame));
+    });
+    pool->on_retry([where, retries = q.retries](const RenderJob& j, const std::string& err) {
+      spdlog::warn("render of {}camera {} frame {} failed (attempt {} of {}), queued again: {}", where,
+                   j.camera, j.frame, j.attempt, retries + 1, err);
+    });
+  }
+  if (!o.preview.dir.empty()) {
+    const fs::path rel = fs::path(d.path).lexically_relative(fs::path(o.out).lexically_normal());
+    if (rel.empty() || rel == ".") preview = env_.take_root_preview ? env_.take_root_preview() : nullptr;
+    if (!preview) {
+      PreviewOptions po = o.preview;
+      if (!(rel.empty() || rel == ".")) po.dir = (fs::path(o.preview.dir) / rel).string();
+      try {
+        preview = std::make_unique<PreviewLane>(d.path, po);
+      } catch (const std::exception& e) {
+        spdlog::error("run {}: no preview: {}", hex(run_id_), e.what());
+      }
+    }
+    if (preview) spdlog::info("run {}: preview in {}/index.html", hex(run_id_), preview->dir());
+  }
+  PipelineOptions po;
+  if (preview) po.on_commit = [this](const RunConfig& r, const WrittenFrame& w) { offer_preview(r, w); };
+  po.out = d.path;
+  po.writers = o.writers;
+  po.max_frames = o.writer_queue;
+  po.max_bytes = o.writer_queue_bytes;
+  po.write = o.write;
+  po.run_id = run_id_;
+  po.resume = d.resume;
+  auto pipeline = std::make_unique<FramePipeline>(po, pool.get(), o.stages ? o.stages() : default_stages());
+  if (d.resume) {
+    if (pipeline->resumed_frames() > 0)
+      spdlog::info("run {} resumed in {}: {} frames already there (last frame {})", hex(run_id_), d.path,
+                   pipeline->resumed_frames(), pipeline->resumed_last());
+    else
+      spdlog::info("run {} resumed in {}: 0 frames already there", hex(run_id_), d.path);
+  } else {
+    spdlog::info("run {} writes to {}", hex(run_id_), d.path);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  pool_ = std::move(pool);
+  preview_ = std::move(preview);
+  pipeline_ = std::move(pipeline);
+}
+
+// The commit hook: the frame's preview, of the camera asked for (or the run's lowest one).
+void Session::offer_preview(const RunConfig& run, const WrittenFrame& w) {
+  const auto& cams = run.povray.cameras;
+  if (cams.empty()) return;
+  int cam = cams.front().id;
+  for (const auto& c : cams) cam = std::min(cam, c.id);
+  const int want = env_.options->preview.camera;
+  if (want >= 0) {
+    bool found = false;
+    for (const auto& c : cams) found = found || c.id == want;
+    if (found)
+      cam = want;
+    else if (!preview_camera_warned_.exchange(true))
+      spdlog::warn("preview: the run has no camera {}; previews show camera {}", want, cam);
+  }
+  preview_->offer({w.frame, w.step, cam, std::chrono::system_clock::now()});
+}
+
+void Session::cancel_renders() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (pool_) pool_->cancel();
+  if (preview_) preview_->cancel();
+}
+
+void Session::close(bool interrupted) {
+  FramePipeline* pipeline;
+  PreviewLane* preview;
+  RenderPool* pool;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;
+    closed_ = true;
+    pipeline = pipeline_.get();
+    preview = preview_.get();
+    pool = pool_.get();
+  }
+  if (pipeline) pipeline->close();
+  if (preview) preview->close();  // the newest frame's preview, if one is waiting
+  if (pool) {
+    if (!interrupted) pool->drain();
+    const std::uint64_t left = pool->cancelled();
+    std::lock_guard<std::mutex> lock(mutex_);
+    not_rendered_ = left;
+  }
+}
+
+SessionCounters Session::counters() const {
+  SessionCounters c;
+  c.frames_discarded = ingest_.frames_discarded();
+  std::lock_guard<std::mutex> lock(mutex_);
+  c.frames_discarded += lost_.load();
+  if (pipeline_) {
+    c.frames_written = pipeline_->written();
+    c.frames_discarded += pipeline_->failed();
+    c.frames_repeated = pipeline_->repeated();
+  }
+  if (pool_) {
+    c.renders_ok = pool_->rendered();
+    c.renders_failed = pool_->failed();
+  }
+  c.renders_not_done = not_rendered_;
+  if (preview_) {
+    c.previews_ok = preview_->rendered();
+    c.previews_skipped = preview_->skipped();
+    c.previews_failed = preview_->failed();
+  }
+  return c;
+}
+
+std::string Session::dir() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return dir_;
+}
+
+}  // namespace povstream::server

@@ -1,0 +1,91 @@
+#pragma once
+// One run on a standing server: its protocol state (Ingest), and once rank 0's configuration has come,
+// its directory (run_dir.hpp), frame pipeline and manifest, render pool and preview lane. The server
+// routes every message by its header's run id to the run's Session; a Session ends when every rank of
+// its run said Bye (it is then flushed and removed) or when the server stops.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+#include <zmq.hpp>
+
+#include "ingest.hpp"
+#include "povstream/server/frame_pipeline.hpp"
+#include "povstream/server/preview.hpp"
+#include "povstream/server/render_pool.hpp"
+#include "povstream/server/server.hpp"
+#include "run_dir.hpp"
+
+namespace povstream::server {
+
+struct SessionCounters {
+  std::uint64_t frames_written = 0, frames_discarded = 0, frames_repeated = 0;
+  std::uint64_t renders_ok = 0, renders_failed = 0, renders_not_done = 0;
+  std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
+};
+
+struct SessionEnv {
+  zmq::socket_t* router = nullptr;
+  const ServeOptions* options = nullptr;
+  IngestOptions ingest;
+  std::function<void(const std::string&)> reject;
+  // Chooses the run's directory and marks it in use (called once, on the ingest thread).
+  std::function<RunDir(std::uint64_t run_id, const RunConfig&)> claim_dir;
+  // The preview lane made at startup for runs writing to --out itself (it checks --preview early and
+  // shows a page before the first run); taken by the first run that writes there. May be null.
+  std::function<std::unique_ptr<PreviewLane>()> take_root_preview;
+};
+
+class Session {
+ public:
+  Session(std::uint64_t run_id, SessionEnv env);
+  ~Session();  // close(true) if not closed
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  // Ingest thread only.
+  void handle(const wire::Header& h, std::vector<zmq::message_t>& parts);
+  void send_due_acks(std::chrono::steady_clock::time_point now) { ingest_.send_due_acks(now); }
+  bool over() const { return ingest_.run_over(); }  // every rank said Bye
+  // Whether the last handle() call rejected its message (a refused first Hello leaves no session).
+  bool last_rejected() const { return last_rejected_; }
+  std::size_t not_written() const;  // incomplete frames and frames waiting for the configuration (logged)
+
+  // Any thread. Stops povray (a stop request comes first: renders go before reading what is left).
+  void cancel_renders();
+  // Writes every delivered frame, then renders them (unless interrupted: the renders not done are
+  // counted) and stops. Idempotent.
+  void close(bool interrupted);
+
+  SessionCounters counters() const;
+  std::uint64_t run_id() const { return run_id_; }
+  std::string dir() const;  // "" until the run's directory is chosen
+
+ private:
+  void deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f);
+  void open_outputs(const RunConfig& run);
+  void offer_preview(const RunConfig& run, const WrittenFrame& w);
+
+  std::uint64_t run_id_;
+  SessionEnv env_;
+  std::uint32_t ranks_ = 0;  // from the first accepted Hello
+  bool last_rejected_ = false, broken_ = false;
+  std::atomic<std::uint64_t> lost_{0};  // frames discarded here: the run's directory could not be made
+
+  mutable std::mutex mutex_;  // the outputs below are made on the ingest thread and read by counters()
+  std::string dir_;
+  std::unique_ptr<RenderPool> pool_;
+  std::unique_ptr<PreviewLane> preview_;  // before pipeline_: the pipeline's writers offer it frames
+  std::unique_ptr<FramePipeline> pipeline_;
+  std::atomic<bool> preview_camera_warned_{false};
+  bool closed_ = false;
+  std::uint64_t not_rendered_ = 0;
+
+  Ingest ingest_;  // last: its callbacks use the members above
+};
+
+}  // namespace povstream::server
