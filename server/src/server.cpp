@@ -211,8 +211,8 @@ class Server::Impl {
     auto s = std::make_unique<Session>(id, session_env());
     s->handle(h, parts);
     if (s->last_rejected()) return;  // a refused Hello starts no run
-    spdlog::info("run {}: {} ranks ({} run(s) now being served)", hex(id), h.hello().size(),
-                 sessions_.size() + 1);
+    if (!sessions_.empty())
+      spdlog::info("run {} is new: {} runs being served now", hex(id), sessions_.size() + 1);
     if (!first_run_) first_run_ = id;
     std::lock_guard<std::mutex> lock(mutex_);
     ++counters_.runs;
