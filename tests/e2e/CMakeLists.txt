@@ -33,3 +33,12 @@ foreach(t preview_page progress)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
+# A standing server killed with SIGKILL and started again on the same --out: a run resumes in its
+# directory (a hand-made rank with a chosen run id, tests/server/wire_client.hpp; and lbm-mini mid-run).
+add_executable(povstream_wire_rank restart/wire_rank.cpp ${PROJECT_SOURCE_DIR}/tests/server/wire_client.cpp)
+target_include_directories(povstream_wire_rank PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
+target_link_libraries(povstream_wire_rank PRIVATE povstream::proto povstream::config cppzmq)
+add_test(NAME e2e.serve_kill9_resume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve_kill9_resume.sh $<TARGET_FILE_DIR:povstream>
+                 $<TARGET_FILE:povstream_wire_rank>)
+set_tests_properties(e2e.serve_kill9_resume PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
