@@ -67,6 +67,22 @@ std::string describe_frames(const std::vector<server::ManifestEntry>& entries) {
   return s;
 }
 
+// A standing server's root holds other runs in directories of their own: name them.
+std::string runs_under(const std::string& dir) {
+  std::string s;
+  std::size_t n = 0;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (it.depth() > 3) it.disable_recursion_pending();
+    if (it->path().filename() != "manifest.tsv" || it->path().parent_path() == fs::path(dir)) continue;
+    if (++n <= 5) s += (s.empty() ? "" : ", ") + it->path().parent_path().string();
+  }
+  if (n == 0) return "";
+  return "; runs in directories of their own: " + s +
+         (n > 5 ? " and " + std::to_string(n - 5) + " more" : "");
+}
+
 }  // namespace
 
 Command add_render(CLI::App& app) {
@@ -108,7 +124,7 @@ Command add_render(CLI::App& app) {
         const auto entries = server::Manifest::read(o->dir);
         if (entries.empty())
           throw UsageError("no frames in " + o->dir + "/manifest.tsv: not a povstream output directory, " +
-                           "or the server has not written a frame yet");
+                           "or the server has not written a frame yet" + runs_under(o->dir));
         std::uint64_t first = 0, last = UINT64_MAX;
         if (!o->frames.empty()) std::tie(first, last) = parse_frames(o->frames);
         std::vector<server::RenderJob> jobs;
