@@ -48,8 +48,7 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
 
 void FrameWriter::write_scene(const RunConfig& run) {
   const auto& cfg = run.povray;
-  for (const auto& [index, content] : run.resources)
-    put_static(out_, scene::resource_path(index), content);
+  for (const auto& [index, content] : run.resources) put_static(out_, scene::resource_path(index), content);
   std::vector<std::string> sections;
   for (const auto& stage : stages_) {
     for (const auto& f : stage->static_files(run)) put_static(out_, f.path, f.text);

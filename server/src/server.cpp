@@ -280,17 +280,30 @@ class Server::Impl {
 
   // Moves the sessions whose ranks all said Bye to their own threads, to be flushed and removed. Returns
   // whether the server's first run is among them (--exit-after-run: then they stay, for run() to close).
+  // A run silent for run_idle_s is ended the same way, but not remembered as finished: if its ranks come
+  // back they are asked to say hello again and the run resumes in its directory.
   bool end_sessions() {
+    const auto now = std::chrono::steady_clock::now();
+    const auto idle = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(o_.run_idle_s));
     for (auto it = sessions_.begin(); it != sessions_.end();) {
       Session& s = *it->second;
-      if (!s.over()) {
+      const bool over = s.over(), silent = !over && now - s.last_message() > idle;
+      if (!over && !silent) {
         ++it;
         continue;
       }
-      if (o_.exit_after_run && it->first == first_run_) return true;
-      finish(it->first);
-      spdlog::info("run {} is over (every rank said goodbye): writing its last frames{}", hex(it->first),
-                   o_.render != "none" ? " and rendering them" : "");
+      if (o_.exit_after_run && it->first == first_run_ && over) return true;
+      if (over) {
+        finish(it->first);
+        spdlog::info("run {} is over (every rank said goodbye): writing its last frames{}", hex(it->first),
+                     o_.render != "none" ? " and rendering them" : "");
+      } else {
+        spdlog::warn(
+            "run {}: no message for {} s: writing its last frames and closing it (it resumes if its "
+            "ranks come back)",
+            hex(it->first), o_.run_idle_s);
+      }
       auto f = std::make_unique<Finishing>();
       f->session = std::move(it->second);
       Finishing* p = f.get();

@@ -29,6 +29,7 @@ Session::~Session() {
 
 void Session::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
   last_rejected_ = false;
+  last_message_ = std::chrono::steady_clock::now();
   const bool hello = h.has_hello();
   ingest_.handle(h, parts);
   if (hello && !last_rejected_ && ranks_ == 0) ranks_ = h.hello().size();

@@ -51,6 +51,7 @@ class Session {
   void handle(const wire::Header& h, std::vector<zmq::message_t>& parts);
   void send_due_acks(std::chrono::steady_clock::time_point now) { ingest_.send_due_acks(now); }
   bool over() const { return ingest_.run_over(); }  // every rank said Bye
+  std::chrono::steady_clock::time_point last_message() const { return last_message_; }
   // Whether the last handle() call rejected its message (a refused first Hello leaves no session).
   bool last_rejected() const { return last_rejected_; }
   std::size_t not_written() const;  // incomplete frames and frames waiting for the configuration (logged)
@@ -74,6 +75,7 @@ class Session {
   SessionEnv env_;
   std::uint32_t ranks_ = 0;  // from the first accepted Hello
   bool last_rejected_ = false, broken_ = false;
+  std::chrono::steady_clock::time_point last_message_ = std::chrono::steady_clock::now();
   std::atomic<std::uint64_t> lost_{0};  // frames discarded here: the run's directory could not be made
 
   mutable std::mutex mutex_;  // the outputs below are made on the ingest thread and read by counters()

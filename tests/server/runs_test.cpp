@@ -375,3 +375,31 @@ TEST(Runs, ARestartedServerResumesTheRunWithoutWritingAFrameAgain) {
   expect_checksums_match(out);
   EXPECT_FALSE(fs::exists(out / run_dir(run)));
 }
+
+// A run whose ranks all went silent is closed after run_idle_s (its frames written), not remembered as
+// finished: when a rank sends again it is asked to say hello again, and the run resumes.
+TEST(Runs, ASilentRunIsClosedAndResumesWhenItComesBack) {
+  TempDir t;
+  const fs::path out = t.path / "out";
+  auto o = options(out, false);
+  o.run_idle_s = 0.5;
+  RunningServer server(o);
+  Rank r(server.endpoint(), 0x99);
+  r.frame(0, 1);
+  ASSERT_TRUE(
+      eventually([&] { return server.counters().frames_written == 1 && server.counters().runs_live == 0; }));
+  r.frame(1, 2);  // the server no longer knows the run
+  std::optional<wire::Header> ack;
+  ASSERT_TRUE(eventually([&] {
+    ack = r.c.receive(milliseconds(100));
+    return ack && ack->has_ack() && ack->ack().resend();
+  }));
+  Rank again(server.endpoint(), 0x99);
+  again.frame(1, 2);
+  again.bye(2);
+  ASSERT_TRUE(
+      eventually([&] { return server.counters().frames_written == 2 && server.counters().runs_live == 0; }));
+  server.stop();
+  EXPECT_EQ(server.counters().runs_resumed, 1u);
+  EXPECT_EQ(Manifest::read(out.string()).size(), 2u);
+}

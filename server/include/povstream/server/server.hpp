@@ -28,12 +28,13 @@ struct ServeOptions {
                                     // settings come from the three fields above)
   bool exit_after_run = false;      // stop once every rank of the first run said goodbye (and all is written)
   std::size_t max_runs = 64;        // runs served at once; a Hello of one more is refused
-  std::size_t max_pending = 16;     // frames gathered at once
-  double frame_timeout_s = 10;      // a frame not complete after this is closed with what arrived
-  double rank_timeout_s = 10;       // a rank silent this long counts as gone (frames stop waiting for it)
-  bool write_incomplete = true;     // closed frames are written, marked incomplete (false: discarded)
-  int writers = 2;                  // writer threads: frames are written in parallel, committed in order
-  std::size_t writer_queue = 64;    // complete frames waiting to be written or being written, at most
+  double run_idle_s = 3600;  // a run without any message this long is closed (it resumes if it comes back)
+  std::size_t max_pending = 16;   // frames gathered at once
+  double frame_timeout_s = 10;    // a frame not complete after this is closed with what arrived
+  double rank_timeout_s = 10;     // a rank silent this long counts as gone (frames stop waiting for it)
+  bool write_incomplete = true;   // closed frames are written, marked incomplete (false: discarded)
+  int writers = 2;                // writer threads: frames are written in parallel, committed in order
+  std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
   bool write = true;  // false: gather only (benchmarks of the ingest path)
   // The stages that write a frame (empty: default_stages()); tests and benchmarks put in slow ones.
