@@ -122,6 +122,9 @@ if ((resumed)); then
   # The adaptor said hello again: the run went on in its directory, after the frames already there.
   grep -q "resumed in $out: $old frames already there (last frame $last_old)" "$WORK/d.log" || fail "wrong resume line"
   (($(frames_in_manifest "$out") > old)) || fail "no frame written after the restart"
+  # Every frame after the restart is a whole one of both ranks, numbered after the last one there.
+  awk -F'\t' -v last="$last_old" '!/^#/ && $1 > last && ($3 != "2/2" || $4 != "complete") {bad = 1}
+    END {exit bad}' "$out/manifest.tsv" || { cat "$out/manifest.tsv"; fail "a frame after the restart is not whole"; }
   [[ -z "$(find "$out" -name 'run-*')" ]] || fail "the resumed run went to another directory"
 else
   echo "the adaptor did not say hello again: nothing written after the restart"
