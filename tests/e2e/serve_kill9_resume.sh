@@ -122,9 +122,11 @@ if ((resumed)); then
   # The adaptor said hello again: the run went on in its directory, after the frames already there.
   grep -q "resumed in $out: $old frames already there (last frame $last_old)" "$WORK/d.log" || fail "wrong resume line"
   (($(frames_in_manifest "$out") > old)) || fail "no frame written after the restart"
-  # Every frame after the restart is a whole one of both ranks, numbered after the last one there.
-  awk -F'\t' -v last="$last_old" '!/^#/ && $1 > last && ($3 != "2/2" || $4 != "complete") {bad = 1}
-    END {exit bad}' "$out/manifest.tsv" || { cat "$out/manifest.tsv"; fail "a frame after the restart is not whole"; }
+  # After the restart: frames numbered after the last one there, marked as they are (a frame around the
+  # restart may hold only the ranks that had said hello again: incomplete, heard < 2), and whole ones.
+  awk -F'\t' -v last="$last_old" '!/^#/ && $1 > last {
+      split($3, r, "/"); if (($4 == "complete") != (r[1] == r[2] && r[2] == 2)) bad = 1; if ($4 == "complete") whole++ }
+    END {exit bad || whole == 0}' "$out/manifest.tsv" || { cat "$out/manifest.tsv"; fail "no whole frame after the restart, or a frame marked wrong"; }
   [[ -z "$(find "$out" -name 'run-*')" ]] || fail "the resumed run went to another directory"
 else
   echo "the adaptor did not say hello again: nothing written after the restart"
