@@ -1,10 +1,22 @@
 #include "povstream/server/frame_assembler.hpp"
 
+#include <algorithm>
+
 namespace povstream::server {
 
+FrameAssembler::Pending& FrameAssembler::open(std::uint64_t frame) {
+  const auto [it, fresh] = pending_.try_emplace(frame);
+  if (fresh && has_now_) {
+    // The clock of the caller's last expire: at most one of its ticks early, and no clock read per frame.
+    it->second.stamped = true;
+    it->second.opened = now_;
+  }
+  return it->second;
+}
+
 void FrameAssembler::add_payload(std::uint64_t frame, Payload payload) {
-  if (finished_.count(frame)) return;  // a late part of a frame already given up
-  Pending& p = pending_[frame];
+  if (finished(frame)) return;  // a late part of a frame already given up
+  Pending& p = open(frame);
   ++p.received[payload.rank];
   auto& of_kind = p.payloads[payload.kind];
   of_kind.push_back(std::move(payload));
@@ -14,25 +26,27 @@ void FrameAssembler::add_payload(std::uint64_t frame, Payload payload) {
 void FrameAssembler::finish(std::uint64_t frame) {
   pending_.erase(frame);
   finished_.insert(frame);
-  // Remember only recent frames: ranks never send parts of frames far behind the newest one.
-  while (finished_.size() > 4 * max_pending_ + 64) finished_.erase(finished_.begin());
+  // Remember only recent frames one by one: ranks never send parts of frames far behind the newest one,
+  // and a part that old (a rank that was stopped for long) belongs to a frame closed long ago.
+  while (finished_.size() > 4 * max_pending_ + 64) {
+    floor_ = std::max(floor_, *finished_.begin() + 1);
+    finished_.erase(finished_.begin());
+  }
 }
 
 std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_t frame, std::int64_t step,
                                                           std::uint32_t messages, bool dropped,
                                                           std::string* why_not, bool* rank_complete) {
   if (rank_complete) *rank_complete = false;
-  if (finished_.count(frame)) return std::nullopt;
-  Pending& p = pending_[frame];
+  if (finished(frame)) return std::nullopt;
+  Pending& p = open(frame);
   p.step = step;
   p.announced[rank] = messages;
   if (dropped) p.dropped_by.insert(rank);
-  const auto got_of = [&](int r) -> std::uint32_t {
-    const auto it = p.received.find(r);
-    return it == p.received.end() ? 0 : it->second;
-  };
+  const auto it = p.received.find(rank);
+  const std::uint32_t got = it == p.received.end() ? 0 : it->second;
   // A rank's payloads precede its end-of-frame on its connection: its part is whole now or never.
-  if (rank_complete) *rank_complete = !dropped && got_of(rank) == messages;
+  if (rank_complete) *rank_complete = !dropped && got == messages;
 
   if (!p.dropped_by.empty()) {
     if (why_not) {
@@ -45,31 +59,130 @@ std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_
     return std::nullopt;
   }
   if (ranks_ <= 0 || static_cast<int>(p.announced.size()) < ranks_) {
-    enforce_bound();
+    if (ready(p))
+      close(pending_.find(frame), ClosedFrame::Why::NotWaitedFor);
+    else
+      enforce_bound();
     return std::nullopt;
   }
-  for (const auto& [r, n] : p.announced) {
-    const std::uint32_t got = got_of(r);
-    if (got != n) {
-      if (why_not)
-        *why_not = "rank " + std::to_string(r) + " announced " + std::to_string(n) + " payloads, " +
-                   std::to_string(got) + " arrived";
-      ++counters_.inconsistent;
-      finish(frame);
-      return std::nullopt;
-    }
+  if (const std::string bad = inconsistent(p); !bad.empty()) {
+    if (why_not) *why_not = bad;
+    ++counters_.inconsistent;
+    finish(frame);
+    return std::nullopt;
   }
   CompleteFrame done;
   done.frame = frame;
   done.step = p.step;
+  done.ranks = done.ranks_heard = ranks_;
+  done.complete = true;
   done.payloads = std::move(p.payloads);
   ++counters_.completed;
   finish(frame);
   return done;
 }
 
+std::string FrameAssembler::inconsistent(const Pending& p) const {
+  for (const auto& [r, n] : p.announced) {
+    const auto it = p.received.find(r);
+    const std::uint32_t got = it == p.received.end() ? 0 : it->second;
+    if (got != n)
+      return "rank " + std::to_string(r) + " announced " + std::to_string(n) + " payloads, " +
+             std::to_string(got) + " arrived";
+  }
+  return "";
+}
+
+bool FrameAssembler::ready(const Pending& p) const {
+  if (ranks_ <= 0) return false;
+  std::size_t in = p.announced.size() + static_cast<std::size_t>(absent_);
+  if (in + unwaited_.size() < static_cast<std::size_t>(ranks_)) return false;  // the common case
+  for (int r : unwaited_) in += p.announced.count(r) ? 0 : 1;
+  return in >= static_cast<std::size_t>(ranks_);
+}
+
+void FrameAssembler::close(Iter it, ClosedFrame::Why why) {
+  const std::uint64_t frame = it->first;
+  Pending& p = it->second;
+  ClosedFrame c;
+  c.why = why;
+  c.frame.frame = frame;
+  c.frame.step = p.step;
+  c.frame.ranks = ranks_;
+  c.frame.ranks_heard = static_cast<int>(p.announced.size());
+  c.frame.complete = false;
+  for (int r = 0; r < ranks_ && c.missing.size() < ClosedFrame::kNamed; ++r)
+    if (!p.announced.count(r)) c.missing.push_back(r);
+  c.missing_count = static_cast<std::uint64_t>(ranks_) - p.announced.size();
+  for (const auto& [r, n] : p.received)
+    if (!p.announced.count(r)) c.partial.push_back(r);
+  c.discard = inconsistent(p);
+  if (!c.discard.empty()) {
+    ++counters_.inconsistent;
+  } else {
+    // Only whole parts: a rank that died in the middle of its part would leave half a field.
+    for (auto& [kind, list] : p.payloads) {
+      list.erase(std::remove_if(list.begin(), list.end(),
+                                [&](const Payload& x) { return !p.announced.count(x.rank); }),
+                 list.end());
+      if (!list.empty()) c.frame.payloads[kind] = std::move(list);
+    }
+    if (c.frame.ranks_heard == 0) c.discard = "no rank's part of it arrived whole";
+  }
+  switch (why) {
+    case ClosedFrame::Why::NotWaitedFor: ++counters_.unwaited; break;
+    case ClosedFrame::Why::Timeout: ++counters_.timed_out; break;
+    case ClosedFrame::Why::Bound: ++counters_.abandoned; break;
+  }
+  finish(frame);
+  closed_.push_back(std::move(c));
+}
+
+void FrameAssembler::close_ready() {
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    const auto next = std::next(it);
+    if (ready(it->second)) close(it, ClosedFrame::Why::NotWaitedFor);
+    it = next;
+  }
+}
+
+void FrameAssembler::set_waited(int rank, bool waited) {
+  if (waited) {
+    unwaited_.erase(rank);
+  } else if (unwaited_.insert(rank).second) {
+    close_ready();
+  }
+}
+
+void FrameAssembler::set_absent(int count) {
+  const bool more = count > absent_;
+  absent_ = std::max(count, 0);
+  if (more) close_ready();
+}
+
+void FrameAssembler::expire(Clock::time_point now, Clock::duration timeout) {
+  has_now_ = true;
+  now_ = now;
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    const auto next = std::next(it);
+    Pending& p = it->second;
+    if (!p.stamped) {
+      p.stamped = true;
+      p.opened = now;
+    } else if (now - p.opened >= timeout) {
+      close(it, ClosedFrame::Why::Timeout);
+    }
+    it = next;
+  }
+}
+
+void FrameAssembler::shift(Clock::duration d) {
+  for (auto& [f, p] : pending_)
+    if (p.stamped) p.opened += d;
+}
+
 bool FrameAssembler::discard(std::uint64_t frame) {
-  if (finished_.count(frame)) return false;
+  if (finished(frame)) return false;
   ++counters_.discarded;
   finish(frame);
   return true;
@@ -83,18 +196,13 @@ std::vector<std::uint64_t> FrameAssembler::frames_of(int rank) const {
 }
 
 void FrameAssembler::enforce_bound() {
-  while (pending_.size() > max_pending_) {
-    const std::uint64_t oldest = pending_.begin()->first;
-    pending_.erase(pending_.begin());
-    finished_.insert(oldest);
-    abandoned_.push_back(oldest);
-    ++counters_.abandoned;
-  }
+  // The oldest frame is closed with what arrived: its missing ranks are late by max_pending frames.
+  while (pending_.size() > max_pending_) close(pending_.begin(), ClosedFrame::Why::Bound);
 }
 
-std::vector<std::uint64_t> FrameAssembler::take_abandoned() {
-  std::vector<std::uint64_t> out;
-  out.swap(abandoned_);
+std::vector<ClosedFrame> FrameAssembler::take_closed() {
+  std::vector<ClosedFrame> out;
+  out.swap(closed_);
   return out;
 }
 

@@ -20,6 +20,10 @@ bool same(const std::string& s, const zmq::message_t& m) {
   return s.size() == m.size() && std::equal(s.begin(), s.end(), m.data<char>());
 }
 
+double seconds(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
 }  // namespace
 
 Ingest::Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deliver deliver)
@@ -39,6 +43,11 @@ void Ingest::handle(std::vector<zmq::message_t>& parts) {
 }
 
 void Ingest::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
+  dispatch(h, parts);
+  if (assembler_.has_closed()) take_closed();
+}
+
+void Ingest::dispatch(const wire::Header& h, std::vector<zmq::message_t>& parts) {
   const std::uint32_t rank = h.rank();
   if (h.has_hello()) return on_hello(h, rank, parts[0]);
   if (!run_known_ || h.run_id() != run_id_)
@@ -49,6 +58,9 @@ void Ingest::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
   const auto it = rank_.find(rank);
   if (it == rank_.end()) return reject_("rank " + std::to_string(rank) + " has not said hello");
   Rank& r = it->second;
+  r.heard = true;  // any message: the rank is alive
+  if (r.gone) alive(rank, r);
+  if (h.has_heartbeat()) return;               // says nothing else
   if (h.has_bye()) return on_bye(h, rank, r);  // also from a refused rank: the run can still end
   if (r.rejected)
     return reject_("rank " + std::to_string(rank) + " runs another configuration (digest " + hex(r.digest) +
@@ -80,18 +92,41 @@ void Ingest::on_hello(const wire::Header& h, std::uint32_t rank, const zmq::mess
     return reject_("rank " + std::to_string(rank) + " says the run has " + std::to_string(size) +
                    " ranks, not " + std::to_string(ranks_));
   }
+  const bool again = rank_.count(rank) > 0;
   Rank& r = rank_[rank];
   r.identity.assign(identity.data<char>(), identity.size());
   r.digest = h.hello().config_digest();
-  spdlog::debug("hello from rank {} ({} pid {})", rank, h.hello().host(), h.hello().pid());
+  r.heard = true;
+  if (again)
+    // It reconnected (or this server asked for it): its Acks go to the new connection from now on; what it
+    // had sent on the old one and did not arrive is missing from its frames, which close without it.
+    spdlog::info("rank {} said hello again{} ({} pid {}, next frame {}): answering on its new connection",
+                 rank, h.hello().resent() ? " (resent)" : "", h.hello().host(), h.hello().pid(),
+                 h.hello().next_frame());
+  else
+    spdlog::debug("hello from rank {} ({} pid {})", rank, h.hello().host(), h.hello().pid());
+  if (r.gone) alive(rank, r);
+  if (!again && absent_gone_)
+    assembler_.set_absent(static_cast<int>(ranks_ - rank_.size()));  // one fewer rank never heard of
   if (run_ && !r.rejected && r.digest != run_->digest) refuse_rank(rank, r);
   send_ack(rank, r, false);
 }
 
 void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
   if (rank != 0) return reject_("config from rank " + std::to_string(rank) + " (only rank 0 sends it)");
-  if (run_ || config_broken_) return reject_("a second config from rank 0 (a run has one configuration)");
   const auto& c = h.config();
+  if (run_) {
+    // Rank 0 sends it again after a reconnect: the same configuration changes nothing.
+    if (c.config_digest() == run_->digest)
+      return spdlog::info("rank 0 sent the run's configuration again (digest {}): nothing changes",
+                          hex(run_->digest));
+    return reject_("rank 0 sent another configuration (digest " + hex(c.config_digest()) + ") in run " +
+                   hex(run_id_) + ", whose configuration has digest " + hex(run_->digest) +
+                   ": ignored (a run has one configuration)");
+  }
+  if (config_broken_)
+    return reject_("rank 0 sent its configuration again (digest " + hex(c.config_digest()) +
+                   "): the run's first one was unusable, its frames are still discarded");
   if (c.domain_size() != 3) return reject_("config without a 3-d domain");
   std::map<int, std::string> res;
   for (const auto& r : c.resources()) res[static_cast<int>(r.index())] = r.content();
@@ -144,11 +179,13 @@ void Ingest::refuse_rank(std::uint32_t rank, Rank& r) {
   r.frames_received = r.last_frame = 0;  // what it sent before the Config came is not delivered either
   spdlog::error(
       "rank {} runs another configuration (digest {:016x}, the run's Config says {:016x}): its frames are "
-      "refused, and no frame of this run can complete without it",
+      "refused, and the run's frames are written without it, marked incomplete",
       rank, r.digest, run_->digest);
   for (std::uint64_t f : assembler_.frames_of(static_cast<int>(rank)))
     if (assembler_.discard(f))
       discarded(f, 0, "it holds data of rank " + std::to_string(rank) + ", which runs another configuration");
+  // Its parts can never count: frames do not wait for them (they close without it, incomplete).
+  assembler_.set_waited(static_cast<int>(rank), false);
 }
 
 void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<zmq::message_t>& parts) {
@@ -192,12 +229,10 @@ void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<z
     p.encoding = m.encoding;
     p.bulk = m.bulk;
     assembler_.add_payload(w.frame(), std::move(p));
-    log_abandoned();
     return;
   }
   p.bulk = std::make_shared<zmq::message_t>(std::move(parts[2]));
   assembler_.add_payload(w.frame(), std::move(p));
-  log_abandoned();
 }
 
 void Ingest::on_end_of_frame(const wire::Header& h, std::uint32_t rank, Rank& r,
@@ -229,13 +264,14 @@ void Ingest::on_end_of_frame(const wire::Header& h, std::uint32_t rank, Rank& r,
     if (!same(r.identity, identity))
       r.identity.assign(identity.data<char>(), identity.size());  // reconnected
   }
-  log_abandoned();
+  if (assembler_.has_closed()) take_closed();  // older frames first
   if (done) deliver(std::move(*done));
 }
 
 void Ingest::on_bye(const wire::Header& h, std::uint32_t rank, Rank& r) {
   if (!r.bye) ++byes_;
   r.bye = true;
+  assembler_.set_waited(static_cast<int>(rank), false);  // it sent all it will send
   const auto& b = h.bye();
   spdlog::info("rank {} closed: {} frames produced, {} sent, {} dropped", rank, b.frames_produced(),
                b.frames_sent(), b.frames_dropped());
@@ -271,18 +307,131 @@ void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string
   spdlog::warn("frame {} (step {}) discarded: {}", frame, step, why);
 }
 
-void Ingest::log_abandoned() {
-  for (auto f : assembler_.take_abandoned()) {
-    ++discarded_;
-    spdlog::warn("frame {} given up: incomplete while {} newer frames were pending", f, max_pending_);
+void Ingest::take_closed() {
+  for (auto& c : assembler_.take_closed()) {
+    CompleteFrame& f = c.frame;
+    std::string missing;
+    std::size_t named = 0;
+    for (int m : c.missing) {
+      const auto it = rank_.find(static_cast<std::uint32_t>(m));
+      const char* state = it == rank_.end()        ? "never said hello"
+                          : it->second.rejected    ? "refused"
+                          : it->second.bye         ? "closed"
+                          : it->second.gone        ? "silent"
+                          : std::find(c.partial.begin(), c.partial.end(), m) != c.partial.end()
+                              ? "part of it only"
+                              : "nothing of it";
+      missing += (missing.empty() ? "" : ", ") + std::to_string(m) + " (" + state + ")";
+      ++named;
+    }
+    if (c.missing_count > named) missing += " and " + std::to_string(c.missing_count - named) + " more";
+    std::string why;
+    switch (c.why) {
+      case ClosedFrame::Why::NotWaitedFor: why = "the ranks missing are not waited for"; break;
+      case ClosedFrame::Why::Timeout:
+        why = fmt::format("not complete {:.3g} s after its first message", seconds(options_.frame_timeout));
+        break;
+      case ClosedFrame::Why::Bound: why = std::to_string(max_pending_) + " newer frames are pending"; break;
+    }
+    const std::string heard = fmt::format("{} of {} ranks, missing rank(s) {}", f.ranks_heard, f.ranks,
+                                          missing);
+    if (!c.discard.empty()) {
+      discarded(f.frame, f.step, why + ": " + c.discard + " (" + heard + ")");
+      continue;
+    }
+    if (!options_.write_incomplete) {
+      discarded(f.frame, f.step, "incomplete (" + why + "), " + heard + "; not written (--incomplete skip)");
+      continue;
+    }
+    ++incomplete_;
+    spdlog::warn("frame {} (step {}) incomplete ({}): {}; written, marked incomplete", f.frame, f.step, why,
+                 heard);
+    deliver(std::move(f));
+  }
+}
+
+void Ingest::alive(std::uint32_t rank, Rank& r) {
+  r.gone = false;
+  --gone_;
+  spdlog::info("rank {} sends again, {:.1f} s after its last message: frames wait for it again", rank,
+               seconds(last_tick_ - r.last_heard));
+  if (!r.bye && !r.rejected) assembler_.set_waited(static_cast<int>(rank), true);
+}
+
+void Ingest::check_ranks(std::chrono::steady_clock::time_point now) {
+  if (!run_known_) return;
+  if (!run_stamped_) {
+    run_stamped_ = true;
+    run_started_ = now;
+  }
+  std::vector<std::uint32_t> quiet;
+  std::size_t live = 0;
+  for (auto& [n, r] : rank_) {
+    if (r.heard) {
+      r.heard = false;
+      r.last_heard = now;
+    }
+    if (r.gone || r.bye) continue;
+    if (now - r.last_heard >= options_.rank_timeout)
+      quiet.push_back(n);
+    else
+      ++live;
+  }
+  const std::size_t absent = ranks_ - rank_.size();
+  const bool absent_due = absent > 0 && !absent_gone_ && now - run_started_ >= options_.rank_timeout;
+  if (quiet.empty() && !absent_due) {
+    if (live > 0) all_silent_ = false;
+    return;
+  }
+  if (live == 0 && byes_ == 0) {
+    // Every rank quiet at once: the solver is paused (a long step, a debugger) or cut off from this server,
+    // not a dead rank; waiting for nobody would close every frame. Frames wait, at most frame_timeout.
+    if (!all_silent_)
+      spdlog::warn("every rank of run {} silent for {:.1f} s or more: frames still wait for them (at most {:.3g} s)",
+                   hex(run_id_), seconds(options_.rank_timeout), seconds(options_.frame_timeout));
+    all_silent_ = true;
+    return;
+  }
+  all_silent_ = false;
+  for (std::uint32_t n : quiet) {
+    Rank& r = rank_[n];
+    r.gone = true;
+    ++gone_;
+    spdlog::warn("rank {} silent for {:.1f} s: frames no longer wait for it", n, seconds(now - r.last_heard));
+    assembler_.set_waited(static_cast<int>(n), false);
+  }
+  if (absent_due) {
+    absent_gone_ = true;
+    spdlog::warn("{} rank(s) of run {} never said hello within {:.1f} s: frames no longer wait for them", absent,
+                 hex(run_id_), seconds(options_.rank_timeout));
+    assembler_.set_absent(static_cast<int>(absent));
   }
 }
 
 bool Ingest::run_over() const {
-  return run_known_ && byes_ == ranks_;
+  // Every rank said Bye or is gone (silent, or never said hello): nothing more can come for its frames.
+  const std::size_t absent = absent_gone_ ? ranks_ - rank_.size() : 0;
+  return run_known_ && byes_ > 0 && byes_ + gone_ + absent >= ranks_;
 }
 
-void Ingest::send_due_acks(std::chrono::steady_clock::time_point now) {
+void Ingest::tick(std::chrono::steady_clock::time_point now) {
+  if (ticked_ && now - last_tick_ > kStallGap) {
+    // Ingest did not read for this long (the writers pushed back): the ranks' messages wait in the socket,
+    // so the gap counts against no rank and no frame.
+    const auto d = now - last_tick_;
+    for (auto& [n, r] : rank_) r.last_heard += d;
+    run_started_ += d;
+    assembler_.shift(d);
+    spdlog::debug("ingest did not read for {:.1f} s: timeouts extended by that", seconds(d));
+  }
+  ticked_ = true;
+  last_tick_ = now;
+  if (now >= next_check_) {
+    next_check_ = now + kCheckInterval;
+    check_ranks(now);
+    assembler_.expire(now, options_.frame_timeout);
+    if (assembler_.has_closed()) take_closed();
+  }
   // Scanned at most every 25 ms: an Ack is at most that late, and a busy ingest does not pay per batch.
   if (dirty_.empty() || now < next_scan_) return;
   next_scan_ = now + std::chrono::milliseconds(25);

@@ -7,6 +7,13 @@
 //     digest is checked against it),
 //   - in between at most every 250 ms while its EndOfFrames arrive, never per frame: a send wakes
 //     ZeroMQ's I/O thread, which would cost ingest.
+// A rank that dies or stops sending does not hold the run back (tick): every message of a rank (a
+// Heartbeat too) says it is alive; silent for rank_timeout it is gone, and frames stop waiting for it
+// until it sends again; a frame still not complete frame_timeout after its first message is closed with
+// the parts that arrived whole. Such a frame is delivered marked incomplete (CompleteFrame::complete,
+// ranks_heard) or discarded, by IngestOptions::write_incomplete, with a log line naming the missing ranks.
+// A rank of the run saying Hello again (it reconnected) is accepted on its new connection, and rank 0's
+// Config again with the run's digest is accepted and ignored.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -52,15 +59,24 @@ class Ingest {
   void handle(std::vector<zmq::message_t>& parts);
   // The same, its header already decoded (decode_header): the server reads the run id to find the run.
   void handle(const wire::Header& h, std::vector<zmq::message_t>& parts);
-  // Sends the Acks that are due. Cheap when none is; call it after every batch of messages and when idle.
-  void send_due_acks(std::chrono::steady_clock::time_point now);
+  // The ingest thread's clock: sends the Acks that are due, finds the ranks that went silent and closes
+  // the frames that timed out. Cheap when nothing is due; call it after every batch of messages and when
+  // idle (at least every few hundred ms: the timeouts are checked on it; a gap of more than a second
+  // between two calls is time ingest could not read, and counts against no rank and no frame).
+  void tick(std::chrono::steady_clock::time_point now);
+  // The same (the server's loop calls it by this name).
+  void send_due_acks(std::chrono::steady_clock::time_point now) { tick(now); }
 
   bool run_over() const;  // every rank of the run said Bye
   std::size_t pending() const { return assembler_.pending(); }
   std::size_t waiting() const { return waiting_.size(); }  // complete, waiting for the configuration
   std::uint64_t frames_discarded() const { return discarded_; }
+  std::uint64_t frames_incomplete() const { return incomplete_; }  // delivered marked incomplete
+  std::size_t ranks_gone() const { return gone_; }                 // silent now (not counting Byes)
 
   static constexpr std::chrono::milliseconds kAckInterval{250};
+  static constexpr std::chrono::milliseconds kCheckInterval{50};  // liveness and frame timeouts
+  static constexpr std::chrono::milliseconds kStallGap{1000};     // a longer gap between ticks: a stall
 
  private:
   struct Rank {
@@ -71,6 +87,9 @@ class Ingest {
     std::uint64_t frames_received = 0, last_frame = 0;
     bool dirty = false;  // frames received since its last Ack
     std::chrono::steady_clock::time_point last_ack{};
+    // Liveness: a message sets `heard` (no clock read per message); the next check stamps it.
+    bool heard = true, gone = false;
+    std::chrono::steady_clock::time_point last_heard{};
   };
 
   // The last whole mask of each CellField piece: what an `unchanged` payload stands for.
@@ -82,7 +101,11 @@ class Ingest {
   };
   using MaskKey = std::tuple<int, int, int, int>;  // rank, CellField, flag, patch
 
+  void dispatch(const wire::Header& h, std::vector<zmq::message_t>& parts);
   void on_hello(const wire::Header& h, std::uint32_t rank, const zmq::message_t& identity);
+  void alive(std::uint32_t rank, Rank& r);  // a message of a gone rank: frames wait for it again
+  void check_ranks(std::chrono::steady_clock::time_point now);
+  void take_closed();  // the frames the assembler closed without every rank: delivered or discarded
   void on_config(const wire::Header& h, std::uint32_t rank);
   void on_payload(const wire::Header& h, std::uint32_t rank, std::vector<zmq::message_t>& parts);
   void on_end_of_frame(const wire::Header& h, std::uint32_t rank, Rank& r, const zmq::message_t& identity);
@@ -90,7 +113,6 @@ class Ingest {
   void refuse_rank(std::uint32_t rank, Rank& r);
   void deliver(CompleteFrame f);
   void discarded(std::uint64_t frame, std::int64_t step, const std::string& why);
-  void log_abandoned();
   void send_ack(std::uint32_t rank, Rank& r, bool bye);
 
   zmq::socket_t& socket_;
@@ -111,8 +133,12 @@ class Ingest {
 
   std::vector<std::uint32_t> dirty_;  // ranks with frames received since their last Ack
   std::chrono::steady_clock::time_point next_scan_{};
+  // Liveness.
+  bool ticked_ = false, run_stamped_ = false, absent_gone_ = false, all_silent_ = false;
+  std::chrono::steady_clock::time_point last_tick_{}, next_check_{}, run_started_{};
+  std::size_t gone_ = 0;  // ranks silent now (said hello, no Bye)
   std::string server_name_;
-  std::atomic<std::uint64_t> discarded_{0};
+  std::atomic<std::uint64_t> discarded_{0}, incomplete_{0};
 };
 
 }  // namespace povstream::server

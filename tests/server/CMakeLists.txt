@@ -46,3 +46,9 @@ gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
 add_executable(preview_test preview_test.cpp)
 target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
 gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)
+# A rank that dies or stops sending, and a rank's Hello again, on the real Ingest with a fake clock.
+add_executable(ingest_liveness_test ingest_liveness_test.cpp)
+target_include_directories(ingest_liveness_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(ingest_liveness_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
+                                                   GTest::gtest_main)
+gtest_discover_tests(ingest_liveness_test DISCOVERY_TIMEOUT 30)

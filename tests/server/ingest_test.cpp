@@ -193,7 +193,8 @@ TEST(Ingest, AcksWhileFramesArriveAtMostEvery250ms) {
 }
 
 // A rank whose Hello carries another configuration digest than rank 0's Config: its frames are refused
-// (whether its Hello came before or after the Config), and the run still ends.
+// (whether its Hello came before or after the Config), frames do not wait for it (they are written
+// without it, marked incomplete), and the run still ends.
 TEST(Ingest, RankOfAnotherConfigurationIsRefused) {
   for (bool hello_first : {true, false}) {
     TempDir dir;
@@ -223,7 +224,7 @@ TEST(Ingest, RankOfAnotherConfigurationIsRefused) {
     ASSERT_FALSE(acks.empty());
     EXPECT_EQ(acks.back().frames_received(), 0u) << "a refused rank's frames are not delivered";
     EXPECT_EQ(server.finished(), 0) << "hello first: " << hello_first;
-    EXPECT_EQ(server.counters().frames_written, 0u);
+    EXPECT_EQ(server.counters().frames_written, 1u) << "rank 0's part, without the refused rank's";
     EXPECT_GE(server.counters().rejected, 2u);  // rank 1's payload and end of frame
   }
 }

@@ -1,8 +1,16 @@
 #pragma once
 // Gathers each frame from all ranks. A frame is complete when every rank's end-of-frame has arrived
 // and every payload it announced (of every kind) is there. Frames a rank dropped are discarded at once
-// (they can never complete); at most `max_pending` frames wait, older incomplete ones are given up when
-// that is exceeded.
+// (they can never complete).
+//
+// A frame that cannot complete is closed with what arrived (a ClosedFrame: the parts of the ranks whose
+// end-of-frame and payloads are all in; a rank's payloads without its end-of-frame are left out):
+//   - as soon as every rank it still waits for has its part in: ranks the caller says are not waited for
+//     (set_waited: silent, said Bye, refused) and ranks that never said hello (set_absent);
+//   - when it is still pending `timeout` after its first message (expire, on the caller's clock);
+//   - when more than `max_pending` frames are pending: the oldest.
+// Frames close in frame order, since every rank sends its frames in order.
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -17,22 +25,38 @@ namespace povstream::server {
 struct AssemblerCounters {
   std::uint64_t completed = 0;
   std::uint64_t dropped_by_ranks = 0;  // some rank said it dropped the frame
-  std::uint64_t abandoned = 0;         // incomplete when too many frames were pending
+  std::uint64_t abandoned = 0;         // closed incomplete when too many frames were pending
   std::uint64_t inconsistent = 0;      // payload count differs from what the end-of-frame announced
   std::uint64_t discarded = 0;         // given up by the caller (discard)
+  std::uint64_t timed_out = 0;         // closed incomplete by expire
+  std::uint64_t unwaited = 0;          // closed incomplete: the ranks missing are not waited for
+};
+
+// A frame closed before every rank's part was in.
+struct ClosedFrame {
+  enum class Why { NotWaitedFor, Timeout, Bound };
+  CompleteFrame frame;         // complete == false; ranks_heard = the ranks whose part is in it
+  Why why = Why::Timeout;
+  std::vector<int> missing;    // the first (at most kNamed) ranks whose part is not in it, ascending
+  std::uint64_t missing_count = 0;
+  std::vector<int> partial;    // of the missing, ranks of which some payloads had arrived (left out)
+  std::string discard;         // not "": the frame cannot be used (why), e.g. a rank's payloads missing
+  static constexpr std::size_t kNamed = 16;
 };
 
 class FrameAssembler {
  public:
+  using Clock = std::chrono::steady_clock;
   explicit FrameAssembler(std::size_t max_pending = 16) : max_pending_(max_pending) {}
 
   void set_ranks(int ranks) { ranks_ = ranks; }
   int ranks() const { return ranks_; }
 
   void add_payload(std::uint64_t frame, Payload payload);
-  // Returns the frame if this end-of-frame completed it. `why_not` explains a discarded frame.
-  // `rank_complete` (if given) says whether this rank's part of the frame arrived whole: not dropped,
-  // every payload it announced here, the frame not given up before.
+  // Returns the frame if this end-of-frame completed it (every rank's part). `why_not` explains a
+  // discarded frame. `rank_complete` (if given) says whether this rank's part of the frame arrived whole:
+  // not dropped, every payload it announced here, the frame not given up before. A frame this closes
+  // without every rank (the others are not waited for) goes to take_closed().
   std::optional<CompleteFrame> end_of_frame(int rank, std::uint64_t frame, std::int64_t step,
                                             std::uint32_t messages, bool dropped, std::string* why_not,
                                             bool* rank_complete = nullptr);
@@ -41,10 +65,23 @@ class FrameAssembler {
   // Frames pending that hold a part (payload or end-of-frame) of `rank`.
   std::vector<std::uint64_t> frames_of(int rank) const;
 
+  // Whether frames wait for this rank's part (default: yes). Not waiting closes every pending frame
+  // whose other parts are in.
+  void set_waited(int rank, bool waited);
+  // Ranks that never said hello and are not waited for (they can have sent nothing).
+  void set_absent(int count);
+  // Frames whose first message came before the first call of expire are stamped with its `now`.
+  // Closes the frames pending for `timeout` or longer.
+  void expire(Clock::time_point now, Clock::duration timeout);
+  // The caller's clock stood still for `d` (it could not read its socket): pending frames are that much
+  // younger.
+  void shift(Clock::duration d);
+
   std::size_t pending() const { return pending_.size(); }
   const AssemblerCounters& counters() const { return counters_; }
-  // Frames that were given up since the last call (for logging).
-  std::vector<std::uint64_t> take_abandoned();
+  // Frames closed without every rank's part since the last call, in the order they closed.
+  std::vector<ClosedFrame> take_closed();
+  bool has_closed() const { return !closed_.empty(); }
 
  private:
   struct Pending {
@@ -53,15 +90,29 @@ class FrameAssembler {
     std::map<int, std::uint32_t> announced;  // rank -> messages it said it sent
     std::map<int, std::uint32_t> received;   // rank -> payloads that arrived
     std::set<int> dropped_by;
+    bool stamped = false;
+    Clock::time_point opened{};
   };
+  using Iter = std::map<std::uint64_t, Pending>::iterator;
+  bool finished(std::uint64_t frame) const { return frame < floor_ || finished_.count(frame); }
   void finish(std::uint64_t frame);
+  Pending& open(std::uint64_t frame);
+  bool ready(const Pending& p) const;    // every rank waited for has its part in
+  std::string inconsistent(const Pending& p) const;         // "" or the first rank short of payloads
+  void close(Iter it, ClosedFrame::Why why);                // to closed_, with what arrived
+  void close_ready();
   void enforce_bound();
 
   std::size_t max_pending_;
   int ranks_ = 0;
   std::map<std::uint64_t, Pending> pending_;
   std::set<std::uint64_t> finished_;  // completed or discarded: late payloads are ignored
-  std::vector<std::uint64_t> abandoned_;
+  std::uint64_t floor_ = 0;           // and every frame below this one (no longer remembered one by one)
+  std::set<int> unwaited_;
+  int absent_ = 0;
+  bool has_now_ = false;
+  Clock::time_point now_{};
+  std::vector<ClosedFrame> closed_;
   AssemblerCounters counters_;
 };
 
