@@ -9,6 +9,9 @@
 #include "signals.hpp"
 
 namespace povstream::cli {
+namespace {
+constexpr double kMaxTimeout = 86400;  // seconds: --frame-timeout, --rank-timeout
+}  // namespace
 
 Command add_serve(CLI::App& app) {
   auto* sub =
@@ -33,10 +36,30 @@ Command add_serve(CLI::App& app) {
   add_render_queue_options(sub, *queue, "--render", "none");
   sub->add_flag("--exit-after-run", o->exit_after_run,
                 "exit when every rank of the run has closed and all is written");
-  sub->add_option("--max-pending", o->max_pending,
-                  "frames gathered at once before old incomplete ones are given up (1.." +
-                      std::to_string(kMaxPending) + ")")
+  sub->add_option(
+         "--max-pending", o->max_pending,
+         "frames gathered at once; beyond it the oldest is closed with what arrived, as by --frame-timeout "
+         "(1.." +
+             std::to_string(kMaxPending) + ")")
       ->check(int_range(1, kMaxPending))
+      ->capture_default_str();
+  // A rank that dies or stops sending (docs/RELIABILITY.md).
+  sub->add_option("--frame-timeout", o->frame_timeout_s,
+                  "seconds a frame may stay incomplete after its first message; then it is closed with the "
+                  "ranks' parts that arrived (see --incomplete)")
+      ->check(positive_up_to(kMaxTimeout))
+      ->capture_default_str();
+  sub->add_option(
+         "--rank-timeout", o->rank_timeout_s,
+         "seconds a rank may be silent (no message, no heartbeat) before frames stop waiting for it; "
+         "they wait again once it sends")
+      ->check(positive_up_to(kMaxTimeout))
+      ->capture_default_str();
+  auto incomplete = std::make_shared<std::string>("write");
+  sub->add_option(
+         "--incomplete", *incomplete,
+         "what happens to a frame closed without every rank's part: write (marked incomplete) or skip")
+      ->check(CLI::IsMember({"write", "skip"}))
       ->capture_default_str();
   sub->add_flag("-v,--verbose", *verbose, "debug messages");
   add_preview_options(sub, *preview);
@@ -47,7 +70,8 @@ Command add_serve(CLI::App& app) {
       "at once with 130 (SIGINT) or 143 (SIGTERM). Each committed frame becomes one render job per camera; "
       "POV-Ray's output of each is kept in OUT/log/render_<frame>_<cam>.log, every attempt in "
       "OUT/log/jobs.tsv.");
-  return {sub, [o, queue, verbose, preview] {
+  return {sub, [o, queue, verbose, preview, incomplete] {
+            o->write_incomplete = *incomplete == "write";
             finish_render_queue_options(*queue, "--render");
             o->render = queue->backend;
             o->workers = queue->queue.workers;

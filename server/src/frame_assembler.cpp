@@ -130,9 +130,15 @@ void FrameAssembler::close(Iter it, ClosedFrame::Why why) {
     if (c.frame.ranks_heard == 0) c.discard = "no rank's part of it arrived whole";
   }
   switch (why) {
-    case ClosedFrame::Why::NotWaitedFor: ++counters_.unwaited; break;
-    case ClosedFrame::Why::Timeout: ++counters_.timed_out; break;
-    case ClosedFrame::Why::Bound: ++counters_.abandoned; break;
+    case ClosedFrame::Why::NotWaitedFor:
+      ++counters_.unwaited;
+      break;
+    case ClosedFrame::Why::Timeout:
+      ++counters_.timed_out;
+      break;
+    case ClosedFrame::Why::Bound:
+      ++counters_.abandoned;
+      break;
   }
   finish(frame);
   closed_.push_back(std::move(c));

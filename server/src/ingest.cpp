@@ -314,10 +314,10 @@ void Ingest::take_closed() {
     std::size_t named = 0;
     for (int m : c.missing) {
       const auto it = rank_.find(static_cast<std::uint32_t>(m));
-      const char* state = it == rank_.end()        ? "never said hello"
-                          : it->second.rejected    ? "refused"
-                          : it->second.bye         ? "closed"
-                          : it->second.gone        ? "silent"
+      const char* state = it == rank_.end()     ? "never said hello"
+                          : it->second.rejected ? "refused"
+                          : it->second.bye      ? "closed"
+                          : it->second.gone     ? "silent"
                           : std::find(c.partial.begin(), c.partial.end(), m) != c.partial.end()
                               ? "part of it only"
                               : "nothing of it";
@@ -327,14 +327,18 @@ void Ingest::take_closed() {
     if (c.missing_count > named) missing += " and " + std::to_string(c.missing_count - named) + " more";
     std::string why;
     switch (c.why) {
-      case ClosedFrame::Why::NotWaitedFor: why = "the ranks missing are not waited for"; break;
+      case ClosedFrame::Why::NotWaitedFor:
+        why = "the ranks missing are not waited for";
+        break;
       case ClosedFrame::Why::Timeout:
         why = fmt::format("not complete {:.3g} s after its first message", seconds(options_.frame_timeout));
         break;
-      case ClosedFrame::Why::Bound: why = std::to_string(max_pending_) + " newer frames are pending"; break;
+      case ClosedFrame::Why::Bound:
+        why = std::to_string(max_pending_) + " newer frames are pending";
+        break;
     }
-    const std::string heard = fmt::format("{} of {} ranks, missing rank(s) {}", f.ranks_heard, f.ranks,
-                                          missing);
+    const std::string heard =
+        fmt::format("{} of {} ranks, missing rank(s) {}", f.ranks_heard, f.ranks, missing);
     if (!c.discard.empty()) {
       discarded(f.frame, f.step, why + ": " + c.discard + " (" + heard + ")");
       continue;
@@ -387,8 +391,9 @@ void Ingest::check_ranks(std::chrono::steady_clock::time_point now) {
     // Every rank quiet at once: the solver is paused (a long step, a debugger) or cut off from this server,
     // not a dead rank; waiting for nobody would close every frame. Frames wait, at most frame_timeout.
     if (!all_silent_)
-      spdlog::warn("every rank of run {} silent for {:.1f} s or more: frames still wait for them (at most {:.3g} s)",
-                   hex(run_id_), seconds(options_.rank_timeout), seconds(options_.frame_timeout));
+      spdlog::warn(
+          "every rank of run {} silent for {:.1f} s or more: frames still wait for them (at most {:.3g} s)",
+          hex(run_id_), seconds(options_.rank_timeout), seconds(options_.frame_timeout));
     all_silent_ = true;
     return;
   }
@@ -402,8 +407,8 @@ void Ingest::check_ranks(std::chrono::steady_clock::time_point now) {
   }
   if (absent_due) {
     absent_gone_ = true;
-    spdlog::warn("{} rank(s) of run {} never said hello within {:.1f} s: frames no longer wait for them", absent,
-                 hex(run_id_), seconds(options_.rank_timeout));
+    spdlog::warn("{} rank(s) of run {} never said hello within {:.1f} s: frames no longer wait for them",
+                 absent, hex(run_id_), seconds(options_.rank_timeout));
     assembler_.set_absent(static_cast<int>(absent));
   }
 }

@@ -96,7 +96,7 @@ TEST(FrameAssembler, AFrameTimesOutWithTheWholePartsOnly) {
   a.add_payload(7, patch(0));
   a.add_payload(7, patch(2));  // rank 2 dies before its end of frame
   EXPECT_FALSE(a.end_of_frame(0, 7, 70, 1, false, nullptr));
-  a.expire(t0, seconds(10));  // stamps frame 7 (its messages came before the first tick)
+  a.expire(t0, seconds(10));   // stamps frame 7 (its messages came before the first tick)
   a.add_payload(8, patch(0));  // opened on the clock of that tick
   EXPECT_FALSE(a.end_of_frame(0, 8, 80, 1, false, nullptr));
   a.expire(t0 + seconds(9), seconds(10));

@@ -35,12 +35,12 @@ struct AssemblerCounters {
 // A frame closed before every rank's part was in.
 struct ClosedFrame {
   enum class Why { NotWaitedFor, Timeout, Bound };
-  CompleteFrame frame;         // complete == false; ranks_heard = the ranks whose part is in it
+  CompleteFrame frame;  // complete == false; ranks_heard = the ranks whose part is in it
   Why why = Why::Timeout;
-  std::vector<int> missing;    // the first (at most kNamed) ranks whose part is not in it, ascending
+  std::vector<int> missing;  // the first (at most kNamed) ranks whose part is not in it, ascending
   std::uint64_t missing_count = 0;
-  std::vector<int> partial;    // of the missing, ranks of which some payloads had arrived (left out)
-  std::string discard;         // not "": the frame cannot be used (why), e.g. a rank's payloads missing
+  std::vector<int> partial;  // of the missing, ranks of which some payloads had arrived (left out)
+  std::string discard;       // not "": the frame cannot be used (why), e.g. a rank's payloads missing
   static constexpr std::size_t kNamed = 16;
 };
 
@@ -97,9 +97,9 @@ class FrameAssembler {
   bool finished(std::uint64_t frame) const { return frame < floor_ || finished_.count(frame); }
   void finish(std::uint64_t frame);
   Pending& open(std::uint64_t frame);
-  bool ready(const Pending& p) const;    // every rank waited for has its part in
-  std::string inconsistent(const Pending& p) const;         // "" or the first rank short of payloads
-  void close(Iter it, ClosedFrame::Why why);                // to closed_, with what arrived
+  bool ready(const Pending& p) const;                // every rank waited for has its part in
+  std::string inconsistent(const Pending& p) const;  // "" or the first rank short of payloads
+  void close(Iter it, ClosedFrame::Why why);         // to closed_, with what arrived
   void close_ready();
   void enforce_bound();
 
