@@ -383,10 +383,14 @@ void Ingest::check_ranks(std::chrono::steady_clock::time_point now) {
   }
   const std::size_t absent = ranks_ - rank_.size();
   const bool absent_due = absent > 0 && !absent_gone_ && now - run_started_ >= options_.rank_timeout;
-  if (quiet.empty() && !absent_due) {
-    if (live > 0) all_silent_ = false;
-    return;
+  if (all_silent_ && live > 0) {
+    // A rank speaks again after every rank was quiet: the others are given their rank_timeout from now
+    // (they are likely coming back too), not marked gone at once.
+    all_silent_ = false;
+    for (std::uint32_t n : quiet) rank_[n].last_heard = now;
+    quiet.clear();
   }
+  if (quiet.empty() && !absent_due) return;
   if (live == 0 && byes_ == 0) {
     // Every rank quiet at once: the solver is paused (a long step, a debugger) or cut off from this server,
     // not a dead rank; waiting for nobody would close every frame. Frames wait, at most frame_timeout.

@@ -33,3 +33,12 @@ foreach(t preview_page progress)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
+# A rank that dies (kill -9) or stops (kill -STOP) while the others go on: the solver is fork_ranks
+# (tests/support), whose ranks are processes of their own with the real adaptor over socket pairs.
+add_executable(povstream_fork_ranks ${PROJECT_SOURCE_DIR}/tests/support/fork_ranks.cpp)
+target_link_libraries(povstream_fork_ranks PRIVATE povstream::adaptor)
+foreach(t rank_dies rank_stops)
+  add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>
+                                 $<TARGET_FILE:povstream_fork_ranks>)
+  set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
+endforeach()

@@ -303,3 +303,28 @@ TEST(IngestLiveness, HelloAndConfigAgainMidRunAreAcceptedAndMasksKeepWorking) {
   EXPECT_NE(h.rejected[0].find("another configuration"), std::string::npos) << h.rejected[0];
   EXPECT_EQ(h.ingest().frames_discarded(), 0u);
 }
+
+// After every rank was quiet, one that speaks again does not make the others gone at once: they get their
+// rank_timeout from then (a paused job resumes on all its ranks within moments).
+TEST(IngestLiveness, AfterAllWereSilentTheOthersGetTheirRankTimeoutAgain) {
+  IngestOptions o = Harness::options();
+  o.frame_timeout = seconds(60);
+  Harness h(o);
+  h.start(3);
+  h.end(0, 0);
+  h.run_for(seconds(5));
+  EXPECT_EQ(h.ingest().ranks_gone(), 0u);
+  h.heartbeat(0);
+  h.run_for(seconds(1));
+  h.heartbeat(0);
+  h.end(1, 0);  // rank 1 is back too
+  h.run_for(seconds(1));
+  EXPECT_EQ(h.ingest().ranks_gone(), 0u) << "marked gone the moment rank 0 spoke again";
+  h.heartbeat(0), h.heartbeat(1);
+  EXPECT_TRUE(h.delivered.empty());
+  h.run_for(seconds(1));
+  h.heartbeat(0), h.heartbeat(1);
+  ASSERT_EQ(h.ingest().ranks_gone(), 1u) << "rank 2, silent while the others spoke";
+  ASSERT_EQ(h.delivered.size(), 1u);
+  EXPECT_EQ(h.delivered[0].ranks_heard, 2);
+}
