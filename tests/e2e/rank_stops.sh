@@ -10,8 +10,11 @@ ep=$(free_endpoint)
 out="$WORK/out"
 frames=100
 start_server "$ep" "$out" --rank-timeout 3
+# Layout patches here (rank_dies.sh has the default, seamless): every stage writes its frame without rank 2.
+sed 's/^povray {$/povray {\n  layout patches;/' "$HERE/cases/fork-ranks.prm" > "$WORK/fork-ranks.prm"
+cp "$HERE/cases/Densities.dat" "$WORK/"
 # The barrier before frame 95 only holds the run if this script is slow to resume rank 2.
-"$DRIVER" "$HERE/cases/fork-ranks.prm" "$ep" 4 "$frames" --interval 100 --wait 95 "$WORK/resumed" \
+"$DRIVER" "$WORK/fork-ranks.prm" "$ep" 4 "$frames" --interval 100 --wait 95 "$WORK/resumed" \
   > "$WORK/driver.out" 2> "$WORK/driver.err" &
 driver=$!
 wait_for 60 "the driver's ranks" grep -q "rank 3 pid" "$WORK/driver.out"
@@ -29,6 +32,7 @@ wait "$driver" || { cat "$WORK/driver.out" "$WORK/driver.err"; fail "the driver 
 wait_server "$SERVER_PID" 120
 cat "$WORK/driver.out"
 grep -E "silent|sends again|closed|done" "$out.log" | head -30
+grep -q "layout patches" "$out.log" || fail "the run is not in layout patches"
 
 [[ $(grep -c "rank 2 silent for" "$out.log") == 1 ]] || fail "rank 2's silence is not logged once"
 [[ $(grep -c "rank 2 sends again" "$out.log") == 1 ]] || fail "rank 2's return is not logged once"
