@@ -338,3 +338,40 @@ TEST(Ingest, FramesOfARankRefusedWhenTheConfigCameAreNotDelivered) {
   EXPECT_EQ(server.counters().frames_written, 0u);
   EXPECT_EQ(server.counters().frames_discarded, 1u);  // frame 0 held rank 1's data
 }
+
+// A rank that reconnected says Hello again from a new connection: the server answers there (and no longer
+// on the old one), rank 0's Config again with the run's digest is accepted, and its frames go on being
+// counted; another digest in a Config is rejected.
+TEST(Ingest, HelloAgainFromANewConnectionIsAnsweredThere) {
+  TempDir dir;
+  Serving server(dir.path / "out");
+  WireClient old(server.endpoint(), 0, kRun);
+  old.hello(1, kDigest);
+  ASSERT_TRUE(old.receive(kPatience));
+  old.config(kPrm, kDomain, kDigest);
+  old.densfield(0, 0, 0, kAll, values(1.0));
+  old.end_of_frame(0, 0, 1, kDigest);
+  ASSERT_TRUE(server.wait_for([](const auto& c) { return c.frames_written >= 1; }));
+  WireClient again(server.endpoint(), 0, kRun);
+  auto h = again.header();
+  h.mutable_hello()->set_size(1);
+  h.mutable_hello()->set_config_digest(kDigest);
+  h.mutable_hello()->set_resent(true);
+  h.mutable_hello()->set_next_frame(1);
+  again.send(h);
+  const auto a = again.receive(kPatience);
+  ASSERT_TRUE(a && a->has_ack()) << "no Ack on the new connection";
+  EXPECT_EQ(a->ack().frames_received(), 1u);
+  again.config(kPrm, kDomain, kDigest);
+  again.densfield(1, 0, 0, kAll, values(2.0));
+  again.end_of_frame(1, 1, 1, kDigest);
+  again.config(kPrm, kDomain, kDigest + 5);
+  again.bye(2, 2, 0);
+  const auto acks = acks_until_bye(again);
+  ASSERT_FALSE(acks.empty());
+  EXPECT_EQ(acks.back().frames_received(), 2u);
+  EXPECT_FALSE(old.receive(milliseconds(50))) << "an Ack went to the old connection";
+  EXPECT_EQ(server.finished(), 0);
+  EXPECT_EQ(server.counters().frames_written, 2u);
+  EXPECT_EQ(server.counters().rejected, 1u) << "only the Config of another digest";
+}
