@@ -65,18 +65,21 @@ std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_
       enforce_bound();
     return std::nullopt;
   }
-  if (const std::string bad = inconsistent(p); !bad.empty()) {
+  close_before(frame);
+  Pending& all = pending_.at(frame);
+  if (const std::string bad = inconsistent(all); !bad.empty()) {
     if (why_not) *why_not = bad;
     ++counters_.inconsistent;
     finish(frame);
     return std::nullopt;
   }
+  Pending& whole = all;
   CompleteFrame done;
   done.frame = frame;
-  done.step = p.step;
+  done.step = whole.step;
   done.ranks = done.ranks_heard = ranks_;
   done.complete = true;
-  done.payloads = std::move(p.payloads);
+  done.payloads = std::move(whole.payloads);
   ++counters_.completed;
   finish(frame);
   return done;
@@ -101,8 +104,17 @@ bool FrameAssembler::ready(const Pending& p) const {
   return in >= static_cast<std::size_t>(ranks_);
 }
 
+void FrameAssembler::close_before(std::uint64_t frame) {
+  while (!pending_.empty() && pending_.begin()->first < frame)
+    close(pending_.begin(), ClosedFrame::Why::Overtaken);
+}
+
 void FrameAssembler::close(Iter it, ClosedFrame::Why why) {
   const std::uint64_t frame = it->first;
+  if (why != ClosedFrame::Why::Overtaken) {
+    close_before(frame);
+    it = pending_.find(frame);
+  }
   Pending& p = it->second;
   ClosedFrame c;
   c.why = why;
@@ -138,6 +150,9 @@ void FrameAssembler::close(Iter it, ClosedFrame::Why why) {
       break;
     case ClosedFrame::Why::Bound:
       ++counters_.abandoned;
+      break;
+    case ClosedFrame::Why::Overtaken:
+      ++counters_.overtaken;
       break;
   }
   finish(frame);

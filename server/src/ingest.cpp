@@ -336,6 +336,9 @@ void Ingest::take_closed() {
       case ClosedFrame::Why::Bound:
         why = std::to_string(max_pending_) + " newer frames are pending";
         break;
+      case ClosedFrame::Why::Overtaken:
+        why = "a later frame closed, so the parts missing here cannot come any more";
+        break;
     }
     const std::string heard =
         fmt::format("{} of {} ranks, missing rank(s) {}", f.ranks_heard, f.ranks, missing);

@@ -223,3 +223,22 @@ TEST(FrameAssembler, CountsPayloadsOfEveryKindAndSaysWhetherARanksPartIsWhole) {
   a.add_payload(6, patch(0));  // late: ignored
   EXPECT_TRUE(a.frames_of(0) == std::vector<std::uint64_t>{5});
 }
+
+// A rank's part of a frame lost on a connection that broke: once a later frame is complete, every rank
+// has sent all it will send of the earlier one, which is closed first (frames close in frame order).
+TEST(FrameAssembler, AnEarlierFrameClosesWhenALaterOneCompletes) {
+  FrameAssembler a;
+  a.set_ranks(2);
+  EXPECT_FALSE(a.end_of_frame(0, 0, 0, 0, false, nullptr));  // rank 1's end of frame 0 was lost
+  EXPECT_FALSE(a.end_of_frame(0, 1, 10, 0, false, nullptr));
+  EXPECT_FALSE(a.has_closed());
+  const auto f1 = a.end_of_frame(1, 1, 10, 0, false, nullptr);
+  ASSERT_TRUE(f1);
+  EXPECT_EQ(f1->frame, 1u);
+  const auto closed = a.take_closed();
+  ASSERT_EQ(closed.size(), 1u);
+  EXPECT_EQ(closed[0].frame.frame, 0u);
+  EXPECT_EQ(closed[0].why, ClosedFrame::Why::Overtaken);
+  EXPECT_EQ(closed[0].missing, std::vector<int>{1});
+  EXPECT_EQ(a.pending(), 0u);
+}

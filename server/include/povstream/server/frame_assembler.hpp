@@ -8,8 +8,11 @@
 //   - as soon as every rank it still waits for has its part in: ranks the caller says are not waited for
 //     (set_waited: silent, said Bye, refused) and ranks that never said hello (set_absent);
 //   - when it is still pending `timeout` after its first message (expire, on the caller's clock);
-//   - when more than `max_pending` frames are pending: the oldest.
-// Frames close in frame order, since every rank sends its frames in order.
+//   - when more than `max_pending` frames are pending: the oldest;
+//   - when a later frame closes: every rank whose part of the later frame is in has sent all it will send
+//     of the earlier ones (a rank sends its frames in order), so what is missing there cannot come any
+//     more (it was lost on a connection that broke).
+// So frames close in frame order.
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -30,11 +33,12 @@ struct AssemblerCounters {
   std::uint64_t discarded = 0;         // given up by the caller (discard)
   std::uint64_t timed_out = 0;         // closed incomplete by expire
   std::uint64_t unwaited = 0;          // closed incomplete: the ranks missing are not waited for
+  std::uint64_t overtaken = 0;         // closed incomplete: a later frame closed first
 };
 
 // A frame closed before every rank's part was in.
 struct ClosedFrame {
-  enum class Why { NotWaitedFor, Timeout, Bound };
+  enum class Why { NotWaitedFor, Timeout, Bound, Overtaken };
   CompleteFrame frame;  // complete == false; ranks_heard = the ranks whose part is in it
   Why why = Why::Timeout;
   std::vector<int> missing;  // the first (at most kNamed) ranks whose part is not in it, ascending
@@ -101,6 +105,7 @@ class FrameAssembler {
   std::string inconsistent(const Pending& p) const;  // "" or the first rank short of payloads
   void close(Iter it, ClosedFrame::Why why);         // to closed_, with what arrived
   void close_ready();
+  void close_before(std::uint64_t frame);  // the pending frames before it, to closed_
   void enforce_bound();
 
   std::size_t max_pending_;
