@@ -45,6 +45,11 @@ if grep -q "status" "$out/manifest.tsv"; then
     grep -qP "^$f\t[0-9]+\t$want\t" "$out/manifest.tsv" || fail "manifest line of frame $f is not '$want'"
   done
 fi
+# Every stage wrote the incomplete frame: DensField, CellField, objects, free surface.
+f=$first
+for file in dat/DensField0_$f.df3 dat/CellField0_$f.inc dat/Objects_$f.inc dat/FreeSurface_$f.inc; do
+  [[ -s "$out/$file" ]] || fail "frame $f (incomplete) has no $file"
+done
 # An incomplete frame's scene parses and renders in real POV-Ray, and so does a complete one.
 for f in $((first - 1)) $((frames - 1)); do
   (cd "$out" && povray +W16 +H16 -D Declare=timestep=$f +ICam0.pov +O"$WORK/f$f.png" > "$WORK/pov$f.log" 2>&1) ||
