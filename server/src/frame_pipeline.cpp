@@ -11,6 +11,7 @@ FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders,
     : o_(std::move(o)),
       renders_(renders),
       writer_(o_.out, std::move(stages)),
+      outage_(o_.out),
       manifest_(o_.out),
       window_(std::max<std::size_t>(o_.max_frames, static_cast<std::size_t>(std::max(o_.writers, 1)))) {
   const int n = std::max(o_.writers, 1);
@@ -135,19 +136,29 @@ void FramePipeline::commit_ready(std::unique_lock<std::mutex>& lock) {
 
 void FramePipeline::commit(Done& d) {
   WrittenFrame& w = d.w;
+  // A frame that cannot be written (disk full, output unwritable) is lost: counted, logged without a
+  // line per frame, its files removed; the next frame tries again (the static scene too, if it failed).
   if (!d.error.empty()) {
     ++failed_;
-    spdlog::error("frame {} not written: {}", w.frame, d.error);
+    outage_.lost(w.frame, d.error);
     return;
   }
   try {
     writer_.commit(*d.run, w);
-    manifest_.add({w.frame, w.step, w.files.size(), w.bytes});
   } catch (const std::exception& e) {
     ++failed_;
-    spdlog::error("frame {} not written: {}", w.frame, e.what());
+    writer_.discard(w);
+    outage_.lost(w.frame, e.what());
     return;
   }
+  try {
+    manifest_.add({w.frame, w.step, w.files.size(), w.bytes});
+  } catch (const std::exception& e) {
+    ++failed_;  // its files are whole: the manifest's next rewrite lists it
+    outage_.lost(w.frame, e.what());
+    return;
+  }
+  outage_.written(w.frame);
   for (const auto& p : w.problems) spdlog::warn("frame {}: {}", w.frame, p);
   spdlog::info("frame {} (step {}) written: {} file(s), {:.2f} MB", w.frame, w.step, w.files.size(),
                w.bytes / 1e6);
@@ -166,6 +177,7 @@ void FramePipeline::close() {
   park_.notify_all();
   for (auto& t : threads_) t.join();
   threads_.clear();
+  outage_.finish();
 }
 
 }  // namespace povstream::server

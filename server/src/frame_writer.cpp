@@ -1,5 +1,9 @@
 #include "povstream/server/frame_writer.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/stages/cellfield_stage.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
@@ -24,8 +28,20 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
   WrittenFrame w;
   w.frame = frame.frame;
   w.step = frame.step;
-  for (const auto& stage : stages_) stage->write(run, frame, out_, w);
+  try {
+    for (const auto& stage : stages_) stage->write(run, frame, out_, w);
+  } catch (...) {
+    discard(w);  // the files the stages wrote before one failed
+    throw;
+  }
   return w;
+}
+
+void FrameWriter::discard(const WrittenFrame& w) const {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (const auto& f : w.files) fs::remove(fs::path(out_) / f, ec);
+  for (const auto& f : w.scene_files) fs::remove(fs::path(out_) / f.path, ec);
 }
 
 void FrameWriter::write_scene(const RunConfig& run) {
@@ -49,6 +65,59 @@ void FrameWriter::commit(const RunConfig& run, WrittenFrame& w) {
   if (!scene_written_ || scene_run_ != run.run_id) write_scene(run);
   for (const auto& stage : stages_) stage->commit(run, w);
   for (const auto& f : w.scene_files) scene::write_text_atomic(out_, f.path, f.text);
+}
+
+WriteOutage::WriteOutage(std::string out_dir) : out_(std::move(out_dir)) {}
+
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+}  // namespace
+
+void WriteOutage::lost(std::uint64_t frame, const std::string& error) {
+  ++total_;
+  const auto now = Clock::now();
+  if (lost_now_++ == 0) {
+    ++outages_;
+    first_ = frame;
+    first_error_ = error;
+    started_ = now;
+    next_summary_ = 10;
+  }
+  last_ = frame;
+  last_error_ = error;
+  if (lost_now_ == 1) {
+    logged_ = now;
+    spdlog::error(
+        "output {} is not writable: frame {} lost: {}. The stream goes on: ranks are still read and "
+        "acknowledged, frames that cannot be written are dropped, and writing resumes by itself",
+        out_, frame, error);
+  } else if (lost_now_ <= kDetailed) {
+    logged_ = now;
+    spdlog::error("frame {} lost: {}{}", frame, error,
+                  lost_now_ == kDetailed ? " (further losses of this outage are summarised)" : "");
+  } else if (lost_now_ == next_summary_ || now - logged_ >= kSummaryEvery) {
+    if (lost_now_ == next_summary_) next_summary_ *= 10;
+    logged_ = now;
+    spdlog::error("output {} still not writable: {} frames lost since frame {} ({:.0f} s), last: frame {}: {}",
+                  out_, lost_now_, first_, seconds_since(started_), frame, error);
+  }
+}
+
+void WriteOutage::written(std::uint64_t frame) {
+  if (lost_now_ == 0) return;
+  spdlog::warn("writing resumed at frame {} after {} frames lost (frames {}..{}, {:.0f} s; first error: {})",
+               frame, lost_now_, first_, last_, seconds_since(started_), first_error_);
+  lost_now_ = 0;
+}
+
+void WriteOutage::finish() {
+  if (lost_now_ == 0) return;
+  spdlog::error("output {} was still not writable at the end: {} frames lost (frames {}..{}, {:.0f} s); last "
+                "error: {}",
+                out_, lost_now_, first_, last_, seconds_since(started_), last_error_);
+  lost_now_ = 0;
 }
 
 }  // namespace povstream::server

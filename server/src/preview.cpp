@@ -14,6 +14,7 @@
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/process.hpp"
+#include "render_backend.hpp"
 
 namespace povstream::server {
 namespace fs = std::filesystem;
@@ -244,11 +245,12 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
     error = "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s";
   else if (r.exit_code != 0 || !fs::exists(tmp))
     error = "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output);
+  else if (const std::string bad = detail::png_problem(tmp.string()); !bad.empty())
+    error = "povray exited 0 but " + bad;  // out of space: never published
   else
     png = read_file(tmp);
-  fs::remove(tmp, ec);
-  // POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
-  fs::remove(fs::path(tmp).replace_extension(".pov-state"), ec);
+  // With POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
+  detail::remove_temporary_png(tmp.string());
   return error;
 }
 

@@ -16,6 +16,12 @@ std::vector<std::string> povray_argv(const RenderJob& job, const RenderSettings&
 // POV-Ray's lines that matter (errors, the file and line they name), " | "-joined; the tail if none.
 std::string error_lines(const std::string& output);
 std::string join_command(const std::vector<std::string>& argv);
+// Empty if `path` is a whole PNG (its signature first, its IEND chunk last), else what is wrong. A
+// picture is renamed into view only when whole: POV-Ray that ran out of space, or was killed, may
+// leave a truncated one.
+std::string png_problem(const std::string& path);
+// Removes POV-Ray's temporary picture and the .pov-state it keeps beside it (for +C) when stopped.
+void remove_temporary_png(const std::string& path);
 
 RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
                            const std::atomic<bool>* cancel);

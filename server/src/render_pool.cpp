@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -140,6 +141,32 @@ std::string error_lines(const std::string& output) {
   return out.empty() ? output.substr(output.size() > 400 ? output.size() - 400 : 0) : out;
 }
 
+std::string png_problem(const std::string& path) {
+  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "cannot open " + path;
+  unsigned char head[8] = {}, tail[12] = {};
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size < static_cast<std::streamoff>(sizeof head + sizeof tail))
+    return path + " is not a whole PNG (" + std::to_string(size) + " bytes)";
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  in.seekg(size - static_cast<std::streamoff>(sizeof tail));
+  in.read(reinterpret_cast<char*>(tail), sizeof tail);
+  if (!in) return "cannot read " + path;
+  if (std::memcmp(head, sig, sizeof sig) != 0) return path + " is not a PNG";
+  if (std::memcmp(tail, iend, sizeof iend) != 0) return path + " is truncated (no IEND chunk at its end)";
+  return {};
+}
+
+void remove_temporary_png(const std::string& path) {
+  std::error_code ec;
+  fs::remove(path, ec);
+  fs::remove(fs::path(path).replace_extension(".pov-state"), ec);
+}
+
 RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
                            const std::atomic<bool>* cancel) {
   RenderOutcome o;
@@ -155,7 +182,7 @@ RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, con
   o.exit_code = r.exit_code;
   o.output = r.output;
   const auto fail = [&](std::string state, std::string error) {
-    fs::remove(fs::path(out_dir) / tmp_rel, ec);
+    remove_temporary_png((fs::path(out_dir) / tmp_rel).string());
     o.state = std::move(state);
     o.error = std::move(error);
     return o;
@@ -166,6 +193,8 @@ RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, con
   if (r.exit_code != 0 || !fs::exists(fs::path(out_dir) / tmp_rel))
     return fail("FAILED",
                 "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output));
+  if (const std::string bad = png_problem((fs::path(out_dir) / tmp_rel).string()); !bad.empty())
+    return fail("FAILED", "povray exited 0 but " + bad);
   fs::rename(fs::path(out_dir) / tmp_rel, fs::path(out_dir) / final_rel, ec);
   if (ec) return fail("FAILED", "cannot rename " + tmp_rel + ": " + ec.message());
   o.state = "COMPLETED";
@@ -175,7 +204,7 @@ RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, con
 }  // namespace detail
 
 std::size_t remove_stale_temporaries(const std::string& out_dir) {
-  const std::regex re("\\.Cam[0-9]+_[0-9]+(\\.([0-9]+))?\\.tmp\\.png");
+  const std::regex re("\\.Cam[0-9]+_[0-9]+(\\.([0-9]+))?\\.tmp\\.(png|pov-state)");
   std::size_t removed = 0;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(fs::path(out_dir) / "png", ec)) {

@@ -192,23 +192,24 @@ RenderOutcome render_slurm(const std::string& out_dir, const RenderJob& job, con
   o.exit_code = end.exit;
   const fs::path tmp = out / tmp_rel;
   if (cancelled) {
-    fs::remove(tmp, ec);
+    remove_temporary_png(tmp.string());
     o.error = "cancelled";
     return finish(o);
   }
-  if (end.state == "COMPLETED" && end.exit == 0 && fs::exists(tmp)) {
+  const std::string bad = fs::exists(tmp) ? png_problem(tmp.string()) : "povray wrote no picture";
+  if (end.state == "COMPLETED" && end.exit == 0 && bad.empty()) {
     fs::rename(tmp, out / png_path(job.camera, job.frame), ec);
     if (!ec) return finish(o);
     o.state = "FAILED";
     o.error = "cannot rename " + tmp_rel + ": " + ec.message();
     return finish(o);
   }
-  fs::remove(tmp, ec);
+  remove_temporary_png(tmp.string());
   std::string why = "slurm job " + o.job_id + " " + end.state;
   if (end.exit >= 0) why += " (exit " + std::to_string(end.exit) + ")";
   if (end.signal) why += " (signal " + std::to_string(end.signal) + ")";
   if (!end.how.empty()) why += " (" + end.how + ")";
-  if (end.state == "COMPLETED" && end.exit == 0) why += ": povray wrote no picture";
+  if (end.state == "COMPLETED" && end.exit == 0) why += ": " + bad;
   const std::string lines = trim(o.output).empty() ? std::string() : error_lines(o.output);
   o.error = why + (lines.empty() ? "" : ": " + lines);
   return finish(o);

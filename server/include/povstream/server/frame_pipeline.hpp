@@ -76,6 +76,7 @@ class FramePipeline {
   PipelineOptions o_;
   RenderPool* renders_;
   FrameWriter writer_;
+  WriteOutage outage_;  // frames lost to a full or unwritable output: logged, not retried
   Manifest manifest_;
 
   std::mutex mutex_;
