@@ -216,7 +216,11 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
   wrapper += "#version 3.7;\n#include " + pov_string(cam + ".pov") + "\n";
   if (!s.photons) wrapper += "global_settings { photons { spacing 0 } }\n";
   const std::string wrapper_rel = ".preview-" + cam + ".pov";
-  scene::write_text_atomic(out_dir, wrapper_rel, wrapper);
+  try {
+    scene::write_text_atomic(out_dir, wrapper_rel, wrapper);
+  } catch (const std::exception& e) {
+    return e.what();  // the output is full or unwritable: this preview fails, the lane goes on
+  }
 
   const std::string tmp_rel =
       ".preview-" + cam + "_" + std::to_string(f.frame) + "." + std::to_string(getpid()) + ".tmp.png";

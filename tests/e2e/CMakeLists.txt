@@ -33,3 +33,13 @@ foreach(t preview_page progress)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
+# Disk full or unwritable output (issue 12): a fault-injection library (LD_PRELOAD) that fails writes under
+# a directory while a control file exists, a real full tmpfs (in a user and mount namespace), and a reader
+# polling the output directory for partial files.
+add_library(povstream_faultfs SHARED ${PROJECT_SOURCE_DIR}/tests/support/faultfs.c)
+target_link_libraries(povstream_faultfs PRIVATE ${CMAKE_DL_LIBS})
+foreach(t disk_fault disk_full_tmpfs output_reader_render)
+  add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>
+                 $<TARGET_FILE:povstream_faultfs> ${PROJECT_SOURCE_DIR}/tests/support/output_reader.py)
+  set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+endforeach()
