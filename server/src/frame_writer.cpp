@@ -100,8 +100,9 @@ void WriteOutage::lost(std::uint64_t frame, const std::string& error) {
   } else if (lost_now_ == next_summary_ || now - logged_ >= kSummaryEvery) {
     if (lost_now_ == next_summary_) next_summary_ *= 10;
     logged_ = now;
-    spdlog::error("output {} still not writable: {} frames lost since frame {} ({:.0f} s), last: frame {}: {}",
-                  out_, lost_now_, first_, seconds_since(started_), frame, error);
+    spdlog::error(
+        "output {} still not writable: {} frames lost since frame {} ({:.0f} s), last: frame {}: {}", out_,
+        lost_now_, first_, seconds_since(started_), frame, error);
   }
 }
 
@@ -114,9 +115,10 @@ void WriteOutage::written(std::uint64_t frame) {
 
 void WriteOutage::finish() {
   if (lost_now_ == 0) return;
-  spdlog::error("output {} was still not writable at the end: {} frames lost (frames {}..{}, {:.0f} s); last "
-                "error: {}",
-                out_, lost_now_, first_, last_, seconds_since(started_), last_error_);
+  spdlog::error(
+      "output {} was still not writable at the end: {} frames lost (frames {}..{}, {:.0f} s); last "
+      "error: {}",
+      out_, lost_now_, first_, last_, seconds_since(started_), last_error_);
   lost_now_ = 0;
 }
 

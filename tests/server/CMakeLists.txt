@@ -45,4 +45,11 @@ gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
 # The preview lane (--preview DIR): real POV-Ray renders, the files and the page it writes.
 add_executable(preview_test preview_test.cpp)
 target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
+target_include_directories(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)  # render_backend.hpp
 gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)
+
+# Frames lost to a full or unwritable output: what is logged through an outage, and a pipeline that
+# loses frames, goes on and writes again (a real directory made unwritable by the fault library).
+add_executable(write_outage_test write_outage_test.cpp)
+target_link_libraries(write_outage_test PRIVATE povstream::server spdlog::spdlog GTest::gtest_main)
+gtest_discover_tests(write_outage_test DISCOVERY_TIMEOUT 30)

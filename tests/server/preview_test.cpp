@@ -14,6 +14,8 @@
 #include <sstream>
 #include <thread>
 
+#include "render_backend.hpp"
+
 namespace fs = std::filesystem;
 using namespace std::chrono;
 using namespace povstream::server;
@@ -326,4 +328,33 @@ TEST(FrameWriteTimes, TheNewestFileOfEachFrameInDat) {
   ASSERT_EQ(t.size(), 2u);
   EXPECT_EQ(system_clock::to_time_t(t.at(3)), 2000);
   EXPECT_EQ(system_clock::to_time_t(t.at(12)), 3000);
+}
+
+// The output full or unwritable when the preview's wrapper scene is written: the preview fails with the
+// cause (the lane counts it and goes on); it used to throw out of the lane's thread and end the server.
+TEST(RenderPreview, AWrapperThatCannotBeWrittenFailsThePreview) {
+  TempDir out;
+  colour_scene(out.path);
+  fs::create_directories(out.path / ".preview-Cam0.pov");  // rename(2) over a directory fails
+  std::string png;
+  std::string e;
+  ASSERT_NO_THROW(e = render_preview(out.path.string(), frame(0, 0), PreviewSettings{}, png));
+  EXPECT_NE(e.find(".preview-Cam0.pov"), std::string::npos) << e;
+  EXPECT_TRUE(png.empty());
+}
+
+// A picture is published only whole: its PNG signature first and its IEND chunk last.
+TEST(PngProblem, AWholePictureOnlyNotATruncatedOne) {
+  TempDir out;
+  colour_scene(out.path);
+  std::string png;
+  ASSERT_EQ(render_preview(out.path.string(), frame(0, 0), PreviewSettings{}, png), "");
+  const fs::path whole = out.path / "whole.png", cut = out.path / "cut.png", text = out.path / "text.png";
+  std::ofstream(whole, std::ios::binary) << png;
+  std::ofstream(cut, std::ios::binary) << png.substr(0, png.size() - 1);
+  std::ofstream(text, std::ios::binary) << std::string(100, 'x');
+  EXPECT_EQ(detail::png_problem(whole.string()), "");
+  EXPECT_NE(detail::png_problem(cut.string()).find("truncated"), std::string::npos);
+  EXPECT_NE(detail::png_problem(text.string()).find("not a PNG"), std::string::npos);
+  EXPECT_NE(detail::png_problem((out.path / "none.png").string()).find("cannot open"), std::string::npos);
 }

@@ -92,8 +92,8 @@ static int fd_faults(int fd) {
   return under_dir(target);
 }
 
-#define REAL(ret, name, ...)                                          \
-  static ret (*real_##name)(__VA_ARGS__);                             \
+#define REAL(ret, name, ...)              \
+  static ret (*real_##name)(__VA_ARGS__); \
   if (!real_##name) real_##name = (ret(*)(__VA_ARGS__))dlsym(RTLD_NEXT, #name)
 
 static int opens_for_writing(int flags) {
@@ -165,8 +165,7 @@ int creat(const char* path, mode_t mode) {
 
 static int fopen_fails(const char* path, const char* mode) {
   // stdio writes through glibc's internal write, which cannot be interposed: fail at the open.
-  return mode && (strchr(mode, 'w') || strchr(mode, 'a') || strchr(mode, '+')) &&
-         path_faults(AT_FDCWD, path);
+  return mode && (strchr(mode, 'w') || strchr(mode, 'a') || strchr(mode, '+')) && path_faults(AT_FDCWD, path);
 }
 
 FILE* fopen(const char* path, const char* mode) {
