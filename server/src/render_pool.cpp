@@ -217,7 +217,8 @@ std::size_t remove_stale_temporaries(const std::string& out_dir) {
       if (pid == getpid() || kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
     }
     std::error_code rm;
-    if (fs::remove(e.path(), rm)) ++removed;
+    // POV-Ray's .pov-state of a killed render goes too; the count is of pictures.
+    if (fs::remove(e.path(), rm) && m[3] == "png") ++removed;
   }
   return removed;
 }

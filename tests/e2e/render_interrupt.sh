@@ -26,10 +26,11 @@ wait_for 30 "povray ($children) outlived a killed povstream render" gone
 
 # 2. The next run removes temporaries of renders that are gone, in both the old name and the new one,
 # and keeps those of a render still running (this shell's pid stands for one).
-touch "$out/png/.Cam0_3.tmp.png" "$out/png/.Cam0_4.$pid.tmp.png" "$out/png/.Cam0_1.$$.tmp.png"
+touch "$out/png/.Cam0_3.tmp.png" "$out/png/.Cam0_4.$pid.tmp.png" "$out/png/.Cam0_1.$$.tmp.png" \
+  "$out/png/.Cam0_4.$pid.tmp.pov-state"
 "$BIN/povstream" render "$out" --frames 5 --size 64x48 > "$WORK/render2.log" 2>&1 || { cat "$WORK/render2.log"; fail "render after the kill failed"; }
 cat "$WORK/render2.log"
-[[ ! -e "$out/png/.Cam0_3.tmp.png" && ! -e "$out/png/.Cam0_4.$pid.tmp.png" ]] ||
+[[ ! -e "$out/png/.Cam0_3.tmp.png" && ! -e "$out/png/.Cam0_4.$pid.tmp.png" && ! -e "$out/png/.Cam0_4.$pid.tmp.pov-state" ]] ||
   fail "stale temporaries were not removed: $(ls -a "$out/png")"
 [[ -e "$out/png/.Cam0_1.$$.tmp.png" ]] || fail "the temporary of a live render was removed"
 grep -q "removed 2 temporary picture(s) of killed renders from $out/png" "$WORK/render2.log" ||

@@ -101,8 +101,9 @@ struct RenderOutcome {
 std::string render_one(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
                        const std::atomic<bool>* cancel = nullptr);
 
-// Removes png/.Cam<N>_<frame>[.<pid>].tmp.png left by renders that were killed (their process is gone);
-// temporaries of renders still running elsewhere are kept. Returns how many were removed.
+// Removes png/.Cam<N>_<frame>[.<pid>].tmp.png left by renders that were killed (their process is gone),
+// and POV-Ray's .tmp.pov-state beside them; temporaries of renders still running elsewhere are kept.
+// Returns how many pictures were removed.
 std::size_t remove_stale_temporaries(const std::string& out_dir);
 
 class RenderPool {
