@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/process.hpp"
 #include "render_backend.hpp"
 
@@ -114,15 +115,19 @@ RenderOutcome render_slurm(const std::string& out_dir, const RenderJob& job, con
   const fs::path script = out / "log" / (stem + ".sbatch");
   const fs::path output = out / "log" / ("." + stem + "." + std::to_string(job.attempt) + ".out");
   {
-    std::ofstream f(script, std::ios::trunc);
+    std::ostringstream f;
     f << "#!/bin/sh\n# povstream render job: camera " << job.camera << ", frame " << job.frame
       << " (written by povstream; runs in the output directory)\ncd " << quote(out.string())
       << " || exit 111\n";
     for (const auto& a : argv) f << quote(a) << ' ';
     f << "\n";
-    if (!f) {
+    try {
+      // Whole or not at all: a script cut off by a full disk must not be submitted.
+      const std::string text = f.str();
+      scene::write_file_atomic(script.string(), text.data(), text.size());
+    } catch (const std::exception& e) {
       o.state = "SUBMIT_FAILED";
-      o.error = "cannot write the batch script " + script.string();
+      o.error = std::string("cannot write the batch script: ") + e.what();
       return o;
     }
   }
@@ -200,6 +205,7 @@ RenderOutcome render_slurm(const std::string& out_dir, const RenderJob& job, con
   if (end.state == "COMPLETED" && end.exit == 0 && bad.empty()) {
     fs::rename(tmp, out / png_path(job.camera, job.frame), ec);
     if (!ec) return finish(o);
+    remove_temporary_png(tmp.string());
     o.state = "FAILED";
     o.error = "cannot rename " + tmp_rel + ": " + ec.message();
     return finish(o);
