@@ -14,6 +14,7 @@
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/process.hpp"
+#include "render_backend.hpp"
 
 namespace povstream::server {
 namespace fs = std::filesystem;
@@ -215,7 +216,11 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
   wrapper += "#version 3.7;\n#include " + pov_string(cam + ".pov") + "\n";
   if (!s.photons) wrapper += "global_settings { photons { spacing 0 } }\n";
   const std::string wrapper_rel = ".preview-" + cam + ".pov";
-  scene::write_text_atomic(out_dir, wrapper_rel, wrapper);
+  try {
+    scene::write_text_atomic(out_dir, wrapper_rel, wrapper);
+  } catch (const std::exception& e) {
+    return e.what();  // the output is full or unwritable: this preview fails, the lane goes on
+  }
 
   const std::string tmp_rel =
       ".preview-" + cam + "_" + std::to_string(f.frame) + "." + std::to_string(getpid()) + ".tmp.png";
@@ -244,11 +249,12 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
     error = "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s";
   else if (r.exit_code != 0 || !fs::exists(tmp))
     error = "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output);
+  else if (const std::string bad = detail::png_problem(tmp.string()); !bad.empty())
+    error = "povray exited 0 but " + bad;  // out of space: never published
   else
     png = read_file(tmp);
-  fs::remove(tmp, ec);
-  // POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
-  fs::remove(fs::path(tmp).replace_extension(".pov-state"), ec);
+  // With POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
+  detail::remove_temporary_png(tmp.string());
   return error;
 }
 

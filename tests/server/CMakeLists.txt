@@ -53,6 +53,7 @@ gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
 # The preview lane (--preview DIR): real POV-Ray renders, the files and the page it writes.
 add_executable(preview_test preview_test.cpp)
 target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
+target_include_directories(preview_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)  # render_backend.hpp
 gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)
 # A rank that dies or stops sending, and a rank's Hello again, on the real Ingest with a fake clock.
 add_executable(ingest_liveness_test ingest_liveness_test.cpp)
@@ -60,3 +61,9 @@ target_include_directories(ingest_liveness_test PRIVATE ${PROJECT_SOURCE_DIR}/se
 target_link_libraries(ingest_liveness_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
                                                    GTest::gtest_main)
 gtest_discover_tests(ingest_liveness_test DISCOVERY_TIMEOUT 30)
+
+# Frames lost to a full or unwritable output: what is logged through an outage, and a pipeline that
+# loses frames, goes on and writes again (a real directory made unwritable by the fault library).
+add_executable(write_outage_test write_outage_test.cpp)
+target_link_libraries(write_outage_test PRIVATE povstream::server spdlog::spdlog GTest::gtest_main)
+gtest_discover_tests(write_outage_test DISCOVERY_TIMEOUT 30)
