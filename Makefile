@@ -4,10 +4,11 @@
 #   make demo-sphere   a sphere moving through the fluid, drawn with its track and force (Listing 3)
 #   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
+#   make soak   the load test: 16 ranks x 1000 frames through one server (RANKS, FRAMES; bench/soak/soak.sh)
 BUILD ?= build
 JOBS  ?= $(shell nproc)
 
-.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test bench clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test bench soak clean format
 
 all: build
 
@@ -36,6 +37,9 @@ test: build
 
 bench: build
 	@./bench/run-benchmarks.sh
+
+soak: build
+	@./bench/soak/soak.sh $(BUILD)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' '*.h' '*.c' | xargs clang-format -i

@@ -44,7 +44,7 @@ from concurrent.futures import ThreadPoolExecutor
 MIB = 1024 * 1024
 # The server's bounds (server/include/povstream/server/server.hpp, server.cpp), in frames or messages.
 RCVHWM_MESSAGES = 10000  # the ROUTER's receive high-water mark, per connection (one per rank)
-MAX_PENDING = 16  # --max-pending: frames being gathered
+MAX_PENDING = 16  # --max-pending's default: frames being gathered
 WRITER_QUEUE = 64  # frames queued or being written
 WRITER_QUEUE_BYTES = 1 << 30
 REORDER_WINDOW = 64  # frames written, waiting for their turn to commit
@@ -194,6 +194,7 @@ def main():
     ap.add_argument("--povray-jobs", type=int, default=8)
     ap.add_argument("--expect-drops", type=int, default=0)
     ap.add_argument("--row")
+    ap.add_argument("--max-pending", type=int, default=MAX_PENDING, help="the server's --max-pending")
     a = ap.parse_args()
     if a.header:
         print("| variant | ranks x frames | wall s | produced | sent | dropped | written | discarded "
@@ -229,8 +230,10 @@ def main():
                 f"rank {r}: sent {n['frames_sent']} + dropped {n['frames_dropped']} != produced {n['frames_produced']}")
         c.check(n["dropped_counted"] == n["frames_dropped"] == len(mine),
                 f"rank {r}: end_frame reported {n['dropped_counted']} drops ({len(mine)} listed), the adaptor counts {n['frames_dropped']}")
-        c.check(n["frames_delivered"] == n["frames_sent"],
-                f"rank {r}: {n['frames_delivered']} frames delivered (acknowledged), {n['frames_sent']} sent")
+        # Delivered: the server read the rank's part of the frame whole while the frame was still being
+        # gathered (a frame another rank's drop had discarded already does not count).
+        c.check(n["frames_delivered"] <= n["frames_sent"],
+                f"rank {r}: {n['frames_delivered']} frames delivered (acknowledged), only {n['frames_sent']} sent")
         c.check(n["bytes_in_flight"] == 0, f"rank {r}: {n['bytes_in_flight']} bytes still in flight after close")
         c.check(n["objects_rejected"] == 0, f"rank {r}: {n['objects_rejected']} objects rejected")
         produced += n["frames_produced"]
@@ -280,6 +283,12 @@ def main():
         c.check(summary["discarded"] + len(marked) == len(dropped_any),
                 f"{len(dropped_any)} frames dropped on some rank; the server discarded {summary['discarded']} "
                 f"and marked {len(marked)} incomplete")
+    for r, s in sorted(ranks.items()):
+        got = int(s["frames_delivered"])
+        c.check(got >= len(complete), f"rank {r}: {got} frames delivered (acknowledged), {len(complete)} written")
+        if not dropped_any:
+            c.check(got == int(s["frames_sent"]), f"rank {r}: no frame was dropped, but only {got} of "
+                    f"{s['frames_sent']} sent were delivered (acknowledged)")
     for f, e in sorted(by_frame.items()):
         if not c.check(int(e["step"]) == f, f"manifest: frame {f} has step {e['step']} (the driver's step = frame)"):
             break
@@ -360,7 +369,7 @@ def main():
     # connection (a count, not bytes: at this message size that is every frame of the run); assembly,
     # the writer queue and the reorder window hold frames.
     zmq_frames = min(a.frames, math.ceil(RCVHWM_MESSAGES / max(1, messages_per_frame)) + 1)
-    pipeline = MAX_PENDING * frame_bytes + min(WRITER_QUEUE * frame_bytes, WRITER_QUEUE_BYTES) + REORDER_WINDOW * frame_bytes
+    pipeline = a.max_pending * frame_bytes + min(WRITER_QUEUE * frame_bytes, WRITER_QUEUE_BYTES) + REORDER_WINDOW * frame_bytes
     static = baseline + a.ranks * zmq_frames * bf + pipeline + SLACK
     # Observed: ZeroMQ held at most what the ranks had sent and the server not yet read (each rank's
     # largest lag of acknowledgements), so the bound with that lag in place of the high-water mark.
@@ -374,8 +383,10 @@ def main():
     growth = (statistics.median(during[-quarter:]) - statistics.median(during[quarter:2 * quarter])) if len(during) >= 8 else 0
     stalls = len(events.get("stop", []))
 
+    loop = max((float(s.get("loop_seconds", "0")) for s in ranks.values()), default=0)
     print(f"- ranks {a.ranks}, frames {a.frames}, domain {domain}, blocks {px} x {py} of {block}^3 cells; wall {a.wall:.1f} s "
-          f"(driver, from mpiexec to its exit){f'; server stopped {stalls} times' if stalls else ''}")
+          f"(mpiexec to its exit), of which the time loop {loop:.1f} s ({a.frames / max(loop, 1e-9):.0f} frames/s)"
+          f"{f'; server stopped {stalls} times' if stalls else ''}")
     print(f"- frames: produced {produced}, sent {sent}, dropped {dropped} (over {len(dropped_any)} frame numbers), "
           f"delivered {delivered}; written {len(entries)} ({len(complete)} complete), "
           f"discarded {summary['discarded'] if summary else '?'}; expected written {len(expected)}")
@@ -388,7 +399,7 @@ def main():
           f"median {statistics.median(during or [0]) / MIB:.1f}, max {peak / MIB:.1f} MiB; last quarter's median minus "
           f"the second quarter's: {growth / MIB:+.1f} MiB")
     print(f"- bound: idle {baseline / MIB:.1f} MiB + ZeroMQ's receive buffers + pipeline {pipeline / MIB:.1f} MiB "
-          f"(({MAX_PENDING} pending + {WRITER_QUEUE} writer queue + {REORDER_WINDOW} reorder) x {frame_bytes / 1024:.1f} KiB "
+          f"(({a.max_pending} pending + {WRITER_QUEUE} writer queue + {REORDER_WINDOW} reorder) x {frame_bytes / 1024:.1f} KiB "
           f"per frame) + {SLACK // MIB} MiB slack; ZeroMQ's buffers: observed lag {lag_bytes / MIB:.1f} MiB "
           f"(sum over ranks of the largest unacknowledged frames x {bf / 1024:.1f} KiB) -> {observed / MIB:.1f} MiB; "
           f"static {RCVHWM_MESSAGES} messages per rank = {zmq_frames} frames of {messages_per_frame:.1f} messages "

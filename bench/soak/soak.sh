@@ -15,7 +15,8 @@
 #           are dropped on the ranks, and the counts must still add up; the variant fails if none was
 #           dropped (then it exercised nothing)
 # Environment: RANKS (16), FRAMES (1000), BLOCK (16: cells per block edge), RSS_PERIOD (0.1),
-# SLOW_EVERY (3), SLOW_STALL (1.5), SLOW_QUEUE_MB (0.25), POVRAY_JOBS (8: POV-Ray processes parsing and
+# SLOW_EVERY (3), SLOW_STALL (1.5), SLOW_QUEUE_MB (0.25), SERVE_ARGS (more `povstream serve` flags for
+# both variants, e.g. "--max-pending 1000"), POVRAY_JOBS (8: POV-Ray processes parsing and
 # rendering every written frame at 8x8, at once; 0 skips it), SOAK_OUT (BUILD_DIR/soak: the RSS series,
 # logs, counts and summary are kept there), KEEP=1 (keep the frames the server wrote too).
 set -euo pipefail
@@ -106,7 +107,8 @@ for variant in $variants; do
   rm -rf "$keep"
   mkdir -p "$dir/stats" "$keep"
   cp "$here/soak.prm" "$root/solver-mini/cases/Densities.dat" "$dir/"
-  serve_args=(--render none --exit-after-run)
+  # shellcheck disable=SC2206
+  serve_args=(--render none --exit-after-run ${SERVE_ARGS:-})
   if [[ $variant == slow ]]; then
     sed -i -E "s/^( *queue_mb ).*;/\1$slow_queue;/" "$dir/soak.prm"
     serve_args+=(--writers 1)
@@ -191,7 +193,8 @@ for variant in $variants; do
   echo
   if python3 "$here/check.py" --variant "$variant" --dir "$dir" --ranks "$ranks" --frames "$frames" \
     --wall "$wall" --driver-rc "$driver_rc" --server-rc "$server_rc" --povray-jobs "$povray_jobs" \
-    --expect-drops "$([[ $variant == slow ]] && echo 1 || echo 0)" --row "$dir/row.md" | tee "$dir/check.txt"; then
+    --expect-drops "$([[ $variant == slow ]] && echo 1 || echo 0)" --row "$dir/row.md" \
+    --max-pending "$(grep -oE -- '--max-pending[ =][0-9]+' <<< "${SERVE_ARGS:-}" | grep -oE '[0-9]+$' || echo 16)" | tee "$dir/check.txt"; then
     :
   else
     status=1

@@ -22,9 +22,11 @@
 //                                                                   [--block CELLS]
 //
 // At the end each rank writes DIR/rank-<R>.tsv: `key<TAB>value` lines with what it counted itself
-// (frames begun, frames end_frame reported dropped, and which) and the adaptor's final counts from
-// povstream_close_stats. soak.sh's checker compares them with each other and with the server's output.
-// Exit 0 ok, 1 an adaptor call failed or a file could not be written, 2 usage or parameter-file error.
+// (frames begun, frames end_frame reported dropped, and which; the largest number of frames sent and not
+// yet acknowledged) and the adaptor's final counts from povstream_close_stats; rank 0 writes DIR/closing
+// once every rank has ended its last frame, before they close. soak.sh's checker compares them with each
+// other and with the server's output. Exit 0 ok, 1 an adaptor call failed or a file could not be written, 2
+// usage or parameter-file error.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -154,9 +156,7 @@ class Block {
   }
 
  private:
-  std::size_t index(int i, int j, int k) const {
-    return (static_cast<std::size_t>(k) * n_ + j) * n_ + i;
-  }
+  std::size_t index(int i, int j, int k) const { return (static_cast<std::size_t>(k) * n_ + j) * n_ + i; }
   int b_, n_;
   int lo_[3], hi_[3];
   std::vector<float> field_;
@@ -179,7 +179,8 @@ int run(const Options& o, int rank, int size) {
   // behind), and the exit code says so.
   int rc = 0;
   auto failed = [&](long step, const char* call) {
-    std::fprintf(stderr, "soak_driver rank %d: step %ld: %s: %s\n", rank, step, call, povstream_last_error(a));
+    std::fprintf(stderr, "soak_driver rank %d: step %ld: %s: %s\n", rank, step, call,
+                 povstream_last_error(a));
     rc = 1;
   };
   std::uint64_t produced = 0, dropped = 0;
@@ -187,6 +188,8 @@ int run(const Options& o, int rank, int size) {
   // ingest fell behind this rank (what ZeroMQ may hold for it); the checker's memory bound uses it.
   std::uint64_t max_lag = 0;
   std::string dropped_frames;
+  MPI_Barrier(MPI_COMM_WORLD);
+  const double loop_start = MPI_Wtime();
   for (long step = 0; step < o.frames; ++step) {
     block.update(step, o.frames, domain);
     MPI_Barrier(MPI_COMM_WORLD);
@@ -205,7 +208,8 @@ int run(const Options& o, int rank, int size) {
       failed(step, "end_frame");
       continue;
     }
-    if (st.frames_sent > st.frames_delivered) max_lag = std::max(max_lag, st.frames_sent - st.frames_delivered);
+    if (st.frames_sent > st.frames_delivered)
+      max_lag = std::max(max_lag, st.frames_sent - st.frames_delivered);
     if (e == POVSTREAM_DROPPED) {
       ++dropped;
       dropped_frames += (dropped_frames.empty() ? "" : ",") + std::to_string(st.frame);
@@ -214,6 +218,7 @@ int run(const Options& o, int rank, int size) {
   // Every rank is done with its frames: rank 0 says so in DIR/closing (soak.sh stops stalling the server
   // then, so that close meets a server that answers and the final counts are the server's).
   MPI_Barrier(MPI_COMM_WORLD);
+  const double loop_seconds = MPI_Wtime() - loop_start;
   if (rank == 0) std::ofstream(o.stats + "/closing") << "closing\n";
   MPI_Barrier(MPI_COMM_WORLD);
   povstream_frame_stats fin{};
@@ -223,12 +228,11 @@ int run(const Options& o, int rank, int size) {
   std::ofstream out(path);
   out << "rank\t" << rank << "\nranks\t" << size << "\ndomain\t" << domain[0] << ',' << domain[1] << ','
       << domain[2] << "\nproduced_counted\t" << produced << "\ndropped_counted\t" << dropped
- << "\nframes_produced\t" << fin.frames_produced
-      << "\nframes_sent\t" << fin.frames_sent << "\nframes_dropped\t" << fin.frames_dropped
-      << "\nframes_delivered\t" << fin.frames_delivered << "\nbytes_sent\t" << fin.bytes_sent
-      << "\nbytes_in_flight\t" << fin.bytes_in_flight << "\nobjects_rejected\t" << fin.objects_rejected
-      << "\nseconds\t" << fin.seconds << "\nmax_lag\t" << max_lag << "\ndropped_frames\t" << (dropped_frames.empty() ? "-" : dropped_frames)
-      << '\n';
+      << "\nframes_produced\t" << fin.frames_produced << "\nframes_sent\t" << fin.frames_sent
+      << "\nframes_dropped\t" << fin.frames_dropped << "\nframes_delivered\t" << fin.frames_delivered
+      << "\nbytes_sent\t" << fin.bytes_sent << "\nbytes_in_flight\t" << fin.bytes_in_flight
+      << "\nobjects_rejected\t" << fin.objects_rejected << "\nseconds\t" << fin.seconds << "\nmax_lag\t"
+      << max_lag << "\ndropped_frames\t" << (dropped_frames.empty() ? "-" : dropped_frames) << '\n';
   out.close();
   if (!out) {
     std::fprintf(stderr, "soak_driver rank %d: cannot write %s\n", rank, path.c_str());
