@@ -15,7 +15,7 @@
 #           are dropped on the ranks, and the counts must still add up; the variant fails if none was
 #           dropped (then it exercised nothing)
 # Environment: RANKS (16), FRAMES (1000), BLOCK (16: cells per block edge), RSS_PERIOD (0.1),
-# SLOW_EVERY (3), SLOW_STALL (1.5), SLOW_QUEUE_MB (0.25), SERVE_ARGS (more `povstream serve` flags for
+# SLOW_EVERY (3), SLOW_STALL (3), SLOW_QUEUE_MB (0.25), SERVE_ARGS (more `povstream serve` flags for
 # both variants, e.g. "--max-pending 1000"), POVRAY_JOBS (8: POV-Ray processes parsing and
 # rendering every written frame at 8x8, at once; 0 skips it), SOAK_OUT (BUILD_DIR/soak: the RSS series,
 # logs, counts and summary are kept there), KEEP=1 (keep the frames the server wrote too).
@@ -47,7 +47,7 @@ block=${BLOCK:-16}
 variants=${VARIANTS:-steady slow}
 period=${RSS_PERIOD:-0.1}
 slow_every=${SLOW_EVERY:-3}
-slow_stall=${SLOW_STALL:-1.5}
+slow_stall=${SLOW_STALL:-3}
 slow_queue=${SLOW_QUEUE_MB:-0.25}
 povray_jobs=${POVRAY_JOBS:-8}
 results=${SOAK_OUT:-$build/soak}

@@ -232,7 +232,8 @@ int run(const Options& o, int rank, int size) {
       << "\nframes_dropped\t" << fin.frames_dropped << "\nframes_delivered\t" << fin.frames_delivered
       << "\nbytes_sent\t" << fin.bytes_sent << "\nbytes_in_flight\t" << fin.bytes_in_flight
       << "\nobjects_rejected\t" << fin.objects_rejected << "\nseconds\t" << fin.seconds << "\nmax_lag\t"
-      << max_lag << "\ndropped_frames\t" << (dropped_frames.empty() ? "-" : dropped_frames) << '\n';
+      << max_lag << "\nloop_seconds\t" << loop_seconds << "\ndropped_frames\t"
+      << (dropped_frames.empty() ? "-" : dropped_frames) << '\n';
   out.close();
   if (!out) {
     std::fprintf(stderr, "soak_driver rank %d: cannot write %s\n", rank, path.c_str());
