@@ -240,6 +240,14 @@ def main():
         sent += n["frames_sent"]
         dropped += n["frames_dropped"]
         delivered += n["frames_delivered"]
+    # Liveness (where the adaptor reports it): the server answered at the end, and with no server stopped
+    # no rank had to say Hello again.
+    alive = [s.get("server_alive", "-") for s in ranks.values()]
+    reconnects = [int(s["reconnects"]) for s in ranks.values() if s.get("reconnects", "-") != "-"]
+    c.check(all(x in ("-", "1") for x in alive), f"ranks that found the server gone at close: "
+            f"{[r for r, s in ranks.items() if s.get('server_alive', '-') == '0']}")
+    if not a.expect_drops:
+        c.check(sum(reconnects) == 0, f"{sum(reconnects)} reconnects with a server that was never stopped")
     if a.expect_drops:
         c.check(dropped > 0, "no rank dropped a frame: the slow server did not exercise the drop path")
     expected = set(range(a.frames)) - dropped_any
@@ -388,7 +396,7 @@ def main():
           f"(mpiexec to its exit), of which the time loop {loop:.1f} s ({a.frames / max(loop, 1e-9):.0f} frames/s)"
           f"{f'; server stopped {stalls} times' if stalls else ''}")
     print(f"- frames: produced {produced}, sent {sent}, dropped {dropped} (over {len(dropped_any)} frame numbers), "
-          f"delivered {delivered}; written {len(entries)} ({len(complete)} complete), "
+          f"delivered {delivered}{f', reconnects {sum(reconnects)}' if reconnects else ''}; written {len(entries)} ({len(complete)} complete), "
           f"discarded {summary['discarded'] if summary else '?'}; expected written {len(expected)}")
     if summary:
         print(f"- server: {summary['messages']} messages, {summary['mb']:.1f} MB, {summary['rejected']} rejected")

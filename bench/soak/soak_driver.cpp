@@ -98,6 +98,25 @@ void grid(int n, int& px, int& py) {
   px = n / py;
 }
 
+// The adaptor's liveness counts where its stats have them (server_alive, reconnects), else "-": the
+// driver builds against either.
+template <class S>
+auto server_alive(const S& s, int) -> decltype(std::to_string(s.server_alive)) {
+  return std::to_string(s.server_alive);
+}
+template <class S>
+std::string server_alive(const S&, long) {
+  return "-";
+}
+template <class S>
+auto reconnects(const S& s, int) -> decltype(std::to_string(s.reconnects)) {
+  return std::to_string(s.reconnects);
+}
+template <class S>
+std::string reconnects(const S&, long) {
+  return "-";
+}
+
 class Block {
  public:
   Block(int rank, int px, int b) : b_(b), n_(b + 2) {
@@ -232,7 +251,8 @@ int run(const Options& o, int rank, int size) {
       << "\nframes_dropped\t" << fin.frames_dropped << "\nframes_delivered\t" << fin.frames_delivered
       << "\nbytes_sent\t" << fin.bytes_sent << "\nbytes_in_flight\t" << fin.bytes_in_flight
       << "\nobjects_rejected\t" << fin.objects_rejected << "\nseconds\t" << fin.seconds << "\nmax_lag\t"
-      << max_lag << "\nloop_seconds\t" << loop_seconds << "\ndropped_frames\t"
+      << max_lag << "\nloop_seconds\t" << loop_seconds << "\nserver_alive\t" << server_alive(fin, 0)
+      << "\nreconnects\t" << reconnects(fin, 0) << "\ndropped_frames\t"
       << (dropped_frames.empty() ? "-" : dropped_frames) << '\n';
   out.close();
   if (!out) {
