@@ -50,6 +50,7 @@ foreach(t rank_dies rank_stops)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>
                                  $<TARGET_FILE:povstream_fork_ranks>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
+endforeach()
 # Disk full or unwritable output (issue 12): a fault-injection library (LD_PRELOAD) that fails writes under
 # a directory while a control file exists, a real full tmpfs (in a user and mount namespace), and a reader
 # polling the output directory for partial files.
