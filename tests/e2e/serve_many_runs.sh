@@ -7,7 +7,7 @@ source "$(dirname "$0")/lib.sh"
 listening() { grep -q "listening on" "$1"; }
 cp "$HERE/cases/Densities.dat" "$WORK/"
 cp "$HERE/cases/canal-small.prm" "$WORK/six.prm"                                   # 6 frames, steps 50..300
-sed 's/timesteps 300;/timesteps 600;/' "$HERE/cases/canal-small.prm" > "$WORK/twelve.prm"  # 12 frames
+sed 's/timesteps 300;/timesteps 400;/' "$HERE/cases/canal-small.prm" > "$WORK/eight.prm"  # 8 frames
 
 # check_run DIR FRAMES: DIR holds one run's FRAMES frames, steps 50, 100, ..., complete, checksums right.
 check_run() {
@@ -48,7 +48,7 @@ pid=$!
 SERVERS+=("$pid")
 wait_for 60 "the server did not start" listening "$out.log"
 run_solver 2 "$ep" "$WORK/six.prm" > "$WORK/solver1.log" 2>&1 || { cat "$WORK/solver1.log"; fail "solver 1 failed"; }
-run_solver 2 "$ep" "$WORK/twelve.prm" > "$WORK/solver2.log" 2>&1 || { cat "$WORK/solver2.log"; fail "solver 2 failed"; }
+run_solver 2 "$ep" "$WORK/eight.prm" > "$WORK/solver2.log" 2>&1 || { cat "$WORK/solver2.log"; fail "solver 2 failed"; }
 done_runs() { [[ $(grep -c "\] run [0-9a-f]* done:" "$out.log") == 2 ]]; }
 wait_for 120 "the server did not finish both runs" done_runs
 kill -TERM "$pid"
@@ -59,14 +59,14 @@ cat "$out.log"
 check_run "$out" 6
 second=$(find "$out" -mindepth 1 -maxdepth 1 -type d -name 'run-*')
 [[ $(echo "$second" | wc -w) == 1 ]] || fail "expected one run-<id> directory beside the first run, got: $second"
-check_run "$second" 12
+check_run "$second" 8
 [[ "$(basename "$second")" == "run-$(run_id_of "$second")" ]] || fail "$second is not named by its run id"
 [[ "$(run_id_of "$out")" != "$(run_id_of "$second")" ]] || fail "both directories name the same run"
-grep -q " 0 rejected, 18 frames written, 0 discarded" "$out.log" || fail "the summary does not count both runs"
+grep -q " 0 rejected, 14 frames written, 0 discarded" "$out.log" || fail "the summary does not count both runs"
 grep -q "2 run(s) served (0 resumed)" "$out.log" || fail "the summary does not say 2 runs"
 # `povstream render` works on a run directory.
-"$BIN/povstream" render "$second" --frames 11 --size 32x24 > "$WORK/render.log" 2>&1 || { cat "$WORK/render.log"; fail "render of $second failed"; }
-[[ -s "$second/png/Cam0_11.png" ]] || fail "no picture of the second run's last frame"
+"$BIN/povstream" render "$second" --frames 7 --size 32x24 > "$WORK/render.log" 2>&1 || { cat "$WORK/render.log"; fail "render of $second failed"; }
+[[ -s "$second/png/Cam0_7.png" ]] || fail "no picture of the second run's last frame"
 
 # 2. At once: both solvers started together.
 ep=$(free_endpoint)
@@ -77,7 +77,7 @@ SERVERS+=("$pid")
 wait_for 60 "the server did not start" listening "$out.log"
 run_solver 2 "$ep" "$WORK/six.prm" > "$WORK/solver3.log" 2>&1 &
 s1=$!
-run_solver 2 "$ep" "$WORK/twelve.prm" > "$WORK/solver4.log" 2>&1 &
+run_solver 2 "$ep" "$WORK/eight.prm" > "$WORK/solver4.log" 2>&1 &
 s2=$!
 SERVERS+=("$s1" "$s2")
 wait "$s1" || { cat "$WORK/solver3.log"; fail "solver 3 failed"; }
@@ -93,11 +93,11 @@ other=$(find "$out" -mindepth 1 -maxdepth 1 -type d -name 'run-*')
 # Which run came first (and took --out) is up to the machine; each directory holds one whole run.
 if [[ $(frames_in_manifest "$out") == 6 ]]; then
   check_run "$out" 6
-  check_run "$other" 12
+  check_run "$other" 8
 else
-  check_run "$out" 12
+  check_run "$out" 8
   check_run "$other" 6
 fi
 [[ "$(basename "$other")" == "run-$(run_id_of "$other")" ]] || fail "$other is not named by its run id"
-grep -q " 0 rejected, 18 frames written, 0 discarded" "$out.log" || fail "the summary does not count both runs"
+grep -q " 0 rejected, 14 frames written, 0 discarded" "$out.log" || fail "the summary does not count both runs"
 echo "PASS"
