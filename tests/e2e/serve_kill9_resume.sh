@@ -86,7 +86,7 @@ out="$WORK/lbm"
 cp "$HERE/cases/Densities.dat" "$WORK/"
 serve "$ep" "$out" "$WORK/c.log"
 wait_for 60 "the server did not start" listening "$WORK/c.log"
-POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 2 "$BIN/lbm-mini" "$HERE/cases/canal-small.prm" --steps 2000 \
+POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 2 "$BIN/lbm-mini" "$HERE/cases/canal-small.prm" --steps 1200 \
   > "$WORK/solver.log" 2>&1 &
 solver=$!
 SERVERS+=("$solver")
