@@ -1,7 +1,11 @@
 #include "decode.hpp"
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <limits>
+#include <set>
 
 #include "povstream/wire/cell_mask.hpp"
 
@@ -58,8 +62,7 @@ bool value_type(wire::ValueType t, ValueType* out) {
 constexpr std::uint32_t kMaxIndex = 1u << 20;       // item and patch numbers beyond this are absurd
 constexpr std::uint32_t kMaxComponents = 1u << 10;  // values per cell or record
 
-constexpr unsigned __int128 kMaxMaskCells = std::uint64_t(1)
-                                            << 40;  // a CellField piece beyond this is absurd
+constexpr unsigned __int128 kMaxMaskCells = kMaxDomainCells;  // a mask piece beyond this is absurd
 
 // A CellField payload: a selection mask (cell_mask.hpp) of one flag over the box, or `unchanged` and no
 // bytes. Returns "" or the reason.
@@ -86,6 +89,85 @@ std::string check_cell_mask_payload(const wire::Payload& w, const Payload& p, un
   if (wire::cell_mask_digest(w.encoding(), data, bulk.size()) != w.digest())
     return "a " + kind + " mask of box " + p.box.str() + " whose digest does not match its bytes";
   return "";
+}
+
+// A string that is printed in the log or written into a scene comment: no control characters (a line
+// break would start a line of SDL, an escape sequence would rewrite the log's terminal).
+bool printable(const std::string& s) {
+  for (unsigned char c : s)
+    if (c < 0x20 || c == 0x7f) return false;
+  return true;
+}
+
+// A string for the log, cut and with control characters shown as '?'.
+std::string shown(const std::string& s, std::size_t most = 64) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size() && i < most; ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    out += c < 0x20 || c == 0x7f || c == '\'' ? '?' : s[i];
+  }
+  return s.size() > most ? out + "..." : out;
+}
+
+// A POV-Ray standard include as `#include "NAME"` names it: a relative path of plain characters, no ".."
+// or "." component (POV-Ray would read a file outside its library path), no quote or backslash.
+std::string include_name_problem(const std::string& name) {
+  if (name.empty()) return "is empty";
+  if (name.size() > kMaxPathBytes) return "is longer than " + std::to_string(kMaxPathBytes) + " bytes";
+  if (name.front() == '/') return "is an absolute path";
+  for (unsigned char c : name)
+    if (!(std::isalnum(c) || c == '.' || c == '_' || c == '-' || c == '+' || c == '/'))
+      return "holds the character " + std::to_string(int(c)) + " (a standard include is [A-Za-z0-9._+-/])";
+  std::size_t start = 0;
+  while (start <= name.size()) {
+    const std::size_t end = std::min(name.find('/', start), name.size());
+    const std::string part = name.substr(start, end - start);
+    if (part.empty() || part == "." || part == "..")
+      return "has the path component '" + part + "' (relative names below the library path only)";
+    start = end + 1;
+  }
+  return "";
+}
+
+// Inline POV-Ray text of a vis type (texture, interior): object modifiers, never a directive. A '#'
+// outside a string literal would start one (#declare, #include, #fopen, #end closing the scene's own
+// #if): the text must not change the structure of the include it is pasted into. The parameter-file
+// lexer already keeps its braces balanced and its strings closed.
+std::string inline_sdl_problem(const std::string& text) {
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    if (c == '#') return "holds a directive ('#' at offset " + std::to_string(i) + ")";
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\t' && c != '\r')
+      return "holds the control character " + std::to_string(int(c));
+  }
+  if (in_string) return "holds an unterminated string";
+  return "";
+}
+
+bool identifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  for (unsigned char c : s)
+    if (!(std::isalnum(c) || c == '_')) return false;
+  return true;
+}
+
+bool finite(const config::Vec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+config::CellBox domain_box(const RunConfig& run) {
+  config::CellBox d;
+  d.hi = run.domain.cells;
+  return d;
 }
 
 }  // namespace
@@ -150,12 +232,22 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
     out->box.hi = {b.xhi(), b.yhi(), b.zhi()};
     if (out->box.empty()) return a_kind + " payload with an empty box " + out->box.str();
     values = 1;
-    for (int a = 0; a < 3; ++a)
-      values *= static_cast<unsigned __int128>(std::int64_t(out->box.hi[a]) - out->box.lo[a] + 1);
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t extent = std::int64_t(out->box.hi[a]) - out->box.lo[a] + 1;
+      // No domain is wider (check_config): such a box lies outside every run's, and its size would
+      // overflow an int.
+      if (extent > kMaxDomainAxis)
+        return a_kind + " payload with the absurd box " + out->box.str() + " (more than " +
+               std::to_string(kMaxDomainAxis) + " cells along an axis)";
+      values *= static_cast<unsigned __int128>(extent);
+    }
   } else {
     if (w.extent_case() != wire::Payload::kRecords) return a_kind + " payload without a record count";
     out->records = w.records();
     values = w.records();
+    if (w.records() > std::uint64_t(kMaxDomainCells))
+      return a_kind + " payload of " + std::to_string(w.records()) + " records (absurd: more than " +
+             std::to_string(kMaxDomainCells) + ")";
   }
   if (mask) return check_cell_mask_payload(w, *out, values, bulk);
   const unsigned __int128 expect = values * w.components() * value_size(out->type);
@@ -167,6 +259,160 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
     return a_kind + " payload (" + what + ", " + std::to_string(w.components()) + " x " +
            value_type_name(out->type) + ") has " + std::to_string(bulk_bytes) + " bytes, it needs " + need;
   }
+  return "";
+}
+
+std::string check_hello(const wire::Header& h) {
+  const std::uint32_t rank = h.rank(), size = h.hello().size();
+  if (size == 0 || rank >= size)
+    return "hello from rank " + std::to_string(rank) + " of " + std::to_string(size);
+  if (size > static_cast<std::uint32_t>(std::numeric_limits<int>::max()))
+    return "hello from rank " + std::to_string(rank) + " of a run of " + std::to_string(size) +
+           " ranks, more than MPI can have";
+  if (size > kMaxRanks)
+    return "hello from rank " + std::to_string(rank) + " of a run of " + std::to_string(size) +
+           " ranks, more than this server serves (" + std::to_string(kMaxRanks) + ")";
+  const std::string& host = h.hello().host();
+  if (host.size() > kMaxHostBytes)
+    return "hello from rank " + std::to_string(rank) + " with a host name of " + std::to_string(host.size()) +
+           " bytes (at most " + std::to_string(kMaxHostBytes) + ")";
+  if (!printable(host))
+    return "hello from rank " + std::to_string(rank) + " with control characters in its host name '" +
+           shown(host) + "'";
+  return "";
+}
+
+std::string check_config(const wire::Config& c) {
+  if (c.domain_size() != 3)
+    return "config with a domain of " + std::to_string(c.domain_size()) + " sizes (a 3-d domain has 3)";
+  std::int64_t cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t n = c.domain(a);
+    if (n < 1 || n > kMaxDomainAxis)
+      return "config with the domain size " + std::to_string(n) + " along " + "xyz"[a] + " (1 to " +
+             std::to_string(kMaxDomainAxis) + ")";
+    cells *= n;
+    if (cells > kMaxDomainCells)
+      return "config with a domain of more than " + std::to_string(kMaxDomainCells) + " cells (" +
+             std::to_string(c.domain(0)) + " x " + std::to_string(c.domain(1)) + " x " +
+             std::to_string(c.domain(2)) + ")";
+  }
+  if (!(std::isfinite(c.dx()) && c.dx() > 0 && c.dx() <= kMaxDx))
+    return "config with the cell size dx " + std::to_string(c.dx()) + " (finite, positive)";
+  if (c.parameter_text().size() > kMaxParameterTextBytes)
+    return "config with a parameter text of " + std::to_string(c.parameter_text().size()) +
+           " bytes (at most " + std::to_string(kMaxParameterTextBytes) + ")";
+  if (c.parameter_path().size() > kMaxPathBytes || !printable(c.parameter_path()))
+    return "config with the parameter path '" + shown(c.parameter_path()) + "' (at most " +
+           std::to_string(kMaxPathBytes) + " printable characters)";
+  if (static_cast<std::size_t>(c.resources_size()) > kMaxResources)
+    return "config with " + std::to_string(c.resources_size()) + " resources (at most " +
+           std::to_string(kMaxResources) + ")";
+  std::uint64_t bytes = 0;
+  std::set<std::uint32_t> indices;
+  for (const auto& r : c.resources()) {
+    if (r.index() >= kMaxResources)
+      return "config with resource index " + std::to_string(r.index()) + " (below " +
+             std::to_string(kMaxResources) + ")";
+    if (!indices.insert(r.index()).second)
+      return "config with resource " + std::to_string(r.index()) + " twice";
+    if (r.file().size() > kMaxPathBytes || !printable(r.file()))
+      return "config with resource " + std::to_string(r.index()) + " named '" + shown(r.file()) +
+             "' (at most " + std::to_string(kMaxPathBytes) + " printable characters)";
+    bytes += r.content().size();
+  }
+  if (bytes > kMaxResourceBytes)
+    return "config with " + std::to_string(bytes) + " bytes of resources (at most " +
+           std::to_string(kMaxResourceBytes) + ")";
+  return "";
+}
+
+std::string check_run(const RunConfig& run) {
+  const config::PovrayConfig& c = run.povray;
+  for (const config::Resource& r : c.resources) {
+    if (r.standard) {
+      if (const std::string why = include_name_problem(r.file); !why.empty())
+        return "the standard include \"" + shown(r.file) + "\" (" + r.where.str() + ") " + why;
+    } else if (r.file.size() > kMaxPathBytes || !printable(r.file)) {
+      return "the resource '" + shown(r.file) + "' (" + r.where.str() +
+             ") has control characters in its name (it is written into a comment of Globals.inc)";
+    }
+  }
+  for (const auto& [id, v] : c.vistypes) {
+    const std::pair<const char*, const std::string*> texts[] = {{"texture", &v.texture},
+                                                                {"interior", &v.interior}};
+    for (const auto& [name, text] : texts)
+      if (const std::string why = inline_sdl_problem(*text); !why.empty())
+        return "PovVisType " + std::to_string(id) + " (" + v.where.str() + "): its " + name + " " + why;
+    if (!v.macro.empty() && !identifier(v.macro))
+      return "PovVisType " + std::to_string(id) + " (" + v.where.str() + "): its macro '" + shown(v.macro) +
+             "' is not an identifier";
+  }
+  for (const config::DensFieldSpec& df : c.densfields) {
+    const double width = df.range_hi - df.range_lo;
+    if (!(std::isfinite(df.range_lo) && std::isfinite(df.range_hi) && std::isfinite(width) && width > 0 &&
+          std::isfinite(2.0 * 4294967295.0 / width)))
+      return "DensField " + std::to_string(df.id) + " (" + df.where.str() +
+             "): its range cannot be quantized (finite, fmin < fmax, not too wide or narrow)";
+  }
+  for (const config::Camera& cam : c.cameras) {
+    bool ok = finite(cam.position) && finite(cam.look_at) && (!cam.sky || finite(*cam.sky)) &&
+              (!cam.angle || std::isfinite(*cam.angle));
+    for (const auto& l : cam.point_lights) ok = ok && finite(l.position) && finite(l.color);
+    for (const auto& l : cam.area_lights)
+      ok = ok && finite(l.position) && finite(l.lowerleft) && finite(l.topright) && finite(l.color) &&
+           (!l.fade_distance || std::isfinite(*l.fade_distance)) &&
+           (!l.fade_power || std::isfinite(*l.fade_power));
+    if (!ok)
+      return "camera " + std::to_string(cam.id) + " (" + cam.where.str() +
+             ") has a value that is not finite (POV-Ray has no notation for it)";
+  }
+  return "";
+}
+
+std::string check_placement(const RunConfig& run, const Payload& p) {
+  switch (p.kind) {
+    case PayloadKind::DensField: {
+      const auto& dfs = run.povray.densfields;
+      if (p.item < 0 || static_cast<std::size_t>(p.item) >= dfs.size())
+        return "a payload for DensField " + std::to_string(p.item) + ", the configuration has " +
+               std::to_string(dfs.size());
+      const config::DensFieldSpec& df = dfs[static_cast<std::size_t>(p.item)];
+      if (!p.gridded || !df.shipped.contains(p.box))
+        return "DensField " + std::to_string(p.item) + " payload box " + p.box.str() +
+               " is not inside the cells the DensField ships, " + df.shipped.str();
+      return "";
+    }
+    case PayloadKind::CellField:
+      return check_cellfield(run, p);
+    case PayloadKind::Objects:
+      if (p.gridded) return "an Objects payload over a cell box (objects are records)";
+      if (p.records > kMaxObjectRecords)
+        return "an Objects payload of " + std::to_string(p.records) + " records (at most " +
+               std::to_string(kMaxObjectRecords) + ")";
+      return "";
+    case PayloadKind::Surface: {
+      const config::CellBox domain = domain_box(run);
+      if (p.gridded) {
+        if (!domain.contains(p.box))
+          return "a Surface payload box " + p.box.str() + " is not inside the domain " + domain.str();
+        return "";
+      }
+      if (p.records > static_cast<std::uint64_t>(domain.cells()))
+        return "a Surface payload of " + std::to_string(p.records) + " records, more than the domain's " +
+               std::to_string(domain.cells()) + " cells";
+      return "";
+    }
+  }
+  return "a payload of unknown kind";
+}
+
+std::string check_placements(const RunConfig& run, const CompleteFrame& f) {
+  for (const auto& [kind, list] : f.payloads)
+    for (const Payload& p : list) {
+      const std::string why = check_placement(run, p);
+      if (!why.empty()) return "rank " + std::to_string(p.rank) + ": " + why;
+    }
   return "";
 }
 

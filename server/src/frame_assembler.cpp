@@ -6,13 +6,18 @@ void FrameAssembler::add_payload(std::uint64_t frame, Payload payload) {
   if (finished_.count(frame)) return;  // a late part of a frame already given up
   Pending& p = pending_[frame];
   ++p.received[payload.rank];
+  p.bytes += payload.bytes();
+  bytes_ += payload.bytes();
   auto& of_kind = p.payloads[payload.kind];
   of_kind.push_back(std::move(payload));
   enforce_bound();
 }
 
 void FrameAssembler::finish(std::uint64_t frame) {
-  pending_.erase(frame);
+  if (const auto it = pending_.find(frame); it != pending_.end()) {
+    bytes_ -= it->second.bytes;
+    pending_.erase(it);
+  }
   finished_.insert(frame);
   // Remember only recent frames: ranks never send parts of frames far behind the newest one.
   while (finished_.size() > 4 * max_pending_ + 64) finished_.erase(finished_.begin());
@@ -83,13 +88,21 @@ std::vector<std::uint64_t> FrameAssembler::frames_of(int rank) const {
 }
 
 void FrameAssembler::enforce_bound() {
-  while (pending_.size() > max_pending_) {
+  while (!pending_.empty() && (pending_.size() > max_pending_ || bytes_ > max_bytes_)) {
     const std::uint64_t oldest = pending_.begin()->first;
+    if (pending_.size() <= max_pending_) over_bytes_.push_back(oldest);
+    bytes_ -= pending_.begin()->second.bytes;
     pending_.erase(pending_.begin());
     finished_.insert(oldest);
     abandoned_.push_back(oldest);
     ++counters_.abandoned;
   }
+}
+
+std::vector<std::uint64_t> FrameAssembler::take_over_bytes() {
+  std::vector<std::uint64_t> out;
+  out.swap(over_bytes_);
+  return out;
 }
 
 std::vector<std::uint64_t> FrameAssembler::take_abandoned() {

@@ -62,11 +62,7 @@ void Ingest::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
 
 void Ingest::on_hello(const wire::Header& h, std::uint32_t rank, const zmq::message_t& identity) {
   const std::uint32_t size = h.hello().size();
-  if (size == 0 || rank >= size)
-    return reject_("hello from rank " + std::to_string(rank) + " of " + std::to_string(size));
-  if (size > static_cast<std::uint32_t>(std::numeric_limits<int>::max()))
-    return reject_("hello from rank " + std::to_string(rank) + " of a run of " + std::to_string(size) +
-                   " ranks, more than MPI can have");
+  if (const std::string why = check_hello(h); !why.empty()) return reject_(why);
   if (!run_known_) {
     run_known_ = true;
     run_id_ = h.run_id();
@@ -92,14 +88,19 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
   if (rank != 0) return reject_("config from rank " + std::to_string(rank) + " (only rank 0 sends it)");
   if (run_ || config_broken_) return reject_("a second config from rank 0 (a run has one configuration)");
   const auto& c = h.config();
-  if (c.domain_size() != 3) return reject_("config without a 3-d domain");
+  if (const std::string why = check_config(c); !why.empty()) return reject_(why);
   std::map<int, std::string> res;
   for (const auto& r : c.resources()) res[static_cast<int>(r.index())] = r.content();
   try {
     run_ = make_run_config(run_id_, c.config_digest(), c.parameter_path(), c.parameter_text(),
                            {c.domain(0), c.domain(1), c.domain(2)}, c.dx(), std::move(res));
+    if (const std::string why = check_run(*run_); !why.empty()) {
+      run_.reset();
+      throw std::invalid_argument(why);
+    }
   } catch (const std::exception& e) {
     config_broken_ = true;
+    reject_(std::string("config from rank 0: ") + e.what());
     spdlog::error("the run's configuration is unusable, its frames are discarded: {}", e.what());
     for (auto& [n, r] : rank_)
       if (r.bye_ack_due) {
@@ -129,7 +130,7 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
         const auto it = rank_.find(static_cast<std::uint32_t>(p.rank));
         foreign = foreign || (it != rank_.end() && it->second.rejected);
       }
-    const std::string bad = foreign ? "" : check_cellfields(*run_, f);
+    const std::string bad = foreign ? "" : check_placements(*run_, f);
     if (foreign)
       discarded(f.frame, f.step, "it holds data of a rank that runs another configuration");
     else if (!bad.empty())
@@ -162,18 +163,37 @@ void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<z
   if (!why.empty())
     return reject_("payload of frame " + std::to_string(w.frame()) + " from rank " + std::to_string(rank) +
                    ": " + why);
-  if (p.kind == PayloadKind::CellField) {
-    if (run_) {
-      const std::string bad = check_cellfield(*run_, p);
-      if (!bad.empty()) {
-        if (assembler_.discard(w.frame()))
-          discarded(w.frame(), 0, "rank " + std::to_string(rank) + ": " + bad);
-        return;
-      }
+  if (run_) {
+    if (const std::string bad = check_placement(*run_, p); !bad.empty()) {
+      if (assembler_.discard(w.frame())) discarded(w.frame(), 0, "rank " + std::to_string(rank) + ": " + bad);
+      return;
     }
+  }
+  if (p.kind == PayloadKind::CellField) {
     // Static geometry: an unchanged mask is the last whole one of the same piece, put into the frame here
     // so that the stages see a whole mask in every payload.
-    Mask& m = masks_[MaskKey{p.rank, p.item, p.sub, p.patch}];
+    const MaskKey key{p.rank, p.item, p.sub, p.patch};
+    if (!w.unchanged()) {
+      // The store is capped per rank (pieces) and per run (bytes): a peer cannot fill it without bound.
+      const auto it = masks_.find(key);
+      const std::uint64_t before = it != masks_.end() && it->second.bulk ? it->second.bulk->size() : 0;
+      const auto pieces = [&] {
+        return std::distance(masks_.lower_bound(MaskKey{p.rank, -1, -1, -1}),
+                             masks_.lower_bound(MaskKey{p.rank + 1, -1, -1, -1}));
+      };
+      std::string full;
+      if (it == masks_.end() && static_cast<std::size_t>(pieces()) >= kMaxMasksPerRank)
+        full = "rank " + std::to_string(rank) + " has " + std::to_string(kMaxMasksPerRank) +
+               " CellField pieces stored, the most a rank may have";
+      else if (mask_bytes_ - before + parts[2].size() > kMaxMaskBytes)
+        full = "the run's stored CellField masks would exceed " + std::to_string(kMaxMaskBytes) + " bytes";
+      if (!full.empty()) {
+        if (assembler_.discard(w.frame())) discarded(w.frame(), 0, full);
+        return;
+      }
+      mask_bytes_ += parts[2].size() - before;
+    }
+    Mask& m = masks_[key];
     if (!w.unchanged()) {
       m = Mask{p.box, p.encoding, w.digest(), std::make_shared<zmq::message_t>(std::move(parts[2]))};
     } else if (!m.bulk || m.digest != w.digest() || !(m.box == p.box)) {
@@ -250,10 +270,14 @@ void Ingest::on_bye(const wire::Header& h, std::uint32_t rank, Rank& r) {
 void Ingest::deliver(CompleteFrame f) {
   if (config_broken_) return;
   if (!run_) {
-    // Bounded like the assembler: rank 0's configuration may arrive after other ranks' first frames.
-    if (waiting_.size() >= max_pending_) {
-      spdlog::warn("frame {} given up: no configuration from rank 0 after {} complete frames",
-                   waiting_.front().frame, waiting_.size());
+    // Bounded like the assembler (frames and bytes): rank 0's configuration may arrive after other
+    // ranks' first frames.
+    std::uint64_t bytes = f.bytes();
+    for (const auto& w : waiting_) bytes += w.bytes();
+    while (!waiting_.empty() && (waiting_.size() >= max_pending_ || bytes > kMaxPendingBytes)) {
+      spdlog::warn("frame {} given up: no configuration from rank 0 after {} complete frames ({} bytes)",
+                   waiting_.front().frame, waiting_.size(), bytes);
+      bytes -= waiting_.front().bytes();
       waiting_.erase(waiting_.begin());
       ++discarded_;
     }
@@ -261,7 +285,7 @@ void Ingest::deliver(CompleteFrame f) {
     return;
   }
   // Payloads that came before the configuration were not checked against it yet.
-  if (const std::string bad = check_cellfields(*run_, f); !bad.empty())
+  if (const std::string bad = check_placements(*run_, f); !bad.empty())
     return discarded(f.frame, f.step, bad);
   deliver_(run_, std::move(f));
 }
@@ -272,9 +296,13 @@ void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string
 }
 
 void Ingest::log_abandoned() {
+  const std::vector<std::uint64_t> over = assembler_.take_over_bytes();
   for (auto f : assembler_.take_abandoned()) {
     ++discarded_;
-    spdlog::warn("frame {} given up: incomplete while {} newer frames were pending", f, max_pending_);
+    if (std::find(over.begin(), over.end(), f) != over.end())
+      spdlog::warn("frame {} given up: the frames pending held more than {} bytes", f, kMaxPendingBytes);
+    else
+      spdlog::warn("frame {} given up: incomplete while {} newer frames were pending", f, max_pending_);
   }
 }
 

@@ -108,6 +108,7 @@ class Ingest {
   std::shared_ptr<const RunConfig> run_;
   std::vector<CompleteFrame> waiting_;  // complete before the configuration arrived
   std::map<MaskKey, Mask> masks_;
+  std::uint64_t mask_bytes_ = 0;  // of every mask in masks_ (capped: decode.hpp)
 
   std::vector<std::uint32_t> dirty_;  // ranks with frames received since their last Ack
   std::chrono::steady_clock::time_point next_scan_{};

@@ -51,6 +51,7 @@ class Server::Impl {
               pipeline_->enqueue(std::move(run), std::move(f));
             }) {
     router_.set(zmq::sockopt::rcvhwm, 10000);
+    router_.set(zmq::sockopt::maxmsgsize, kMaxMessageBytes);  // a larger part disconnects its peer
     // Long enough for the Acks of the last Byes to leave at shutdown; bounded, so a gone peer cannot hold
     // the server.
     router_.set(zmq::sockopt::linger, 1000);
