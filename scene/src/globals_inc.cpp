@@ -45,9 +45,20 @@ std::string box_modifiers(const config::PovrayConfig& cfg, const config::DensFie
   return t + detail::vis_type_modifiers(*vt, densfield);
 }
 
+// A name in a line comment: a line break (or any control character) would end the comment and make the
+// rest of the name SDL.
+std::string comment_text(const std::string& s) {
+  std::string out = s;
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  return out;
+}
+
 std::string resource_include(const config::Resource& r) {
+  // A standard include's name is the user's, as written between quotes (escapes kept): the server refuses
+  // names that are not plain relative paths before it writes a scene (server/src/decode.cpp, check_run).
   if (r.standard) return "#include \"" + r.file + "\"\n";
-  return "#include \"" + resource_path(r.index) + "\" // " + r.file + "\n";
+  return "#include \"" + resource_path(r.index) + "\" // " + comment_text(r.file) + "\n";
 }
 
 const char* kBanner =

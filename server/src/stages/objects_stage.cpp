@@ -63,6 +63,12 @@ std::string number(double v) {
 std::string decode(const double* r, scene::ObjectState& s) {
   for (std::size_t i = 0; i < rec::kDoubles; ++i)
     if (!std::isfinite(r[i])) return field_name(i) + " is " + number(r[i]);
+  // Sizes, positions, velocities and forces beyond this are absurd for any lattice, and their squares (a
+  // force's magnitude, a track's steps) would overflow to infinity, which POV-Ray cannot read.
+  for (std::size_t i = rec::kSize; i < rec::kDoubles; ++i)
+    if (!(std::fabs(r[i]) <= ObjectsStage::kMaxMagnitude))
+      return field_name(i) + " is " + number(r[i]) + " (absurd: beyond " +
+             number(ObjectsStage::kMaxMagnitude) + ")";
   if (!integral(r[rec::kId], 0, rec::kMaxId))
     return "id " + number(r[rec::kId]) + " is not an integer below 2^53";
   if (!integral(r[rec::kShape], rec::kShapeSphere, rec::kShapePlane + 1))
@@ -132,7 +138,7 @@ void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std
   std::stable_sort(payloads.begin(), payloads.end(), [](const Payload* a, const Payload* b) {
     return a->rank != b->rank ? a->rank < b->rank : a->patch < b->patch;
   });
-  std::uint64_t refused = 0, duplicate = 0;
+  std::uint64_t refused = 0, duplicate = 0, over_cap = 0;
   std::map<std::uint64_t, std::vector<int>> duplicate_ranks;
   for (const Payload* p : payloads) {
     if (p->gridded || p->type != ValueType::Float64 || p->components != int(rec::kDoubles)) {
@@ -155,6 +161,10 @@ void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std
           w.problems.push_back(from(*p) + " record " + std::to_string(k) + ": " + why);
         continue;
       }
+      if (out->by_id.size() >= kMaxObjects && !out->by_id.count(s.id)) {
+        ++over_cap;
+        continue;
+      }
       const auto [it, fresh] = out->by_id.emplace(s.id, std::make_pair(p->rank, s));
       if (!fresh) {
         ++duplicate;
@@ -166,6 +176,16 @@ void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std
   }
   if (refused > kMaxNamed)
     w.problems.push_back(std::to_string(refused - kMaxNamed) + " more object records refused");
+  if (over_cap)
+    w.problems.push_back(std::to_string(over_cap) + " object records beyond the " +
+                         std::to_string(kMaxObjects) + " objects a frame may have: refused");
+  refused += over_cap;
+  if (refused) {
+    const std::uint64_t before = rejected_.load();
+    if (worth_logging(before, before + refused))
+      spdlog::warn("frame {}: {} object record(s) refused ({} so far)", frame.frame, refused,
+                   before + refused);
+  }
   if (duplicate) {
     std::string ids;
     std::size_t named = 0;
@@ -198,6 +218,7 @@ void ObjectsStage::commit(const RunConfig& run, WrittenFrame& w) {
     history_from_ = w.frame;
     max_force_ = 0;
     known_.clear();
+    track_points_ = 0;
     if (w.frame > 0)
       spdlog::info(
           "objects: the first frame this server received is frame {}: tracks start there (the frames "
@@ -207,17 +228,42 @@ void ObjectsStage::commit(const RunConfig& run, WrittenFrame& w) {
   const auto it = w.ordered.find(PayloadKind::Objects);
   const auto* fo = it == w.ordered.end() ? nullptr : static_cast<const FrameObjects*>(it->second.get());
   for (auto& [id, k] : known_) k.present = false;
+  std::uint64_t not_kept = 0;
+  bool tracks_full = false;
   if (fo)
     for (const auto& [id, entry] : fo->by_id) {
       const scene::ObjectState& s = entry.second;
-      Known& k = known_[id];
+      // The history is capped (objects known over the run, points of every track): a peer sending new ids
+      // every frame cannot grow it without bound.
+      auto found = known_.find(id);
+      if (found == known_.end()) {
+        if (known_.size() >= kMaxObjects) {
+          ++not_kept;
+          continue;
+        }
+        found = known_.emplace(id, Known{}).first;
+      }
+      Known& k = found->second;
       if (k.track.empty()) k.track_from = w.frame;
       k.state = s;
       k.present = true;
-      if (has(run, s.vis_type, &config::VisType::track)) k.track.push_back(s.position);
+      if (has(run, s.vis_type, &config::VisType::track)) {
+        if (track_points_ < kMaxTrackPoints) {
+          k.track.push_back(s.position);
+          ++track_points_;
+        } else {
+          tracks_full = true;
+        }
+      }
       if (has(run, s.vis_type, &config::VisType::force))
         max_force_ = std::max(max_force_, magnitude(s.force));
     }
+  if (not_kept)
+    w.problems.push_back(std::to_string(not_kept) + " new object(s) not drawn: the run already knows " +
+                         std::to_string(kMaxObjects) + " objects, the most the server keeps");
+  if (tracks_full)
+    w.problems.push_back("tracks stop growing: the run's tracks hold " + std::to_string(kMaxTrackPoints) +
+                         " points, the most the server keeps");
   if (known_.empty()) return;  // no object so far in this run: no include (Globals.inc checks for it)
 
   scene::ObjectsFrame f;

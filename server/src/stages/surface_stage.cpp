@@ -1,5 +1,6 @@
 #include "povstream/server/stages/surface_stage.hpp"
 
+#include <cmath>
 #include <map>
 #include <stdexcept>
 #include <tuple>
@@ -74,8 +75,11 @@ void place(const Block& b, const std::vector<std::uint8_t>& liquid, const std::v
     }
 }
 
-void place_normals(const Block& b, const std::vector<std::uint8_t>& marked, const std::array<int, 3>& dims,
-                   float* out) {
+// Returns how many of the block's normals were not finite: they are written as (0, 0, 0), which the
+// mesher treats as no normal (the vertex gets its triangles' average).
+std::uint64_t place_normals(const Block& b, const std::vector<std::uint8_t>& marked,
+                            const std::array<int, 3>& dims, float* out) {
+  std::uint64_t bad = 0;
   const config::CellBox& box = b.part[wire::SURFACE_PART_LIQUID]->box;
   const float* n = static_cast<const float*>(b.part[wire::SURFACE_PART_NORMALS]->data());
   std::size_t i = 0;
@@ -84,10 +88,16 @@ void place_normals(const Block& b, const std::vector<std::uint8_t>& marked, cons
       float* row = out + 3 * ((std::size_t(z - 1) * dims[1] + (y - 1)) * dims[0] + (box.lo[0] - 1));
       for (int x = 0; x <= box.hi[0] - box.lo[0]; ++x, ++i)
         if (marked[i]) {
-          row[3 * x] = n[0], row[3 * x + 1] = n[1], row[3 * x + 2] = n[2];
+          if (std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2])) {
+            row[3 * x] = n[0], row[3 * x + 1] = n[1], row[3 * x + 2] = n[2];
+          } else {
+            row[3 * x] = row[3 * x + 1] = row[3 * x + 2] = 0.f;
+            ++bad;
+          }
           n += 3;
         }
     }
+  return bad;
 }
 
 void write_text(const std::string& out_dir, const std::string& rel, const std::string& text,
@@ -162,7 +172,7 @@ FillVolume rebuild_fill_levels(const RunConfig& run, const CompleteFrame& frame,
       place(*b, liquid, band, vol.dims, vol.f64_values.data());
     else
       place(*b, liquid, band, vol.dims, vol.f32_values.data());
-    if (with_normals) place_normals(*b, marked, vol.dims, vol.normals.data());
+    if (with_normals) vol.non_finite_normals += place_normals(*b, marked, vol.dims, vol.normals.data());
     ++vol.blocks;
     vol.cells_covered += static_cast<std::uint64_t>(b->part[wire::SURFACE_PART_LIQUID]->box.cells());
   }
@@ -215,6 +225,9 @@ void SurfaceStage::write(const RunConfig& run, const CompleteFrame& frame, const
   const mesh::Mesh m = mesh_fill_levels(vol, fs.iso());
   if (m.non_finite_samples)
     w.problems.push_back(std::to_string(m.non_finite_samples) + " fill levels were NaN or infinite (gas)");
+  if (vol.non_finite_normals)
+    w.problems.push_back(std::to_string(vol.non_finite_normals) +
+                         " normals were NaN or infinite (their vertices get their triangles' average)");
   const std::string text = fs.glyphs()
                                ? scene::freesurface_glyphs_inc(frame.frame, fs.iso(), m.vertices, m.normals)
                                : scene::freesurface_mesh_inc(frame.frame, fs.iso(), m.triangles.size(),

@@ -39,6 +39,12 @@ class ObjectsStage : public Stage {
   // The length of the cone of the run's largest force: a quarter of the domain's longest side.
   static double force_length(const RunConfig& run);
 
+  // Caps (docs/RELIABILITY.md): objects in a frame and known over a run, points of all tracks of a run,
+  // and the magnitude of a record's sizes, positions, velocities and forces (lattice units).
+  static constexpr std::size_t kMaxObjects = std::size_t(1) << 20;
+  static constexpr std::size_t kMaxTrackPoints = std::size_t(1) << 24;
+  static constexpr double kMaxMagnitude = 1e12;
+
  private:
   struct Known {
     scene::ObjectState state;
@@ -51,6 +57,7 @@ class ObjectsStage : public Stage {
   std::uint64_t history_from_ = 0;
   double max_force_ = 0;
   std::map<std::uint64_t, Known> known_;
+  std::size_t track_points_ = 0;  // of every track in known_
   mutable std::atomic<std::uint64_t> duplicates_{0}, rejected_{0};
 };
 

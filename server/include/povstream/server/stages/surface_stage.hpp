@@ -24,7 +24,8 @@ struct FillVolume {
   std::vector<double> f64_values;
   std::vector<float> normals;  // 3 per cell, when every block carried the solver's normals
   std::uint64_t blocks = 0;
-  std::uint64_t cells_covered = 0;  // summed over the blocks
+  std::uint64_t cells_covered = 0;       // summed over the blocks
+  std::uint64_t non_finite_normals = 0;  // written as (0, 0, 0): no normal
 };
 
 // Rebuilds the volume from the frame's Surface payloads: a band cell gets its value, any other cell 1
