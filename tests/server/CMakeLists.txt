@@ -46,3 +46,11 @@ gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
 add_executable(preview_test preview_test.cpp)
 target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
 gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)
+# Hostile and broken input: decode.hpp's checks, the caps, and frames of NaN, infinities and absurd objects
+# parsed by the real POV-Ray.
+add_executable(hostile_test hostile_test.cpp)
+target_include_directories(hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(hostile_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
+                                           GTest::gtest_main)
+target_compile_definitions(hostile_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
+gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 30)
