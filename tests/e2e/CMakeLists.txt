@@ -33,3 +33,9 @@ foreach(t preview_page progress)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
+# Hostile and broken input: a barrage of malformed messages of every class beside a live lbm-mini run
+# (tests/server/hostile_client.cpp); the run's frames intact, the server's RSS bounded, SIGTERM clean.
+add_test(NAME e2e.hostile_barrage
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_barrage.sh $<TARGET_FILE_DIR:povstream>
+                 $<TARGET_FILE:povstream_hostile_client>)
+set_tests_properties(e2e.hostile_barrage PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)

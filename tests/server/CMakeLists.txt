@@ -54,3 +54,6 @@ target_link_libraries(hostile_test PRIVATE povstream::server povstream::proto po
                                            GTest::gtest_main)
 target_compile_definitions(hostile_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 30)
+# The hostile client of tests/e2e/hostile_barrage.sh: malformed messages of every class over a real socket.
+add_executable(povstream_hostile_client hostile_client.cpp)
+target_link_libraries(povstream_hostile_client PRIVATE povstream::proto povstream::cell_mask cppzmq)
