@@ -544,10 +544,19 @@ int main(int argc, char** argv) {
     if (huge) {
       zmq::socket_t s(c.context(), zmq::socket_type::dealer);
       s.set(zmq::sockopt::linger, 0);
+      // Sent until the server drops the connection (or for at most 30 s: a server without the cap reads
+      // it all, and its RSS shows it).
+      if (zmq_socket_monitor(s.handle(), "inproc://hostile-big", ZMQ_EVENT_DISCONNECTED) != 0) return 1;
+      zmq::socket_t monitor(c.context(), zmq::socket_type::pair);
+      monitor.connect("inproc://hostile-big");
       s.connect(endpoint);
       s.send(zmq::message_t(huge, n, [](void* d, void*) { std::free(d); }), zmq::send_flags::none);
       ++c.tried()["part beyond ZMQ_MAXMSGSIZE"];
-      std::this_thread::sleep_for(std::chrono::seconds(1));
+      zmq::pollitem_t item{monitor.handle(), 0, ZMQ_POLLIN, 0};
+      const bool dropped = zmq::poll(&item, 1, std::chrono::seconds(30)) > 0;
+      std::printf("the part beyond ZMQ_MAXMSGSIZE: %s\n",
+                  dropped ? "the server dropped the connection" : "still connected after 30 s");
+      zmq_socket_monitor(s.handle(), nullptr, 0);
     }
   }
   if (own >= 0) {
