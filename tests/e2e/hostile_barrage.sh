@@ -19,6 +19,15 @@ serve() {  # serve ENDPOINT OUT: a standing server (no --exit-after-run); sets S
   SERVERS+=("$SERVER_PID")
 }
 manifest_has() { [[ $(frames_in_manifest "$1") == "$2" ]]; }
+# The run directory under DIR that holds a manifest with frames ("" if none yet).
+run_dir() {
+  local m
+  for m in $(find "$1" -name manifest.tsv); do
+    [[ $(frames_in_manifest "$(dirname "$m")") != 0 ]] && dirname "$m" && return 0
+  done
+  return 0
+}
+own_written() { local d; d=$(run_dir "$1"); [[ -n "$d" ]] && manifest_has "$d" "$2"; }
 stop_server() {  # stop_server PID LOG: SIGTERM, exit 0 within 60 s
   kill -TERM "$1"
   wait_server "$1" 60
@@ -91,18 +100,24 @@ echo "server VmRSS: at most $((max_rss / 1024)) MiB over $(wc -l < "$WORK/rss.tx
 # The hostile client's own run, on a fresh server.
 ep=$(free_endpoint)
 own="$WORK/own"
+own_log="$own.log"
 serve "$ep" "$own"
 pid=$SERVER_PID
 "$CLIENT" "$ep" --own-frames 3 --big > "$WORK/own-client.log" 2>&1 ||
   { cat "$WORK/own-client.log"; fail "the server did not acknowledge the hostile run's valid frames"; }
-wait_for 60 "the hostile run's frames are written" manifest_has "$own" 5
-stop_server "$pid" "$own.log"
+wait_for 60 "the hostile run's frames are written" own_written "$own" 5
+stop_server "$pid" "$own_log"
+# Its `filename ../../../hostile-escape` wrote nothing outside the output directory.
+for d in "$own/../../../hostile-escape" "$own/../../hostile-escape" "$own/../hostile-escape" /hostile-escape; do
+  [[ ! -e "$d" ]] || fail "the hostile run wrote $d, outside its output directory"
+done
+own=$(run_dir "$own")
 cat "$WORK/own-client.log"
 for what in "is not inside the cells the DensField ships" "is not inside the CellField's" \
   "a Surface payload box <0,1,1> to <2,2,2> is not inside the domain" "CellField pieces stored, the most a rank may have" \
   "announced 5 payloads, 0 arrived" "carries configuration digest" "record 2: position\[0\] is nan" \
   "size\[0\] is 1.0000000000000001e+300 (absurd" "1 NaN values written as 0" "normals were NaN or infinite"; do
-  grep -q -- "$what" "$own.log" || { grep -v suppressed "$own.log" | head -80; fail "not in the log: $what"; }
+  grep -q -- "$what" "$own_log" || { grep -v suppressed "$own_log" | head -80; fail "not in the log: $what"; }
 done
 # The frame of NaN, infinities and absurd objects parses and renders in POV-Ray.
 first=$(awk '!/^#/ {print $1}' "$own/manifest.tsv" | sort -n | head -1)

@@ -40,8 +40,10 @@ constexpr int kCells = 8 * 6 * 4;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// `filename` climbs out of the output directory: the run must still write below it.
 const char* kPrm = R"(
 povray {
+  filename ../../../hostile-escape;
   PovVisType { id 1; texture pigment{ rgb <0.1,0.2,1> }; track; force; }
   DensField { field FIELD_DENS; range 0..1; }
   CellField { flag { value 256; } }
