@@ -193,10 +193,17 @@ void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<z
       }
       mask_bytes_ += parts[2].size() - before;
     }
-    Mask& m = masks_[key];
+    // An unchanged piece never stored creates no entry: only whole masks (capped above) fill the store.
+    static const Mask kNone{};
+    const Mask* stored = &kNone;
     if (!w.unchanged()) {
-      m = Mask{p.box, p.encoding, w.digest(), std::make_shared<zmq::message_t>(std::move(parts[2]))};
-    } else if (!m.bulk || m.digest != w.digest() || !(m.box == p.box)) {
+      stored = &(masks_[key] = Mask{p.box, p.encoding, w.digest(),
+                                    std::make_shared<zmq::message_t>(std::move(parts[2]))});
+    } else if (const auto it = masks_.find(key); it != masks_.end()) {
+      stored = &it->second;
+    }
+    const Mask& m = *stored;
+    if (w.unchanged() && (!m.bulk || m.digest != w.digest() || !(m.box == p.box))) {
       const std::string have = !m.bulk ? "none (the server attached after it was sent?)"
                                        : "one of digest " + hex(m.digest) + " over " + m.box.str();
       if (assembler_.discard(w.frame()))

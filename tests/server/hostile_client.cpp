@@ -450,6 +450,15 @@ std::uint64_t in_run(Client& c, bool big) {
   }
   c.end(f, 4200);
   ++f;
+  // A flood of `unchanged` pieces the server never had: each refused, none stored.
+  for (std::uint32_t patch = 0; patch < 2000; ++patch) {
+    auto h = cell(f);
+    h.mutable_payload()->set_patch(10000 + patch);
+    h.mutable_payload()->set_unchanged(true);
+    c.send(h, std::string(), "unchanged flood");
+  }
+  c.end(f, 2000);
+  ++f;
   // End-of-frames that do not add up.
   c.end(f, 5, "end of frame");  // announces 5, none came
   ++f;

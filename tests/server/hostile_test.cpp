@@ -379,7 +379,8 @@ class Harness {
     if (bulk) parts.emplace_back(bulk->data(), bulk->size());
     ingest_->handle(parts);
   }
-  void mask(std::uint64_t frame, std::uint32_t patch, const std::string& bytes, int x) {
+  void mask(std::uint64_t frame, std::uint32_t patch, const std::string& bytes, int x,
+            bool unchanged = false) {
     auto h = header(0);
     auto* p = h.mutable_payload();
     p->set_frame(frame);
@@ -392,6 +393,7 @@ class Harness {
     b->set_xlo(x), b->set_ylo(1), b->set_zlo(1), b->set_xhi(x), b->set_yhi(1), b->set_zhi(1);
     p->set_digest(wire::cell_mask_digest(wire::ENCODING_BITMASK,
                                          reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    p->set_unchanged(unchanged);
     handle(h, &bytes);
   }
   std::vector<std::string> rejected;
@@ -411,14 +413,17 @@ TEST(Hostile, TheMaskStoreIsCappedPerRank) {
   auto hi = h.header(0);
   hi.mutable_hello()->set_size(1);
   h.handle(hi);
-  // Before the configuration nothing can be checked against it: pieces of one cell each, each a new key.
   const std::string one("\x01", 1);
+  // `unchanged` pieces the server never had are refused and stored nowhere: they do not count.
+  for (std::uint32_t patch = 0; patch < kMaxMasksPerRank; ++patch) h.mask(50, 100000 + patch, "", 1, true);
+  EXPECT_EQ(h.ingest().frames_discarded(), 1u);
+  // Before the configuration nothing can be checked against it: pieces of one cell each, each a new key.
   for (std::uint32_t patch = 0; patch < kMaxMasksPerRank; ++patch) h.mask(0, patch, one, 1);
-  EXPECT_EQ(h.ingest().frames_discarded(), 0u);
+  EXPECT_EQ(h.ingest().frames_discarded(), 1u);
   h.mask(0, std::uint32_t(kMaxMasksPerRank), one, 1);  // one piece too many: the frame is given up
-  EXPECT_EQ(h.ingest().frames_discarded(), 1u);
+  EXPECT_EQ(h.ingest().frames_discarded(), 2u);
   h.mask(1, 3, one, 1);  // a piece it has: still accepted
-  EXPECT_EQ(h.ingest().frames_discarded(), 1u);
+  EXPECT_EQ(h.ingest().frames_discarded(), 2u);
   EXPECT_TRUE(h.rejected.empty());
 }
 
