@@ -18,13 +18,18 @@ void FrameAssembler::add_payload(std::uint64_t frame, Payload payload) {
   if (finished(frame)) return;  // a late part of a frame already given up
   Pending& p = open(frame);
   ++p.received[payload.rank];
+  p.bytes += payload.bytes();
+  bytes_ += payload.bytes();
   auto& of_kind = p.payloads[payload.kind];
   of_kind.push_back(std::move(payload));
   enforce_bound();
 }
 
 void FrameAssembler::finish(std::uint64_t frame) {
-  pending_.erase(frame);
+  if (const auto it = pending_.find(frame); it != pending_.end()) {
+    bytes_ -= it->second.bytes;
+    pending_.erase(it);
+  }
   finished_.insert(frame);
   // Remember only recent frames one by one: ranks never send parts of frames far behind the newest one,
   // and a part that old (a rank that was stopped for long) belongs to a frame closed long ago.
@@ -219,6 +224,19 @@ std::vector<std::uint64_t> FrameAssembler::frames_of(int rank) const {
 void FrameAssembler::enforce_bound() {
   // The oldest frame is closed with what arrived: its missing ranks are late by max_pending frames.
   while (pending_.size() > max_pending_) close(pending_.begin(), ClosedFrame::Why::Bound);
+  // Beyond the byte cap the oldest frames are given up: writing them would hold their bytes longer.
+  while (!pending_.empty() && bytes_ > max_bytes_) {
+    const std::uint64_t oldest = pending_.begin()->first;
+    over_bytes_.push_back(oldest);
+    ++counters_.discarded;
+    finish(oldest);
+  }
+}
+
+std::vector<std::uint64_t> FrameAssembler::take_over_bytes() {
+  std::vector<std::uint64_t> out;
+  out.swap(over_bytes_);
+  return out;
 }
 
 std::vector<ClosedFrame> FrameAssembler::take_closed() {

@@ -62,6 +62,7 @@ class Server::Impl {
   explicit Impl(ServeOptions o)
       : o_(std::move(o)), instance_(new_instance()), router_(ctx_, zmq::socket_type::router) {
     router_.set(zmq::sockopt::rcvhwm, 10000);
+    router_.set(zmq::sockopt::maxmsgsize, kMaxMessageBytes);  // a larger part disconnects its peer
     // Long enough for the Acks of the last Byes to leave at shutdown; bounded, so a gone peer cannot hold
     // the server.
     router_.set(zmq::sockopt::linger, 1000);

@@ -61,3 +61,9 @@ foreach(t disk_fault disk_full_tmpfs output_reader_render)
                  $<TARGET_FILE:povstream_faultfs> ${PROJECT_SOURCE_DIR}/tests/support/output_reader.py)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 endforeach()
+# Hostile and broken input: a barrage of malformed messages of every class beside a live lbm-mini run
+# (tests/server/hostile_client.cpp); the run's frames intact, the server's RSS bounded, SIGTERM clean.
+add_test(NAME e2e.hostile_barrage
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_barrage.sh $<TARGET_FILE_DIR:povstream>
+                 $<TARGET_FILE:povstream_hostile_client>)
+set_tests_properties(e2e.hostile_barrage PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)

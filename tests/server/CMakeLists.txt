@@ -67,3 +67,14 @@ gtest_discover_tests(ingest_liveness_test DISCOVERY_TIMEOUT 30)
 add_executable(write_outage_test write_outage_test.cpp)
 target_link_libraries(write_outage_test PRIVATE povstream::server spdlog::spdlog GTest::gtest_main)
 gtest_discover_tests(write_outage_test DISCOVERY_TIMEOUT 30)
+# Hostile and broken input: decode.hpp's checks, the caps, and frames of NaN, infinities and absurd objects
+# parsed by the real POV-Ray.
+add_executable(hostile_test hostile_test.cpp)
+target_include_directories(hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(hostile_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
+                                           GTest::gtest_main)
+target_compile_definitions(hostile_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
+gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 30)
+# The hostile client of tests/e2e/hostile_barrage.sh: malformed messages of every class over a real socket.
+add_executable(povstream_hostile_client hostile_client.cpp)
+target_link_libraries(povstream_hostile_client PRIVATE povstream::proto povstream::cell_mask cppzmq)

@@ -12,7 +12,9 @@
 //   - when a later frame closes: every rank whose part of the later frame is in has sent all it will send
 //     of the earlier ones (a rank sends its frames in order), so what is missing there cannot come any
 //     more (it was lost on a connection that broke).
-// So frames close in frame order.
+// So frames close in frame order. Their payloads' bytes are capped too (`max_bytes`): beyond it the oldest
+// frames are given up (discarded, not written), the newest too if it alone exceeds it, so no peer can make
+// the server hold more.
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -48,10 +50,14 @@ struct ClosedFrame {
   static constexpr std::size_t kNamed = 16;
 };
 
+// The default cap on the bytes of the payloads of the frames pending (docs/RELIABILITY.md).
+inline constexpr std::uint64_t kMaxPendingBytes = std::uint64_t(4) << 30;
+
 class FrameAssembler {
  public:
   using Clock = std::chrono::steady_clock;
-  explicit FrameAssembler(std::size_t max_pending = 16) : max_pending_(max_pending) {}
+  explicit FrameAssembler(std::size_t max_pending = 16, std::uint64_t max_bytes = kMaxPendingBytes)
+      : max_pending_(max_pending), max_bytes_(max_bytes) {}
 
   void set_ranks(int ranks) { ranks_ = ranks; }
   int ranks() const { return ranks_; }
@@ -82,10 +88,13 @@ class FrameAssembler {
   void shift(Clock::duration d);
 
   std::size_t pending() const { return pending_.size(); }
+  std::uint64_t pending_bytes() const { return bytes_; }
   const AssemblerCounters& counters() const { return counters_; }
   // Frames closed without every rank's part since the last call, in the order they closed.
   std::vector<ClosedFrame> take_closed();
   bool has_closed() const { return !closed_.empty(); }
+  // Frames given up because the pending bytes exceeded max_bytes, since the last call.
+  std::vector<std::uint64_t> take_over_bytes();
 
  private:
   struct Pending {
@@ -96,6 +105,7 @@ class FrameAssembler {
     std::set<int> dropped_by;
     bool stamped = false;
     Clock::time_point opened{};
+    std::uint64_t bytes = 0;  // of its payloads
   };
   using Iter = std::map<std::uint64_t, Pending>::iterator;
   bool finished(std::uint64_t frame) const { return frame < floor_ || finished_.count(frame); }
@@ -109,6 +119,8 @@ class FrameAssembler {
   void enforce_bound();
 
   std::size_t max_pending_;
+  std::uint64_t max_bytes_;
+  std::uint64_t bytes_ = 0;  // of every pending frame's payloads
   int ranks_ = 0;
   std::map<std::uint64_t, Pending> pending_;
   std::set<std::uint64_t> finished_;  // completed or discarded: late payloads are ignored
@@ -118,6 +130,7 @@ class FrameAssembler {
   bool has_now_ = false;
   Clock::time_point now_{};
   std::vector<ClosedFrame> closed_;
+  std::vector<std::uint64_t> over_bytes_;
   AssemblerCounters counters_;
 };
 
