@@ -23,6 +23,12 @@ option(POVSTREAM_BUILD_BENCH "Build the benchmarks" ON)
 # Nothing of the server side is looked for (spdlog, CLI11, POV-Ray, FFmpeg), nor GoogleTest or Benchmark.
 option(POVSTREAM_ADAPTOR_ONLY "Build only the adaptor library and its find_package(povstream) package" OFF)
 # The Fortran module over the C API (adaptor/fortran) is built and installed when a Fortran compiler exists.
+# libFuzzer targets (fuzz/) in a tree of their own, configured with clang (`make fuzz`): only what they
+# fuzz is built (config, proto, the server's decoding and ingest), instrumented for coverage and sanitizers.
+option(POVSTREAM_FUZZ "Build only the libFuzzer targets of fuzz/ (needs clang)" OFF)
+if(POVSTREAM_FUZZ)
+  set(POVSTREAM_FORTRAN OFF)
+endif()
 option(POVSTREAM_FORTRAN "Build the Fortran module povstream if a Fortran compiler is found" ON)
 if(POVSTREAM_FORTRAN)
   include(CheckLanguage)
@@ -37,6 +43,14 @@ endif()
 find_package(Threads REQUIRED)
 find_package(cppzmq REQUIRED)
 find_package(Protobuf REQUIRED)
+if(POVSTREAM_FUZZ)
+  find_package(spdlog REQUIRED)
+  include(fuzz/instrument.cmake)  # every target of this tree: coverage for libFuzzer, ASan, UBSan
+  add_subdirectory(config)
+  add_subdirectory(proto)
+  add_subdirectory(fuzz)
+  return()
+endif()
 if(POVSTREAM_ADAPTOR_ONLY)
   find_package(MPI REQUIRED COMPONENTS C)
 else()
