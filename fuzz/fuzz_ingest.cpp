@@ -243,10 +243,12 @@ class Harness {
     b->set_xlo(lo[0]), b->set_ylo(lo[1]), b->set_zlo(lo[2]);
     b->set_xhi(hi[0]), b->set_yhi(hi[1]), b->set_zhi(hi[2]);
   }
+  // Cells of a box if it is one a generated payload can fill (not empty, at most kMaxCells), else 0.
   static std::size_t cells(const wire::CellBox& b) {
-    const long long n = (static_cast<long long>(b.xhi()) - b.xlo() + 1) * (static_cast<long long>(b.yhi()) - b.ylo() + 1) *
-                        (static_cast<long long>(b.zhi()) - b.zlo() + 1);
-    return n > 0 && b.xhi() >= b.xlo() && b.yhi() >= b.ylo() && static_cast<std::size_t>(n) <= kMaxCells ? std::size_t(n) : 0;
+    const long long x = static_cast<long long>(b.xhi()) - b.xlo() + 1, y = static_cast<long long>(b.yhi()) - b.ylo() + 1,
+                    z = static_cast<long long>(b.zhi()) - b.zlo() + 1;
+    if (x <= 0 || y <= 0 || z <= 0 || x > long(kMaxCells) || y > long(kMaxCells) || z > long(kMaxCells)) return 0;
+    return x * y * z <= long(kMaxCells) ? std::size_t(x * y * z) : 0;
   }
   void densfield(FuzzedDataProvider& in) {
     wire::Header h = header(in);
@@ -378,7 +380,8 @@ zmq::socket_t* router;
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  spdlog::set_level(spdlog::level::off);  // the log of every refused message would cost most of the time
+  spdlog::set_level(spdlog::level::off);
+  google::protobuf::SetLogHandler(nullptr);  // nor protobuf's complaints about invalid UTF-8 in strings  // the log of every refused message would cost most of the time
   context = new zmq::context_t(1);
   router = new zmq::socket_t(*context, zmq::socket_type::router);
   router->bind("inproc://fuzz-ingest");
