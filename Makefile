@@ -4,10 +4,13 @@
 #   make demo-sphere   a sphere moving through the fluid, drawn with its track and force (Listing 3)
 #   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
+#   make fuzz   builds the libFuzzer targets with clang (build-fuzz/) and runs each FUZZ_SECONDS (default 60);
+#               new corpus entries and crash files go to build-fuzz/work (FUZZ_MERGE=1: merged into fuzz/corpus)
 BUILD ?= build
 JOBS  ?= $(shell nproc)
+FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test bench clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test fuzz bench clean format
 
 all: build
 
@@ -33,6 +36,9 @@ demo-dam: build
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600
+
+fuzz: deps
+	@JOBS=$(JOBS) FUZZ_SECONDS=$(FUZZ_SECONDS) ./fuzz/run.sh --build build-fuzz
 
 bench: build
 	@./bench/run-benchmarks.sh

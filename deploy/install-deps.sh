@@ -17,6 +17,9 @@ PACKAGES=(
   # The render farm's tests run a real single-node Slurm cluster (tests/slurm/cluster.sh).
   slurm-wlm munge
   chromium  # headless, for the test of the --preview page
+  # libFuzzer targets (fuzz/, `make fuzz`, the ctest test fuzz.short): clang with its fuzzer and
+  # sanitizer runtimes.
+  clang libclang-rt-14-dev
 )
 # VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
 if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then
