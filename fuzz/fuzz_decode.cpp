@@ -30,6 +30,7 @@ constexpr std::uint64_t kDecodeAtMost = 1u << 22;  // cells of an accepted mask 
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  google::protobuf::SetLogHandler(nullptr);  // its complaints about invalid UTF-8 in strings cost time
   (void)povstream::fuzz::run_fixture();
   return 0;
 }

@@ -113,9 +113,10 @@ class ExpressionParser {
       skip();
       const char op = peek();
       if (op != '+' && op != '-') return x;
-      ++pos_;
+      const std::size_t at = pos_++;
       const double y = term();
       x = op == '+' ? x + y : x - y;
+      finite(x, at);
     }
   }
 
@@ -134,7 +135,14 @@ class ExpressionParser {
         if (y == 0) fail(at, "division by zero");
         x /= y;
       }
+      finite(x, at);
     }
+  }
+
+  // Every number is finite; arithmetic that leaves that range (infinity, and NaN after it) is an error at
+  // the operator, not a value for a position, a count or the scene.
+  void finite(double x, std::size_t at) const {
+    if (!std::isfinite(x)) fail(at, "number out of range: the arithmetic overflows");
   }
 
   // unary := ('-' | '+')* primary; a loop, not recursion, so a long run of signs cannot overflow the stack

@@ -135,4 +135,30 @@ TEST(LongTokens, ShortTokensAndLongPathsAreQuotedWhole) {
 }
 
 }  // namespace
+// Found by fuzz_parameter_file (fuzz/corpus/fuzz_parameter_file/arithmetic-overflow-nan.prm): arithmetic
+// on finite numbers overflowed to infinity, and infinity minus infinity is NaN, which eval_integer then
+// converted to an integer (undefined behaviour; in practice a nonsense value) and positions carried
+// into the scene. The overflow is an error at the operator that overflows.
+TEST(Arithmetic, AnOverflowIsAnErrorAtTheOperatorNeverInfinityOrNaN) {
+  const auto e = load_error("povray {\n spacing 1e308*10-1e308*10;\n}\n");
+  EXPECT_EQ(at(e), "2:15");
+  EXPECT_EQ(e.message(), "in 'spacing': number out of range: the arithmetic overflows");
+  const Domain d = cube(50);
+  for (const char* text : {"1e308*10", "-1e308-1e308", "1e300/1e-300", "'domainX'*1e307", "<1,2,1e308*1e308>"}) {
+    Value v;
+    v.text = text;
+    v.where = {"t.prm", 1, 1};
+    EXPECT_THROW(
+        {
+          if (v.text[0] == '<')
+            (void)eval_vector(v, d);
+          else
+            (void)eval_number(v, d);
+        },
+        ConfigError)
+        << text;
+  }
+  EXPECT_EQ(load("povray { spacing 1e308-1e308+3; }").spacing, 3);  // big but finite is fine
+}
+
 }  // namespace povstream::config::test
