@@ -149,6 +149,10 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
     out->box.lo = {b.xlo(), b.ylo(), b.zlo()};
     out->box.hi = {b.xhi(), b.yhi(), b.zhi()};
     if (out->box.empty()) return a_kind + " payload with an empty box " + out->box.str();
+    // CellBox counts cells per axis in an int; a mask in run lengths is a few bytes over any box.
+    for (int a = 0; a < 3; ++a)
+      if (std::int64_t(out->box.hi[a]) - out->box.lo[a] >= std::numeric_limits<int>::max())
+        return a_kind + " payload with the absurd box " + out->box.str();
     values = 1;
     for (int a = 0; a < 3; ++a)
       values *= static_cast<unsigned __int128>(std::int64_t(out->box.hi[a]) - out->box.lo[a] + 1);

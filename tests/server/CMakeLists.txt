@@ -46,3 +46,9 @@ gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
 add_executable(preview_test preview_test.cpp)
 target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
 gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)
+# What the fuzz targets found in decoding and ingest (fuzz/), one test each.
+add_executable(server_fuzz_findings_test fuzz_findings_test.cpp)
+target_include_directories(server_fuzz_findings_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(server_fuzz_findings_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
+                                                        GTest::gtest_main)
+gtest_discover_tests(server_fuzz_findings_test DISCOVERY_TIMEOUT 30)
