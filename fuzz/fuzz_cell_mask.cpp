@@ -29,8 +29,10 @@ namespace {
 void round_trip(const std::uint8_t* mask, std::size_t n) {
   std::vector<std::uint8_t> out;
   const wire::Encoding e = wire::encode_cell_mask(mask, n, out);
-  if (e != wire::ENCODING_BITMASK && e != wire::ENCODING_RUNS) fail("encoder chose encoding", std::to_string(e));
-  const std::size_t predicted = e == wire::ENCODING_BITMASK ? wire::bitmask_size(n) : wire::runs_size(mask, n);
+  if (e != wire::ENCODING_BITMASK && e != wire::ENCODING_RUNS)
+    fail("encoder chose encoding", std::to_string(e));
+  const std::size_t predicted =
+      e == wire::ENCODING_BITMASK ? wire::bitmask_size(n) : wire::runs_size(mask, n);
   if (out.size() != predicted) fail("encoded size differs from the predicted one");
   if (out.size() > wire::bitmask_size(n)) fail("encoding longer than the bit mask");
   if (const std::string why = wire::check_cell_mask(e, out.data(), out.size(), n); !why.empty())

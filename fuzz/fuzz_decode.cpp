@@ -45,17 +45,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   server::Payload p;
   if (!server::check_payload(h.payload(), bulk, &p).empty()) return 0;
 
-  const bool mask = p.kind == server::PayloadKind::CellField || (p.kind == server::PayloadKind::Surface && p.gridded);
+  const bool mask =
+      p.kind == server::PayloadKind::CellField || (p.kind == server::PayloadKind::Surface && p.gridded);
   const std::uint64_t n = p.gridded ? static_cast<std::uint64_t>(p.box.cells()) : p.records;
   if (p.gridded && p.box.empty()) fail("accepted an empty box " + p.box.str());
   if (!mask) {
-    const unsigned __int128 expect = static_cast<unsigned __int128>(n) * unsigned(p.components) * server::value_size(p.type);
+    const unsigned __int128 expect =
+        static_cast<unsigned __int128>(n) * unsigned(p.components) * server::value_size(p.type);
     if (expect != bulk.size()) fail("accepted a raw payload whose bulk is not its values");
   } else if (!h.payload().unchanged() && n <= kDecodeAtMost) {
     std::vector<std::uint8_t> cells(n);
     try {
-      wire::decode_cell_mask(static_cast<wire::Encoding>(p.encoding), bulk.data<std::uint8_t>(), bulk.size(), n,
-                             cells.data());
+      wire::decode_cell_mask(static_cast<wire::Encoding>(p.encoding), bulk.data<std::uint8_t>(), bulk.size(),
+                             n, cells.data());
     } catch (const std::invalid_argument& e) {
       fail(std::string("accepted a mask that does not decode: ") + e.what());
     }
@@ -66,12 +68,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (why.empty()) {
       const auto& cf = run.povray.cellfields.at(static_cast<std::size_t>(p.item));
       if (!cf.box.contains(p.box)) fail("a CellField payload outside its CellField passed");
-      if (static_cast<std::size_t>(p.sub) >= cf.flags.size()) fail("a payload of a flag that does not exist passed");
+      if (static_cast<std::size_t>(p.sub) >= cf.flags.size())
+        fail("a payload of a flag that does not exist passed");
     }
     server::CompleteFrame f;
     p.bulk = std::make_shared<zmq::message_t>(bulk.data(), bulk.size());
     f.payloads[server::PayloadKind::CellField].push_back(p);
-    if (server::check_cellfields(run, f).empty() != why.empty()) fail("check_cellfields and check_cellfield disagree");
+    if (server::check_cellfields(run, f).empty() != why.empty())
+      fail("check_cellfields and check_cellfield disagree");
   }
   return 0;
 }

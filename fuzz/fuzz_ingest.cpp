@@ -4,7 +4,8 @@
 // for the Acks. Several ranks, few frame numbers, so that the state (frame assembly, the masks that
 // `unchanged` stands for, refused ranks, frames waiting for the Config, Acks) is exercised, not only the
 // parsing. An input that starts with session.hpp's mark is instead a recorded session, replayed message by
-// message (the seeds are real sessions, make_seeds.cpp). What a frame handed on must be (checked on every delivery):
+// message (the seeds are real sessions, make_seeds.cpp). What a frame handed on must be (checked on every
+// delivery):
 //   - each frame number is delivered at most once;
 //   - every payload has its bulk; a raw payload's bulk is exactly its values; every mask decodes over its
 //     box (the stages decode without checking again);
@@ -48,10 +49,10 @@ bool verbose() {
   return v;
 }
 
-constexpr std::uint32_t kRanks = 4;           // ranks numbers drawn from 0..kRanks (one too many)
-constexpr std::uint64_t kFrames = 6;          // frame numbers drawn from 0..kFrames-1
-constexpr std::size_t kMaxCells = 1u << 12;   // cells of a generated mask or field piece
-constexpr std::size_t kMaxMessages = 256;     // messages per input
+constexpr std::uint32_t kRanks = 4;          // ranks numbers drawn from 0..kRanks (one too many)
+constexpr std::uint64_t kFrames = 6;         // frame numbers drawn from 0..kFrames-1
+constexpr std::size_t kMaxCells = 1u << 12;  // cells of a generated mask or field piece
+constexpr std::size_t kMaxMessages = 256;    // messages per input
 
 // What the harness knows about the ranks: the digest of each one's last Hello.
 struct Model {
@@ -69,13 +70,16 @@ void check_delivery(Model& m, const server::RunConfig& run, const server::Comple
       if (it == m.hello_digest.end() || it->second != run.digest)
         fail("frame " + std::to_string(f.frame) + " holds data of rank " + std::to_string(p.rank) +
              ", whose Hello carried another configuration");
-      const bool mask = p.kind == server::PayloadKind::CellField || (p.kind == server::PayloadKind::Surface && p.gridded);
+      const bool mask =
+          p.kind == server::PayloadKind::CellField || (p.kind == server::PayloadKind::Surface && p.gridded);
       const std::uint64_t n = p.gridded ? static_cast<std::uint64_t>(p.box.cells()) : p.records;
       if (mask) {
-        const std::string why = wire::check_cell_mask(static_cast<wire::Encoding>(p.encoding),
-                                                      static_cast<const std::uint8_t*>(p.data()), p.bytes(), n);
+        const std::string why =
+            wire::check_cell_mask(static_cast<wire::Encoding>(p.encoding),
+                                  static_cast<const std::uint8_t*>(p.data()), p.bytes(), n);
         if (!why.empty()) fail("a delivered mask does not decode: " + why);
-      } else if (static_cast<unsigned __int128>(n) * unsigned(p.components) * server::value_size(p.type) != p.bytes()) {
+      } else if (static_cast<unsigned __int128>(n) * unsigned(p.components) * server::value_size(p.type) !=
+                 p.bytes()) {
         fail("a delivered raw payload whose bulk is not its values");
       }
       if (p.kind == server::PayloadKind::CellField) {
@@ -98,7 +102,8 @@ class Harness {
         },
         [this](std::shared_ptr<const server::RunConfig> run, server::CompleteFrame f) {
           if (!run) fail("a frame delivered without a configuration");
-          if (verbose()) std::fprintf(stderr, "delivered frame %llu\n", static_cast<unsigned long long>(f.frame));
+          if (verbose())
+            std::fprintf(stderr, "delivered frame %llu\n", static_cast<unsigned long long>(f.frame));
           check_delivery(model_, *run, f);
         });
   }
@@ -123,17 +128,39 @@ class Harness {
     auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
     for (std::size_t n = 0; n < kMaxMessages && in.remaining_bytes() > 0; ++n) {
       switch (in.ConsumeIntegralInRange<int>(0, 10)) {
-        case 0: hello(in); break;
-        case 1: config(in); break;
-        case 2: densfield(in); break;
-        case 3: mask(in); break;
-        case 4: any_payload(in); break;
-        case 5: end_of_frame(in); break;
-        case 6: bye(in); break;
-        case 7: other(in); break;
-        case 8: raw(in); break;
-        case 9: now += std::chrono::milliseconds(in.ConsumeIntegralInRange<int>(0, 1000)); break;
-        default: start(in); break;
+        case 0:
+          hello(in);
+          break;
+        case 1:
+          config(in);
+          break;
+        case 2:
+          densfield(in);
+          break;
+        case 3:
+          mask(in);
+          break;
+        case 4:
+          any_payload(in);
+          break;
+        case 5:
+          end_of_frame(in);
+          break;
+        case 6:
+          bye(in);
+          break;
+        case 7:
+          other(in);
+          break;
+        case 8:
+          raw(in);
+          break;
+        case 9:
+          now += std::chrono::milliseconds(in.ConsumeIntegralInRange<int>(0, 1000));
+          break;
+        default:
+          start(in);
+          break;
       }
       ingest_->send_due_acks(now);
       (void)ingest_->run_over();
@@ -152,8 +179,12 @@ class Harness {
   std::uint64_t digest(FuzzedDataProvider& in) {
     return in.ConsumeProbability<float>() < 0.9f ? kDigest : in.ConsumeIntegralInRange<std::uint64_t>(0, 2);
   }
-  std::uint64_t frame(FuzzedDataProvider& in) { return in.ConsumeIntegralInRange<std::uint64_t>(0, kFrames - 1); }
-  std::string identity(FuzzedDataProvider& in) { return "peer-" + std::to_string(in.ConsumeIntegralInRange<int>(0, 5)); }
+  std::uint64_t frame(FuzzedDataProvider& in) {
+    return in.ConsumeIntegralInRange<std::uint64_t>(0, kFrames - 1);
+  }
+  std::string identity(FuzzedDataProvider& in) {
+    return "peer-" + std::to_string(in.ConsumeIntegralInRange<int>(0, 5));
+  }
 
   void send(const std::string& id, const wire::Header& h, const std::string* bulk = nullptr) {
     std::vector<zmq::message_t> parts;
@@ -196,7 +227,8 @@ class Harness {
       h.mutable_hello()->set_config_digest(kDigest);
       send("peer-" + std::to_string(r), h);
     }
-    if (in.ConsumeBool()) send_config(kRun, 0, povstream::fuzz::kParameterText, povstream::fuzz::kDomain, 1.0, kDigest, {});
+    if (in.ConsumeBool())
+      send_config(kRun, 0, povstream::fuzz::kParameterText, povstream::fuzz::kDomain, 1.0, kDigest, {});
   }
   void config(FuzzedDataProvider& in) {
     wire::Header h = header(in);
@@ -207,12 +239,13 @@ class Harness {
       for (int& d : domain) d = in.ConsumeIntegral<int>();
     const double dx = in.ConsumeProbability<float>() < 0.9f ? 1.0 : in.ConsumeFloatingPoint<double>();
     std::map<int, std::string> res;
-    if (in.ConsumeProbability<float>() < 0.1f) res[in.ConsumeIntegralInRange<int>(0, 3)] = in.ConsumeRandomLengthString(32);
+    if (in.ConsumeProbability<float>() < 0.1f)
+      res[in.ConsumeIntegralInRange<int>(0, 3)] = in.ConsumeRandomLengthString(32);
     send_config(h.run_id(), h.rank(), text, domain, dx, digest(in), res, h.version());
   }
-  void send_config(std::uint64_t run, std::uint32_t rank, const std::string& text, const std::array<int, 3>& domain,
-                   double dx, std::uint64_t dig, const std::map<int, std::string>& res,
-                   int version = wire::VERSION_CURRENT) {
+  void send_config(std::uint64_t run, std::uint32_t rank, const std::string& text,
+                   const std::array<int, 3>& domain, double dx, std::uint64_t dig,
+                   const std::map<int, std::string>& res, int version = wire::VERSION_CURRENT) {
     wire::Header h;
     h.set_version(static_cast<wire::Version>(version));
     h.set_run_id(run);
@@ -245,9 +278,11 @@ class Harness {
   }
   // Cells of a box if it is one a generated payload can fill (not empty, at most kMaxCells), else 0.
   static std::size_t cells(const wire::CellBox& b) {
-    const long long x = static_cast<long long>(b.xhi()) - b.xlo() + 1, y = static_cast<long long>(b.yhi()) - b.ylo() + 1,
+    const long long x = static_cast<long long>(b.xhi()) - b.xlo() + 1,
+                    y = static_cast<long long>(b.yhi()) - b.ylo() + 1,
                     z = static_cast<long long>(b.zhi()) - b.zlo() + 1;
-    if (x <= 0 || y <= 0 || z <= 0 || x > long(kMaxCells) || y > long(kMaxCells) || z > long(kMaxCells)) return 0;
+    if (x <= 0 || y <= 0 || z <= 0 || x > long(kMaxCells) || y > long(kMaxCells) || z > long(kMaxCells))
+      return 0;
     return x * y * z <= long(kMaxCells) ? std::size_t(x * y * z) : 0;
   }
   void densfield(FuzzedDataProvider& in) {
@@ -293,12 +328,14 @@ class Harness {
       bytes.assign(raw.begin(), raw.end());
     }
     p->set_encoding(e);
-    p->set_digest(in.ConsumeProbability<float>() < 0.95f ? wire::cell_mask_digest(e, bytes.data(), bytes.size())
-                                                         : in.ConsumeIntegral<std::uint64_t>());
+    p->set_digest(in.ConsumeProbability<float>() < 0.95f
+                      ? wire::cell_mask_digest(e, bytes.data(), bytes.size())
+                      : in.ConsumeIntegral<std::uint64_t>());
     const bool unchanged = in.ConsumeProbability<float>() < 0.4f;
     p->set_unchanged(unchanged);
-    std::string bulk = unchanged && in.ConsumeProbability<float>() < 0.95f ? std::string()
-                                                                          : std::string(bytes.begin(), bytes.end());
+    std::string bulk = unchanged && in.ConsumeProbability<float>() < 0.95f
+                           ? std::string()
+                           : std::string(bytes.begin(), bytes.end());
     send(identity(in), h, &bulk);
   }
   // Any payload at all: every field drawn from the input, and a bulk of fuzzed bytes.
@@ -354,9 +391,14 @@ class Harness {
   void other(FuzzedDataProvider& in) {  // a Heartbeat, an Ack (never sent to a server) or no body
     wire::Header h = header(in);
     switch (in.ConsumeIntegralInRange<int>(0, 2)) {
-      case 0: h.mutable_heartbeat(); break;
-      case 1: h.mutable_ack()->set_frames_received(1); break;
-      default: break;
+      case 0:
+        h.mutable_heartbeat();
+        break;
+      case 1:
+        h.mutable_ack()->set_frames_received(1);
+        break;
+      default:
+        break;
     }
     send(identity(in), h);
   }
@@ -381,7 +423,8 @@ zmq::socket_t* router;
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   spdlog::set_level(spdlog::level::off);
-  google::protobuf::SetLogHandler(nullptr);  // nor protobuf's complaints about invalid UTF-8 in strings  // the log of every refused message would cost most of the time
+  google::protobuf::SetLogHandler(nullptr);  // nor protobuf's complaints about invalid UTF-8 in strings  //
+                                             // the log of every refused message would cost most of the time
   context = new zmq::context_t(1);
   router = new zmq::socket_t(*context, zmq::socket_type::router);
   router->bind("inproc://fuzz-ingest");

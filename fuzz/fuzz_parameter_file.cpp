@@ -22,7 +22,8 @@ void refused_or_ok(F&& f) {
     f();
   } catch (const config::ConfigError& e) {
     if (e.message().empty()) {
-      std::fprintf(stderr, "fuzz_parameter_file: a ConfigError without a message at %s\n", e.where().str().c_str());
+      std::fprintf(stderr, "fuzz_parameter_file: a ConfigError without a message at %s\n",
+                   e.where().str().c_str());
       std::abort();
     }
   }

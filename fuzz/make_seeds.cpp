@@ -40,7 +40,9 @@ wire::Header header(std::uint32_t rank) {
   h.set_rank(rank);
   return h;
 }
-std::string peer(std::uint32_t rank) { return "peer-" + std::to_string(rank); }
+std::string peer(std::uint32_t rank) {
+  return "peer-" + std::to_string(rank);
+}
 
 Message hello(std::uint32_t rank, std::uint32_t size, std::uint64_t digest = kDigest, bool resent = false) {
   Message m{peer(rank), header(rank), {}};
@@ -98,8 +100,8 @@ Message densfield(std::uint32_t rank, std::uint64_t frame, int xlo, int xhi, boo
 
 // A mask over x xlo..xhi, y ylo..yhi, z 1..4 (CellField `item` flag `sub`, or a Surface part), encoded
 // as the adaptor does; `unchanged`: no bytes, the digest of the last whole one.
-Message mask(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, std::uint32_t item, std::uint32_t sub,
-             int xlo, int xhi, int ylo, int yhi, int seed, bool unchanged = false) {
+Message mask(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, std::uint32_t item,
+             std::uint32_t sub, int xlo, int xhi, int ylo, int yhi, int seed, bool unchanged = false) {
   Message m{peer(rank), header(rank), {}};
   auto* p = m.h.mutable_payload();
   p->set_frame(frame);
@@ -111,7 +113,8 @@ Message mask(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, st
   p->set_components(1);
   set_box(p, xlo, ylo, 1, xhi, yhi, 4);
   std::vector<std::uint8_t> cells(std::size_t(xhi - xlo + 1) * std::size_t(yhi - ylo + 1) * 4);
-  for (std::size_t i = 0; i < cells.size(); ++i) cells[i] = seed == 0 ? (i * 7 + 3) % 5 < 2 : (i > cells.size() / 3);
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    cells[i] = seed == 0 ? (i * 7 + 3) % 5 < 2 : (i > cells.size() / 3);
   std::vector<std::uint8_t> bytes;
   const wire::Encoding e = wire::encode_cell_mask(cells.data(), cells.size(), bytes);
   p->set_encoding(e);
@@ -122,8 +125,8 @@ Message mask(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, st
 }
 
 // Records: the Objects stage's or a Surface's band values (float32 x components).
-Message records(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, std::uint32_t sub, std::uint64_t n,
-                std::uint32_t components, wire::ValueType type) {
+Message records(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, std::uint32_t sub,
+                std::uint64_t n, std::uint32_t components, wire::ValueType type) {
   Message m{peer(rank), header(rank), {}};
   auto* p = m.h.mutable_payload();
   p->set_frame(frame);
@@ -221,8 +224,10 @@ int main(int argc, char** argv) {
       {"cellfield-unchanged", mask(1, 4, wire::PAYLOAD_KIND_CELLFIELD, 0, 0, 5, 8, 1, 4, 0, true)},
       {"surface-liquid", mask(0, 3, wire::PAYLOAD_KIND_SURFACE, 0, wire::SURFACE_PART_LIQUID, 1, 8, 1, 4, 1)},
       {"surface-band", mask(0, 3, wire::PAYLOAD_KIND_SURFACE, 0, wire::SURFACE_PART_BAND, 1, 8, 1, 4, 0)},
-      {"surface-values", records(0, 3, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_VALUES, 12, 1, wire::VALUE_TYPE_FLOAT32)},
-      {"surface-normals", records(0, 3, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_NORMALS, 5, 3, wire::VALUE_TYPE_FLOAT32)},
+      {"surface-values",
+       records(0, 3, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_VALUES, 12, 1, wire::VALUE_TYPE_FLOAT32)},
+      {"surface-normals",
+       records(0, 3, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_NORMALS, 5, 3, wire::VALUE_TYPE_FLOAT32)},
       {"objects", records(0, 3, wire::PAYLOAD_KIND_OBJECTS, 0, 3, 8, wire::VALUE_TYPE_FLOAT64)},
       {"end-of-frame", end_of_frame(0, 3, 5)},
       {"end-of-frame-dropped", end_of_frame(1, 3, 0, true)},
@@ -233,16 +238,31 @@ int main(int argc, char** argv) {
 
   write(g / "two-ranks", session(two_ranks(3, false)));
   write(g / "two-ranks-config-late", session(two_ranks(2, true)));
-  std::vector<Message> s{hello(0, 2), hello(1, 2, 0x666), config(), densfield(0, 0, 1, 4), densfield(1, 0, 5, 8),
-                         end_of_frame(0, 0, 1), end_of_frame(1, 0, 1), bye(0, 1), bye(1, 1)};
+  std::vector<Message> s{hello(0, 2),
+                         hello(1, 2, 0x666),
+                         config(),
+                         densfield(0, 0, 1, 4),
+                         densfield(1, 0, 5, 8),
+                         end_of_frame(0, 0, 1),
+                         end_of_frame(1, 0, 1),
+                         bye(0, 1),
+                         bye(1, 1)};
   write(g / "rank-of-another-configuration", session(s));
-  s = {hello(0, 1), config(), densfield(0, 0, 1, 8), end_of_frame(0, 0, 1), end_of_frame(0, 1, 0, true),
+  s = {hello(0, 1),
+       config(),
+       densfield(0, 0, 1, 8),
+       end_of_frame(0, 0, 1),
+       end_of_frame(0, 1, 0, true),
        records(0, 2, wire::PAYLOAD_KIND_OBJECTS, 0, 2, 8, wire::VALUE_TYPE_FLOAT64),
        mask(0, 2, wire::PAYLOAD_KIND_SURFACE, 0, wire::SURFACE_PART_LIQUID, 1, 8, 1, 4, 1),
        records(0, 2, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_VALUES, 4, 1, wire::VALUE_TYPE_FLOAT32),
-       end_of_frame(0, 2, 3), hello(0, 1, kDigest, true), densfield(0, 3, 1, 8), end_of_frame(0, 3, 1), bye(0, 4)};
+       end_of_frame(0, 2, 3),
+       hello(0, 1, kDigest, true),
+       densfield(0, 3, 1, 8),
+       end_of_frame(0, 3, 1),
+       bye(0, 4)};
   write(g / "one-rank-every-kind-and-a-re-hello", session(s));
-  std::cout << "make_seeds: " << one.size() << " messages in " << d.string() << ", 4 sessions in " << g.string()
-            << "\n";
+  std::cout << "make_seeds: " << one.size() << " messages in " << d.string() << ", 4 sessions in "
+            << g.string() << "\n";
   return 0;
 }

@@ -144,7 +144,8 @@ TEST(Arithmetic, AnOverflowIsAnErrorAtTheOperatorNeverInfinityOrNaN) {
   EXPECT_EQ(at(e), "2:15");
   EXPECT_EQ(e.message(), "in 'spacing': number out of range: the arithmetic overflows");
   const Domain d = cube(50);
-  for (const char* text : {"1e308*10", "-1e308-1e308", "1e300/1e-300", "'domainX'*1e307", "<1,2,1e308*1e308>"}) {
+  for (const char* text :
+       {"1e308*10", "-1e308-1e308", "1e300/1e-300", "'domainX'*1e307", "<1,2,1e308*1e308>"}) {
     Value v;
     v.text = text;
     v.where = {"t.prm", 1, 1};

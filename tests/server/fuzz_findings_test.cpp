@@ -21,7 +21,7 @@ namespace {
 std::string mask_payload(wire::PayloadKind kind, int xlo, int xhi, wire::Payload* w) {
   const std::uint64_t n = std::uint64_t(std::int64_t(xhi) - xlo + 1);
   std::string runs;
-  for (std::uint64_t v = n; ; v >>= 7) {  // LEB128: one run of n unselected cells
+  for (std::uint64_t v = n;; v >>= 7) {  // LEB128: one run of n unselected cells
     if (v < 0x80) {
       runs += char(v);
       break;
