@@ -6,5 +6,5 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 set(POVSTREAM_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
                          -fno-omit-frame-pointer)
-add_compile_options(-O1 -g -fsanitize=fuzzer-no-link ${POVSTREAM_SANITIZERS} -Wall -Wextra)
+add_compile_options(-O1 -gline-tables-only -fsanitize=fuzzer-no-link ${POVSTREAM_SANITIZERS} -Wall -Wextra)
 add_link_options(${POVSTREAM_SANITIZERS})
