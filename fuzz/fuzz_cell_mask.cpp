@@ -25,7 +25,7 @@ namespace {
   std::abort();
 }
 
-// Encodes mask and checks everything the encoder promises; returns the decoded bytes.
+// Encodes mask and checks everything the encoder promises, and that it decodes back to mask.
 void round_trip(const std::uint8_t* mask, std::size_t n) {
   std::vector<std::uint8_t> out;
   const wire::Encoding e = wire::encode_cell_mask(mask, n, out);
