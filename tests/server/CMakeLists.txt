@@ -78,3 +78,9 @@ gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 30)
 # The hostile client of tests/e2e/hostile_barrage.sh: malformed messages of every class over a real socket.
 add_executable(povstream_hostile_client hostile_client.cpp)
 target_link_libraries(povstream_hostile_client PRIVATE povstream::proto povstream::cell_mask cppzmq)
+# What the fuzz targets found in decoding and ingest (fuzz/), one test each.
+add_executable(server_fuzz_findings_test fuzz_findings_test.cpp)
+target_include_directories(server_fuzz_findings_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+target_link_libraries(server_fuzz_findings_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
+                                                        GTest::gtest_main)
+gtest_discover_tests(server_fuzz_findings_test DISCOVERY_TIMEOUT 30)
