@@ -14,7 +14,7 @@ fail() {
   exit 1
 }
 
-RANKS=2 FRAMES=24 VARIANTS=steady POVRAY_JOBS=2 KEEP=1 SOAK_OUT="$tmp/results" \
+RANKS=2 FRAMES=24 VARIANTS=steady POVRAY_JOBS=4 KEEP=1 SOAK_OUT="$tmp/results" \
   "$here/soak.sh" "$build" > "$tmp/soak.txt" 2>&1 || {
   cat "$tmp/soak.txt"
   fail "the small soak run did not pass"
@@ -49,8 +49,8 @@ damage() {
   echo "caught: $name"
 }
 
-# The good run passes the checker alone too (the baseline of every damage below).
-python3 "$here/check.py" --variant steady --dir "$good" --ranks 2 --frames 24 --wall 1 --povray-jobs 2 \
+# The good run passes the checker alone too (the baseline of every damage below; soak.sh ran POV-Ray).
+python3 "$here/check.py" --variant steady --dir "$good" --ranks 2 --frames 24 --wall 1 --povray-jobs 0 \
   > "$tmp/good.out" 2>&1 || {
   cat "$tmp/good.out"
   fail "check.py fails the good run"
