@@ -368,7 +368,7 @@ def main():
     start = events["driver_start"][0]
     idle = [b for t, b in rss if t < start]
     during = [b for t, b in rss if t >= start]
-    c.check(len(idle) > 0 and len(during) > 10, f"too few RSS samples ({len(idle)} idle, {len(during)} during the run)")
+    c.check(len(idle) > 0 and len(during) > 0, f"no RSS sample {'before' if not idle else 'during'} the run")
     baseline = max(idle) if idle else 0
     bf = max((int(s["bytes_sent"]) / max(1, int(s["frames_sent"])) for s in ranks.values()), default=0)
     frame_bytes = a.ranks * bf

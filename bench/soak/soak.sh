@@ -81,7 +81,7 @@ cleanup() {
     kill -CONT "$server" 2> /dev/null || true
     kill "$server" 2> /dev/null || true
   fi
-  if [[ ${KEEP:-0} == 1 ]]; then echo "soak: work directory kept: $work"; else rm -rf "$work"; fi
+  rm -rf "$work"
 }
 trap cleanup EXIT
 mkdir -p "$results"
