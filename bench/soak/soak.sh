@@ -13,7 +13,7 @@
 #   slow    a deliberately slow server: --writers 1, and stopped (SIGSTOP) for SLOW_STALL seconds every
 #           SLOW_EVERY seconds while the ranks run, with a small adaptor queue (SLOW_QUEUE_MB): frames
 #           are dropped on the ranks, and the counts must still add up; the variant fails if none was
-#           dropped (then it exercised nothing)
+#           dropped (then it exercised nothing: a run shorter than SLOW_EVERY needs a smaller one)
 # Environment: RANKS (16), FRAMES (1000), BLOCK (16: cells per block edge), RSS_PERIOD (0.1),
 # SLOW_EVERY (3), SLOW_STALL (3), SLOW_QUEUE_MB (0.25), SERVE_ARGS (more `povstream serve` flags for
 # both variants, e.g. "--max-pending 1000"), POVRAY_JOBS (8: POV-Ray processes parsing and
