@@ -50,9 +50,9 @@ module povstream
   end type povstream_patch
 
   ! struct povstream_frame_stats. The C counters are unsigned; they fit in integer(c_int64_t).
-  ! objects_rejected is the member the object-state call appends at the end of the C struct; with a C
-  ! adaptor that does not have it yet, it stays 0 (this type is then 8 bytes longer than the C struct,
-  ! which is safe: C writes only its own members).
+  ! objects_rejected, server_alive and reconnects are the members appended at the end of the C struct
+  ! over time; with a C adaptor that does not have them yet they keep their defaults (this type is then
+  ! longer than the C struct, which is safe: C writes only its own members).
   type, bind(C), public :: povstream_frame_stats
     integer(c_int64_t) :: frame = 0
     integer(c_int) :: dropped = 0
@@ -61,6 +61,8 @@ module povstream
     real(c_double) :: seconds = 0
     integer(c_int64_t) :: frames_delivered = 0
     integer(c_int64_t) :: objects_rejected = 0
+    integer(c_int) :: server_alive = 1        ! 1 while the server answers, 0 once it is gone
+    integer(c_int64_t) :: reconnects = 0      ! times this rank said Hello again
   end type povstream_frame_stats
 
   ! struct povstream_object: one rigid object's state (see povstream_put_objects in adaptor.h).

@@ -42,23 +42,28 @@ class Adaptor::Impl {
         run_id_(config_msg.run_id()),
         digest_(config_msg.config().config_digest()),
         delivery_(run_id_, rank_),
-        sender_(endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
-                [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); }),
+        sender_(
+            endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
+            [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); },
+            adaptor::Sender::SocketSetup{}, keepalive(cfg_, run_id_, rank_)),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
         cellfields_(cfg_.cellfields),
         objects_(rank_),
-        surface_(cfg_.freesurface, options_.domain) {
-    wire::Header hello = adaptor::make_header(run_id_, rank_);
-    auto* h = hello.mutable_hello();
+        surface_(cfg_.freesurface, options_.domain),
+        hello_(adaptor::make_header(run_id_, rank_)) {
+    auto* h = hello_.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
     char host[256] = {0};
     gethostname(host, sizeof host - 1);
     h->set_host(host);
     h->set_pid(static_cast<std::uint32_t>(getpid()));
     h->set_config_digest(digest_);
-    sender_.send(adaptor::serialize(hello, sender_));
-    if (rank_ == 0) sender_.send(adaptor::serialize(config_msg, sender_));
+    sender_.send(adaptor::serialize(hello_, sender_), adaptor::Bulk(), /*answered=*/true);
+    if (rank_ == 0) {
+      config_msg_ = config_msg;  // kept to be sent again to a server that lost it
+      sender_.send(adaptor::serialize(config_msg_, sender_));
+    }
   }
 
   // Producers of further kinds go beside densfields_: asked here, fed by put_field or calls of their own.
@@ -66,6 +71,7 @@ class Adaptor::Impl {
 
   bool begin_frame(std::int64_t step) {
     const Busy busy(frames_.seconds());
+    if (!frames_.open()) resync_if_asked();
     return frames_.begin(step);
   }
 
@@ -124,6 +130,7 @@ class Adaptor::Impl {
   FrameStats stats() const {
     FrameStats s = frames_.stats();
     s.objects_rejected = objects_.rejected();
+    s.reconnects = reconnects_;
     return s;
   }
 
@@ -131,8 +138,9 @@ class Adaptor::Impl {
     if (closed_) return;
     closed_ = true;
     if (frames_.open()) end_frame(nullptr);
+    resync_if_asked();  // a new server answers the Bye only of a rank that said Hello to it
     const double lifetime = duration<double>(steady_clock::now() - opened_).count();
-    sender_.send(adaptor::serialize(frames_.bye(), sender_));
+    sender_.send(adaptor::serialize(frames_.bye(), sender_), adaptor::Bulk(), /*answered=*/true);
     // The server's answer to Bye says it has read everything: wait for it within close_timeout, giving up
     // after a second without progress (no server, or not a povstream server: then no answer ever comes).
     const auto total = milliseconds(static_cast<long long>(cfg_.close_timeout_s * 1000));
@@ -157,6 +165,47 @@ class Adaptor::Impl {
     ~Busy() { total += duration<double>(steady_clock::now() - t0).count(); }
   };
 
+  // What the courier sends when nothing else goes out, and when it calls the server gone (it says so).
+  static adaptor::Sender::Keepalive keepalive(const config::PovrayConfig& cfg, std::uint64_t run_id,
+                                              int rank) {
+    adaptor::Sender::Keepalive k;
+    k.heartbeat = milliseconds(static_cast<long long>(cfg.heartbeat_s * 1000));
+    k.timeout = milliseconds(static_cast<long long>(cfg.server_timeout_s * 1000));
+    wire::Header h = adaptor::make_header(run_id, rank);
+    h.mutable_heartbeat();
+    k.heartbeat_message = h.SerializeAsString();
+    k.on_change = [rank](bool alive, const std::string& why) {
+      if (alive)
+        adaptor::log_info(rank, "server back: " + why);
+      else
+        adaptor::log_warning(rank, "server gone: " + why +
+                                       "; frames are dropped once the queue is full, the rank says Hello "
+                                       "again when a server answers");
+    };
+    return k;
+  }
+
+  // The connection was made again after it was lost, or the server does not know the run: a server that
+  // is new to this rank (or reads it on a new connection) knows it only from a Hello on that connection,
+  // the run's configuration only from rank 0's Config, a CellField's mask only from a whole one. Sent
+  // before the next frame's payloads; the frames before it that the server had not received are lost.
+  void resync_if_asked() {
+    const bool reconnected = sender_.take_reconnected();
+    const bool asked = delivery_.take_resend();
+    if (!reconnected && !asked) return;
+    ++reconnects_;
+    auto* h = hello_.mutable_hello();
+    h->set_resent(true);
+    h->set_next_frame(frames_.next_number());
+    sender_.send(adaptor::serialize(hello_, sender_), adaptor::Bulk(), /*answered=*/true);
+    if (rank_ == 0) sender_.send(adaptor::serialize(config_msg_, sender_));
+    cellfields_.resend_whole();
+    adaptor::log_info(rank_, std::string("said Hello again") + (rank_ == 0 ? " and sent the Config" : "") +
+                                 " before frame " + std::to_string(frames_.next_number()) + " (" +
+                                 (reconnected ? "the connection was made again" : "the server asked") +
+                                 "), " + std::to_string(reconnects_) + " time(s) so far");
+  }
+
   // One line per rank at most, and in a clean run one line per run (rank 0's).
   void report_close(bool confirmed, double lifetime) const {
     const FrameStats st = stats();
@@ -178,15 +227,17 @@ class Adaptor::Impl {
                                       "; is a povstream server listening there?)" + ignored);
       return;
     }
-    const std::string counts =
-        "closed: " + produced + delivered + " (acknowledged by the server), " + dropped;
+    std::string counts = "closed: " + produced + delivered + " (acknowledged by the server), " + dropped;
+    if (st.reconnects > 0)
+      counts += "; said Hello again " + std::to_string(st.reconnects) + " time(s), " +
+                std::to_string(delivery_.instances()) + " server instance(s)";
     const std::uint64_t unconfirmed = st.frames_produced - st.frames_delivered - st.frames_dropped;
     if (!confirmed)
       adaptor::log_warning(rank_, counts + "; the server at " + endpoint_ + " did not confirm the rest (" +
                                       std::to_string(unconfirmed) + " frames, " +
                                       std::to_string(sender_.in_flight()) +
                                       " bytes unsent) before close gave up" + ignored);
-    else if (st.frames_dropped > 0 || unconfirmed > 0 || !ignored.empty())
+    else if (st.frames_dropped > 0 || unconfirmed > 0 || !ignored.empty() || st.reconnects > 0)
       adaptor::log_warning(
           rank_,
           counts +
@@ -220,6 +271,9 @@ class Adaptor::Impl {
   adaptor::CellFieldProducer cellfields_;
   adaptor::ObjectProducer objects_;
   adaptor::SurfaceProducer surface_;
+  wire::Header hello_;       // said again (resent) after a reconnection
+  wire::Header config_msg_;  // rank 0: sent again after each Hello said again
+  std::uint64_t reconnects_ = 0;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };

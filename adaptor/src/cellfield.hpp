@@ -6,7 +6,8 @@
 //
 // Geometry is mostly static, so a mask is sent whole only when it differs from the last one sent for the
 // same (CellField, flag, patch), when its box changed, or when POVSTREAM_FULL_MASK_EVERY frames have passed
-// since (so a server that attaches during a run has every mask within that many frames). Otherwise the
+// since (so a server that attaches during a run has every mask within that many frames), or after the rank
+// said Hello again (resend_whole: a restarted or replacing server). Otherwise the
 // payload says `unchanged` with the mask's digest and no bulk; the server's ingest puts its last mask of
 // that piece into the frame.
 #include <cstdint>
@@ -29,6 +30,8 @@ class CellFieldProducer {
   // `block` is the patch's interior (validate_flag_patch).
   void put(std::string_view field, const povstream_patch& patch, const config::CellBox& block,
            Frames& frames);
+  // The next mask of every piece goes whole: the server lost what it had (a new server instance).
+  void resend_whole() { sent_.clear(); }
 
  private:
   struct Sent {

@@ -1,8 +1,19 @@
 #include "delivery.hpp"
 
+#include <algorithm>
+#include <cstdio>
+
+#include "log.hpp"
 #include "povstream.pb.h"
 
 namespace povstream::adaptor {
+namespace {
+std::string hex(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+}  // namespace
 
 void Delivery::on_message(const std::uint8_t* data, std::size_t size) noexcept {
   try {
@@ -15,13 +26,24 @@ void Delivery::on_message(const std::uint8_t* data, std::size_t size) noexcept {
     if (h.run_id() != run_id_) return ignore("an Ack of another run");
     if (h.rank() != rank_) return ignore("an Ack addressed to rank " + std::to_string(h.rank()));
     const wire::Ack& a = h.ack();
-    // Acks come in order on one connection; never let a count go back.
-    if (a.frames_received() > frames_received_.load(std::memory_order_relaxed))
-      frames_received_.store(a.frames_received(), std::memory_order_release);
-    if (!answered_.load(std::memory_order_relaxed)) {
+    const bool first = !answered_.load(std::memory_order_relaxed);
+    if (!first && a.instance() != instance_ && !received_by_instance_.count(a.instance()))
+      log_info(static_cast<int>(rank_),
+               "server restarted or replaced (instance " + hex(a.instance()) + ", was " + hex(instance_) +
+                   "): the frames it had not received are lost; its count of this rank's frames starts "
+                   "from 0");
+    {
       std::lock_guard<std::mutex> lock(mutex_);
-      server_ = a.server();
+      if (first) server_ = a.server();
+      instance_ = a.instance();
+      // Acks come in order on one connection; never let an instance's count go back.
+      std::uint64_t& n = received_by_instance_[a.instance()];
+      n = std::max<std::uint64_t>(n, a.frames_received());
+      std::uint64_t sum = 0;
+      for (const auto& [instance, count] : received_by_instance_) sum += count;
+      frames_received_.store(sum, std::memory_order_release);
     }
+    if (a.resend()) resend_.store(true, std::memory_order_release);
     answered_.store(true, std::memory_order_release);
     if (a.bye()) bye_.store(true, std::memory_order_release);
   } catch (...) {
@@ -43,6 +65,15 @@ std::string Delivery::first_ignored() const {
 std::string Delivery::server() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return server_;
+}
+
+}  // namespace povstream::adaptor
+
+namespace povstream::adaptor {
+
+std::size_t Delivery::instances() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return received_by_instance_.size();
 }
 
 }  // namespace povstream::adaptor

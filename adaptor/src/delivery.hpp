@@ -3,9 +3,14 @@
 // opened (an Ack after the rank's Hello, after its Bye, and every so often in between); only its answer
 // says a frame arrived: bytes handed to the network may sit in a kernel buffer, or never leave ZeroMQ when
 // the peer is not a povstream server at all. Written by the courier thread, read by the solver's.
+//
+// A server restarted or replaced mid-run is a new server instance (Ack.instance) whose count starts again
+// from 0: what the run has delivered is the sum, over the instances it spoke to, of each one's last count.
+// A server that does not know the run asks for it again (Ack.resend): the rank then says Hello again.
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <mutex>
 #include <string>
 
@@ -20,8 +25,13 @@ class Delivery {
 
   // An Ack of this run has arrived: a povstream server is listening and reads this rank.
   bool answered() const { return answered_.load(std::memory_order_acquire); }
-  // The server's count of this rank's frames that reached it whole (dropped frames never count).
+  // The servers' count of this rank's frames that reached them whole (dropped frames never count), added
+  // up over the server instances.
   std::uint64_t frames_received() const { return frames_received_.load(std::memory_order_acquire); }
+  // Server instances this rank heard from (1 in a run without a server restart).
+  std::size_t instances() const;
+  // True once after each Ack that asks for the run again (Ack.resend). Cheap when false.
+  bool take_resend() { return resend_.load(std::memory_order_relaxed) && resend_.exchange(false); }
   // The server answered Bye: it has read everything this rank sent.
   bool bye_answered() const { return bye_.load(std::memory_order_acquire); }
   // Messages from the server that were not an Ack of this run and rank (ignored), and why the first was.
@@ -35,9 +45,12 @@ class Delivery {
 
   const std::uint64_t run_id_;
   const std::uint32_t rank_;
-  std::atomic<bool> answered_{false}, bye_{false};
+  std::atomic<bool> answered_{false}, bye_{false}, resend_{false};
   std::atomic<std::uint64_t> frames_received_{0}, ignored_{0};
-  mutable std::mutex mutex_;  // the strings
+  // The courier's alone: each server instance's highest count, and the instance that spoke last.
+  std::map<std::uint64_t, std::uint64_t> received_by_instance_;
+  std::uint64_t instance_ = 0;
+  mutable std::mutex mutex_;  // the strings, the instances' size
   std::string server_, first_ignored_;
 };
 

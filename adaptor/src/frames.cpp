@@ -54,11 +54,14 @@ Bulk Frames::reserve(std::size_t bytes) {
                         ? std::chrono::milliseconds(static_cast<long long>(cfg_.block_timeout_s * 1000))
                         : std::chrono::milliseconds(0);
   if (sender_.reserve(bytes, wait)) return sender_.allocate(bytes);
+  const std::string waited =
+      wait.count() > 0 ? " after waiting block_timeout " + format_mb(cfg_.block_timeout_s) + " s" : "";
   drop(bytes > sender_.max_in_flight()
            ? "a payload of " + std::to_string(bytes) + " bytes is larger than the whole queue (queue_mb " +
                  format_mb(cfg_.queue_mb) + "): raise queue_mb"
-           : "queue full: " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
-                 std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb));
+           : "queue full" + waited + ": " + std::to_string(sender_.in_flight()) + " bytes in flight, " +
+                 std::to_string(bytes) + " more do not fit under queue_mb " + format_mb(cfg_.queue_mb) +
+                 (sender_.peer_alive() ? "" : " (the server is gone)"));
   return Bulk();
 }
 
@@ -97,7 +100,7 @@ FrameStatus Frames::end() {
   e->set_dropped(dropped_);
   e->set_frames_dropped(stats_.frames_dropped);
   // Tiny and not held to the byte bound: the server must hear about every frame, dropped ones included.
-  sender_.send(serialize(end_header_, sender_));
+  sender_.send(serialize(end_header_, sender_), Bulk(), /*answered=*/true);
   if (!dropped_) ++stats_.frames_sent;
   report_refused();
   return dropped_ ? FrameStatus::Dropped : FrameStatus::Ok;
@@ -135,6 +138,7 @@ FrameStats Frames::stats() const {
   s.dropped = dropped_ ? 1 : 0;
   s.bytes_in_flight = sender_.in_flight();
   s.frames_delivered = frames_delivered();
+  s.server_alive = sender_.peer_alive() ? 1 : 0;
   return s;
 }
 

@@ -46,6 +46,8 @@ class Frames {
   bool begin(std::int64_t step);
   bool open() const { return open_; }
   std::uint64_t number() const { return frame_; }
+  // The number the next frame begun will have.
+  std::uint64_t next_number() const { return next_frame_; }
   bool dropped() const { return dropped_; }
 
   // A buffer for one payload's values of `bytes`, if the queue policy lets it in; else the frame is

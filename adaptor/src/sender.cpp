@@ -3,6 +3,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -131,21 +132,36 @@ Sender::State::~State() {
   for (std::uint8_t* p : pool) free_payload(p);
 }
 
-Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox, SocketSetup setup)
+Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox, SocketSetup setup,
+               Keepalive keepalive)
     : max_(max_in_flight),
       state_(std::make_shared<State>()),
       context_(1),
       socket_(context_, zmq::socket_type::dealer),
-      inbox_(std::move(inbox)) {
+      inbox_(std::move(inbox)),
+      keepalive_(std::move(keepalive)),
+      endpoint_(endpoint) {
   // Idle buffers kept for reuse: enough for a few frames, never more than the queue itself.
   state_->pool_limit = std::min<std::size_t>(max_in_flight, std::size_t(64) << 20);
   // The byte bound is ours; ZeroMQ's message bound only caps the count of tiny control messages.
   socket_.set(zmq::sockopt::sndhwm, 100000);
   socket_.set(zmq::sockopt::linger, 0);
-  // What became of the connection, for close's diagnosis when the peer never answers: its events arrive
-  // on an in-process socket the courier reads beside the real one.
-  if (zmq_socket_monitor(socket_.handle(), kMonitor, ZMQ_EVENT_CONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED) ==
-      0) {
+  // ZeroMQ's heartbeats: a peer that stops answering PINGs (stopped, or its host gone without closing the
+  // connection) has the connection dropped after `timeout`, which the monitor reports; the TTL lets the
+  // server drop a rank that went silent the same way.
+  if (keepalive_.heartbeat.count() > 0) {
+    const auto ms = [](std::chrono::milliseconds d) {
+      return static_cast<int>(std::clamp<long long>(d.count(), 1, 6553500));
+    };
+    const auto timeout = keepalive_.timeout.count() > 0 ? keepalive_.timeout : 5 * keepalive_.heartbeat;
+    socket_.set(zmq::sockopt::heartbeat_ivl, ms(keepalive_.heartbeat));
+    socket_.set(zmq::sockopt::heartbeat_timeout, ms(timeout));
+    socket_.set(zmq::sockopt::heartbeat_ttl, std::max(100, ms(timeout)));
+  }
+  // What became of the connection, for close's diagnosis when the peer never answers and for the
+  // liveness verdict: its events arrive on an in-process socket the courier reads beside the real one.
+  if (zmq_socket_monitor(socket_.handle(), kMonitor,
+                         ZMQ_EVENT_CONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_DISCONNECTED) == 0) {
     monitor_ = zmq::socket_t(context_, zmq::socket_type::pair);
     monitor_.set(zmq::sockopt::linger, 0);
     monitor_.connect(kMonitor);
@@ -153,6 +169,7 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inb
   if (setup) setup(socket_);  // security (CURVE keys) and other options that must precede connect
   socket_.connect(endpoint);
   queue_.reserve(256);
+  last_sent_ = Clock::now();
   courier_ = std::thread([this] { courier(); });
 }
 
@@ -169,13 +186,44 @@ void Sender::courier() {
     batch.swap(queue_);
     unlock();
     const bool moved = !batch.empty();
-    deliver(batch);
+    deliver(batch, Clock::now());
     if (last) return;
     const bool got = receive();
+    keep_alive(Clock::now(), got);
     period = moved || got || flushing_.load(std::memory_order_relaxed)
                  ? kCourierPeriod
                  : std::min(period * 2, kCourierIdlePeriod);
     std::this_thread::sleep_for(period);
+  }
+}
+
+// Runs on the courier thread, once per wake-up: the Heartbeat when nothing was sent for a while (only on a
+// live connection: while it is down ZeroMQ would queue them for nobody), and the verdict on the peer.
+void Sender::keep_alive(Clock::time_point now, bool got) {
+  if (got) answer_due_.reset();
+  if (keepalive_.heartbeat.count() > 0 && link_up_ && now - last_sent_ >= keepalive_.heartbeat) {
+    last_sent_ = now;
+    try {
+      zmq::message_t m(keepalive_.heartbeat_message.data(), keepalive_.heartbeat_message.size());
+      if (socket_.send(m, zmq::send_flags::dontwait)) heartbeats_.fetch_add(1, std::memory_order_relaxed);
+    } catch (const zmq::error_t&) {
+    }
+  }
+  std::string why;
+  if (link_lost_ && !link_up_) {
+    why = "the connection to " + endpoint_ + " was lost";
+  } else if (answer_due_ && keepalive_.timeout.count() > 0 && now - *answer_due_ >= keepalive_.timeout) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3g s", std::chrono::duration<double>(now - *answer_due_).count());
+    why = "no answer from " + endpoint_ + " for " + buf;
+  }
+  const bool alive = alive_.load(std::memory_order_relaxed);
+  if (alive && !why.empty()) {
+    alive_.store(false, std::memory_order_release);
+    if (keepalive_.on_change) keepalive_.on_change(false, why);
+  } else if (!alive && got && link_up_) {
+    alive_.store(true, std::memory_order_release);
+    if (keepalive_.on_change) keepalive_.on_change(true, endpoint_ + " answers again");
   }
 }
 
@@ -209,8 +257,10 @@ bool Sender::receive() {
 
 // Runs on the courier thread: nothing may escape it (an exception there would terminate the solver). A
 // message ZeroMQ refuses or fails on is released and counted.
-void Sender::deliver(std::vector<Outgoing>& batch) {
+void Sender::deliver(std::vector<Outgoing>& batch, Clock::time_point now) {
+  if (!batch.empty()) last_sent_ = now;
   for (const Outgoing& m : batch) {
+    if (m.answered && !answer_due_) answer_due_ = now;
     // From here the message_t objects own the buffers and release them (crediting) when ZeroMQ is done.
     zmq::message_t head(m.header, m.header_size, zmq_free, nullptr);
     std::optional<zmq::message_t> body;
@@ -238,7 +288,19 @@ void Sender::watch() {
       std::uint16_t event = 0;
       if (part.size() >= sizeof event) std::memcpy(&event, part.data(), sizeof event);
       if (event & ZMQ_EVENT_CONNECTED) connected_.store(true, std::memory_order_release);
-      if (event & ZMQ_EVENT_HANDSHAKE_SUCCEEDED) handshaken_.store(true, std::memory_order_release);
+      if (event & ZMQ_EVENT_DISCONNECTED) {
+        link_lost_ = link_lost_ || link_up_;
+        link_up_ = false;
+      }
+      if (event & ZMQ_EVENT_HANDSHAKE_SUCCEEDED) {
+        handshaken_.store(true, std::memory_order_release);
+        // The handshake, not the TCP connection: a stopped server's kernel still accepts connections.
+        if (link_lost_ && !link_up_) {
+          reconnections_.fetch_add(1, std::memory_order_release);
+          reconnected_.store(true, std::memory_order_release);
+        }
+        link_up_ = true;
+      }
     }
   } catch (const zmq::error_t&) {
   }
@@ -286,7 +348,7 @@ bool Sender::reserve(std::size_t bytes, std::chrono::milliseconds wait) {
   return state_->drained.wait_for(lock, wait, [&] { return state_->in_flight.load() + bytes <= max_; });
 }
 
-void Sender::send(Bulk header, Bulk bulk) {
+void Sender::send(Bulk header, Bulk bulk, bool answered) {
   auto adopt = [this](Bulk& b) {
     std::uint8_t* payload = b.release();
     if (payload) {
@@ -299,6 +361,7 @@ void Sender::send(Bulk header, Bulk bulk) {
   m.header = adopt(header);
   m.header_size = prefix_of(m.header)->size;
   if ((m.bulk = adopt(bulk))) m.bulk_size = prefix_of(m.bulk)->size;
+  m.answered = answered;
   lock();
   queue_.push_back(m);
   unlock();

@@ -14,6 +14,13 @@
 // thread is then the courier's cost, and a frame reaches the network one period later. The courier, which
 // alone owns the socket, also reads what the server sends back (its acknowledgements), without blocking,
 // once per wake-up, and hands each message to the inbox.
+//
+// The courier also keeps the link alive and says whether the peer answers (Keepalive): a Heartbeat
+// message when nothing was sent for a while, ZeroMQ's own heartbeats (ZMTP PING/PONG) so that a stalled
+// or vanished peer drops the connection, and a verdict "gone" when the connection is lost or no message
+// came back for `timeout` after one that the peer answers. A connection made again after it was lost
+// (a restarted or replacing server, or the same one on a new connection) is flagged: the server knows a
+// rank by the connection of its Hello, so the rank must say Hello again on the new one.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -22,6 +29,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -58,6 +66,15 @@ class Bulk {
 inline constexpr std::chrono::microseconds kCourierPeriod{1000};
 inline constexpr std::chrono::microseconds kCourierIdlePeriod{16000};
 
+// Liveness: what the courier sends when quiet, and when it calls the peer gone.
+struct Keepalive {
+  std::chrono::milliseconds heartbeat{0};  // send `heartbeat_message` after this long quiet; 0: never
+  std::chrono::milliseconds timeout{0};    // no answer this long after an answered message: gone
+  std::string heartbeat_message;           // part 0 of the Heartbeat, serialized once
+  // Called on the courier thread at each change of the verdict (alive = false: gone), with the reason.
+  // Must be quick and must not throw.
+  std::function<void(bool alive, const std::string& why)> on_change;
+};
 class Sender {
  public:
   // Called on the courier thread with part 0 of every message the peer sends (further parts are
@@ -67,7 +84,10 @@ class Sender {
   // Called with the socket before it connects (socket options such as CURVE keys). May throw.
   using SocketSetup = std::function<void(zmq::socket_t&)>;
 
-  Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox = {}, SocketSetup setup = {});
+  using Keepalive = adaptor::Keepalive;
+
+  Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox = {}, SocketSetup setup = {},
+         Keepalive keepalive = {});
   ~Sender();
   Sender(const Sender&) = delete;
   Sender& operator=(const Sender&) = delete;
@@ -76,8 +96,9 @@ class Sender {
   // True if `bytes` more fit under the bound, waiting at most `wait` for ZeroMQ to drain.
   bool reserve(std::size_t bytes, std::chrono::milliseconds wait);
   // Queues header (+ bulk) as one multipart message for the courier; never blocks, makes no system call.
-  // The bytes count as in flight from here on.
-  void send(Bulk header, Bulk bulk = Bulk());
+  // The bytes count as in flight from here on. `answered`: the peer answers this message (a Hello, an
+  // end of frame, a Bye), so a silence after it counts against the peer's liveness.
+  void send(Bulk header, Bulk bulk = Bulk(), bool answered = false);
   std::size_t in_flight() const { return state_->in_flight.load(); }
   // Messages ZeroMQ refused (its message high-water mark, only reachable with no server for a very long
   // time, or no connection left after the peer broke it off); the courier released them.
@@ -88,6 +109,16 @@ class Sender {
   // of a matching socket type ever completed on it: what close says when the peer never answered.
   bool connected() const { return connected_.load(std::memory_order_acquire); }
   bool handshaken() const { return handshaken_.load(std::memory_order_acquire); }
+  // The peer's verdict (Keepalive): true until it is found gone, true again when it answers.
+  bool peer_alive() const { return alive_.load(std::memory_order_acquire); }
+  // Times a ZeroMQ handshake completed again after the connection had been lost.
+  std::uint64_t reconnections() const { return reconnections_.load(std::memory_order_acquire); }
+  // True once after each such reconnection: the caller then says Hello again. Cheap when false.
+  bool take_reconnected() {
+    return reconnected_.load(std::memory_order_relaxed) && reconnected_.exchange(false);
+  }
+  // Heartbeat messages the courier sent.
+  std::uint64_t heartbeats() const { return heartbeats_.load(std::memory_order_relaxed); }
   // Idle buffers kept for reuse.
   std::size_t pooled() const;
   std::size_t max_in_flight() const { return max_; }
@@ -116,11 +147,14 @@ class Sender {
     std::size_t header_size;
     std::uint8_t* bulk;  // nullptr: a header-only message
     std::size_t bulk_size;
+    bool answered;
   };
+  using Clock = std::chrono::steady_clock;
   void courier();
-  void deliver(std::vector<Outgoing>& batch);
+  void deliver(std::vector<Outgoing>& batch, Clock::time_point now);
   bool receive();
   void watch();
+  void keep_alive(Clock::time_point now, bool got);
   void lock() {
     while (queue_lock_.test_and_set(std::memory_order_acquire)) {
     }
@@ -142,6 +176,15 @@ class Sender {
   std::atomic<std::uint64_t> received_{0};
   std::atomic<bool> connected_{false}, handshaken_{false};
   std::atomic<std::uint64_t> refused_{0};
+  // Liveness, written by the courier only (the atomics are read by the solver's thread).
+  Keepalive keepalive_;
+  std::string endpoint_;
+  bool link_up_ = false;    // a handshake completed and the connection was not lost since
+  bool link_lost_ = false;  // the connection was lost (since open); the next handshake is a reconnection
+  Clock::time_point last_sent_{};
+  std::optional<Clock::time_point> answer_due_;  // the first answered message since the peer last spoke
+  std::atomic<bool> alive_{true}, reconnected_{false};
+  std::atomic<std::uint64_t> reconnections_{0}, heartbeats_{0};
   std::thread courier_;
   bool closed_ = false;
 };

@@ -64,10 +64,10 @@ namespace {
 
 using detail::Vocabulary;
 
-const Vocabulary kPovray{
-    "povray",
-    {"spacing", "filename", "server", "queue", "queue_mb", "block_timeout", "close_timeout", "layout"},
-    {"camera", "resource", "PovVisType", "DensField", "CellField"}};
+const Vocabulary kPovray{"povray",
+                         {"spacing", "filename", "server", "queue", "queue_mb", "block_timeout",
+                          "close_timeout", "heartbeat", "server_timeout", "layout"},
+                         {"camera", "resource", "PovVisType", "DensField", "CellField"}};
 const Vocabulary kCamera{"camera", {"position", "lookAt", "sky", "angle"}, {"pointlight", "arealight"}};
 const Vocabulary kPointLight{"pointlight", {"position", "rgb"}, {}};
 const Vocabulary kAreaLight{
@@ -431,6 +431,15 @@ void top_level_keys(const Block& pov, const Domain& d, PovrayConfig& c) {
   if (const Key* k = pov.find_key("close_timeout")) {
     c.close_timeout_s = number(*k, d);
     if (!(c.close_timeout_s >= 0)) bad_value(*k, "a timeout of 0 or more seconds");
+  }
+  if (const Key* k = pov.find_key("heartbeat")) {
+    c.heartbeat_s = number(*k, d);
+    if (!(c.heartbeat_s >= 0 && c.heartbeat_s <= 3600)) bad_value(*k, "0 (none) to 3600 seconds");
+  }
+  if (const Key* k = pov.find_key("server_timeout")) {
+    c.server_timeout_s = number(*k, d);
+    if (!(c.server_timeout_s > 0 && c.server_timeout_s <= 3600))
+      bad_value(*k, "more than 0, at most 3600 seconds");
   }
   if (const Key* k = pov.find_key("layout"))
     c.layout = choice(*k, {"seamless", "patches"}) == "seamless" ? Layout::Seamless : Layout::Patches;

@@ -10,9 +10,9 @@ target_link_libraries(adaptor_surface_test PRIVATE povstream::adaptor povstream:
 gtest_discover_tests(adaptor_surface_test DISCOVERY_TIMEOUT 30)
 
 # Internals of the adaptor (extraction, the sender's pool and courier), tested through their own headers.
-add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp)
+add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp delivery_test.cpp)
 target_include_directories(adaptor_internals_test PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
-target_link_libraries(adaptor_internals_test PRIVATE povstream::adaptor povstream::config cppzmq GTest::gtest_main)
+target_link_libraries(adaptor_internals_test PRIVATE povstream::adaptor povstream::config povstream::proto cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_internals_test DISCOVERY_TIMEOUT 30)
 # The same extraction with ordinary stores (the benchmarks' comparison mode) must give the same bytes.
 gtest_discover_tests(adaptor_internals_test DISCOVERY_TIMEOUT 30 TEST_FILTER "Extract.*" TEST_PREFIX "plain_stores."

@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -115,14 +116,20 @@ povstream::wire::Header header_of(const std::string& m) {
 // A povstream server of protocol 2 as far as the adaptor can tell, in a thread of the test: a ROUTER bound
 // on loopback that records every message (without its routing id) and answers with Acks: after Hello,
 // after Bye, and (ack_every_frame) after each EndOfFrame. WrongRun answers with another run's id, NoBye
-// never answers Bye, Never never answers at all.
+// never answers Bye, Never never answers at all, ResendOnce asks for the run again (Ack.resend) in its
+// first Ack after an EndOfFrame. `bind` may name the endpoint of a server this one replaces; every Ack
+// carries `instance`.
 class TestServer {
  public:
-  enum class Answer { Povstream, WrongRun, NoBye, Never };
-  explicit TestServer(Answer answer = Answer::Povstream, bool ack_every_frame = false)
-      : answer_(answer), every_frame_(ack_every_frame), router_(ctx_, zmq::socket_type::router) {
+  enum class Answer { Povstream, WrongRun, NoBye, Never, ResendOnce };
+  explicit TestServer(Answer answer = Answer::Povstream, bool ack_every_frame = false,
+                      const std::string& bind = "tcp://127.0.0.1:*", std::uint64_t instance = 1)
+      : answer_(answer),
+        every_frame_(ack_every_frame),
+        instance_(instance),
+        router_(ctx_, zmq::socket_type::router) {
     router_.set(zmq::sockopt::linger, 0);
-    router_.bind("tcp://127.0.0.1:*");
+    router_.bind(bind);
     endpoint_ = router_.get(zmq::sockopt::last_endpoint);
     thread_ = std::thread([this] { loop(); });
   }
@@ -167,6 +174,11 @@ class TestServer {
         a->set_last_frame(last_frame);
         a->set_bye(h.has_bye());
         a->set_server("adaptor_test server (protocol 2)");
+        a->set_instance(instance_);
+        if (answer_ == Answer::ResendOnce && h.has_end_of_frame() && !resent_) {
+          resent_ = true;
+          a->set_resend(true);
+        }
         router_.send(zmq::buffer(parts[0].to_string()), zmq::send_flags::sndmore);
         router_.send(zmq::buffer(ack.SerializeAsString()));
       }
@@ -175,6 +187,8 @@ class TestServer {
 
   Answer answer_;
   bool every_frame_;
+  std::uint64_t instance_;
+  bool resent_ = false;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
   std::string endpoint_;
@@ -1240,4 +1254,215 @@ TEST(AdaptorObjects, CallsOutsideAFrameOrWithoutObjectsAreErrors) {
     EXPECT_NE(std::string(e.what()).find("objects is NULL with count 3"), std::string::npos) << e.what();
   }
   a->end_frame();
+}
+
+// ---- The stream survives the server: asked again, reconnected, gone (issue 12) ----
+
+namespace {
+
+const char* kResyncPrm = R"(
+lbm { domain <8,6,4>; }
+povray {
+  close_timeout 5;
+  heartbeat %HEARTBEAT%;
+  server_timeout %TIMEOUT%;
+  DensField { x L 0..'domainX'; y L 0..'domainY'; z L 0..'domainZ'; field FIELD_DENS; range 0.9..1.1; precision 2; }
+  CellField { x L 2..7; flag { value 256; } }
+}
+)";
+
+std::unique_ptr<povstream::Adaptor> open_resync(const TempDir& dir, const std::string& endpoint,
+                                                double heartbeat = 1, double timeout = 5) {
+  std::string text = kResyncPrm;
+  text.replace(text.find("%HEARTBEAT%"), 11, std::to_string(heartbeat));
+  text.replace(text.find("%TIMEOUT%"), 9, std::to_string(timeout));
+  povstream::AdaptorOptions o;
+  o.parameter_file = dir.file("resync.prm", text);
+  o.domain = {8, 6, 4};
+  o.endpoint = endpoint;
+  return povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+}
+
+// One frame of the run above: densities and the static flags.
+void put_frame(povstream::Adaptor& a, std::int64_t step, Flags<std::uint16_t>& fl) {
+  static std::vector<float> dens(10 * 8 * 6, 1.0f);
+  const int lo[3] = {1, 1, 1}, hi[3] = {8, 6, 4};
+  povstream_patch d;
+  povstream_patch_contiguous(&d, lo, hi, 1, dens.data(), POVSTREAM_FLOAT32, 1, 0);
+  ASSERT_TRUE(a.begin_frame(step));
+  a.put_field("FIELD_DENS", d);
+  a.put_flags("FLAG_FIELD", fl.patch(POVSTREAM_UINT16));
+  a.end_frame();
+}
+
+// What a server heard from a rank, message by message: "hello", "hello again before N", "config",
+// "dens N", "mask N whole" / "mask N unchanged", "end N", "bye", "heartbeat".
+std::vector<std::string> story(const std::vector<std::vector<std::string>>& msgs) {
+  std::vector<std::string> out;
+  for (const auto& m : msgs) {
+    const auto h = header_of(m[0]);
+    if (h.has_hello())
+      out.push_back(h.hello().resent() ? "hello again before " + std::to_string(h.hello().next_frame())
+                                       : "hello");
+    else if (h.has_config())
+      out.push_back("config");
+    else if (h.has_payload() && h.payload().kind() == povstream::wire::PAYLOAD_KIND_CELLFIELD)
+      out.push_back("mask " + std::to_string(h.payload().frame()) +
+                    (h.payload().unchanged() ? " unchanged" : " whole"));
+    else if (h.has_payload())
+      out.push_back("dens " + std::to_string(h.payload().frame()));
+    else if (h.has_end_of_frame())
+      out.push_back("end " + std::to_string(h.end_of_frame().frame()));
+    else if (h.has_bye())
+      out.push_back("bye");
+    else if (h.has_heartbeat())
+      out.push_back("heartbeat");
+  }
+  return out;
+}
+
+std::vector<std::string> without_heartbeats(std::vector<std::string> s) {
+  s.erase(std::remove(s.begin(), s.end(), "heartbeat"), s.end());
+  return s;
+}
+
+}  // namespace
+
+// A server that does not know the run (it was restarted, or replaced another) answers with Ack.resend:
+// the rank says Hello again before its next frame's payloads, rank 0 sends its Config, the masks go whole.
+TEST(AdaptorResync, AnAckAskingForTheRunAgainBringsHelloConfigAndWholeMasks) {
+  TestServer server(TestServer::Answer::ResendOnce, /*ack_every_frame=*/true);
+  TempDir dir;
+  auto a = open_resync(dir, server.endpoint());
+  auto fl = channel_flags<std::uint16_t>();
+  put_frame(*a, 0, fl);
+  // The Ack with resend comes after frame 0's EndOfFrame: frames go on until the rank has acted on it.
+  std::uint64_t frame = 1;
+  for (; a->stats().reconnects == 0 && frame < 100000; ++frame) {
+    put_frame(*a, static_cast<std::int64_t>(frame), fl);
+    std::this_thread::sleep_for(milliseconds(2));
+  }
+  ASSERT_EQ(a->stats().reconnects, 1u);
+  const std::uint64_t again = frame - 1;  // the frame the Hello was said again before
+  put_frame(*a, static_cast<std::int64_t>(frame), fl);
+  a->close();
+  const auto s = without_heartbeats(story(server.messages()));
+  const auto at = std::find(s.begin(), s.end(), "hello again before " + std::to_string(again));
+  ASSERT_NE(at, s.end()) << ::testing::PrintToString(s);
+  const std::vector<std::string> want{"hello again before " + std::to_string(again),
+                                      "config",
+                                      "dens " + std::to_string(again),
+                                      "mask " + std::to_string(again) + " whole",
+                                      "end " + std::to_string(again),
+                                      "dens " + std::to_string(again + 1),
+                                      "mask " + std::to_string(again + 1) + " unchanged",
+                                      "end " + std::to_string(again + 1),
+                                      "bye"};
+  EXPECT_EQ(std::vector<std::string>(at, s.end()), want) << ::testing::PrintToString(s);
+  EXPECT_EQ(std::count(s.begin(), s.end(), "config"), 2) << "once at open, once when asked";
+  EXPECT_EQ(s[0], "hello");
+  EXPECT_EQ(s[1], "config");
+  EXPECT_EQ(s[3], "mask 0 whole");
+  for (std::uint64_t f = 1; f < again; ++f)
+    EXPECT_NE(std::find(s.begin(), s.end(), "mask " + std::to_string(f) + " unchanged"), s.end()) << f;
+  EXPECT_EQ(a->stats().frames_produced, again + 2);
+}
+
+// The server's process goes and another binds the same endpoint (a restart, or a second server that
+// replaces the first): the DEALER's connection is made again, the rank says Hello on it before its next
+// frame, and what each server instance confirmed adds up.
+TEST(AdaptorResync, ASecondServerOnTheSameEndpointHearsHelloConfigAndWholeMasks) {
+  TempDir dir;
+  auto first = std::make_unique<TestServer>(TestServer::Answer::Povstream, true, "tcp://127.0.0.1:*", 11);
+  const std::string endpoint = first->endpoint();
+  auto a = open_resync(dir, endpoint, /*heartbeat=*/0.2, /*timeout=*/2);
+  auto fl = channel_flags<std::uint16_t>();
+  std::uint64_t frame = 0;
+  for (; frame < 5; ++frame) put_frame(*a, static_cast<std::int64_t>(frame), fl);
+  for (int i = 0; i < 30000 && a->stats().frames_delivered < 5; ++i)
+    std::this_thread::sleep_for(milliseconds(2));
+  ASSERT_EQ(a->stats().frames_delivered, 5u) << "the first server confirmed its frames";
+  testing::internal::CaptureStderr();
+  first.reset();  // its socket closes: the connection is lost
+  TestServer second(TestServer::Answer::Povstream, true, endpoint, 22);
+  for (; a->stats().reconnects == 0 && frame < 100000; ++frame) {
+    put_frame(*a, static_cast<std::int64_t>(frame), fl);
+    std::this_thread::sleep_for(milliseconds(5));
+  }
+  ASSERT_EQ(a->stats().reconnects, 1u);
+  const std::uint64_t again = frame - 1;
+  for (int i = 0; i < 3; ++i, ++frame) put_frame(*a, static_cast<std::int64_t>(frame), fl);
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  const auto s = without_heartbeats(story(second.messages()));
+  const auto at = std::find(s.begin(), s.end(), "hello again before " + std::to_string(again));
+  ASSERT_NE(at, s.end()) << ::testing::PrintToString(s);
+  ASSERT_GE(s.end() - at, 6) << ::testing::PrintToString(s);
+  EXPECT_EQ(at[1], "config");
+  EXPECT_EQ(at[2], "dens " + std::to_string(again));
+  EXPECT_EQ(at[3], "mask " + std::to_string(again) + " whole");
+  EXPECT_EQ(s.back(), "bye");
+  // The second server counts from 0: delivered = the first one's 5 + what the second one confirmed.
+  std::uint64_t second_count = 0;
+  for (const auto& m : second.messages()) {
+    const auto h = header_of(m[0]);
+    if (h.has_end_of_frame() && !h.end_of_frame().dropped()) ++second_count;
+  }
+  EXPECT_EQ(a->stats().frames_delivered, 5u + second_count);
+  EXPECT_GE(second_count, 4u);
+  EXPECT_NE(log.find("server restarted or replaced (instance 0000000000000016, was 000000000000000b)"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("said Hello again and sent the Config before frame " + std::to_string(again)),
+            std::string::npos)
+      << log;
+}
+
+// A server that takes frames and never answers is gone after server_timeout: said once, reported in the
+// stats; the solver goes on (nothing waits for an answer) and close returns.
+TEST(AdaptorResync, AServerThatNeverAnswersIsGoneAfterServerTimeout) {
+  TestServer server(TestServer::Answer::Never);
+  TempDir dir;
+  auto a = open_resync(dir, server.endpoint(), /*heartbeat=*/0.1, /*timeout=*/0.3);
+  auto fl = channel_flags<std::uint16_t>();
+  testing::internal::CaptureStderr();
+  std::int64_t step = 0;
+  for (; a->stats().server_alive == 1 && step < 100000; ++step) {
+    put_frame(*a, step, fl);
+    std::this_thread::sleep_for(milliseconds(5));
+  }
+  EXPECT_EQ(a->stats().server_alive, 0);
+  for (int i = 0; i < 5; ++i) put_frame(*a, step++, fl);
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(lines_with(log, "server gone: no answer from " + server.endpoint()).size(), 1u) << log;
+  EXPECT_TRUE(lines_with(log, "server back").empty()) << log;
+  EXPECT_EQ(a->stats().reconnects, 0u);
+  const auto s = story(server.messages());
+  EXPECT_EQ(std::count(s.begin(), s.end(), "end " + std::to_string(step - 1)), 1);
+}
+
+// A quiet rank (no frames) still sends Heartbeats, and a live server keeps it alive.
+TEST(AdaptorResync, AQuietRankSendsHeartbeatsAndStaysAlive) {
+  TestServer server;
+  TempDir dir;
+  auto a = open_resync(dir, server.endpoint(), /*heartbeat=*/0.05, /*timeout=*/5);
+  auto fl = channel_flags<std::uint16_t>();
+  put_frame(*a, 0, fl);
+  for (int i = 0; i < 60000; ++i) {
+    const auto s = story(server.messages());
+    if (std::count(s.begin(), s.end(), "heartbeat") >= 3) break;
+    std::this_thread::sleep_for(milliseconds(1));
+  }
+  EXPECT_EQ(a->stats().server_alive, 1);
+  a->close();
+  const auto s = story(server.messages());
+  EXPECT_GE(std::count(s.begin(), s.end(), "heartbeat"), 3) << ::testing::PrintToString(s);
+  for (const auto& m : server.messages()) {
+    const auto h = header_of(m[0]);
+    if (!h.has_heartbeat()) continue;
+    EXPECT_EQ(m.size(), 1u) << "a Heartbeat is its header alone";
+    EXPECT_EQ(h.rank(), 0u);
+    EXPECT_EQ(h.run_id(), header_of(server.messages()[0][0]).run_id());
+  }
 }

@@ -78,6 +78,13 @@ typedef struct povstream_frame_stats {
   /* Objects put_objects refused on this rank (not finite, unknown shape, size not positive, quaternion not
    * unit), over the run. */
   uint64_t objects_rejected;
+  /* 1 while the server answers; 0 once it is gone: the connection was lost, or no answer came for
+   * `server_timeout` seconds after a frame (frames are then dropped once the queue is full, or waited for
+   * up to `block_timeout` in policy `block`). 1 again when it answers. */
+  int server_alive;
+  /* Times this rank said Hello again: its connection was made again after it was lost (a server restarted,
+   * replaced, or dropped for silence), or the server did not know the run. */
+  uint64_t reconnects;
 } povstream_frame_stats;
 
 /* Rigid objects (Listing 3). Units: lattice cells, in the solver's frame (x, y, z; not POV-Ray's): the

@@ -29,13 +29,20 @@ int povstream_layout_c(int64_t* out) {
   PUT(offsetof(povstream_frame_stats, bytes_in_flight));
   PUT(offsetof(povstream_frame_stats, seconds));
   PUT(offsetof(povstream_frame_stats, frames_delivered));
-  /* The struct's end, or objects_rejected's offset where the header has it (the Fortran type has it
-   * always, at the end: the same number either way). */
+  /* The members appended later, where the header has them (-1: not compared), then the struct's size
+   * (compared only with every member there). */
 #ifdef POVSTREAM_HAS_OBJECTS_REJECTED
   PUT(offsetof(povstream_frame_stats, objects_rejected));
+#else
+  PUT(-1);
+#endif
+#ifdef POVSTREAM_HAS_SERVER_ALIVE
+  PUT(offsetof(povstream_frame_stats, server_alive));
+  PUT(offsetof(povstream_frame_stats, reconnects));
   PUT(sizeof(povstream_frame_stats));
 #else
-  PUT(sizeof(povstream_frame_stats));
+  PUT(-1);
+  PUT(-1);
   PUT(-1); /* the Fortran type's size is not compared with a struct that is shorter */
 #endif
 #ifdef POVSTREAM_HAS_OBJECT

@@ -156,6 +156,8 @@ struct PovrayConfig {
   double queue_mb = 256;        // bytes the adaptor may hold in flight per rank
   double block_timeout_s = 10;  // block policy: longest wait before dropping anyway
   double close_timeout_s = 10;  // close: longest wait to flush
+  double heartbeat_s = 1;       // the adaptor's heartbeat when it sends nothing else (0: none)
+  double server_timeout_s = 5;  // no answer from the server this long after a frame: it is gone
   Layout layout = Layout::Seamless;
   std::vector<DensFieldSpec> densfields;
   std::vector<CellFieldSpec> cellfields;

@@ -1,0 +1,96 @@
+// adaptor/src/delivery.cpp: what the servers confirmed, over server instances (a server restarted or
+// replaced mid-run counts from 0 again), and the server's request to hear the run again (Ack.resend).
+#include "delivery.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "povstream.pb.h"
+
+namespace {
+
+using povstream::adaptor::Delivery;
+
+constexpr std::uint64_t kRun = 0x1234abcd5678ef00ull;
+
+std::string ack(std::uint64_t instance, std::uint64_t received, bool resend = false, bool bye = false,
+                std::uint64_t run = kRun, std::uint32_t rank = 1) {
+  povstream::wire::Header h;
+  h.set_version(povstream::wire::VERSION_CURRENT);
+  h.set_run_id(run);
+  h.set_rank(rank);
+  auto* a = h.mutable_ack();
+  a->set_frames_received(received);
+  a->set_instance(instance);
+  a->set_resend(resend);
+  a->set_bye(bye);
+  a->set_server("delivery_test");
+  return h.SerializeAsString();
+}
+
+void feed(Delivery& d, const std::string& m) {
+  d.on_message(reinterpret_cast<const std::uint8_t*>(m.data()), m.size());
+}
+
+TEST(Delivery, AddsUpTheLastCountOfEveryServerInstance) {
+  Delivery d(kRun, 1);
+  feed(d, ack(7, 3));
+  feed(d, ack(7, 10));
+  EXPECT_EQ(d.frames_received(), 10u);
+  EXPECT_EQ(d.instances(), 1u);
+  // A restarted server (a new instance) counts from 0: what it confirms adds to the first one's.
+  testing::internal::CaptureStderr();
+  feed(d, ack(99, 0, /*resend=*/true));
+  feed(d, ack(99, 4));
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(d.frames_received(), 14u);
+  EXPECT_EQ(d.instances(), 2u);
+  EXPECT_NE(log.find("server restarted or replaced (instance 0000000000000063, was 0000000000000007)"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("restarted", log.find("restarted") + 1), std::string::npos) << "said twice: " << log;
+  // A third one, then a late Ack of the second: each instance's count is its highest, never less.
+  feed(d, ack(5, 2));
+  feed(d, ack(99, 3));
+  EXPECT_EQ(d.frames_received(), 10u + 4u + 2u);
+  feed(d, ack(99, 6, false, /*bye=*/true));
+  EXPECT_EQ(d.frames_received(), 10u + 6u + 2u);
+  EXPECT_TRUE(d.bye_answered());
+  EXPECT_EQ(d.instances(), 3u);
+}
+
+TEST(Delivery, AServerWithoutAnInstanceIsOneInstance) {
+  Delivery d(kRun, 1);
+  feed(d, ack(0, 2));
+  feed(d, ack(0, 5));
+  EXPECT_EQ(d.frames_received(), 5u);
+  EXPECT_EQ(d.instances(), 1u);
+}
+
+TEST(Delivery, AResendRequestIsTakenOnce) {
+  Delivery d(kRun, 1);
+  feed(d, ack(7, 3));
+  EXPECT_FALSE(d.take_resend());
+  feed(d, ack(7, 3, /*resend=*/true));
+  EXPECT_TRUE(d.take_resend());
+  EXPECT_FALSE(d.take_resend()) << "one request, one Hello";
+  feed(d, ack(7, 3, true));
+  feed(d, ack(7, 3, true));
+  EXPECT_TRUE(d.take_resend());
+  EXPECT_FALSE(d.take_resend()) << "requests before the rank acted on them are one";
+}
+
+TEST(Delivery, AcksOfAnotherRunOrRankNeitherCountNorAskForResend) {
+  Delivery d(kRun, 1);
+  feed(d, ack(7, 9, true, false, kRun + 1));
+  feed(d, ack(7, 9, true, false, kRun, /*rank=*/2));
+  feed(d, "not protobuf at all \xff\xff");
+  EXPECT_EQ(d.frames_received(), 0u);
+  EXPECT_FALSE(d.answered());
+  EXPECT_FALSE(d.take_resend());
+  EXPECT_EQ(d.ignored(), 3u);
+  EXPECT_EQ(d.instances(), 0u);
+}
+
+}  // namespace
