@@ -103,3 +103,7 @@ if(VTK_FOUND)
 else()
   message(STATUS "povstream: VTK not found: bench_mesh runs without the vtkFlyingEdges3D reference")
 endif()
+
+# Not Google Benchmark: a serial solver whose server goes away or stalls (bench_server_gone.sh, §14).
+add_executable(server_gone_driver server_gone_driver.cpp)
+target_link_libraries(server_gone_driver PRIVATE povstream::adaptor)

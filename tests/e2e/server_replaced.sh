@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# A second server replaces the first mid-run: the first is stopped (SIGINT), another one binds the same
-# endpoint with an --out of its own. The ranks
-# connections are made again, each says Hello again before its next frame (rank 0 with its Config, every
-# CellField mask whole again), and every frame from the later rank's Hello on is written complete, its df3
-# volume, CellField mask and sphere the bytes of an undisturbed run. The frames in between are lost: those
-# the killed server had not written, and those a rank sent before its Hello reached the new server.
+# A second server replaces the first mid-run: the first stops (SIGINT) and another one binds the same
+# endpoint with an --out of its own. The ranks' connections are made again, each says Hello again before
+# its next frame (rank 0 with its Config, every CellField mask whole again), and the second server writes
+# every frame from the later rank's Hello on complete, the bytes of an undisturbed run. The frames in
+# between are lost: those sent to the first after it stopped reading, and those a rank sent before its
+# Hello reached the second.
 source "$(dirname "$0")/lib.sh"
 source "$HERE/survive_lib.sh"
 reference "$(free_endpoint)" "$WORK/ref"

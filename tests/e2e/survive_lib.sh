@@ -52,15 +52,15 @@ pause_solver() {
 }
 resume_solver() { kill -CONT $RANKS 2> /dev/null || true; }
 
-# check_counts LOG: every rank closed, and frames sent + dropped = produced on each.
+# check_counts LOG [FRAMES]: every rank closed, and frames sent + dropped = produced (FRAMES, 60) on each.
 check_counts() {
-  local log="$1" r line produced sent dropped
+  local log="$1" frames="${2:-60}" r line produced sent dropped
   for r in 0 1; do
     line=$(grep -E "adaptor rank $r\] (warning: )?(closed|the server at .* never answered):" "$log" | tail -1) ||
       fail "rank $r did not report its counts at close"
     read -r produced sent dropped < <(echo "$line" |
       sed -E 's/.* ([0-9]+) frames produced, ([0-9]+) sent, .* ([0-9]+) dropped.*/\1 \2 \3/')
-    [[ $produced == 60 ]] || fail "rank $r produced $produced frames, expected 60"
+    [[ $produced == "$frames" ]] || fail "rank $r produced $produced frames, expected $frames"
     [[ $((sent + dropped)) == "$produced" ]] || fail "rank $r: $sent sent + $dropped dropped != $produced"
   done
 }
