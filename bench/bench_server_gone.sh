@@ -12,7 +12,11 @@ PERIOD="${3:-5}"
 BIN="$BUILD/bin"
 WORK="$(mktemp -d /tmp/povstream-bench-gone.XXXXXX)"
 SERVER=""
-trap '[[ -n "$SERVER" ]] && kill -CONT "$SERVER" 2> /dev/null; [[ -n "$SERVER" ]] && kill "$SERVER" 2> /dev/null; rm -rf "$WORK"' EXIT
+cleanup() {
+  if [[ -n "$SERVER" ]]; then kill -CONT "$SERVER" 2> /dev/null || true; kill "$SERVER" 2> /dev/null || true; fi
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
 port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
 prm() {  # prm drop|block
   cat > "$WORK/$1.prm" << EOF2
@@ -40,13 +44,14 @@ for policy in drop block; do
     driver=$!
     if [[ $scenario == killed || $scenario == stalled ]]; then
       while (($(grep -c '^frame' "$WORK/run.txt" || true) < fault_at)); do sleep 0.01; done
-      [[ $scenario == killed ]] && kill -9 "$SERVER" || kill -STOP "$SERVER"
+      if [[ $scenario == killed ]]; then kill -9 "$SERVER"; else kill -STOP "$SERVER"; fi
     fi
     wait "$driver"
     if [[ -n "$SERVER" ]]; then
       kill -CONT "$SERVER" 2> /dev/null || true
       kill "$SERVER" 2> /dev/null || true
       wait "$SERVER" 2> /dev/null || true
+      SERVER=""
     fi
     from=$([[ $scenario == healthy || $scenario == none ]] && echo 0 || echo "$fault_at")
     python3 - "$WORK/run.txt" "$scenario" "$policy" "$from" << 'PY'

@@ -28,6 +28,14 @@ stall() {  # stall drop|block
     kill -0 "$SOLVER" 2> /dev/null || break
     sleep 0.1
   done
+  # Then 30 more frames (3 progress lines) with the server still stopped: the queue fills.
+  local steps
+  steps=$(grep -c "^step " "$log" || true)
+  for ((i = 0; i < 1200; ++i)); do
+    (($(grep -c "^step " "$log" || true) >= steps + 3)) && break
+    kill -0 "$SOLVER" 2> /dev/null || break
+    sleep 0.1
+  done
   kill -CONT "$server"
   wait "$SOLVER" || { cat "$log"; fail "$mode: solver failed"; }
   cat "$log"
@@ -63,7 +71,7 @@ stall() {  # stall drop|block
         fail "$mode: the server's log does not carry rank $r's counts ($produced, $sent, $dropped)"
     done
   fi
-  echo "$mode: $(grep -c 'server gone' "$log") 'server gone', $(grep -c 'server back' "$log") 'server back', $(grep -c 'said Hello again' "$log") Hello(s) said again"
+  echo "$mode: $(grep -cE 'frame [0-9]+ \(step [0-9]+\) dropped' "$log") drop warnings, $(grep -c 'server gone' "$log") 'server gone', $(grep -c 'server back' "$log") 'server back', $(grep -c 'said Hello again' "$log") Hello(s) said again"
 }
 
 stall drop
