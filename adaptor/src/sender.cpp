@@ -217,6 +217,8 @@ void Sender::keep_alive(Clock::time_point now, bool got) {
     std::snprintf(buf, sizeof buf, "%.3g s", std::chrono::duration<double>(now - *answer_due_).count());
     why = "no answer from " + endpoint_ + " for " + buf;
   }
+  // Close reports what became of the run itself; a server that exits after the last Bye is not gone.
+  if (flushing_.load(std::memory_order_relaxed)) return;
   const bool alive = alive_.load(std::memory_order_relaxed);
   if (alive && !why.empty()) {
     alive_.store(false, std::memory_order_release);
