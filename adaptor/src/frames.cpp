@@ -43,6 +43,7 @@ bool Frames::begin(std::int64_t step) {
   frame_ = next_frame_++;
   step_ = step;
   dropped_ = false;
+  waited_ = false;
   messages_ = 0;
   ++stats_.frames_produced;
   return true;
@@ -50,10 +51,17 @@ bool Frames::begin(std::int64_t step) {
 
 Bulk Frames::reserve(std::size_t bytes) {
   if (dropped_) return Bulk();
-  const auto wait = cfg_.queue_policy == config::QueuePolicy::Block
-                        ? std::chrono::milliseconds(static_cast<long long>(cfg_.block_timeout_s * 1000))
-                        : std::chrono::milliseconds(0);
-  if (sender_.reserve(bytes, wait)) return sender_.allocate(bytes);
+  if (sender_.reserve(bytes, std::chrono::milliseconds(0))) return sender_.allocate(bytes);
+  // Policy block: the frame as a whole waits at most block_timeout, however many payloads it has.
+  std::chrono::milliseconds wait(0);
+  if (cfg_.queue_policy == config::QueuePolicy::Block) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!waited_)
+      block_deadline_ = now + std::chrono::milliseconds(static_cast<long long>(cfg_.block_timeout_s * 1000));
+    waited_ = true;
+    wait = std::chrono::duration_cast<std::chrono::milliseconds>(block_deadline_ - now);
+    if (wait.count() > 0 && sender_.reserve(bytes, wait)) return sender_.allocate(bytes);
+  }
   const std::string waited =
       wait.count() > 0 ? " after waiting block_timeout " + format_mb(cfg_.block_timeout_s) + " s" : "";
   drop(bytes > sender_.max_in_flight()

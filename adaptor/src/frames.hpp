@@ -10,6 +10,7 @@
 //   if (!values.data()) skip;
 //   copy once into values.data();                 // on the solver's thread, the only copy
 //   frames.send(spec, std::move(values));         // header, hand-over, message count
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -80,6 +81,8 @@ class Frames {
   wire::Header bye_template_;
 
   bool open_ = false, dropped_ = false;
+  bool waited_ = false;  // policy block: this frame has waited for room, until block_deadline_
+  std::chrono::steady_clock::time_point block_deadline_{};
   std::uint64_t frame_ = 0, next_frame_ = 0;
   std::int64_t step_ = 0;
   std::uint32_t messages_ = 0;  // Payload messages of the open frame

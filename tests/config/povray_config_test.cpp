@@ -43,6 +43,8 @@ TEST(PovrayConfig, Defaults) {
   EXPECT_EQ(c.queue_policy, QueuePolicy::Drop);
   EXPECT_EQ(c.layout, Layout::Seamless);
   EXPECT_DOUBLE_EQ(c.queue_mb, 256);
+  EXPECT_DOUBLE_EQ(c.heartbeat_s, 1);
+  EXPECT_DOUBLE_EQ(c.server_timeout_s, 5);
   EXPECT_TRUE(c.server.empty());
   EXPECT_TRUE(c.densfields.empty() && c.cameras.empty() && c.resources.empty() && c.vistypes.empty());
   EXPECT_TRUE(c.warnings.empty());
@@ -63,6 +65,10 @@ TEST(PovrayConfig, TopLevelKeys) {
   EXPECT_DOUBLE_EQ(c.close_timeout_s, 0);
   EXPECT_EQ(c.layout, Layout::Patches);
   EXPECT_EQ(load(pov("server \"ipc:///tmp/pov\";")).server, "ipc:///tmp/pov");
+  const auto k = load(pov("heartbeat 0.25; server_timeout 2;"));
+  EXPECT_DOUBLE_EQ(k.heartbeat_s, 0.25);
+  EXPECT_DOUBLE_EQ(k.server_timeout_s, 2);
+  EXPECT_DOUBLE_EQ(load(pov("heartbeat 0;")).heartbeat_s, 0);
 }
 
 TEST(PovrayConfig, CamerasAndLightsInOrder) {
@@ -278,6 +284,9 @@ TEST(PovrayError, BadTopLevelValues) {
   EXPECT_EQ(message("queue_mb 0;"), "in 'queue_mb': expected a positive number of megabytes, found '0'");
   EXPECT_EQ(message("block_timeout -1;"),
             "in 'block_timeout': expected a timeout of 0 or more seconds, found '-1'");
+  EXPECT_EQ(message("heartbeat -1;"), "in 'heartbeat': expected 0 (none) to 3600 seconds, found '-1'");
+  EXPECT_EQ(message("server_timeout 0;"),
+            "in 'server_timeout': expected more than 0, at most 3600 seconds, found '0'");
   EXPECT_EQ(message("server localhost;"),
             "in 'server': expected a ZeroMQ endpoint such as tcp://host:5555, found 'localhost'");
   const auto e = load_error(pov("spacing 10/0;"));
