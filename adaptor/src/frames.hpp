@@ -10,6 +10,7 @@
 //   if (!values.data()) skip;
 //   copy once into values.data();                 // on the solver's thread, the only copy
 //   frames.send(spec, std::move(values));         // header, hand-over, message count
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -46,6 +47,8 @@ class Frames {
   bool begin(std::int64_t step);
   bool open() const { return open_; }
   std::uint64_t number() const { return frame_; }
+  // The number the next frame begun will have.
+  std::uint64_t next_number() const { return next_frame_; }
   bool dropped() const { return dropped_; }
 
   // A buffer for one payload's values of `bytes`, if the queue policy lets it in; else the frame is
@@ -78,6 +81,8 @@ class Frames {
   wire::Header bye_template_;
 
   bool open_ = false, dropped_ = false;
+  bool waited_ = false;  // policy block: this frame has waited for room, until block_deadline_
+  std::chrono::steady_clock::time_point block_deadline_{};
   std::uint64_t frame_ = 0, next_frame_ = 0;
   std::int64_t step_ = 0;
   std::uint32_t messages_ = 0;  // Payload messages of the open frame
