@@ -13,6 +13,7 @@ add_library(povstream_adaptor
   src/objects.cpp
   src/patch.cpp
   src/resources.cpp
+  src/security.cpp
   src/sender.cpp
   src/surface.cpp
   src/wire.cpp)

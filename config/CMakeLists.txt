@@ -8,6 +8,7 @@ add_library(povstream_config
   src/povray_config.cpp  # typing of the povray block, find_domain, CellBox
   src/resources.cpp      # resource files looked up as the adaptor and POV-Ray will
   src/describe.cpp       # the `povstream check` summary
+  src/curve_keys.cpp     # CURVE key files and allow-lists (povstream keygen, serve --key/--allow, client_key)
   src/excerpt.cpp        # user text quoted in messages: printable, long tokens shortened
 )
 add_library(povstream::config ALIAS povstream_config)

@@ -14,6 +14,7 @@ add_library(povstream_server
   src/render_pool.cpp
   src/render_slurm.cpp
   src/run.cpp
+  src/security.cpp
   src/server.cpp
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
@@ -32,6 +33,8 @@ add_executable(povstream
   cli/options.cpp
   cli/signals.cpp
   cli/serve.cpp
+  cli/security_options.cpp
+  cli/keygen.cpp
   cli/render.cpp
   cli/render_options.cpp
   cli/movie.cpp

@@ -22,6 +22,7 @@
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
 #include "resources.hpp"
+#include "security.hpp"
 #include "sender.hpp"
 #include "surface.hpp"
 #include "wire.hpp"
@@ -42,8 +43,10 @@ class Adaptor::Impl {
         run_id_(config_msg.run_id()),
         digest_(config_msg.config().config_digest()),
         delivery_(run_id_, rank_),
-        sender_(endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
-                [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); }),
+        sender_(
+            endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
+            [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); },
+            adaptor::curve_setup(cfg_, o.parameter_file, rank_)),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
         cellfields_(cfg_.cellfields),
@@ -168,6 +171,16 @@ class Adaptor::Impl {
     if (const std::uint64_t n = delivery_.ignored())
       ignored =
           "; " + std::to_string(n) + " messages from the server ignored (" + delivery_.first_ignored() + ")";
+    const std::string refused =
+        sender_.handshaken()
+            ? ""
+            : adaptor::handshake_failure(sender_.handshake_failure(), sender_.handshake_failure_value(),
+                                         adaptor::curve_configured(cfg_));
+    if (!delivery_.answered() && !refused.empty()) {
+      adaptor::log_warning(rank_, "the server at " + endpoint_ + " never answered: " + produced + delivered +
+                                      ", " + dropped + " (" + refused + ")" + ignored);
+      return;
+    }
     if (!delivery_.answered()) {
       const char* seen = !sender_.connected() ? "no connection could be made"
                          : !sender_.handshaken()

@@ -144,8 +144,10 @@ Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inb
   socket_.set(zmq::sockopt::linger, 0);
   // What became of the connection, for close's diagnosis when the peer never answers: its events arrive
   // on an in-process socket the courier reads beside the real one.
-  if (zmq_socket_monitor(socket_.handle(), kMonitor, ZMQ_EVENT_CONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED) ==
-      0) {
+  if (zmq_socket_monitor(socket_.handle(), kMonitor,
+                         ZMQ_EVENT_CONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL) == 0) {
     monitor_ = zmq::socket_t(context_, zmq::socket_type::pair);
     monitor_.set(zmq::sockopt::linger, 0);
     monitor_.connect(kMonitor);
@@ -236,7 +238,15 @@ void Sender::watch() {
     while (monitor_.recv(part, zmq::recv_flags::dontwait)) {
       if (!part.more()) continue;  // the event's endpoint
       std::uint16_t event = 0;
+      std::uint32_t value = 0;
       if (part.size() >= sizeof event) std::memcpy(&event, part.data(), sizeof event);
+      if (part.size() >= sizeof event + sizeof value)
+        std::memcpy(&value, part.data<std::uint8_t>() + sizeof event, sizeof value);
+      if (event & (ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                   ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL)) {
+        handshake_failure_value_.store(static_cast<int>(value), std::memory_order_relaxed);
+        handshake_failure_.store(event, std::memory_order_release);
+      }
       if (event & ZMQ_EVENT_CONNECTED) connected_.store(true, std::memory_order_release);
       if (event & ZMQ_EVENT_HANDSHAKE_SUCCEEDED) handshaken_.store(true, std::memory_order_release);
     }

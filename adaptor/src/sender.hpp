@@ -88,6 +88,10 @@ class Sender {
   // of a matching socket type ever completed on it: what close says when the peer never answered.
   bool connected() const { return connected_.load(std::memory_order_acquire); }
   bool handshaken() const { return handshaken_.load(std::memory_order_acquire); }
+  // The last ZMQ_EVENT_HANDSHAKE_FAILED_* seen (0: none) and its value (ZAP status or protocol error):
+  // a CURVE server that refused this client's key, or a security mismatch.
+  int handshake_failure() const { return handshake_failure_.load(std::memory_order_acquire); }
+  int handshake_failure_value() const { return handshake_failure_value_.load(std::memory_order_acquire); }
   // Idle buffers kept for reuse.
   std::size_t pooled() const;
   std::size_t max_in_flight() const { return max_; }
@@ -141,6 +145,7 @@ class Sender {
   std::atomic<bool> flushing_{false};  // close waits: the courier polls at its short period
   std::atomic<std::uint64_t> received_{0};
   std::atomic<bool> connected_{false}, handshaken_{false};
+  std::atomic<int> handshake_failure_{0}, handshake_failure_value_{0};
   std::atomic<std::uint64_t> refused_{0};
   std::thread courier_;
   bool closed_ = false;

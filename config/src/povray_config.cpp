@@ -7,6 +7,7 @@
 
 #include "excerpt.hpp"
 #include "lexer.hpp"
+#include "povstream/config/curve_keys.hpp"
 #include "vocabulary.hpp"
 
 namespace povstream::config {
@@ -64,10 +65,10 @@ namespace {
 
 using detail::Vocabulary;
 
-const Vocabulary kPovray{
-    "povray",
-    {"spacing", "filename", "server", "queue", "queue_mb", "block_timeout", "close_timeout", "layout"},
-    {"camera", "resource", "PovVisType", "DensField", "CellField"}};
+const Vocabulary kPovray{"povray",
+                         {"spacing", "filename", "server", "server_key", "client_key", "queue", "queue_mb",
+                          "block_timeout", "close_timeout", "layout"},
+                         {"camera", "resource", "PovVisType", "DensField", "CellField"}};
 const Vocabulary kCamera{"camera", {"position", "lookAt", "sky", "angle"}, {"pointlight", "arealight"}};
 const Vocabulary kPointLight{"pointlight", {"position", "rgb"}, {}};
 const Vocabulary kAreaLight{
@@ -417,6 +418,21 @@ void top_level_keys(const Block& pov, const Domain& d, PovrayConfig& c) {
   if (const Key* k = pov.find_key("server")) {
     c.server = word(*k);
     if (c.server.find("://") == std::string::npos) bad_value(*k, "a ZeroMQ endpoint such as tcp://host:5555");
+  }
+  if (const Key* k = pov.find_key("server_key")) {
+    c.server_key = word(*k);
+    c.server_key_where = k->value.where;
+    if (const std::string why = z85_key_problem(c.server_key); !why.empty())
+      bad_value(*k,
+                "the server's CURVE public key (40 characters of Z85: the first word of the server's "
+                "PREFIX.pub from povstream keygen); the value " +
+                    why);
+  }
+  if (const Key* k = pov.find_key("client_key")) {
+    c.client_key = word(*k);
+    c.client_key_where = k->value.where;
+    if (c.client_key.empty())
+      bad_value(*k, "the path of this client's key file (PREFIX.key from povstream keygen)");
   }
   if (const Key* k = pov.find_key("queue"))
     c.queue_policy = choice(*k, {"drop", "block"}) == "drop" ? QueuePolicy::Drop : QueuePolicy::Block;

@@ -19,6 +19,7 @@ Command add_df3(CLI::App& app);
 Command add_check(CLI::App& app);
 Command add_cells(CLI::App& app);
 Command add_mesh(CLI::App& app);
+Command add_keygen(CLI::App& app);
 
 // The exit codes of every subcommand.
 inline constexpr int kExitOk = 0;

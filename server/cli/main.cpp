@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   spdlog::set_pattern("[%H:%M:%S.%e] [povstream] [%^%l%$] %v");
   const Command commands[] = {add_serve(app), add_render(app), add_movie(app), add_df3(app),
-                              add_check(app), add_cells(app),  add_mesh(app)};
+                              add_check(app), add_cells(app),  add_mesh(app),  add_keygen(app)};
   for (const auto& c : commands)
     c.app->footer(c.app->get_footer().empty() ? kExitStatus : c.app->get_footer() + "\n\n" + kExitStatus);
   std::string names;

@@ -6,6 +6,7 @@
 #include "povstream/server/server.hpp"
 #include "preview_options.hpp"
 #include "render_options.hpp"
+#include "security_options.hpp"
 #include "signals.hpp"
 
 namespace povstream::cli {
@@ -17,6 +18,7 @@ Command add_serve(CLI::App& app) {
   auto queue = std::make_shared<RenderQueueCli>();
   auto verbose = std::make_shared<bool>(false);
   auto preview = std::make_shared<PreviewCli>();
+  auto security = std::make_shared<SecurityCli>();
   sub->add_option("--listen", o->listen,
                   "ZeroMQ endpoint to bind: tcp://HOST:PORT (PORT 1..65535, or * for any free port) or "
                   "ipc://PATH; loopback by default")
@@ -40,6 +42,7 @@ Command add_serve(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("-v,--verbose", *verbose, "debug messages");
   add_preview_options(sub, *preview);
+  add_security_options(sub, *security);
   sub->footer(
       "Stopping: the first SIGINT (Ctrl-C) or SIGTERM reads what has already arrived for at most 2 s, writes "
       "the frames that are complete and manifest.tsv, stops the povray processes (within 2 s), prints a "
@@ -47,7 +50,7 @@ Command add_serve(CLI::App& app) {
       "at once with 130 (SIGINT) or 143 (SIGTERM). Each committed frame becomes one render job per camera; "
       "POV-Ray's output of each is kept in OUT/log/render_<frame>_<cam>.log, every attempt in "
       "OUT/log/jobs.tsv.");
-  return {sub, [o, queue, verbose, preview] {
+  return {sub, [o, queue, verbose, preview, security] {
             finish_render_queue_options(*queue, "--render");
             o->render = queue->backend;
             o->workers = queue->queue.workers;
@@ -55,6 +58,7 @@ Command add_serve(CLI::App& app) {
             o->render_queue = queue->queue;
             if (*verbose) spdlog::set_level(spdlog::level::debug);
             if (preview->finish()) o->preview = preview->options;
+            o->curve = finish_security_options(*security, o->listen);
             const auto& stop = stop_on_signals(
                 "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");
             std::unique_ptr<server::Server> s;

@@ -54,6 +54,7 @@ class Server::Impl {
     // Long enough for the Acks of the last Byes to leave at shutdown; bounded, so a gone peer cannot hold
     // the server.
     router_.set(zmq::sockopt::linger, 1000);
+    curve_ = secure(ctx_, router_, o_.curve);  // before bind: no handshake without the allow-list
     router_.bind(o_.listen);
     std::filesystem::create_directories(std::filesystem::path(o_.out) / "png");
     if (o_.render != "none") {
@@ -142,6 +143,7 @@ class Server::Impl {
       c.renders_ok = pool_->rendered();
       c.renders_failed = pool_->failed();
     }
+    if (curve_) c.connections_refused = curve_->counts().refused;
     if (preview_) {
       c.previews_ok = preview_->rendered();
       c.previews_skipped = preview_->skipped();
@@ -236,9 +238,10 @@ class Server::Impl {
     const ServeCounters c = counters();
     spdlog::info(
         "{}: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} incomplete, "
-        "{} rendered, {} render failures{}",
+        "{} rendered, {} render failures{}{}",
         interrupted ? "stopped" : "done", c.messages, c.bytes / 1e6, c.rejected, c.frames_written,
         c.frames_discarded, incomplete_, c.renders_ok, c.renders_failed,
+        curve_ ? fmt::format(", {} connections refused (CURVE)", c.connections_refused) : "",
         not_rendered
             ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered, o_.out)
             : "");
@@ -250,6 +253,7 @@ class Server::Impl {
   ServeOptions o_;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
+  std::unique_ptr<CurveGuard> curve_;  // the ZAP handler while router_ is open (security.hpp)
   std::unique_ptr<RenderPool> pool_;
   std::unique_ptr<PreviewLane> preview_;  // before pipeline_: the pipeline's writers offer it frames
   std::atomic<bool> preview_camera_warned_{false};

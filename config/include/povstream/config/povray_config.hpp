@@ -152,6 +152,10 @@ struct PovrayConfig {
   int spacing = 1;       // write every spacing-th time step
   std::string filename;  // the report's output directory (the server's --out wins)
   std::string server;    // endpoint, "" if not given
+  // CURVE (docs/RELIABILITY.md, "Security"): the server's public key (Z85) and the path of this client's
+  // key file; POVSTREAM_SERVER_KEY / POVSTREAM_CLIENT_KEY override them. Both empty: plaintext.
+  std::string server_key, client_key;
+  SourceLocation server_key_where, client_key_where;
   QueuePolicy queue_policy = QueuePolicy::Drop;
   double queue_mb = 256;        // bytes the adaptor may hold in flight per rank
   double block_timeout_s = 10;  // block policy: longest wait before dropping anyway

@@ -12,6 +12,7 @@
 
 #include "povstream/server/preview.hpp"
 #include "povstream/server/render_pool.hpp"
+#include "povstream/server/security.hpp"
 #include "povstream/server/stage.hpp"
 
 namespace povstream::server {
@@ -36,6 +37,8 @@ struct ServeOptions {
   // The stages that write a frame (empty: default_stages()); tests and benchmarks put in slow ones.
   std::function<std::vector<std::unique_ptr<Stage>>()> stages;
 
+  CurveOptions curve;  // --key/--allow: CURVE and the allow-list (security.hpp); empty: plaintext
+
   // --preview DIR: a fast preview of each frame (preview.hpp); preview.dir empty: none.
   PreviewOptions preview;
 };
@@ -45,6 +48,7 @@ struct ServeCounters {
   std::uint64_t frames_written = 0, frames_discarded = 0;
   std::uint64_t renders_ok = 0, renders_failed = 0;
   std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
+  std::uint64_t connections_refused = 0;  // CURVE: unknown keys, plaintext or wrong-key clients
 };
 
 class Server {
