@@ -145,10 +145,10 @@ std::vector<AllowedKey> parse_allow_list(const std::string& text, const std::str
     const std::string_view l = trim(lines[i]);
     if (l.empty()) continue;
     const auto space = l.find_first_of(" \t");
+    // No key starts with '#' (it is Z85's largest digit: a group starting with it exceeds 32 bits).
+    if (l.front() == '#') continue;
     const std::string_view word = l.substr(0, space);
-    // A Z85 key may itself start with '#': a first word that is a key is one, else '#' starts a comment.
     const std::string why = z85_key_problem(word);
-    if (!why.empty() && l.front() == '#') continue;
     if (l.find("secret-key") != std::string_view::npos)
       fail(path, n,
            "a secret key: an allow-list holds the clients' public keys (their PREFIX.pub), never a "

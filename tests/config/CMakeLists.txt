@@ -12,6 +12,7 @@ add_executable(povstream_config_tests
   listings_test.cpp
   cellfield_test.cpp
   freesurface_test.cpp
+  curve_keys_test.cpp
 )
 target_link_libraries(povstream_config_tests PRIVATE povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_config_tests PRIVATE

@@ -10,7 +10,7 @@
 //   secret-key = <40 characters of Z85>
 // A public-key file (PREFIX.pub) and an allow-list (one client per line) are the same format: the first
 // word of a line is a Z85 public key, whatever follows it after white space must start with '#'
-// (a comment: whose key it is); lines starting with '#' are comments. So `cat alice.pub bob.pub >
+// (a comment: whose key it is); lines starting with '#' are comments (no Z85 key starts with '#'). So `cat alice.pub bob.pub >
 // clients.allow` makes an allow-list.
 #include <cstdint>
 #include <stdexcept>
