@@ -177,7 +177,8 @@ class Zap final : public CurveGuard {
     } else if (req.size() >= 6 && req[5].to_string_view() != "CURVE") {
       refused(address, "", "it did not use CURVE");
     } else {
-      refused(address, key, "its key is not in the allow-list " + allow_file_);
+      refused(address, key,
+              "its key is not in the allow-list" + (allow_file_.empty() ? "" : " " + allow_file_));
     }
   }
 

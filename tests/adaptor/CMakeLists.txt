@@ -24,3 +24,8 @@ target_link_libraries(c_api_smoke PRIVATE povstream::adaptor MPI::MPI_C)
 set_target_properties(c_api_smoke PROPERTIES LINKER_LANGUAGE CXX)
 add_test(NAME adaptor.c_api.serial COMMAND $<TARGET_FILE:c_api_smoke> ${CMAKE_CURRENT_SOURCE_DIR}/c_api_smoke.prm tcp://127.0.0.1:9)
 povstream_add_mpi_test(adaptor.c_api.mpi4 4 $<TARGET_FILE:c_api_smoke> ${CMAKE_CURRENT_SOURCE_DIR}/c_api_smoke.prm tcp://127.0.0.1:9)
+
+# CURVE keys of the adaptor: open's errors, and a real CURVE server that admits one key and refuses another.
+add_executable(adaptor_security_test security_test.cpp)
+target_link_libraries(adaptor_security_test PRIVATE povstream::adaptor povstream::server povstream::config GTest::gtest_main)
+gtest_discover_tests(adaptor_security_test DISCOVERY_TIMEOUT 30)

@@ -46,3 +46,8 @@ gtest_discover_tests(surface_stage_test DISCOVERY_TIMEOUT 30)
 add_executable(preview_test preview_test.cpp)
 target_link_libraries(preview_test PRIVATE povstream::server GTest::gtest_main)
 gtest_discover_tests(preview_test DISCOVERY_TIMEOUT 30)
+
+# CURVE: binds that need keys, key files, and a real server refusing unknown and plaintext clients.
+add_executable(security_test security_test.cpp)
+target_link_libraries(security_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
+gtest_discover_tests(security_test DISCOVERY_TIMEOUT 30)
