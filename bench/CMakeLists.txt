@@ -4,6 +4,7 @@
 #   bench_adaptor   adaptor time per frame vs memcpy of the shipped bytes
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ DEALER/ROUTER of the same messages
+#   bench_curve     CURVE against plaintext: server ingest and adaptor->server, the adaptor's cost per frame
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
 #   bench_objects   rigid objects: adaptor per object, Objects stage per frame
 #   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
@@ -39,6 +40,11 @@ add_executable(probe_writeback probe_writeback.cpp)
 add_executable(bench_ingest bench_ingest.cpp)
 target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::server povstream::adaptor
                                            povstream::proto cppzmq spdlog::spdlog)
+
+# CURVE against plaintext on the ingest path (docs/BENCHMARKS.md §12).
+add_executable(bench_curve bench_curve.cpp)
+target_link_libraries(bench_curve PRIVATE povstream_bench_common povstream::server povstream::adaptor
+                                          povstream::proto cppzmq spdlog::spdlog)
 
 add_executable(bench_quantize bench_quantize.cpp)
 target_link_libraries(bench_quantize PRIVATE povstream_bench_common povstream::scene)

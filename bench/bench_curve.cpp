@@ -1,0 +1,347 @@
+// docs/BENCHMARKS.md §12: what CURVE (encryption and authentication, serve --key) costs against plaintext
+// on the ingest path, at 4 KiB, 64 KiB and 1 MiB messages.
+//
+// Everything runs in this process over tcp://127.0.0.1, one batch of M frames at a time, four rows in an
+// order shuffled every iteration (so load on the machine hits them alike):
+//   server plain / server curve  a DEALER (as the adaptor's) sends M povstream frames (a Payload header +
+//       a bulk part of N bytes, and an EndOfFrame) to a povstream::server::Server with write=false; the
+//       curve row's DEALER and server use CURVE keys and the server admits the DEALER's key through its
+//       ZAP handler. Rate: first send -> the server has counted all M frames as complete.
+//   adaptor plain / adaptor curve  the real Adaptor (SerialComm) streams M frames of a DensField box of N
+//       bytes to another Server, plaintext or with server_key and client_key. Rate as above; and the time
+//       the solver's thread spends in the adaptor's calls per frame (CURVE's work is on ZeroMQ's I/O
+//       threads, so this should not change).
+// The helpers are those of bench_ingest.cpp (the same messages), repeated here so each program stands alone.
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+
+#include <atomic>
+#include <cstring>
+#include <memory>
+#include <thread>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "bench_common.hpp"
+#include "povstream.pb.h"
+#include "povstream/adaptor.hpp"
+#include "povstream/config/curve_keys.hpp"
+#include "povstream/config/povray_config.hpp"
+#include "povstream/server/security.hpp"
+#include "povstream/server/server.hpp"
+
+namespace pb = povstream::bench;
+namespace wire = povstream::wire;
+
+namespace {
+
+constexpr std::array<int, 3> kDomain{128, 128, 64};
+
+struct Keys {
+  std::string pub, sec;
+  Keys() { std::tie(pub, sec) = povstream::server::new_key_pair(); }
+};
+
+povstream::config::CellBox patch_box(std::size_t n_bytes) {
+  const std::int64_t cells = static_cast<std::int64_t>(n_bytes / 8);
+  povstream::config::CellBox b;
+  b.lo = {1, 1, 1};
+  const std::int64_t plane = kDomain[0] * kDomain[1];
+  if (cells <= plane)
+    b.hi = {kDomain[0], static_cast<int>(cells / kDomain[0]), 1};
+  else
+    b.hi = {kDomain[0], kDomain[1], static_cast<int>(cells / plane)};
+  return b;
+}
+
+std::string prm_for(const povstream::config::CellBox& b, const std::string& keys) {
+  return "povray {\n  spacing 1;\n  queue drop;\n  queue_mb 1024;\n  close_timeout 20;\n" + keys +
+         "  camera { position L <64,-200,32>; lookAt L <64,64,32>; }\n"
+         "  DensField { x L 0.." +
+         std::to_string(b.hi[0]) + "; y L 0.." + std::to_string(b.hi[1]) + "; z L 0.." +
+         std::to_string(b.hi[2]) + "; field FIELD_DENS; range 0.9..1.1; precision 1; }\n}\n";
+}
+
+// Frames per batch: ~32 MiB of bulk, 64..4000 frames (four rows per iteration on a shared machine).
+std::size_t frames_for(std::size_t n_bytes) {
+  return std::clamp<std::size_t>((std::size_t(32) << 20) / n_bytes, 64, 4000);
+}
+
+class Push {
+ public:
+  Push(const std::string& endpoint, const Keys* client, const std::string& server_pub)
+      : push_(ctx_, zmq::socket_type::dealer) {
+    push_.set(zmq::sockopt::sndhwm, 100000);
+    push_.set(zmq::sockopt::linger, 1000);
+    if (client) {
+      push_.set(zmq::sockopt::curve_serverkey, server_pub);
+      push_.set(zmq::sockopt::curve_publickey, client->pub);
+      push_.set(zmq::sockopt::curve_secretkey, client->sec);
+    }
+    push_.connect(endpoint);
+  }
+  void send(const std::string& header) { push_.send(zmq::buffer(header), zmq::send_flags::none); }
+  void send(const std::string& header, const void* bulk, std::size_t n) {
+    push_.send(zmq::buffer(header), zmq::send_flags::sndmore);
+    zmq::message_t body(const_cast<void*>(bulk), n, nullptr, nullptr);  // constant: zero-copy, never freed
+    push_.send(body, zmq::send_flags::none);
+  }
+
+ private:
+  zmq::context_t ctx_{1};
+  zmq::socket_t push_;
+};
+
+wire::Header header(std::uint64_t run_id) {
+  wire::Header h;
+  h.set_version(wire::VERSION_CURRENT);
+  h.set_run_id(run_id);
+  h.set_rank(0);
+  return h;
+}
+
+std::string patch_header(std::uint64_t run_id, std::uint64_t frame, const povstream::config::CellBox& b) {
+  wire::Header h = header(run_id);
+  auto* p = h.mutable_payload();
+  p->set_frame(frame);
+  p->set_kind(wire::PAYLOAD_KIND_DENSFIELD);
+  p->set_encoding(wire::ENCODING_RAW);
+  p->set_type(wire::VALUE_TYPE_FLOAT64);
+  p->set_components(1);
+  auto* box = p->mutable_box();
+  box->set_xlo(b.lo[0]), box->set_ylo(b.lo[1]), box->set_zlo(b.lo[2]);
+  box->set_xhi(b.hi[0]), box->set_yhi(b.hi[1]), box->set_zhi(b.hi[2]);
+  return h.SerializeAsString();
+}
+
+std::string eof_header(std::uint64_t run_id, std::uint64_t frame, std::uint64_t digest) {
+  wire::Header h = header(run_id);
+  auto* e = h.mutable_end_of_frame();
+  e->set_frame(frame);
+  e->set_step(static_cast<std::int64_t>(frame));
+  e->set_messages(1);
+  e->set_config_digest(digest);
+  return h.SerializeAsString();
+}
+
+class ServerThread {
+ public:
+  ServerThread(const std::string& out, const Keys* server, const std::vector<std::string>& allowed) {
+    povstream::server::ServeOptions o;
+    o.listen = "tcp://127.0.0.1:*";
+    o.out = out;
+    o.write = false;
+    if (server) {
+      o.curve.secret_key = server->sec;
+      o.curve.public_key = server->pub;
+      for (const auto& k : allowed) o.curve.allowed.push_back({k, ""});
+    }
+    server_ = std::make_unique<povstream::server::Server>(o);
+    endpoint_ = server_->bound_endpoint();
+    thread_ = std::thread([this] { server_->run(stop_); });
+  }
+  ~ServerThread() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& endpoint() const { return endpoint_; }
+  povstream::server::ServeCounters counters() const { return server_->counters(); }
+  template <class Pred>
+  bool wait(Pred pred, double limit = 120.0) const {
+    const auto t0 = pb::Clock::now();
+    while (!pred(counters())) {
+      if (pb::seconds_since(t0) > limit) return false;
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<povstream::server::Server> server_;
+  std::string endpoint_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// One hand-made client into one server.
+struct WireRow {
+  ServerThread server;
+  Push push;
+  std::uint64_t frame = 0;
+  WireRow(const std::string& out, const Keys* server_keys, const Keys* client, const std::string& prm,
+          const std::string& prm_text, std::uint64_t run_id, std::uint64_t digest)
+      : server(out, server_keys, client ? std::vector<std::string>{client->pub} : std::vector<std::string>{}),
+        push(server.endpoint(), client, server_keys ? server_keys->pub : "") {
+    wire::Header h = header(run_id);
+    h.mutable_hello()->set_size(1);
+    h.mutable_hello()->set_config_digest(digest);
+    push.send(h.SerializeAsString());
+    h = header(run_id);
+    auto* c = h.mutable_config();
+    c->set_parameter_path(prm);
+    c->set_parameter_text(prm_text);
+    for (int a = 0; a < 3; ++a) c->add_domain(kDomain[a]);
+    c->set_dx(1.0);
+    c->set_config_digest(digest);
+    push.send(h.SerializeAsString());
+  }
+};
+
+struct AdaptorRow {
+  ServerThread server;
+  std::unique_ptr<povstream::Adaptor> adaptor;
+  std::uint64_t frame = 0, drops = 0;
+  double busy = 0;  // seconds in the adaptor's calls, over the measured batches
+  AdaptorRow(const std::string& out, const Keys* server_keys, const Keys* client, const std::string& prm)
+      : server(out, server_keys,
+               client ? std::vector<std::string>{client->pub} : std::vector<std::string>{}) {
+    povstream::AdaptorOptions ao;
+    ao.parameter_file = prm;
+    ao.domain = kDomain;
+    ao.endpoint = server.endpoint();
+    adaptor = povstream::Adaptor::open(ao, std::make_unique<povstream::adaptor::SerialComm>());
+  }
+};
+
+void BM_Curve(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  const std::size_t m = frames_for(n);
+  const auto box = patch_box(n);
+  pb::TempDir dir("curve");
+  const Keys server_keys, client_keys;
+  const std::string key_file = dir.file(
+      "client.key", povstream::config::key_file_text(client_keys.pub, client_keys.sec, "client.pub"));
+  ::chmod(key_file.c_str(), 0600);  // as keygen writes it
+  const std::string plain_text = prm_for(box, ""),
+                    curve_text = prm_for(
+                        box, "  server_key \"" + server_keys.pub + "\";\n  client_key " + key_file + ";\n");
+  const std::string plain_prm = dir.file("plain.prm", plain_text),
+                    curve_prm = dir.file("curve.prm", curve_text);
+  std::vector<std::uint8_t> bulk(n);
+  for (std::size_t i = 0; i < n; ++i) bulk[i] = static_cast<std::uint8_t>(i * 131);
+  std::vector<double> field(static_cast<std::size_t>(kDomain[0]) * kDomain[1] * kDomain[2], 1.0);
+  povstream_patch patch;
+  const int lo[3] = {1, 1, 1}, hi[3] = {kDomain[0], kDomain[1], kDomain[2]};
+  povstream_patch_contiguous(&patch, lo, hi, 0, field.data(), POVSTREAM_FLOAT64, 1, 1);
+
+  const std::uint64_t run_id = 0x5eed0000beefull, digest = 7;
+  WireRow wire_plain((dir.path / "wp").string(), nullptr, nullptr, plain_prm, plain_text, run_id, digest);
+  WireRow wire_curve((dir.path / "wc").string(), &server_keys, &client_keys, curve_prm, curve_text, run_id,
+                     digest);
+  AdaptorRow ad_plain((dir.path / "ap").string(), nullptr, nullptr, plain_prm);
+  AdaptorRow ad_curve((dir.path / "ac").string(), &server_keys, &client_keys, curve_prm);
+
+  auto run_wire = [&](WireRow& r) {
+    const auto t0 = pb::Clock::now();
+    for (std::size_t f = 0; f < m; ++f) {
+      r.push.send(patch_header(run_id, r.frame + f, box), bulk.data(), n);
+      r.push.send(eof_header(run_id, r.frame + f, digest));
+    }
+    r.frame += m;
+    const bool ok = r.server.wait([&](const auto& c) { return c.frames_written >= r.frame; });
+    if (!ok) state.SkipWithError("a server did not complete its frames");
+    return pb::seconds_since(t0);
+  };
+  auto run_adaptor = [&](AdaptorRow& r, bool measured) {
+    const double busy0 = r.adaptor->stats().seconds;
+    const auto t0 = pb::Clock::now();
+    for (std::size_t f = 0; f < m; ++f) {
+      r.adaptor->begin_frame(static_cast<std::int64_t>(r.frame + f));
+      r.adaptor->put_field("FIELD_DENS", patch);
+      r.drops += r.adaptor->end_frame() == povstream::FrameStatus::Dropped;
+    }
+    r.frame += m;
+    const bool ok = r.server.wait([&](const auto& c) { return c.frames_written >= r.frame - r.drops; });
+    const double t = pb::seconds_since(t0);
+    if (!ok) state.SkipWithError("an adaptor's server did not complete its frames");
+    if (measured) r.busy += r.adaptor->stats().seconds - busy0;
+    return t;
+  };
+  run_wire(wire_plain), run_wire(wire_curve), run_adaptor(ad_plain, false), run_adaptor(ad_curve, false);
+
+  double t[4] = {0, 0, 0, 0};
+  std::uint64_t it = 0;
+  pb::Order<4> order;
+  for (auto _ : state) {
+    double tc = 0;
+    for (int row : order.next()) switch (row) {
+        case 0:
+          t[0] += run_wire(wire_plain);
+          break;
+        case 1:
+          tc = run_wire(wire_curve);
+          break;
+        case 2:
+          t[2] += run_adaptor(ad_plain, true);
+          break;
+        default:
+          t[3] += run_adaptor(ad_curve, true);
+          break;
+      }
+    t[1] += tc;
+    ++it;
+    state.SetIterationTime(tc);
+  }
+  ad_plain.adaptor->close();
+  ad_curve.adaptor->close();
+  const double frames = static_cast<double>(m * it), bytes = frames * static_cast<double>(n);
+  state.counters["frames_per_batch"] = static_cast<double>(m);
+  state.counters["plain_MBps"] = bytes / t[0] / 1e6;
+  state.counters["curve_MBps"] = bytes / t[1] / 1e6;
+  state.counters["plain_us_msg"] = 1e6 * t[0] / frames;  // per frame: one payload + one end-of-frame
+  state.counters["curve_us_msg"] = 1e6 * t[1] / frames;
+  state.counters["x_curve"] = t[1] / t[0];
+  state.counters["ad_plain_MBps"] = bytes / t[2] / 1e6;
+  state.counters["ad_curve_MBps"] = bytes / t[3] / 1e6;
+  state.counters["x_ad_curve"] = t[3] / t[2];
+  state.counters["ad_plain_us_frame"] = 1e6 * ad_plain.busy / frames;
+  state.counters["ad_curve_us_frame"] = 1e6 * ad_curve.busy / frames;
+  state.counters["drops"] = static_cast<double>(ad_plain.drops + ad_curve.drops);
+  std::uint64_t lost = 0;
+  for (const auto* s : {&wire_plain.server, &wire_curve.server, &ad_plain.server, &ad_curve.server}) {
+    const auto c = s->counters();
+    lost += c.rejected + c.frames_discarded + c.connections_refused;
+  }
+  state.counters["lost"] = static_cast<double>(lost);
+  state.SetBytesProcessed(static_cast<std::int64_t>(bytes));
+}
+
+}  // namespace
+
+BENCHMARK(BM_Curve)
+    ->Name("Curve/bulk_bytes")
+    ->Arg(4 << 10)
+    ->Arg(64 << 10)
+    ->Arg(1 << 20)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+
+int main(int argc, char** argv) {
+  spdlog::set_level(spdlog::level::warn);
+  pb::TableReporter reporter(
+      "CURVE against plaintext: server ingest (write=false) and adaptor->server, tcp://127.0.0.1, same "
+      "process",
+      {{"frames_per_batch", "frames/batch", "%.0f"},
+       {"plain_MBps", "plain MB/s", "%.0f"},
+       {"curve_MBps", "CURVE MB/s", "%.0f"},
+       {"plain_us_msg", "plain us/frame", "%.1f"},
+       {"curve_us_msg", "CURVE us/frame", "%.1f"},
+       {"x_curve", "CURVE / plain time", "%.2f"},
+       {"ad_plain_MBps", "adaptor plain MB/s", "%.0f"},
+       {"ad_curve_MBps", "adaptor CURVE MB/s", "%.0f"},
+       {"x_ad_curve", "adaptor CURVE / plain time", "%.2f"},
+       {"ad_plain_us_frame", "adaptor calls plain us/frame", "%.1f"},
+       {"ad_curve_us_frame", "adaptor calls CURVE us/frame", "%.1f"},
+       {"drops", "drops", "%.0f"},
+       {"lost", "rejected+discarded+refused", "%.0f"}},
+      std::vector<pb::Target>{});
+  reporter.must_be_zero("drops");
+  reporter.must_be_zero("lost");
+  reporter.note(
+      "Rates count bulk bytes (MB = 1e6 B); a frame is one payload of the size in the case name plus its "
+      "end-of-frame. 'CURVE / plain time' is the time of a batch with CURVE over the same batch in plaintext "
+      "(1 = free). The adaptor-calls columns are the solver's thread's time per frame (begin_frame, "
+      "put_field, end_frame).");
+  return pb::run_main(argc, argv, reporter);
+}
