@@ -4,7 +4,7 @@
 #   bench/run-benchmarks.sh [BUILD_DIR]        BUILD_DIR: default $BUILD, else build/ (relative to the repo)
 #
 # Environment:
-#   ONLY="a b"         run only these of bench_adaptor bench_solver_frame bench_ingest bench_quantize
+#   ONLY="a b"         run only these of bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize
 #                      bench_objects bench_insitu cli (default: all), e.g. ONLY=bench_insitu
 #   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
 #   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
@@ -33,9 +33,9 @@ cli_runs=${CLI_RUNS:-20}
 fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
 if [[ -n ${POVSTREAM_FUEL64:-} || -f $fuel ]]; then export POVSTREAM_FUEL64="$fuel"; fi
 
-only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_objects bench_insitu cli} "
+only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_insitu cli} "
 selected() { [[ $only == *" $1 "* ]]; }
-for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_objects bench_insitu povstream; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_insitu povstream; do
   if { selected "$b" || [[ $b = povstream ]]; } && [[ ! -x $bin/$b ]]; then
     echo "run-benchmarks: $bin/$b is missing: build first (make build, or cmake --build $build)" >&2
     exit 1
@@ -56,7 +56,7 @@ echo "- repetitions: $reps (interleaved at random); every ratio is measured with
 
 status=0
 start=$(date +%s)
-for b in bench_adaptor bench_solver_frame bench_ingest bench_quantize bench_objects; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects; do
   selected "$b" || continue
   t0=$(date +%s)
   # shellcheck disable=SC2086
