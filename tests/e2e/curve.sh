@@ -56,8 +56,10 @@ wait "$insecure" || fail "the --insecure server did not stop cleanly"
 mkdir -p "$WORK/case"
 cp "$HERE/cases/Densities.dat" "$WORK/case/"
 cp "$keys/rank.key" "$WORK/case/rank.key"
-sed "s|^povray {|povray {\n  server_key \"$server_pub\";\n  client_key rank.key;|" "$HERE/cases/canal-small.prm" > "$WORK/case/canal.prm"
-grep -q "server_key" "$WORK/case/canal.prm" || fail "could not write the case"
+# (awk, not sed: a Z85 key may hold '&', which sed's replacement would expand.)
+awk -v key="$server_pub" '{ print } /^povray \{/ { print "  server_key \"" key "\";"; print "  client_key rank.key;" }' \
+  "$HERE/cases/canal-small.prm" > "$WORK/case/canal.prm"
+grep -qF "server_key \"$server_pub\";" "$WORK/case/canal.prm" || fail "could not write the case"
 
 ep=$(free_endpoint)
 out="$WORK/out"
