@@ -17,6 +17,7 @@ add_library(povstream_server
   src/render_slurm.cpp
   src/run.cpp
   src/run_dir.cpp
+  src/security.cpp
   src/server.cpp
   src/session.cpp
   src/stages/cellfield_stage.cpp
@@ -36,6 +37,8 @@ add_executable(povstream
   cli/options.cpp
   cli/signals.cpp
   cli/serve.cpp
+  cli/security_options.cpp
+  cli/keygen.cpp
   cli/render.cpp
   cli/render_options.cpp
   cli/movie.cpp

@@ -21,6 +21,7 @@
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/run.hpp"
 #include "run_dir.hpp"
+#include "security.hpp"
 #include "session.hpp"
 
 namespace povstream::server {
@@ -66,6 +67,7 @@ class Server::Impl {
     // Long enough for the Acks of the last Byes to leave at shutdown; bounded, so a gone peer cannot hold
     // the server.
     router_.set(zmq::sockopt::linger, 1000);
+    curve_ = secure(ctx_, router_, o_.curve);  // before bind: no handshake without the allow-list
     router_.bind(o_.listen);
     std::filesystem::create_directories(std::filesystem::path(o_.out) / "png");
     if (!o_.preview.dir.empty()) {
@@ -129,6 +131,7 @@ class Server::Impl {
     for (const auto& [id, s] : sessions_) add(c, s->counters());
     for (const auto& f : finishing_) add(c, f->session->counters());
     c.runs_live = sessions_.size();
+    if (curve_) c.connections_refused = curve_->counts().refused;
     return c;
   }
 
@@ -383,9 +386,10 @@ class Server::Impl {
     const ServeCounters c = counters();
     spdlog::info(
         "{}: {} messages ({:.1f} MB), {} rejected, {} frames written, {} discarded, {} incomplete, "
-        "{} rendered, {} render failures{}",
+        "{} rendered, {} render failures{}{}",
         interrupted ? "stopped" : "done", c.messages, c.bytes / 1e6, c.rejected, c.frames_written,
         c.frames_discarded, incomplete_, c.renders_ok, c.renders_failed,
+        curve_ ? fmt::format(", {} connections refused (CURVE)", c.connections_refused) : "",
         not_rendered_
             ? fmt::format(", {} renders not done (povstream render {} does them)", not_rendered_, o_.out)
             : "");
@@ -402,6 +406,7 @@ class Server::Impl {
   std::uint64_t instance_;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
+  std::unique_ptr<CurveGuard> curve_;  // the ZAP handler while router_ is open (security.hpp)
   std::unique_ptr<PreviewLane> root_preview_;  // until the first run writing to --out takes it
 
   // Ingest thread; changes to the two containers are made under mutex_ (counters() reads them).

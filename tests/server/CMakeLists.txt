@@ -84,3 +84,8 @@ target_include_directories(server_fuzz_findings_test PRIVATE ${PROJECT_SOURCE_DI
 target_link_libraries(server_fuzz_findings_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
                                                         GTest::gtest_main)
 gtest_discover_tests(server_fuzz_findings_test DISCOVERY_TIMEOUT 30)
+
+# CURVE: binds that need keys, key files, and a real server refusing unknown and plaintext clients.
+add_executable(security_test security_test.cpp)
+target_link_libraries(security_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
+gtest_discover_tests(security_test DISCOVERY_TIMEOUT 30)

@@ -14,6 +14,7 @@
 
 #include "povstream/server/preview.hpp"
 #include "povstream/server/render_pool.hpp"
+#include "povstream/server/security.hpp"
 #include "povstream/server/stage.hpp"
 
 namespace povstream::server {
@@ -40,6 +41,8 @@ struct ServeOptions {
   // The stages that write a frame (empty: default_stages()); tests and benchmarks put in slow ones.
   std::function<std::vector<std::unique_ptr<Stage>>()> stages;
 
+  CurveOptions curve;  // --key/--allow: CURVE and the allow-list (security.hpp); empty: plaintext
+
   // --preview DIR: a fast preview of each frame (preview.hpp); preview.dir empty: none.
   PreviewOptions preview;
 };
@@ -52,6 +55,7 @@ struct ServeCounters {
   std::uint64_t resend_requests = 0;  // Ack{resend} sent to ranks of runs the server did not know
   std::uint64_t renders_ok = 0, renders_failed = 0;
   std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
+  std::uint64_t connections_refused = 0;  // CURVE: unknown keys, plaintext or wrong-key clients
 };
 
 class Server {
