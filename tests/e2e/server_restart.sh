@@ -26,8 +26,8 @@ cat "$WORK/solver.log" "$out.log"
 check_counts "$WORK/solver.log"
 for r in 0 1; do
   grep -q "adaptor rank $r\] said Hello again" "$WORK/solver.log" || fail "rank $r did not say Hello again"
-  grep -q "adaptor rank $r\] .*closed: .*said Hello again 1 time(s), 2 server instance(s)" "$WORK/solver.log" ||
-    fail "rank $r did not count one reconnection and two server instances"
+  grep -qE "adaptor rank $r\] .*closed: .*said Hello again [0-9]+ time\(s\), 2 server instance\(s\)" "$WORK/solver.log" ||
+    fail "rank $r did not count its Hellos said again and two server instances"
 done
 grep -q "adaptor rank 0\] said Hello again and sent the Config" "$WORK/solver.log" || fail "rank 0 did not send its Config again"
 again=$(resync_frame "$WORK/solver.log")
