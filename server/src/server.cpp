@@ -20,8 +20,8 @@
 #include "decode.hpp"
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/run.hpp"
+#include "povstream/server/security.hpp"
 #include "run_dir.hpp"
-#include "security.hpp"
 #include "session.hpp"
 
 namespace povstream::server {
