@@ -231,15 +231,11 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
     out->box.lo = {b.xlo(), b.ylo(), b.zlo()};
     out->box.hi = {b.xhi(), b.yhi(), b.zhi()};
     if (out->box.empty()) return a_kind + " payload with an empty box " + out->box.str();
-    // CellBox counts cells per axis in an int; a mask in run lengths is a few bytes over any box.
-    for (int a = 0; a < 3; ++a)
-      if (std::int64_t(out->box.hi[a]) - out->box.lo[a] >= std::numeric_limits<int>::max())
-        return a_kind + " payload with the absurd box " + out->box.str();
     values = 1;
     for (int a = 0; a < 3; ++a) {
       const std::int64_t extent = std::int64_t(out->box.hi[a]) - out->box.lo[a] + 1;
       // No domain is wider (check_config): such a box lies outside every run's, and its size would
-      // overflow an int.
+      // overflow an int (CellBox counts cells in an int; a mask in run lengths is a few bytes over any box).
       if (extent > kMaxDomainAxis)
         return a_kind + " payload with the absurd box " + out->box.str() + " (more than " +
                std::to_string(kMaxDomainAxis) + " cells along an axis)";

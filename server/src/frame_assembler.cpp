@@ -17,6 +17,7 @@ FrameAssembler::Pending& FrameAssembler::open(std::uint64_t frame) {
 void FrameAssembler::add_payload(std::uint64_t frame, Payload payload) {
   if (finished(frame)) return;  // a late part of a frame already given up
   Pending& p = open(frame);
+  saw(payload.rank, frame);
   ++p.received[payload.rank];
   p.bytes += payload.bytes();
   bytes_ += payload.bytes();
@@ -33,7 +34,9 @@ void FrameAssembler::finish(std::uint64_t frame) {
   finished_.insert(frame);
   // Remember only recent frames one by one: ranks never send parts of frames far behind the newest one,
   // and a part that old (a rank that was stopped for long) belongs to a frame closed long ago.
-  while (finished_.size() > 4 * max_pending_ + 64) {
+  // Never past a frame still pending: its late parts must still count.
+  while (finished_.size() > 4 * max_pending_ + 64 &&
+         (pending_.empty() || *finished_.begin() < pending_.begin()->first)) {
     floor_ = std::max(floor_, *finished_.begin() + 1);
     finished_.erase(finished_.begin());
   }
@@ -45,6 +48,7 @@ std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_
   if (rank_complete) *rank_complete = false;
   if (finished(frame)) return std::nullopt;
   Pending& p = open(frame);
+  saw(rank, frame);
   p.step = step;
   p.announced[rank] = messages;
   if (dropped) p.dropped_by.insert(rank);
@@ -221,9 +225,32 @@ std::vector<std::uint64_t> FrameAssembler::frames_of(int rank) const {
   return out;
 }
 
+void FrameAssembler::saw(int rank, std::uint64_t frame) {
+  auto [it, fresh] = newest_.try_emplace(rank, frame);
+  if (!fresh) it->second = std::max(it->second, frame);
+}
+
+bool FrameAssembler::awaits_rank_behind(std::uint64_t frame, const Pending& p) const {
+  for (int r = 0; r < ranks_; ++r) {
+    if (p.announced.count(r) || unwaited_.count(r)) continue;
+    const auto it = newest_.find(r);
+    if (it == newest_.end()) {
+      if (absent_ == 0) return true;  // a rank that has sent nothing yet (and is waited for)
+    } else if (it->second <= frame) {
+      return true;  // not past it: its part of this frame (or the rest of it) is still to come
+    }
+  }
+  return false;
+}
+
 void FrameAssembler::enforce_bound() {
-  // The oldest frame is closed with what arrived: its missing ranks are late by max_pending frames.
-  while (pending_.size() > max_pending_) close(pending_.begin(), ClosedFrame::Why::Bound);
+  // Beyond max_pending the oldest frame is closed with what arrived, unless a rank it waits for has not
+  // reached it yet: the server reads the ranks' connections in turn, one message each, so after a stall a
+  // rank that dropped frames (one message each) runs ahead of the others in frame numbers, and their
+  // whole parts are still on the way. Such frames wait, bounded by the bytes below, the frame timeout and
+  // the rank timeout; a rank that is past the frame and still missing lost its part (closed now).
+  while (pending_.size() > max_pending_ && !awaits_rank_behind(pending_.begin()->first, pending_.begin()->second))
+    close(pending_.begin(), ClosedFrame::Why::Bound);
   // Beyond the byte cap the oldest frames are given up: writing them would hold their bytes longer.
   while (!pending_.empty() && bytes_ > max_bytes_) {
     const std::uint64_t oldest = pending_.begin()->first;

@@ -57,9 +57,10 @@ TEST(FrameAssembler, AFrameWithMissingPatchesIsInconsistent) {
 TEST(FrameAssembler, ClosesTheOldestIncompleteFramesBeyondItsBoundWithWhatArrived) {
   FrameAssembler a(3);
   a.set_ranks(2);
+  a.add_payload(4, patch(1));  // rank 1 is at frame 4 already: its parts of frames 0..3 were lost
   for (std::uint64_t f = 0; f < 5; ++f) {
     a.add_payload(f, patch(0));
-    a.end_of_frame(0, f, 10 * f, 1, false, nullptr);  // rank 1 never ends
+    a.end_of_frame(0, f, 10 * f, 1, false, nullptr);  // rank 1 never ends them
   }
   EXPECT_EQ(a.pending(), 3u);
   const auto closed = a.take_closed();
@@ -79,12 +80,36 @@ TEST(FrameAssembler, ClosesTheOldestIncompleteFramesBeyondItsBoundWithWhatArrive
   }
   EXPECT_EQ(a.counters().abandoned, 2u);
   // The newest frames still complete, whole.
-  a.add_payload(4, patch(1));
   const auto f = a.end_of_frame(1, 4, 0, 1, false, nullptr);
   ASSERT_TRUE(f);
   EXPECT_TRUE(f->complete);
   EXPECT_EQ(f->ranks, 2);
   EXPECT_EQ(f->ranks_heard, 2);
+}
+
+// After a stall the server reads the ranks' backlogs in turn, one message each: a rank that dropped frames
+// (one message per frame) runs ahead of one that sent them whole (several). The bound must not close the
+// frames whose whole parts are still on the way from a rank that has not reached them yet.
+TEST(FrameAssembler, FramesWaitBeyondTheBoundForARankThatHasNotReachedThemYet) {
+  FrameAssembler a(2);
+  a.set_ranks(2);
+  a.add_payload(0, patch(1));
+  a.end_of_frame(1, 0, 0, 1, false, nullptr);  // rank 1 is at frame 0
+  for (std::uint64_t f = 0; f < 8; ++f) {
+    a.add_payload(f, patch(0));
+    a.end_of_frame(0, f, 0, 1, false, nullptr);
+  }
+  EXPECT_TRUE(a.take_closed().empty());
+  EXPECT_EQ(a.pending(), 7u);  // frames 1..7 wait for rank 1
+  int complete = 0;
+  for (std::uint64_t f = 1; f < 8; ++f) {
+    a.add_payload(f, patch(1));
+    const auto done = a.end_of_frame(1, f, 0, 1, false, nullptr);
+    complete += done && done->complete && done->ranks_heard == 2;
+  }
+  EXPECT_EQ(complete, 7);
+  EXPECT_TRUE(a.take_closed().empty());
+  EXPECT_EQ(a.pending(), 0u);
 }
 
 // A frame not complete `timeout` after its first message closes with the parts that arrived whole; a

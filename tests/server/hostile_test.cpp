@@ -204,7 +204,7 @@ TEST(Hostile, StringsThatWouldBreakTheSceneAreRefused) {
       {"unquantizable range", run(with("DensField { field F; range -1e308..1e308; }")),
        "its range cannot be quantized"},
       {"infinite camera", run(with("camera { position L <1e308*10,1,1>; lookAt L <1,2,3>; }")),
-       "has a value that is not finite"},
+       "number out of range"},
   });
   // A '#' in a string of inline text is no directive: accepted.
   EXPECT_EQ(run(with("PovVisType { id 1; texture pigment { image_map { png \"a#b.png\" } }; }")), "");

@@ -8,7 +8,9 @@
 //   - as soon as every rank it still waits for has its part in: ranks the caller says are not waited for
 //     (set_waited: silent, said Bye, refused) and ranks that never said hello (set_absent);
 //   - when it is still pending `timeout` after its first message (expire, on the caller's clock);
-//   - when more than `max_pending` frames are pending: the oldest;
+//   - when more than `max_pending` frames are pending: the oldest, unless a rank it waits for has not
+//     reached it yet (after a stall, ranks that dropped frames run ahead in frame numbers: the others'
+//     parts are still on the way; the byte cap and the timeouts bound that wait);
 //   - when a later frame closes: every rank whose part of the later frame is in has sent all it will send
 //     of the earlier ones (a rank sends its frames in order), so what is missing there cannot come any
 //     more (it was lost on a connection that broke).
@@ -21,6 +23,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "povstream/server/frame.hpp"
@@ -117,6 +120,8 @@ class FrameAssembler {
   void close_ready();
   void close_before(std::uint64_t frame);  // the pending frames before it, to closed_
   void enforce_bound();
+  void saw(int rank, std::uint64_t frame);  // the newest frame a rank has sent a part of
+  bool awaits_rank_behind(std::uint64_t frame, const Pending& p) const;
 
   std::size_t max_pending_;
   std::uint64_t max_bytes_;
@@ -131,6 +136,7 @@ class FrameAssembler {
   Clock::time_point now_{};
   std::vector<ClosedFrame> closed_;
   std::vector<std::uint64_t> over_bytes_;
+  std::unordered_map<int, std::uint64_t> newest_;  // rank -> the newest frame it sent a part of
   AssemblerCounters counters_;
 };
 
