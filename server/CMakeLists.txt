@@ -19,7 +19,7 @@ add_library(povstream_server
   src/run_dir.cpp
   src/security.cpp
   src/server.cpp
-  src/session.cpp
+  src/run_session.cpp
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp

@@ -249,7 +249,8 @@ void FrameAssembler::enforce_bound() {
   // rank that dropped frames (one message each) runs ahead of the others in frame numbers, and their
   // whole parts are still on the way. Such frames wait, bounded by the bytes below, the frame timeout and
   // the rank timeout; a rank that is past the frame and still missing lost its part (closed now).
-  while (pending_.size() > max_pending_ && !awaits_rank_behind(pending_.begin()->first, pending_.begin()->second))
+  while (pending_.size() > max_pending_ &&
+         !awaits_rank_behind(pending_.begin()->first, pending_.begin()->second))
     close(pending_.begin(), ClosedFrame::Why::Bound);
   // Beyond the byte cap the oldest frames are given up: writing them would hold their bytes longer.
   while (!pending_.empty() && bytes_ > max_bytes_) {

@@ -22,7 +22,7 @@
 #include "povstream/server/run.hpp"
 #include "povstream/server/security.hpp"
 #include "run_dir.hpp"
-#include "session.hpp"
+#include "run_session.hpp"
 
 namespace povstream::server {
 namespace fs = std::filesystem;
@@ -45,7 +45,7 @@ IngestOptions ingest_options(const ServeOptions& o, std::uint64_t instance) {
   return i;
 }
 
-void add(ServeCounters& c, const SessionCounters& s) {
+void add(ServeCounters& c, const RunSessionCounters& s) {
   c.frames_written += s.frames_written;
   c.frames_discarded += s.frames_discarded;
   c.frames_repeated += s.frames_repeated;
@@ -100,7 +100,7 @@ class Server::Impl {
                    kDrainFor.count());
       // The renders go first: stopping povray takes at most its grace period; what is left can be
       // rendered later with `povstream render`.
-      for_all([](Session& s) { s.cancel_renders(); });
+      for_all([](RunSession& s) { s.cancel_renders(); });
       if (root_preview_) root_preview_->cancel();
       const auto until = std::chrono::steady_clock::now() + kDrainFor;
       while (std::chrono::steady_clock::now() < until && receive(256) == 256) {
@@ -144,7 +144,7 @@ class Server::Impl {
   // A session whose ranks all said Bye: flushed (its frames written, renders done) on a thread of its own,
   // so that the ingest thread goes on serving the other runs.
   struct Finishing {
-    std::unique_ptr<Session> session;
+    std::unique_ptr<RunSession> session;
     std::thread thread;
     std::atomic<bool> done{false};
   };
@@ -212,7 +212,7 @@ class Server::Impl {
     if (sessions_.size() >= o_.max_runs)
       return reject("hello from " + who + ": " + std::to_string(o_.max_runs) +
                     " runs are being served already, the most at once");
-    auto s = std::make_unique<Session>(id, session_env());
+    auto s = std::make_unique<RunSession>(id, session_env());
     s->handle(h, parts);
     if (s->last_rejected()) return;  // a refused Hello starts no run
     if (!sessions_.empty())
@@ -260,8 +260,8 @@ class Server::Impl {
                    hex(from.run_id()), from.rank());
   }
 
-  SessionEnv session_env() {
-    SessionEnv e;
+  RunSessionEnv session_env() {
+    RunSessionEnv e;
     e.router = &router_;
     e.options = &o_;
     e.ingest = ingest_options(o_, instance_);
@@ -291,7 +291,7 @@ class Server::Impl {
     const auto idle = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(o_.run_idle_s));
     for (auto it = sessions_.begin(); it != sessions_.end();) {
-      Session& s = *it->second;
+      RunSession& s = *it->second;
       const bool over = s.over(), silent = !over && now - s.last_message() > idle;
       if (!over && !silent) {
         ++it;
@@ -342,7 +342,7 @@ class Server::Impl {
         continue;
       }
       f.thread.join();
-      const SessionCounters c = f.session->counters();
+      const RunSessionCounters c = f.session->counters();
       release_dir(f.session->dir());
       spdlog::info(
           "run {} done: {} frames written to {}, {} discarded{}", hex(f.session->run_id()), c.frames_written,
@@ -367,7 +367,7 @@ class Server::Impl {
 
   // Closes every session (the live ones in parallel: each flushes its own writers), then removes them.
   void stop_sessions(bool interrupted) {
-    if (interrupted) for_all([](Session& s) { s.cancel_renders(); });
+    if (interrupted) for_all([](RunSession& s) { s.cancel_renders(); });
     std::vector<std::thread> closing;
     for (auto& [id, s] : sessions_)
       closing.emplace_back([&session = *s, interrupted] { session.close(interrupted); });
@@ -375,7 +375,7 @@ class Server::Impl {
     reap(true);
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& [id, s] : sessions_) {
-      const SessionCounters c = s->counters();
+      const RunSessionCounters c = s->counters();
       add(counters_, c);
       not_rendered_ += c.renders_not_done;
     }
@@ -406,11 +406,11 @@ class Server::Impl {
   std::uint64_t instance_;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
-  std::unique_ptr<CurveGuard> curve_;  // the ZAP handler while router_ is open (security.hpp)
+  std::unique_ptr<CurveGuard> curve_;          // the ZAP handler while router_ is open (security.hpp)
   std::unique_ptr<PreviewLane> root_preview_;  // until the first run writing to --out takes it
 
   // Ingest thread; changes to the two containers are made under mutex_ (counters() reads them).
-  std::map<std::uint64_t, std::unique_ptr<Session>> sessions_;  // live runs by run id
+  std::map<std::uint64_t, std::unique_ptr<RunSession>> sessions_;  // live runs by run id
   std::vector<std::unique_ptr<Finishing>> finishing_;
   std::map<std::string, std::uint64_t> dirs_;  // directories in use by a run (live or finishing)
   std::set<std::uint64_t> finished_;

@@ -1,4 +1,4 @@
-#include "session.hpp"
+#include "run_session.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -10,7 +10,7 @@
 namespace povstream::server {
 namespace fs = std::filesystem;
 
-Session::Session(std::uint64_t run_id, SessionEnv env)
+RunSession::RunSession(std::uint64_t run_id, RunSessionEnv env)
     : run_id_(run_id),
       env_(std::move(env)),
       ingest_(
@@ -23,11 +23,11 @@ Session::Session(std::uint64_t run_id, SessionEnv env)
             deliver(std::move(run), std::move(f));
           }) {}
 
-Session::~Session() {
+RunSession::~RunSession() {
   close(true);
 }
 
-void Session::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
+void RunSession::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) {
   last_rejected_ = false;
   last_message_ = std::chrono::steady_clock::now();
   const bool hello = h.has_hello();
@@ -35,11 +35,11 @@ void Session::handle(const wire::Header& h, std::vector<zmq::message_t>& parts) 
   if (hello && !last_rejected_ && ranks_ == 0) ranks_ = h.hello().size();
 }
 
-std::size_t Session::not_written() const {
+std::size_t RunSession::not_written() const {
   return ingest_.pending() + ingest_.waiting();
 }
 
-void Session::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) {
+void RunSession::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) {
   if (!pipeline_ && !broken_) {
     try {
       open_outputs(*run);
@@ -57,7 +57,7 @@ void Session::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) {
   pipeline_->enqueue(std::move(run), std::move(f));
 }
 
-void Session::open_outputs(const RunConfig& run) {
+void RunSession::open_outputs(const RunConfig& run) {
   const ServeOptions& o = *env_.options;
   const RunDir d = env_.claim_dir(run_id_, run);
   if (!d.note.empty()) spdlog::warn("run {}: {}", hex(run_id_), d.note);
@@ -129,7 +129,7 @@ void Session::open_outputs(const RunConfig& run) {
 }
 
 // The commit hook: the frame's preview, of the camera asked for (or the run's lowest one).
-void Session::offer_preview(const RunConfig& run, const WrittenFrame& w) {
+void RunSession::offer_preview(const RunConfig& run, const WrittenFrame& w) {
   const auto& cams = run.povray.cameras;
   if (cams.empty()) return;
   int cam = cams.front().id;
@@ -146,13 +146,13 @@ void Session::offer_preview(const RunConfig& run, const WrittenFrame& w) {
   preview_->offer({w.frame, w.step, cam, std::chrono::system_clock::now()});
 }
 
-void Session::cancel_renders() {
+void RunSession::cancel_renders() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (pool_) pool_->cancel();
   if (preview_) preview_->cancel();
 }
 
-void Session::close(bool interrupted) {
+void RunSession::close(bool interrupted) {
   FramePipeline* pipeline;
   PreviewLane* preview;
   RenderPool* pool;
@@ -174,8 +174,8 @@ void Session::close(bool interrupted) {
   }
 }
 
-SessionCounters Session::counters() const {
-  SessionCounters c;
+RunSessionCounters RunSession::counters() const {
+  RunSessionCounters c;
   c.frames_discarded = ingest_.frames_discarded();
   std::lock_guard<std::mutex> lock(mutex_);
   c.frames_discarded += lost_.load();
@@ -197,7 +197,7 @@ SessionCounters Session::counters() const {
   return c;
 }
 
-std::string Session::dir() const {
+std::string RunSession::dir() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return dir_;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // One run on a standing server: its protocol state (Ingest), and once rank 0's configuration has come,
 // its directory (run_dir.hpp), frame pipeline and manifest, render pool and preview lane. The server
-// routes every message by its header's run id to the run's Session; a Session ends when every rank of
+// routes every message by its header's run id to the run's RunSession; a RunSession ends when every rank of
 // its run said Bye (it is then flushed and removed) or when the server stops.
 #include <atomic>
 #include <chrono>
@@ -22,13 +22,13 @@
 
 namespace povstream::server {
 
-struct SessionCounters {
+struct RunSessionCounters {
   std::uint64_t frames_written = 0, frames_discarded = 0, frames_repeated = 0;
   std::uint64_t renders_ok = 0, renders_failed = 0, renders_not_done = 0;
   std::uint64_t previews_ok = 0, previews_skipped = 0, previews_failed = 0;
 };
 
-struct SessionEnv {
+struct RunSessionEnv {
   zmq::socket_t* router = nullptr;
   const ServeOptions* options = nullptr;
   IngestOptions ingest;
@@ -40,12 +40,12 @@ struct SessionEnv {
   std::function<std::unique_ptr<PreviewLane>()> take_root_preview;
 };
 
-class Session {
+class RunSession {
  public:
-  Session(std::uint64_t run_id, SessionEnv env);
-  ~Session();  // close(true) if not closed
-  Session(const Session&) = delete;
-  Session& operator=(const Session&) = delete;
+  RunSession(std::uint64_t run_id, RunSessionEnv env);
+  ~RunSession();  // close(true) if not closed
+  RunSession(const RunSession&) = delete;
+  RunSession& operator=(const RunSession&) = delete;
 
   // Ingest thread only.
   void handle(const wire::Header& h, std::vector<zmq::message_t>& parts);
@@ -62,7 +62,7 @@ class Session {
   // counted) and stops. Idempotent.
   void close(bool interrupted);
 
-  SessionCounters counters() const;
+  RunSessionCounters counters() const;
   std::uint64_t run_id() const { return run_id_; }
   std::string dir() const;  // "" until the run's directory is chosen
 
@@ -72,7 +72,7 @@ class Session {
   void offer_preview(const RunConfig& run, const WrittenFrame& w);
 
   std::uint64_t run_id_;
-  SessionEnv env_;
+  RunSessionEnv env_;
   std::uint32_t ranks_ = 0;  // from the first accepted Hello
   bool last_rejected_ = false, broken_ = false;
   std::chrono::steady_clock::time_point last_message_ = std::chrono::steady_clock::now();
