@@ -20,7 +20,7 @@ kill -9 "$victim"
 wait "$driver" || { cat "$WORK/driver.out" "$WORK/driver.err"; fail "the driver failed"; }
 wait_server "$SERVER_PID" 120
 cat "$WORK/driver.out"
-grep -E "silent|incomplete|sends again|closed|done" "$out.log" | head -30
+grep -m 30 -E "silent|incomplete|sends again|closed|done" "$out.log" || true  # no pipe: head would SIGPIPE grep (pipefail)
 
 grep -q "rank 2 killed by signal 9" "$WORK/driver.out" || fail "rank 2 was not killed"
 for r in 0 1 3; do

@@ -31,7 +31,7 @@ touch "$WORK/resumed"
 wait "$driver" || { cat "$WORK/driver.out" "$WORK/driver.err"; fail "the driver failed"; }
 wait_server "$SERVER_PID" 120
 cat "$WORK/driver.out"
-grep -E "silent|sends again|closed|done" "$out.log" | head -30
+grep -m 30 -E "silent|sends again|closed|done" "$out.log" || true  # no pipe: head would SIGPIPE grep (pipefail)
 grep -q "layout patches" "$out.log" || fail "the run is not in layout patches"
 
 [[ $(grep -c "rank 2 silent for" "$out.log") == 1 ]] || fail "rank 2's silence is not logged once"
