@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "field_sink.hpp"
@@ -47,16 +49,19 @@ struct Options {
   std::string file;
   long long steps = -1;
   std::string dump_prefix;
+  double step_time = 0;  // --step-time: each time step takes at least this long (seconds)
   bool help = false;
   bool check = false;
 };
 
 const char* kUsage =
-    "usage: lbm-mini FILE.prm [--steps N] [--dump-fields PREFIX]\n"
+    "usage: lbm-mini FILE.prm [--steps N] [--step-time S] [--dump-fields PREFIX]\n"
     "       lbm-mini --check FILE.prm\n"
     "  FILE.prm             parameter file with an `lbm { ... }` block (optionally `inner { sphere {...} }`\n"
     "                       with moving spheres, and `povray { ... }`)\n"
     "  --steps N            run N time steps instead of the block's `timesteps`\n"
+    "  --step-time S        make every time step last at least S seconds (sleeping after it): the pace\n"
+    "                       of a larger solver, so that frames reach the server as sparsely as in a real run\n"
     "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
     "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell;\n"
     "                       a free-surface run also writes the fill levels to PREFIX.fill)\n"
@@ -85,6 +90,15 @@ bool parse_args(int argc, char** argv, Options& o, std::string& error) {
       o.steps = std::strtoll(v, &end, 10);
       if (!*v || *end || o.steps < 0) {
         error = std::string("--steps: not a non-negative integer: ") + v;
+        return false;
+      }
+    } else if (a == "--step-time") {
+      const char* v = next("a number of seconds");
+      if (!v) return false;
+      char* end = nullptr;
+      o.step_time = std::strtod(v, &end);
+      if (!*v || *end || !(o.step_time >= 0 && o.step_time <= 3600)) {
+        error = std::string("--step-time: not a number of seconds from 0 to 3600: ") + v;
         return false;
       }
     } else if (a == "--dump-fields") {
@@ -458,6 +472,10 @@ int run(int argc, char** argv) {
         }
         out.say(s);
       }
+      // The pace of a larger solver: sleep what this step has left of --step-time (a step that was
+      // stopped, by a debugger or SIGSTOP, does not make the next ones shorter).
+      if (const double left = opt.step_time - (MPI_Wtime() - t0); left > 0)
+        std::this_thread::sleep_for(std::chrono::duration<double>(left));
     }
   } catch (const std::exception& e) {
     // An adaptor call failed on this rank; the others may already wait in the next halo exchange.

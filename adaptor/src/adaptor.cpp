@@ -141,12 +141,23 @@ class Adaptor::Impl {
     if (frames_.open()) end_frame(nullptr);
     resync_if_asked();  // a new server answers the Bye only of a rank that said Hello to it
     const double lifetime = duration<double>(steady_clock::now() - opened_).count();
-    sender_.send(adaptor::serialize(frames_.bye(), sender_), adaptor::Bulk(), /*answered=*/true);
+    auto say_bye = [this] {
+      sender_.send(adaptor::serialize(frames_.bye(), sender_), adaptor::Bulk(), /*answered=*/true);
+    };
+    say_bye();
     // The server's answer to Bye says it has read everything: wait for it within close_timeout, giving up
     // after a second without progress (no server, or not a povstream server: then no answer ever comes).
+    // A server that restarts or replaces the old one while we wait knows the run only from a Hello on the
+    // new connection: no frame follows that would say it, so close says Hello (and rank 0 its Config) and
+    // Bye again, and that server can close the run.
     const auto total = milliseconds(static_cast<long long>(cfg_.close_timeout_s * 1000));
-    const bool confirmed = sender_.flush_and_close(total, std::min(total, milliseconds(1000)),
-                                                   [this] { return delivery_.bye_answered(); });
+    const bool confirmed = sender_.flush_and_close(
+        total, std::min(total, milliseconds(1000)), [this] { return delivery_.bye_answered(); },
+        [this, &say_bye] {
+          if (!resync_if_asked()) return false;
+          say_bye();
+          return true;
+        });
     frames_.report_refused();
     report_close(confirmed, lifetime);
   }
@@ -190,11 +201,15 @@ class Adaptor::Impl {
   // is new to this rank (or reads it on a new connection) knows it only from a Hello on that connection,
   // the run's configuration only from rank 0's Config, a CellField's mask only from a whole one. Sent
   // before the next frame's payloads; the frames before it that the server had not received are lost.
-  void resync_if_asked() {
-    const bool reconnected = sender_.take_reconnected();
+  // Returns true if it said Hello again.
+  bool resync_if_asked() {
+    // In this order: the courier flags a reconnection before it hands over the Acks that came on it, so a
+    // request taken here comes with its reconnection, never before it (which would say Hello twice).
     const bool asked = delivery_.take_resend();
-    if (!reconnected && !asked) return;
+    const bool reconnected = sender_.take_reconnected();
+    if (!reconnected && !asked) return false;
     ++reconnects_;
+    delivery_.said_hello_again();
     auto* h = hello_.mutable_hello();
     h->set_resent(true);
     h->set_next_frame(frames_.next_number());
@@ -202,9 +217,11 @@ class Adaptor::Impl {
     if (rank_ == 0) sender_.send(adaptor::serialize(config_msg_, sender_));
     cellfields_.resend_whole();
     adaptor::log_info(rank_, std::string("said Hello again") + (rank_ == 0 ? " and sent the Config" : "") +
-                                 " before frame " + std::to_string(frames_.next_number()) + " (" +
+                                 (closed_ ? " while closing," : "") + " before frame " +
+                                 std::to_string(frames_.next_number()) + " (" +
                                  (reconnected ? "the connection was made again" : "the server asked") +
                                  "), " + std::to_string(reconnects_) + " time(s) so far");
+    return true;
   }
 
   // One line per rank at most, and in a clean run one line per run (rank 0's).
@@ -229,10 +246,16 @@ class Adaptor::Impl {
       return;
     }
     if (!delivery_.answered()) {
-      const char* seen = !sender_.connected() ? "no connection could be made"
-                         : !sender_.handshaken()
-                             ? "a connection was accepted, but not by a ZeroMQ ROUTER"
-                             : "a ZeroMQ ROUTER accepted the connection but never answered";
+      const char* seen =
+          !sender_.connected() ? "no connection could be made"
+          : !sender_.handshaken()
+              ? (adaptor::curve_configured(cfg_)
+                     ? "a connection was accepted, but not by a ZeroMQ ROUTER that completes a "
+                       "CURVE handshake with this rank's keys"
+                     : "a connection was accepted, but not by a ZeroMQ ROUTER that lets this rank "
+                       "in: another kind of socket, or a server that requires CURVE (serve "
+                       "--key), which wants server_key and client_key here")
+              : "a ZeroMQ ROUTER accepted the connection but never answered";
       adaptor::log_warning(rank_, "the server at " + endpoint_ + " never answered: " + produced + delivered +
                                       ", " + dropped + " (" + seen +
                                       "; is a povstream server listening there?)" + ignored);

@@ -43,7 +43,10 @@ void Delivery::on_message(const std::uint8_t* data, std::size_t size) noexcept {
       for (const auto& [instance, count] : received_by_instance_) sum += count;
       frames_received_.store(sum, std::memory_order_release);
     }
-    if (a.resend()) resend_.store(true, std::memory_order_release);
+    if (!a.resend())
+      hello_unanswered_.store(false, std::memory_order_release);
+    else if (!hello_unanswered_.load(std::memory_order_acquire))
+      resend_.store(true, std::memory_order_release);
     answered_.store(true, std::memory_order_release);
     if (a.bye()) bye_.store(true, std::memory_order_release);
   } catch (...) {

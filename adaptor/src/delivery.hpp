@@ -32,6 +32,13 @@ class Delivery {
   std::size_t instances() const;
   // True once after each Ack that asks for the run again (Ack.resend). Cheap when false.
   bool take_resend() { return resend_.load(std::memory_order_relaxed) && resend_.exchange(false); }
+  // The rank said Hello again: the requests for it that are still on their way answer messages sent before
+  // it (the server answers in order, and answers the Hello itself without one), so they are ignored until
+  // the server's next Ack that does not ask.
+  void said_hello_again() {
+    hello_unanswered_.store(true, std::memory_order_release);
+    resend_.store(false, std::memory_order_release);
+  }
   // The server answered Bye: it has read everything this rank sent.
   bool bye_answered() const { return bye_.load(std::memory_order_acquire); }
   // Messages from the server that were not an Ack of this run and rank (ignored), and why the first was.
@@ -45,7 +52,7 @@ class Delivery {
 
   const std::uint64_t run_id_;
   const std::uint32_t rank_;
-  std::atomic<bool> answered_{false}, bye_{false}, resend_{false};
+  std::atomic<bool> answered_{false}, bye_{false}, resend_{false}, hello_unanswered_{false};
   std::atomic<std::uint64_t> frames_received_{0}, ignored_{0};
   // The courier's alone: each server instance's highest count, and the instance that spoke last.
   std::map<std::uint64_t, std::uint64_t> received_by_instance_;

@@ -82,11 +82,11 @@ std::string handshake_failure(int event, int value, bool curve) {
                  : "the server requires CURVE (serve --key): give this rank server_key and client_key";
   if (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL && value == ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC)
     return "the CURVE handshake did not decrypt: is server_key that server's public key?";
-  if (event == ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL)
-    return curve ? "the server closed the connection during the CURVE handshake: is server_key that server's "
-                   "public key?"
-                 : "the server closed the connection during the handshake: if it requires CURVE (serve "
-                   "--key), give this rank server_key and client_key";
+  // A peer that hangs up during a plaintext handshake may be any ZeroMQ socket but a ROUTER, or a server
+  // that requires CURVE: the caller says both (it cannot tell them apart).
+  if (event == ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL && curve)
+    return "the server closed the connection during the CURVE handshake: is server_key that server's public "
+           "key?";
   return "";
 }
 

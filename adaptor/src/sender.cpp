@@ -28,6 +28,19 @@ constexpr const char* kMonitor = "inproc://povstream-sender-monitor";  // one pe
 // Idle buffers kept at most (a frame needs a header and a bulk part per patch, plus its end-of-frame).
 constexpr std::size_t kPoolCount = 64;
 
+// How much a failed handshake says about its cause: a refused key or a security mismatch says the most,
+// the peer hanging up without a word the least (0: not a failure).
+int failure_rank(std::uint16_t event, std::uint32_t value) {
+  if (event & ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) return 4;
+  if (event & ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL)
+    return value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH ||
+                   value == ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC
+               ? 3
+               : 2;
+  if (event & ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL) return 1;
+  return 0;
+}
+
 Prefix* prefix_of(std::uint8_t* payload) {
   return reinterpret_cast<Prefix*>(payload - kPrefix);
 }
@@ -232,26 +245,31 @@ void Sender::keep_alive(Clock::time_point now, bool got) {
 }
 
 // Runs on the courier thread: reads what the peer sent, without waiting. A bounded number per wake-up, so
-// a peer that floods us cannot keep the courier from sending. Returns true if a message arrived.
+// a peer that floods us cannot keep the courier from sending. Returns true if a message arrived. The
+// connection events are read after the messages and before the inbox sees them: a message's connection
+// was made before the message came, so the inbox never learns of a new server (an Ack asking for the run
+// again) before the reconnection it came on is flagged.
 bool Sender::receive() {
   constexpr int kMaxPerWakeUp = 256;
+  std::vector<zmq::message_t> firsts;  // part 0 of each message
   std::uint64_t complete = 0;
   try {
     zmq::message_t part;
     for (int i = 0; i < kMaxPerWakeUp && socket_.recv(part, zmq::recv_flags::dontwait); ++i) {
       const bool first = !more_;
       more_ = part.more();
-      if (first && inbox_) {
-        try {
-          inbox_(part.data<std::uint8_t>(), part.size());
-        } catch (...) {
-        }
-      }
+      if (first && inbox_) firsts.push_back(std::move(part));
       if (!more_) ++complete;
     }
   } catch (const zmq::error_t&) {
   }
   watch();
+  for (const zmq::message_t& m : firsts) {
+    try {
+      inbox_(m.data<std::uint8_t>(), m.size());
+    } catch (...) {
+    }
+  }
   if (complete == 0) return false;
   received_.fetch_add(complete, std::memory_order_release);
   std::lock_guard<std::mutex> lock(state_->mutex);
@@ -294,8 +312,12 @@ void Sender::watch() {
       if (part.size() >= sizeof event) std::memcpy(&event, part.data(), sizeof event);
       if (part.size() >= sizeof event + sizeof value)
         std::memcpy(&value, part.data<std::uint8_t>() + sizeof event, sizeof value);
-      if (event & (ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                   ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL)) {
+      // ZeroMQ retries every 100 ms, and each attempt may fail differently: a peer that hangs up during
+      // the handshake is sometimes seen to have sent its reason first and sometimes not (a reset discards
+      // what was not read yet). The most specific failure seen is kept, so the diagnosis does not depend
+      // on which attempt came last.
+      if (const int rank = failure_rank(event, value); rank > 0 && rank >= failure_rank_) {
+        failure_rank_ = rank;
         handshake_failure_value_.store(static_cast<int>(value), std::memory_order_relaxed);
         handshake_failure_.store(event, std::memory_order_release);
       }
@@ -303,6 +325,7 @@ void Sender::watch() {
       if (event & ZMQ_EVENT_DISCONNECTED) {
         link_lost_ = link_lost_ || link_up_;
         link_up_ = false;
+        link_down_.store(link_lost_, std::memory_order_release);
       }
       if (event & ZMQ_EVENT_HANDSHAKE_SUCCEEDED) {
         handshaken_.store(true, std::memory_order_release);
@@ -312,6 +335,7 @@ void Sender::watch() {
           reconnected_.store(true, std::memory_order_release);
         }
         link_up_ = true;
+        link_down_.store(false, std::memory_order_release);
       }
     }
   } catch (const zmq::error_t&) {
@@ -380,12 +404,14 @@ void Sender::send(Bulk header, Bulk bulk, bool answered) {
 }
 
 bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall,
-                             const std::function<bool()>& done) {
+                             const std::function<bool()>& done, const std::function<bool()>& again) {
   using clock = std::chrono::steady_clock;
+  constexpr auto kTick = std::chrono::milliseconds(20);
   // The courier keeps moving the queue into the socket and reading the peer's answers while we wait.
   flushing_.store(true, std::memory_order_relaxed);
   const auto start = clock::now();
-  auto last_progress = start;
+  auto last_wake = start;
+  clock::duration quiet{0};  // waited without progress, counting only this process's own waiting
   std::size_t last = state_->in_flight.load();
   std::uint64_t last_received = received();
   auto finished = [&] { return state_->in_flight.load() == 0 && (!done || done()); };
@@ -393,16 +419,27 @@ bool Sender::flush_and_close(std::chrono::milliseconds total, std::chrono::milli
   if (courier_.joinable()) {
     std::unique_lock<std::mutex> lock(state_->mutex);
     while (!(ok = finished())) {
+      bool progress = false;
+      if (again) {
+        lock.unlock();  // `again` sends, and ZeroMQ's I/O thread takes this mutex to credit what it sent
+        progress = again();
+        lock.lock();
+        if ((ok = finished())) break;
+      }
       const auto now = clock::now();
       const std::size_t cur = state_->in_flight.load();
       const std::uint64_t got = received();
-      if (cur < last || got != last_received) {
-        last = std::min(last, cur);
-        last_received = got;
-        last_progress = now;
-      }
-      if (now - start >= total || now - last_progress >= stall) break;
-      state_->drained.wait_for(lock, std::chrono::milliseconds(20));
+      if (cur < last || got != last_received) progress = true;
+      last = cur;
+      last_received = got;
+      const bool peer_may_return = received() > 0 && link_down_.load(std::memory_order_acquire);
+      if (progress)
+        quiet = clock::duration(0);
+      else if (!peer_may_return)
+        quiet += std::min<clock::duration>(now - last_wake, 5 * kTick);
+      last_wake = now;
+      if (now - start >= total || quiet >= stall) break;
+      state_->drained.wait_for(lock, kTick);
     }
   }
   // The courier hands over what is still queued, then stops.

@@ -119,8 +119,8 @@ class Sender {
   }
   // Heartbeat messages the courier sent.
   std::uint64_t heartbeats() const { return heartbeats_.load(std::memory_order_relaxed); }
-  // The last ZMQ_EVENT_HANDSHAKE_FAILED_* seen (0: none) and its value (ZAP status or protocol error):
-  // a CURVE server that refused this client's key, or a security mismatch.
+  // The most specific ZMQ_EVENT_HANDSHAKE_FAILED_* seen (0: none) and its value (ZAP status or protocol
+  // error): a CURVE server that refused this client's key, or a security mismatch.
   int handshake_failure() const { return handshake_failure_.load(std::memory_order_acquire); }
   int handshake_failure_value() const { return handshake_failure_value_.load(std::memory_order_acquire); }
   // Idle buffers kept for reuse.
@@ -129,9 +129,17 @@ class Sender {
   // Waits until everything is on the network and `done` holds (when given: e.g. the peer answered the last
   // message), for at most `total`, and gives up earlier when for `stall` nothing has drained and nothing
   // has arrived (no server, or one that stopped reading). The courier keeps sending and receiving
-  // meanwhile. Then closes the socket. Returns true if everything drained and `done` held.
+  // meanwhile. `again`, when given, is called on the caller's thread at every wake-up of the wait; it may
+  // send more messages (a Hello said again to a peer that replaced the old one) and returns true if it did.
+  // Then closes the socket. Returns true if everything drained and `done` held.
+  //
+  // The stall clock is held while the connection is down after the peer had answered: a peer that dropped
+  // the connection is being restarted or replaced more often than gone for good, so it is waited for up
+  // to `total`; a peer that never answered is given up after `stall`. The clock counts this process's own
+  // waiting (each wake-up adds at most a few ticks), so a process stopped and continued (SIGSTOP) does not
+  // find its stall used up by the time it was stopped.
   bool flush_and_close(std::chrono::milliseconds total, std::chrono::milliseconds stall,
-                       const std::function<bool()>& done = {});
+                       const std::function<bool()>& done = {}, const std::function<bool()>& again = {});
 
   // Shared with ZeroMQ's I/O thread, which releases the buffers it has sent.
   struct State {
@@ -180,11 +188,13 @@ class Sender {
   std::atomic<std::uint64_t> received_{0};
   std::atomic<bool> connected_{false}, handshaken_{false};
   std::atomic<int> handshake_failure_{0}, handshake_failure_value_{0};
+  int failure_rank_ = 0;  // how specific the kept failure is (courier only)
   std::atomic<std::uint64_t> refused_{0};
   // Liveness, written by the courier only (the atomics are read by the solver's thread).
   Keepalive keepalive_;
   std::string endpoint_;
-  bool link_up_ = false;    // a handshake completed and the connection was not lost since
+  std::atomic<bool> link_down_{false};  // link_lost_ && !link_up_, for the closing thread
+  bool link_up_ = false;                // a handshake completed and the connection was not lost since
   bool link_lost_ = false;  // the connection was lost (since open); the next handshake is a reconnection
   Clock::time_point last_sent_{};
   std::optional<Clock::time_point> answer_due_;  // the first answered message since the peer last spoke

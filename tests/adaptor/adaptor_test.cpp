@@ -19,6 +19,8 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <thread>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
@@ -121,7 +123,9 @@ povstream::wire::Header header_of(const std::string& m) {
 // carries `instance`.
 class TestServer {
  public:
-  enum class Answer { Povstream, WrongRun, NoBye, Never, ResendOnce };
+  // Restarted: as a real server that was restarted, it knows a rank only from a Hello it heard and answers
+  // anything else with Ack.resend.
+  enum class Answer { Povstream, WrongRun, NoBye, Never, ResendOnce, Restarted };
   explicit TestServer(Answer answer = Answer::Povstream, bool ack_every_frame = false,
                       const std::string& bind = "tcp://127.0.0.1:*", std::uint64_t instance = 1)
       : answer_(answer),
@@ -164,6 +168,18 @@ class TestServer {
       if (h.has_end_of_frame() && !h.end_of_frame().dropped())
         ++end_of_frames, last_frame = h.end_of_frame().frame();
       if (answer_ == Answer::Never || (answer_ == Answer::NoBye && h.has_bye())) continue;
+      if (answer_ == Answer::Restarted && h.has_hello()) heard_.insert(parts[0].to_string());
+      if (answer_ == Answer::Restarted && !heard_.count(parts[0].to_string())) {
+        povstream::wire::Header ack;
+        ack.set_version(povstream::wire::VERSION_CURRENT);
+        ack.set_run_id(h.run_id());
+        ack.set_rank(h.rank());
+        ack.mutable_ack()->set_resend(true);
+        ack.mutable_ack()->set_instance(instance_);
+        router_.send(zmq::buffer(parts[0].to_string()), zmq::send_flags::sndmore);
+        router_.send(zmq::buffer(ack.SerializeAsString()));
+        continue;
+      }
       if (h.has_hello() || h.has_bye() || (h.has_end_of_frame() && every_frame_)) {
         povstream::wire::Header ack;
         ack.set_version(povstream::wire::VERSION_CURRENT);
@@ -189,6 +205,7 @@ class TestServer {
   bool every_frame_;
   std::uint64_t instance_;
   bool resent_ = false;
+  std::set<std::string> heard_;  // Restarted: the connections that said Hello
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
   std::string endpoint_;
@@ -547,9 +564,15 @@ void expect_never_answered(const std::string& endpoint, const std::string& seen)
   EXPECT_TRUE(lines_with(log, "closed:").empty()) << log;
 }
 
+// What close says of a peer that accepted the connection but never completed a ZeroMQ handshake: the same
+// whichever way each attempt failed (the peer hanging up before or after its reason was read).
+const std::string kNotARouter =
+    "a connection was accepted, but not by a ZeroMQ ROUTER that lets this rank in: another kind of socket, or "
+    "a server that requires CURVE (serve --key), which wants server_key and client_key here";
+
 TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToATcpServiceThatIsNotPovstream) {
   ForeignListener foreign;
-  expect_never_answered(foreign.endpoint(), "a connection was accepted, but not by a ZeroMQ ROUTER");
+  expect_never_answered(foreign.endpoint(), kNotARouter);
   EXPECT_GE(foreign.accepted(), 1) << "the adaptor never connected to the listener";
 }
 
@@ -575,8 +598,8 @@ TEST(Adaptor, CloseWarnsThatNothingWasDeliveredToAnOlderServer) {
   EXPECT_EQ(
       lines_with(log,
                  "warning: the server at " + endpoint +
-                     " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (a connection was "
-                     "accepted, but not by a ZeroMQ ROUTER; is a povstream server listening there?)")
+                     " never answered: 1 frames produced, 1 sent, 0 delivered, 0 dropped (" + kNotARouter +
+                     "; is a povstream server listening there?)")
           .size(),
       1u)
       << log;
@@ -1416,6 +1439,47 @@ TEST(AdaptorResync, ASecondServerOnTheSameEndpointHearsHelloConfigAndWholeMasks)
   EXPECT_NE(log.find("said Hello again and sent the Config before frame " + std::to_string(again)),
             std::string::npos)
       << log;
+}
+
+// The server goes away after the last frame and another one takes the endpoint while the rank closes. No
+// frame follows that would say Hello again before it, so close does: Hello, Config and Bye reach the new
+// server, which answers the Bye. Close waits for the new server longer than it waits for one that never
+// answered (a second without progress): while the connection is down it waits up to close_timeout.
+TEST(AdaptorResync, AServerThatReplacesTheOldOneWhileTheRankClosesHearsHelloConfigAndBye) {
+  TempDir dir;
+  auto first = std::make_unique<TestServer>(TestServer::Answer::Povstream, true, "tcp://127.0.0.1:*", 11);
+  const std::string endpoint = first->endpoint();
+  auto a = open_resync(dir, endpoint, /*heartbeat=*/0.2, /*timeout=*/2);
+  auto fl = channel_flags<std::uint16_t>();
+  for (std::int64_t frame = 0; frame < 3; ++frame) put_frame(*a, frame, fl);
+  for (int i = 0; i < 30000 && a->stats().frames_delivered < 3; ++i)
+    std::this_thread::sleep_for(milliseconds(2));
+  ASSERT_EQ(a->stats().frames_delivered, 3u) << "the first server confirmed its frames";
+  testing::internal::CaptureStderr();
+  first.reset();  // its socket closes: the connection is lost
+  for (int i = 0; i < 30000 && a->stats().server_alive == 1; ++i) std::this_thread::sleep_for(milliseconds(2));
+  ASSERT_EQ(a->stats().server_alive, 0) << "the rank did not notice that the connection was lost";
+  std::thread closing([&] { a->close(); });
+  // Longer than close waits without progress for a server that never answered.
+  std::this_thread::sleep_for(milliseconds(1500));
+  std::optional<TestServer> second;
+  second.emplace(TestServer::Answer::Restarted, true, endpoint, 22);
+  closing.join();
+  const std::string log = testing::internal::GetCapturedStderr();
+  const auto s = without_heartbeats(story(second->messages()));
+  EXPECT_EQ(s, (std::vector<std::string>{"bye", "hello again before 3", "config", "bye"}))
+      << "(the first Bye waited in the socket for a connection; the new server knows the run from the second "
+         "Hello) "
+      << ::testing::PrintToString(s);
+  EXPECT_NE(log.find("said Hello again and sent the Config while closing, before frame 3 (the connection was "
+                     "made again)"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("closed: 3 frames produced, 3 sent, 3 delivered (acknowledged by the server), 0 dropped; "
+                     "said Hello again 1 time(s), 2 server instance(s)"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("did not confirm"), std::string::npos) << log;
 }
 
 // A server that takes frames and never answers is gone after server_timeout: said once, reported in the

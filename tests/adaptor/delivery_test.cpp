@@ -81,6 +81,21 @@ TEST(Delivery, AResendRequestIsTakenOnce) {
   EXPECT_FALSE(d.take_resend()) << "requests before the rank acted on them are one";
 }
 
+// The requests still on their way when the rank says Hello again answer what it sent before that Hello:
+// they are ignored until the server answers without asking (its answer to the Hello), then heard again.
+TEST(Delivery, RequestsThatPrecedeTheAnswerToAHelloSaidAgainAreIgnored) {
+  Delivery d(kRun, 1);
+  feed(d, ack(7, 3, /*resend=*/true));
+  ASSERT_TRUE(d.take_resend());
+  d.said_hello_again();
+  feed(d, ack(7, 3, true));
+  feed(d, ack(7, 3, true));
+  EXPECT_FALSE(d.take_resend()) << "requests for messages sent before the Hello said again";
+  feed(d, ack(7, 3));  // the answer to the Hello
+  feed(d, ack(7, 3, true));
+  EXPECT_TRUE(d.take_resend()) << "a request after the answer to the Hello is a new one";
+}
+
 TEST(Delivery, AcksOfAnotherRunOrRankNeitherCountNorAskForResend) {
   Delivery d(kRun, 1);
   feed(d, ack(7, 9, true, false, kRun + 1));

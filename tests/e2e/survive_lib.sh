@@ -109,3 +109,66 @@ reference() {
   wait_server "$SERVER_PID" 120
   [[ $(frames_at "$2" | wc -l) == 60 ]] || fail "the reference run wrote $(frames_at "$2" | wc -l) frames, not 60"
 }
+
+# replace_server restart|replace mid|end: the server goes away mid-run and another takes its endpoint.
+#   restart: it is killed (SIGKILL) and started again on the same --out (the run resumes in its directory);
+#   replace: it stops (SIGINT) and a second server with an --out of its own binds the endpoint.
+#   mid: the solver is paced (--step-time), so frames are still to come when it runs again: each rank says
+#        Hello again before one of them, and every frame from the later rank's Hello on is the reference's.
+#   end: the solver runs on with no server until it has sent its last frame, and only then does the new
+#        server come: each rank says Hello again while closing, and the new server closes the run by itself.
+# The solver is paused (SIGSTOP) while the server goes, so the fault falls mid-run whatever the machine's
+# speed. Needs the reference run in $WORK/ref.
+replace_server() {
+  local how="$1" order="$2" ep out out2 log first before again pace=()
+  ep=$(free_endpoint)
+  out="$WORK/$how-$order"
+  log="$WORK/$how-$order.solver.log"
+  [[ $how == restart ]] && out2="$out" || out2="$out.second"
+  [[ $order == mid ]] && pace=(--step-time 0.005)
+  start_server "$ep" "$out" --max-pending 100
+  first=$SERVER_PID
+  start_solver "$ep" "$log" "${pace[@]}"
+  wait_for 120 "frames at the first server" at_least_frames "$out" 3
+  pause_solver
+  if [[ $how == restart ]]; then kill -9 "$first"; else kill -INT "$first"; fi
+  wait "$first" 2> /dev/null || true
+  before=$(frames_at "$out" | sort -n | tail -1)
+  if [[ $order == mid ]]; then
+    start_server "$ep" "$out2" --max-pending 100
+    resume_solver
+  else
+    resume_solver
+    # Rank 0 prints the objects' count after every rank's last frame (a collective sum), then closes.
+    wait_for 120 "the solver's last frame" grep -q "object states put" "$log"
+    start_server "$ep" "$out2" --max-pending 100
+  fi
+  wait "$SOLVER" || { cat "$log"; fail "$how $order: solver failed"; }
+  # The new server closes the run by itself (--exit-after-run): it heard every rank's Hello and Bye.
+  wait_server "$SERVER_PID" 120
+  cat "$log"
+  [[ $how == replace ]] && cat "$out.log"
+  cat "$out2.log"
+  check_counts "$log"
+  for r in 0 1; do
+    grep -q "adaptor rank $r\] said Hello again" "$log" || fail "$how $order: rank $r did not say Hello again"
+    grep -qE "adaptor rank $r\] .*closed: .*said Hello again [0-9]+ time\(s\), 2 server instance\(s\)" "$log" ||
+      fail "$how $order: rank $r did not count its Hellos said again and two server instances"
+    grep -q "rank $r closed: 60 frames produced" "$out2.log" || fail "$how $order: the new server did not hear rank $r's Bye"
+  done
+  grep -q "adaptor rank 0\] said Hello again and sent the Config" "$log" ||
+    fail "$how $order: rank 0 did not send its Config again"
+  [[ $how == replace ]] && { grep -q "stopped" "$out.log" || fail "the first server did not stop on SIGINT"; }
+  again=$(resync_frame "$log")
+  echo "$how $order: the first server wrote frames up to $before; the ranks said Hello again before frame $again (the later rank)"
+  if [[ $order == mid ]]; then
+    grep -q "said Hello again.* while closing" "$log" && fail "$how mid: a rank said Hello again only while closing"
+    ((again <= 59)) || fail "$how mid: no frame came after the Hello said again"
+    same_frames "$WORK/ref" "$out2" "$again" 59
+  else
+    for r in 0 1; do
+      grep -q "adaptor rank $r\] said Hello again.* while closing" "$log" ||
+        fail "$how end: rank $r did not say Hello again while closing"
+    done
+  fi
+}
