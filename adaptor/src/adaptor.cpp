@@ -49,7 +49,7 @@ class Adaptor::Impl {
             adaptor::curve_setup(cfg_, o.parameter_file, rank_), keepalive(cfg_, run_id_, rank_)),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
-        cellfields_(cfg_.cellfields),
+        cellfields_(cfg_.cellfields, rank_),
         objects_(rank_),
         surface_(cfg_.freesurface, options_.domain),
         hello_(adaptor::make_header(run_id_, rank_)) {

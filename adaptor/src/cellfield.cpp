@@ -2,6 +2,7 @@
 
 #include <cstring>
 
+#include "log.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
 namespace povstream::adaptor {
@@ -26,7 +27,7 @@ void select_typed(const povstream_patch& p, const config::CellBox& box, const st
       for (std::size_t k = 0; k < flags; ++k) {
         const T v = static_cast<T>(values[k]);
         std::uint8_t* out = masks + k * n + row;
-        if (values[k] > T(~T(0))) {  // bits the field's type cannot hold: never selected
+        if (values[k] > T(~T(0))) {  // bits the field's type cannot hold
           std::memset(out, 0, s[0]);
         } else if (sx == 1) {
           for (int i = 0; i < s[0]; ++i) out[i] = (src[i] & v) == v;
@@ -51,8 +52,8 @@ void select_flags(const povstream_patch& p, const config::CellBox& box, const st
   }
 }
 
-CellFieldProducer::CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields)
-    : cellfields_(cellfields), patch_numbers_(cellfields.size(), 0) {}
+CellFieldProducer::CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields, int rank)
+    : cellfields_(cellfields), rank_(rank), patch_numbers_(cellfields.size(), 0) {}
 
 bool CellFieldProducer::needs(std::string_view field) const {
   for (const auto& c : cellfields_)
@@ -60,8 +61,26 @@ bool CellFieldProducer::needs(std::string_view field) const {
   return false;
 }
 
+void CellFieldProducer::check_flag_widths(std::string_view field, povstream_value_type type) const {
+  const std::uint32_t widest = type == POVSTREAM_UINT8 ? 0xffu : type == POVSTREAM_UINT16 ? 0xffffu : ~0u;
+  for (const auto& cf : cellfields_) {
+    if (cf.field != field) continue;
+    for (std::size_t k = 0; k < cf.flags.size(); ++k) {
+      const std::uint32_t value = cf.flags[k].value;
+      if (value <= widest) continue;
+      throw AdaptorError(tag(rank_) + " put_flags('" + std::string(field) + "'): CellField " +
+                         std::to_string(cf.id) + " (" + cf.where.str() + ") flag " + std::to_string(k) +
+                         " has value " + std::to_string(value) + ", which needs a " +
+                         config::flag_types_that_hold(value) + " flag field; this one is " +
+                         (type == POVSTREAM_UINT8 ? "u8 (POVSTREAM_UINT8)" : "u16 (POVSTREAM_UINT16)") +
+                         ", so no cell could carry it");
+    }
+  }
+}
+
 void CellFieldProducer::put(std::string_view field, const povstream_patch& p, const config::CellBox& block,
                             Frames& frames) {
+  check_flag_widths(field, p.type);
   if (counted_frame_ != frames.number()) {
     counted_frame_ = frames.number();
     patch_numbers_.assign(cellfields_.size(), 0);

@@ -24,10 +24,12 @@ namespace povstream::adaptor {
 
 class CellFieldProducer {
  public:
-  explicit CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields);
+  CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields, int rank);
 
   bool needs(std::string_view field) const;
-  // `block` is the patch's interior (validate_flag_patch).
+  // `block` is the patch's interior (validate_flag_patch). Throws AdaptorError, before anything is sent,
+  // if a CellField fed by `field` has a flag value with bits that `patch.type` cannot hold: no cell could
+  // ever carry it, which is a configuration error, not an empty selection.
   void put(std::string_view field, const povstream_patch& patch, const config::CellBox& block,
            Frames& frames);
   // The next mask of every piece goes whole: the server lost what it had (a new server instance).
@@ -39,7 +41,10 @@ class CellFieldProducer {
     std::uint64_t digest = 0;
     std::uint64_t frame = 0;  // when it was last sent whole
   };
+  void check_flag_widths(std::string_view field, povstream_value_type type) const;
+
   const std::vector<config::CellFieldSpec>& cellfields_;
+  const int rank_;
   // Patch numbers per CellField, counted per frame over every intersecting block, as for DensFields.
   std::vector<std::uint32_t> patch_numbers_;
   std::uint64_t counted_frame_ = ~std::uint64_t(0);
@@ -49,7 +54,8 @@ class CellFieldProducer {
 };
 
 // Fills masks[k * n + i] (n = box.cells(), i x fastest) with whether cell i of `box` carries values[k]:
-// (f & values[k]) == values[k]. `box` lies inside the patch's interior.
+// (f & values[k]) == values[k]. `box` lies inside the patch's interior. A value with bits the patch's type
+// cannot hold selects no cell (put refuses such values before it gets here).
 void select_flags(const povstream_patch& patch, const config::CellBox& box, const std::uint32_t* values,
                   std::size_t flags, std::uint8_t* masks);
 

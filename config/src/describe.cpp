@@ -105,11 +105,16 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
 }
 
+// "256 (NOSLIP/SOLID/OBSTACLE; needs a u16 or u32 flag field)": the names a value goes by, and the flag
+// field types that can carry it when a u8 one cannot (put_flags refuses the narrower ones).
 std::string flag_label(std::uint32_t value) {
-  std::string names;
+  std::string notes;
   for (const FlagName& f : flag_names())
-    if (f.value == value) names += (names.empty() ? "" : "/") + std::string(f.name);
-  return num(value) + (names.empty() ? "" : " (" + names + ")");
+    if (f.value == value) notes += (notes.empty() ? "" : "/") + std::string(f.name);
+  if (value > 0xffu)
+    notes +=
+        (notes.empty() ? "" : "; ") + std::string("needs a ") + flag_types_that_hold(value) + " flag field";
+  return num(value) + (notes.empty() ? "" : " (" + notes + ")");
 }
 
 void describe_cellfield(Writer& w, const CellFieldSpec& c) {

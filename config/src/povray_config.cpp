@@ -53,6 +53,12 @@ std::set<std::string> PovrayConfig::fields() const {
   return out;
 }
 
+const char* flag_types_that_hold(std::uint32_t value) {
+  if (value <= 0xffu) return "u8, u16 or u32";
+  if (value <= 0xffffu) return "u16 or u32";
+  return "u32";
+}
+
 const std::vector<FlagName>& flag_names() {
   // The report's Listing 10 values (256 solid wall, 512 moving wall) and bits for the rest of a channel.
   static const std::vector<FlagName> names{{"FLUID", 1},      {"NOSLIP", 256},   {"SOLID", 256},

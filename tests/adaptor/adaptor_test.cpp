@@ -1054,6 +1054,41 @@ TEST(AdaptorCellField, RejectsBadFlagPatchesWithClearErrors) {
   a->end_frame();
 }
 
+// A u8 flag field cannot carry 256 (SOLID): rather than a CellField that never selects a cell, put_flags
+// says so, naming the CellField, the value and the type; a u16 field of the same cells is taken.
+TEST(AdaptorCellField, AFlagValueWiderThanTheFlagFieldIsAnError) {
+  TempDir dir;
+  auto a = open_cells(dir, unused_endpoint(), R"(
+lbm { domain <8,6,4>; }
+povray { close_timeout 1; CellField { flag { value 1; } flag { value SOLID; } } CellField { field WIDE; flag { value 65536; } } }
+)");
+  ASSERT_TRUE(a->begin_frame(0));
+  auto narrow = channel_flags<std::uint8_t>();
+  try {
+    a->put_flags("FLAG_FIELD", narrow.patch(POVSTREAM_UINT8));
+    ADD_FAILURE() << "a u8 flag field was taken for the value 256";
+  } catch (const povstream::AdaptorError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("put_flags('FLAG_FIELD'): CellField 0 ("), std::string::npos) << m;
+    EXPECT_NE(m.find("cells.prm:3:"), std::string::npos) << m;
+    EXPECT_NE(m.find("flag 1 has value 256, which needs a u16 or u32 flag field; this one is u8"),
+              std::string::npos)
+        << m;
+  }
+  auto wide = channel_flags<std::uint16_t>();
+  a->put_flags("FLAG_FIELD", wide.patch(POVSTREAM_UINT16));
+  try {
+    a->put_flags("WIDE", wide.patch(POVSTREAM_UINT16));
+    ADD_FAILURE() << "a u16 flag field was taken for the value 65536";
+  } catch (const povstream::AdaptorError& e) {
+    EXPECT_NE(std::string(e.what()).find("CellField 1 ("), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("value 65536, which needs a u32 flag field; this one is u16"),
+              std::string::npos)
+        << e.what();
+  }
+  a->end_frame();
+}
+
 }  // namespace
 
 namespace {

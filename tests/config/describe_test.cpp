@@ -122,6 +122,26 @@ TEST(Describe, CellField) {
   EXPECT_EQ(w.find("not checked"), std::string::npos) << w;
 }
 
+// A u8 flag field cannot hold the bit of 256: check says which flag field types carry each value.
+TEST(Describe, CellFieldSaysWhichFlagFieldTypesCarryAValue) {
+  const auto f = ParameterFile::parse(
+      "povray {\n  CellField { flag { value SOLID; } flag { value 255; } flag { value 65536; } }\n}\n",
+      "t.prm");
+  const std::string w = describe(f, load_povray(f, cube(4)), cube(4));
+  EXPECT_TRUE(
+      has_line(w,
+               "  flag 0       value 256 (NOSLIP/SOLID/OBSTACLE; needs a u16 or u32 flag field): cells "
+               "whose flags contain these bits, vis type (default grey) (line 2)"))
+      << w;
+  EXPECT_TRUE(has_line(
+      w, "  flag 1       value 255: cells whose flags contain these bits, vis type (default grey) (line 2)"))
+      << w;
+  EXPECT_TRUE(has_line(w,
+                       "  flag 2       value 65536 (needs a u32 flag field): cells whose flags contain these "
+                       "bits, vis type (default grey) (line 2)"))
+      << w;
+}
+
 TEST(Describe, WarningsAndBlocksItDoesNotCheck) {
   const auto pov = ParameterFile::parse("povray {\n  spacing 2;\n  spacing 3;\n}\n", "w.prm");
   const std::string w = describe(pov, load_povray(pov, cube(50)), cube(50));

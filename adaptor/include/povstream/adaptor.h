@@ -135,7 +135,9 @@ int povstream_put_field(povstream_adaptor* a, const char* field, const povstream
  * patch description as fields). `field` names the flag field; a CellField without `field` shows
  * "FLAG_FIELD". Only each CellField flag's selection of the block's cells travels, and only when it
  * changed since the last time it was sent (every POVSTREAM_FULL_MASK_EVERY frames it is sent whole, so a
- * server that attaches later gets it). The flags are read before the call returns. */
+ * server that attaches later gets it). The flags are read before the call returns. A CellField flag value
+ * with bits the patch's type cannot hold (256 in a u8 field) is POVSTREAM_ERROR, naming the CellField, the
+ * value and the type: no cell could ever carry it. Returns a povstream_status. */
 int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 #define POVSTREAM_FULL_MASK_EVERY 32
 /* Puts object states this rank owns for the current frame (any number of calls per frame). Each object

@@ -81,6 +81,10 @@ struct FlagName {
 };
 const std::vector<FlagName>& flag_names();
 
+// The flag field types whose values can carry every bit of a flag `value`: "u8, u16 or u32", "u16 or
+// u32" (256 and up) or "u32" (65536 and up). A flag field of a narrower type never has those bits.
+const char* flag_types_that_hold(std::uint32_t value);
+
 // The solver's top-level `freesurface { povvistype N; smoothsurface ISO; }` block (report Listing 12). With
 // `smoothsurface` the free surface is one welded triangle mesh at that fill level; without it, glyph mode:
 // the surface's points drawn with their normals as small cones (at fill level 0.5).
