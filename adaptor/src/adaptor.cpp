@@ -118,6 +118,8 @@ class Adaptor::Impl {
     surface_.put(fill, normals, block, frames_);
   }
 
+  bool frame_dropped() const { return frames_.open() && frames_.dropped(); }
+
   FrameStatus end_frame(FrameStats* out) {
     FrameStatus status;
     {
@@ -406,6 +408,9 @@ const std::string& Adaptor::last_objects_error() const {
 }
 void Adaptor::put_fill_levels(const povstream_patch& fill, const povstream_patch* normals) {
   impl_->put_fill_levels(fill, normals);
+}
+bool Adaptor::frame_dropped() const {
+  return impl_->frame_dropped();
 }
 FrameStatus Adaptor::end_frame(FrameStats* s) {
   return impl_->end_frame(s);

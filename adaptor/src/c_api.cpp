@@ -31,6 +31,11 @@ int guarded(povstream_adaptor* a, F&& f) {
   return POVSTREAM_ERROR;
 }
 
+// What a put made of the data: taken, or not, because the frame is dropped (the queue was full).
+int put_status(const povstream_adaptor* a) {
+  return a->impl->frame_dropped() ? int(POVSTREAM_DROPPED) : int(POVSTREAM_OK);
+}
+
 }  // namespace
 
 extern "C" {
@@ -92,7 +97,7 @@ int povstream_put_field(povstream_adaptor* a, const char* field, const povstream
     if (!field || !patch)
       throw povstream::AdaptorError("[povstream adaptor] put_field: field or patch is NULL");
     a->impl->put_field(field, *patch);
-    return int(POVSTREAM_OK);
+    return put_status(a);
   });
 }
 
@@ -101,7 +106,7 @@ int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream
     if (!field || !patch)
       throw povstream::AdaptorError("[povstream adaptor] put_flags: field or patch is NULL");
     a->impl->put_flags(field, *patch);
-    return int(POVSTREAM_OK);
+    return put_status(a);
   });
 }
 
@@ -111,7 +116,7 @@ int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects,
       a->last_error = a->impl->last_objects_error();
       return int(POVSTREAM_ERROR);
     }
-    return a->impl->stats().dropped ? int(POVSTREAM_DROPPED) : int(POVSTREAM_OK);
+    return put_status(a);
   });
 }
 
@@ -120,7 +125,7 @@ int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill,
   return guarded(a, [&] {
     if (!fill) throw povstream::AdaptorError("[povstream adaptor] put_fill_levels: fill is NULL");
     a->impl->put_fill_levels(*fill, normals);
-    return a->impl->stats().dropped ? int(POVSTREAM_DROPPED) : int(POVSTREAM_OK);
+    return put_status(a);
   });
 }
 

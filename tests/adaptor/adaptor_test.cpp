@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -1501,3 +1502,100 @@ TEST(AdaptorResync, AQuietRankSendsHeartbeatsAndStaysAlive) {
     EXPECT_EQ(h.run_id(), header_of(server.messages()[0][0]).run_id());
   }
 }
+
+namespace {
+
+// The C API takes an MPI communicator: MPI is started for the tests that use it, as a singleton (no
+// mpiexec), and finished at exit.
+MPI_Comm mpi_world() {
+  int up = 0;
+  MPI_Initialized(&up);
+  if (!up) {
+    MPI_Init(nullptr, nullptr);
+    std::atexit([] { MPI_Finalize(); });
+  }
+  return MPI_COMM_WORLD;
+}
+
+// A 32^3 domain with one block of every kind of data, each larger than a queue of 0.001 MB: with such a
+// queue every put_* is the one that drops its frame, whichever comes first.
+struct EveryKind {
+  static constexpr int n = 32, g = 1, cells = (n + 2) * (n + 2) * (n + 2);
+  std::vector<float> dens = std::vector<float>(cells, 1.0f), fill = std::vector<float>(cells);
+  std::vector<std::uint8_t> flags = std::vector<std::uint8_t>(cells);
+  std::vector<povstream_object> objects = std::vector<povstream_object>(100);
+  povstream_patch dens_patch, fill_patch, flag_patch;
+  EveryKind() {
+    for (int i = 0; i < cells; ++i) fill[i] = float(i % 2), flags[i] = std::uint8_t(1 + i % 2);
+    const int lo[3] = {1, 1, 1}, hi[3] = {n, n, n};
+    povstream_patch_contiguous(&dens_patch, lo, hi, g, dens.data(), POVSTREAM_FLOAT32, 1, 0);
+    povstream_patch_contiguous(&fill_patch, lo, hi, g, fill.data(), POVSTREAM_FLOAT32, 1, 0);
+    povstream_patch_contiguous(&flag_patch, lo, hi, g, flags.data(), POVSTREAM_UINT8, 1, 0);
+    for (std::size_t k = 0; k < objects.size(); ++k) objects[k] = sphere(k, 16, 16, 16);
+  }
+  // put_field, put_flags, put_objects, put_fill_levels, in that order.
+  int put(povstream_adaptor* a, int which) {
+    switch (which) {
+      case 0:
+        return povstream_put_field(a, "FIELD_DENS", &dens_patch);
+      case 1:
+        return povstream_put_flags(a, "FLAG_FIELD", &flag_patch);
+      case 2:
+        return povstream_put_objects(a, objects.data(), objects.size());
+      default:
+        return povstream_put_fill_levels(a, &fill_patch, nullptr);
+    }
+  }
+};
+
+povstream_adaptor* open_every_kind(const TempDir& dir, double queue_mb) {
+  const std::string prm = dir.file(
+      "kinds.prm", "lbm { domain <32,32,32>; }\npovray { spacing 1; queue_mb " + std::to_string(queue_mb) +
+                       "; close_timeout 1;\n"
+                       "  DensField { field FIELD_DENS; range 0..1; precision 1; }\n"
+                       "  CellField { flag { value 1; } }\n}\n"
+                       "freesurface { smoothsurface 0.5; }\n");
+  const int domain[3] = {EveryKind::n, EveryKind::n, EveryKind::n};
+  char err[512] = "";
+  povstream_adaptor* a =
+      povstream_open(prm.c_str(), mpi_world(), domain, unused_endpoint().c_str(), err, sizeof err);
+  EXPECT_NE(a, nullptr) << err;
+  return a;
+}
+
+// One rule for every put_*: POVSTREAM_OK when the data was taken, POVSTREAM_DROPPED when the frame is
+// dropped (the queue is full, so nothing of it was taken), whichever call dropped it.
+TEST(AdaptorCApi, EveryPutSaysDroppedWhenItsFrameIsDropped) {
+  EveryKind data;
+  TempDir dir;
+  {
+    povstream_adaptor* a = open_every_kind(dir, 64);
+    ASSERT_NE(a, nullptr);
+    ASSERT_EQ(povstream_begin_frame(a, 0), 1);
+    for (int which = 0; which < 4; ++which)
+      EXPECT_EQ(data.put(a, which), POVSTREAM_OK) << "put " << which << ": " << povstream_last_error(a);
+    EXPECT_EQ(povstream_end_frame(a, nullptr), POVSTREAM_OK);
+    povstream_close(a);
+  }
+  povstream_adaptor* a = open_every_kind(dir, 0.001);
+  ASSERT_NE(a, nullptr);
+  for (int first = 0; first < 4; ++first) {
+    ASSERT_EQ(povstream_begin_frame(a, first), 1);
+    for (int k = 0; k < 4; ++k) {
+      const int which = (first + k) % 4;
+      EXPECT_EQ(data.put(a, which), POVSTREAM_DROPPED)
+          << "put " << which << " after put " << first << " dropped the frame: " << povstream_last_error(a);
+    }
+    povstream_frame_stats st{};
+    EXPECT_EQ(povstream_end_frame(a, &st), POVSTREAM_DROPPED);
+    EXPECT_EQ(st.dropped, 1);
+    EXPECT_EQ(st.frames_dropped, std::uint64_t(first + 1));
+  }
+  // Misuse is an error, dropped frame or not.
+  ASSERT_EQ(povstream_begin_frame(a, 4), 1);
+  EXPECT_EQ(povstream_put_field(a, "FIELD_DENS", nullptr), POVSTREAM_ERROR);
+  EXPECT_EQ(povstream_put_flags(a, "FLAG_FIELD", &data.dens_patch), POVSTREAM_ERROR);
+  povstream_close(a);
+}
+
+}  // namespace

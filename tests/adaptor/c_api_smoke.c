@@ -40,11 +40,12 @@ int main(int argc, char** argv) {
     int w = povstream_begin_frame(a, step);
     if (w < 0) return 1;
     if (!w) continue;
-    if (povstream_put_field(a, "FIELD_DENS", &p) != POVSTREAM_OK) {
+    /* Every put: OK, or DROPPED once the tiny queue is full. */
+    if (povstream_put_field(a, "FIELD_DENS", &p) == POVSTREAM_ERROR) {
       fprintf(stderr, "put failed: %s\n", povstream_last_error(a));
       return 1;
     }
-    if (povstream_put_flags(a, "FLAG_FIELD", &fp) != POVSTREAM_OK) {
+    if (povstream_put_flags(a, "FLAG_FIELD", &fp) == POVSTREAM_ERROR) {
       fprintf(stderr, "put_flags failed: %s\n", povstream_last_error(a));
       return 1;
     }

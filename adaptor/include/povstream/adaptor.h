@@ -33,10 +33,17 @@ extern "C" {
 
 typedef struct povstream_adaptor povstream_adaptor;
 
+/* What every put_* (put_field, put_flags, put_objects, put_fill_levels) and end_frame return, alike:
+ *   POVSTREAM_OK       the data was taken (copied) for the frame;
+ *   POVSTREAM_DROPPED  the frame is dropped: the queue was full (policy `drop`, or `block` after
+ *                      `block_timeout`), so this call's data was not taken, nor will any later put's of the
+ *                      same frame be; counted, the solver goes on (the next frame starts afresh);
+ *   POVSTREAM_ERROR    misuse (bad arguments, outside a frame, a flag value the flag field cannot hold, an
+ *                      invalid object): see povstream_last_error; wins over DROPPED. */
 typedef enum povstream_status {
   POVSTREAM_OK = 0,
-  POVSTREAM_ERROR = -1,  /* bad arguments or state; see povstream_last_error */
-  POVSTREAM_DROPPED = -2 /* the frame was dropped (queue full); counted, nothing else happens */
+  POVSTREAM_ERROR = -1,
+  POVSTREAM_DROPPED = -2
 } povstream_status;
 
 /* Fields (put_field) are floating point; flag fields (put_flags) are unsigned integers. */
@@ -129,7 +136,7 @@ int povstream_needs_field(const povstream_adaptor* a, const char* field);
 /* 1: this step is written, put the fields; 0: not written, skip; POVSTREAM_ERROR. */
 int povstream_begin_frame(povstream_adaptor* a, int64_t step);
 /* Hands over one local block of a field (any number of blocks per rank). The data is copied (only
- * the cells inside DensField boxes) before the call returns. */
+ * the cells inside DensField boxes) before the call returns. Returns a povstream_status. */
 int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 /* Hands over one local block of a flag field (u8, u16 or u32 flags, components 1, any strides: the same
  * patch description as fields). `field` names the flag field; a CellField without `field` shows
@@ -143,16 +150,17 @@ int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream
 /* Puts object states this rank owns for the current frame (any number of calls per frame). Each object
  * is validated: finite numbers, known shape, positive size, |q| within 1e-3 of 1 (normalized then);
  * an invalid one is not sent, counted (stats.objects_rejected) and named in povstream_last_error;
- * the valid ones travel. Returns POVSTREAM_OK, POVSTREAM_DROPPED, or POVSTREAM_ERROR if any was rejected.
+ * the valid ones travel. Returns a povstream_status: POVSTREAM_ERROR if any was rejected.
  * The solver calls it on the rank that owns each object (e.g. the rank whose block holds its centre): the
  * server keys objects by id, and of two ranks reporting the same id in one frame keeps the lower rank's. */
 int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects, size_t count);
 /* Puts one local block of fill levels (0 gas .. 1 liquid; FLOAT32 or FLOAT64, one component) for the
  * `freesurface` block, and optionally the solver's interface normals (3 components, same block; NULL if
  * none). Only the band of cells the surface can pass through travels, plus a compact description of the
- * rest. Returns POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. */
-int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill, const povstream_patch* normals);
-/* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
+ * rest. Returns a povstream_status. */
+int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill,
+                              const povstream_patch* normals);
+/* Ends the frame: a povstream_status (DROPPED if the frame was dropped). stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
 /* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns
  * on stderr if the server never answered or did not confirm every frame. Never hangs. a may be NULL. */

@@ -47,7 +47,7 @@ class Adaptor {
   // True if this step is written (step % spacing == 0): put the fields, then end_frame.
   bool begin_frame(std::int64_t step);
   // Copies the cells of `patch` that lie in DensField boxes fed by `field`. Throws AdaptorError on bad
-  // arguments; a full queue is not an error (the frame is dropped and counted).
+  // arguments; a full queue is not an error (the frame is dropped and counted: frame_dropped()).
   void put_field(std::string_view field, const povstream_patch& patch);
   // Copies, for every CellField fed by the flag field `field` (a CellField without `field` shows
   // "FLAG_FIELD"), which cells of `patch` carry each of its flags; sent only when that changed (see
@@ -66,6 +66,9 @@ class Adaptor {
   // Only the band the surface's mesh reads travels, with a liquid/gas mask of the rest (docs/SCENE.md).
   // Throws AdaptorError on bad arguments or without a freesurface block; a full queue drops the frame.
   void put_fill_levels(const povstream_patch& fill, const povstream_patch* normals = nullptr);
+  // True while the open frame is dropped (the queue was full): a put in it took nothing, and the puts
+  // after it take nothing either. What the C API's puts return as POVSTREAM_DROPPED.
+  bool frame_dropped() const;
   FrameStatus end_frame(FrameStats* stats = nullptr);
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;
