@@ -25,8 +25,10 @@
 ! (z, y, x), or any other layout, is described by setting the patch's strides (in elements) by hand. Vector
 ! fields are rank 4: (3, x, y, z) is interleaved (component fastest), (x, y, z, 3) is planar.
 !
-! The functions return the C API's statuses (POVSTREAM_OK, POVSTREAM_DROPPED, POVSTREAM_ERROR; begin_frame
-! 1 or 0) and mean what its comments in adaptor.h say. No call stops the program.
+! The functions return the C API's statuses and mean what its comments in adaptor.h say: every put and
+! end_frame return POVSTREAM_OK (the data was taken), POVSTREAM_DROPPED (the frame is dropped, the queue was
+! full: nothing of it is taken) or POVSTREAM_ERROR (misuse; povstream_last_error says why); begin_frame 1
+! or 0. No call stops the program.
 module povstream
   use, intrinsic :: iso_c_binding
   implicit none
@@ -131,6 +133,16 @@ module povstream
       character(kind=c_char), intent(out) :: err(*)
       integer(c_size_t), value :: err_len
     end function c_open_f
+    type(c_ptr) function c_open_dx_f(parameter_file, comm, domain, dx, endpoint, err, err_len) &
+      bind(C, name='povstream_open_dx_f')
+      import :: c_ptr, c_char, c_int, c_size_t, c_double
+      character(kind=c_char), intent(in) :: parameter_file(*), endpoint(*)
+      integer(c_int), value :: comm
+      integer(c_int), intent(in) :: domain(3)
+      real(c_double), value :: dx
+      character(kind=c_char), intent(out) :: err(*)
+      integer(c_size_t), value :: err_len
+    end function c_open_dx_f
     integer(c_int) function c_needs_field(a, field) bind(C, name='povstream_needs_field')
       import :: c_int, c_ptr, c_char
       type(c_ptr), value :: a
@@ -184,22 +196,31 @@ contains
   ! Opens the adaptor on every rank of the Fortran communicator `comm` (collective; with `use mpi_f08`
   ! pass comm%MPI_VAL). domain: interior cells in x, y, z. endpoint: the server, e.g.
   ! 'tcp://127.0.0.1:5555'; absent or '' -> $POVSTREAM_ENDPOINT -> the povray block's `server` key.
+  ! dx: the solver's cell size (physical units; values without `L` are divided by it); absent -> the
+  ! parameter file's `dx` (the solver's block, as `povstream check` reads it), else 1. Given while the
+  ! file has another dx: open fails, naming both (povstream_open_dx in adaptor.h).
   ! Returns POVSTREAM_OK, or POVSTREAM_ERROR with the reason in errmsg (vis is then not open).
-  integer function povstream_open(vis, parameter_file, comm, domain, errmsg, endpoint) result(status)
+  integer function povstream_open(vis, parameter_file, comm, domain, errmsg, endpoint, dx) result(status)
     type(povstream_adaptor), intent(out) :: vis
     character(len=*), intent(in) :: parameter_file
     integer, intent(in) :: comm
     integer, intent(in) :: domain(3)
     character(len=*), intent(out), optional :: errmsg
     character(len=*), intent(in), optional :: endpoint
+    real(c_double), intent(in), optional :: dx
     character(kind=c_char) :: err(1024)
     character(len=:), allocatable :: ep
 
     ep = ''
     if (present(endpoint)) ep = trim(endpoint)
     err(1) = c_null_char
-    vis%ptr = c_open_f(c_string(parameter_file), int(comm, c_int), int(domain, c_int), ep//c_null_char, &
-                       err, size(err, kind=c_size_t))
+    if (present(dx)) then
+      vis%ptr = c_open_dx_f(c_string(parameter_file), int(comm, c_int), int(domain, c_int), dx, &
+                            ep//c_null_char, err, size(err, kind=c_size_t))
+    else
+      vis%ptr = c_open_f(c_string(parameter_file), int(comm, c_int), int(domain, c_int), ep//c_null_char, &
+                         err, size(err, kind=c_size_t))
+    end if
     if (c_associated(vis%ptr)) then
       status = POVSTREAM_OK
       if (present(errmsg)) errmsg = ''

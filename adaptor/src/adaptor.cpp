@@ -6,10 +6,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <random>
 
 #include "cellfield.hpp"
@@ -293,10 +295,30 @@ class Adaptor::Impl {
 
 namespace {
 
+std::string format_number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", x);
+  return buf;
+}
+
 std::string choose_endpoint(const AdaptorOptions& o, const config::PovrayConfig& cfg) {
   if (!o.endpoint.empty()) return o.endpoint;
   if (const char* env = std::getenv("POVSTREAM_ENDPOINT"); env && *env) return env;
   return cfg.server;
+}
+
+// The solver's dx, else the one `povstream check` reads (the solver's block of the file), else 1. Both
+// given: they must agree, or positions and boxes in physical units would land elsewhere than check says.
+template <class Fail>
+double choose_dx(const AdaptorOptions& o, const std::optional<config::Domain>& file, const Fail& fail) {
+  const bool in_file = file && file->dx_where.line > 0;
+  if (!o.dx) return in_file ? file->dx : 1.0;
+  // Relative, and loose enough for a dx the solver holds in single precision.
+  if (in_file && std::fabs(*o.dx - file->dx) > 1e-6 * std::max(*o.dx, file->dx))
+    throw fail("open: dx " + format_number(*o.dx) + " (passed to open) is not the parameter file's dx " +
+               format_number(file->dx) + " (" + file->dx_where.str() +
+               "): pass the same, or remove one of them");
+  return *o.dx;
 }
 
 std::uint64_t new_run_id() {
@@ -319,7 +341,8 @@ std::unique_ptr<Adaptor> Adaptor::open(const AdaptorOptions& o, std::unique_ptr<
   auto fail = [&](const std::string& why) { return AdaptorError(adaptor::tag(rank) + " " + why); };
   for (int a = 0; a < 3; ++a)
     if (o.domain[a] <= 0) throw fail("open: domain must be positive in x, y and z");
-  if (!(o.dx > 0)) throw fail("open: dx must be positive");
+  if (o.dx && !(*o.dx > 0 && std::isfinite(*o.dx)))
+    throw fail("open: dx must be positive, got " + format_number(*o.dx));
 
   std::string text, status;
   if (rank == 0) {
@@ -333,11 +356,12 @@ std::unique_ptr<Adaptor> Adaptor::open(const AdaptorOptions& o, std::unique_ptr<
   comm->broadcast(text, 0);
 
   config::PovrayConfig cfg;
+  config::Domain domain;
+  domain.cells = o.domain;
   try {
-    config::Domain domain;
-    domain.cells = o.domain;
-    domain.dx = o.dx;
-    cfg = config::load_povray(config::ParameterFile::parse(text, o.parameter_file), domain);
+    const config::ParameterFile file = config::ParameterFile::parse(text, o.parameter_file);
+    domain.dx = choose_dx(o, config::find_domain(file), fail);
+    cfg = config::load_povray(file, domain);
   } catch (const config::ConfigError& e) {
     throw fail(e.what());
   }
@@ -359,7 +383,7 @@ std::unique_ptr<Adaptor> Adaptor::open(const AdaptorOptions& o, std::unique_ptr<
       c->set_parameter_path(o.parameter_file);
       c->set_parameter_text(text);
       for (int a = 0; a < 3; ++a) c->add_domain(o.domain[a]);
-      c->set_dx(o.dx);
+      c->set_dx(domain.dx);
       std::uint64_t digest = adaptor::fnv1a(text);
       for (auto& r : adaptor::read_resources(cfg, o.parameter_file)) {
         digest = adaptor::fnv1a(r.content(), digest);

@@ -1,5 +1,6 @@
 // The C API: every call catches, records the reason, and returns a status. Nothing escapes to the solver.
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include "povstream/adaptor.h"
@@ -29,6 +30,25 @@ int guarded(povstream_adaptor* a, F&& f) {
     a->last_error = "unknown error";
   }
   return POVSTREAM_ERROR;
+}
+
+povstream_adaptor* open_adaptor(const char* parameter_file, MPI_Comm comm, const int domain[3],
+                                std::optional<double> dx, const char* endpoint, char* err, size_t err_len) {
+  try {
+    povstream::AdaptorOptions o;
+    o.parameter_file = parameter_file ? parameter_file : "";
+    if (domain) o.domain = {domain[0], domain[1], domain[2]};
+    o.dx = dx;
+    o.endpoint = endpoint ? endpoint : "";
+    auto a = std::make_unique<povstream_adaptor>();
+    a->impl = povstream::Adaptor::open(o, povstream::adaptor::make_mpi_comm(comm));
+    return a.release();
+  } catch (const std::exception& e) {
+    copy_error(e.what(), err, err_len);
+  } catch (...) {
+    copy_error("[povstream adaptor] open: unknown error", err, err_len);
+  }
+  return nullptr;
 }
 
 // What a put made of the data: taken, or not, because the frame is dropped (the queue was full).
@@ -63,25 +83,22 @@ void povstream_patch_contiguous(povstream_patch* p, const int lo[3], const int h
 
 povstream_adaptor* povstream_open(const char* parameter_file, MPI_Comm comm, const int domain[3],
                                   const char* endpoint, char* err, size_t err_len) {
-  try {
-    povstream::AdaptorOptions o;
-    o.parameter_file = parameter_file ? parameter_file : "";
-    if (domain) o.domain = {domain[0], domain[1], domain[2]};
-    o.endpoint = endpoint ? endpoint : "";
-    auto a = std::make_unique<povstream_adaptor>();
-    a->impl = povstream::Adaptor::open(o, povstream::adaptor::make_mpi_comm(comm));
-    return a.release();
-  } catch (const std::exception& e) {
-    copy_error(e.what(), err, err_len);
-  } catch (...) {
-    copy_error("[povstream adaptor] open: unknown error", err, err_len);
-  }
-  return nullptr;
+  return open_adaptor(parameter_file, comm, domain, std::nullopt, endpoint, err, err_len);
 }
 
 povstream_adaptor* povstream_open_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
                                     const char* endpoint, char* err, size_t err_len) {
   return povstream_open(parameter_file, MPI_Comm_f2c(comm), domain, endpoint, err, err_len);
+}
+
+povstream_adaptor* povstream_open_dx(const char* parameter_file, MPI_Comm comm, const int domain[3],
+                                     double dx, const char* endpoint, char* err, size_t err_len) {
+  return open_adaptor(parameter_file, comm, domain, dx, endpoint, err, err_len);
+}
+
+povstream_adaptor* povstream_open_dx_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
+                                       double dx, const char* endpoint, char* err, size_t err_len) {
+  return povstream_open_dx(parameter_file, MPI_Comm_f2c(comm), domain, dx, endpoint, err, err_len);
 }
 
 int povstream_needs_field(const povstream_adaptor* a, const char* field) {

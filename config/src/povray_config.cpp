@@ -551,6 +551,7 @@ std::optional<Domain> find_domain(const ParameterFile& file) {
     }
     if (const Key* dx = b.find_key("dx")) {
       d.dx = number(*dx, none);
+      d.dx_where = dx->value.where;
       if (!(d.dx > 0)) bad_value(*dx, "a positive cell size");
     }
     return d;

@@ -1505,6 +1505,59 @@ TEST(AdaptorResync, AQuietRankSendsHeartbeatsAndStaysAlive) {
 
 namespace {
 
+// The cell size the server was told (rank 0's Config), once the adaptor has closed.
+double config_dx(const TestServer& server) {
+  for (const auto& m : server.messages())
+    if (const auto h = header_of(m[0]); h.has_config()) return h.config().dx();
+  ADD_FAILURE() << "no Config arrived";
+  return 0;
+}
+
+const char* kDxPrm = R"(
+lbm { domain <8,6,4>; dx 0.5; }
+povray { close_timeout 5; camera { position <2,1.5,10>; lookAt L <4,3,2>; } }
+)";
+
+// `povstream check` takes dx from the solver's block; so does open when the solver does not pass one,
+// and a solver that passes another is told, with both values and the file.
+TEST(AdaptorDx, ComesFromTheSolverOrTheParameterFileAndTheTwoMustAgree) {
+  TempDir dir;
+  povstream::AdaptorOptions o;
+  o.parameter_file = dir.file("dx.prm", kDxPrm);
+  o.domain = {8, 6, 4};
+  {
+    TestServer server;
+    o.endpoint = server.endpoint();
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->close();
+    EXPECT_EQ(config_dx(server), 0.5) << "the file's dx, as povstream check uses it";
+  }
+  {
+    TestServer server;
+    o.endpoint = server.endpoint();
+    o.dx = 0.5;
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->close();
+    EXPECT_EQ(config_dx(server), 0.5);
+  }
+  o.endpoint = unused_endpoint();
+  o.dx = 0.25;
+  try {
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+    ADD_FAILURE() << "open took dx 0.25 against the file's dx 0.5";
+  } catch (const povstream::AdaptorError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("open: dx 0.25"), std::string::npos) << m;
+    EXPECT_NE(m.find("the parameter file's dx 0.5 (" + o.parameter_file + ":2:"), std::string::npos) << m;
+  }
+  {
+    TestServer server;
+    o.endpoint = server.endpoint();
+    o.parameter_file = dir.file("nodx.prm", "lbm { domain <8,6,4>; }\npovray { close_timeout 5; }\n");
+    o.dx = 0.25;
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->close();
+    EXPECT_EQ(config_dx(server), 0.25) << "the solver's dx where the file has none";
+  }
+}
+
 // The C API takes an MPI communicator: MPI is started for the tests that use it, as a singleton (no
 // mpiexec), and finished at exit.
 MPI_Comm mpi_world() {
@@ -1515,6 +1568,47 @@ MPI_Comm mpi_world() {
     std::atexit([] { MPI_Finalize(); });
   }
   return MPI_COMM_WORLD;
+}
+
+TEST(AdaptorCApi, OpenWithoutDxTakesTheParameterFilesDx) {
+  TestServer server;
+  TempDir dir;
+  const std::string prm = dir.file("dx.prm", kDxPrm);
+  const int domain[3] = {8, 6, 4};
+  char err[512] = "";
+  povstream_adaptor* a =
+      povstream_open(prm.c_str(), mpi_world(), domain, server.endpoint().c_str(), err, sizeof err);
+  ASSERT_NE(a, nullptr) << err;
+  povstream_close(a);
+  EXPECT_EQ(config_dx(server), 0.5);
+}
+
+// The solver's dx from C (and, through povstream_open_dx_f, Fortran): taken when the file agrees, refused
+// with both values and the file when it does not, and refused when it is not a cell size.
+TEST(AdaptorCApi, OpenDxPassesTheSolversDxAndRefusesAnotherThanTheFiles) {
+  TempDir dir;
+  const std::string prm = dir.file("dx.prm", kDxPrm);
+  const int domain[3] = {8, 6, 4};
+  char err[512] = "";
+  {
+    TestServer server;
+    povstream_adaptor* a =
+        povstream_open_dx(prm.c_str(), mpi_world(), domain, 0.5, server.endpoint().c_str(), err, sizeof err);
+    ASSERT_NE(a, nullptr) << err;
+    povstream_close(a);
+    EXPECT_EQ(config_dx(server), 0.5);
+  }
+  EXPECT_EQ(
+      povstream_open_dx(prm.c_str(), mpi_world(), domain, 0.1, unused_endpoint().c_str(), err, sizeof err),
+      nullptr);
+  EXPECT_NE(std::string(err).find("open: dx 0.1 (passed to open) is not the parameter file's dx 0.5 (" + prm +
+                                  ":2:"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(povstream_open_dx_f(prm.c_str(), MPI_Comm_c2f(mpi_world()), domain, 0.0,
+                                unused_endpoint().c_str(), err, sizeof err),
+            nullptr);
+  EXPECT_NE(std::string(err).find("open: dx must be positive, got 0"), std::string::npos) << err;
 }
 
 // A 32^3 domain with one block of every kind of data, each larger than a queue of 0.001 MB: with such a

@@ -123,12 +123,21 @@ void povstream_patch_contiguous(povstream_patch* patch, const int lo[3], const i
 
 /* Opens the adaptor on every rank of `comm` (collective).
  * endpoint: the server, e.g. "tcp://127.0.0.1:5555"; NULL/"" -> $POVSTREAM_ENDPOINT -> `server` key.
- * domain:   interior cells in x, y, z. Returns NULL on error and writes the reason to err. */
+ * domain:   interior cells in x, y, z. Returns NULL on error and writes the reason to err.
+ * The cell size dx (values without `L` are divided by it) is the parameter file's `dx`, in the solver's
+ * block beside `domain` (what `povstream check` uses), else 1: povstream_open_dx passes the solver's. */
 povstream_adaptor* povstream_open(const char* parameter_file, MPI_Comm comm, const int domain[3],
                                   const char* endpoint, char* err, size_t err_len);
 /* The same with a Fortran communicator handle. */
 povstream_adaptor* povstream_open_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
                                     const char* endpoint, char* err, size_t err_len);
+/* povstream_open with the solver's cell size dx (> 0, physical units). If the parameter file gives a `dx`
+ * too, the two must agree (to 1e-6 relative): else open fails, naming both values and the file. */
+povstream_adaptor* povstream_open_dx(const char* parameter_file, MPI_Comm comm, const int domain[3],
+                                     double dx, const char* endpoint, char* err, size_t err_len);
+/* The same with a Fortran communicator handle. */
+povstream_adaptor* povstream_open_dx_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
+                                       double dx, const char* endpoint, char* err, size_t err_len);
 
 /* 1 if the scene needs this field (a solver may skip computing the others), else 0. */
 int povstream_needs_field(const povstream_adaptor* a, const char* field);

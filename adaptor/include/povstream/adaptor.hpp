@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -27,8 +28,11 @@ class AdaptorError : public std::runtime_error {
 struct AdaptorOptions {
   std::string parameter_file;
   std::array<int, 3> domain{0, 0, 0};  // interior cells in x, y, z
-  double dx = 1.0;                     // physical size of a cell (values without `L` are divided by it)
-  std::string endpoint;                // "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
+  // Physical size of a cell: values without `L` are divided by it. Unset: the parameter file's `dx` (in
+  // the solver's block, beside `domain`, as `povstream check` reads it), else 1. Set while the file has
+  // another dx: open fails, naming both.
+  std::optional<double> dx;
+  std::string endpoint;  // "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
 };
 
 enum class FrameStatus { Ok, Dropped };
@@ -38,6 +42,7 @@ using FrameStats = povstream_frame_stats;
 class Adaptor {
  public:
   // Collective over comm. Throws AdaptorError (on every rank alike) if the configuration is unusable.
+  // The run's dx is options.dx if set, else the parameter file's, else 1 (see AdaptorOptions::dx).
   static std::unique_ptr<Adaptor> open(const AdaptorOptions& options, std::unique_ptr<adaptor::Comm> comm);
   ~Adaptor();
   Adaptor(const Adaptor&) = delete;

@@ -43,6 +43,10 @@ program attach_f
     call check(.false., 'open of a missing parameter file did not fail')
   call check(index(err, '.missing') > 0, 'open error does not name the file: '//trim(err))
   call check(povstream_last_error(none) == 'no adaptor', 'last_error of a handle never opened')
+  ! The solver's dx reaches the C API: one that is not a cell size is refused.
+  if (povstream_open(vis, prm, MPI_COMM_WORLD, [nx, ny, nz*nranks], err, dx=0.0_c_double) /= POVSTREAM_ERROR) &
+    call check(.false., 'open with dx 0 did not fail')
+  call check(index(err, 'dx must be positive') > 0, 'dx error: '//trim(err))
 
   if (povstream_open(vis, prm, MPI_COMM_WORLD, [nx, ny, nz*nranks], err) /= POVSTREAM_OK) then
     write (error_unit, '(a, i0, 2a)') 'attach_f rank ', rank, ': ', trim(err)

@@ -184,7 +184,8 @@ struct PovrayConfig {
 PovrayConfig load_povray(const ParameterFile& file, const Domain& domain);
 
 // The solver's own idea of the domain: the first top-level block other than povray with a key
-// `domain <X,Y,Z>` (and optionally `dx`); Domain::where is that key's value. nullopt if none.
+// `domain <X,Y,Z>` (and optionally `dx`); Domain::where and Domain::dx_where are those keys' values.
+// nullopt if none.
 std::optional<Domain> find_domain(const ParameterFile& file);
 
 // Human-readable summary of what was understood (blocks, DensFields with resolved boxes, cameras,
