@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -1077,6 +1078,41 @@ TEST(AdaptorCellField, RejectsBadFlagPatchesWithClearErrors) {
   a->end_frame();
 }
 
+// A u8 flag field cannot carry 256 (SOLID): rather than a CellField that never selects a cell, put_flags
+// says so, naming the CellField, the value and the type; a u16 field of the same cells is taken.
+TEST(AdaptorCellField, AFlagValueWiderThanTheFlagFieldIsAnError) {
+  TempDir dir;
+  auto a = open_cells(dir, unused_endpoint(), R"(
+lbm { domain <8,6,4>; }
+povray { close_timeout 1; CellField { flag { value 1; } flag { value SOLID; } } CellField { field WIDE; flag { value 65536; } } }
+)");
+  ASSERT_TRUE(a->begin_frame(0));
+  auto narrow = channel_flags<std::uint8_t>();
+  try {
+    a->put_flags("FLAG_FIELD", narrow.patch(POVSTREAM_UINT8));
+    ADD_FAILURE() << "a u8 flag field was taken for the value 256";
+  } catch (const povstream::AdaptorError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("put_flags('FLAG_FIELD'): CellField 0 ("), std::string::npos) << m;
+    EXPECT_NE(m.find("cells.prm:3:"), std::string::npos) << m;
+    EXPECT_NE(m.find("flag 1 has value 256, which needs a u16 or u32 flag field; this one is u8"),
+              std::string::npos)
+        << m;
+  }
+  auto wide = channel_flags<std::uint16_t>();
+  a->put_flags("FLAG_FIELD", wide.patch(POVSTREAM_UINT16));
+  try {
+    a->put_flags("WIDE", wide.patch(POVSTREAM_UINT16));
+    ADD_FAILURE() << "a u16 flag field was taken for the value 65536";
+  } catch (const povstream::AdaptorError& e) {
+    EXPECT_NE(std::string(e.what()).find("CellField 1 ("), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("value 65536, which needs a u32 flag field; this one is u16"),
+              std::string::npos)
+        << e.what();
+  }
+  a->end_frame();
+}
+
 }  // namespace
 
 namespace {
@@ -1530,3 +1566,194 @@ TEST(AdaptorResync, AQuietRankSendsHeartbeatsAndStaysAlive) {
     EXPECT_EQ(h.run_id(), header_of(server.messages()[0][0]).run_id());
   }
 }
+
+namespace {
+
+// The cell size the server was told (rank 0's Config), once the adaptor has closed.
+double config_dx(const TestServer& server) {
+  for (const auto& m : server.messages())
+    if (const auto h = header_of(m[0]); h.has_config()) return h.config().dx();
+  ADD_FAILURE() << "no Config arrived";
+  return 0;
+}
+
+const char* kDxPrm = R"(
+lbm { domain <8,6,4>; dx 0.5; }
+povray { close_timeout 5; camera { position <2,1.5,10>; lookAt L <4,3,2>; } }
+)";
+
+// `povstream check` takes dx from the solver's block; so does open when the solver does not pass one,
+// and a solver that passes another is told, with both values and the file.
+TEST(AdaptorDx, ComesFromTheSolverOrTheParameterFileAndTheTwoMustAgree) {
+  TempDir dir;
+  povstream::AdaptorOptions o;
+  o.parameter_file = dir.file("dx.prm", kDxPrm);
+  o.domain = {8, 6, 4};
+  {
+    TestServer server;
+    o.endpoint = server.endpoint();
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->close();
+    EXPECT_EQ(config_dx(server), 0.5) << "the file's dx, as povstream check uses it";
+  }
+  {
+    TestServer server;
+    o.endpoint = server.endpoint();
+    o.dx = 0.5;
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->close();
+    EXPECT_EQ(config_dx(server), 0.5);
+  }
+  o.endpoint = unused_endpoint();
+  o.dx = 0.25;
+  try {
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+    ADD_FAILURE() << "open took dx 0.25 against the file's dx 0.5";
+  } catch (const povstream::AdaptorError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("open: dx 0.25"), std::string::npos) << m;
+    EXPECT_NE(m.find("the parameter file's dx 0.5 (" + o.parameter_file + ":2:"), std::string::npos) << m;
+  }
+  {
+    TestServer server;
+    o.endpoint = server.endpoint();
+    o.parameter_file = dir.file("nodx.prm", "lbm { domain <8,6,4>; }\npovray { close_timeout 5; }\n");
+    o.dx = 0.25;
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->close();
+    EXPECT_EQ(config_dx(server), 0.25) << "the solver's dx where the file has none";
+  }
+}
+
+// The C API takes an MPI communicator: MPI is started for the tests that use it, as a singleton (no
+// mpiexec), and finished at exit.
+MPI_Comm mpi_world() {
+  int up = 0;
+  MPI_Initialized(&up);
+  if (!up) {
+    MPI_Init(nullptr, nullptr);
+    std::atexit([] { MPI_Finalize(); });
+  }
+  return MPI_COMM_WORLD;
+}
+
+TEST(AdaptorCApi, OpenWithoutDxTakesTheParameterFilesDx) {
+  TestServer server;
+  TempDir dir;
+  const std::string prm = dir.file("dx.prm", kDxPrm);
+  const int domain[3] = {8, 6, 4};
+  char err[512] = "";
+  povstream_adaptor* a =
+      povstream_open(prm.c_str(), mpi_world(), domain, server.endpoint().c_str(), err, sizeof err);
+  ASSERT_NE(a, nullptr) << err;
+  povstream_close(a);
+  EXPECT_EQ(config_dx(server), 0.5);
+}
+
+// The solver's dx from C (and, through povstream_open_dx_f, Fortran): taken when the file agrees, refused
+// with both values and the file when it does not, and refused when it is not a cell size.
+TEST(AdaptorCApi, OpenDxPassesTheSolversDxAndRefusesAnotherThanTheFiles) {
+  TempDir dir;
+  const std::string prm = dir.file("dx.prm", kDxPrm);
+  const int domain[3] = {8, 6, 4};
+  char err[512] = "";
+  {
+    TestServer server;
+    povstream_adaptor* a =
+        povstream_open_dx(prm.c_str(), mpi_world(), domain, 0.5, server.endpoint().c_str(), err, sizeof err);
+    ASSERT_NE(a, nullptr) << err;
+    povstream_close(a);
+    EXPECT_EQ(config_dx(server), 0.5);
+  }
+  EXPECT_EQ(
+      povstream_open_dx(prm.c_str(), mpi_world(), domain, 0.1, unused_endpoint().c_str(), err, sizeof err),
+      nullptr);
+  EXPECT_NE(std::string(err).find("open: dx 0.1 (passed to open) is not the parameter file's dx 0.5 (" + prm +
+                                  ":2:"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(povstream_open_dx_f(prm.c_str(), MPI_Comm_c2f(mpi_world()), domain, 0.0,
+                                unused_endpoint().c_str(), err, sizeof err),
+            nullptr);
+  EXPECT_NE(std::string(err).find("open: dx must be positive, got 0"), std::string::npos) << err;
+}
+
+// A 32^3 domain with one block of every kind of data, each larger than a queue of 0.001 MB: with such a
+// queue every put_* is the one that drops its frame, whichever comes first.
+struct EveryKind {
+  static constexpr int n = 32, g = 1, cells = (n + 2) * (n + 2) * (n + 2);
+  std::vector<float> dens = std::vector<float>(cells, 1.0f), fill = std::vector<float>(cells);
+  std::vector<std::uint8_t> flags = std::vector<std::uint8_t>(cells);
+  std::vector<povstream_object> objects = std::vector<povstream_object>(100);
+  povstream_patch dens_patch, fill_patch, flag_patch;
+  EveryKind() {
+    for (int i = 0; i < cells; ++i) fill[i] = float(i % 2), flags[i] = std::uint8_t(1 + i % 2);
+    const int lo[3] = {1, 1, 1}, hi[3] = {n, n, n};
+    povstream_patch_contiguous(&dens_patch, lo, hi, g, dens.data(), POVSTREAM_FLOAT32, 1, 0);
+    povstream_patch_contiguous(&fill_patch, lo, hi, g, fill.data(), POVSTREAM_FLOAT32, 1, 0);
+    povstream_patch_contiguous(&flag_patch, lo, hi, g, flags.data(), POVSTREAM_UINT8, 1, 0);
+    for (std::size_t k = 0; k < objects.size(); ++k) objects[k] = sphere(k, 16, 16, 16);
+  }
+  // put_field, put_flags, put_objects, put_fill_levels, in that order.
+  int put(povstream_adaptor* a, int which) {
+    switch (which) {
+      case 0:
+        return povstream_put_field(a, "FIELD_DENS", &dens_patch);
+      case 1:
+        return povstream_put_flags(a, "FLAG_FIELD", &flag_patch);
+      case 2:
+        return povstream_put_objects(a, objects.data(), objects.size());
+      default:
+        return povstream_put_fill_levels(a, &fill_patch, nullptr);
+    }
+  }
+};
+
+povstream_adaptor* open_every_kind(const TempDir& dir, double queue_mb) {
+  const std::string prm = dir.file(
+      "kinds.prm", "lbm { domain <32,32,32>; }\npovray { spacing 1; queue_mb " + std::to_string(queue_mb) +
+                       "; close_timeout 1;\n"
+                       "  DensField { field FIELD_DENS; range 0..1; precision 1; }\n"
+                       "  CellField { flag { value 1; } }\n}\n"
+                       "freesurface { smoothsurface 0.5; }\n");
+  const int domain[3] = {EveryKind::n, EveryKind::n, EveryKind::n};
+  char err[512] = "";
+  povstream_adaptor* a =
+      povstream_open(prm.c_str(), mpi_world(), domain, unused_endpoint().c_str(), err, sizeof err);
+  EXPECT_NE(a, nullptr) << err;
+  return a;
+}
+
+// One rule for every put_*: POVSTREAM_OK when the data was taken, POVSTREAM_DROPPED when the frame is
+// dropped (the queue is full, so nothing of it was taken), whichever call dropped it.
+TEST(AdaptorCApi, EveryPutSaysDroppedWhenItsFrameIsDropped) {
+  EveryKind data;
+  TempDir dir;
+  {
+    povstream_adaptor* a = open_every_kind(dir, 64);
+    ASSERT_NE(a, nullptr);
+    ASSERT_EQ(povstream_begin_frame(a, 0), 1);
+    for (int which = 0; which < 4; ++which)
+      EXPECT_EQ(data.put(a, which), POVSTREAM_OK) << "put " << which << ": " << povstream_last_error(a);
+    EXPECT_EQ(povstream_end_frame(a, nullptr), POVSTREAM_OK);
+    povstream_close(a);
+  }
+  povstream_adaptor* a = open_every_kind(dir, 0.001);
+  ASSERT_NE(a, nullptr);
+  for (int first = 0; first < 4; ++first) {
+    ASSERT_EQ(povstream_begin_frame(a, first), 1);
+    for (int k = 0; k < 4; ++k) {
+      const int which = (first + k) % 4;
+      EXPECT_EQ(data.put(a, which), POVSTREAM_DROPPED)
+          << "put " << which << " after put " << first << " dropped the frame: " << povstream_last_error(a);
+    }
+    povstream_frame_stats st{};
+    EXPECT_EQ(povstream_end_frame(a, &st), POVSTREAM_DROPPED);
+    EXPECT_EQ(st.dropped, 1);
+    EXPECT_EQ(st.frames_dropped, std::uint64_t(first + 1));
+  }
+  // Misuse is an error, dropped frame or not.
+  ASSERT_EQ(povstream_begin_frame(a, 4), 1);
+  EXPECT_EQ(povstream_put_field(a, "FIELD_DENS", nullptr), POVSTREAM_ERROR);
+  EXPECT_EQ(povstream_put_flags(a, "FLAG_FIELD", &data.dens_patch), POVSTREAM_ERROR);
+  povstream_close(a);
+}
+
+}  // namespace

@@ -33,10 +33,17 @@ extern "C" {
 
 typedef struct povstream_adaptor povstream_adaptor;
 
+/* What every put_* (put_field, put_flags, put_objects, put_fill_levels) and end_frame return, alike:
+ *   POVSTREAM_OK       the data was taken (copied) for the frame;
+ *   POVSTREAM_DROPPED  the frame is dropped: the queue was full (policy `drop`, or `block` after
+ *                      `block_timeout`), so this call's data was not taken, nor will any later put's of the
+ *                      same frame be; counted, the solver goes on (the next frame starts afresh);
+ *   POVSTREAM_ERROR    misuse (bad arguments, outside a frame, a flag value the flag field cannot hold, an
+ *                      invalid object): see povstream_last_error; wins over DROPPED. */
 typedef enum povstream_status {
   POVSTREAM_OK = 0,
-  POVSTREAM_ERROR = -1,  /* bad arguments or state; see povstream_last_error */
-  POVSTREAM_DROPPED = -2 /* the frame was dropped (queue full); counted, nothing else happens */
+  POVSTREAM_ERROR = -1,
+  POVSTREAM_DROPPED = -2
 } povstream_status;
 
 /* Fields (put_field) are floating point; flag fields (put_flags) are unsigned integers. */
@@ -116,12 +123,21 @@ void povstream_patch_contiguous(povstream_patch* patch, const int lo[3], const i
 
 /* Opens the adaptor on every rank of `comm` (collective).
  * endpoint: the server, e.g. "tcp://127.0.0.1:5555"; NULL/"" -> $POVSTREAM_ENDPOINT -> `server` key.
- * domain:   interior cells in x, y, z. Returns NULL on error and writes the reason to err. */
+ * domain:   interior cells in x, y, z. Returns NULL on error and writes the reason to err.
+ * The cell size dx (values without `L` are divided by it) is the parameter file's `dx`, in the solver's
+ * block beside `domain` (what `povstream check` uses), else 1: povstream_open_dx passes the solver's. */
 povstream_adaptor* povstream_open(const char* parameter_file, MPI_Comm comm, const int domain[3],
                                   const char* endpoint, char* err, size_t err_len);
 /* The same with a Fortran communicator handle. */
 povstream_adaptor* povstream_open_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
                                     const char* endpoint, char* err, size_t err_len);
+/* povstream_open with the solver's cell size dx (> 0, physical units). If the parameter file gives a `dx`
+ * too, the two must agree (to 1e-6 relative): else open fails, naming both values and the file. */
+povstream_adaptor* povstream_open_dx(const char* parameter_file, MPI_Comm comm, const int domain[3],
+                                     double dx, const char* endpoint, char* err, size_t err_len);
+/* The same with a Fortran communicator handle. */
+povstream_adaptor* povstream_open_dx_f(const char* parameter_file, MPI_Fint comm, const int domain[3],
+                                       double dx, const char* endpoint, char* err, size_t err_len);
 
 /* 1 if the scene needs this field (a solver may skip computing the others), else 0. */
 int povstream_needs_field(const povstream_adaptor* a, const char* field);
@@ -129,28 +145,31 @@ int povstream_needs_field(const povstream_adaptor* a, const char* field);
 /* 1: this step is written, put the fields; 0: not written, skip; POVSTREAM_ERROR. */
 int povstream_begin_frame(povstream_adaptor* a, int64_t step);
 /* Hands over one local block of a field (any number of blocks per rank). The data is copied (only
- * the cells inside DensField boxes) before the call returns. */
+ * the cells inside DensField boxes) before the call returns. Returns a povstream_status. */
 int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 /* Hands over one local block of a flag field (u8, u16 or u32 flags, components 1, any strides: the same
  * patch description as fields). `field` names the flag field; a CellField without `field` shows
  * "FLAG_FIELD". Only each CellField flag's selection of the block's cells travels, and only when it
  * changed since the last time it was sent (every POVSTREAM_FULL_MASK_EVERY frames it is sent whole, so a
- * server that attaches later gets it). The flags are read before the call returns. */
+ * server that attaches later gets it). The flags are read before the call returns. A CellField flag value
+ * with bits the patch's type cannot hold (256 in a u8 field) is POVSTREAM_ERROR, naming the CellField, the
+ * value and the type: no cell could ever carry it. Returns a povstream_status. */
 int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 #define POVSTREAM_FULL_MASK_EVERY 32
 /* Puts object states this rank owns for the current frame (any number of calls per frame). Each object
  * is validated: finite numbers, known shape, positive size, |q| within 1e-3 of 1 (normalized then);
  * an invalid one is not sent, counted (stats.objects_rejected) and named in povstream_last_error;
- * the valid ones travel. Returns POVSTREAM_OK, POVSTREAM_DROPPED, or POVSTREAM_ERROR if any was rejected.
+ * the valid ones travel. Returns a povstream_status: POVSTREAM_ERROR if any was rejected.
  * The solver calls it on the rank that owns each object (e.g. the rank whose block holds its centre): the
  * server keys objects by id, and of two ranks reporting the same id in one frame keeps the lower rank's. */
 int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects, size_t count);
 /* Puts one local block of fill levels (0 gas .. 1 liquid; FLOAT32 or FLOAT64, one component) for the
  * `freesurface` block, and optionally the solver's interface normals (3 components, same block; NULL if
  * none). Only the band of cells the surface can pass through travels, plus a compact description of the
- * rest. Returns POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. */
-int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill, const povstream_patch* normals);
-/* Ends the frame: POVSTREAM_OK, POVSTREAM_DROPPED or POVSTREAM_ERROR. stats may be NULL. */
+ * rest. Returns a povstream_status. */
+int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill,
+                              const povstream_patch* normals);
+/* Ends the frame: a povstream_status (DROPPED if the frame was dropped). stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
 /* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns
  * on stderr if the server never answered or did not confirm every frame. Never hangs. a may be NULL. */

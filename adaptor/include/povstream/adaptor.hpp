@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -27,8 +28,11 @@ class AdaptorError : public std::runtime_error {
 struct AdaptorOptions {
   std::string parameter_file;
   std::array<int, 3> domain{0, 0, 0};  // interior cells in x, y, z
-  double dx = 1.0;                     // physical size of a cell (values without `L` are divided by it)
-  std::string endpoint;                // "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
+  // Physical size of a cell: values without `L` are divided by it. Unset: the parameter file's `dx` (in
+  // the solver's block, beside `domain`, as `povstream check` reads it), else 1. Set while the file has
+  // another dx: open fails, naming both.
+  std::optional<double> dx;
+  std::string endpoint;  // "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
 };
 
 enum class FrameStatus { Ok, Dropped };
@@ -38,6 +42,7 @@ using FrameStats = povstream_frame_stats;
 class Adaptor {
  public:
   // Collective over comm. Throws AdaptorError (on every rank alike) if the configuration is unusable.
+  // The run's dx is options.dx if set, else the parameter file's, else 1 (see AdaptorOptions::dx).
   static std::unique_ptr<Adaptor> open(const AdaptorOptions& options, std::unique_ptr<adaptor::Comm> comm);
   ~Adaptor();
   Adaptor(const Adaptor&) = delete;
@@ -47,7 +52,7 @@ class Adaptor {
   // True if this step is written (step % spacing == 0): put the fields, then end_frame.
   bool begin_frame(std::int64_t step);
   // Copies the cells of `patch` that lie in DensField boxes fed by `field`. Throws AdaptorError on bad
-  // arguments; a full queue is not an error (the frame is dropped and counted).
+  // arguments; a full queue is not an error (the frame is dropped and counted: frame_dropped()).
   void put_field(std::string_view field, const povstream_patch& patch);
   // Copies, for every CellField fed by the flag field `field` (a CellField without `field` shows
   // "FLAG_FIELD"), which cells of `patch` carry each of its flags; sent only when that changed (see
@@ -66,6 +71,9 @@ class Adaptor {
   // Only the band the surface's mesh reads travels, with a liquid/gas mask of the rest (docs/SCENE.md).
   // Throws AdaptorError on bad arguments or without a freesurface block; a full queue drops the frame.
   void put_fill_levels(const povstream_patch& fill, const povstream_patch* normals = nullptr);
+  // True while the open frame is dropped (the queue was full): a put in it took nothing, and the puts
+  // after it take nothing either. What the C API's puts return as POVSTREAM_DROPPED.
+  bool frame_dropped() const;
   FrameStatus end_frame(FrameStats* stats = nullptr);
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;

@@ -81,6 +81,10 @@ struct FlagName {
 };
 const std::vector<FlagName>& flag_names();
 
+// The flag field types whose values can carry every bit of a flag `value`: "u8, u16 or u32", "u16 or
+// u32" (256 and up) or "u32" (65536 and up). A flag field of a narrower type never has those bits.
+const char* flag_types_that_hold(std::uint32_t value);
+
 // The solver's top-level `freesurface { povvistype N; smoothsurface ISO; }` block (report Listing 12). With
 // `smoothsurface` the free surface is one welded triangle mesh at that fill level; without it, glyph mode:
 // the surface's points drawn with their normals as small cones (at fill level 0.5).
@@ -180,7 +184,8 @@ struct PovrayConfig {
 PovrayConfig load_povray(const ParameterFile& file, const Domain& domain);
 
 // The solver's own idea of the domain: the first top-level block other than povray with a key
-// `domain <X,Y,Z>` (and optionally `dx`); Domain::where is that key's value. nullopt if none.
+// `domain <X,Y,Z>` (and optionally `dx`); Domain::where and Domain::dx_where are those keys' values.
+// nullopt if none.
 std::optional<Domain> find_domain(const ParameterFile& file);
 
 // Human-readable summary of what was understood (blocks, DensFields with resolved boxes, cameras,
