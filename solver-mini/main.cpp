@@ -4,8 +4,9 @@
 //   mpiexec -n 4 lbm-mini cases/canal.prm [--steps N] [--dump-fields PREFIX]
 //   lbm-mini --check cases/canal.prm
 //
-// Exit codes of a run: 0 done, 1 usage or parameter-file error, 2 the adaptor could not be opened or
-// failed, 3 the run became unstable (NaN, or |u| above maxVelocity).
+// Exit codes of a run: 0 done; 1 a runtime failure (an adaptor call failed, the field dump could not be
+// written); 2 a usage or configuration error (command line, parameter file, or an adaptor that could not
+// be opened on it); 3 the run became unstable (NaN, or |u| above maxVelocity).
 // Exit codes of --check (povstream check's convention): 0 valid, 2 invalid file or usage error.
 #include <mpi.h>
 
