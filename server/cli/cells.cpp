@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 #include <vector>
@@ -79,12 +80,14 @@ int run_cells(const std::string& in, const std::string& dims_text, const std::st
     return 2;
   }
 
+  // A file of another size than --dims and --type say is a usage error (nothing was done), as for df3 and
+  // mesh; checked before reading it all.
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  if (const auto size = std::filesystem::file_size(in); size != n * vsize)
+    throw UsageError("--in: " + in + " has " + std::to_string(size) + " bytes; --dims " + dims_text + " of " +
+                     type + " needs " + std::to_string(n * vsize));
   const auto t_read = std::chrono::steady_clock::now();
   const std::string raw = scene::read_file(in);
-  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
-  if (raw.size() != n * vsize)
-    throw std::runtime_error(in + ": size " + std::to_string(raw.size()) + " bytes does not match dims " +
-                             dims_text + " of " + type + " (" + std::to_string(n * vsize) + " bytes)");
   const double read_s = seconds_since(t_read);
 
   // The reference the builder is measured against: one copy of the raw flag field.
@@ -148,7 +151,9 @@ Command add_cells(CLI::App& app) {
     bool wireframe = false, bits = false;
   };
   auto o = std::make_shared<Opts>();
-  sub->add_option("--in", o->in, "raw voxel file, x fastest, little-endian")->required();
+  sub->add_option("--in", o->in, "raw voxel file, x fastest, little-endian")
+      ->required()
+      ->check(regular_file());
   sub->add_option("--dims", o->dims, "dimensions X,Y,Z")->required();
   sub->add_option("--type", o->type, "u8, u16 or u32")->capture_default_str();
   sub->add_option("--flag", o->flags, "V[,V...]: the cells whose value is one of these (see --bits)")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# `povstream cells`: a raw voxel file to an include of boxes. Usage errors exit 2 with the cause, a bad
-# file exits 1 naming it, and the include it writes renders in the real POV-Ray exactly as the one with
-# one box per cell (u8, u16 and u32 fields, several flag values, the wireframe).
+# `povstream cells`: a raw voxel file to an include of boxes. Usage errors (a missing or wrongly sized
+# --in too, as for df3 and mesh) exit 2 with the cause, and the include it writes renders in the real
+# POV-Ray exactly as the one with one box per cell (u8, u16 and u32 fields, several flag values, the
+# wireframe).
 #   cells_cli.sh POVSTREAM POVRAY
 source "$(dirname "$0")/../config/cli_lib.sh"
 POVSTREAM="$1"
@@ -32,8 +33,9 @@ expect 2 "--type must be u8, u16 or u32, not 'f32'" "$POVSTREAM" cells --in f8.r
 expect 2 "dims must be X,Y,Z" "$POVSTREAM" cells --in f8.raw --dims 12,10 --flag 1 --out a.inc
 expect 2 "--flag: '300' is not a value 0..255" "$POVSTREAM" cells --in f8.raw --dims 12,10,6 --flag 1,300 --out a.inc
 expect 2 "--flag: 'x' is not a value" "$POVSTREAM" cells --in f8.raw --dims 12,10,6 --type u16 --flag x --out a.inc
-expect 1 "nope.raw" "$POVSTREAM" cells --in nope.raw --dims 12,10,6 --flag 1 --out a.inc
-expect 1 "f16.raw: size 1440 bytes does not match dims 12,10,6 of u8 \(720 bytes\)" \
+expect 2 "--in: nope.raw does not exist" "$POVSTREAM" cells --in nope.raw --dims 12,10,6 --flag 1 --out a.inc
+expect 2 "--in: \. is a directory, not a regular file" "$POVSTREAM" cells --in . --dims 12,10,6 --flag 1 --out a.inc
+expect 2 "--in: f16.raw has 1440 bytes; --dims 12,10,6 of u8 needs 720" \
   "$POVSTREAM" cells --in f16.raw --dims 12,10,6 --flag 1 --out a.inc
 [[ ! -e a.inc ]] || failed "a refused command wrote a.inc"
 
