@@ -24,13 +24,15 @@ int main(int argc, char** argv) {
       "Solvers stream through the adaptor to `povstream serve`, which writes the waLBerla POV-Ray scene\n"
       "(Globals.inc, Cam<N>.pov, dat/, res/, png/) and optionally renders it.",
       "povstream"};
-  app.footer(kExitStatus);
   app.require_subcommand(1);
   spdlog::set_pattern("[%H:%M:%S.%e] [povstream] [%^%l%$] %v");
   const Command commands[] = {add_serve(app), add_render(app), add_movie(app), add_df3(app),
                               add_check(app), add_cells(app),  add_mesh(app),  add_keygen(app)};
   for (const auto& c : commands)
     c.app->footer(c.app->get_footer().empty() ? kExitStatus : c.app->get_footer() + "\n\n" + kExitStatus);
+  // Only now: CLI11 copies the app's footer into every subcommand made after it is set, and the loop above
+  // would add it a second time.
+  app.footer(kExitStatus);
   std::string names;
   for (const auto& c : commands) names += (names.empty() ? "" : ", ") + c.app->get_name();
   // CLI11 would say "A subcommand is required" for a misspelt one too.

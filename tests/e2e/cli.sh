@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# The command line: --help everywhere, `check` on the project's own case and on broken input; on the
+# The command line: --help everywhere (the exit statuses once), `check` on the project's own case and on broken input; on the
 # report's Listing 4 too when ../shared (not part of the repository) is there.
 source "$(dirname "$0")/lib.sh"
 LISTINGS="${POVSTREAM_SHARED_DIR:-$HERE/../../../shared}/seed/listings"
-for sub in "" serve render movie df3 check; do
+# Every subcommand's help ends with the exit statuses, once (CLI11 copies the app's footer into each
+# subcommand made after it is set).
+for sub in "" serve render movie df3 check cells mesh keygen; do
   "$BIN/povstream" $sub --help > "$WORK/help.txt" || fail "povstream $sub --help failed"
   [[ -s "$WORK/help.txt" ]] || fail "povstream $sub --help printed nothing"
+  n=$(grep -c "^Exit status (every subcommand)" "$WORK/help.txt" || true)
+  [[ $n == 1 ]] || fail "povstream $sub --help has the exit statuses $n times"
 done
 "$BIN/lbm-mini" --help > /dev/null || fail "lbm-mini --help failed"
 
