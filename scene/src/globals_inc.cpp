@@ -154,6 +154,8 @@ std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vect
   t += "//\n";
   t += "// Frame: 'timestep' selects the written time step (0, 1, 2, ...), by default frame_number, e.g.\n";
   t += "//   povray Declare=timestep=12 +ICam0.pov\n";
+  t += "// Photons: the vis types' photons blocks count only with povstream_photons 1 (the default);\n";
+  t += "//   povray Declare=povstream_photons=0 renders without them (povstream render --photons off).\n";
   t += "// Coordinates: waLBerla <x,y,z> is POV-Ray <x,z,y>; lattice cell i covers [i-1, i].\n";
   t += "//\n";
   t += "// DensFields (Sec. 5): densfield<id>(x,y,z) is the density 0..1 of DensField <id>, and\n";
@@ -177,6 +179,10 @@ std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vect
   t += "\n";
   t += "#ifndef (timestep)\n";
   t += "   #declare timestep = frame_number;\n";
+  t += "#end\n";
+  // Before the resources, which may test it too.
+  t += "#ifndef (povstream_photons)\n";
+  t += "   #declare povstream_photons = 1;\n";
   t += "#end\n";
 
   bool leading = false, appended = false;
@@ -237,11 +243,15 @@ std::string vis_type_modifiers(const config::VisType& vt, const std::string& mac
   if (vt.hollow) t += "   hollow\n";
   if (vt.no_shadow) t += "   no_shadow\n";
   if (vt.photons) {
+    // Only with povstream_photons (every render declares it, Globals.inc defaults it to 1): POV-Ray shoots
+    // photons only at targets, so without this block the resources' photon map costs nothing.
     const auto& p = *vt.photons;
+    t += "   #if (povstream_photons)\n";
     t += "   photons {";
     if (p.target) t += " target";
     t += " reflection " + on_off(p.reflection) + " refraction " + on_off(p.refraction) + " collect " +
          on_off(p.collect) + " }\n";
+    t += "   #end\n";
   }
   return t;
 }

@@ -25,7 +25,8 @@ void add_render_queue_options(CLI::App* sub, RenderQueueCli& c, const std::strin
       ->check(int_range(0, 11))
       ->capture_default_str();
   sub->add_option("--photons", c.photons,
-                  "declare povstream_photons 1 (on) or 0 (off) for scenes that switch photons on it")
+                  "declare povstream_photons 1 (on) or 0 (off): off drops the photons blocks of "
+                  "Globals.inc's vis types")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   sub->add_option("--threads", q.settings.threads,

@@ -211,7 +211,8 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
   const std::string cam = "Cam" + std::to_string(f.camera);
   if (!fs::exists(fs::path(out_dir) / (cam + ".pov"))) return "no " + cam + ".pov in " + out_dir;
   // The camera's scene as it is, then (photons off) a global photon spacing of 0: POV-Ray merges
-  // global_settings, and with that spacing it shoots no photons whatever the scene asked for.
+  // global_settings, and with that spacing it shoots no photons whatever the scene asked for, targets of
+  // the user's own resources too (povstream_photons, declared below, switches only those a scene tests).
   std::string wrapper = "// povstream's preview of " + cam + ".pov (written by --preview; safe to delete)\n";
   wrapper += "#version 3.7;\n#include " + pov_string(cam + ".pov") + "\n";
   if (!s.photons) wrapper += "global_settings { photons { spacing 0 } }\n";
@@ -236,7 +237,8 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
       "-P",
       "-GS",  // no statistics, no render messages; parse errors with their file and line
       "-GR",
-      "Declare=timestep=" + std::to_string(f.frame)};
+      "Declare=timestep=" + std::to_string(f.frame),
+      std::string("Declare=povstream_photons=") + (s.photons ? "1" : "0")};  // as the render queue does
   if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
   if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
   const ProcessResult r = run_process(argv, out_dir, s.timeout, cancel);

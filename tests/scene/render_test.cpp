@@ -432,5 +432,32 @@ TEST(Render, FreeSurfaceMaterialFromResourceRenders) {
   EXPECT_NE(missing.log.find("res/resource0.inc"), std::string::npos) << missing.log;
 }
 
+// The photons povstream writes follow povstream_photons (every render declares it, --photons on|off):
+// with 0 the water is no photon target, so POV-Ray shoots none although the resource asks for a photon
+// map; undeclared (a hand-run povray) it is 1.
+TEST(Render, PhotonsFollowPovstreamPhotons) {
+  config::Domain domain;
+  domain.cells = {50, 50, 50};
+  const auto cfg = config::load_povray(config::ParameterFile::load(test::fixture_path("water.prm")), domain);
+  TempDir dir;
+  write_text_atomic(dir.path(), globals_inc_path(), globals_inc(cfg));
+  write_text_atomic(dir.path(), camera_path(0), camera_pov(cfg, cfg.cameras[0]));
+  write_text_atomic(dir.path(), resource_path(cfg.resources[0].index),
+                    test::fixture("free-surface.inc") + "global_settings { photons { count 2000 } }\n");
+  write_frame(
+      dir.path(), cfg, cfg.densfields[0], {}, [](double, double, double) { return 1.0; }, 0);
+  // POV-Ray's statistics count the photons shot, and print no such line when it shot none.
+  const auto shot = [&](const std::string& declare) {
+    const auto run = render(dir.path(), 0, declare);
+    EXPECT_EQ(run.exit_code, 0) << run.log;
+    std::smatch m;
+    const std::regex re("Number of photons shot: *([0-9]+)");
+    return std::regex_search(run.log, m, re) ? std::stol(m[1]) : 0L;
+  };
+  EXPECT_GT(shot("Declare=povstream_photons=1"), 0);
+  EXPECT_GT(shot(""), 0);
+  EXPECT_EQ(shot("Declare=povstream_photons=0"), 0);
+}
+
 }  // namespace
 }  // namespace povstream::scene

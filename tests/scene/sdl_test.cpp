@@ -187,8 +187,8 @@ TEST(Sdl, VisTypeModifiers) {
   const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s,
                               "box{<0, 24, 0>, <50, 25, 50> texture { DMFWood6 } interior { MineralOilInt } "
-                              "DensityInterior(densfield0) hollow no_shadow "
-                              "photons { target reflection on refraction off collect on } }"))
+                              "DensityInterior(densfield0) hollow no_shadow #if ( povstream_photons ) "
+                              "photons { target reflection on refraction off collect on } #end }"))
       << s;
   // text that already is a texture/interior block stays as it is
   cfg.vistypes[1].texture = "texture { pigment { rgb 1 } }";
@@ -219,11 +219,13 @@ TEST(Sdl, GlobalsIncStructure) {
   EXPECT_TRUE(contains(g, "patches (the report's)")) << g;
   EXPECT_TRUE(contains(g, "layout of this output is `patches`")) << g;
   const auto tokens = test::join(test::sdl_tokens(g));
-  // timestep first, then resources in order, then the DensFields in order
+  // timestep and povstream_photons first, then resources in order, then the DensFields in order
   EXPECT_EQ(
-      tokens.rfind("#ifndef ( timestep ) #declare timestep = frame_number ; #end #include \"textures.inc\" "
-                   "#include \"res/resource0.inc\" #include \"res/resource1.inc\" ",
-                   0),
+      tokens.rfind(
+          "#ifndef ( timestep ) #declare timestep = frame_number ; #end "
+          "#ifndef ( povstream_photons ) #declare povstream_photons = 1 ; #end #include \"textures.inc\" "
+          "#include \"res/resource0.inc\" #include \"res/resource1.inc\" ",
+          0),
       0u)
       << tokens;
   const auto d0 = g.find("densfield 0 from"), d1 = g.find("densfield 1 from");

@@ -174,6 +174,24 @@ TEST(RenderPreview, PhotonsOffGivesThePictureWithoutPhotons) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
+// The lane declares povstream_photons as --preview-photons says, as the render queue does: the scene's
+// own photons (those povstream writes in Globals.inc) switch on it.
+TEST(RenderPreview, DeclaresPovstreamPhotons) {
+  TempDir out;
+  put(out.path / "Cam0.pov",
+      "#version 3.7;\n#ifndef (povstream_photons) #error \"povstream_photons is not declared\" #end\n"
+      "#if (povstream_photons) #error \"photons are on\" #end\n"
+      "camera { location <0, 0, -3> look_at 0 }\nsphere { 0, 1 pigment { rgb 1 } }\n");
+  PreviewSettings s;
+  s.width = 16;
+  s.height = 12;
+  std::string png;
+  EXPECT_EQ(render_preview(out.path.string(), frame(0, 0), s, png), "");
+  EXPECT_FALSE(png.empty());
+  s.photons = true;
+  EXPECT_NE(render_preview(out.path.string(), frame(0, 0), s, png).find("photons are on"), std::string::npos);
+}
+
 TEST(RenderPreview, ErrorsNameTheCauseWithPovRaysLines) {
   TempDir out;
   std::string png;

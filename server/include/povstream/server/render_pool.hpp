@@ -29,8 +29,9 @@ struct RenderSettings {
   double antialias = 0.0;  // 0: off; else POV-Ray's +A threshold
   int quality = 9;         // POV-Ray +Q
   int threads = 0;  // POV-Ray +WT per render (slurm: also --cpus-per-task); 0: local cores / workers, slurm 1
-  // POV-Ray has no switch for photons: every render declares povstream_photons (1 or 0); a scene turns its
-  // photons block on it (`#if (povstream_photons) photons { ... } #end` in global_settings).
+  // POV-Ray has no switch for photons: every render declares povstream_photons (1 or 0); Globals.inc writes
+  // every vis type's photons block inside `#if (povstream_photons) ... #end`, and a user's resource may
+  // test it too.
   bool photons = true;
   std::chrono::milliseconds timeout{std::chrono::minutes(10)};  // per attempt (slurm: the job's --time)
 };
