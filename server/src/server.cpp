@@ -103,8 +103,11 @@ class Server::Impl {
       for_all([](RunSession& s) { s.cancel_renders(); });
       if (root_preview_) root_preview_->cancel();
       const auto until = std::chrono::steady_clock::now() + kDrainFor;
-      while (std::chrono::steady_clock::now() < until && receive(256) == 256) {
-      }
+      // What has arrived includes what ZeroMQ's I/O thread has not moved into the socket yet (it refills
+      // the queue as it is read, and reads no further than its high-water mark): the socket is empty only
+      // once nothing more comes for a moment.
+      while (std::chrono::steady_clock::now() < until)
+        if (receive(256) < 256 && !wait_input(std::chrono::milliseconds(20))) break;
       const auto now = std::chrono::steady_clock::now();
       for (auto& [id, s] : sessions_) s->send_due_acks(now);
     }

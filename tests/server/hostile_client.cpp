@@ -192,6 +192,16 @@ class Client {
     return false;
   }
 
+  // A run of one rank that only says Hello, first of all (the Hellos of made-up runs that come later may
+  // fill the server's places for runs). Saying its Hello again later and getting the answer tells that the
+  // server has read everything sent on this connection before it: the server reads a connection in order
+  // and answers every Hello. Both wait within `limit`.
+  bool open_sentinel(std::uint64_t run, std::chrono::seconds limit) {
+    sentinel_ = run;
+    return say_sentinel_hello(limit);
+  }
+  bool read_by_server(std::chrono::seconds limit) { return say_sentinel_hello(limit); }
+
   std::map<std::string, std::uint64_t>& tried() { return tried_; }
   zmq::context_t& context() { return ctx_; }
 
@@ -200,6 +210,25 @@ class Client {
   zmq::socket_t s_;
   std::uint64_t run_;
   std::map<std::string, std::uint64_t> tried_;
+  std::uint64_t sentinel_ = 0;
+
+  bool say_sentinel_hello(std::chrono::seconds limit) {
+    auto h = header(0, sentinel_);
+    h.mutable_hello()->set_size(1);
+    h.mutable_hello()->set_host("hostile sentinel");
+    h.mutable_hello()->set_config_digest(kDigest);
+    send(h, nullptr);
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < until) {
+      zmq::pollitem_t item{s_.handle(), 0, ZMQ_POLLIN, 0};
+      if (zmq::poll(&item, 1, std::chrono::milliseconds(200)) <= 0) continue;
+      zmq::message_t m;
+      if (!s_.recv(m, zmq::recv_flags::dontwait)) continue;
+      wire::Header a;
+      if (a.ParseFromArray(m.data(), int(m.size())) && a.has_ack() && a.run_id() == sentinel_) return true;
+    }
+    return false;
+  }
 };
 
 std::vector<float> surface_fill() {
@@ -570,6 +599,8 @@ int main(int argc, char** argv) {
       zmq_socket_monitor(s.handle(), nullptr, 0);
     }
   }
+  if (!until.empty() && !c.open_sentinel(rng() | 1, std::chrono::seconds(120)))
+    return std::fprintf(stderr, "the server did not answer the sentinel Hello within 120 s\n"), 1;
   if (own >= 0) {
     // The own run first: a server of one run at a time serves the first that says hello.
     auto h = c.header();
@@ -595,6 +626,10 @@ int main(int argc, char** argv) {
   for (const auto& [what, n] : c.tried()) std::printf("  %-32s %llu\n", what.c_str(), (unsigned long long)n);
   std::printf("malformed inputs tried: %llu\n", (unsigned long long)total);
   std::fflush(stdout);
+  // Beside a live run the test counts the server's rejections next: they must all have been read. The
+  // server may still be reading the barrage (it reads every connection in turn), so it is asked.
+  if (!until.empty() && !c.read_by_server(std::chrono::seconds(120)))
+    return std::fprintf(stderr, "the server did not answer the sentinel Hello within 120 s\n"), 1;
   if (own >= 0) {
     // The frames of NaN and absurd objects and the valid ones all reached the server whole: it still serves
     // this run after everything above.
