@@ -2,11 +2,15 @@
 # The server stalls mid-run (SIGSTOP) and comes back (SIGCONT), in policy drop and in policy block. The
 # solver runs on: in drop mode frames are dropped once the queue is full, in block mode each waits at most
 # block_timeout and is then dropped (the adaptor says so); the ranks find the server gone (said once per
-# change), its counts add up on every rank (frames sent + dropped = produced), close is bounded, and the
-# server, once it runs again, hears the ranks again (a Hello on the connection made again) and the Byes
-# with the same counts. Frames lost: those dropped while the queue was full.
+# change) and back, its counts add up on every rank (frames sent + dropped = produced), and the server,
+# once it runs again, hears the ranks again (a Hello on the connection made again) and the Byes with the
+# same counts, and closes the run by itself. The solver is paced (lbm-mini --step-time) so that it is still
+# running when the server comes back, whatever the machine's speed. Frames lost: those dropped while the
+# queue was full.
 source "$(dirname "$0")/lib.sh"
 source "$HERE/survive_lib.sh"
+
+lines_at_least() { (($(grep -c "$1" "$2" || true) >= $3)); }  # lines_at_least PATTERN FILE N
 
 stall() {  # stall drop|block
   local mode="$1" ep out log
@@ -17,60 +21,41 @@ stall() {  # stall drop|block
     "$HERE/cases/restart.prm" > "$CASE"
   start_server "$ep" "$out" --max-pending 100
   local server=$SERVER_PID
-  start_solver "$ep" "$log" --steps 1200
+  start_solver "$ep" "$log" --steps 1200 --step-time 0.003
   wait_for 120 "frames at the server" at_least_frames "$out" 3
   pause_solver
   kill -STOP "$server"
   resume_solver
-  # Until both ranks found the server gone, or the solver finished (a fast machine) - then go on.
-  for ((i = 0; i < 1200; ++i)); do
-    (($(grep -c "\] warning: server gone: " "$log") >= 2)) && break
-    kill -0 "$SOLVER" 2> /dev/null || break
-    sleep 0.1
-  done
-  # Then 30 more frames (3 progress lines) with the server still stopped: the queue fills.
+  # Both ranks find the server gone (no answer for server_timeout), then 30 more frames (3 progress lines)
+  # go with the server still stopped: the queue fills. The paced solver has 90 frames to go at the fault.
+  wait_for 120 "both ranks finding the server gone" lines_at_least "\] warning: server gone: " "$log" 2
   local steps
   steps=$(grep -c "^step " "$log" || true)
-  for ((i = 0; i < 1200; ++i)); do
-    (($(grep -c "^step " "$log" || true) >= steps + 3)) && break
-    kill -0 "$SOLVER" 2> /dev/null || break
-    sleep 0.1
-  done
+  wait_for 120 "30 more frames" lines_at_least "^step " "$log" $((steps + 3))
+  kill -0 "$SOLVER" 2> /dev/null || fail "$mode: the solver finished before the server came back: nothing was tested"
   kill -CONT "$server"
   wait "$SOLVER" || { cat "$log"; fail "$mode: solver failed"; }
-  cat "$log"
+  # The server, running again, hears the ranks' Hellos and Byes and exits by itself.
+  wait_server "$server" 120
+  cat "$log" "$out.log"
   check_counts "$log" 120
   for r in 0 1; do
-    (($(grep -c "adaptor rank $r\] warning: server gone: " "$log") <= 1)) || fail "$mode: rank $r said 'server gone' more than once"
+    (($(grep -c "adaptor rank $r\] warning: server gone: " "$log") == 1)) || fail "$mode: rank $r did not say 'server gone' once"
+    (($(grep -c "adaptor rank $r\] server back: " "$log") == 1)) || fail "$mode: rank $r did not say 'server back' once"
+    grep -q "adaptor rank $r\] said Hello again" "$log" || fail "$mode: rank $r did not say Hello again"
   done
-  if grep -q "warning: server gone: " "$log"; then
-    grep -q "server gone: \(no answer from $ep for\|the connection to $ep was lost\)" "$log" || fail "$mode: no reason given"
+  grep -q "server gone: \(no answer from $ep for\|the connection to $ep was lost\)" "$log" || fail "$mode: no reason given"
+  if [[ $mode == block ]]; then
+    grep -q "dropped: queue full after waiting block_timeout 0.2 s" "$log" || fail "block: no drop that says it waited"
   fi
-  if [[ $mode == block ]] && grep -qE "frame [0-9]+ \(step [0-9]+\) dropped" "$log"; then
-    grep -q "dropped: queue full after waiting block_timeout 0.2 s" "$log" || fail "block: a drop that does not say it waited"
-  fi
-  # The server, running again, exits after the ranks' Byes (unless they closed while it was stopped:
-  # their close gave up, bounded, and nothing more comes).
-  for ((i = 0; i < 600; ++i)); do
-    kill -0 "$server" 2> /dev/null || break
-    sleep 0.1
+  # The server's log carries each rank's counts from its Bye: the same as the rank's own.
+  for r in 0 1; do
+    line=$(grep -E "adaptor rank $r\] (warning: )?closed:" "$log" | tail -1)
+    read -r produced sent dropped < <(echo "$line" |
+      sed -E 's/.* ([0-9]+) frames produced, ([0-9]+) sent, .* ([0-9]+) dropped.*/\1 \2 \3/')
+    grep -q "rank $r closed: $produced frames produced, $sent sent, $dropped dropped" "$out.log" ||
+      fail "$mode: the server's log does not carry rank $r's counts ($produced, $sent, $dropped)"
   done
-  if kill -0 "$server" 2> /dev/null; then
-    kill "$server"
-    wait "$server" || true
-    grep -q "close gave up\|did not confirm" "$log" || fail "$mode: the server did not hear the Byes, though the ranks closed with it running"
-  else
-    wait "$server" || fail "$mode: server exited with $?"
-    cat "$out.log"
-    # The server's log carries each rank's counts from its Bye: the same as the rank's own.
-    for r in 0 1; do
-      line=$(grep -E "adaptor rank $r\] (warning: )?closed:" "$log" | tail -1)
-      read -r produced sent dropped < <(echo "$line" |
-        sed -E 's/.* ([0-9]+) frames produced, ([0-9]+) sent, .* ([0-9]+) dropped.*/\1 \2 \3/')
-      grep -q "rank $r closed: $produced frames produced, $sent sent, $dropped dropped" "$out.log" ||
-        fail "$mode: the server's log does not carry rank $r's counts ($produced, $sent, $dropped)"
-    done
-  fi
   echo "$mode: $(grep -cE 'frame [0-9]+ \(step [0-9]+\) dropped' "$log") drop warnings, $(grep -c 'server gone' "$log") 'server gone', $(grep -c 'server back' "$log") 'server back', $(grep -c 'said Hello again' "$log") Hello(s) said again"
 }
 

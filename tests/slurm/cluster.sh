@@ -150,8 +150,9 @@ SlurmdTimeout=300
 InactiveLimit=0
 KillWait=5
 MinJobAge=600
-# Jobs are scheduled as soon as they come (the default waits for the next scheduling pass).
-SchedulerParameters=sched_min_interval=0
+# Jobs are scheduled as soon as they come (the default waits for the next scheduling pass), and a job whose
+# dependency is met within a second (the main loop's default pass is every 60 s, the backfill's every 30 s).
+SchedulerParameters=sched_min_interval=0,sched_interval=1,bf_interval=1
 NodeName=localhost NodeAddr=127.0.0.1 CPUs=2 State=UNKNOWN
 PartitionName=debug Nodes=localhost Default=YES MaxTime=INFINITE State=UP
 EOF
