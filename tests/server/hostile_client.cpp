@@ -19,6 +19,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -178,13 +179,8 @@ class Client {
   // The newest Ack within `limit`.
   bool acked(std::uint64_t frames, std::uint64_t last, std::chrono::seconds limit) {
     const auto until = std::chrono::steady_clock::now() + limit;
-    while (std::chrono::steady_clock::now() < until) {
-      zmq::pollitem_t item{s_.handle(), 0, ZMQ_POLLIN, 0};
-      if (zmq::poll(&item, 1, std::chrono::milliseconds(200)) <= 0) continue;
-      zmq::message_t m;
-      if (!s_.recv(m, zmq::recv_flags::dontwait)) continue;
-      wire::Header h;
-      if (!h.ParseFromArray(m.data(), int(m.size())) || !h.has_ack()) continue;
+    while (const auto a = next_ack(until)) {
+      const wire::Header& h = *a;
       std::printf("ack: %llu frames received, last %llu\n", (unsigned long long)h.ack().frames_received(),
                   (unsigned long long)h.ack().last_frame());
       if (h.ack().frames_received() >= frames && h.ack().last_frame() == last) return true;
@@ -219,15 +215,22 @@ class Client {
     h.mutable_hello()->set_config_digest(kDigest);
     send(h, nullptr);
     const auto until = std::chrono::steady_clock::now() + limit;
+    while (const auto a = next_ack(until))
+      if (a->run_id() == sentinel_) return true;
+    return false;
+  }
+
+  // The next Ack from the server before `until`, or nothing.
+  std::optional<wire::Header> next_ack(std::chrono::steady_clock::time_point until) {
     while (std::chrono::steady_clock::now() < until) {
       zmq::pollitem_t item{s_.handle(), 0, ZMQ_POLLIN, 0};
       if (zmq::poll(&item, 1, std::chrono::milliseconds(200)) <= 0) continue;
       zmq::message_t m;
       if (!s_.recv(m, zmq::recv_flags::dontwait)) continue;
-      wire::Header a;
-      if (a.ParseFromArray(m.data(), int(m.size())) && a.has_ack() && a.run_id() == sentinel_) return true;
+      wire::Header h;
+      if (h.ParseFromArray(m.data(), int(m.size())) && h.has_ack()) return h;
     }
-    return false;
+    return std::nullopt;
   }
 };
 
