@@ -12,7 +12,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -21,7 +20,6 @@
 #include <fstream>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "field_sink.hpp"
@@ -62,7 +60,8 @@ const char* kUsage =
     "                       with moving spheres, and `povray { ... }`)\n"
     "  --steps N            run N time steps instead of the block's `timesteps`\n"
     "  --step-time S        make every time step last at least S seconds (sleeping after it): the pace\n"
-    "                       of a larger solver, so that frames reach the server as sparsely as in a real run\n"
+    "                       of a larger solver, so that frames reach the server as sparsely as in a real "
+    "run\n"
     "  --dump-fields PREFIX write the final density to PREFIX.rho and the velocity to PREFIX.u\n"
     "                       (whole domain, raw little-endian float64, x fastest, u as ux,uy,uz per cell;\n"
     "                       a free-surface run also writes the fill levels to PREFIX.fill)\n"
@@ -293,6 +292,7 @@ int run(int argc, char** argv) {
     return kExitUsage;
   }
   if (opt.steps >= 0) settings.timesteps = opt.steps;
+  settings.step_time = opt.step_time;
   if (settings.free_surface && !sphere_specs.empty()) {
     out.complain(opt.file +
                  ": moving spheres (`inner { sphere { } }`) and a free surface (the lbm block's "
@@ -473,10 +473,7 @@ int run(int argc, char** argv) {
         }
         out.say(s);
       }
-      // The pace of a larger solver: sleep what this step has left of --step-time (a step that was
-      // stopped, by a debugger or SIGSTOP, does not make the next ones shorter).
-      if (const double left = opt.step_time - (MPI_Wtime() - t0); left > 0)
-        std::this_thread::sleep_for(std::chrono::duration<double>(left));
+      lbm_mini::pace_step(t0, settings.step_time);
     }
   } catch (const std::exception& e) {
     // An adaptor call failed on this rank; the others may already wait in the next halo exchange.

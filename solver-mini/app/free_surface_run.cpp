@@ -105,6 +105,7 @@ int run_free_surface(const FreeSurfaceRun& run, const RunSettings& settings) {
   int exit_code = 0;
   try {
     for (std::int64_t step = 1; step <= settings.timesteps; ++step) {
+      const double t0 = MPI_Wtime();
       solver->step();
       if (sink && sink->begin_frame(step)) {
         if (need_fill) sink->put_fill_levels(patch(solver->fill_levels().data(), 1));
@@ -145,6 +146,7 @@ int run_free_surface(const FreeSurfaceRun& run, const RunSettings& settings) {
         }
         say(s);
       }
+      pace_step(t0, settings.step_time);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lbm-mini: rank %d: %s\n", rank, e.what());

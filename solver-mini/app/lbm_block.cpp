@@ -1,10 +1,14 @@
 #include "lbm_block.hpp"
 
+#include <mpi.h>
+
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "povstream/config/expression.hpp"
@@ -419,6 +423,11 @@ CellField { flag { value NOSLIP; } } draws them.
 With a `povray { ... }` block in the same file the fields are streamed through the povstream adaptor
 (endpoint: $POVSTREAM_ENDPOINT, else the block's `server` key); without one the solver runs alone.
 )";
+}
+
+void pace_step(double t0, double step_time) {
+  if (const double left = step_time - (MPI_Wtime() - t0); left > 0)
+    std::this_thread::sleep_for(std::chrono::duration<double>(left));
 }
 
 }  // namespace lbm_mini

@@ -51,6 +51,7 @@ struct RunSettings {
   std::int64_t timesteps = 1000;
   int check_every = 100;
   int progress_every = 100;
+  double step_time = 0;  // --step-time: every time step lasts at least this long (seconds)
   // Set when the block has `liquid` boxes: the free-surface solver runs instead of Solver (its lattice,
   // collision and limits copied from `params`).
   std::optional<povstream::lbm::FreeSurfaceParams> free_surface;
@@ -58,6 +59,10 @@ struct RunSettings {
 
 // Throws povstream::config::ConfigError ("file:line:column: message").
 RunSettings read_lbm_block(const povstream::config::Block& block);
+
+// The pace of a larger solver (--step-time): sleeps what the step begun at `t0` (MPI_Wtime) has left of
+// `step_time`. A step that was stopped (a debugger, SIGSTOP) does not make the next ones shorter.
+void pace_step(double t0, double step_time);
 
 // The block syntax above, for --help.
 const char* lbm_block_help();
