@@ -273,7 +273,8 @@ contains
     end if
   end function povstream_end_frame
 
-  ! Flushes, says goodbye, waits for the server's answer (bounded by `close_timeout`) and frees; with
+  ! Flushes, says goodbye, waits for the server's answer (bounded by `close_timeout`; a server that had
+  ! answered and dropped the connection is waited for, and hears this rank's Hello and Bye again) and frees; with
   ! stats, this rank's final counts are written first. vis is not open afterwards (closing it again is a
   ! no-op).
   subroutine povstream_close(vis, stats)

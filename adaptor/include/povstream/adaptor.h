@@ -171,8 +171,10 @@ int povstream_put_fill_levels(povstream_adaptor* a, const povstream_patch* fill,
                               const povstream_patch* normals);
 /* Ends the frame: a povstream_status (DROPPED if the frame was dropped). stats may be NULL. */
 int povstream_end_frame(povstream_adaptor* a, povstream_frame_stats* stats);
-/* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Warns
- * on stderr if the server never answered or did not confirm every frame. Never hangs. a may be NULL. */
+/* Flushes, says goodbye and waits for the server's answer (bounded by `close_timeout`), then frees. Gives
+ * up after a second without progress, but waits for a server that had answered and dropped the connection
+ * to come back (restarted, replaced: it then hears this rank's Hello and Bye again). Warns on stderr if the
+ * server never answered or did not confirm every frame. Never hangs. a may be NULL. */
 void povstream_close(povstream_adaptor* a);
 /* The same, writing this rank's final counts to stats first (frames_delivered as the server confirmed
  * them). stats may be NULL. */

@@ -78,7 +78,9 @@ class Adaptor {
   // Valid after close too: then the final counts (frames_delivered as the server confirmed them).
   FrameStats stats() const;
   // Flushes and waits for the server's answer to the last message for at most `close_timeout` (less when
-  // the server makes no progress), then frees the socket. Warns if the server never answered. Idempotent.
+  // the server makes no progress; a server that had answered and dropped the connection is waited for, and
+  // the one that comes hears Hello, Config and Bye again), then frees the socket. Warns if the server never
+  // answered. Idempotent.
   void close();
 
   const std::string& endpoint() const;
