@@ -2,7 +2,7 @@
 # fault_on and fault_off (take the output's space or permission away, give it back) and sets SERVER_ENV.
 #
 # outage_run NAME WHEN ERRTEXT: a real server (with --preview inside its output directory) and lbm-mini
-# on 2 ranks (tests/e2e/cases/disk-full.prm: 200 frames, queue block); a reader polls the output the
+# on 2 ranks (tests/e2e/cases/disk-full.prm: 200 frames, queue block, paced by --step-time); a reader polls the output the
 # whole time. WHEN is "mid" (the output fails after 2 frames were written) or "start" (before the first
 # frame: the run's static scene fails too). The ranks are stopped (SIGSTOP) while the fault is switched, so
 # where the outage falls does not depend on how fast this machine is. The output stays unwritable until
@@ -37,7 +37,10 @@ outage_run() {
   SERVERS+=("$server")
   wait_for 60 "the server listening" grep -q "listening on" "$log"
   [[ "$when" == start ]] && fault_on
-  POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 2 "$BIN/lbm-mini" "$HERE/cases/disk-full.prm" \
+  # Paced (a frame at most every 8 ms): the server loses frames as fast as they come while its writes fail,
+  # and an unpaced solver on a fast machine has sent every frame before the test can give the space back,
+  # so that nothing would be left to resume with.
+  POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 2 "$BIN/lbm-mini" "$HERE/cases/disk-full.prm" --step-time 0.001 \
     > "$d/solver.log" 2>&1 &
   local mpi=$!
   if [[ "$when" == mid ]]; then
