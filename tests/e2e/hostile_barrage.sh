@@ -48,7 +48,10 @@ ep=$(free_endpoint)
 out="$WORK/out"
 serve "$ep" "$out"
 pid=$SERVER_PID
-POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 2 "$BIN/lbm-mini" "$CASE" --steps $STEPS > "$WORK/solver.log" 2>&1 &
+# Paced (--step-time), so that the run is still live when the barrage comes, however fast the machine: the
+# good run's id in the barrage must meet a run in progress.
+POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n 2 "$BIN/lbm-mini" "$CASE" --steps $STEPS --step-time 0.005 \
+  > "$WORK/solver.log" 2>&1 &
 solver=$!
 wait_for 60 "the good run says hello" grep -q "\] run [0-9a-f]*: 2 ranks" "$out.log"
 run=$(sed -n 's/.*\] run \([0-9a-f]*\): 2 ranks.*/\1/p' "$out.log" | head -1)
@@ -61,7 +64,7 @@ sampler=$!
 # any machine; further rounds go on while the run streams.
 ranks=$(pgrep -P "$solver" -x lbm-mini | tr '\n' ' ')
 [[ -n "$ranks" ]] || fail "no lbm-mini ranks under mpiexec $solver"
-kill -STOP $ranks
+kill -STOP $ranks 2> /dev/null || fail "the good run finished before the barrage: nothing was tested"
 "$CLIENT" "$ep" --good-run "$run" --good-ranks 2 --until "$WORK/solver-done" --round-done "$WORK/round" --big \
   > "$WORK/client.log" 2>&1 &
 client=$!

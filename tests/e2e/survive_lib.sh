@@ -113,7 +113,7 @@ reference() {
 # replace_server restart|replace mid|end: the server goes away mid-run and another takes its endpoint.
 #   restart: it is killed (SIGKILL) and started again on the same --out (the run resumes in its directory);
 #   replace: it stops (SIGINT) and a second server with an --out of its own binds the endpoint.
-#   mid: the solver is paced (--step-time), so frames are still to come when it runs again: each rank says
+#   mid: the solver is paced more slowly, so frames are still to come when it runs again: each rank says
 #        Hello again before one of them, and every frame from the later rank's Hello on is the reference's.
 #   end: the solver runs on with no server until it has sent its last frame, and only then does the new
 #        server come: each rank says Hello again while closing, and the new server closes the run by itself.
@@ -125,7 +125,9 @@ replace_server() {
   out="$WORK/$how-$order"
   log="$WORK/$how-$order.solver.log"
   [[ $how == restart ]] && out2="$out" || out2="$out.second"
-  [[ $order == mid ]] && pace=(--step-time 0.005)
+  # Paced so that the solver is still running at the fault on any machine; mid more slowly, so that frames
+  # are still to come when it runs again.
+  [[ $order == mid ]] && pace=(--step-time 0.005) || pace=(--step-time 0.002)
   start_server "$ep" "$out" --max-pending 100
   first=$SERVER_PID
   start_solver "$ep" "$log" "${pace[@]}"
