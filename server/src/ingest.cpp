@@ -24,6 +24,20 @@ double seconds(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double>(d).count();
 }
 
+// A Config said again is the run's own: the same parameter file, domain, cell size and resources.
+bool same_config(const wire::Config& c, const RunConfig& run) {
+  if (c.parameter_path() != run.parameter_path || c.parameter_text() != run.parameter_text) return false;
+  if (c.domain_size() != 3 || !(c.dx() == run.domain.dx)) return false;
+  for (int a = 0; a < 3; ++a)
+    if (c.domain(a) != run.domain.cells[static_cast<std::size_t>(a)]) return false;
+  if (static_cast<std::size_t>(c.resources_size()) != run.resources.size()) return false;
+  for (const auto& r : c.resources()) {
+    const auto it = run.resources.find(static_cast<int>(r.index()));
+    if (it == run.resources.end() || it->second != r.content()) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 Ingest::Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deliver deliver)
@@ -112,10 +126,14 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
   if (rank != 0) return reject_("config from rank " + std::to_string(rank) + " (only rank 0 sends it)");
   const auto& c = h.config();
   if (run_) {
-    // Rank 0 sends it again after a reconnect: the same configuration changes nothing.
-    if (c.config_digest() == run_->digest)
+    // Rank 0 sends it again after a reconnect: the same configuration changes nothing. The same, not one
+    // that only claims the run's digest (the digest is the sender's word).
+    if (c.config_digest() == run_->digest && same_config(c, *run_))
       return spdlog::info("rank 0 sent the run's configuration again (digest {}): nothing changes",
                           hex(run_->digest));
+    if (c.config_digest() == run_->digest)
+      return reject_("rank 0 sent a configuration that claims the digest of run " + hex(run_id_) + "'s (" +
+                     hex(run_->digest) + ") but differs from it: ignored (a run has one configuration)");
     return reject_("rank 0 sent another configuration (digest " + hex(c.config_digest()) + ") in run " +
                    hex(run_id_) + ", whose configuration has digest " + hex(run_->digest) +
                    ": ignored (a run has one configuration)");
