@@ -340,8 +340,8 @@ TEST(Ingest, FramesOfARankRefusedWhenTheConfigCameAreNotDelivered) {
 }
 
 // A rank that reconnected says Hello again from a new connection: the server answers there (and no longer
-// on the old one), rank 0's Config again with the run's digest is accepted, and its frames go on being
-// counted; another digest in a Config is rejected.
+// on the old one), rank 0's Config again (the same, with the run's digest) is accepted, and its frames go on
+// being counted; another digest in a Config is rejected, and so is another Config with the run's digest.
 TEST(Ingest, HelloAgainFromANewConnectionIsAnsweredThere) {
   TempDir dir;
   Serving server(dir.path / "out");
@@ -366,6 +366,9 @@ TEST(Ingest, HelloAgainFromANewConnectionIsAnsweredThere) {
   again.densfield(1, 0, 0, kAll, values(2.0));
   again.end_of_frame(1, 1, 1, kDigest);
   again.config(kPrm, kDomain, kDigest + 5);
+  // Configs that claim the run's digest but are not its configuration: the digest is the sender's word.
+  again.config(std::string(kPrm) + "\n// another file", kDomain, kDigest);
+  again.config(kPrm, {kDomain[0] + 1, kDomain[1], kDomain[2]}, kDigest);
   again.bye(2, 2, 0);
   const auto acks = acks_until_bye(again);
   ASSERT_FALSE(acks.empty());
@@ -373,5 +376,6 @@ TEST(Ingest, HelloAgainFromANewConnectionIsAnsweredThere) {
   EXPECT_FALSE(old.receive(milliseconds(50))) << "an Ack went to the old connection";
   EXPECT_EQ(server.finished(), 0);
   EXPECT_EQ(server.counters().frames_written, 2u);
-  EXPECT_EQ(server.counters().rejected, 1u) << "only the Config of another digest";
+  EXPECT_EQ(server.counters().rejected, 3u)
+      << "the Config of another digest, and the two that only claim the run's digest";
 }
