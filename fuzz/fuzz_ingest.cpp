@@ -195,8 +195,11 @@ class Harness {
     ingest_->handle(parts);
   }
   // The digest a rank's Hello carried, as the server will compare it (a Hello it refuses changes nothing).
+  // A Hello the server takes (the checks it refuses one by: a hostile host name, an absurd size) sets the
+  // rank's digest; a refused one changes nothing.
   void note(const wire::Header& h) {
     if (!h.has_hello() || h.version() != wire::VERSION_CURRENT) return;
+    if (!server::check_hello(h).empty()) return;
     const std::uint32_t size = h.hello().size();
     if (size == 0 || h.rank() >= size) return;
     if (!ranks_) ranks_ = size, run_ = h.run_id();
