@@ -225,7 +225,7 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   w.heading("povray configuration of " + file.path());
   w.row("domain", d.known()
                       ? num(d.cells[0]) + " x " + num(d.cells[1]) + " x " + num(d.cells[2]) + " cells, dx " +
-                            num(d.dx) + (d.where.line > 0 ? " (from `domain` at " + d.where.str() + ")" : "")
+                            num(d.dx) + (d.where.line > 0 ? " (from `" + d.key + "` at " + d.where.str() + ")" : "")
                       : "(unknown)");
   std::size_t width = 0;
   for (const Block& b : file.root().blocks) width = std::max(width, b.name.size());

@@ -2,6 +2,7 @@
 #include "povstream/config/povray_config.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -534,20 +535,59 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
   return c;
 }
 
+namespace {
+
+// A vector key of whole positive counts (`domain <64,24,20>`, waLBerla's `blocks < 4, 2, 2 >`).
+std::array<long long, 3> counts(const Key& k, const char* what) {
+  const Domain none;  // the domain cannot be defined in terms of itself
+  const Vec3 v = in_key(k, [&] { return eval_vector(k.value, none, false); });
+  const double c[3] = {v.x, v.y, v.z};
+  std::array<long long, 3> out{};
+  for (int a = 0; a < 3; ++a) {
+    if (!(c[a] >= 1 && c[a] < 2147483647.0) || c[a] != std::floor(c[a])) bad_value(k, what);
+    out[a] = static_cast<long long>(c[a]);
+  }
+  return out;
+}
+
+// waLBerla's `DomainSetup` block (blockforest::createUniformBlockGridFromConfig): `cells`, or `blocks` times
+// `cellsPerBlock`. nullptr if the block gives neither.
+const Key* walberla_domain(const Block& b, std::array<int, 3>& cells) {
+  if (const Key* k = b.find_key("cells")) {
+    const auto c = counts(*k, "waLBerla's domain size in cells <X,Y,Z>, positive whole counts");
+    for (int a = 0; a < 3; ++a) cells[a] = static_cast<int>(c[a]);
+    return k;
+  }
+  const Key* nb = b.find_key("blocks");
+  const Key* per = b.find_key("cellsPerBlock");
+  if (!nb || !per) return nullptr;
+  const auto n = counts(*nb, "waLBerla's number of blocks <X,Y,Z>, positive whole counts");
+  const auto c = counts(*per, "waLBerla's cells per block <X,Y,Z>, positive whole counts");
+  for (int a = 0; a < 3; ++a) {
+    if (n[a] * c[a] >= 2147483647LL) bad_value(*per, "a domain (blocks times cellsPerBlock) below 2^31 cells");
+    cells[a] = static_cast<int>(n[a] * c[a]);
+  }
+  return per;
+}
+
+}  // namespace
+
 std::optional<Domain> find_domain(const ParameterFile& file) {
   for (const Block& b : file.root().blocks) {
     if (canonical_name(b.name) == "povray") continue;
-    const Key* k = b.find_key("domain");
-    if (!k) continue;
     Domain d;
-    d.where = k->value.where;
-    const Domain none;  // the domain cannot be defined in terms of itself
-    const Vec3 v = in_key(*k, [&] { return eval_vector(k->value, none, false); });
-    const double c[3] = {v.x, v.y, v.z};
-    for (int a = 0; a < 3; ++a) {
-      if (!(c[a] >= 1 && c[a] < 2147483647.0) || c[a] != std::floor(c[a]))
-        bad_value(*k, "a domain size <X,Y,Z> of positive whole cell counts");
-      d.cells[a] = static_cast<int>(c[a]);
+    const Domain none;
+    if (const Key* k = b.find_key("domain")) {
+      d.where = k->value.where;
+      const auto c = counts(*k, "a domain size <X,Y,Z> of positive whole cell counts");
+      for (int a = 0; a < 3; ++a) d.cells[a] = static_cast<int>(c[a]);
+    } else if (canonical_name(b.name) != "domainsetup") {
+      continue;
+    } else if (const Key* k = walberla_domain(b, d.cells)) {
+      d.where = k->value.where;
+      d.key = canonical_name(k->name) == "cells" ? "cells" : "blocks` times `cellsPerBlock";
+    } else {
+      continue;
     }
     if (const Key* dx = b.find_key("dx")) {
       d.dx = number(*dx, none);

@@ -211,6 +211,31 @@ TEST(FindDomain, FirstSolverBlockWithDomain) {
   EXPECT_DOUBLE_EQ(find_domain(ParameterFile::parse("s { domain <4,4,4>; }"))->dx, 1.0);
 }
 
+// waLBerla's own block (blockforest::createUniformBlockGridFromConfig): blocks times cellsPerBlock, or cells.
+TEST(FindDomain, WalberlasDomainSetup) {
+  const auto f = ParameterFile::parse(
+      "Parameters { omega 1.6; }\n"
+      "DomainSetup\n{\n   blocks        < 4, 2, 2 >;\n   cellsPerBlock < 16, 12, 10 >;\n   dx 0.25;\n}\n"
+      "povray { spacing 5; }\n");
+  const auto d = find_domain(f);
+  ASSERT_TRUE(d.has_value());
+  EXPECT_EQ(d->cells, (std::array<int, 3>{64, 24, 20}));
+  EXPECT_DOUBLE_EQ(d->dx, 0.25);
+  EXPECT_EQ(d->key, "blocks` times `cellsPerBlock");
+  EXPECT_EQ(at(d->where), "5:18");  // cellsPerBlock
+  const auto c = find_domain(ParameterFile::parse("DomainSetup { cells <31,31,31>; periodic <0,0,1>; }"));
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->cells, (std::array<int, 3>{31, 31, 31}));
+  EXPECT_EQ(c->key, "cells");
+  // Only waLBerla's block name counts for these keys; another block's `blocks` is no domain.
+  EXPECT_FALSE(find_domain(ParameterFile::parse("mesh { blocks <2,2,2>; cellsPerBlock <8,8,8>; }")).has_value());
+  EXPECT_FALSE(find_domain(ParameterFile::parse("DomainSetup { blocks <2,2,2>; }")).has_value());
+  EXPECT_NE(error_of([] { find_domain(ParameterFile::parse("DomainSetup { blocks <2,0,2>; cellsPerBlock <8,8,8>; }")); })
+                .message()
+                .find("number of blocks"),
+            std::string::npos);
+}
+
 TEST(FindDomain, RejectsBadSizes) {
   const auto e = error_of([] { find_domain(ParameterFile::parse("s {\n domain <4,4.5,4>; }")); });
   EXPECT_EQ(at(e), "2:9");

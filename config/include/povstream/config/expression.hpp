@@ -13,6 +13,7 @@ struct Domain {
   std::array<int, 3> cells{0, 0, 0};  // interior cells in x, y, z (waLBerla: without ghost layers)
   double dx = 1.0;                    // physical size of a cell; values without `L` are divided by it
   SourceLocation where;               // find_domain(): the `domain` value it came from (line 0: not a file's)
+  std::string key = "domain";         // find_domain(): that key (waLBerla's DomainSetup: `cells`, `cellsPerBlock`)
   SourceLocation dx_where;            // find_domain(): the `dx` value it came from (line 0: none, dx is 1)
   bool known() const { return cells[0] > 0 && cells[1] > 0 && cells[2] > 0; }
 };
