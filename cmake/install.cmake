@@ -2,6 +2,7 @@
 #
 #   P/bin/povstream, P/bin/lbm-mini
 #   P/include/povstream/adaptor.h, adaptor.hpp, adaptor/comm.hpp     (the adaptor's public API only)
+#   P/include/povstream/walberla.hpp (header-only coupling for waLBerla apps, clients/walberla)
 #   P/lib/libpovstream_adaptor.a, plus libpovstream_config.a, libpovstream_proto.a and libpovstream_cell_mask.a, which the static
 #       adaptor needs at link time (their headers are internal and not installed)
 #   P/lib/cmake/povstream/povstreamConfig.cmake ...                  find_package(povstream) -> povstream::adaptor
@@ -40,6 +41,7 @@ if(TARGET povstream_fortran)
   install(FILES ${POVSTREAM_FORTRAN_MODULE_DIR}/povstream.mod DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/povstream/fortran)
 endif()
 install(FILES adaptor/include/povstream/adaptor.h adaptor/include/povstream/adaptor.hpp
+              adaptor/include/povstream/walberla.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/povstream)
 install(FILES adaptor/include/povstream/adaptor/comm.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/povstream/adaptor)
 install(EXPORT povstreamTargets NAMESPACE povstream:: DESTINATION ${POVSTREAM_INSTALL_CMAKEDIR})

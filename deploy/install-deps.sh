@@ -21,6 +21,9 @@ PACKAGES=(
   # libFuzzer targets (fuzz/, `make fuzz`, the ctest test fuzz.short): clang with its fuzzer and
   # sanitizer runtimes.
   clang libclang-rt-14-dev
+  # `make walberla` (clients/walberla): a mirror of the user's waLBerla tree, and the SQLite that stands in
+  # for a snapshot's missing amalgamation.
+  rsync libsqlite3-dev ccache
 )
 # VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
 if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then
