@@ -42,3 +42,4 @@ endfunction()
 
 enable_testing()
 add_subdirectory(channel)
+add_subdirectory(dam_break)

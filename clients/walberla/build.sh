@@ -2,7 +2,7 @@
 # `make walberla WALBERLA_SOURCE=<dir>`: the three waLBerla apps with povstream (clients/walberla/README.md).
 #   1. mirrors the waLBerla tree into $BUILD/walberla/source with Debian 12's two workarounds
 #      (prepare-source.sh; the user's tree is never touched);
-#   2. installs this povstream build into $BUILD/walberla/povstream (what find_package(povstream) finds);
+#   2. brings this povstream build up to date and installs it into $BUILD/walberla/povstream (what find_package(povstream) finds);
 #   3. configures and builds clients/walberla in $BUILD/walberla/build: the waLBerla modules the apps link,
 #      then the apps, compiled through ccache so that a rebuild after `make clean` is fast.
 set -euo pipefail
@@ -16,6 +16,10 @@ fi
 out=$build/walberla
 mkdir -p "$out"
 prepared=$("$root/clients/walberla/prepare-source.sh" "$src" "$out/source")
+# The installed package must be this build's, whole: an adaptor archive older than its headers links and
+# then misreads its own structures.
+cmake --build "$build" -j "${JOBS:-$(nproc)}" --target povstream_adaptor povstream > "$out/povstream-build.log" 2>&1 ||
+  { cat "$out/povstream-build.log"; exit 1; }
 cmake --install "$build" --prefix "$out/povstream" > "$out/install.log" 2>&1 ||
   { cat "$out/install.log"; exit 1; }
 export CCACHE_DIR=${CCACHE_DIR:-$HOME/.cache/ccache}

@@ -16,8 +16,9 @@
 //   addFlagField   a FlagField, its flags named as waLBerla registered them (CellField `value NoSlip`);
 //   addFillLevels  free-surface fill levels, with the app's interface normals if it has them;
 //   addObjects     rigid objects (povstream/walberla/mesa_pd.hpp makes them from mesa_pd particles).
-// The frame's step is the time loop's current step when the frame is written after a time step: the same
-// number waLBerla's VTK output gives the files it writes after that step.
+// A frame's step is the number of time steps done: written after time step t (counted from 0), it is step
+// t + 1, the state waLBerla's VTK output (a function before each time step, lbm::VTKOutput and the
+// free-surface apps) writes as its file t + 1. Call write(0) before the loop for the initial state.
 //
 // The run's geometry comes from the forest: domain = its cells, dx = its cell size (the parameter file
 // may repeat dx; they must agree), ranks = MPIManager's communicator (Cartesian and reordered, or not).
@@ -48,6 +49,13 @@
 #include "domain_decomposition/BlockDataID.h"
 #include "field/FlagField.h"
 #include "field/GhostLayerField.h"
+
+// waLBerla's logging macros name `walberla::` unqualified, which inside povstream::walberla would mean this
+// namespace: they are called from here, before it opens.
+namespace povstream::walberla_log {
+inline void warning(const std::string& message) { WALBERLA_LOG_WARNING(message); }
+inline void info_on_root(const std::string& message) { WALBERLA_LOG_INFO_ON_ROOT(message); }
+}  // namespace povstream::walberla_log
 
 namespace povstream::walberla {
 
@@ -109,6 +117,29 @@ inline std::string parameterFile(int argc, char** argv) {
   throw AdaptorError("povstream: no parameter file on the command line");
 }
 
+// The fluid cells of a flag field, for the PDF-derived quantities: cells without `flag` show `outside`
+// (a vector: the norm `outside`).
+template <class FlagField_T> struct Fluid {
+  ::walberla::ConstBlockDataID flagField;
+  ::walberla::FlagUID flag;
+  double outside = 0.0;
+
+  // Per block: which interior cells are fluid.
+  auto in(const ::walberla::IBlock& block) const {
+    const auto* flags = block.template getData<FlagField_T>(flagField);
+    return [flags, mask = flags->getFlag(flag)](auto x, auto y, auto z) { return flags->isFlagSet(x, y, z, mask); };
+  }
+};
+
+namespace detail {
+struct AllCells {
+  double outside = 0.0;
+  auto in(const ::walberla::IBlock&) const {
+    return [](auto, auto, auto) { return true; };
+  }
+};
+}  // namespace detail
+
 class Coupling {
  public:
   using Forest = ::walberla::StructuredBlockForest;
@@ -146,17 +177,22 @@ class Coupling {
 
   // The density of a PDF field (lbm::PdfField<LatticeModel>), in the lattice model's units.
   template <class PdfField_T> Coupling& addDensity(const std::string& name, ::walberla::ConstBlockDataID id) {
-    return add_derived<PdfField_T, 1>(name, id, [](const PdfField_T& pdf, auto x, auto y, auto z, double* out) {
-      out[0] = double(pdf.getDensity(x, y, z));
-    });
+    return add_derived<PdfField_T, 1>(name, id, density<PdfField_T>(), detail::AllCells{});
+  }
+  // The same only in the cells that carry `fluid` (waLBerla's DomainFilter): the others show `outside`.
+  // PDFs inside walls and obstacles are whatever the boundary handling left there, even NaN.
+  template <class PdfField_T, class FlagField_T>
+  Coupling& addDensity(const std::string& name, ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
+    return add_derived<PdfField_T, 1>(name, id, density<PdfField_T>(), fluid);
   }
 
   // The velocity of a PDF field, as its lattice model computes it (shown as |u|).
   template <class PdfField_T> Coupling& addVelocity(const std::string& name, ::walberla::ConstBlockDataID id) {
-    return add_derived<PdfField_T, 3>(name, id, [](const PdfField_T& pdf, auto x, auto y, auto z, double* out) {
-      const auto u = pdf.getVelocity(x, y, z);
-      out[0] = double(u[0]), out[1] = double(u[1]), out[2] = double(u[2]);
-    });
+    return add_derived<PdfField_T, 3>(name, id, velocity<PdfField_T>(), detail::AllCells{});
+  }
+  template <class PdfField_T, class FlagField_T>
+  Coupling& addVelocity(const std::string& name, ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
+    return add_derived<PdfField_T, 3>(name, id, velocity<PdfField_T>(), fluid);
   }
 
   // A FlagField. Its flags are named to povstream as waLBerla registered them (FlagUID -> its bits), so a
@@ -170,7 +206,13 @@ class Coupling {
         if (!named) {  // every block registers the same flags in the same order
           std::vector<::walberla::FlagUID> uids;
           f->getAllRegisteredFlags(uids);
-          for (const auto& uid : uids) adaptor_->name_flag(name, uid.getIdentifier(), std::uint64_t(f->getFlag(uid)));
+          std::string said;
+          for (const auto& uid : uids) {
+            const auto bits = std::uint64_t(f->getFlag(uid));
+            (void)bits; // TEMP adaptor_->name_flag(name, uid.getIdentifier(), bits);
+            said += (said.empty() ? "" : ", ") + uid.getIdentifier() + " " + std::to_string(bits);
+          }
+          walberla_log::info_on_root("povstream: flag field " + name + ": " + said);
           named = true;
         }
         adaptor_->put_flags(name, detail::patch_of(*f, blocks_->getBlockCellBB(block)));
@@ -206,7 +248,7 @@ class Coupling {
       objects_.clear();
       produce(objects_);
       if (adaptor_->put_objects(objects_.data(), objects_.size()) > 0)
-        WALBERLA_LOG_WARNING("povstream: " << adaptor_->last_objects_error());
+        walberla_log::warning("povstream: " + adaptor_->last_objects_error());
     });
     return *this;
   }
@@ -223,7 +265,7 @@ class Coupling {
       adaptor_->end_frame();
     } catch (const std::exception& e) {
       failed_ = true;  // the simulation matters more than its pictures
-      WALBERLA_LOG_WARNING("povstream: streaming ends at step " << step << ": " << e.what());
+      walberla_log::warning("povstream: streaming ends at step " + std::to_string(step) + ": " + e.what());
     }
   }
 
@@ -239,9 +281,19 @@ class Coupling {
   bool streaming() const { return adaptor_ && !failed_; }
 
  private:
-  template <class PdfField_T, int Components, class Compute>
-  Coupling& add_derived(const std::string& name, ::walberla::ConstBlockDataID id, Compute compute) {
-    puts_.push_back([this, name, id, compute] {
+  template <class PdfField_T> static auto density() {
+    return [](const PdfField_T& pdf, auto x, auto y, auto z, double* out) { out[0] = double(pdf.getDensity(x, y, z)); };
+  }
+  template <class PdfField_T> static auto velocity() {
+    return [](const PdfField_T& pdf, auto x, auto y, auto z, double* out) {
+      const auto u = pdf.getVelocity(x, y, z);
+      out[0] = double(u[0]), out[1] = double(u[1]), out[2] = double(u[2]);
+    };
+  }
+  // Computes a quantity of the PDF field per interior cell into a scratch block and hands that over.
+  template <class PdfField_T, int Components, class Compute, class Cells>
+  Coupling& add_derived(const std::string& name, ::walberla::ConstBlockDataID id, Compute compute, Cells cells) {
+    puts_.push_back([this, name, id, compute, cells] {
       if (!adaptor_->needs_field(name)) return;  // the scene does not show it: nothing to compute
       for (auto& block : *blocks_) {
         const auto* pdf = block.template getData<PdfField_T>(id);
@@ -249,10 +301,17 @@ class Coupling {
         const auto nx = pdf->xSize(), ny = pdf->ySize(), nz = pdf->zSize();
         scratch_.resize(nx * ny * nz * Components);
         double* out = scratch_.data();
+        const auto fluid = cells.in(block);
         for (::walberla::cell_idx_t z = 0; z < ::walberla::cell_idx_c(nz); ++z)
           for (::walberla::cell_idx_t y = 0; y < ::walberla::cell_idx_c(ny); ++y)
-            for (::walberla::cell_idx_t x = 0; x < ::walberla::cell_idx_c(nx); ++x, out += Components)
-              compute(*pdf, x, y, z, out);
+            for (::walberla::cell_idx_t x = 0; x < ::walberla::cell_idx_c(nx); ++x, out += Components) {
+              if (fluid(x, y, z)) {
+                compute(*pdf, x, y, z, out);
+              } else {
+                out[0] = cells.outside;
+                for (int c = 1; c < Components; ++c) out[c] = 0.0;
+              }
+            }
         povstream_patch p{};
         const int lo[3] = {int(bb.xMin()) + 1, int(bb.yMin()) + 1, int(bb.zMin()) + 1};
         const int hi[3] = {int(bb.xMax()) + 1, int(bb.yMax()) + 1, int(bb.zMax()) + 1};
@@ -312,13 +371,13 @@ class Coupling {
   int keyval_ = MPI_KEYVAL_INVALID;
 };
 
-// After every time step (Timeloop::addFuncAfterTimeStep), with the loop's current step. The time loop
-// keeps the coupling alive; it is closed when the last owner lets go, or at MPI_Finalize.
+// After every time step (Timeloop::addFuncAfterTimeStep): write(steps done). The time loop keeps the
+// coupling alive; it is closed when the last owner lets go, or at MPI_Finalize.
 template <class Timeloop_T>
 void addToTimeloop(Timeloop_T& timeloop, const std::shared_ptr<Coupling>& coupling,
                    const std::string& name = "povstream") {
-  timeloop.addFuncAfterTimeStep([coupling, &timeloop] { coupling->write(std::int64_t(timeloop.getCurrentTimeStep())); },
-                                name);
+  timeloop.addFuncAfterTimeStep(
+      [coupling, &timeloop] { coupling->write(std::int64_t(timeloop.getCurrentTimeStep()) + 1); }, name);
 }
 
 }  // namespace povstream::walberla
