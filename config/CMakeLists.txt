@@ -2,6 +2,8 @@
 # Standard library only: the adaptor links it into every solver rank, the server into its scene writer.
 add_library(povstream_config
   src/lexer.cpp          # characters, comments, strings, raw values up to ';'
+  src/walberla_comments.cpp  # refuses files that waLBerla's line-by-line comment filter reads otherwise
+  src/endpoint.cpp       # tcp:host:5555 -> tcp://host:5555 (the form a parameter file can hold)
   src/parser.cpp         # statements and nested blocks
   src/expression.cpp     # numbers, vectors, ranges, L, 'domainX' arithmetic
   src/vocabulary.cpp     # known names per block, "did you mean"

@@ -195,7 +195,8 @@ contains
 
   ! Opens the adaptor on every rank of the Fortran communicator `comm` (collective; with `use mpi_f08`
   ! pass comm%MPI_VAL). domain: interior cells in x, y, z. endpoint: the server, e.g.
-  ! 'tcp://127.0.0.1:5555'; absent or '' -> $POVSTREAM_ENDPOINT -> the povray block's `server` key.
+  ! 'tcp://127.0.0.1:5555' (or 'tcp:127.0.0.1:5555'); absent or '' -> $POVSTREAM_ENDPOINT -> the
+  ! povray block's `server` key.
   ! dx: the solver's cell size (physical units; values without `L` are divided by it); absent -> the
   ! parameter file's `dx` (the solver's block, as `povstream check` reads it), else 1. Given while the
   ! file has another dx: open fails, naming both (povstream_open_dx in adaptor.h).

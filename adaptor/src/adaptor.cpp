@@ -21,6 +21,7 @@
 #include "log.hpp"
 #include "objects.hpp"
 #include "patch.hpp"
+#include "povstream/config/endpoint.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
 #include "resources.hpp"
@@ -324,9 +325,20 @@ std::string format_number(double x) {
   return buf;
 }
 
-std::string choose_endpoint(const AdaptorOptions& o, const config::PovrayConfig& cfg) {
-  if (!o.endpoint.empty()) return o.endpoint;
-  if (const char* env = std::getenv("POVSTREAM_ENDPOINT"); env && *env) return env;
+// open's argument, else $POVSTREAM_ENDPOINT, else the block's `server` (already normalized by
+// load_povray). Each may be written `tcp:host:5555` as in the parameter file, or `tcp://host:5555`.
+template <class Fail>
+std::string choose_endpoint(const AdaptorOptions& o, const config::PovrayConfig& cfg, const Fail& fail) {
+  auto normalized = [&](const std::string& value, const char* source) {
+    config::Endpoint e = config::normalize_endpoint(value);
+    if (!e.problem.empty())
+      throw fail("open: " + e.problem + " (" + source + "): expected " + config::kEndpointForms +
+                 ", or the same with '//' as in tcp://host:5555");
+    return e.endpoint;
+  };
+  if (!o.endpoint.empty()) return normalized(o.endpoint, "the endpoint passed to open");
+  if (const char* env = std::getenv("POVSTREAM_ENDPOINT"); env && *env)
+    return normalized(env, "$POVSTREAM_ENDPOINT");
   return cfg.server;
 }
 
@@ -388,11 +400,11 @@ std::unique_ptr<Adaptor> Adaptor::open(const AdaptorOptions& o, std::unique_ptr<
   } catch (const config::ConfigError& e) {
     throw fail(e.what());
   }
-  const std::string endpoint = choose_endpoint(o, cfg);
+  const std::string endpoint = choose_endpoint(o, cfg, fail);
   if (endpoint.empty())
     throw fail(
         "open: no server endpoint: pass one to open, set POVSTREAM_ENDPOINT, or add `server "
-        "tcp://HOST:PORT;` "
+        "tcp:HOST:PORT;` "
         "to the povray block of " +
         o.parameter_file);
 

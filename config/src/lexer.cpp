@@ -120,13 +120,11 @@ Value Lexer::read_value(const std::string& key) {
       continue;
     }
     if (c == '/' && peek(1) == '/') {
-      // `tcp://host:5555`: a scheme's "://" is part of a ZeroMQ endpoint, not a comment.
-      const bool url = text.size() >= 2 && text.back() == ':' && is_name_char(text[text.size() - 2]);
-      if (!url) {
-        skip_line_comment();
-        value.marks.emplace_back(text.size(), location());
-        continue;
-      }
+      // As waLBerla: every `//` outside a string ends the line, `tcp://` too (check_walberla_comments
+      // has refused a file where that loses what its author meant).
+      skip_line_comment();
+      value.marks.emplace_back(text.size(), location());
+      continue;
     }
     if (c == '/' && peek(1) == '*') {
       skip_block_comment();

@@ -4,7 +4,8 @@
 // The waLBerla syntax has no real token grammar for values: a key's value is whatever raw text stands
 // between the key and its ';'. So the lexer works on characters, tracks line and column for error
 // messages, and knows the three things that can hide a ';' or a '}': comments, quoted strings and
-// braces of inline POV-Ray text.
+// braces of inline POV-Ray text. Comments are read as C++ reads them; ParameterFile::parse first runs
+// check_walberla_comments, which refuses every file on which that differs from waLBerla's line filter.
 #include <cstddef>
 #include <string>
 #include <string_view>

@@ -8,6 +8,7 @@
 
 #include "lexer.hpp"
 #include "povstream/config/parameter_file.hpp"
+#include "walberla_comments.hpp"
 
 namespace povstream::config {
 
@@ -164,6 +165,9 @@ ParameterFile ParameterFile::parse(std::string_view text, const std::string& pat
     while (at_nul.position() < nul) at_nul.advance();
     at_nul.fail(at_nul.location(), "NUL byte (0x00) in the file: a parameter file is text");
   }
+  // Before the statements: a file waLBerla would read otherwise is refused where the readings part, not
+  // at the confusing error (or the silent different value) that the lexer's reading would lead to.
+  detail::check_walberla_comments(file.text_, path);
   parse_body(lex, file.root_, true, 0);
   return file;
 }

@@ -8,6 +8,7 @@
 #include "excerpt.hpp"
 #include "lexer.hpp"
 #include "povstream/config/curve_keys.hpp"
+#include "povstream/config/endpoint.hpp"
 #include "vocabulary.hpp"
 
 namespace povstream::config {
@@ -422,8 +423,9 @@ void top_level_keys(const Block& pov, const Domain& d, PovrayConfig& c) {
   if (const Key* k = pov.find_key("spacing")) c.spacing = integer(*k, d, 1);
   if (const Key* k = pov.find_key("filename")) c.filename = word(*k);
   if (const Key* k = pov.find_key("server")) {
-    c.server = word(*k);
-    if (c.server.find("://") == std::string::npos) bad_value(*k, "a ZeroMQ endpoint such as tcp://host:5555");
+    // Written without "//" (waLBerla cuts lines there): `tcp:host:5555` is kept as tcp://host:5555.
+    c.server = normalize_endpoint(word(*k)).endpoint;
+    if (c.server.empty()) bad_value(*k, std::string("a ZeroMQ endpoint, ") + kEndpointForms);
   }
   if (const Key* k = pov.find_key("server_key")) {
     c.server_key = word(*k);

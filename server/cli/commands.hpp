@@ -43,7 +43,7 @@ std::string size_help();
 // Validators with messages that say what is wrong and what is expected.
 CLI::Validator int_range(long long lo, long long hi);  // "must be LO..HI, got X"
 CLI::Validator positive_up_to(double hi);              // "must be a number > 0 and at most HI, got X"
-CLI::Validator endpoint();                             // tcp://HOST:PORT (1..65535 or *) or ipc://PATH
+CLI::Validator endpoint();  // tcp://HOST:PORT (1..65535 or *), ipc://PATH; rewrites tcp:H:P (->transform)
 CLI::Validator not_empty(const std::string& hint);     // "is empty; HINT"
 CLI::Validator regular_file();                         // exists and is a file, not a directory
 

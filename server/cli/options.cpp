@@ -2,6 +2,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "povstream/config/endpoint.hpp"
 #include "povstream/server/render_pool.hpp"
 
 namespace povstream::cli {
@@ -67,7 +68,10 @@ CLI::Validator endpoint() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
         const std::string expected =
-            "expected tcp://HOST:PORT (PORT 1..65535, or * for any free port) or ipc://PATH";
+            "expected tcp://HOST:PORT (PORT 1..65535, or * for any free port) or ipc://PATH (or "
+            "tcp:HOST:PORT, ipc:PATH)";
+        // tcp:HOST:PORT and ipc:PATH, as a parameter file writes them, mean the same.
+        if (const config::Endpoint e = config::normalize_endpoint(s); !e.endpoint.empty()) s = e.endpoint;
         if (s.rfind("ipc://", 0) == 0) return s.size() > 6 ? "" : "'" + s + "' has no path; " + expected;
         if (s.rfind("tcp://", 0) != 0) return "'" + s + "' is not an endpoint: " + expected;
         const auto colon = s.rfind(':');

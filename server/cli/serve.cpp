@@ -24,8 +24,8 @@ Command add_serve(CLI::App& app) {
   auto security = std::make_shared<SecurityCli>();
   sub->add_option("--listen", o->listen,
                   "ZeroMQ endpoint to bind: tcp://HOST:PORT (PORT 1..65535, or * for any free port) or "
-                  "ipc://PATH; loopback by default")
-      ->check(endpoint())
+                  "ipc://PATH (or tcp:HOST:PORT, ipc:PATH); loopback by default")
+      ->transform(endpoint())
       ->capture_default_str();
   sub->add_option("--out", o->out,
                   "output directory (Globals.inc, Cam<N>.pov, dat/, res/, png/); created if missing")

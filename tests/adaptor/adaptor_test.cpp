@@ -797,17 +797,50 @@ TEST(Adaptor, EndpointComesFromArgumentThenEnvironmentThenParameterFile) {
   TempDir dir;
   povstream::AdaptorOptions o;
   o.domain = {8, 6, 4};
-  o.parameter_file = dir.file("s.prm", "povray { server tcp://127.0.0.1:1; }\n");
+  // The file writes the endpoint without "//" (waLBerla cuts lines there); the argument and the
+  // environment may be written either way.
+  o.parameter_file = dir.file("s.prm", "povray { server tcp:127.0.0.1:1; }\n");
   unsetenv("POVSTREAM_ENDPOINT");
   EXPECT_EQ(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->endpoint(),
             "tcp://127.0.0.1:1");
   setenv("POVSTREAM_ENDPOINT", "tcp://127.0.0.1:2", 1);
   EXPECT_EQ(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->endpoint(),
             "tcp://127.0.0.1:2");
+  setenv("POVSTREAM_ENDPOINT", "tcp:127.0.0.1:4", 1);
+  EXPECT_EQ(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->endpoint(),
+            "tcp://127.0.0.1:4");
   o.endpoint = "tcp://127.0.0.1:3";
   EXPECT_EQ(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->endpoint(),
             "tcp://127.0.0.1:3");
+  o.endpoint = "tcp:127.0.0.1:5";
+  EXPECT_EQ(povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>())->endpoint(),
+            "tcp://127.0.0.1:5");
   unsetenv("POVSTREAM_ENDPOINT");
+}
+
+TEST(Adaptor, AnEndpointThatIsNoneIsRefusedNamingWhereItCameFrom) {
+  TempDir dir;
+  povstream::AdaptorOptions o;
+  o.domain = {8, 6, 4};
+  o.parameter_file = dir.file("s.prm", "povray { server tcp:127.0.0.1:1; }\n");
+  setenv("POVSTREAM_ENDPOINT", "127.0.0.1:2", 1);
+  try {
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+    ADD_FAILURE() << "no error";
+  } catch (const povstream::AdaptorError& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("open: '127.0.0.1:2' is not a ZeroMQ endpoint ($POVSTREAM_ENDPOINT)"),
+        std::string::npos)
+        << e.what();
+  }
+  unsetenv("POVSTREAM_ENDPOINT");
+  o.endpoint = "tcp:";
+  try {
+    povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
+    ADD_FAILURE() << "no error";
+  } catch (const povstream::AdaptorError& e) {
+    EXPECT_NE(std::string(e.what()).find("(the endpoint passed to open)"), std::string::npos) << e.what();
+  }
 }
 
 namespace {

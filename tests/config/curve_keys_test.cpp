@@ -131,13 +131,22 @@ cfg::PovrayConfig povray(const std::string& keys) {
 }
 
 TEST(CurveKeys, PovrayBlockTakesAQuotedServerKeyAndAClientKeyFile) {
-  // Braces and slashes of Z85 inside quotes do not disturb the parameter-file syntax.
-  const std::string key = "a{b}c//d<e>(f" + kPublic.substr(13);
+  // Braces and single slashes of Z85 inside quotes do not disturb the parameter-file syntax.
+  const std::string key = "a{b}c/d<e>(f*" + kPublic.substr(13);
   ASSERT_EQ(cfg::z85_key_problem(key), "");
   const auto c = povray("  server_key \"" + key + "\";\n  client_key keys/rank.key;\n");
   EXPECT_EQ(c.server_key, key);
   EXPECT_EQ(c.client_key, "keys/rank.key");
   EXPECT_EQ(c.server_key_where.line, 2);
+  // "//" would be cut by waLBerla even inside quotes: refused, pointing to the environment.
+  try {
+    povray("  server_key \"a{b}c//d<e>(f" + kPublic.substr(13) + "\";\n");
+    FAIL() << "no error";
+  } catch (const cfg::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("k.prm:2:20: '//' inside a quoted string"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("$POVSTREAM_SERVER_KEY"), std::string::npos) << e.what();
+  }
   try {
     povray("  server_key \"abc\";\n");
     FAIL() << "no error";

@@ -102,11 +102,13 @@ TEST(Parse, EmptyFileAndCommentOnlyFileHaveNoBlocks) {
 }
 
 TEST(Parse, CommentsInOddPlaces) {
+  // One /* */ per line, and `//` only after it: waLBerla's line filter reads this as povstream does.
   const auto f = ParameterFile::parse(
-      "/* before */ povray /* between name and brace */ { // after brace\n"
-      "  spacing /* before value */ 10 /* after value */ ; // after ;\n"
+      "/* before */ povray { // after brace\n"
+      "  spacing /* before value */ 10 ; // after ;\n"
       "  filename a/b/c; /* a\n multi-line comment */ hollow;\n"
-      "  /**/ track/**/;\n"
+      "  /**/ track;\n"
+      "  texture/**/;\n"
       "} // end\n");
   const Block* p = f.root().find_block("povray");
   ASSERT_NE(p, nullptr);
@@ -115,17 +117,156 @@ TEST(Parse, CommentsInOddPlaces) {
   EXPECT_EQ(p->find_key("filename")->value.text, "a/b/c");  // single slashes are not comments
   EXPECT_NE(p->find_key("hollow"), nullptr);
   EXPECT_TRUE(p->find_key("track")->value.empty());
+  EXPECT_TRUE(p->find_key("texture")->value.empty());
 }
 
-TEST(Parse, CommentMarkersInsideQuotedStringsAreText) {
-  const auto f = ParameterFile::parse("r { file \"a//b/*c*/.inc\"; other \"x;y{\"; }");
-  EXPECT_EQ(f.root().find_block("r")->find_key("file")->value.text, "\"a//b/*c*/.inc\"");
-  EXPECT_EQ(f.root().find_block("r")->find_key("other")->value.text, "\"x;y{\"");
+TEST(Parse, CommentsAsWalberlaReadsThem) {
+  // A comment over lines holding a quote and '//', code after its '*/' and a new comment opening there,
+  // '//' after the code of a line cutting a "/*" off, "*/" in a string with no "/*" before it.
+  const auto f = ParameterFile::parse(
+      "b {\n"
+      "  /* a comment \"with a quote\n"
+      "     over // lines */ a 1; /* one more\n"
+      "  */ c 2; // cut here /* not a comment start */ /* nor this\n"
+      "  d \"x */ y\";\n"
+      "}\n");
+  const Block* b = f.root().find_block("b");
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->find_key("a")->value.text, "1");
+  EXPECT_EQ(b->find_key("c")->value.text, "2");
+  EXPECT_EQ(b->find_key("d")->value.text, "\"x */ y\"");
+  EXPECT_EQ(b->keys.size(), 3u);
 }
 
-TEST(Parse, EndpointSchemeIsNotAComment) {
-  const auto f = ParameterFile::parse("povray { server tcp://localhost:5555; // comment\n}");
-  EXPECT_EQ(f.root().find_block("povray")->find_key("server")->value.text, "tcp://localhost:5555");
+// The four messages, each whole once.
+const std::string kSchemeCut =
+    "waLBerla cuts every line at its first '//', so it would read 'tcp:' here and lose the rest of the line; "
+    "write the endpoint without '//': tcp:localhost:5555 (povstream adds the '//')";
+const std::string kCutInString =
+    "'//' inside a quoted string: waLBerla cuts every line at its first '//', even inside quotes, and would "
+    "lose the rest of this line; remove the '//' from the string";
+const std::string kOpenInString =
+    "'/*' inside a quoted string: waLBerla starts a comment at '/*' even inside quotes and would not read "
+    "the rest of the string; remove the '/*' from the string";
+const std::string kCutInComment =
+    "'//' inside a /* */ comment: waLBerla cuts every line at its first '//' before it looks for '*/', so "
+    "for it this comment would not end on this line but swallow the lines up to the next '*/'; remove the "
+    "'//' from the comment, or end the comment before it";
+const std::string kSecondComment =
+    "second '/*' on this line: waLBerla removes only the first /* */ of a line and would read this one as "
+    "text; put this comment on a line of its own, or use a '//' comment at the end of the line";
+
+TEST(ParseError, WhereWalberlasCommentFilterWouldReadOtherwise) {
+  struct Case {
+    const char* text;
+    const char* at;
+    std::string message;  // whole, or how it starts
+  };
+  const Case cases[] = {
+      // 1. `//` after an endpoint's transport (or any scheme).
+      {"povray {\n  server tcp://localhost:5555; // comment\n}", "2:14", kSchemeCut},
+      {"k ipc:///tmp/s;", "1:7", "waLBerla cuts every line at its first '//', so it would read 'ipc:'"},
+      {"k inproc://x;", "1:10", "waLBerla cuts every line at its first '//', so it would read 'inproc:'"},
+      {"k http://example.org;", "1:8",
+       "waLBerla cuts every line at its first '//', so it would read 'http:' here and lose the rest of the "
+       "line; write the value without '//'"},
+      // 2. `//` and `/*` inside a quoted string.
+      {"r {\n  file \"a//b.inc\";\n}", "2:10", kCutInString},
+      {"r { file \"a/*b*/.inc\"; }", "1:12", kOpenInString},
+      // 3. `//` inside a /* */ closing later on the line: also a "*/" sharing its '/' with the "//", and
+      // after a multi-line comment has ended on the line.
+      {"povray {\n  spacing 10; /* see http://x */ hollow;\n}", "2:27", kCutInComment},
+      {"a 1; /* x *// b 2;\n", "1:12", kCutInComment},
+      {"/* a\n b */ c 1; /* d // e */\n", "2:17", kCutInComment},
+      // 4. A second /* after a /* */ closed on the line: closed or not, also after a multi-line comment.
+      {"povray {\n  spacing /* a */ 10 /* b */;\n}", "2:22", kSecondComment},
+      {"  /**/ track/**/;\n", "1:13", kSecondComment},
+      {"a /* x */ 1; /* y\n*/\n", "1:14", kSecondComment},
+      {"/* a\n b */ c /* d */ 1; /* e */\n", "2:20", kSecondComment},
+  };
+  for (const Case& c : cases) {
+    const auto e = parse_error(c.text);
+    EXPECT_EQ(at(e), c.at) << c.text;
+    EXPECT_EQ(e.message().substr(0, c.message.size()), c.message) << c.text;
+  }
+  // A CURVE key is told where else it can go.
+  const auto key = parse_error("povray { server_key \"rq:rM>}U?@Lns47E1%kR.o//n%FcmmsL/@{H8]yf7\"; }");
+  EXPECT_EQ(at(key), "1:44");
+  EXPECT_NE(key.message().find("$POVSTREAM_SERVER_KEY"), std::string::npos) << key.message();
+}
+
+TEST(Parse, CommentLikeTextThatWalberlaReadsAlike) {
+  // The endpoint without "//" is plain text to both.
+  const auto f = ParameterFile::parse("povray { server tcp:localhost:5555; // comment\n}");
+  EXPECT_EQ(f.root().find_block("povray")->find_key("server")->value.text, "tcp:localhost:5555");
+  // In strings: single slashes, '*/' alone, ';' and '{'.
+  const auto s = ParameterFile::parse("r { file \"a/b*/c.inc\"; other \"x;y{\"; }");
+  EXPECT_EQ(s.root().find_block("r")->find_key("file")->value.text, "\"a/b*/c.inc\"");
+  EXPECT_EQ(s.root().find_block("r")->find_key("other")->value.text, "\"x;y{\"");
+  // A comment open over several lines may hold '//': waLBerla reads on to its '*/' as well.
+  const auto m = ParameterFile::parse("/* see http://x\n   and // this\n*/ a 1;\n");
+  EXPECT_EQ(m.root().find_key("a")->value.text, "1");
+  // After the end of a multi-line comment the first "/*" of the line is one waLBerla removes.
+  const auto after = ParameterFile::parse("/* a\n b */ c /* d */ 1;\n");
+  EXPECT_EQ(after.root().find_key("c")->value.text, "1");
+}
+
+TEST(Parse, WalberlasOwnSampleFiles) {
+  // Lines of waLBerla's apps/tutorials/lbm/01_BasicLBM.prm and apps/showcases/FreeSurface/MovingDrop.prm:
+  // tabs, comments at line ends, a multi-line comment holding '*' and '/'.
+  const auto f = ParameterFile::parse(
+      "\n"
+      "Parameters \n"
+      "{\n"
+      "\tomega           1.8;\n"
+      "\tinitialVelocity < 0.1, 0, 0 >;\n"
+      "\ttimesteps       10000;\n"
+      "\n"
+      "\tremainingTimeLoggerFrequency 3; // in seconds\n"
+      "}\n"
+      "\n"
+      "Boundaries \n"
+      "{\n"
+      "\tvelocity0 < 0.1, 0, 0 >; // velocity of cells where Velocity0 boundary is set\n"
+      "\tpressure0 1.1;\t\t     // pressure of cells where Pressure0 boundary is set\n"
+      "    \n"
+      "    /* \n"
+      "       possible sub-blocks: documentation for the subblocks can be found in "
+      "src/geometry/initializers/BoundaryFrom*.h\n"
+      "       \t   - CellInterval\t BoundaryFromCellInterval.h\n"
+      "       \t   - Border          BoundaryFromDomainBorder.h\n"
+      "    */\n"
+      "    \n"
+      "\tBorder { direction W;    walldistance -1;  Velocity0 {} }\n"
+      "\tBorder { direction S,N;  walldistance -1;  NoSlip    {} }\n"
+      "\t\t\n"
+      "\t// load obstacle geometry from file\n"
+      "\tGrayScaleImage\n"
+      "\t{ \n"
+      "\t\tfile                 waLBerla.png;\n"
+      "\t\tBoundaryValueMapping {\n"
+      "\t\t\tNoSlip   {}\n"
+      "\t\t\tvalue    0;\n"
+      "\t\t}\n"
+      "\t}\n"
+      "}\n"
+      "\n"
+      "DomainParameters\n"
+      "{\n"
+      "   dropDiameter      20;\n"
+      "   dropCenterFactor  < 1, 1, 1 >;    // values multiplied with dropDiameter\n"
+      "   poolHeightFactor  0;              // value multiplied with dropDiameter\n"
+      "}\n");
+  const Block* params = f.root().find_block("Parameters");
+  ASSERT_NE(params, nullptr);
+  EXPECT_EQ(params->find_key("initialVelocity")->value.text, "< 0.1, 0, 0 >");
+  EXPECT_EQ(params->find_key("remainingTimeLoggerFrequency")->value.text, "3");
+  const Block* b = f.root().find_block("Boundaries");
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->find_key("pressure0")->value.text, "1.1");
+  EXPECT_EQ(b->find_blocks("Border").size(), 2u);
+  EXPECT_EQ(b->find_block("GrayScaleImage")->find_key("file")->value.text, "waLBerla.png");
+  EXPECT_EQ(f.root().find_block("DomainParameters")->find_key("poolHeightFactor")->value.text, "0");
 }
 
 TEST(Parse, InlinePovrayTextIsKeptVerbatimWithCommentsRemoved) {
@@ -159,14 +300,16 @@ TEST(Parse, WindowsLineEndingsAndTabs) {
 }
 
 TEST(ValueAt, PointsIntoTheSourceAcrossCutComments) {
-  const auto f = ParameterFile::parse("k a /* xx */ b /* y\nz */ c;\nm <1,\n  2>;");
+  const auto f = ParameterFile::parse("k a /* xx */ b;\nn d /* y\nz */ c;\nm <1,\n  2>;");
   const Value& v = f.root().find_key("k")->value;
-  EXPECT_EQ(v.text, "a   b   c");
+  EXPECT_EQ(v.text, "a   b");
   EXPECT_EQ(at(v.at(0)), "1:3");
-  EXPECT_EQ(at(v.at(4)), "1:14");  // 'b', after the first cut comment
-  EXPECT_EQ(at(v.at(8)), "2:6");   // 'c', after a comment that spans a line break
+  EXPECT_EQ(at(v.at(4)), "1:14");  // 'b', after a cut comment
+  const Value& n = f.root().find_key("n")->value;
+  EXPECT_EQ(n.text, "d   c");
+  EXPECT_EQ(at(n.at(4)), "3:6");  // 'c', after a comment that spans a line break
   const Value& m = f.root().find_key("m")->value;
-  EXPECT_EQ(at(m.at(m.text.find('2'))), "4:3");
+  EXPECT_EQ(at(m.at(m.text.find('2'))), "5:3");
 }
 
 TEST(ValueAt, CountsCharactersNotBytes) {

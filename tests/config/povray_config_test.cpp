@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "povstream/config/endpoint.hpp"
 #include "test_support.hpp"
 
 namespace povstream::config::test {
@@ -50,10 +51,36 @@ TEST(PovrayConfig, Defaults) {
   EXPECT_TRUE(c.warnings.empty());
 }
 
+TEST(PovrayConfig, ServerIsWrittenWithoutSlashes) {
+  // waLBerla cuts lines at "//": the file writes TRANSPORT:ADDRESS and povstream adds the "//".
+  EXPECT_EQ(load(pov("server tcp:127.0.0.1:5555;")).server, "tcp://127.0.0.1:5555");
+  EXPECT_EQ(load(pov("server tcp:*:5555;")).server, "tcp://*:5555");
+  EXPECT_EQ(load(pov("server ipc:/tmp/povstream.sock;")).server, "ipc:///tmp/povstream.sock");
+  EXPECT_EQ(load(pov("server inproc:render;")).server, "inproc://render");
+  const auto bad = load_error(pov("server tcp;"));
+  EXPECT_EQ(at(bad), "2:10");
+  EXPECT_NE(bad.message().find("in 'server': expected a ZeroMQ endpoint"), std::string::npos);
+  EXPECT_NE(load_error(pov("server TCP:host:1;")).message().find("found 'TCP:host:1'"), std::string::npos);
+}
+
+TEST(NormalizeEndpoint, BothFormsAndTheProblems) {
+  EXPECT_EQ(normalize_endpoint("tcp:host:5555").endpoint, "tcp://host:5555");
+  EXPECT_EQ(normalize_endpoint("tcp://host:5555").endpoint, "tcp://host:5555");
+  EXPECT_EQ(normalize_endpoint("ipc:///tmp/s").endpoint, "ipc:///tmp/s");
+  EXPECT_EQ(normalize_endpoint("ipc:sock").endpoint, "ipc://sock");
+  for (const char* t : {"pgm", "epgm", "ws", "wss", "vmci"})
+    EXPECT_EQ(normalize_endpoint(std::string(t) + ":x").endpoint, std::string(t) + "://x");
+  EXPECT_EQ(normalize_endpoint("localhost:5555").problem, "'localhost:5555' is not a ZeroMQ endpoint");
+  EXPECT_EQ(normalize_endpoint("tcp:").problem, "'tcp:' has no address after 'tcp:'");
+  EXPECT_EQ(normalize_endpoint("tcp://").problem, "'tcp://' has no address after 'tcp:'");
+  EXPECT_EQ(normalize_endpoint("tcp:a b").problem, "'tcp:a b' has a blank in its address");
+  EXPECT_TRUE(normalize_endpoint("").endpoint.empty());
+}
+
 TEST(PovrayConfig, TopLevelKeys) {
   const auto c = load(
       "POVRAY {\n"
-      "  spacing 10; filename /simdata/povray; server tcp://render:5555;\n"
+      "  spacing 10; filename /simdata/povray; server tcp:render:5555;\n"
       "  queue Block; Queue_MB 64.5; block_timeout 2.5; closetimeout 0; layout PATCHES;\n"
       "}\n");
   EXPECT_EQ(c.spacing, 10);
@@ -64,7 +91,7 @@ TEST(PovrayConfig, TopLevelKeys) {
   EXPECT_DOUBLE_EQ(c.block_timeout_s, 2.5);
   EXPECT_DOUBLE_EQ(c.close_timeout_s, 0);
   EXPECT_EQ(c.layout, Layout::Patches);
-  EXPECT_EQ(load(pov("server \"ipc:///tmp/pov\";")).server, "ipc:///tmp/pov");
+  EXPECT_EQ(load(pov("server \"ipc:/tmp/pov\";")).server, "ipc:///tmp/pov");
   const auto k = load(pov("heartbeat 0.25; server_timeout 2;"));
   EXPECT_DOUBLE_EQ(k.heartbeat_s, 0.25);
   EXPECT_DOUBLE_EQ(k.server_timeout_s, 2);
@@ -288,7 +315,11 @@ TEST(PovrayError, BadTopLevelValues) {
   EXPECT_EQ(message("server_timeout 0;"),
             "in 'server_timeout': expected more than 0, at most 3600 seconds, found '0'");
   EXPECT_EQ(message("server localhost;"),
-            "in 'server': expected a ZeroMQ endpoint such as tcp://host:5555, found 'localhost'");
+            "in 'server': expected a ZeroMQ endpoint, TRANSPORT:ADDRESS such as tcp:host:5555, ipc:/path or "
+            "inproc:name (povstream adds the '//'; transports tcp ipc inproc pgm epgm ws wss vmci), found "
+            "'localhost'");
+  EXPECT_NE(message("server tcp:;").find("in 'server': expected a ZeroMQ endpoint"), std::string::npos);
+  EXPECT_NE(message("server http:x;").find("found 'http:x'"), std::string::npos);
   const auto e = load_error(pov("spacing 10/0;"));
   EXPECT_EQ(at(e), "2:13");
   EXPECT_EQ(e.message(), "in 'spacing': division by zero");

@@ -188,8 +188,7 @@ TEST(Hostile, StringsThatWouldBreakTheSceneAreRefused) {
   expect_refused({
       {"../ include", run(with("resource { file \"../../etc/passwd\"; }")), "path component '..'"},
       {"absolute include", run(with("resource { file \"/etc/passwd\"; }")), "is an absolute path"},
-      {"quote in include", run(with(R"(resource { file "a\" #declare X=1; //"; })")),
-       "holds the character 92"},
+      {"quote in include", run(with(R"(resource { file "a\" #declare X=1; "; })")), "holds the character 92"},
       {"space in include", run(with("resource { file \"a b.inc\"; }")), "holds the character 32"},
       {"dot include", run(with("resource { file \"./x.inc\"; }")), "path component '.'"},
       {"newline in a user resource's name", run(with("resource { file (a\n#declare X = 1); }")),

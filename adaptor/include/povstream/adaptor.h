@@ -122,7 +122,8 @@ void povstream_patch_contiguous(povstream_patch* patch, const int lo[3], const i
                                 const void* data, povstream_value_type type, int components, int interleaved);
 
 /* Opens the adaptor on every rank of `comm` (collective).
- * endpoint: the server, e.g. "tcp://127.0.0.1:5555"; NULL/"" -> $POVSTREAM_ENDPOINT -> `server` key.
+ * endpoint: the server, e.g. "tcp://127.0.0.1:5555" or "tcp:127.0.0.1:5555"; NULL/"" ->
+ *           $POVSTREAM_ENDPOINT -> `server` key.
  * domain:   interior cells in x, y, z. Returns NULL on error and writes the reason to err.
  * The cell size dx (values without `L` are divided by it) is the parameter file's `dx`, in the solver's
  * block beside `domain` (what `povstream check` uses), else 1: povstream_open_dx passes the solver's. */

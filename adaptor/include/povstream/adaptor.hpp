@@ -32,7 +32,8 @@ struct AdaptorOptions {
   // the solver's block, beside `domain`, as `povstream check` reads it), else 1. Set while the file has
   // another dx: open fails, naming both.
   std::optional<double> dx;
-  std::string endpoint;  // "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
+  // tcp://host:5555 or tcp:host:5555; "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`
+  std::string endpoint;
 };
 
 enum class FrameStatus { Ok, Dropped };

@@ -14,7 +14,16 @@
 // So that a forgotten ';' is caught where it happens instead of swallowing the next statement, a value
 // starts on its key's line and ends there, unless a line break falls inside '{ }' (POV-Ray text) or
 // '< >' / '( )' (a vector written over several lines). A block's '{' may stand on the next line.
-// `//` starts a comment except in "quoted strings" and right after a scheme (`tcp://host:5555`).
+//
+// Comments follow waLBerla's reader, which removes them line by line before it parses: a line is cut at
+// its first `//`, wherever it stands (inside "quotes" and in `tcp://` too), and the first `/*` left on
+// the line starts a comment that ends at the first `*/` after it, on this line or a later one. Where
+// waLBerla's reading would differ from the evident meaning, the file is a ConfigError at that place:
+//   - `//` after an endpoint's transport (`tcp://host:5555`): write `tcp:host:5555`, povstream adds `//`;
+//   - `//` or `/*` inside a quoted string;
+//   - `//` inside a /* */ comment that closes later on the same line (waLBerla cuts first);
+//   - a second `/*` on a line after a /* */ closed on it (waLBerla removes only the first; use one
+//     /* */ per line, or `//` at the line's end).
 //
 // The file is UTF-8 (or ASCII) text: a leading byte order mark is skipped, a NUL byte is an error.
 // Blocks nest at most kMaxNesting deep and so do parentheses inside a value; a deeper file is an error
