@@ -81,7 +81,7 @@ std::vector<double> records(const std::vector<povstream_object>& objs) {
   for (std::size_t i = 0; i < objs.size(); ++i) {
     const auto& o = objs[i];
     double* d = r.data() + i * rec::kDoubles;
-    d[rec::kId] = double(o.id), d[rec::kShape] = o.shape, d[rec::kVisType] = o.vis_type;
+    rec::put_id(d, o.id), d[rec::kShape] = o.shape, d[rec::kVisType] = o.vis_type;
     for (int a = 0; a < 3; ++a) {
       d[rec::kSize + a] = a == 0 ? o.size[0] : 0;
       d[rec::kPosition + a] = o.position[a];

@@ -68,8 +68,12 @@ module povstream
   end type povstream_frame_stats
 
   ! struct povstream_object: one rigid object's state (see povstream_put_objects in adaptor.h).
+  ! id is C's uint64_t: its 64 bits are the id. Fortran has no unsigned integer, so an id of 2**63 or more
+  ! is a negative integer(c_int64_t) here: id = -1 is the id 2**64 - 1 (object18446744073709551615_position
+  ! in the scene), id = -huge(id) - 1 is 2**63. Set it from the unsigned value's bit pattern (for instance
+  ! with transfer or ibset/ior on a UID's rank bits), not by converting the number.
   type, bind(C), public :: povstream_object
-    integer(c_int64_t) :: id = 0              ! < 2**53
+    integer(c_int64_t) :: id = 0              ! any bit pattern: the unsigned id (see above)
     integer(c_int) :: shape = 0               ! POVSTREAM_SPHERE ...
     integer(c_int) :: vis_type = 0
     real(c_double) :: size(3) = 0

@@ -42,9 +42,7 @@ int used_sizes(int shape) {
 // check_object's checks without their messages (the path every valid object takes, with no string
 // built); on success *norm is |q|. x * 0 is 0 for finite x and NaN for NaN and infinities.
 bool object_ok(const povstream_object& o, double* norm) {
-  if (o.id >= std::uint64_t(1) << 53 || o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE ||
-      o.vis_type < 0)
-    return false;
+  if (o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE || o.vis_type < 0) return false;
   double zero = 0;
   for (int i = 0; i < 3; ++i)
     zero += o.position[i] * 0 + o.velocity[i] * 0 + o.angular_velocity[i] * 0 + o.force[i] * 0;
@@ -63,7 +61,7 @@ bool object_ok(const povstream_object& o, double* norm) {
 // The record of a valid object (layout in povstream.proto).
 void write_record(const povstream_object& o, double norm, double* r) {
   const int used = used_sizes(o.shape);
-  r[rec::kId] = static_cast<double>(o.id);
+  rec::put_id(r, o.id);  // any uint64: its bits travel
   r[rec::kShape] = o.shape;
   r[rec::kVisType] = o.vis_type;
   for (int i = 0; i < 3; ++i) {
@@ -79,7 +77,6 @@ void write_record(const povstream_object& o, double norm, double* r) {
 }  // namespace
 
 std::string check_object(const povstream_object& o, double* r) {
-  if (o.id >= std::uint64_t(1) << 53) return "id " + std::to_string(o.id) + " is not below 2^53";
   if (o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE)
     return "unknown shape " + std::to_string(o.shape) + " (1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane)";
   if (o.vis_type < 0) return "vis_type " + std::to_string(o.vis_type) + " is negative (0 = none)";

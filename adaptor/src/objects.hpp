@@ -3,7 +3,8 @@
 // (povstream/wire/object_record.hpp, layout in povstream.proto), one payload per put_objects call.
 //
 // Every object is checked on the rank, before anything travels: finite numbers, a known shape, a positive
-// size, a unit quaternion (|q| within kQuaternionTolerance of 1; it travels normalized), an id below 2^53.
+// size, a unit quaternion (|q| within kQuaternionTolerance of 1; it travels normalized). Every id is
+// valid: its 64 bits travel in the record's id slot.
 // An invalid object is left out, counted and described; the valid ones of the same call still travel, so a
 // single broken object never costs the frame.
 #include <cstddef>

@@ -179,9 +179,10 @@ void describe_vistype(Writer& w, const VisType& v) {
 void describe_camera(Writer& w, const Camera& cam) {
   w.heading("camera " + num(cam.id) + " (" + line_of(cam.where) + ") -> Cam" + num(cam.id) + ".pov");
   w.row("position", vec(cam.position));
-  w.row("lookAt", cam.follow ? "object" + num(*cam.follow) + "_position (follows object " + num(*cam.follow) +
-                                   "; before it is known " + vec(cam.look_at) + ")"
-                             : vec(cam.look_at));
+  w.row("lookAt", cam.follow
+                      ? "object" + std::to_string(*cam.follow) + "_position (follows object " +
+                            std::to_string(*cam.follow) + "; before it is known " + vec(cam.look_at) + ")"
+                      : vec(cam.look_at));
   if (cam.sky) w.row("sky", vec(*cam.sky));
   if (cam.angle) w.row("angle", num(*cam.angle) + " degrees");
   for (const PointLight& p : cam.point_lights)

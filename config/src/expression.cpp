@@ -3,6 +3,7 @@
 #include "povstream/config/expression.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -275,6 +276,40 @@ long long eval_integer(const Value& v, const Domain& d) {
   if (std::fabs(r) > 9.0e18)
     throw ConfigError(v.where, "integer out of range: '" + detail::excerpt(v.text) + "'");
   return static_cast<long long>(r);
+}
+
+std::optional<std::uint64_t> parse_uint64(std::string_view digits, bool* too_large) {
+  if (too_large) *too_large = false;
+  if (digits.empty() ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+  if (r.ec == std::errc::result_out_of_range) {
+    if (too_large) *too_large = true;
+    return std::nullopt;
+  }
+  if (r.ec != std::errc() || r.ptr != digits.data() + digits.size()) return std::nullopt;
+  return v;
+}
+
+std::uint64_t eval_id(const Value& v, const Domain& d) {
+  const std::string range = "an id is a whole number 0 .. 18446744073709551615 (2^64 - 1)";
+  std::string_view t = v.text;
+  if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+  bool too_large = false;
+  if (const auto id = parse_uint64(t, &too_large)) return *id;
+  if (too_large)
+    throw ConfigError(v.where, "id '" + detail::excerpt(v.text) + "' is beyond 2^64 - 1: " + range);
+  // Not plain digits: an expression, computed in double.
+  const double x = eval_number(v, d, false);
+  if (!(x >= 0) || x != std::floor(x))
+    throw ConfigError(v.where, range + ", found '" + detail::excerpt(v.text) + "'");
+  if (x >= 9007199254740992.0)
+    throw ConfigError(v.where, "id '" + detail::excerpt(v.text) +
+                                   "' is computed beyond 2^53, where a number no longer holds every whole "
+                                   "number: write the id's decimal digits");
+  return static_cast<std::uint64_t>(x);
 }
 
 Vec3 eval_vector(const Value& v, const Domain& d, bool physical) {

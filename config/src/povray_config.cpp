@@ -157,17 +157,21 @@ bool is_identifier(const std::string& s) {
 }
 
 // `object<id>_position`, the name dat/Objects_<frame>.inc declares (POV-Ray identifiers are
-// case-sensitive): the id, else nullopt.
-std::optional<std::uint64_t> followed_object(const std::string& text) {
+// case-sensitive): the id (any uint64, its decimal digits), else nullopt. Throws ConfigError for an id
+// beyond 2^64 - 1, which no object can have.
+std::optional<std::uint64_t> followed_object(const Value& look) {
+  const std::string& text = look.text;
   const std::string prefix = "object", suffix = "_position";
   if (text.size() <= prefix.size() + suffix.size() || text.compare(0, prefix.size(), prefix) != 0 ||
       text.compare(text.size() - suffix.size(), suffix.size(), suffix) != 0)
     return std::nullopt;
   const std::string digits = text.substr(prefix.size(), text.size() - prefix.size() - suffix.size());
-  if (digits.size() > 16 ||
-      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-    return std::nullopt;
-  return std::stoull(digits);
+  bool too_large = false;
+  const auto id = parse_uint64(digits, &too_large);
+  if (too_large)
+    throw ConfigError(look.where, "camera 'lookAt " + detail::excerpt(text) +
+                                      "': object ids go up to 18446744073709551615 (2^64 - 1)");
+  return id;
 }
 
 Camera camera(const Block& b, const Domain& d, int id, std::vector<std::string>& warnings) {
@@ -177,7 +181,7 @@ Camera camera(const Block& b, const Domain& d, int id, std::vector<std::string>&
   cam.where = b.where;
   cam.position = vector(required(b, "position", "where the camera stands"), d, true);
   const Key& look = required(b, "lookAt", "the point the camera looks at");
-  if (const auto id = followed_object(look.value.text)) {
+  if (const auto id = followed_object(look.value)) {
     cam.follow = id;
     cam.look_at = {d.cells[0] / 2.0, d.cells[1] / 2.0, d.cells[2] / 2.0};
   } else {

@@ -181,9 +181,18 @@ std::string hex(std::uint64_t v) {
 std::string decode_header(const std::vector<zmq::message_t>& parts, wire::Header* h) {
   if (parts.size() < 2 || !h->ParseFromArray(parts[1].data(), static_cast<int>(parts[1].size())))
     return "header does not decode";
-  if (h->version() != wire::VERSION_CURRENT)
-    return "protocol version " + std::to_string(h->version()) + ", this server speaks " +
-           std::to_string(wire::VERSION_CURRENT);
+  if (h->version() != wire::VERSION_CURRENT) {
+    // An older adaptor's records would be misread (version 2 sent an object's id as a float64): refused.
+    const auto v = h->version();
+    return "protocol version " + std::to_string(v) + ", this server speaks " +
+           std::to_string(wire::VERSION_CURRENT) +
+           (v > wire::VERSION_UNSPECIFIED && v < wire::VERSION_CURRENT
+                ? " (an older povstream adaptor: rebuild the solver against this povstream, or serve it with "
+                  "the povstream it was built with)"
+            : v > wire::VERSION_CURRENT
+                ? " (a newer povstream adaptor: serve it with the povstream it was built with)"
+                : "");
+  }
   return "";
 }
 

@@ -53,10 +53,11 @@ SphereSpec read_sphere(const cfg::Block& b, const cfg::Domain& d, const std::arr
     const cfg::Value& v = k.value;
     if (v.empty()) fail(k.where, "key '" + k.name + "' needs a value");
     if (kn == "id") {
-      const long long id = cfg::eval_integer(v, d);
-      if (id < 0 || double(id) >= 9007199254740992.0)
-        fail(v.where, "sphere id: a whole number 0 .. 2^53 - 1");
-      s.physics.id = std::uint64_t(id);
+      try {
+        s.physics.id = cfg::eval_id(v, d);  // exact over 0 .. 2^64 - 1
+      } catch (const cfg::ConfigError& e) {
+        fail(v.where, "sphere id: " + e.message());
+      }
       have_id = true;
     } else if (kn == "position") {
       s.physics.position = vec(v, d, true);
@@ -148,7 +149,7 @@ const char* inner_block_help() {
   inner {
     gravity <0,0,-2e-5>;        // acceleration of free spheres, lattice units (default 0)
     sphere {                    // repeatable
-      id 1;                     // the scene's object1_position / object1_rotation; unique, < 2^53
+      id 1;                     // the scene's object1_position / object1_rotation; unique, 0 .. 2^64 - 1
       position L <'domainX'/2.0, 'domainY'/2.0, 'domainZ'/2.0>;  // centre; cell i spans [i-1, i]
       radius   L 'domainZ'/8.0; // >= 1 cell; cells whose centre lies within it are solid
       material { material myMaterial; density 10; }   // solid density in units of the fluid's

@@ -4,7 +4,7 @@
 //   inner {
 //     gravity <0,0,-2e-5>;        // acceleration of free spheres, lattice units (default 0)
 //     sphere {                    // repeatable
-//       id 1;                     // the user's id: object1_position in the scene (0 .. 2^53 - 1, unique)
+//       id 1;                     // the user's id: object1_position in the scene (0 .. 2^64 - 1, unique)
 //       position L <'domainX'/2.0, 'domainY'/2.0, 'domainZ'/2.0>;  // centre (cells; plain values / dx)
 //       radius   L 'domainZ'/8.0; // at least 1 cell
 //       material {                // Listing 3: its name (informative) and the solid's density, in units

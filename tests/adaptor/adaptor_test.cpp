@@ -28,8 +28,10 @@
 
 #include "povstream.pb.h"
 #include "povstream/wire/cell_mask.hpp"
+#include "povstream/wire/object_record.hpp"
 
 namespace fs = std::filesystem;
+namespace rec = povstream::wire::object_record;
 using namespace std::chrono;
 
 namespace {
@@ -1197,11 +1199,12 @@ TEST(AdaptorObjects, RecordsTravelToARealServerInTheDocumentedLayout) {
     ASSERT_EQ(got[k].values.size(), 22u * p.records());
   }
   const auto& v = got[0].values;
-  const std::vector<double> want_sphere = {7, 1, 1,    0.5, 0, 0, 4, 3,     2, 1,  0,
-                                           0, 0, 0.25, 0,   0, 0, 0, 0.125, 1, -2, 3};
-  EXPECT_EQ(std::vector<double>(v.begin(), v.begin() + 22), want_sphere);
+  EXPECT_EQ(rec::get_id(v.data()), 7u) << "the id's bits in slot 0";
+  const std::vector<double> want_sphere = {1, 1,    0.5, 0, 0, 4, 3,     2, 1,  0, 0,
+                                           0, 0.25, 0,   0, 0, 0, 0.125, 1, -2, 3};
+  EXPECT_EQ(std::vector<double>(v.begin() + 1, v.begin() + 22), want_sphere);
   const double* b = v.data() + 22;
-  EXPECT_EQ(b[0], double(1ull << 52));
+  EXPECT_EQ(rec::get_id(b), 1ull << 52);
   EXPECT_EQ(b[1], 2.0);
   EXPECT_EQ(b[2], 0.0);
   EXPECT_EQ(std::vector<double>(b + 3, b + 9), (std::vector<double>{1, 2, 3, 1.5, 2.5, 3.5}));
@@ -1211,6 +1214,33 @@ TEST(AdaptorObjects, RecordsTravelToARealServerInTheDocumentedLayout) {
   const auto& pl = got[1].values;
   EXPECT_EQ(pl[1], 5.0);
   EXPECT_EQ(std::vector<double>(pl.begin() + 3, pl.begin() + 6), (std::vector<double>{0, 0, 0}));
+}
+
+// Every uint64 is an id (mesa_pd puts the owning rank into a UID's top bits): each travels as its 64 bits,
+// 2^53 and 2^53 + 1 (one double) as two ids, ids whose bits spell a NaN or an infinity as ids.
+TEST(AdaptorObjects, EveryUint64IdTravelsExactly) {
+  TestServer server;
+  TempDir dir;
+  auto a = open_adaptor(dir, server.endpoint());
+  const std::vector<std::uint64_t> ids = {0,
+                                          1ull << 53,
+                                          (1ull << 53) + 1,
+                                          (1ull << 63) | 5,
+                                          0x7ff0000000000000ull,  // +inf as a double
+                                          0x7ff8000000000001ull,  // a NaN
+                                          ~0ull};
+  std::vector<povstream_object> objs;
+  for (std::uint64_t id : ids) objs.push_back(sphere(id, 1, 1, 1));
+  ASSERT_TRUE(a->begin_frame(0));
+  EXPECT_EQ(a->put_objects(objs.data(), objs.size()), 0u) << a->last_objects_error();
+  EXPECT_EQ(a->end_frame(), povstream::FrameStatus::Ok);
+  a->close();
+  EXPECT_EQ(a->stats().objects_rejected, 0u);
+  const auto got = object_payloads(server.messages());
+  ASSERT_EQ(got.size(), 1u);
+  ASSERT_EQ(got[0].values.size(), ids.size() * rec::kDoubles);
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    EXPECT_EQ(rec::get_id(got[0].values.data() + i * rec::kDoubles), ids[i]) << i;
 }
 
 // Every kind of bad object is refused on the rank with its index, id and cause, counted, and the valid
@@ -1247,8 +1277,8 @@ TEST(AdaptorObjects, InvalidObjectsAreRejectedCountedAndNamedTheRestTravel) {
   o.velocity[0] = inf;
   bad(o, "velocity[0] is inf");
   o = sphere(8, 1, 1, 1);
-  o.id = 1ull << 53;
-  bad(o, "is not below 2^53");
+  o.vis_type = -1;
+  bad(o, "vis_type -1 is negative (0 = none)");
   o = sphere(10, 1, 1, 1);
   o.shape = POVSTREAM_CAPSULE;
   o.size[1] = 0;  // a capsule without a cylindrical part: a sphere, valid
@@ -1295,8 +1325,8 @@ TEST(AdaptorObjects, InvalidObjectsAreRejectedCountedAndNamedTheRestTravel) {
   const auto got = object_payloads(server.messages());
   ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(got[0].p.records(), 2u) << "the valid ones of the call";
-  EXPECT_EQ(got[0].values[0], 1.0);
-  EXPECT_EQ(got[0].values[22], 10.0);
+  EXPECT_EQ(rec::get_id(got[0].values.data()), 1u);
+  EXPECT_EQ(rec::get_id(got[0].values.data() + 22), 10u);
   EXPECT_EQ(got[1].p.records(), 1u);
 }
 

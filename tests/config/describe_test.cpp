@@ -56,6 +56,17 @@ TEST(Describe, DensFieldWithResolvedCells) {
   EXPECT_EQ(s.find(" \n"), std::string::npos) << "no trailing blanks:\n" << s;
 }
 
+// A camera following an object names the object's id with all its digits, whatever its size.
+TEST(Describe, AFollowedObjectsIdKeepsItsDigits) {
+  const auto f = ParameterFile::parse(
+      "povray { camera { position L <1,2,3>; lookAt object18446744073709551615_position; } }", "c.prm");
+  const Domain d = cube(50);
+  const std::string s = describe(f, load_povray(f, d), d);
+  EXPECT_NE(s.find("object18446744073709551615_position (follows object 18446744073709551615;"),
+            std::string::npos)
+      << s;
+}
+
 TEST(Describe, InterpolationAndTheLayersItShips) {
   const auto f = ParameterFile::parse(
       "povray {\n  DensField { field F; x L 2..5; interpolation 1; }\n  DensField { field F; z L 3..3; "

@@ -45,6 +45,26 @@ TEST(CameraFollow, LookAtAnObjectsPosition) {
   EXPECT_NE(scene::camera_pov(fixed, fixed.cameras[0]).find("   look_at <4, 6, 5>\n"), std::string::npos);
 }
 
+// Any uint64 id: its digits, exactly (2^53 + 1 is not 2^53); beyond 2^64 - 1 an error that says so.
+TEST(CameraFollow, AnyUint64IdAndNoLarger) {
+  for (const std::uint64_t id : {(1ull << 53) + 1, (1ull << 63) | 5, ~0ull}) {
+    const auto c = load("    position L <1,2,3>;\n    lookAt object" + std::to_string(id) + "_position;");
+    ASSERT_TRUE(c.cameras[0].follow.has_value());
+    EXPECT_EQ(*c.cameras[0].follow, id);
+    EXPECT_NE(
+        scene::camera_pov(c, c.cameras[0]).find("   look_at object" + std::to_string(id) + "_position\n"),
+        std::string::npos);
+  }
+  try {
+    load("    position L <1,2,3>;\n    lookAt object18446744073709551616_position;");
+    ADD_FAILURE() << "an id beyond 2^64 - 1 accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.where().line, 4);
+    EXPECT_NE(e.message().find("object ids go up to 18446744073709551615 (2^64 - 1)"), std::string::npos)
+        << e.message();
+  }
+}
+
 TEST(CameraFollow, OtherNamesAreErrors) {
   for (const char* bad : {"lookAt object_position;", "lookAt objectX_position;", "lookAt Object1_position;",
                           "lookAt object1_rotation;", "lookAt camera1_position;"}) {

@@ -32,11 +32,11 @@ gtest_discover_tests(interpolation_test DISCOVERY_TIMEOUT 30)
 add_test(NAME server.cells_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells_cli.sh $<TARGET_FILE:povstream> ${POVRAY_EXECUTABLE})
 
-# The Objects stage: ids across ranks, history in frame order, hard records (real pipeline, real server,
-# real POV-Ray).
+# The Objects stage: ids across ranks and over the whole uint64 range (from the real adaptor), history in
+# frame order, hard records (real pipeline, real server, real POV-Ray).
 add_executable(objects_server_test wire_client.cpp objects_stage_test.cpp)
-target_link_libraries(objects_server_test PRIVATE povstream::server povstream::proto povstream::cell_mask cppzmq
-                                                  GTest::gtest_main)
+target_link_libraries(objects_server_test PRIVATE povstream::server povstream::adaptor povstream::proto
+                                                  povstream::cell_mask cppzmq GTest::gtest_main)
 target_include_directories(objects_server_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_compile_definitions(objects_server_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(objects_server_test DISCOVERY_TIMEOUT 30)

@@ -55,9 +55,9 @@ freesurface { smoothsurface 0.5; }
 
 using Record = std::array<double, rec::kDoubles>;
 
-Record sphere(double id, double x, double y, double z) {
+Record sphere(std::uint64_t id, double x, double y, double z) {
   Record r{};
-  r[rec::kId] = id;
+  rec::put_id(r.data(), id);
   r[rec::kShape] = rec::kShapeSphere;
   r[rec::kVisType] = 1;
   r[rec::kSize] = 1;

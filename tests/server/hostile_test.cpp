@@ -314,7 +314,21 @@ TEST(Hostile, PayloadHeadersWithAbsurdBoxesCountsAndEnumsAreRefused) {
   wire::Header v1;
   v1.set_version(wire::VERSION_1);
   parts[1] = zmq::message_t(v1.SerializeAsString());
-  EXPECT_NE(decode_header(parts, &h).find("protocol version 1, this server speaks 2"), std::string::npos);
+  EXPECT_NE(
+      decode_header(parts, &h).find("protocol version 1, this server speaks 3 (an older povstream adaptor: "
+                                    "rebuild the solver against this povstream"),
+      std::string::npos)
+      << decode_header(parts, &h);
+  wire::Header v2;
+  v2.set_version(wire::VERSION_2);  // an object's id as a float64: never misread
+  parts[1] = zmq::message_t(v2.SerializeAsString());
+  EXPECT_NE(decode_header(parts, &h).find("protocol version 2, this server speaks 3 (an older"),
+            std::string::npos);
+  wire::Header v4;
+  v4.set_version(static_cast<wire::Version>(4));
+  parts[1] = zmq::message_t(v4.SerializeAsString());
+  EXPECT_NE(decode_header(parts, &h).find("protocol version 4, this server speaks 3 (a newer"),
+            std::string::npos);
   parts.resize(1);
   EXPECT_EQ(decode_header(parts, &h), "header does not decode");
 }
@@ -472,9 +486,9 @@ struct TempDir {
 
 using Record = std::array<double, rec::kDoubles>;
 
-Record sphere(double id, double x, double y, double z) {
+Record sphere(std::uint64_t id, double x, double y, double z) {
   Record r{};
-  r[rec::kId] = id;
+  rec::put_id(r.data(), id);
   r[rec::kShape] = rec::kShapeSphere;
   r[rec::kVisType] = 1;
   r[rec::kSize] = 1;
@@ -536,7 +550,9 @@ TEST(Hostile, FramesOfNaNInfinitiesAndAbsurdObjectsAreWrittenCountedAndParsedByP
   r = sphere(8, 1, 1, 1), r[rec::kForce] = 1e300, objects.push_back(r);
   r = sphere(9, 1, 1, 1), r[rec::kRotation] = 0, objects.push_back(r);
   r = sphere(1, 3, 3, 3), objects.push_back(r);  // id 1 again
-  r = sphere(10, 1, 1, 1), r[rec::kId] = -1, objects.push_back(r);
+  r = sphere(10, 1, 1, 1), r[rec::kShape] = 7, objects.push_back(r);
+  // An id whose 64 bits spell a NaN as a double is an id like any other: drawn.
+  objects.push_back(sphere(0xfff8000000000000ull, 4, 3, 2));
   r = sphere(11, 1, 1, 1), r[rec::kSize] = -1, objects.push_back(r);
   Payload op = records(PayloadKind::Objects, objects.size());
   op.type = ValueType::Float64;
@@ -592,6 +608,7 @@ TEST(Hostile, FramesOfNaNInfinitiesAndAbsurdObjectsAreWrittenCountedAndParsedByP
   const std::string objects_inc = povstream::scene::read_file((dir.path / "dat/Objects_0.inc").string());
   EXPECT_NE(objects_inc.find("1 duplicate record(s) of 1 id(s)"), std::string::npos) << objects_inc;
   EXPECT_NE(objects_inc.find("// object 2: sphere"), std::string::npos);
+  EXPECT_NE(objects_inc.find("// object 18444492273895866368: sphere"), std::string::npos) << objects_inc;
   for (const char* bad : {"nan", "inf", "e+300", "e+200"})
     EXPECT_EQ(objects_inc.find(bad), std::string::npos) << bad << " in\n" << objects_inc;
   const std::string surface_inc = povstream::scene::read_file((dir.path / "dat/FreeSurface_0.inc").string());

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "ingest.hpp"
+#include "povstream/adaptor.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/frame_pipeline.hpp"
@@ -35,9 +36,9 @@ namespace {
 
 using Record = std::array<double, rec::kDoubles>;
 
-Record sphere(double id, double x, double y, double z, double fy = 0, int vis = 1) {
+Record sphere(std::uint64_t id, double x, double y, double z, double fy = 0, int vis = 1) {
   Record r{};
-  r[rec::kId] = id;
+  rec::put_id(r.data(), id);
   r[rec::kShape] = rec::kShapeSphere;
   r[rec::kVisType] = vis;
   r[rec::kSize] = 2;
@@ -114,7 +115,7 @@ class FrameOneFirst : public Stage {
 };
 
 // The positions a track passes through, in order ("cylinder { <a>, <b>, r }" chain, POV-Ray <x,z,y>).
-std::vector<std::string> track_points(const std::string& inc, int id) {
+std::vector<std::string> track_points(const std::string& inc, std::uint64_t id) {
   const std::string head = "// track of object " + std::to_string(id) + ":";
   const auto at = inc.find(head);
   if (at == std::string::npos) return {};
@@ -212,6 +213,35 @@ namespace {
 
 constexpr std::uint64_t kRun = 0x0b1ec7, kDigest = 0xfeed;
 
+// A real server on a free local port, writing to `out`, running on its own thread until its run ends.
+struct RunningServer {
+  static ServeOptions options(const fs::path& out, int writers) {
+    ServeOptions o;
+    o.listen = "tcp://127.0.0.1:*";
+    o.out = out.string();
+    o.exit_after_run = true;
+    o.writers = writers;
+    return o;
+  }
+  RunningServer(const fs::path& out, int writers) : server(options(out, writers)) {
+    thread = std::thread([this] { rc = server.run(stop); });
+  }
+  ~RunningServer() {
+    if (thread.joinable()) {
+      stop = true;
+      thread.join();
+    }
+  }
+  int join() {
+    thread.join();
+    return rc;
+  }
+  Server server;
+  std::atomic<bool> stop{false};
+  std::atomic<int> rc{-2};
+  std::thread thread;
+};
+
 void send_objects(WireClient& c, std::uint64_t frame, std::uint32_t patch, const std::vector<Record>& records,
                   std::uint32_t components = rec::kDoubles) {
   auto h = c.header();
@@ -255,15 +285,8 @@ int povray_parse(const fs::path& out, int timestep, std::string* log) {
 TEST(ObjectsServer, AnObjectAcrossARankBorderIsOneObjectWithOneUnbrokenTrack) {
   TempDir dir;
   const fs::path out = dir.path / "out";
-  ServeOptions o;
-  o.listen = "tcp://127.0.0.1:*";
-  o.out = out.string();
-  o.exit_after_run = true;
-  o.writers = 3;
-  Server server(o);
-  std::atomic<bool> stop{false};
-  std::atomic<int> rc{-2};
-  std::thread t([&] { rc = server.run(stop); });
+  RunningServer running(out, 3);
+  Server& server = running.server;
   const int frames = 8;
   const auto x_of = [](int f) { return 12.0 + 6 * f; };
   {
@@ -298,8 +321,7 @@ TEST(ObjectsServer, AnObjectAcrossARankBorderIsOneObjectWithOneUnbrokenTrack) {
     wait_bye(r0);
     wait_bye(r1);
   }
-  t.join();
-  ASSERT_EQ(rc, 0);
+  ASSERT_EQ(running.join(), 0);
   ASSERT_EQ(server.counters().frames_written, std::uint64_t(frames));
 
   // One object 1 in every frame, drawn once, and one track through every position it had, in order.
@@ -420,4 +442,104 @@ TEST(ObjectsIngest, RecordPayloadsAreCheckedAgainstTheirCountAndABoxIsRefused) {
   EXPECT_FALSE(got[0].gridded);
   EXPECT_EQ(got[0].records, 2u);
   EXPECT_EQ(got[0].bytes(), bulk.size());
+}
+
+// --- ids over the whole uint64 range, through the real adaptor and the real server ---------------------
+
+namespace {
+
+povstream_object ball(std::uint64_t id, double x, double y, double z) {
+  povstream_object o{};
+  o.id = id;
+  o.shape = POVSTREAM_SPHERE;
+  o.vis_type = 1;
+  o.size[0] = 2;
+  o.position[0] = x, o.position[1] = y, o.position[2] = z;
+  o.rotation[0] = 1;
+  o.force[1] = 1;
+  return o;
+}
+
+}  // namespace
+
+// mesa_pd's UIDs carry the owning rank in their top bits: every id a rank > 0 makes is 2^53 or more. The
+// ids 2^53 and 2^53 + 1 (the same double) are two objects; (1 << 63) | 5 and 2^64 - 1 keep their digits; a
+// camera follows object 2^64 - 1; POV-Ray parses every frame through that camera.
+TEST(ObjectsServer, IdsOverTheWholeUint64RangeKeepTheirDigitsFromAdaptorToPovRay) {
+  TempDir dir;
+  const fs::path out = dir.path / "out";
+  RunningServer running(out, 2);
+  Server& server = running.server;
+
+  const std::uint64_t a = 1ull << 53, b = a + 1, c = (1ull << 63) | 5, last = ~0ull;
+  const std::string prm = (dir.path / "ids.prm").string();
+  std::ofstream(prm) << R"(
+povray {
+  PovVisType { id 1; texture pigment{ rgb <0.1,0.2,1> }; track; force; }
+  camera { position L <32,16,48>; lookAt object18446744073709551615_position; sky <0,1,0>;
+           pointlight { position L <32,16,48>; } }
+}
+)";
+  const int frames = 3;
+  {
+    povstream::AdaptorOptions ao;
+    ao.parameter_file = prm;
+    ao.domain = {64, 32, 16};
+    ao.endpoint = server.bound_endpoint();
+    auto ad = povstream::Adaptor::open(ao, std::make_unique<povstream::adaptor::SerialComm>());
+    for (int f = 0; f < frames; ++f) {
+      std::vector<povstream_object> objs{ball(a, 10, 8, 8), ball(c, 30, 8, 8), ball(last, 40 + f, 20, 8)};
+      if (f != 1) objs.push_back(ball(b, 20, 8, 8));  // absent in frame 1: its own object, not a's
+      ASSERT_TRUE(ad->begin_frame(f));
+      EXPECT_EQ(ad->put_objects(objs.data(), objs.size()), 0u) << ad->last_objects_error();
+      EXPECT_EQ(ad->end_frame(), povstream::FrameStatus::Ok);
+    }
+    ad->close();
+    EXPECT_EQ(ad->stats().objects_rejected, 0u);
+    EXPECT_EQ(ad->stats().frames_delivered, std::uint64_t(frames));
+  }
+  ASSERT_EQ(running.join(), 0);
+  ASSERT_EQ(server.counters().frames_written, std::uint64_t(frames));
+
+  for (int f = 0; f < frames; ++f) {
+    const std::string inc = read(out / ("dat/Objects_" + std::to_string(f) + ".inc"));
+    EXPECT_NE(inc.find("#declare object9007199254740992_position = <10, 8, 8>;\n"
+                       "#declare object9007199254740992_rotation = <0, 0, 0>;\n"
+                       "#declare object9007199254740992_present = true;"),
+              std::string::npos)
+        << inc;
+    EXPECT_NE(inc.find("#declare object9007199254740993_position = <20, 8, 8>;\n"
+                       "#declare object9007199254740993_rotation = <0, 0, 0>;\n"
+                       "#declare object9007199254740993_present = " +
+                       std::string(f == 1 ? "false" : "true") + ";"),
+              std::string::npos)
+        << inc;
+    EXPECT_NE(inc.find("#declare object9223372036854775813_position = <30, 8, 8>;"), std::string::npos)
+        << inc;
+    EXPECT_NE(
+        inc.find("#declare object18446744073709551615_position = <" + std::to_string(40 + f) + ", 8, 20>;"),
+        std::string::npos)
+        << inc;
+    EXPECT_EQ(count(inc, "// object 9007199254740992: sphere"), 1u) << inc;
+    EXPECT_EQ(count(inc, "// object 9007199254740993: sphere"), f == 1 ? 0u : 1u) << inc;
+    EXPECT_EQ(count(inc, "// object 9223372036854775813: sphere"), 1u) << inc;
+    EXPECT_EQ(count(inc, "// object 18446744073709551615: sphere"), 1u) << inc;
+    EXPECT_EQ(count(inc, "_present = "), 4u) << "four objects, none merged\n" << inc;
+    EXPECT_EQ(inc.find("duplicate"), std::string::npos) << inc;
+    const auto pts = track_points(inc, last);
+    ASSERT_EQ(pts.size(), std::size_t(f + 1)) << inc;
+    for (int g = 0; g <= f; ++g) EXPECT_EQ(pts[std::size_t(g)], "<" + std::to_string(40 + g) + ", 8, 20>");
+    EXPECT_NE(inc.find("// force of object 18446744073709551615:"), std::string::npos) << inc;
+  }
+  const std::string cam = read(out / "Cam0.pov");
+  EXPECT_NE(cam.find("look_at object18446744073709551615_position"), std::string::npos) << cam;
+  // POV-Ray parses the identifiers (35 characters at most) and the camera following the last one.
+  for (int f : {2, 0, 1}) {
+    const std::string cmd = "cd '" + out.string() +
+                            "' && '" POVRAY_EXECUTABLE "' -D +W16 +H8 Declare=timestep=" + std::to_string(f) +
+                            " +ICam0.pov +Oids.png > ids.log 2>&1 < /dev/null";
+    const int status = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "frame " << f << "\n"
+                                                               << read(out / "ids.log");
+  }
 }

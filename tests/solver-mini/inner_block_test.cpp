@@ -111,8 +111,48 @@ TEST(InnerBlock, ErrorsNameThePlace) {
                          "        sphere { id 2; position L <16,16,12>; radius L 3; } }")
                 .find("overlaps"),
             std::string::npos);
-  EXPECT_NE(error_of(l + "inner { sphere { id -1; position L <20,16,12>; radius L 3; } }").find("0 .. 2^53"),
+  const auto id_error = [&](const std::string& id) {
+    return error_of(l + "inner { sphere { id " + id + "; position L <20,16,12>; radius L 3; } }");
+  };
+  EXPECT_EQ(
+      id_error("-1"),
+      "t.prm:2:21: sphere id: an id is a whole number 0 .. 18446744073709551615 (2^64 - 1), found '-1'");
+  EXPECT_EQ(
+      id_error("2.5"),
+      "t.prm:2:21: sphere id: an id is a whole number 0 .. 18446744073709551615 (2^64 - 1), found '2.5'");
+  EXPECT_EQ(
+      id_error("18446744073709551616"),
+      "t.prm:2:21: sphere id: id '18446744073709551616' is beyond 2^64 - 1: an id is a whole number 0 .. "
+      "18446744073709551615 (2^64 - 1)");
+  EXPECT_NE(id_error("9007199254740992 * 2")
+                .find("is computed beyond 2^53, where a number no longer holds every "
+                      "whole number: write the id's decimal digits"),
+            std::string::npos)
+      << id_error("9007199254740992 * 2");
+}
+
+// Any uint64 is an id (a mesa_pd UID carries its rank in the top bits), read from its digits exactly:
+// 2^53 and 2^53 + 1 are two spheres.
+TEST(InnerBlock, IdsOverTheWholeUint64RangeAreReadExactly) {
+  const std::string l = kLbm;
+  const auto s = read(l +
+                      "inner {\n"
+                      "  sphere { id 9007199254740992; position L <8,16,12>; radius L 3; }\n"
+                      "  sphere { id 9007199254740993; position L <20,16,12>; radius L 3; }\n"
+                      "  sphere { id 18446744073709551615; position L <32,16,12>; radius L 3; }\n"
+                      "}");
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0].physics.id, 1ull << 53);
+  EXPECT_EQ(s[1].physics.id, (1ull << 53) + 1);
+  EXPECT_EQ(s[2].physics.id, ~0ull);
+  EXPECT_NE(error_of(l + "inner {\n"
+                         "  sphere { id 9223372036854775813; position L <8,16,12>; radius L 3; }\n"
+                         "  sphere { id 9223372036854775813; position L <20,16,12>; radius L 3; }\n"
+                         "}")
+                .find("sphere id 9223372036854775813 is taken"),
             std::string::npos);
+  EXPECT_EQ(read(l + "inner { sphere { id 2 * 3; position L <20,16,12>; radius L 3; } }")[0].physics.id, 6u)
+      << "an expression below 2^53";
 }
 
 TEST(InnerBlock, ShippedSphereCaseParses) {

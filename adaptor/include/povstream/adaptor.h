@@ -105,7 +105,9 @@ typedef enum povstream_shape {
 } povstream_shape;
 
 typedef struct povstream_object {
-  uint64_t id;                 /* the user's id (object<id>_position in the scene); < 2^53 */
+  uint64_t id;                 /* the user's id, any value 0 .. 2^64 - 1 (e.g. a UID with the owning
+                                  rank in its top bits): object<id>_position in the scene, its decimal
+                                  digits; it travels exactly */
   int shape;                   /* povstream_shape */
   int vis_type;                /* PovVisType id, 0 = none (a default texture) */
   double size[3];

@@ -32,8 +32,6 @@ bool integral(double v, double lo, double hi) {
   return v >= lo && v < hi && std::floor(v) == v;
 }
 
-// The record's object, or why not. The adaptor checks the same on the rank; a record from another client
-// is checked again here, since the scene text must never hold a NaN.
 // "position[1]": the name of a record's value (povstream.proto).
 std::string field_name(std::size_t i) {
   static const struct {
@@ -60,8 +58,12 @@ std::string number(double v) {
   return buf;
 }
 
+// The record's object, or why not. The adaptor checks the same on the rank; a record from another client
+// is checked again here, since the scene text must never hold a NaN. Slot kId holds the id's 64 bits, not
+// a number: every slot but that one is checked as a value, and any bit pattern there is an id.
 std::string decode(const double* r, scene::ObjectState& s) {
-  for (std::size_t i = 0; i < rec::kDoubles; ++i)
+  static_assert(rec::kId == 0, "the values checked as numbers are the slots after the id");
+  for (std::size_t i = rec::kId + 1; i < rec::kDoubles; ++i)
     if (!std::isfinite(r[i])) return field_name(i) + " is " + number(r[i]);
   // Sizes, positions, velocities and forces beyond this are absurd for any lattice, and their squares (a
   // force's magnitude, a track's steps) would overflow to infinity, which POV-Ray cannot read.
@@ -69,13 +71,11 @@ std::string decode(const double* r, scene::ObjectState& s) {
     if (!(std::fabs(r[i]) <= ObjectsStage::kMaxMagnitude))
       return field_name(i) + " is " + number(r[i]) + " (absurd: beyond " +
              number(ObjectsStage::kMaxMagnitude) + ")";
-  if (!integral(r[rec::kId], 0, rec::kMaxId))
-    return "id " + number(r[rec::kId]) + " is not an integer below 2^53";
   if (!integral(r[rec::kShape], rec::kShapeSphere, rec::kShapePlane + 1))
     return "unknown shape " + number(r[rec::kShape]) + " (1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane)";
   if (!integral(r[rec::kVisType], 0, 2147483648.0))
     return "vis type " + number(r[rec::kVisType]) + " is not a PovVisType id";
-  s.id = static_cast<std::uint64_t>(r[rec::kId]);
+  s.id = rec::get_id(r);
   s.shape = static_cast<int>(r[rec::kShape]);
   s.vis_type = static_cast<int>(r[rec::kVisType]);
   const auto vec = [&](std::size_t at) { return config::Vec3{r[at], r[at + 1], r[at + 2]}; };

@@ -42,7 +42,7 @@ std::vector<Sphere> read_spheres(const std::string& path, const povstream::confi
         if (!k) throw povstream::config::ConfigError(s->where, std::string("sphere without `") + key + "`");
         return k->value;
       };
-      sp.id = static_cast<std::uint64_t>(povstream::config::eval_integer(need("id"), d));
+      sp.id = povstream::config::eval_id(need("id"), d);  // any uint64, exactly
       sp.position = povstream::config::eval_vector(need("position"), d, true);
       sp.radius = povstream::config::eval_number(need("radius"), d, true);
       sp.vis_type = static_cast<int>(povstream::config::eval_integer(need("povvistype"), d));

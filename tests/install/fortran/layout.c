@@ -59,3 +59,16 @@ int povstream_layout_c(int64_t* out) {
 #endif
   return n;
 }
+
+/* 1 if the ids C reads from two Fortran objects are the uint64 ids whose bit patterns layout.f90 set:
+ * id = -1 is 2^64 - 1, ibset(5, 63) is 2^63 + 5 (Fortran has no unsigned integer; the bits are the id). */
+int povstream_layout_ids(const void* last, const void* high) {
+#ifdef POVSTREAM_HAS_OBJECT
+  return ((const povstream_object*)last)->id == UINT64_MAX &&
+         ((const povstream_object*)high)->id == ((UINT64_C(1) << 63) | 5);
+#else
+  (void)last;
+  (void)high;
+  return 1;
+#endif
+}

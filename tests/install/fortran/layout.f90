@@ -1,5 +1,6 @@
 ! The layout check: every bind(C) type of module povstream has the size and member offsets of its C
-! struct in the installed adaptor.h (layout.c), so C never writes past or beside a Fortran variable.
+! struct in the installed adaptor.h (layout.c), so C never writes past or beside a Fortran variable; and an
+! object's id reaches C as the uint64 of its bit pattern.
 program layout
   use, intrinsic :: iso_c_binding
   use povstream
@@ -9,10 +10,14 @@ program layout
       import :: c_int, c_int64_t
       integer(c_int64_t), intent(out) :: out(*)
     end function povstream_layout_c
+    integer(c_int) function povstream_layout_ids(last, high) bind(C)
+      import :: c_int, povstream_object
+      type(povstream_object), intent(in) :: last, high
+    end function povstream_layout_ids
   end interface
   type(povstream_patch), target :: p
   type(povstream_frame_stats), target :: s
-  type(povstream_object), target :: o
+  type(povstream_object), target :: o, last, high
   integer(c_int64_t) :: c(64), f(34)
   character(len=24) :: names(34)
   integer :: n, i, bad
@@ -47,6 +52,13 @@ program layout
     end if
   end do
   if (bad > 0) error stop 1
+  ! An id is C's uint64_t: its bit pattern travels, so ids of 2**63 and more are negative numbers here.
+  last%id = -1_c_int64_t
+  high%id = ibset(5_c_int64_t, 63)
+  if (povstream_layout_ids(last, high) /= 1) then
+    print '(a)', 'object%id: C does not read the uint64 ids 2**64 - 1 and 2**63 + 5 from their bit patterns'
+    error stop 1
+  end if
   if (n < size(f)) then
     print '(i0, a)', n, ' sizes and offsets agree (adaptor.h has no povstream_object: its layout is not compared)'
   else

@@ -2,7 +2,10 @@
 // Interpretation of raw values: numbers, vectors <a,b,c>, ranges a..b, the `L` lattice-unit marker,
 // arithmetic (+ - * / parentheses, unary minus) on numbers and the variables 'domainX', 'domainY', 'domainZ'.
 #include <array>
+#include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "povstream/config/parameter_file.hpp"
 
@@ -31,6 +34,13 @@ struct Range {
   double lo = 0, hi = 0;
 };
 Range eval_range(const Value& v, const Domain& d, bool physical = false);
+// An object's id, 0 .. 2^64 - 1 (object<id>_position in the scene). Its decimal digits are read exactly;
+// an expression is computed as a number, so it must give a whole number below 2^53 (beyond it a number no
+// longer holds every integer). Throws ConfigError for a negative, fractional or larger value.
+std::uint64_t eval_id(const Value& v, const Domain& d);
+// `digits` as the decimal digits of a uint64, exactly: nullopt if it is empty, holds anything but the digits
+// 0-9, or is beyond 2^64 - 1 (then *too_large is set, if given).
+std::optional<std::uint64_t> parse_uint64(std::string_view digits, bool* too_large = nullptr);
 // A bare or quoted word; `quoted` tells which.
 std::string eval_word(const Value& v, bool* quoted = nullptr);
 
