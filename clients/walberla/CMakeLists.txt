@@ -43,3 +43,17 @@ endfunction()
 enable_testing()
 add_subdirectory(channel)
 add_subdirectory(dam_break)
+
+# The apps' tests: real waLBerla runs, streamed to a real `povstream serve`, checked against waLBerla's
+# own VTK output of the same steps (clients/walberla/tests).
+set(POVSTREAM_WALBERLA_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+function(povstream_walberla_test name)
+  add_test(NAME walberla.${name} COMMAND ${ARGN})
+  set_tests_properties(walberla.${name} PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "POVSTREAM_BIN=${POVSTREAM_BIN};APP_BIN=${PROJECT_BINARY_DIR}/bin;WORK=${PROJECT_BINARY_DIR}/test-work/${name}")
+endfunction()
+povstream_walberla_test(channel.1rank.fzyx ${POVSTREAM_WALBERLA_TESTS}/channel_vs_vtk.sh 1 fzyx 1 seamless "4,2,2" "16,12,10" false)
+povstream_walberla_test(channel.2ranks.zyxf ${POVSTREAM_WALBERLA_TESTS}/channel_vs_vtk.sh 2 zyxf 2 patches "4,2,2" "16,12,10" false)
+povstream_walberla_test(channel.4ranks.cartesian ${POVSTREAM_WALBERLA_TESTS}/channel_vs_vtk.sh 4 fzyx 1 seamless "2,2,1" "32,12,20" true)
+povstream_walberla_test(channel.4ranks.zyxf ${POVSTREAM_WALBERLA_TESTS}/channel_vs_vtk.sh 4 zyxf 3 seamless "4,3,2" "16,8,10" false)
+povstream_walberla_test(dam_break.4ranks ${POVSTREAM_WALBERLA_TESTS}/dam_break_mesh.sh 4)

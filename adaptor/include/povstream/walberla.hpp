@@ -30,6 +30,8 @@
 // registered) is logged once and ends streaming; the simulation runs on. close() runs before
 // MPI_Finalize whatever the order of destruction (an attribute on MPI_COMM_SELF, which MPI_Finalize
 // deletes first).
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -55,6 +57,7 @@
 namespace povstream::walberla_log {
 inline void warning(const std::string& message) { WALBERLA_LOG_WARNING(message); }
 inline void info_on_root(const std::string& message) { WALBERLA_LOG_INFO_ON_ROOT(message); }
+inline void info(const std::string& message) { WALBERLA_LOG_INFO(message); }
 }  // namespace povstream::walberla_log
 
 namespace povstream::walberla {
@@ -258,6 +261,7 @@ class Coupling {
     if (!adaptor_ || failed_) return;
     try {
       if (!adaptor_->begin_frame(step)) return;
+      note_block_moves(step);
       for (auto& put : puts_) {
         if (adaptor_->frame_dropped()) break;
         put();
@@ -278,6 +282,8 @@ class Coupling {
   }
 
   Adaptor& adaptor() { return *adaptor_; }
+  // Frames in which this rank's blocks were not those of its previous frame (load balancing moved some).
+  std::uint64_t framesWithMovedBlocks() const { return moved_frames_; }
   bool streaming() const { return adaptor_ && !failed_; }
 
  private:
@@ -362,7 +368,30 @@ class Coupling {
     MPI_Comm_free_keyval(&kv);
   }
 
+  // Load balancing moves blocks between ranks; each frame hands over the blocks the rank holds then.
+  // Said (waLBerla's log, INFO) when they changed, so a run's log shows which frames came after a move.
+  void note_block_moves(std::int64_t step) {
+    std::vector<std::array<::walberla::cell_idx_t, 3>> now;
+    for (auto& block : *blocks_) {
+      const auto bb = blocks_->getBlockCellBB(block);
+      now.push_back({bb.xMin(), bb.yMin(), bb.zMin()});
+    }
+    std::sort(now.begin(), now.end());
+    if (frames_ > 0 && now != held_) {
+      std::size_t stayed = 0;
+      for (const auto& b : now) stayed += std::binary_search(held_.begin(), held_.end(), b);
+      ++moved_frames_;
+      walberla_log::info("povstream: step " + std::to_string(step) + ": this rank holds " +
+                         std::to_string(now.size()) + " blocks, " + std::to_string(now.size() - stayed) +
+                         " arrived and " + std::to_string(held_.size() - stayed) + " left since its last frame");
+    }
+    held_ = std::move(now);
+    ++frames_;
+  }
+
   std::shared_ptr<Forest> blocks_;
+  std::vector<std::array<::walberla::cell_idx_t, 3>> held_;
+  std::uint64_t frames_ = 0, moved_frames_ = 0;
   std::unique_ptr<Adaptor> adaptor_;
   std::vector<std::function<void()>> puts_;
   std::vector<double> scratch_;

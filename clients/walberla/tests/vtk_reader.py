@@ -1,14 +1,27 @@
-"""waLBerla's VTK output as povstream's tests read it: ASCII files (the VTK block's `binary false;`).
+"""waLBerla's VTK output as povstream's tests read it, binary (its default: the values' own bytes, base64)
+or ASCII (`binary false;`, which prints 6 significant digits: too few to compare with).
 
     cells(vtu_path)   -> {(i, j, k): {"Density": (v,), "Velocity": (vx, vy, vz), ...}}
-    image(vti_path, name) -> {(i, j, k): value}
+    image(vti_path, name, cast=int) -> {(i, j, k): value}
 
 Cells are waLBerla's 0-based global cell indices (dx 1), taken from each unstructured cell's lowest corner.
 """
+import base64
+import struct
 import xml.etree.ElementTree as ET
+
+_TYPES = {"Float32": "f", "Float64": "d", "Int8": "b", "UInt8": "B", "Int16": "h", "UInt16": "H",
+          "Int32": "i", "UInt32": "I", "Int64": "q", "UInt64": "Q"}
 
 
 def _values(array, cast=float):
+    if array.get("format") == "binary":
+        # One base64 stream: a uint32 byte count, then the little-endian values.
+        raw = base64.b64decode("".join(array.text.split()))
+        (size,) = struct.unpack_from("<I", raw)
+        code = _TYPES[array.get("type")]
+        n = size // struct.calcsize(code)
+        return [cast(v) for v in struct.unpack_from("<%d%s" % (n, code), raw, 4)]
     return [cast(v) for v in array.text.split()]
 
 
@@ -34,7 +47,7 @@ def cells(path):
     return out
 
 
-def image(path, name):
+def image(path, name, cast=int):
     """One cell array of a .vti file (one piece per block, x fastest in each piece's extent)."""
     out = {}
     root = ET.parse(path).getroot()
@@ -43,7 +56,7 @@ def image(path, name):
         for a in piece.iter("DataArray"):
             if a.get("Name") != name:
                 continue
-            vals = _values(a, int)
+            vals = _values(a, cast)
             n = 0
             for k in range(z0, z1):
                 for j in range(y0, y1):
