@@ -2,7 +2,7 @@
 #
 #   P/bin/povstream, P/bin/lbm-mini
 #   P/include/povstream/adaptor.h, adaptor.hpp, adaptor/comm.hpp     (the adaptor's public API only)
-#   P/include/povstream/walberla.hpp (header-only coupling for waLBerla apps, clients/walberla)
+#   P/include/povstream/walberla.hpp, walberla/mesa_pd.hpp (header-only coupling for waLBerla apps, clients/walberla)
 #   P/lib/libpovstream_adaptor.a, plus libpovstream_config.a, libpovstream_proto.a and libpovstream_cell_mask.a, which the static
 #       adaptor needs at link time (their headers are internal and not installed)
 #   P/lib/cmake/povstream/povstreamConfig.cmake ...                  find_package(povstream) -> povstream::adaptor
@@ -44,6 +44,7 @@ install(FILES adaptor/include/povstream/adaptor.h adaptor/include/povstream/adap
               adaptor/include/povstream/walberla.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/povstream)
 install(FILES adaptor/include/povstream/adaptor/comm.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/povstream/adaptor)
+install(FILES adaptor/include/povstream/walberla/mesa_pd.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/povstream/walberla)
 install(EXPORT povstreamTargets NAMESPACE povstream:: DESTINATION ${POVSTREAM_INSTALL_CMAKEDIR})
 
 configure_package_config_file(cmake/povstreamConfig.cmake.in ${PROJECT_BINARY_DIR}/povstreamConfig.cmake

@@ -43,6 +43,7 @@ endfunction()
 enable_testing()
 add_subdirectory(channel)
 add_subdirectory(dam_break)
+add_subdirectory(fluidized_bed)
 
 # The apps' tests: real waLBerla runs, streamed to a real `povstream serve`, checked against waLBerla's
 # own VTK output of the same steps (clients/walberla/tests).

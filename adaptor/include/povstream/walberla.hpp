@@ -149,14 +149,19 @@ class Coupling {
 
   // Opens povstream on every rank of MPIManager's communicator (collective: construct it on all ranks,
   // once the blocks exist). endpoint "" -> $POVSTREAM_ENDPOINT -> the povray block's `server`.
-  Coupling(std::shared_ptr<Forest> blocks, const std::string& parameterFile, const std::string& endpoint = "")
+  //
+  // The scene's unit: a value of the povray block without `L` is divided by dx, the forest's cell size, or
+  // `physicalDx` when the forest counts in cells (dx 1) while the parameter file speaks in metres (as
+  // waLBerla's FluidizedBed does, with its own `dx` in SI units).
+  Coupling(std::shared_ptr<Forest> blocks, const std::string& parameterFile,
+           std::optional<double> physicalDx = std::nullopt, const std::string& endpoint = "")
       : blocks_(std::move(blocks)) {
     check_forest();
     AdaptorOptions o;
     o.parameter_file = parameterFile;
     o.domain = {int(blocks_->getNumberOfXCells()), int(blocks_->getNumberOfYCells()),
                 int(blocks_->getNumberOfZCells())};
-    o.dx = double(blocks_->dx());
+    o.dx = physicalDx ? *physicalDx : double(blocks_->dx());
     o.endpoint = endpoint;
     adaptor_ = Adaptor::open(o, adaptor::make_mpi_comm(::walberla::mpi::MPIManager::instance()->comm()));
     close_before_finalize();
