@@ -184,10 +184,21 @@ int check_file(const std::string& path) {
         if (df.field != "FIELD_DENS" && df.field != "FIELD_VELOCITY")
           c.warnings.push_back(df.where.str() + ": warning: lbm-mini does not produce " + df.field +
                                " (it streams FIELD_DENS and FIELD_VELOCITY)");
-      for (const auto& cf : c.cellfields)
-        if (cf.field != "FLAG_FIELD")
+      for (const auto& cf : c.cellfields) {
+        if (cf.field != "FLAG_FIELD") {
           c.warnings.push_back(cf.where.str() + ": warning: lbm-mini does not produce the flag field " +
                                cf.field + " (its flag field is FLAG_FIELD)");
+          continue;
+        }
+        // lbm-mini names its flags (povstream_name_flag): a name it does not give fails the run's first
+        // put_flags, so say it now, as the adaptor would.
+        std::vector<cfg::SolverFlag> names;
+        for (const auto& f : povstream::lbm::kFlagNames) names.push_back({f.name, f.bits});
+        for (const auto& f : cf.flags) {
+          std::string why;
+          if (cfg::resolve_flag(f, cf.field, names, why) == 0) throw cfg::ConfigError(f.where, why);
+        }
+      }
       std::printf(
           "lbm-mini: block `%s` at %s: valid (%zu DensField(s), %zu camera(s), %zu resource(s) found)\n",
           pov->name.c_str(), pov->where.str().c_str(), c.densfields.size(), c.cameras.size(),

@@ -88,7 +88,7 @@ module povstream
   public :: povstream_open, povstream_needs_field, povstream_begin_frame, povstream_put_field, &
             povstream_put_flags, povstream_end_frame, povstream_close, povstream_last_error, &
             povstream_patch_contiguous
-  public :: povstream_put_objects, povstream_put_fill_levels
+  public :: povstream_put_objects, povstream_put_fill_levels, povstream_name_flag
 
   ! Fills a povstream_patch for a whole contiguous array (declare it `target`): rank 3 for scalars and
   ! flags (x, y, z), rank 4 for vectors with interleaved = .true. for (3, x, y, z), .false. for
@@ -104,6 +104,15 @@ module povstream
   interface povstream_begin_frame
     module procedure begin_frame_i32, begin_frame_i64
   end interface povstream_begin_frame
+
+  ! Names a flag of the solver's flag field (povstream_name_flag in adaptor.h): in flag_field the flag called
+  ! name is bits (nonzero; usually one bit), e.g. povstream_name_flag(vis, 'FLAG_FIELD', 'NoSlip', 2) for
+  ! waLBerla's second registered flag. bits is integer(c_int32_t) (default integer, read as an unsigned bit
+  ! pattern: -2147483648 is the bit 2147483648) or integer(c_int64_t). Call it after open, before that flag
+  ! field's first put_flags. Returns POVSTREAM_OK or POVSTREAM_ERROR (povstream_last_error says why).
+  interface povstream_name_flag
+    module procedure name_flag_i32, name_flag_i64
+  end interface povstream_name_flag
 
   ! The C calls of the object states and the free-surface fill levels, bound as they are: pass vis%ptr.
   interface
@@ -159,6 +168,12 @@ module povstream
       character(kind=c_char), intent(in) :: field(*)
       type(povstream_patch), intent(in) :: patch
     end function c_put_field
+    integer(c_int) function c_name_flag(a, flag_field, name, bits) bind(C, name='povstream_name_flag')
+      import :: c_int, c_ptr, c_char, c_int64_t
+      type(c_ptr), value :: a
+      character(kind=c_char), intent(in) :: flag_field(*), name(*)
+      integer(c_int64_t), value :: bits  ! uint64_t in C: the same bits
+    end function c_name_flag
     integer(c_int) function c_put_flags(a, field, patch) bind(C, name='povstream_put_flags')
       import :: c_int, c_ptr, c_char, povstream_patch
       type(c_ptr), value :: a
@@ -262,6 +277,22 @@ contains
     type(povstream_patch), intent(in) :: patch
     status = c_put_flags(vis%ptr, c_string(field), patch)
   end function povstream_put_flags
+
+  integer function name_flag_i32(vis, flag_field, name, bits) result(status)
+    type(povstream_adaptor), intent(in) :: vis
+    character(len=*), intent(in) :: flag_field, name
+    integer(c_int32_t), intent(in) :: bits
+    ! The 32 bits as they are: a negative value is a flag with bit 32 set, not 64 bits of sign.
+    status = c_name_flag(vis%ptr, c_string(flag_field), c_string(name), &
+                         iand(int(bits, c_int64_t), int(z'FFFFFFFF', c_int64_t)))
+  end function name_flag_i32
+
+  integer function name_flag_i64(vis, flag_field, name, bits) result(status)
+    type(povstream_adaptor), intent(in) :: vis
+    character(len=*), intent(in) :: flag_field, name
+    integer(c_int64_t), intent(in) :: bits
+    status = c_name_flag(vis%ptr, c_string(flag_field), c_string(name), bits)
+  end function name_flag_i64
 
   integer function povstream_end_frame(vis, stats) result(status)
     type(povstream_adaptor), intent(in) :: vis

@@ -94,6 +94,10 @@ class Adaptor::Impl {
     cellfields_.put(field, p, block, frames_);
   }
 
+  void name_flag(std::string_view field, std::string_view name, std::uint64_t bits) {
+    cellfields_.name_flag(field, name, bits);
+  }
+
   std::size_t put_objects(const povstream_object* objects, std::size_t count) {
     const Busy busy(frames_.seconds());
     if (!frames_.open()) throw error("put_objects outside a frame: call begin_frame first");
@@ -446,6 +450,9 @@ void Adaptor::put_field(std::string_view f, const povstream_patch& p) {
 }
 void Adaptor::put_flags(std::string_view f, const povstream_patch& p) {
   impl_->put_flags(f, p);
+}
+void Adaptor::name_flag(std::string_view flag_field, std::string_view name, std::uint64_t bits) {
+  impl_->name_flag(flag_field, name, bits);
 }
 std::size_t Adaptor::put_objects(const povstream_object* objects, std::size_t count) {
   return impl_->put_objects(objects, count);

@@ -127,6 +127,15 @@ int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream
   });
 }
 
+int povstream_name_flag(povstream_adaptor* a, const char* flag_field, const char* name, uint64_t bits) {
+  return guarded(a, [&] {
+    if (!flag_field || !name)
+      throw povstream::AdaptorError("[povstream adaptor] name_flag: flag_field or name is NULL");
+    a->impl->name_flag(flag_field, name, bits);
+    return int(POVSTREAM_OK);
+  });
+}
+
 int povstream_put_objects(povstream_adaptor* a, const povstream_object* objects, size_t count) {
   return guarded(a, [&] {
     if (a->impl->put_objects(objects, count) > 0) {

@@ -53,7 +53,63 @@ void select_flags(const povstream_patch& p, const config::CellBox& box, const st
 }
 
 CellFieldProducer::CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields, int rank)
-    : cellfields_(cellfields), rank_(rank), patch_numbers_(cellfields.size(), 0) {}
+    : cellfields_(cellfields),
+      rank_(rank),
+      values_(cellfields.size()),
+      patch_numbers_(cellfields.size(), 0) {}
+
+void CellFieldProducer::name_flag(std::string_view field, std::string_view name, std::uint64_t bits) {
+  const std::string call =
+      "name_flag('" + std::string(field) + "', '" + std::string(name) + "', " + std::to_string(bits) + ")";
+  if (field.empty()) throw AdaptorError(tag(rank_) + " " + call + ": the flag field's name is empty");
+  if (config::canonical_name(name).empty())
+    throw AdaptorError(tag(rank_) + " " + call + ": the flag's name is empty");
+  if (bits == 0)
+    throw AdaptorError(tag(rank_) + " " + call +
+                       ": a flag's bits are never 0 ((f & 0) == 0 would select every cell)");
+  auto it = names_.find(field);
+  if (it == names_.end()) it = names_.emplace(std::string(field), FieldNames{}).first;
+  FieldNames& n = it->second;
+  if (n.put)
+    throw AdaptorError(tag(rank_) + " " + call + ": the flag field " + std::string(field) +
+                       " was already put (put_flags): name its flags after open and before its first "
+                       "put_flags, when its CellFields' flags are resolved");
+  const std::string canonical = config::canonical_name(name);
+  for (const config::SolverFlag& f : n.flags) {
+    if (config::canonical_name(f.name) != canonical) continue;
+    if (f.bits == bits) return;  // named again alike
+    throw AdaptorError(tag(rank_) + " " + call + ": " + f.name + " is already " + std::to_string(f.bits) +
+                       " in " + std::string(field));
+  }
+  n.flags.push_back({std::string(name), bits});
+}
+
+void CellFieldProducer::resolve(const config::CellFieldSpec& cf) {
+  static const std::vector<config::SolverFlag> none;
+  const auto it = names_.find(cf.field);
+  const std::vector<config::SolverFlag>& declared = it == names_.end() ? none : it->second.flags;
+  std::vector<std::uint32_t> values(cf.flags.size());
+  for (std::size_t k = 0; k < cf.flags.size(); ++k) {
+    const config::CellFlagSpec& f = cf.flags[k];
+    const std::string what = tag(rank_) + " put_flags('" + cf.field + "'): CellField " +
+                             std::to_string(cf.id) + " (" + cf.where.str() + ") flag " + std::to_string(k) +
+                             " (" + f.where.str() + ") value " + f.value_text();
+    std::string why;
+    const std::uint64_t v = config::resolve_flag(f, cf.field, declared, why);
+    if (v == 0) throw AdaptorError(what + ": " + why);
+    if (v > 0xffffffffu)
+      throw AdaptorError(
+          what + " is " + std::to_string(v) +
+          ", which needs a 64-bit (u64) flag field; povstream takes u8, u16 and u32 flag fields");
+    values[k] = static_cast<std::uint32_t>(v);
+    for (std::size_t j = 0; j < k; ++j)
+      if (values[j] == values[k])
+        throw AdaptorError(what + " is " + std::to_string(v) + ", as is flag " + std::to_string(j) + " (" +
+                           cf.flags[j].where.str() + ") value " + cf.flags[j].value_text() +
+                           ": two flags of a CellField select the same cells");
+  }
+  values_[cf.id] = std::move(values);
+}
 
 bool CellFieldProducer::needs(std::string_view field) const {
   for (const auto& c : cellfields_)
@@ -66,12 +122,14 @@ void CellFieldProducer::check_flag_widths(std::string_view field, povstream_valu
   for (const auto& cf : cellfields_) {
     if (cf.field != field) continue;
     for (std::size_t k = 0; k < cf.flags.size(); ++k) {
-      const std::uint32_t value = cf.flags[k].value;
+      const std::uint32_t value = values_[cf.id][k];
       if (value <= widest) continue;
+      const config::CellFlagSpec& f = cf.flags[k];
       throw AdaptorError(tag(rank_) + " put_flags('" + std::string(field) + "'): CellField " +
                          std::to_string(cf.id) + " (" + cf.where.str() + ") flag " + std::to_string(k) +
-                         " has value " + std::to_string(value) + ", which needs a " +
-                         config::flag_types_that_hold(value) + " flag field; this one is " +
+                         " has value " + (f.name.empty() ? "" : f.name + " = ") + std::to_string(value) +
+                         ", which needs a " + config::flag_types_that_hold(value) +
+                         " flag field; this one is " +
                          (type == POVSTREAM_UINT8 ? "u8 (POVSTREAM_UINT8)" : "u16 (POVSTREAM_UINT16)") +
                          ", so no cell could carry it");
     }
@@ -80,6 +138,13 @@ void CellFieldProducer::check_flag_widths(std::string_view field, povstream_valu
 
 void CellFieldProducer::put(std::string_view field, const povstream_patch& p, const config::CellBox& block,
                             Frames& frames) {
+  auto named = names_.find(field);
+  if (named == names_.end()) named = names_.emplace(std::string(field), FieldNames{}).first;
+  if (!named->second.put) {
+    for (const auto& cf : cellfields_)  // throws before naming is closed: the next put tries again
+      if (cf.field == field) resolve(cf);
+    named->second.put = true;
+  }
   check_flag_widths(field, p.type);
   if (counted_frame_ != frames.number()) {
     counted_frame_ = frames.number();
@@ -99,7 +164,7 @@ void CellFieldProducer::put(std::string_view field, const povstream_patch& p, co
       many.resize(flags);
       v = many.data();
     }
-    for (std::size_t k = 0; k < flags; ++k) v[k] = cf.flags[k].value;
+    for (std::size_t k = 0; k < flags; ++k) v[k] = values_[cf.id][k];
     masks_.resize(n * flags);
     select_flags(p, box, v, flags, masks_.data());
 

@@ -12,6 +12,7 @@
 // that piece into the frame.
 #include <cstdint>
 #include <map>
+#include <string>
 #include <string_view>
 #include <tuple>
 #include <vector>
@@ -27,9 +28,16 @@ class CellFieldProducer {
   CellFieldProducer(const std::vector<config::CellFieldSpec>& cellfields, int rank);
 
   bool needs(std::string_view field) const;
-  // `block` is the patch's interior (validate_flag_patch). Throws AdaptorError, before anything is sent,
-  // if a CellField fed by `field` has a flag value with bits that `patch.type` cannot hold: no cell could
-  // ever carry it, which is a configuration error, not an empty selection.
+  // The solver's name for the flag `bits` of its flag field `field` (Adaptor::name_flag). Throws
+  // AdaptorError for an empty field or name, bits 0, a name given other bits before, or a field whose first
+  // put_flags has been made (its CellFields' flags were resolved then).
+  void name_flag(std::string_view field, std::string_view name, std::uint64_t bits);
+  // `block` is the patch's interior (validate_flag_patch). The first put of a field resolves the flags of
+  // its CellFields (config::resolve_flag against the names given by name_flag) and closes its naming.
+  // Throws AdaptorError, before anything is sent, if a flag cannot be resolved, if two flags of one
+  // CellField resolve to the same bits, or if a CellField fed by `field` has a flag value with bits that
+  // `patch.type` cannot hold: no cell could ever carry it, which is a configuration error, not an empty
+  // selection.
   void put(std::string_view field, const povstream_patch& patch, const config::CellBox& block,
            Frames& frames);
   // The next mask of every piece goes whole: the server lost what it had (a new server instance).
@@ -41,10 +49,18 @@ class CellFieldProducer {
     std::uint64_t digest = 0;
     std::uint64_t frame = 0;  // when it was last sent whole
   };
+  struct FieldNames {
+    std::vector<config::SolverFlag> flags;  // in the order named
+    bool put = false;                       // its first put_flags was made: naming is closed
+  };
+  void resolve(const config::CellFieldSpec& cf);
   void check_flag_widths(std::string_view field, povstream_value_type type) const;
 
   const std::vector<config::CellFieldSpec>& cellfields_;
   const int rank_;
+  std::map<std::string, FieldNames, std::less<>> names_;  // per flag field
+  // Per CellField, the bits of each flag (flag index); empty until its field's first put resolved them.
+  std::vector<std::vector<std::uint32_t>> values_;
   // Patch numbers per CellField, counted per frame over every intersecting block, as for DensFields.
   std::vector<std::uint32_t> patch_numbers_;
   std::uint64_t counted_frame_ = ~std::uint64_t(0);

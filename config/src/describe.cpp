@@ -105,16 +105,21 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
 }
 
-// "256 (NOSLIP/SOLID/OBSTACLE; needs a u16 or u32 flag field)": the names a value goes by, and the flag
-// field types that can carry it when a u8 one cannot (put_flags refuses the narrower ones).
+// "256 (needs a u16 or u32 flag field)": the flag field types that can carry a value when a u8 one cannot
+// (put_flags refuses the narrower ones).
 std::string flag_label(std::uint32_t value) {
-  std::string notes;
-  for (const FlagName& f : flag_names())
-    if (f.value == value) notes += (notes.empty() ? "" : "/") + std::string(f.name);
-  if (value > 0xffu)
-    notes +=
-        (notes.empty() ? "" : "; ") + std::string("needs a ") + flag_types_that_hold(value) + " flag field";
-  return num(value) + (notes.empty() ? "" : " (" + notes + ")");
+  return num(value) +
+         (value > 0xffu ? " (needs a " + std::string(flag_types_that_hold(value)) + " flag field)" : "");
+}
+
+// How the bits of a flag are found: an integer is used as it is, a name comes from the solver at run time.
+std::string flag_value_text(const CellFlagSpec& f, const std::string& field) {
+  if (f.name.empty()) return "value " + flag_label(f.value);
+  return "value " + f.name + ": resolved from the solver's names for the flags of " + field +
+         " at run time (povstream_name_flag), falling back to " +
+         (f.value ? "the built-in value " + flag_label(f.value)
+                  : std::string("no built-in value (an error)")) +
+         " if the solver names none";
 }
 
 void describe_cellfield(Writer& w, const CellFieldSpec& c) {
@@ -131,7 +136,7 @@ void describe_cellfield(Writer& w, const CellFieldSpec& c) {
   for (std::size_t i = 0; i < c.flags.size(); ++i) {
     const CellFlagSpec& f = c.flags[i];
     w.row("flag " + num(static_cast<double>(i)),
-          "value " + flag_label(f.value) + ": cells whose flags contain these bits, vis type " +
+          flag_value_text(f, c.field) + ": cells whose flags contain these bits, vis type " +
               (f.povvistype ? num(*f.povvistype) : "(default grey)") + (f.wireframe ? ", wireframe" : "") +
               " (" + line_of(f.where) + ")");
   }

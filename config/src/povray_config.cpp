@@ -67,6 +67,46 @@ const std::vector<FlagName>& flag_names() {
   return names;
 }
 
+std::uint32_t builtin_flag_value(std::string_view name) {
+  const std::string c = canonical_name(name);
+  for (const FlagName& f : flag_names())
+    if (canonical_name(f.name) == c) return f.value;
+  return 0;
+}
+
+std::string CellFlagSpec::value_text() const {
+  return name.empty() ? std::to_string(value) : name;
+}
+
+std::uint64_t resolve_flag(const CellFlagSpec& f, const std::string& flag_field,
+                           const std::vector<SolverFlag>& declared, std::string& error) {
+  if (f.name.empty()) return f.value;
+  const std::string wanted = canonical_name(f.name);
+  std::vector<const char*> names;
+  std::string list;
+  if (!declared.empty()) {
+    for (const SolverFlag& d : declared) {
+      if (canonical_name(d.name) == wanted) return d.bits;
+      names.push_back(d.name.c_str());
+      list += (list.empty() ? "" : ", ") + d.name + " " + std::to_string(d.bits);
+    }
+    const std::string close = detail::closest_name(f.name, names);
+    error = "the solver named no flag '" + f.name + "' in " + flag_field + " (it named " + list + ")" +
+            (close.empty() ? "" : "; did you mean '" + close + "'?");
+    return 0;
+  }
+  if (f.value != 0) return f.value;
+  for (const FlagName& b : flag_names()) {
+    names.push_back(b.name);
+    list += (list.empty() ? "" : ", ") + std::string(b.name) + " " + std::to_string(b.value);
+  }
+  const std::string close = detail::closest_name(f.name, names);
+  error = "'" + f.name + "' is no built-in flag name and the solver named no flag of " + flag_field +
+          " (built-in: " + list + "; the solver names its flags with povstream_name_flag)" +
+          (close.empty() ? "" : "; did you mean '" + close + "'?");
+  return 0;
+}
+
 namespace {
 
 using detail::Vocabulary;
@@ -329,26 +369,20 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
   return s;
 }
 
-// `value 256;` or `value NOSLIP;` (flag_names()).
-std::uint32_t flag_value(const Key& k, const Domain& d) {
-  const std::string text = canonical_name(k.value.text);
-  if (!text.empty() && detail::is_name_start(k.value.text[0])) {
-    std::vector<const char*> names;
-    for (const FlagName& f : flag_names()) {
-      if (canonical_name(f.name) == text) return f.value;
-      names.push_back(f.name);
-    }
-    const std::string close = detail::closest_name(k.value.text, names);
-    std::string list;
-    for (const FlagName& f : flag_names())
-      list += (list.empty() ? "" : ", ") + std::string(f.name) + " " + std::to_string(f.value);
-    throw ConfigError(k.value.where, "in 'value': unknown flag name '" + detail::excerpt(k.value.text) + "'" +
-                                         (close.empty() ? " (known: " + list + "; or give the integer value)"
-                                                        : "; did you mean '" + close + "'?"));
+// `value 256;` or `value NOSLIP;`: a name is resolved at run time (resolve_flag); here it gets its built-in
+// value, if it has one.
+void flag_value(const Key& k, const Domain& d, CellFlagSpec& f) {
+  if (!k.value.text.empty() && detail::is_name_start(k.value.text[0])) {
+    if (!is_identifier(k.value.text))
+      bad_value(k,
+                "a flag name such as NOSLIP (a name the solver gives its flag) or the flag's integer value");
+    f.name = k.value.text;
+    f.value = builtin_flag_value(f.name);
+    return;
   }
   const long long v = in_key(k, [&] { return eval_integer(k.value, d); });
   if (v < 1 || v > 4294967295LL) bad_value(k, "a flag value from 1 to 4294967295 (the flag's bits)");
-  return static_cast<std::uint32_t>(v);
+  f.value = static_cast<std::uint32_t>(v);
 }
 
 CellFieldSpec cellfield(const Block& b, const Domain& d, int id, std::vector<const Key*>& vistype_keys,
@@ -369,12 +403,14 @@ CellFieldSpec cellfield(const Block& b, const Domain& d, int id, std::vector<con
     detail::check_vocabulary(fb, kCellFlag, warnings);
     CellFlagSpec f;
     f.where = fb.where;
-    f.value = flag_value(required(fb, "value", "the integer value of the flag to draw, e.g. 256"), d);
+    flag_value(required(fb, "value", "the integer value of the flag to draw, e.g. 256"), d, f);
+    // Two names may stand for the same bits, known only at run time (the adaptor refuses that then).
     for (const CellFlagSpec& other : s.flags)
-      if (other.value == f.value)
+      if (f.name.empty() ? other.name.empty() && other.value == f.value
+                         : canonical_name(other.name) == canonical_name(f.name))
         throw ConfigError(fb.find_key("value")->value.where,
-                          "flag value " + std::to_string(f.value) +
-                              " is given twice in this CellField (first at " + other.where.str() + ")");
+                          "flag value " + f.value_text() + " is given twice in this CellField (first at " +
+                              other.where.str() + ")");
     const Key* vis = fb.find_key("povvistype");
     if (vis) f.povvistype = integer(*vis, d);
     f.wireframe = flag(fb, "wireframe");

@@ -103,8 +103,8 @@ std::string cellfield_frame_inc(const config::CellFieldSpec& cf, std::size_t fla
   const auto& f = cf.flags.at(flag);
   const std::string macro = cellfield_look_macro(cf.id, flag);
   std::string s;
-  s += "// CellField " + id_str(cf.id) + " flag " + std::to_string(flag) + " (value " +
-       std::to_string(f.value) + ") in " + cells_text(box) + ": " + std::to_string(g.cells) + " cells as " +
+  s += "// CellField " + id_str(cf.id) + " flag " + std::to_string(flag) + " (value " + f.value_text() +
+       ") in " + cells_text(box) + ": " + std::to_string(g.cells) + " cells as " +
        std::to_string(g.boxes.size()) + " boxes";
   if (g.hidden) s += ", " + std::to_string(g.hidden) + " enclosed cells left out";
   s += "\n";
@@ -150,7 +150,7 @@ std::string cellfield_declarations(const config::PovrayConfig& cfg, const config
   for (std::size_t i = 0; i < cf.flags.size(); ++i) {
     const auto& f = cf.flags[i];
     const CellBuildOptions o = cell_build_options(cfg, cf, i);
-    t += " * flag " + std::to_string(i) + ": value " + std::to_string(f.value);
+    t += " * flag " + std::to_string(i) + ": value " + f.value_text();
     if (f.povvistype) t += ", povvistype " + std::to_string(*f.povvistype);
     if (f.wireframe) t += ", wireframe";
     t += o.merge

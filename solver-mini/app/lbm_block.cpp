@@ -319,12 +319,13 @@ RunSettings read_lbm_block(const cfg::Block& block) {
       box.lo = int_vector(lo->value, d, "obstacle min");
       box.hi = int_vector(hi->value, d, "obstacle max");
       if (const cfg::Key* fk = b.find_key("flag")) {
-        // A flag name of povstream's vocabulary (NOSLIP, MOVING_WALL, ...) or a 16-bit value: which cells a
-        // CellField's `flag { value ...; }` selects. Every obstacle is a resting no-slip wall for the solver.
+        // One of lbm-mini's flag names (NOSLIP, MOVING_WALL, ...: povstream::lbm::kFlagNames) or a 16-bit
+        // value: which cells a CellField's `flag { value ...; }` selects. Every obstacle is a resting
+        // no-slip wall for the solver.
         long long v = -1;
         const std::string name = cfg::canonical_name(fk->value.text);
-        for (const auto& f : cfg::flag_names())
-          if (cfg::canonical_name(f.name) == name) v = f.value;
+        for (const auto& f : povstream::lbm::kFlagNames)
+          if (cfg::canonical_name(f.name) == name) v = f.bits;
         if (v < 0) v = cfg::eval_integer(fk->value, d);
         if (v < 1 || v > 65535 || v == povstream::lbm::FLUID)
           fail(fk->value.where, "obstacle flag: a flag name such as NOSLIP or a value from 2 to 65535");

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "field_sink.hpp"
+#include "povstream/lbm/solver.hpp"
 
 namespace lbm_mini {
 namespace {
@@ -126,6 +127,14 @@ std::unique_ptr<FieldSink> open_povstream_sink(const std::string& parameter_file
     error = err[0] ? err : "povstream_open failed";
     return nullptr;
   }
+  // The bits of lbm-mini's flags, by name, before FLAG_FIELD's first put_flags: a CellField's `value
+  // NOSLIP` is lbm-mini's NoSlip.
+  for (const auto& f : povstream::lbm::kFlagNames)
+    if (povstream_name_flag(a, "FLAG_FIELD", f.name, f.bits) != POVSTREAM_OK) {
+      error = std::string("povstream_name_flag: ") + povstream_last_error(a);
+      povstream_close(a);
+      return nullptr;
+    }
   return std::make_unique<PovstreamSink>(a);
 }
 

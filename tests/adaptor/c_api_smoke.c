@@ -29,7 +29,19 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 18 * 18 * 10; ++i) rho[i] = 1.0f;
   povstream_patch p;
   povstream_patch_contiguous(&p, lo, hi, 1, rho, POVSTREAM_FLOAT32, 1, 1);
-  /* Its flag field: u8, one ghost layer, an obstacle bit (256 does not fit in u8: flag 2 here). */
+  /* Its flag field: u8, one ghost layer, an obstacle bit (256 does not fit in u8: flag 2 here), which the
+   * solver names, as waLBerla hands out bits at run time: the CellField's OBSTACLE is then 2, not 256. */
+  if (povstream_name_flag(a, "FLAG_FIELD", "Obstacle", 2) != POVSTREAM_OK ||
+      povstream_name_flag(a, "FLAG_FIELD", "Fluid", 1) != POVSTREAM_OK) {
+    fprintf(stderr, "name_flag failed: %s\n", povstream_last_error(a));
+    return 1;
+  }
+  if (povstream_name_flag(a, "FLAG_FIELD", NULL, 4) != POVSTREAM_ERROR ||
+      povstream_name_flag(a, "FLAG_FIELD", "Wall", 0) != POVSTREAM_ERROR ||
+      povstream_name_flag(NULL, "FLAG_FIELD", "Wall", 4) != POVSTREAM_ERROR) {
+    fprintf(stderr, "name_flag took a NULL name, bits 0 or no adaptor\n");
+    return 1;
+  }
   unsigned char* flags = malloc(18 * 18 * 10);
   for (int i = 0; i < 18 * 18 * 10; ++i) flags[i] = (unsigned char)(i % 7 == 0 ? 2 : 1);
   povstream_patch fp;
@@ -47,6 +59,12 @@ int main(int argc, char** argv) {
     }
     if (povstream_put_flags(a, "FLAG_FIELD", &fp) == POVSTREAM_ERROR) {
       fprintf(stderr, "put_flags failed: %s\n", povstream_last_error(a));
+      return 1;
+    }
+    /* Once the flag field was put, its flags' names are fixed. */
+    if (step == 0 && (povstream_name_flag(a, "FLAG_FIELD", "Inflow", 4) != POVSTREAM_ERROR ||
+                      !strstr(povstream_last_error(a), "FLAG_FIELD was already put"))) {
+      fprintf(stderr, "name_flag after put_flags: %s\n", povstream_last_error(a));
       return 1;
     }
     /* A flag field of floats is refused with a reason, and the frame goes on. */

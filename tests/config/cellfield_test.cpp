@@ -34,7 +34,11 @@ TEST(CellField, BoxesFlagsAndDefaults) {
   EXPECT_EQ(b.field, "OTHER_FLAGS");
   EXPECT_FALSE(b.merge);
   EXPECT_EQ(b.box, (CellBox{{1, 1, 2}, {50, 50, 3}}));
-  EXPECT_EQ(b.flags[0].value, 256u);
+  EXPECT_EQ(b.flags[0].value, 256u);  // SOLID's built-in value; the solver may name it otherwise
+  EXPECT_EQ(b.flags[0].name, "SOLID");
+  EXPECT_EQ(b.flags[0].value_text(), "SOLID");
+  EXPECT_EQ(a.flags[0].name, "");
+  EXPECT_EQ(a.flags[0].value_text(), "256");
   EXPECT_EQ(c.fields(), (std::set<std::string>{"FLAG_FIELD", "OTHER_FLAGS"}));
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_NE(c.warnings[0].find("CellField x 40..60 reaches beyond the domain"), std::string::npos)
@@ -46,8 +50,53 @@ TEST(CellField, FlagNamesAreCaseAndUnderscoreInsensitive) {
       load(pov("CellField { flag { value moving_wall; } flag { value Inflow; } flag { value 3; } }"));
   ASSERT_EQ(c.cellfields[0].flags.size(), 3u);
   EXPECT_EQ(c.cellfields[0].flags[0].value, 512u);
+  EXPECT_EQ(c.cellfields[0].flags[0].name, "moving_wall");
   EXPECT_EQ(c.cellfields[0].flags[1].value, 1024u);
   EXPECT_EQ(c.cellfields[0].flags[2].value, 3u);
+  EXPECT_EQ(builtin_flag_value("MovingWall"), 512u);
+  EXPECT_EQ(builtin_flag_value("no_slip"), 256u);
+  EXPECT_EQ(builtin_flag_value("GRANITE"), 0u);
+}
+
+// A name may come from the solver (Adaptor::name_flag), so it is resolved at run time, not at parsing.
+TEST(CellField, FlagNamesResolveAgainstTheSolversNames) {
+  const auto c = load(pov(
+      "CellField { flag { value NOSLIP; } flag { value SOLID; } flag { value 12; } flag { value NOSLPI; } "
+      "flag { value GRANITE; } }"));
+  const auto& f = c.cellfields[0].flags;
+  ASSERT_EQ(f.size(), 5u);
+  EXPECT_EQ(f[3].name, "NOSLPI");
+  EXPECT_EQ(f[3].value, 0u) << "no built-in value";
+  EXPECT_EQ(f[4].value, 0u);
+  std::string why;
+  // The solver named none of FLAG_FIELD's flags: the built-in table.
+  EXPECT_EQ(resolve_flag(f[0], "FLAG_FIELD", {}, why), 256u);
+  EXPECT_EQ(resolve_flag(f[1], "FLAG_FIELD", {}, why), 256u);
+  EXPECT_EQ(resolve_flag(f[2], "FLAG_FIELD", {}, why), 12u);
+  EXPECT_EQ(why, "");
+  EXPECT_EQ(resolve_flag(f[3], "FLAG_FIELD", {}, why), 0u);
+  EXPECT_NE(
+      why.find("'NOSLPI' is no built-in flag name and the solver named no flag of FLAG_FIELD (built-in: "
+               "FLUID 1, NOSLIP 256"),
+      std::string::npos)
+      << why;
+  EXPECT_NE(why.find("; did you mean 'NOSLIP'?"), std::string::npos) << why;
+  // waLBerla's registration order: NoSlip is bit 1. Names compare canonically; the built-in table is gone.
+  const std::vector<SolverFlag> walberla{{"Fluid", 1}, {"NoSlip", 2}, {"UBB", 4}, {"Wide", 1ull << 40}};
+  why.clear();
+  EXPECT_EQ(resolve_flag(f[0], "FLAG_FIELD", walberla, why), 2u);
+  EXPECT_EQ(resolve_flag(f[2], "FLAG_FIELD", walberla, why), 12u) << "an integer is used as it is";
+  EXPECT_EQ(why, "");
+  EXPECT_EQ(resolve_flag(f[1], "FLAG_FIELD", walberla, why), 0u) << "SOLID is no name the solver gave";
+  EXPECT_EQ(why,
+            "the solver named no flag 'SOLID' in FLAG_FIELD (it named Fluid 1, NoSlip 2, UBB 4, Wide "
+            "1099511627776)");
+  EXPECT_EQ(resolve_flag(f[3], "FLAG_FIELD", walberla, why), 0u);
+  EXPECT_EQ(why,
+            "the solver named no flag 'NOSLPI' in FLAG_FIELD (it named Fluid 1, NoSlip 2, UBB 4, Wide "
+            "1099511627776); did you mean 'NoSlip'?");
+  const std::vector<SolverFlag> granite{{"granite", 64}};
+  EXPECT_EQ(resolve_flag(f[4], "FLAG_FIELD", granite, why), 64u);
 }
 
 TEST(CellField, MisspelledKeysAndBlocks) {
@@ -65,22 +114,25 @@ TEST(CellField, MisspelledKeysAndBlocks) {
                "t.prm:2:15: 'flag' is a block in CellField: expected 'flag { ... }'");
 }
 
-TEST(CellField, UnknownFlagNamesAndBadValues) {
-  EXPECT_STREQ(load_error(pov("CellField { flag { value NOSLPI; } }")).what(),
-               "t.prm:2:28: in 'value': unknown flag name 'NOSLPI'; did you mean 'NOSLIP'?");
-  const auto far = load_error(pov("CellField { flag { value GRANITE; } }"));
-  EXPECT_EQ(at(far), "2:28");
-  EXPECT_NE(far.message().find("unknown flag name 'GRANITE' (known: FLUID 1, NOSLIP 256"), std::string::npos)
-      << far.what();
+TEST(CellField, BadFlagValues) {
+  EXPECT_NE(load_error(pov("CellField { flag { value NOSLIP+1; } }")).message().find("a flag name such as"),
+            std::string::npos);
   EXPECT_NE(load_error(pov("CellField { flag { value 0; } }")).message().find("a flag value from 1"),
             std::string::npos);
   EXPECT_NE(load_error(pov("CellField { flag { value -4; } }")).message().find("a flag value from 1"),
             std::string::npos);
   EXPECT_NE(load_error(pov("CellField { flag { value 2.5; } }")).message().find("in 'value'"),
             std::string::npos);
-  const auto twice = load_error(pov("CellField { flag { value 256; } flag { value NOSLIP; } }"));
+  const auto twice = load_error(pov("CellField { flag { value 256; } flag { value 2 * 128; } }"));
   EXPECT_STREQ(twice.what(),
                "t.prm:2:48: flag value 256 is given twice in this CellField (first at t.prm:2:15)");
+  EXPECT_STREQ(load_error(pov("CellField { flag { value NOSLIP; } flag { value no_slip; } }")).what(),
+               "t.prm:2:51: flag value no_slip is given twice in this CellField (first at t.prm:2:15)");
+  // What two different names or a name and a number stand for is known at run time only.
+  EXPECT_EQ(load(pov("CellField { flag { value 256; } flag { value NOSLIP; } flag { value SOLID; } }"))
+                .cellfields[0]
+                .flags.size(),
+            3u);
   EXPECT_STREQ(
       load_error(pov("CellField { flag { povvistype 8; } }")).what(),
       "t.prm:2:15: 'flag' block without 'value' (required: the integer value of the flag to draw, e.g. 256)");

@@ -111,8 +111,8 @@ TEST(Describe, CellField) {
   EXPECT_TRUE(has_line(w, "  flag field   FLAG_FIELD")) << w;
   EXPECT_TRUE(has_line(w, "  cells        <1,1,1> to <50,50,4>   50 x 50 x 4 = 10000 cells")) << w;
   EXPECT_TRUE(has_line(w, "  merge        on (cells merged into large boxes)")) << w;
-  EXPECT_TRUE(has_line(
-      w, "  flag 0       value 1 (FLUID): cells whose flags contain these bits, vis type 8 (line 8)"))
+  EXPECT_TRUE(
+      has_line(w, "  flag 0       value 1: cells whose flags contain these bits, vis type 8 (line 8)"))
       << w;
   EXPECT_TRUE(has_line(
       w, "  flag 1       value 4: cells whose flags contain these bits, vis type 9, wireframe (line 12)"))
@@ -122,16 +122,20 @@ TEST(Describe, CellField) {
   EXPECT_EQ(w.find("not checked"), std::string::npos) << w;
 }
 
-// A u8 flag field cannot hold the bit of 256: check says which flag field types carry each value.
+// A u8 flag field cannot hold the bit of 256: check says which flag field types carry each value. A name
+// is the solver's at run time, with the built-in value as the fallback.
 TEST(Describe, CellFieldSaysWhichFlagFieldTypesCarryAValue) {
   const auto f = ParameterFile::parse(
-      "povray {\n  CellField { flag { value SOLID; } flag { value 255; } flag { value 65536; } }\n}\n",
+      "povray {\n  CellField { flag { value SOLID; } flag { value 255; } flag { value 65536; } flag { value "
+      "NoSlipWall; } }\n}\n",
       "t.prm");
   const std::string w = describe(f, load_povray(f, cube(4)), cube(4));
   EXPECT_TRUE(
       has_line(w,
-               "  flag 0       value 256 (NOSLIP/SOLID/OBSTACLE; needs a u16 or u32 flag field): cells "
-               "whose flags contain these bits, vis type (default grey) (line 2)"))
+               "  flag 0       value SOLID: resolved from the solver's names for the flags of FLAG_FIELD "
+               "at run time (povstream_name_flag), falling back to the built-in value 256 (needs a u16 "
+               "or u32 flag field) if the solver names none: cells whose flags contain these bits, vis "
+               "type (default grey) (line 2)"))
       << w;
   EXPECT_TRUE(has_line(
       w, "  flag 1       value 255: cells whose flags contain these bits, vis type (default grey) (line 2)"))
@@ -139,6 +143,12 @@ TEST(Describe, CellFieldSaysWhichFlagFieldTypesCarryAValue) {
   EXPECT_TRUE(has_line(w,
                        "  flag 2       value 65536 (needs a u32 flag field): cells whose flags contain these "
                        "bits, vis type (default grey) (line 2)"))
+      << w;
+  EXPECT_TRUE(has_line(w,
+                       "  flag 3       value NoSlipWall: resolved from the solver's names for the flags of "
+                       "FLAG_FIELD at run time (povstream_name_flag), falling back to no built-in value (an "
+                       "error) if the solver names none: cells whose flags contain these bits, vis type "
+                       "(default grey) (line 2)"))
       << w;
 }
 

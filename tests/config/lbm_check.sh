@@ -18,6 +18,9 @@ printf 'lbm { domain <10,10,10>; }\npovray {\n  resource { file nothing.inc; }\n
 expect 2 "^lbm-mini: res.prm:3:3: resource file 'nothing.inc' not found" "$LBM" --check res.prm
 printf 'lbm { domain <10,10,10>; }\npovray {\n  DensField { x L 0..20; field FIELD_DENS; }\n}\n' > wide.prm
 expect 0 "warning: DensField x 0..20 reaches beyond the domain" "$LBM" --check wide.prm
+# lbm-mini names its flags (povstream_name_flag): a CellField's flag name must be one of them.
+printf 'lbm { domain <10,10,10>; }\npovray {\n  CellField { flag { value no_slip; } flag { value NOSLP; } }\n}\n' > flags.prm
+expect 2 "^lbm-mini: flags.prm:3:39: the solver named no flag 'NOSLP' in FLAG_FIELD \(it named Fluid 1, NoSlip 256, .*\); did you mean 'NoSlip'\?" "$LBM" --check flags.prm
 
 # Valid files: both blocks named, other blocks listed as not checked.
 expect 0 "lbm-mini: block \`lbm\` at $FIXTURES/povray-block.prm:3:1: valid \(domain 60x40x30" "$LBM" --check "$FIXTURES/povray-block.prm"

@@ -147,13 +147,27 @@ int povstream_begin_frame(povstream_adaptor* a, int64_t step);
 /* Hands over one local block of a field (any number of blocks per rank). The data is copied (only
  * the cells inside DensField boxes) before the call returns. Returns a povstream_status. */
 int povstream_put_field(povstream_adaptor* a, const char* field, const povstream_patch* patch);
+/* Names a flag of the solver's flag field `flag_field`: the flag called `name` is `bits` (nonzero; usually
+ * one bit, a mask of several bits allowed), as waLBerla's FlagField::registerFlag(FlagUID("NoSlip")) hands
+ * bits out in registration order at run time. A CellField `flag { value NAME; }` of that flag field then
+ * selects the cells whose flags contain those bits. Names compare case-insensitively with underscores
+ * ignored (`NOSLIP` is "NoSlip"). Once the solver names any flag of a flag field, a CellField of that field
+ * may only use the names the solver gave (another name is POVSTREAM_ERROR at put_flags, naming the flag's
+ * place in the parameter file, the names given and the closest one); if it names none, the built-in names
+ * apply (FLUID 1, NOSLIP 256, ...: docs/SCENE.md). An integer `value` is used as it is. Call it on every
+ * rank alike, after open and before that flag field's first put_flags: after it, POVSTREAM_ERROR naming the
+ * field. Naming a flag again with the same bits changes nothing, with other bits is POVSTREAM_ERROR.
+ * Bits beyond the 32nd are taken, but a CellField that resolves to them cannot be drawn (flag fields are
+ * u8, u16 or u32): POVSTREAM_ERROR at put_flags. Returns a povstream_status (OK or ERROR). */
+int povstream_name_flag(povstream_adaptor* a, const char* flag_field, const char* name, uint64_t bits);
 /* Hands over one local block of a flag field (u8, u16 or u32 flags, components 1, any strides: the same
  * patch description as fields). `field` names the flag field; a CellField without `field` shows
  * "FLAG_FIELD". Only each CellField flag's selection of the block's cells travels, and only when it
  * changed since the last time it was sent (every POVSTREAM_FULL_MASK_EVERY frames it is sent whole, so a
- * server that attaches later gets it). The flags are read before the call returns. A CellField flag value
- * with bits the patch's type cannot hold (256 in a u8 field) is POVSTREAM_ERROR, naming the CellField, the
- * value and the type: no cell could ever carry it. Returns a povstream_status. */
+ * server that attaches later gets it). The flags are read before the call returns. The first put_flags of
+ * a flag field resolves its CellFields' flag names (povstream_name_flag). A CellField flag value with bits
+ * the patch's type cannot hold (256 in a u8 field) is POVSTREAM_ERROR, naming the CellField, the value and
+ * the type: no cell could ever carry it. Returns a povstream_status. */
 int povstream_put_flags(povstream_adaptor* a, const char* field, const povstream_patch* patch);
 #define POVSTREAM_FULL_MASK_EVERY 32
 /* Puts object states this rank owns for the current frame (any number of calls per frame). Each object

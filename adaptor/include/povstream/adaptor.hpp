@@ -49,6 +49,14 @@ class Adaptor {
   Adaptor& operator=(const Adaptor&) = delete;
 
   bool needs_field(std::string_view field) const;
+  // Says that in the solver's flag field `flag_field` the flag called `name` is `bits` (nonzero; usually
+  // one bit, a mask of several allowed), as waLBerla's FlagField::registerFlag hands them out at run time.
+  // A CellField `flag { value NAME; }` of that field then selects the cells with those bits: names compare
+  // case-insensitively with underscores ignored (NOSLIP is "NoSlip"), and once the solver names any flag of
+  // a field, the built-in names (config::flag_names()) no longer apply to it (see povstream_name_flag).
+  // Call it after open and before the field's first put_flags; later it throws, naming the field. Naming a
+  // flag again with the same bits changes nothing; with other bits it throws. Throws AdaptorError.
+  void name_flag(std::string_view flag_field, std::string_view name, std::uint64_t bits);
   // True if this step is written (step % spacing == 0): put the fields, then end_frame.
   bool begin_frame(std::int64_t step);
   // Copies the cells of `patch` that lie in DensField boxes fed by `field`. Throws AdaptorError on bad

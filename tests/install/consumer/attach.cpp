@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     options.parameter_file = argv[1];
     options.domain = {n, n, n};
     auto vis = povstream::Adaptor::open(options, std::make_unique<povstream::adaptor::SerialComm>());
+    vis->name_flag("FLAG_FIELD", "NoSlip", 2);  // the solver's bits for a CellField's `value NOSLIP`
     const int lo[3] = {1, 1, 1}, hi[3] = {n, n, n};
     povstream_patch patch;
     povstream_patch_contiguous(&patch, lo, hi, 1, rho.data(), POVSTREAM_FLOAT32, 1, 1);

@@ -55,6 +55,17 @@ program attach_f
   call check(povstream_needs_field(vis, 'FIELD_DENS'), 'the scene needs FIELD_DENS')
   call check(.not. povstream_needs_field(vis, 'FIELD_VELOCITY'), 'the scene does not need FIELD_VELOCITY')
 
+  ! The solver names its flags as it registers them (default integer or c_int64_t bits, unsigned).
+  call check(povstream_name_flag(vis, 'FLAG_FIELD', 'NoSlip', 2) == POVSTREAM_OK, povstream_last_error(vis))
+  call check(povstream_name_flag(vis, 'FLAG_FIELD', 'Top', ibset(0_c_int32_t, 31)) == POVSTREAM_OK, &
+             povstream_last_error(vis))
+  call check(povstream_name_flag(vis, 'FLAG_FIELD', 'TOP', 2147483648_c_int64_t) == POVSTREAM_OK, &
+             'the same bits again: '//povstream_last_error(vis))
+  call check(povstream_name_flag(vis, 'FLAG_FIELD', 'top', 1_c_int64_t) == POVSTREAM_ERROR, 'Top renamed')
+  call check(index(povstream_last_error(vis), 'Top is already 2147483648') > 0, &
+             'rename error: '//povstream_last_error(vis))
+  call check(povstream_name_flag(vis, 'FLAG_FIELD', 'Zero', 0) == POVSTREAM_ERROR, 'bits 0 taken')
+
   ! The patch helper refuses an array that is not the block with its ghost layers, and a section.
   call check(povstream_patch_contiguous(bad, lo, hi + [0, 0, 1], 1, rho, err) == POVSTREAM_ERROR, &
              'a block one cell longer than the array was accepted')
@@ -100,6 +111,10 @@ program attach_f
       call check(s == 0, 'begin_frame: '//povstream_last_error(vis))
     end if
   end do
+  ! After the flag field's first put_flags its names are fixed.
+  call check(povstream_name_flag(vis, 'FLAG_FIELD', 'Fluid', 1) == POVSTREAM_ERROR, 'named after put_flags')
+  call check(index(povstream_last_error(vis), 'FLAG_FIELD was already put') > 0, &
+             'late name_flag: '//povstream_last_error(vis))
   call povstream_close(vis, final)
   call check(.not. c_associated(vis%ptr), 'closed handle')
   call povstream_close(vis)  ! a no-op

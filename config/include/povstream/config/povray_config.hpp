@@ -7,6 +7,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "povstream/config/expression.hpp"
@@ -54,13 +55,21 @@ struct DensFieldSpec {
 };
 
 // One `flag { value V; povvistype N; wireframe; }` of a CellField. A cell carries the flag when every bit
-// of `value` is set in its flag field entry ((f & value) == value: waLBerla's flags are bit flags, so a
+// of its value is set in its flag field entry ((f & value) == value: waLBerla's flags are bit flags, so a
 // value of one bit selects the cells with that bit, whatever else they carry; docs/SCENE.md).
+// `value` is an integer, used as it is, or a name, which the adaptor resolves at run time against the names
+// the solver gave the flags of that flag field (Adaptor::name_flag), falling back to the built-in table
+// (flag_names()) when the solver named none of them: resolve_flag().
 struct CellFlagSpec {
-  std::uint32_t value = 0;        // the flag's integer value (Listing 10: 256, 512), never 0
+  // An integer `value`: it (Listing 10: 256, 512), never 0. A name: its built-in value (flag_names()), 0 if
+  // it has none; what the flag selects is only known at run time (resolve_flag).
+  std::uint32_t value = 0;
+  std::string name;               // `value NAME`: NAME as written; "" for an integer value
   std::optional<int> povvistype;  // PovVisType id; none: the default grey texture
   bool wireframe = false;         // draw the edges of every selected cell
   SourceLocation where;
+  // "NOSLIP" for a name, "256" for an integer: how scene comments and messages speak of the flag.
+  std::string value_text() const;
 };
 
 // A `CellField { x ..; y ..; z ..; flag { ... } ... }` (report section 6).
@@ -74,12 +83,30 @@ struct CellFieldSpec {
   SourceLocation where;
 };
 
-// The flag names a `value` may use instead of a number (docs/SCENE.md); lbm-mini's flag field uses them.
+// The built-in flag names: what a `value NAME` selects in a flag field whose flags the solver did not name
+// (docs/SCENE.md).
 struct FlagName {
   const char* name;
   std::uint32_t value;
 };
 const std::vector<FlagName>& flag_names();
+// The built-in value of `name` (compared canonically), 0 if it has none.
+std::uint32_t builtin_flag_value(std::string_view name);
+
+// A name the solver gave a flag of one of its flag fields at run time (Adaptor::name_flag). waLBerla's
+// FlagField hands out bits in registration order, so "NoSlip" may be 2 in one solver and 256 in another.
+struct SolverFlag {
+  std::string name;        // as the solver spells it ("NoSlip"); compared canonically
+  std::uint64_t bits = 0;  // never 0; usually one bit
+};
+
+// The bits flag `f` of a CellField selects, given the names the solver gave the flags of the CellField's
+// flag field (`declared`, empty if it named none). An integer value as it is. A name: if `declared` is not
+// empty, the bits of the declared name equal to it canonically (the built-in table does not apply to that
+// field); else its built-in value. Returns 0 when there is none and sets `error` to why ("the solver named
+// no flag 'NOSLP' in FLAG_FIELD (it named Fluid 1, NoSlip 2); did you mean 'NoSlip'?"), without a place.
+std::uint64_t resolve_flag(const CellFlagSpec& f, const std::string& flag_field,
+                           const std::vector<SolverFlag>& declared, std::string& error);
 
 // The flag field types whose values can carry every bit of a flag `value`: "u8, u16 or u32", "u16 or
 // u32" (256 and up) or "u32" (65536 and up). A flag field of a narrower type never has those bits.

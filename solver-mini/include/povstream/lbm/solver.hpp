@@ -52,9 +52,20 @@ struct CellBox3 {
 };
 
 // The solver's flag field (waLBerla's FlagField: bit flags, one entry per allocated cell): interior
-// cells are FLUID or NOSLIP (an obstacle); ghost cells carry their face's condition. The values are the
-// ones povstream's CellField `value` names (config::flag_names()).
+// cells are FLUID or NOSLIP (an obstacle); ghost cells carry their face's condition. lbm-mini tells
+// povstream these bits by name (kFlagNames, povstream_name_flag), so a CellField's `value NoSlip`
+// selects its obstacles whatever povstream's built-in values are.
 enum Flag : std::uint16_t { FLUID = 1, NOSLIP = 256, VELOCITY = 512, INFLOW = 1024, OUTFLOW = 2048 };
+
+// lbm-mini's names of its flags (several names for one flag are aliases): what it declares to povstream
+// and what an obstacle's `flag` key reads.
+struct FlagName {
+  const char* name;
+  std::uint16_t bits;
+};
+inline constexpr FlagName kFlagNames[] = {
+    {"Fluid", FLUID},       {"NoSlip", NOSLIP},       {"Solid", NOSLIP},  {"Obstacle", NOSLIP},
+    {"Velocity", VELOCITY}, {"MovingWall", VELOCITY}, {"Inflow", INFLOW}, {"Outflow", OUTFLOW}};
 
 // A ball of obstacle cells: cell (x, y, z) (covering [x-1, x] etc.) is solid if its centre lies within
 // `radius` of `center` (lattice coordinates).
