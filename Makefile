@@ -5,13 +5,17 @@
 #   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
 #   make soak   the load test: 16 ranks x 1000 frames through one server (RANKS, FRAMES; bench/soak/soak.sh)
+#   make walberla WALBERLA_SOURCE=<dir>        three waLBerla apps with povstream (clients/walberla), against
+#                                              the waLBerla source tree <dir> (a mirror of it in build/walberla)
+#   make test-walberla WALBERLA_SOURCE=<dir>   builds them and runs their tests (real waLBerla runs against
+#                                              waLBerla's own VTK output)
 #   make fuzz   builds the libFuzzer targets with clang (build-fuzz/) and runs each FUZZ_SECONDS (default 60);
 #               new corpus entries and crash files go to build-fuzz/work (FUZZ_MERGE=1: merged into fuzz/corpus)
 BUILD ?= build
 JOBS  ?= $(shell nproc)
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test fuzz bench soak clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test walberla test-walberla fuzz bench soak clean format
 
 all: build
 
@@ -36,7 +40,13 @@ demo-dam: build
 	@./deploy/run-demo-dam.sh
 
 test: build
-	@cd $(BUILD) && ctest --output-on-failure -j 2 --timeout 600
+	@cd $(BUILD) && WALBERLA_SOURCE="$(WALBERLA_SOURCE)" ctest --output-on-failure -j 2 --timeout 600
+
+walberla: build
+	@BUILD=$(BUILD) JOBS=$(JOBS) WALBERLA_SOURCE="$(WALBERLA_SOURCE)" ./clients/walberla/build.sh
+
+test-walberla: walberla
+	@cd $(BUILD)/walberla/build && ctest --output-on-failure --timeout 600
 
 fuzz: deps
 	@JOBS=$(JOBS) FUZZ_SECONDS=$(FUZZ_SECONDS) ./fuzz/run.sh --build build-fuzz

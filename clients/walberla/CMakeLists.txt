@@ -58,3 +58,5 @@ povstream_walberla_test(channel.2ranks.zyxf ${POVSTREAM_WALBERLA_TESTS}/channel_
 povstream_walberla_test(channel.4ranks.cartesian ${POVSTREAM_WALBERLA_TESTS}/channel_vs_vtk.sh 4 fzyx 1 seamless "2,2,1" "32,12,20" true)
 povstream_walberla_test(channel.4ranks.zyxf ${POVSTREAM_WALBERLA_TESTS}/channel_vs_vtk.sh 4 zyxf 3 seamless "4,3,2" "16,8,10" false)
 povstream_walberla_test(dam_break.4ranks ${POVSTREAM_WALBERLA_TESTS}/dam_break_mesh.sh 4)
+povstream_walberla_test(fluidized_bed.1rank ${POVSTREAM_WALBERLA_TESTS}/fluidized_bed_objects.sh 1)
+povstream_walberla_test(fluidized_bed.4ranks ${POVSTREAM_WALBERLA_TESTS}/fluidized_bed_objects.sh 4)

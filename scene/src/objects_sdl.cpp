@@ -256,9 +256,9 @@ std::string objects_section(const config::PovrayConfig&) {
   t += "// objects..\n";
   t += "/////////////////////////////////////////////////////////////////////\n";
   t += "// Rigid objects (docs/SCENE.md): dat/Objects_<frame>.inc declares object<id>_position (POV-Ray\n";
-  t += "// <x,z,y>), object<id>_rotation (`rotate` angles in degrees: about x, then y, then z) and\n";
-  t +=
-      "// object<id>_present for every object known up to the frame, and draws the present ones with their\n";
+  t += "// <x,z,y>), object<id>_rotation (`rotate` angles in degrees: about x, then y, then z),\n";
+  t += "// object<id>_present, object<id>_velocity and object<id>_force (POV-Ray <x,z,y>, the solver's units)\n";
+  t += "// for every object known up to the frame, and draws the present ones with their\n";
   t += "// vis type, track and force. A run without objects has no such file.\n";
   t += "#if (file_exists(" + file + "))\n";
   t += "   #include " + file + "\n";
@@ -293,6 +293,8 @@ std::string objects_frame_inc(const config::PovrayConfig& cfg, const ObjectsFram
     t += "#declare object" + id + "_position = " + point(o.state.position) + ";\n";
     t += "#declare object" + id + "_rotation = " + rotations.back() + ";\n";
     t += "#declare object" + id + "_present = " + (o.present ? "true" : "false") + ";\n";
+    t += "#declare object" + id + "_velocity = " + point(o.state.velocity) + ";\n";
+    t += "#declare object" + id + "_force = " + point(o.state.force) + ";\n";
   }
   t += "#end\n";
   for (std::size_t i = 0; i < f.objects.size(); ++i) {

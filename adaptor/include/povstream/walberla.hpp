@@ -217,7 +217,7 @@ class Coupling {
           std::string said;
           for (const auto& uid : uids) {
             const auto bits = std::uint64_t(f->getFlag(uid));
-            (void)bits; // TEMP adaptor_->name_flag(name, uid.getIdentifier(), bits);
+            adaptor_->name_flag(name, uid.getIdentifier(), bits);
             said += (said.empty() ? "" : ", ") + uid.getIdentifier() + " " + std::to_string(bits);
           }
           walberla_log::info_on_root("povstream: flag field " + name + ": " + said);

@@ -50,7 +50,7 @@ def centre(c):  # waLBerla cell (x, y, z), 0-based -> POV-Ray <x, z, y> of its c
 all_cells = sorted(flags)
 with open(os.path.join(out, "probe.pov"), "w") as s:
     s.write('#declare timestep = %d;\n#include "Globals.inc"\n' % frame)
-    s.write('#declare cells = union { #include "dat/CellField0_%d.inc" box { -100, -99 } }\n' % frame)
+    s.write('#declare probe_cells = union { #include "dat/CellField0_%d.inc" box { -100, -99 } }\n' % frame)
     s.write('#fopen out "probe.txt" write\n')
     for i, name, *_ in fields:
         fn = "%s%d" % (names[name], i)
@@ -59,7 +59,7 @@ with open(os.path.join(out, "probe.pov"), "w") as s:
             s.write('#write (out, str(%s(%s), 0, 16), "\\n")\n' % (fn, centre(c)))
     s.write('#write (out, "inside\\n")\n')
     for c in all_cells:
-        s.write('#write (out, str(inside(cells, <%s>), 0, 0), "\\n")\n' % centre(c))
+        s.write('#write (out, str(inside(probe_cells, <%s>), 0, 0), "\\n")\n' % centre(c))
     s.write("#fclose out\ncamera { location <0, 0, -10> look_at <0, 0, 0> }\n")
 with open(os.path.join(out, "probe.log"), "w") as log:
     r = subprocess.run(["povray", "-D", "+W8", "+H8", "+Iprobe.pov", "+Oprobe.png"], cwd=out, stdout=log,

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # App 1 against waLBerla's own VTK output of the same run:
-#   channel_vs_vtk.sh RANKS FIELD_LAYOUT GHOST_LAYERS SCENE_LAYOUT BLOCKS CELLS_PER_BLOCK CARTESIAN
+#   channel_vs_vtk.sh RANKS FIELD_LAYOUT VELOCITY_GHOST_LAYERS SCENE_LAYOUT BLOCKS CELLS_PER_BLOCK CARTESIAN
 # e.g. 2 zyxf 2 patches "4,2,2" "16,12,10" false. The povray block is replaced by one with DensFields of
 # density, velocity (from the PDF field) and waLBerla's velocity field over the whole domain in every
 # interpolation mode, and a CellField of the NoSlip cells (one box per cell); channel_check.py compares
@@ -9,9 +9,9 @@ source "$(dirname "$0")/lib.sh"
 ranks=$1 layout=$2 ghost=$3 scene=$4 blocks=$5 per=$6 cartesian=$7
 prm="$WORK/channel.prm"
 sed -e "/^povray/,\$d" -e "s/layout          fzyx;/layout          $layout;/" \
-    -e "s/ghostLayers     1;/ghostLayers     $ghost;/" -e "s/< 4, 2, 2 >/<$blocks>/" -e "s/< 16, 12, 10 >/<$per>/" \
+    -e "s/velocityGhostLayers 1;/velocityGhostLayers $ghost;/" -e "s/< 4, 2, 2 >/<$blocks>/" -e "s/< 16, 12, 10 >/<$per>/" \
     -e "s/cartesianSetup false;/cartesianSetup $cartesian;/" "$APP_BIN/channel.prm" > "$prm"
-grep -q "layout          $layout;" "$prm" && grep -q "<$blocks>" "$prm" && grep -q "cartesianSetup $cartesian;" "$prm" ||
+grep -q "layout          $layout;" "$prm" && grep -q "velocityGhostLayers $ghost;" "$prm" && grep -q "<$blocks>" "$prm" && grep -q "cartesianSetup $cartesian;" "$prm" ||
   fail "channel.prm changed: the test cannot set up its case"
 specs=()
 {

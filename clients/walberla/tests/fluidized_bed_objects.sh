@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# App 3 on RANKS ranks: the scene's objects (position, rotation, force, present) are mesa_pd's spheres of the
+# same step (its particle VTK output), spheres of every rank among them; the planes bounding the bed appear
+# once; POV-Ray renders the last frame with tracks and forces.
+source "$(dirname "$0")/lib.sh"
+ranks=${1:-4}
+cp "$APP_BIN/fluidized_bed.prm" "$WORK/"
+"$POVSTREAM_BIN/povstream" check --domain 40,20,80 "$WORK/fluidized_bed.prm" > "$WORK/check.log" 2>&1 ||
+  { cat "$WORK/check.log"; fail "povstream check refuses the file"; }
+OUT="$WORK/out"
+start_server "$OUT"
+run_app "$ranks" FluidizedBedMEM fluidized_bed.prm
+wait_server 60
+grep -q " 0 rejected" "$OUT.log" || { cat "$OUT.log"; fail "the server rejected messages"; }
+! grep -q "duplicate record" "$OUT.log" || fail "an object was reported by two ranks"
+# Frames after steps 10, 20, ..., 100; mesa_pd's VTK files (before each step) of 0, 10, ..., 90.
+checked=0
+while IFS=$'\t' read -r frame step _; do
+  [[ "$frame" == \#* || "$step" -ge 100 ]] && continue
+  python3 "$HERE/objects_check.py" "$OUT" "$WORK/vtk_out" "$step" "$frame" "$ranks" ||
+    fail "frame $frame (step $step): the objects are not mesa_pd's"
+  checked=$((checked + 1))
+done < "$OUT/manifest.tsv"
+[[ $checked == 9 ]] || { cat "$OUT/manifest.tsv"; fail "expected frames of steps 10 to 90, checked $checked"; }
+# The bed's bounding half-spaces (global particles, on every rank) are drawn once, as planes.
+last=$(grep -vc "^#" "$OUT/manifest.tsv")
+planes=$(grep -c "^plane" "$OUT/dat/Objects_$((last - 1)).inc" || true)
+[[ "$planes" -ge 1 ]] || fail "no plane in the last frame"
+"$POVSTREAM_BIN/povstream" render "$OUT" --frames $((last - 1)) --size 160x240 > "$WORK/render.log" 2>&1 ||
+  { cat "$WORK/render.log"; fail "POV-Ray cannot render the last frame"; }
+echo PASS
