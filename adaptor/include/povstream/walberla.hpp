@@ -12,7 +12,9 @@
 //   addField       a scalar or vector GhostLayerField (float or double, Vector3 or F components, fzyx or
 //                  zyxf, any ghost width), read in place through its strides;
 //   addDensity /
-//   addVelocity    density and velocity of a PDF field, as its lattice model computes them;
+//   addVelocity /
+//   addDensityAndVelocity  density and velocity (its norm) of a PDF field, as its lattice model computes
+//                  them, optionally only in the fluid cells;
 //   addFlagField   a FlagField, its flags named as waLBerla registered them (CellField `value NoSlip`);
 //   addFillLevels  free-surface fill levels, with the app's interface normals if it has them;
 //   addObjects     rigid objects (povstream/walberla/mesa_pd.hpp makes them from mesa_pd particles).
@@ -32,6 +34,7 @@
 // deletes first).
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -185,22 +188,36 @@ class Coupling {
 
   // The density of a PDF field (lbm::PdfField<LatticeModel>), in the lattice model's units.
   template <class PdfField_T> Coupling& addDensity(const std::string& name, ::walberla::ConstBlockDataID id) {
-    return add_derived<PdfField_T, 1>(name, id, density<PdfField_T>(), detail::AllCells{});
+    return add_derived<PdfField_T>({name, ""}, id, detail::AllCells{}, {0.0, 0.0});
   }
   // The same only in the cells that carry `fluid` (waLBerla's DomainFilter): the others show `outside`.
   // PDFs inside walls and obstacles are whatever the boundary handling left there, even NaN.
   template <class PdfField_T, class FlagField_T>
   Coupling& addDensity(const std::string& name, ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
-    return add_derived<PdfField_T, 1>(name, id, density<PdfField_T>(), fluid);
+    return add_derived<PdfField_T>({name, ""}, id, fluid, {fluid.outside, 0.0});
   }
 
-  // The velocity of a PDF field, as its lattice model computes it (shown as |u|).
+  // The velocity of a PDF field, as its lattice model computes it: its norm |u|, what a DensField shows.
   template <class PdfField_T> Coupling& addVelocity(const std::string& name, ::walberla::ConstBlockDataID id) {
-    return add_derived<PdfField_T, 3>(name, id, velocity<PdfField_T>(), detail::AllCells{});
+    return add_derived<PdfField_T>({"", name}, id, detail::AllCells{}, {0.0, 0.0});
   }
   template <class PdfField_T, class FlagField_T>
   Coupling& addVelocity(const std::string& name, ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
-    return add_derived<PdfField_T, 3>(name, id, velocity<PdfField_T>(), fluid);
+    return add_derived<PdfField_T>({"", name}, id, fluid, {0.0, fluid.outside});
+  }
+
+  // Both in one pass over the PDFs (each cell's PDFs are read once: half the time of the two calls).
+  // Outside the fluid: density `densityOutside`, velocity 0.
+  template <class PdfField_T, class FlagField_T>
+  Coupling& addDensityAndVelocity(const std::string& density, const std::string& velocity,
+                                  ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid,
+                                  double densityOutside = 1.0) {
+    return add_derived<PdfField_T>({density, velocity}, id, fluid, {densityOutside, 0.0});
+  }
+  template <class PdfField_T>
+  Coupling& addDensityAndVelocity(const std::string& density, const std::string& velocity,
+                                  ::walberla::ConstBlockDataID id) {
+    return add_derived<PdfField_T>({density, velocity}, id, detail::AllCells{}, {0.0, 0.0});
   }
 
   // A FlagField. Its flags are named to povstream as waLBerla registered them (FlagUID -> its bits), so a
@@ -292,42 +309,49 @@ class Coupling {
   bool streaming() const { return adaptor_ && !failed_; }
 
  private:
-  template <class PdfField_T> static auto density() {
-    return [](const PdfField_T& pdf, auto x, auto y, auto z, double* out) { out[0] = double(pdf.getDensity(x, y, z)); };
-  }
-  template <class PdfField_T> static auto velocity() {
-    return [](const PdfField_T& pdf, auto x, auto y, auto z, double* out) {
-      const auto u = pdf.getVelocity(x, y, z);
-      out[0] = double(u[0]), out[1] = double(u[1]), out[2] = double(u[2]);
-    };
-  }
-  // Computes a quantity of the PDF field per interior cell into a scratch block and hands that over.
-  template <class PdfField_T, int Components, class Compute, class Cells>
-  Coupling& add_derived(const std::string& name, ::walberla::ConstBlockDataID id, Compute compute, Cells cells) {
-    puts_.push_back([this, name, id, compute, cells] {
-      if (!adaptor_->needs_field(name)) return;  // the scene does not show it: nothing to compute
+  // Density and |u| of a PDF field per interior cell into scratch planes, handed over block by block;
+  // names[0] density, names[1] velocity ("" or a field the scene does not show: not computed).
+  template <class PdfField_T, class Cells>
+  Coupling& add_derived(std::array<std::string, 2> names, ::walberla::ConstBlockDataID id, Cells cells,
+                        std::array<double, 2> outside) {
+    puts_.push_back([this, names, id, cells, outside] {
+      const bool want_rho = !names[0].empty() && adaptor_->needs_field(names[0]);
+      const bool want_u = !names[1].empty() && adaptor_->needs_field(names[1]);
+      if (!want_rho && !want_u) return;  // the scene shows neither: nothing to compute
       for (auto& block : *blocks_) {
         const auto* pdf = block.template getData<PdfField_T>(id);
         const auto bb = blocks_->getBlockCellBB(block);
-        const auto nx = pdf->xSize(), ny = pdf->ySize(), nz = pdf->zSize();
-        scratch_.resize(nx * ny * nz * Components);
-        double* out = scratch_.data();
+        const std::size_t n = pdf->xSize() * pdf->ySize() * pdf->zSize();
+        scratch_.resize(2 * n);
+        double* rho = scratch_.data();
+        double* speed = rho + n;
         const auto fluid = cells.in(block);
-        for (::walberla::cell_idx_t z = 0; z < ::walberla::cell_idx_c(nz); ++z)
-          for (::walberla::cell_idx_t y = 0; y < ::walberla::cell_idx_c(ny); ++y)
-            for (::walberla::cell_idx_t x = 0; x < ::walberla::cell_idx_c(nx); ++x, out += Components) {
-              if (fluid(x, y, z)) {
-                compute(*pdf, x, y, z, out);
+        std::size_t c = 0;
+        for (::walberla::cell_idx_t z = 0; z < ::walberla::cell_idx_c(pdf->zSize()); ++z)
+          for (::walberla::cell_idx_t y = 0; y < ::walberla::cell_idx_c(pdf->ySize()); ++y)
+            for (::walberla::cell_idx_t x = 0; x < ::walberla::cell_idx_c(pdf->xSize()); ++x, ++c) {
+              if (!fluid(x, y, z)) {
+                rho[c] = outside[0], speed[c] = outside[1];
+              } else if (want_u) {
+                ::walberla::Vector3<::walberla::real_t> u;
+                rho[c] = double(pdf->getDensityAndVelocity(u, x, y, z));
+                speed[c] = std::sqrt(double(u[0]) * double(u[0]) + double(u[1]) * double(u[1]) +
+                                     double(u[2]) * double(u[2]));
               } else {
-                out[0] = cells.outside;
-                for (int c = 1; c < Components; ++c) out[c] = 0.0;
+                rho[c] = double(pdf->getDensity(x, y, z));
               }
             }
-        povstream_patch p{};
         const int lo[3] = {int(bb.xMin()) + 1, int(bb.yMin()) + 1, int(bb.zMin()) + 1};
         const int hi[3] = {int(bb.xMax()) + 1, int(bb.yMax()) + 1, int(bb.zMax()) + 1};
-        povstream_patch_contiguous(&p, lo, hi, 0, scratch_.data(), POVSTREAM_FLOAT64, Components, 1);
-        adaptor_->put_field(name, p);
+        povstream_patch p{};
+        if (want_rho) {
+          povstream_patch_contiguous(&p, lo, hi, 0, rho, POVSTREAM_FLOAT64, 1, 1);
+          adaptor_->put_field(names[0], p);
+        }
+        if (want_u && !adaptor_->frame_dropped()) {
+          povstream_patch_contiguous(&p, lo, hi, 0, speed, POVSTREAM_FLOAT64, 1, 1);
+          adaptor_->put_field(names[1], p);
+        }
       }
     });
     return *this;
