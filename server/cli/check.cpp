@@ -28,12 +28,17 @@ Command add_check(CLI::App& app) {
                                  "Exit status: 0 valid, 2 invalid or unreadable file or bad command line.");
   struct Opts {
     std::string file, domain;
+    double dx = 0;  // 0: the file's
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("FILE", o->file, "waLBerla parameter file with a povray block")->required();
   sub->add_option("--domain", o->domain,
                   "domain cells X,Y,Z (default: the solver's `domain` key in the file; a different value "
                   "than the file's is warned about)");
+  sub->add_option("--dx", o->dx,
+                  "the cell size the solver passes (povstream_open_dx; a waLBerla app's physical dx): values "
+                  "without L are divided by it (default: the file's `dx`, else 1)")
+      ->check(CLI::PositiveNumber);
   return {sub, [o] {
             try {
               const auto file = config::ParameterFile::load(o->file);
@@ -62,6 +67,7 @@ Command add_check(CLI::App& app) {
                           << "the solver's block\n";
                 return kInvalid;
               }
+              if (o->dx > 0) d.dx = o->dx;
               auto cfg = config::load_povray(file, d);
               config::check_resources(cfg, o->file, config::find_povray_library_path());
               if (!override_warning.empty()) cfg.warnings.insert(cfg.warnings.begin(), override_warning);

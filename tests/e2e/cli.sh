@@ -31,6 +31,12 @@ printf 'lbm { domain <30,20,10>; }\npovray { DensField { x L 0..%sdomainX%s; fie
 "$BIN/povstream" check "$WORK/dom.prm" > "$WORK/dom.txt" || fail "check with the solver's domain failed"
 grep -q "<1,1,1> to <30,20,10>" "$WORK/dom.txt" || { cat "$WORK/dom.txt"; fail "the solver's domain was not used"; }
 
+# waLBerla's DomainSetup gives the domain; --dx (a solver's physical cell size) divides values without L.
+printf 'DomainSetup { blocks <2,2,1>; cellsPerBlock <10,8,6>; }\npovray { DensField { x 0.001..0.002; field FIELD_DENS; } }\n' > "$WORK/wb.prm"
+"$BIN/povstream" check "$WORK/wb.prm" --dx 0.0001 > "$WORK/wb.txt" || { cat "$WORK/wb.txt"; fail "check of a waLBerla file failed"; }
+grep -q "20 x 16 x 6 cells, dx 0.0001" "$WORK/wb.txt" && grep -q "<10,1,1> to <20,16,6>" "$WORK/wb.txt" ||
+  { cat "$WORK/wb.txt"; fail "check did not take the domain from DomainSetup or the cell size from --dx"; }
+
 # Broken input: exit 2, file:line:column and the cause.
 printf 'povray {\n  spacing 10;\n  DensField { x L 0..5; precision 3; field FIELD_DENS; }\n}\n' > "$WORK/broken.prm"
 set +e

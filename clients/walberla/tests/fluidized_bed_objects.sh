@@ -5,7 +5,7 @@
 source "$(dirname "$0")/lib.sh"
 ranks=${1:-4}
 cp "$APP_BIN/fluidized_bed.prm" "$WORK/"
-"$POVSTREAM_BIN/povstream" check --domain 40,20,80 "$WORK/fluidized_bed.prm" > "$WORK/check.log" 2>&1 ||
+"$POVSTREAM_BIN/povstream" check --domain 40,20,80 --dx 0.0005 "$WORK/fluidized_bed.prm" > "$WORK/check.log" 2>&1 ||
   { cat "$WORK/check.log"; fail "povstream check refuses the file"; }
 OUT="$WORK/out"
 start_server "$OUT"
