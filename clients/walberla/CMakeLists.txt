@@ -45,6 +45,7 @@ add_subdirectory(channel)
 add_subdirectory(dam_break)
 add_subdirectory(fluidized_bed)
 add_subdirectory(finalize)
+add_subdirectory(field_kinds)
 
 # The apps' tests: real waLBerla runs, streamed to a real `povstream serve`, checked against waLBerla's
 # own VTK output of the same steps (clients/walberla/tests).
@@ -62,3 +63,4 @@ povstream_walberla_test(dam_break.4ranks ${POVSTREAM_WALBERLA_TESTS}/dam_break_m
 povstream_walberla_test(fluidized_bed.1rank ${POVSTREAM_WALBERLA_TESTS}/fluidized_bed_objects.sh 1)
 povstream_walberla_test(fluidized_bed.4ranks ${POVSTREAM_WALBERLA_TESTS}/fluidized_bed_objects.sh 4)
 povstream_walberla_test(finalize_order ${POVSTREAM_WALBERLA_TESTS}/finalize_order.sh)
+povstream_walberla_test(field_kinds.2ranks ${POVSTREAM_WALBERLA_TESTS}/field_kinds.sh 2)
