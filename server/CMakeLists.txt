@@ -29,7 +29,7 @@ target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CUR
 target_link_libraries(povstream_server
   PUBLIC povstream::scene povstream::config povstream::mesh cppzmq Threads::Threads
   PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog ZLIB::ZLIB)
-# The Ack's server name ("povstream serve 0.1.0 (protocol 2)").
+# The Ack's server name ("povstream serve 0.1.0 (protocol 3)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
 
 add_executable(povstream

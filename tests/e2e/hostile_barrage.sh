@@ -28,6 +28,9 @@ run_dir() {
   return 0
 }
 own_written() { local d; d=$(run_dir "$1"); [[ -n "$d" ]] && manifest_has "$d" "$2"; }
+# The directory under DIR of run RUN (its manifest's first line names it; "" if none yet).
+dir_of_run() { grep -l "^# povstream manifest: run $2\$" $(find "$1" -name manifest.tsv) 2> /dev/null | head -1 | xargs -r dirname; }
+run_has() { local d; d=$(dir_of_run "$1" "$2"); [[ -n "$d" ]] && manifest_has "$d" "$3"; }
 stop_server() {  # stop_server PID LOG: SIGTERM, exit 0 within 60 s
   kill -TERM "$1"
   wait_server "$1" 60
@@ -74,14 +77,17 @@ wait "$solver" || { cat "$WORK/solver.log"; fail "the good run's solver failed u
 touch "$WORK/solver-done"
 wait "$client" || { cat "$WORK/client.log"; fail "the hostile client failed"; }
 cat "$WORK/client.log"
-wait_for 60 "the good run's frames are written" manifest_has "$out" 6
+# The good run's directory: the output directory or a run-<id> below it, whichever run wrote first (the
+# hostile client's own run is live beside it).
+wait_for 60 "the good run's frames are written" run_has "$out" "$run" 6
+good=$(dir_of_run "$out" "$run")
 stop_server "$pid" "$out.log"
 wait "$sampler" || true
 
 # Every frame of the good run, complete, byte for byte the reference's.
 n=0
 for f in "$WORK"/ref/dat/*.df3; do
-  cmp "$f" "$out/dat/$(basename "$f")" || fail "$(basename "$f") differs from the quiet server's"
+  cmp "$f" "$good/dat/$(basename "$f")" || fail "$(basename "$f") differs from the quiet server's"
   n=$((n + 1))
 done
 [[ $n == 12 ]] || fail "expected 12 df3 files (6 frames x 2 DensFields), found $n"
@@ -89,13 +95,17 @@ grep -q "adaptor rank 0\] closed: 6 frames produced, 6 sent, 6 delivered" "$WORK
   { grep "closed:" "$WORK/solver.log"; fail "the good run's frames were not all delivered"; }
 # The rejections: logged (the first in full, then every 100th) and counted in the summary.
 tried=$(sed -n 's/^malformed inputs tried: //p' "$WORK/client.log")
+must=$(sed -n 's/^inputs the server must reject: //p' "$WORK/client.log")
 rejected=$(sed -n 's/.*stopped: .* messages (.* MB), \([0-9]*\) rejected,.*/\1/p' "$out.log")
-echo "malformed inputs tried: $tried, rejected: $rejected"
-# Every input but the part beyond ZMQ_MAXMSGSIZE (its connection is dropped before it is read) is a
-# message the server reads and rejects.
-((rejected >= tried - 1)) || fail "$tried malformed inputs, only $rejected rejected"
+discarded=$(sed -n 's/.*stopped: .* rejected, .* frames written, \([0-9]*\) discarded,.*/\1/p' "$out.log")
+echo "malformed inputs tried: $tried, of which the server must reject $must; rejected: $rejected; frames discarded: $discarded"
+# Every input but the part beyond ZMQ_MAXMSGSIZE (its connection is dropped before it is read) and those
+# judged in the hostile run's frames is a message the server reads and rejects; those frames are discarded.
+[[ -n "$must" && "$must" -gt 0 ]] || fail "the client did not say which inputs must be rejected"
+((rejected >= must - 1)) || fail "$must inputs to reject, only $rejected rejected"
+((discarded > 0)) || fail "no frame of the hostile run was discarded: its malformed frames were not judged"
 grep -q "rejected message #1: " "$out.log" || fail "no rejection logged"
-grep -q " 0 discarded" "$out.log" || fail "frames of the good run were discarded"
+grep -q "run $run done: 6 frames written to .*, 0 discarded" "$out.log" || fail "frames of the good run were discarded"
 max_rss=$(sort -n "$WORK/rss.txt" | tail -1)
 echo "server VmRSS: at most $((max_rss / 1024)) MiB over $(wc -l < "$WORK/rss.txt") samples"
 ((max_rss < RSS_LIMIT_KB)) || fail "the server's RSS reached $max_rss kB (limit $RSS_LIMIT_KB kB)"

@@ -21,6 +21,7 @@
 #include <map>
 #include <optional>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -604,8 +605,10 @@ int main(int argc, char** argv) {
   }
   if (!until.empty() && !c.open_sentinel(rng() | 1, std::chrono::seconds(120)))
     return std::fprintf(stderr, "the server did not answer the sentinel Hello within 120 s\n"), 1;
-  if (own >= 0) {
-    // The own run first: a server of one run at a time serves the first that says hello.
+  {
+    // The own run first: a server of one run at a time serves the first that says hello, and a server of
+    // many would otherwise meet it after the hello flood, perhaps with every place taken (then its inputs
+    // below would be refused as a run's that never said hello, and never judged as the run's own).
     auto h = c.header();
     h.mutable_hello()->set_size(1);
     h.mutable_hello()->set_host("hostile");
@@ -623,11 +626,16 @@ int main(int argc, char** argv) {
     // Between rounds the solver streaming beside it gets the CPU (the test machine may have two cores).
     if (!until.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   } while (!until.empty() && !exists(until) && rounds < 10000);
-  std::uint64_t total = 0;
-  for (const auto& [what, n] : c.tried()) total += n;
+  // Inputs of the own run that are well-formed messages whose frame is judged in the run: the server
+  // discards that frame (or never completes it) instead of rejecting the message.
+  static const std::set<std::string> judged_in_run{"box outside the domain", "bad mask", "mask flood",
+                                                   "unchanged flood", "end of frame"};
+  std::uint64_t total = 0, must_reject = 0;
+  for (const auto& [what, n] : c.tried()) total += n, must_reject += judged_in_run.count(what) ? 0 : n;
   std::printf("rounds: %d\n", rounds);
   for (const auto& [what, n] : c.tried()) std::printf("  %-32s %llu\n", what.c_str(), (unsigned long long)n);
   std::printf("malformed inputs tried: %llu\n", (unsigned long long)total);
+  std::printf("inputs the server must reject: %llu\n", (unsigned long long)must_reject);
   std::fflush(stdout);
   // Beside a live run the test counts the server's rejections next: they must all have been read. The
   // server may still be reading the barrage (it reads every connection in turn), so it is asked.

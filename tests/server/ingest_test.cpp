@@ -118,7 +118,8 @@ TEST(Ingest, AcksAfterHelloAndByeOnTheRanksOwnConnection) {
   EXPECT_EQ(a0->ack().frames_received(), 0u);
   EXPECT_FALSE(a0->ack().bye());
   EXPECT_NE(a0->ack().server().find("povstream serve"), std::string::npos) << a0->ack().server();
-  EXPECT_NE(a0->ack().server().find("(protocol 2)"), std::string::npos) << a0->ack().server();
+  EXPECT_NE(a0->ack().server().find("(protocol " + std::to_string(wire::VERSION_CURRENT) + ")"), std::string::npos)
+      << a0->ack().server();
   r1.hello(2, kDigest);
   const auto a1 = r1.receive(kPatience);
   ASSERT_TRUE(a1 && a1->has_ack());
