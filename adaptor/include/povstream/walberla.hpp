@@ -123,23 +123,23 @@ inline std::string parameterFile(int argc, char** argv) {
   throw AdaptorError("povstream: no parameter file on the command line");
 }
 
-// The fluid cells of a flag field, for the PDF-derived quantities: cells without `flag` show `outside`
-// (a vector: the norm `outside`).
+// The fluid cells of a flag field, for the PDF-derived quantities: cells without `flag` show `outside`.
 template <class FlagField_T> struct Fluid {
   ::walberla::ConstBlockDataID flagField;
   ::walberla::FlagUID flag;
-  double outside = 0.0;
+  std::optional<double> outside;  // what the other cells show (unset: density 1, velocity 0)
 
   // Per block: which interior cells are fluid.
   auto in(const ::walberla::IBlock& block) const {
     const auto* flags = block.template getData<FlagField_T>(flagField);
+    if (!flags->flagExists(flag))
+      throw AdaptorError("povstream: the flag field has no flag '" + flag.getIdentifier() + "' to tell fluid cells by");
     return [flags, mask = flags->getFlag(flag)](auto x, auto y, auto z) { return flags->isFlagSet(x, y, z, mask); };
   }
 };
 
 namespace detail {
 struct AllCells {
-  double outside = 0.0;
   auto in(const ::walberla::IBlock&) const {
     return [](auto, auto, auto) { return true; };
   }
@@ -194,7 +194,7 @@ class Coupling {
   // PDFs inside walls and obstacles are whatever the boundary handling left there, even NaN.
   template <class PdfField_T, class FlagField_T>
   Coupling& addDensity(const std::string& name, ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
-    return add_derived<PdfField_T>({name, ""}, id, fluid, {fluid.outside, 0.0});
+    return add_derived<PdfField_T>({name, ""}, id, fluid, {fluid.outside.value_or(1.0), 0.0});
   }
 
   // The velocity of a PDF field, as its lattice model computes it: its norm |u|, what a DensField shows.
@@ -203,16 +203,15 @@ class Coupling {
   }
   template <class PdfField_T, class FlagField_T>
   Coupling& addVelocity(const std::string& name, ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
-    return add_derived<PdfField_T>({"", name}, id, fluid, {0.0, fluid.outside});
+    return add_derived<PdfField_T>({"", name}, id, fluid, {0.0, fluid.outside.value_or(0.0)});
   }
 
   // Both in one pass over the PDFs (each cell's PDFs are read once: half the time of the two calls).
-  // Outside the fluid: density `densityOutside`, velocity 0.
+  // Outside the fluid: density `fluid.outside` (unset: 1), velocity 0.
   template <class PdfField_T, class FlagField_T>
   Coupling& addDensityAndVelocity(const std::string& density, const std::string& velocity,
-                                  ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid,
-                                  double densityOutside = 1.0) {
-    return add_derived<PdfField_T>({density, velocity}, id, fluid, {densityOutside, 0.0});
+                                  ::walberla::ConstBlockDataID id, const Fluid<FlagField_T>& fluid) {
+    return add_derived<PdfField_T>({density, velocity}, id, fluid, {fluid.outside.value_or(1.0), 0.0});
   }
   template <class PdfField_T>
   Coupling& addDensityAndVelocity(const std::string& density, const std::string& velocity,
