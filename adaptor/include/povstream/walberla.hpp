@@ -2,10 +2,10 @@
 // povstream for waLBerla applications: header-only, templates over waLBerla's own types, so povstream
 // never links waLBerla and waLBerla never needs povstream. Include it after waLBerla's headers.
 //
-//   auto pov = std::make_shared<povstream::walberla::Coupling>(blocks, "app.prm");  // collective
-//   pov->addDensity<PdfField_T>("FIELD_DENSITY", pdfFieldId)
-//       .addVelocity<PdfField_T>("FIELD_VELOCITY", pdfFieldId)
-//       .addFlagField<FlagField_T>("FLAG_FIELD", flagFieldId);
+//   auto pov = std::make_shared<povstream::walberla::Coupling>(blocks, povstream::walberla::parameterFile(argc, argv));
+//   pov->addDensityAndVelocity<PdfField_T>("FIELD_DENSITY", "FIELD_VELOCITY", pdfFieldId,
+//                                          povstream::walberla::Fluid<FlagField_T>{flagFieldId, fluidFlagUID})
+//       .addFlagField<FlagField_T>("FLAG_FIELD", flagFieldId);  // the constructor is collective
 //   povstream::walberla::addToTimeloop(timeloop, pov);  // a frame after every `spacing`-th time step
 //
 // What travels, per local block (`for (auto& block : *blocks)`, placed by getBlockCellBB):
