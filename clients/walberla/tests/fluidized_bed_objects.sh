@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # App 3 on RANKS ranks: the scene's objects (position, rotation, force, present) are mesa_pd's spheres of the
 # same step (its particle VTK output), spheres of every rank among them; the planes bounding the bed appear
-# once; POV-Ray renders the last frame with tracks and forces.
+# once; the camera, given in metres, is where the cells are; POV-Ray renders the last frame with tracks and
+# forces.
 source "$(dirname "$0")/lib.sh"
 ranks=${1:-4}
 cp "$APP_BIN/fluidized_bed.prm" "$WORK/"
@@ -22,6 +23,9 @@ while IFS=$'\t' read -r frame step _; do
   checked=$((checked + 1))
 done < "$OUT/manifest.tsv"
 [[ $checked == 9 ]] || { cat "$OUT/manifest.tsv"; fail "expected frames of steps 10 to 90, checked $checked"; }
+# The povray block speaks in metres: its camera lands in cells (dx 0.5 mm), as POV-Ray's <x, z, y>.
+grep -q "location <20, 40, -90>" "$OUT/Cam0.pov" && grep -q "look_at <20, 40, 10>" "$OUT/Cam0.pov" ||
+  { grep -n "location\|look_at" "$OUT/Cam0.pov"; fail "the camera in metres is not where the cells are"; }
 # The bed's bounding half-spaces (global particles, on every rank) are drawn once, as planes.
 last=$(grep -vc "^#" "$OUT/manifest.tsv")
 planes=$(grep -c "^plane" "$OUT/dat/Objects_$((last - 1)).inc" || true)
