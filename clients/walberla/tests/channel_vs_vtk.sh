@@ -52,4 +52,7 @@ step=150
 last=$(awk -F'\t' -v s="$step" '!/^#/ && $2 == s { print $1 }' "$OUT/manifest.tsv")
 python3 "$HERE/channel_check.py" "$OUT" "$WORK/vtk_out" "$step" "$last" "$bits" "${specs[@]}" ||
   fail "the scene is not waLBerla's last step"
+"$POVSTREAM_BIN/povstream" render "$OUT" --frames "$last" --size 160x120 > "$WORK/render.log" 2>&1 ||
+  { cat "$WORK/render.log"; fail "POV-Ray cannot render the frame"; }
+[[ -s "$OUT/png/Cam0_$last.png" ]] || fail "no picture of the frame"
 echo PASS

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # App 2 on RANKS ranks (default 4): every frame's mesh is closed and manifold, is the mesh of waLBerla's own
 # fill levels of that step (its VTK output), and holds their volume; frames after load balancing moved
-# blocks between ranks are among them.
+# blocks between ranks are among them; POV-Ray renders the last one.
 source "$(dirname "$0")/lib.sh"
 ranks=${1:-4}
 cp "$APP_BIN/dam_break.prm" "$WORK/"
@@ -26,4 +26,9 @@ if [[ "$ranks" -gt 1 ]]; then
 fi
 python3 "$HERE/mesh_check.py" "$POVSTREAM_BIN/povstream" "$OUT" "$WORK/vtk-out" 48,8,48 "${pairs[@]}" ||
   fail "a frame's mesh is not waLBerla's free surface"
+# POV-Ray parses and renders the last frame: the mesh with waLBerla's own normals, water's vis type.
+last=$(($(grep -vc "^#" "$OUT/manifest.tsv") - 1))
+"$POVSTREAM_BIN/povstream" render "$OUT" --frames "$last" --size 160x120 > "$WORK/render.log" 2>&1 ||
+  { cat "$WORK/render.log"; fail "POV-Ray cannot render the last frame"; }
+[[ -s "$OUT/png/Cam0_$last.png" ]] || fail "no picture of the last frame"
 echo PASS
