@@ -340,15 +340,15 @@ class Coupling {
                 rho[c] = double(pdf->getDensity(x, y, z));
               }
             }
-        const int lo[3] = {int(bb.xMin()) + 1, int(bb.yMin()) + 1, int(bb.zMin()) + 1};
-        const int hi[3] = {int(bb.xMax()) + 1, int(bb.yMax()) + 1, int(bb.zMax()) + 1};
+        povstream_patch at{};
+        detail::place(at, bb);
         povstream_patch p{};
         if (want_rho) {
-          povstream_patch_contiguous(&p, lo, hi, 0, rho, POVSTREAM_FLOAT64, 1, 1);
+          povstream_patch_contiguous(&p, at.lo, at.hi, 0, rho, POVSTREAM_FLOAT64, 1, 1);
           adaptor_->put_field(names[0], p);
         }
         if (want_u && !adaptor_->frame_dropped()) {
-          povstream_patch_contiguous(&p, lo, hi, 0, speed, POVSTREAM_FLOAT64, 1, 1);
+          povstream_patch_contiguous(&p, at.lo, at.hi, 0, speed, POVSTREAM_FLOAT64, 1, 1);
           adaptor_->put_field(names[1], p);
         }
       }

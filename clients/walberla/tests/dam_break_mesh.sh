@@ -4,14 +4,7 @@
 # blocks between ranks are among them; POV-Ray renders the last one.
 source "$(dirname "$0")/lib.sh"
 ranks=${1:-4}
-cp "$APP_BIN/dam_break.prm" "$WORK/"
-"$POVSTREAM_BIN/povstream" check --domain 48,8,48 "$WORK/dam_break.prm" > "$WORK/check.log" 2>&1 ||
-  { cat "$WORK/check.log"; fail "povstream check refuses the file"; }
-OUT="$WORK/out"
-start_server "$OUT"
-run_app "$ranks" DamBreakCylindrical dam_break.prm
-wait_server 60
-grep -q " 0 rejected" "$OUT.log" || { cat "$OUT.log"; fail "the server rejected messages"; }
+run_case "$ranks" DamBreakCylindrical dam_break.prm --domain 48,8,48
 ! grep -a -q "NaN or infinite" "$OUT.log" || fail "non-finite fill levels: the simulation is unstable"
 # Frames after steps 20, 40, ..., 200; waLBerla's VTK files (before each step) of 0, 20, ..., 180.
 pairs=()

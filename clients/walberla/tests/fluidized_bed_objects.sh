@@ -5,14 +5,7 @@
 # forces.
 source "$(dirname "$0")/lib.sh"
 ranks=${1:-4}
-cp "$APP_BIN/fluidized_bed.prm" "$WORK/"
-"$POVSTREAM_BIN/povstream" check --domain 40,20,80 --dx 0.0005 "$WORK/fluidized_bed.prm" > "$WORK/check.log" 2>&1 ||
-  { cat "$WORK/check.log"; fail "povstream check refuses the file"; }
-OUT="$WORK/out"
-start_server "$OUT"
-run_app "$ranks" FluidizedBedMEM fluidized_bed.prm
-wait_server 60
-grep -q " 0 rejected" "$OUT.log" || { cat "$OUT.log"; fail "the server rejected messages"; }
+run_case "$ranks" FluidizedBedMEM fluidized_bed.prm --domain 40,20,80 --dx 0.0005
 ! grep -q "duplicate record" "$OUT.log" || fail "an object was reported by two ranks"
 # Frames after steps 10, 20, ..., 100; mesa_pd's VTK files (before each step) of 0, 10, ..., 90.
 checked=0

@@ -37,3 +37,19 @@ run_app() {
     { tail -30 "$WORK/app.log"; fail "$app on $ranks ranks failed"; }
   ! grep -q "povstream: streaming ends" "$WORK/app.log" || { grep "povstream" "$WORK/app.log"; fail "streaming ended early"; }
 }
+
+# run_case RANKS APP PRM [CHECK_ARGS...]: `povstream check` of the app's parameter file (CHECK_ARGS: what the
+# file cannot say, such as --domain), then the app on RANKS ranks streaming to a fresh server (OUT) that
+# must reject nothing.
+run_case() {
+  local ranks=$1 app=$2 prm=$3
+  shift 3
+  cp "$APP_BIN/$prm" "$WORK/"
+  "$POVSTREAM_BIN/povstream" check "$@" "$WORK/$prm" > "$WORK/check.log" 2>&1 ||
+    { cat "$WORK/check.log"; fail "povstream check refuses the file"; }
+  OUT="$WORK/out"
+  start_server "$OUT"
+  run_app "$ranks" "$app" "$prm"
+  wait_server 60
+  grep -q " 0 rejected" "$OUT.log" || { cat "$OUT.log"; fail "the server rejected messages"; }
+}
