@@ -4,6 +4,9 @@
 #   make demo-sphere   a sphere moving through the fluid, drawn with its track and force (Listing 3)
 #   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
+#   make report   measures speed against error and how cost grows, writes docs/report/*.json, the plots,
+#                 docs/REPORT.md and every generated block of the docs (QUICK=1: under 10 minutes;
+#                 ONLY="mesh cells": some measures; bench/report/report.py)
 #   make soak   the load test: 16 ranks x 1000 frames through one server (RANKS, FRAMES; bench/soak/soak.sh)
 #   make walberla WALBERLA_SOURCE=<dir>        three waLBerla apps with povstream (clients/walberla), against
 #                                              the waLBerla source tree <dir> (a mirror of it in build/walberla)
@@ -15,7 +18,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test walberla test-walberla fuzz bench soak clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test walberla test-walberla fuzz bench report soak clean format
 
 all: build
 
@@ -53,6 +56,11 @@ fuzz: deps
 
 bench: build
 	@./bench/run-benchmarks.sh
+
+report:
+	@POVSTREAM_WITH_VTK=1 ./deploy/install-deps.sh
+	@$(MAKE) --no-print-directory build
+	@BUILD=$(BUILD) WALBERLA_SOURCE="$(WALBERLA_SOURCE)" /usr/bin/python3 bench/report/report.py run $(if $(QUICK),--quick) $(if $(ONLY),--only "$(ONLY)")
 
 soak: build
 	@./bench/soak/soak.sh $(BUILD)

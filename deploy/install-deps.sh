@@ -15,6 +15,8 @@ PACKAGES=(
   povray povray-includes
   ffmpeg
   python3
+  # `make report` (bench/report): the plots of docs/REPORT.md
+  python3-matplotlib python3-numpy
   # The render farm's tests run a real single-node Slurm cluster (tests/slurm/cluster.sh).
   slurm-wlm munge
   chromium  # headless, for the test of the --preview page
@@ -25,7 +27,7 @@ PACKAGES=(
   # for a snapshot's missing amalgamation.
   rsync libsqlite3-dev ccache
 )
-# VTK is only the reference in benchmarks; install it with POVSTREAM_WITH_VTK=1.
+# VTK is only the reference in benchmarks (`make report` installs it); install it with POVSTREAM_WITH_VTK=1.
 if [[ "${POVSTREAM_WITH_VTK:-0}" == 1 ]]; then
   PACKAGES+=(libvtk9-dev)
 fi
