@@ -97,6 +97,8 @@ target_include_directories(bench_surface_stage PRIVATE ${PROJECT_SOURCE_DIR}/ada
 # POVSTREAM_WITH_VTK=1 deploy/install-deps.sh installs it) and the mesh accuracy tables, printed.
 add_executable(bench_mesh bench_mesh.cpp)
 target_link_libraries(bench_mesh PRIVATE povstream::mesh)
+add_executable(bench_simplify simplify.cpp)  # the report's `simplify` measure
+target_link_libraries(bench_simplify PRIVATE povstream::mesh)
 add_executable(bench_mesh_accuracy mesh_accuracy.cpp)
 target_link_libraries(bench_mesh_accuracy PRIVATE povstream::mesh)
 find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel FiltersCore)

@@ -4,6 +4,7 @@ add_library(povstream_mesh
   src/case_table.cpp      # the 256 cases, built from the face rule at first use
   src/marching_cubes.cpp  # extract: classification, edge vertices, welding, normals
   src/mesh2_sdl.cpp       # POV-Ray mesh2 text
+  src/simplify.cpp        # quadric edge collapse within a distance bound
 )
 add_library(povstream::mesh ALIAS povstream_mesh)
 set_target_properties(povstream_mesh PROPERTIES EXPORT_NAME mesh)

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "povstream/mesh/marching_cubes.hpp"
+#include "povstream/mesh/simplify.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/df3_tool.hpp"
 
@@ -65,6 +66,7 @@ Command add_mesh(CLI::App& app) {
     std::string in, out, dims, type = "f32", normals = "gradient";
     double iso = 0.5;
     int threads = 1;
+    double simplify = 0;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--in", o->in, "raw little-endian volume, x fastest")->required()->check(regular_file());
@@ -76,6 +78,10 @@ Command add_mesh(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "worker threads (the mesh is the same for any number)")
       ->check(int_range(1, kMaxWorkers))
+      ->capture_default_str();
+  sub->add_option("--simplify", o->simplify,
+                  "simplify (quadric edge collapse) within D cells of the marching-cubes surface, both ways; "
+                  "0: off")
       ->capture_default_str();
   sub->add_option("--out", o->out,
                   "mesh2 include file to write (atomically; missing directories are created)")
@@ -94,12 +100,20 @@ Command add_mesh(CLI::App& app) {
             if (const auto size = fs::file_size(o->in); size != expect)
               throw UsageError("--in: " + o->in + " has " + std::to_string(size) + " bytes; --dims " +
                                o->dims + " of " + o->type + " needs " + std::to_string(expect));
+            if (!std::isfinite(o->simplify) || o->simplify < 0)
+              throw UsageError("--simplify: must be a distance >= 0 in cells, got " + std::to_string(o->simplify));
             mesh::ExtractOptions opt;
             opt.iso = o->iso;
             opt.normals = o->normals == "none" ? mesh::NormalSource::None : mesh::NormalSource::Gradient;
             opt.threads = o->threads;
-            const auto m = type == scene::ValueType::Float32 ? mesh_file<float>(o->in, dims, opt)
-                                                             : mesh_file<double>(o->in, dims, opt);
+            auto m = type == scene::ValueType::Float32 ? mesh_file<float>(o->in, dims, opt)
+                                                       : mesh_file<double>(o->in, dims, opt);
+            mesh::SimplifyStats simplified;
+            if (o->simplify > 0) {
+              mesh::SimplifyOptions so;
+              so.max_distance = o->simplify;
+              m = mesh::simplify(m, so, &simplified);
+            }
             const auto text = mesh::mesh2_sdl(m);
             if (const auto parent = fs::path(o->out).parent_path(); !parent.empty())
               fs::create_directories(parent);
@@ -112,6 +126,9 @@ Command add_mesh(CLI::App& app) {
               std::printf("%s: %zu vertices, %zu triangles, %zu bytes; %llu non-finite samples as gas\n",
                           o->out.c_str(), m.vertices.size(), m.triangles.size(), text.size(),
                           static_cast<unsigned long long>(m.non_finite_samples));
+            if (o->simplify > 0 && !m.empty())
+              std::printf("%s: simplified within %g cells: %zu of %zu triangles kept\n", o->out.c_str(),
+                          o->simplify, simplified.triangles_out, simplified.triangles_in);
             return kExitOk;
           }};
 }

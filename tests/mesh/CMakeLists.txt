@@ -8,6 +8,7 @@ add_executable(povstream_mesh_tests
   accuracy_test.cpp
   sdl_test.cpp
   cli_test.cpp
+  simplify_test.cpp
 )
 target_link_libraries(povstream_mesh_tests PRIVATE povstream::mesh GTest::gtest_main)
 add_dependencies(povstream_mesh_tests povstream)  # cli_test runs the real program

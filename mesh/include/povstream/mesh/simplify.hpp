@@ -1,0 +1,43 @@
+#pragma once
+// Quadric edge collapse (Garland-Heckbert) of a closed mesh within a bound on the distance to the mesh it
+// started from. POV-Ray's parse of a mesh2 costs per triangle: fewer triangles where the surface is flat
+// make the frame cheaper at an error the caller chooses.
+//
+// The result stays closed, welded, manifold and outward-oriented. A collapse is rejected when it would
+// break the link condition (a non-manifold edge or a pinched vertex), shrink a component below a
+// tetrahedron, flip or degenerate a triangle, or take the surface farther than max_distance from the input
+// in either direction:
+//   - every input vertex stays assigned to one output triangle within max_distance of it (checked against
+//     the new triangles whenever its triangle changes: the distance to a subset of the surface bounds the
+//     distance to all of it);
+//   - every point of every new triangle is within max_distance of the input's triangles: checked on a
+//     subdivision of the triangle, a piece passing when the distance at its centroid plus its radius (the
+//     farthest corner from the centroid) is within the bound. Distance is 1-Lipschitz, so a pass holds for
+//     every point of the piece, not only for the samples.
+#include <cstdint>
+
+#include "povstream/mesh/marching_cubes.hpp"
+
+namespace povstream::mesh {
+
+struct SimplifyOptions {
+  double max_distance = 0;  // cell units; 0: the mesh is returned unchanged
+  // Pieces of one new triangle the two-sided check may test before it gives up (and rejects the collapse):
+  // bounds the work per collapse, so the whole run stays O(n log n).
+  int max_checks_per_triangle = 4096;
+};
+
+struct SimplifyStats {
+  std::size_t triangles_in = 0, triangles_out = 0;
+  std::size_t collapses = 0;
+  std::size_t rejected_topology = 0;  // link condition, tetrahedron, flipped or degenerate triangle
+  std::size_t rejected_distance = 0;  // an input vertex or a point of a new triangle beyond the bound
+};
+
+// The mesh simplified within options.max_distance. Normals (when the mesh has them) follow the vertices: a
+// merged vertex gets its endpoints' normals blended by where it lands on the edge. Throws
+// std::invalid_argument naming the cause when max_distance is negative or not finite, or when the mesh is
+// not closed and manifold (an edge not in exactly two triangles, a bad index).
+Mesh simplify(const Mesh& mesh, const SimplifyOptions& options, SimplifyStats* stats = nullptr);
+
+}  // namespace povstream::mesh
