@@ -3,7 +3,7 @@
 // both ways (every input vertex to the simplified surface; points of every simplified triangle on a
 // barycentric grid to the input surface), and the simplified mesh2 include for POV-Ray.
 //   bench_simplify --field sphere|gyroid --n N [--radius R] [--periods P] --bounds 0,0.1,0.5
-//                  [--out-dir DIR] [--samples 4]
+//                  [--out-dir DIR] [--samples 4] [--angle 20] [--checks 4096]
 // One JSON object per line on stdout (the report's `simplify` measure reads them).
 #include <algorithm>
 #include <chrono>
@@ -121,6 +121,7 @@ std::vector<double> parse_list(const char* s) {
 int main(int argc, char** argv) {
   std::string field, out_dir;
   int n = 0, samples = 4, checks = 4096;
+  double angle = 20;
   double radius = 0, periods = 8;
   std::vector<double> bounds;
   for (int i = 1; i < argc; ++i) {
@@ -136,6 +137,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out-dir")) out_dir = val();
     else if (!std::strcmp(argv[i], "--samples")) samples = std::atoi(val());
     else if (!std::strcmp(argv[i], "--checks")) checks = std::atoi(val());
+    else if (!std::strcmp(argv[i], "--angle")) angle = std::atof(val());
     else usage((std::string("unknown option ") + argv[i]).c_str());
   }
   if ((field != "sphere" && field != "gyroid") || n < 4 || bounds.empty() || samples < 1)
@@ -155,6 +157,7 @@ int main(int argc, char** argv) {
     mesh::SimplifyOptions so;
     so.max_distance = bound;
     so.max_checks_per_triangle = checks;
+    so.max_normal_angle = angle;
     mesh::SimplifyStats st;
     const auto t1 = std::chrono::steady_clock::now();
     const mesh::Mesh out = mesh::simplify(in, so, &st);
@@ -186,9 +189,9 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"field\": \"%s\", \"n\": %d, \"bound\": %g, \"triangles_in\": %zu, \"triangles\": %zu, \"vertices\": %zu, "
         "\"mesh_s\": %.6f, \"simplify_s\": %.6f, \"input_to_output\": %.6g, \"output_to_input\": %.6g, "
-        "\"rejected_topology\": %zu, \"rejected_distance\": %zu, \"inc\": \"%s\"}\n",
+        "\"rejected_topology\": %zu, \"rejected_distance\": %zu, \"rejected_normal\": %zu, \"inc\": \"%s\"}\n",
         field.c_str(), n, bound, in.triangles.size(), out.triangles.size(), out.vertices.size(), mesh_s, simplify_s,
-        in_to_out, out_to_in, st.rejected_topology, st.rejected_distance, inc.c_str());
+        in_to_out, out_to_in, st.rejected_topology, st.rejected_distance, st.rejected_normal, inc.c_str());
     std::fflush(stdout);
   }
   return 0;

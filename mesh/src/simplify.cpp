@@ -262,6 +262,7 @@ class Simplifier {
       : in_(in),
         d_(o.max_distance),
         budget_(o.max_checks_per_triangle),
+        cos_normal_(std::cos(o.max_normal_angle * M_PI / 180)),
         stats_(stats),
         pos_(in.vertices),
         nrm_(in.normals),
@@ -489,6 +490,25 @@ class Simplifier {
         ring_faces_.push_back(f);
       }
 
+    // The merged vertex's normal, and the shading it gives: POV-Ray interpolates vertex normals across a
+    // triangle, so an edge whose ends' normals differ by more than max_normal_angle would smear the shading
+    // of a crease or a tight bend over the whole (now larger) triangle.
+    if (!nrm_.empty()) {
+      const Vec pa = pos_[a], ab = pos_[b] - pa;
+      const double l = norm2(ab);
+      const double t = l > 0 ? std::clamp(dot(p - pa, ab) / l, 0.0, 1.0) : 0.0;
+      const auto &n0 = nrm_[a], &n1 = nrm_[b];
+      const Vec n{(1 - t) * n0[0] + t * n1[0], (1 - t) * n0[1] + t * n1[1], (1 - t) * n0[2] + t * n1[2]};
+      const double len = std::sqrt(norm2(n));
+      merged_normal_ = len > 0 ? std::array<float, 3>{float(n[0] / len), float(n[1] / len), float(n[2] / len)}
+                               : nrm_[a];
+      const Vec m{merged_normal_[0], merged_normal_[1], merged_normal_[2]};
+      for (std::uint32_t w : na_)
+        if (w != b && dot(m, Vec{nrm_[w][0], nrm_[w][1], nrm_[w][2]}) < cos_normal_) return reject_normal();
+      for (std::uint32_t w : nb_)
+        if (w != a && dot(m, Vec{nrm_[w][0], nrm_[w][1], nrm_[w][2]}) < cos_normal_) return reject_normal();
+    }
+
     // Every input vertex of the triangles that change stays within the bound of one new triangle.
     gathered_.clear();
     for (const auto* list : {&fa, &fb})
@@ -521,6 +541,10 @@ class Simplifier {
     ++stats_.rejected_topology;
     return false;
   }
+  bool reject_normal() {
+    ++stats_.rejected_normal;
+    return false;
+  }
   bool reject_distance() {
     ++stats_.rejected_distance;
     return false;
@@ -547,15 +571,7 @@ class Simplifier {
       next_[gathered_[i]] = head_[assigned_[i]];
       head_[assigned_[i]] = std::int32_t(gathered_[i]);
     }
-    if (!nrm_.empty()) {
-      const Vec pa = pos_[a], ab = pos_[b] - pa;
-      const double l = norm2(ab);
-      const double t = l > 0 ? std::clamp(dot(p - pa, ab) / l, 0.0, 1.0) : 0.0;
-      const auto &n0 = nrm_[a], &n1 = nrm_[b];
-      const Vec n{(1 - t) * n0[0] + t * n1[0], (1 - t) * n0[1] + t * n1[1], (1 - t) * n0[2] + t * n1[2]};
-      const double len = std::sqrt(norm2(n));
-      if (len > 0) nrm_[a] = {float(n[0] / len), float(n[1] / len), float(n[2] / len)};
-    }
+    if (!nrm_.empty()) nrm_[a] = merged_normal_;
     pos_[a] = p;
     for (int k = 0; k < 10; ++k) quadric_[a][k] += quadric_[b][k];
     vtri_[a] = std::move(merged);
@@ -590,6 +606,7 @@ class Simplifier {
   const Mesh& in_;
   const double d_;
   const int budget_;
+  const double cos_normal_;
   SimplifyStats& stats_;
   std::vector<Vec> pos_;
   std::vector<std::array<float, 3>> nrm_;
@@ -609,6 +626,7 @@ class Simplifier {
     Vec p[3];
   };
   std::vector<Piece> stack_;
+  std::array<float, 3> merged_normal_{};
 };
 
 }  // namespace
@@ -617,6 +635,9 @@ Mesh simplify(const Mesh& mesh, const SimplifyOptions& options, SimplifyStats* s
   if (!std::isfinite(options.max_distance) || options.max_distance < 0)
     throw std::invalid_argument("simplify: max_distance must be finite and >= 0, got " +
                                 std::to_string(options.max_distance));
+  if (!(options.max_normal_angle > 0 && options.max_normal_angle <= 180))
+    throw std::invalid_argument("simplify: max_normal_angle must be in (0, 180] degrees, got " +
+                                std::to_string(options.max_normal_angle));
   if (options.max_checks_per_triangle < 1)
     throw std::invalid_argument("simplify: max_checks_per_triangle must be >= 1, got " +
                                 std::to_string(options.max_checks_per_triangle));

@@ -6,7 +6,8 @@
 // The result stays closed, welded, manifold and outward-oriented. A collapse is rejected when it would
 // break the link condition (a non-manifold edge or a pinched vertex), shrink a component below a
 // tetrahedron, flip or degenerate a triangle, or take the surface farther than max_distance from the input
-// in either direction:
+// in either direction, or (with normals) make an edge whose ends' normals differ by more than
+// max_normal_angle. The distance is checked honestly:
 //   - every input vertex stays assigned to one output triangle within max_distance of it (checked against
 //     the new triangles whenever its triangle changes: the distance to a subset of the surface bounds the
 //     distance to all of it);
@@ -22,6 +23,9 @@ namespace povstream::mesh {
 
 struct SimplifyOptions {
   double max_distance = 0;  // cell units; 0: the mesh is returned unchanged
+  // With normals: the most the merged vertex's normal may differ from any neighbour's, in degrees. POV-Ray
+  // interpolates normals across a triangle; beyond this, creases and tight bends shade visibly smeared.
+  double max_normal_angle = 20;
   // Pieces of one new triangle the two-sided check may test before it gives up (and rejects the collapse):
   // bounds the work per collapse, so the whole run stays O(n log n).
   int max_checks_per_triangle = 4096;
@@ -32,6 +36,7 @@ struct SimplifyStats {
   std::size_t collapses = 0;
   std::size_t rejected_topology = 0;  // link condition, tetrahedron, flipped or degenerate triangle
   std::size_t rejected_distance = 0;  // an input vertex or a point of a new triangle beyond the bound
+  std::size_t rejected_normal = 0;    // normals across a new edge beyond max_normal_angle
 };
 
 // The mesh simplified within options.max_distance. Normals (when the mesh has them) follow the vertices: a
