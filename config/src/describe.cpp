@@ -152,6 +152,8 @@ void describe_freesurface(Writer& w, const FreeSurfaceSpec& f) {
           "glyphs: surface points (fill level 0.5) with their normals as small cones (no "
           "smoothsurface), per frame dat/FreeSurface_<frame>.inc");
   w.row("vis type", f.povvistype ? num(*f.povvistype) : "(default: a light blue texture)");
+  if (f.simplify > 0)
+    w.row("simplify", "within " + num(f.simplify) + " cells of the marching-cubes surface (quadric edge collapse)");
 }
 
 void describe_vistype(Writer& w, const VisType& v) {

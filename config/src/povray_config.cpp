@@ -132,7 +132,7 @@ const Vocabulary kDensField{
     "DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
 const Vocabulary kCellField{"CellField", {"x", "y", "z", "field", "merge"}, {"flag"}};
 const Vocabulary kCellFlag{"flag", {"value", "povvistype", "wireframe"}, {}};
-const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface"}, {}};
+const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface", "simplify"}, {}};
 
 // Evaluation errors know the value but not the key; prefix the key so the message stands alone.
 template <class F>
@@ -441,6 +441,15 @@ FreeSurfaceSpec freesurface(const Block& b, const Domain& d, const Key*& vistype
     // Outside (0, 1) every fill level is on one side: there would never be a surface.
     if (!(iso > 0 && iso < 1)) bad_value(*k, "a fill level strictly between 0 and 1 (e.g. 0.5)");
     s.smoothsurface = iso;
+  }
+  if (const Key* k = b.find_key("simplify")) {
+    const double dist = number(*k, d);
+    if (!(dist >= 0) || !std::isfinite(dist)) bad_value(*k, "a distance in cells >= 0 (e.g. 0.1; 0: off)");
+    // Glyph mode draws the surface's points: there is no mesh to simplify.
+    if (s.glyphs() && dist > 0)
+      throw ConfigError(k->value.where, "in 'simplify': glyph mode has no mesh to simplify; add 'smoothsurface "
+                                        "ISO;' to draw the surface as a mesh");
+    s.simplify = dist;
   }
   return s;
 }

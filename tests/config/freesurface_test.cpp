@@ -40,6 +40,16 @@ TEST(FreeSurface, WithoutSmoothsurfaceItIsGlyphModeAtHalf) {
   EXPECT_FALSE(c.freesurface->povvistype.has_value());
 }
 
+TEST(FreeSurface, SimplifyIsADistanceForTheMeshOnly) {
+  EXPECT_EQ(load("povray { }\nfreesurface { smoothsurface 0.5; }").freesurface->simplify, 0);
+  EXPECT_EQ(load("povray { }\nfreesurface { smoothsurface 0.5; simplify 0.1; }").freesurface->simplify, 0.1);
+  auto e = load_error("povray { }\nfreesurface { smoothsurface 0.5; simplify -1; }");
+  EXPECT_EQ(e.where().line, 2);
+  EXPECT_NE(e.message().find("a distance in cells >= 0"), std::string::npos) << e.message();
+  e = load_error("povray { }\nfreesurface { simplify 0.1; }");
+  EXPECT_NE(e.message().find("glyph mode has no mesh to simplify"), std::string::npos) << e.message();
+}
+
 TEST(FreeSurface, ErrorsNameThePlace) {
   auto e = load_error("povray { }\nfreesurface {\n  smoothsurface 1.5;\n}");
   EXPECT_EQ(at(e), "3:17");

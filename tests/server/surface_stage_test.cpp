@@ -24,6 +24,7 @@
 
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/mesh/marching_cubes.hpp"
+#include "povstream/mesh/simplify.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/server.hpp"
 #include "povstream/wire/cell_mask.hpp"
@@ -335,6 +336,22 @@ TEST(SurfaceStage, OneTwoFourAndEightRanksWriteTheSameMeshAsPovstreamMesh) {
   EXPECT_TRUE(mesh2_of(first) == cli) << "the server's mesh2 differs from povstream mesh's";
   EXPECT_EQ(cli, mesh::mesh2_sdl(dense_mesh(f, 0.5)));
   fs::remove_all(dir);
+}
+
+TEST(SurfaceStage, SimplifyWritesTheSameMeshAsPovstreamMeshSimplify) {
+  const auto f = dam(11.2);
+  const fs::path out = temp("simplify");
+  std::string prm = kMeshPrm;
+  prm.replace(prm.find("smoothsurface 0.5;"), 18, "smoothsurface 0.5; simplify 0.2;");
+  serve(prm, {}, {f}, 2, out);
+  if (HasFatalFailure()) return;
+  const std::string served = mesh2_of(slurp(out / "dat/FreeSurface_0.inc"));
+  mesh::SimplifyOptions so;
+  so.max_distance = 0.2;
+  const mesh::Mesh dense = dense_mesh(f, 0.5), simple = mesh::simplify(dense, so);
+  EXPECT_LT(simple.triangles.size(), dense.triangles.size());
+  EXPECT_TRUE(served == mesh::mesh2_sdl(simple)) << "the server's simplified mesh2 differs from the library's";
+  fs::remove_all(out);
 }
 
 TEST(SurfaceStage, RefusesWhatItCannotUseWithAReason) {

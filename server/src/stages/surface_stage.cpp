@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "povstream.pb.h"
+#include "povstream/mesh/simplify.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/freesurface.hpp"
 #include "povstream/wire/cell_mask.hpp"
@@ -222,7 +223,12 @@ void SurfaceStage::write(const RunConfig& run, const CompleteFrame& frame, const
   const config::FreeSurfaceSpec& fs = *run.povray.freesurface;
   if (payloads.empty()) w.problems.push_back("no fill levels in this frame: the free surface is empty");
   const FillVolume vol = rebuild_fill_levels(run, frame, w.problems);
-  const mesh::Mesh m = mesh_fill_levels(vol, fs.iso());
+  mesh::Mesh m = mesh_fill_levels(vol, fs.iso());
+  if (!fs.glyphs() && fs.simplify > 0) {
+    mesh::SimplifyOptions so;
+    so.max_distance = fs.simplify;
+    m = mesh::simplify(m, so);
+  }
   if (m.non_finite_samples)
     w.problems.push_back(std::to_string(m.non_finite_samples) + " fill levels were NaN or infinite (gas)");
   if (vol.non_finite_normals)

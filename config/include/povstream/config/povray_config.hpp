@@ -118,6 +118,9 @@ const char* flag_types_that_hold(std::uint32_t value);
 struct FreeSurfaceSpec {
   std::optional<int> povvistype;        // PovVisType id of the surface (mesh) or of its glyphs
   std::optional<double> smoothsurface;  // the iso level, 0 < ISO < 1; none: glyph mode
+  // `simplify D;` (mesh mode): the mesh simplified within D cells of the marching-cubes surface, both ways
+  // (povstream::mesh::simplify); 0: off.
+  double simplify = 0;
   bool glyphs() const { return !smoothsurface; }
   double iso() const { return smoothsurface.value_or(0.5); }  // what inside (liquid) means: fill > iso
   SourceLocation where;

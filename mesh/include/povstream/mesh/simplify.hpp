@@ -7,14 +7,15 @@
 // break the link condition (a non-manifold edge or a pinched vertex), shrink a component below a
 // tetrahedron, flip or degenerate a triangle, or take the surface farther than max_distance from the input
 // in either direction, or (with normals) make an edge whose ends' normals differ by more than
-// max_normal_angle. The distance is checked honestly:
+// max_normal_angle. The distance is checked for every point, not for samples:
 //   - every input vertex stays assigned to one output triangle within max_distance of it (checked against
 //     the new triangles whenever its triangle changes: the distance to a subset of the surface bounds the
 //     distance to all of it);
-//   - every point of every new triangle is within max_distance of the input's triangles: checked on a
-//     subdivision of the triangle, a piece passing when the distance at its centroid plus its radius (the
-//     farthest corner from the centroid) is within the bound. Distance is 1-Lipschitz, so a pass holds for
-//     every point of the piece, not only for the samples.
+//   - every point of every new triangle is within max_distance of the input's triangles: the triangle is
+//     split in four until each piece passes, either because one input triangle is within max_distance of
+//     the piece's three corners (the distance to a triangle is convex, so then of all its points), or
+//     because the distance at its centroid plus its radius (the farthest corner) is (distance is
+//     1-Lipschitz).
 #include <cstdint>
 
 #include "povstream/mesh/marching_cubes.hpp"
@@ -26,8 +27,8 @@ struct SimplifyOptions {
   // With normals: the most the merged vertex's normal may differ from any neighbour's, in degrees. POV-Ray
   // interpolates normals across a triangle; beyond this, creases and tight bends shade visibly smeared.
   double max_normal_angle = 20;
-  // Pieces of one new triangle the two-sided check may test before it gives up (and rejects the collapse):
-  // bounds the work per collapse, so the whole run stays O(n log n).
+  // Pieces of one new triangle the check may split before it gives up (and rejects the collapse): bounds
+  // the work of one collapse; the collapses run from a priority queue of vertices (O(n log n)).
   int max_checks_per_triangle = 4096;
 };
 
