@@ -30,7 +30,7 @@ object {{ #include "{inc}" pigment {{ color rgb <0.85,0.62,0.35> }} finish {{ di
 
 def _cases(quick: bool):
     if quick:
-        return [("sphere", 64, [0, 0.05, 0.1, 0.25, 0.5, 1.0]), ("gyroid", 48, [0, 0.05, 0.1, 0.25, 0.5, 1.0])]
+        return [("sphere", 64, [0, 0.05, 0.25, 1.0]), ("gyroid", 48, [0, 0.05, 0.25, 1.0])]
     return [("sphere", 128, [0, 0.02, 0.05, 0.1, 0.25, 0.5, 1.0]),
             ("gyroid", 80, [0, 0.02, 0.05, 0.1, 0.25, 0.5, 1.0])]
 
