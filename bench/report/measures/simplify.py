@@ -221,4 +221,26 @@ def section(data):
         f"{common.sig(100 * data['fraction'])} % of its pixels differ from the unsimplified one by more than "
         f"{data['levels']} levels.\n\n"
         f"POV-Ray's parse costs per triangle ({', '.join(per_tri)} per triangle unsimplified), so the parse time "
-        "falls with the triangles. The largest bound whose picture is unchanged:\n\n" + _choice(data) + "\n")
+        "falls with the triangles. The largest bound whose picture is unchanged:\n\n" + _choice(data) + "\n\n"
+        + _cost(data) + "\n")
+
+
+def _cost(data):
+    """What the simplification costs against the parse time it saves, at the chosen bound."""
+    parts, ratios = [], []
+    for f in data["fields"]:
+        best = pick(f, data["fraction"])
+        if best is None:
+            continue
+        saved = f["rows"][0]["parse_s"]["median"] - best["parse_s"]["median"]
+        if saved > 0:
+            ratios.append(best["simplify_s"]["median"] / saved)
+            parts.append(f"{_label(f)} {common.sig(ratios[-1])}×")
+    if not parts:
+        return ""
+    text = f"At that bound, simplifying costs {', '.join(parts)} the parse time it saves per render"
+    if min(ratios) > 1:
+        text += (": it pays when one include is parsed many times (several views, re-renders of a frame) or when "
+                 "POV-Ray's memory is the limit, not for one render per frame")
+    return text + "."
+
