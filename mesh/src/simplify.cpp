@@ -509,6 +509,11 @@ class Simplifier {
         if (w != a && dot(m, Vec{nrm_[w][0], nrm_[w][1], nrm_[w][2]}) < cos_normal_) return reject_normal();
     }
 
+    // The merged vertex is a point of the new surface: when it is beyond the bound, nothing else needs a look.
+    if (!(grid_.distance(p, d_, d_) <= d_)) return reject_distance();
+    for (const auto& q : ring_)
+      if (!(grid_.distance((q[0] + q[1] + q[2]) * (1.0 / 3), d_, d_) <= d_)) return reject_distance();
+
     // Every input vertex of the triangles that change stays within the bound of one new triangle.
     gathered_.clear();
     for (const auto* list : {&fa, &fb})
