@@ -4,6 +4,7 @@
 #   bench_adaptor   adaptor time per frame vs memcpy of the shipped bytes
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ DEALER/ROUTER of the same messages
+#   bench_assembly  the server's assembly of a frame against the rank count and the frame's bytes
 #   bench_curve     CURVE against plaintext: server ingest and adaptor->server, the adaptor's cost per frame
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
 #   bench_objects   rigid objects: adaptor per object, Objects stage per frame
@@ -40,6 +41,11 @@ add_executable(probe_writeback probe_writeback.cpp)
 add_executable(bench_ingest bench_ingest.cpp)
 target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::server povstream::adaptor
                                            povstream::proto cppzmq spdlog::spdlog)
+
+# The server's assembly of a frame from 1 to 64 simulated ranks, against the frame's bytes (make report).
+add_executable(bench_assembly bench_assembly.cpp)
+target_link_libraries(bench_assembly PRIVATE povstream_bench_common povstream::server povstream::proto cppzmq
+                                             spdlog::spdlog)
 
 # CURVE against plaintext on the ingest path (docs/BENCHMARKS.md §12).
 add_executable(bench_curve bench_curve.cpp)
