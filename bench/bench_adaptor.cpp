@@ -59,7 +59,8 @@ pb::TempDir& scratch() {
 
 struct Case {
   const char* field;  // FIELD_DENS (scalar) or FIELD_VELOCITY (3 components, shipped as the norm)
-  const char* z;      // the DensField's z range: the whole block, or Listing 4's slice
+  const char* z;      // the DensField's z range: the whole block, Listing 4's slice, or a slab
+  int zlo, zhi;       // the cells of that range in z
   povstream_value_type type;
   int components;
   int interleaved;  // 1: AoS (component fastest), 0: SoA (one component plane after the other)
@@ -184,14 +185,13 @@ void BM_Frame(benchmark::State& state, Case c) {
   povstream_patch patch;
   const int lo[3] = {1, 1, 1}, hi[3] = {kN, kN, kN};
   povstream_patch_contiguous(&patch, lo, hi, kGhost, block.data(), c.type, c.components, c.interleaved);
-  const bool slice = std::string(c.z).find("..'domainZ'") == std::string::npos;
-  const std::size_t cells = static_cast<std::size_t>(kN) * kN * (slice ? 1 : kN);
+  const std::size_t cells = static_cast<std::size_t>(kN) * kN * (c.zhi - c.zlo + 1);
   const std::size_t shipped = cells * sizeof(T);
   const std::size_t read = cells * c.components * sizeof(T);  // what the adaptor reads of the block
   std::vector<std::uint8_t> dst(read, 1);                     // preallocated and touched
   const auto* src = reinterpret_cast<const std::uint8_t*>(block.data());
 
-  const int zlo = slice ? kN / 2 : 1, zhi = slice ? kN / 2 : kN;
+  const int zlo = c.zlo, zhi = c.zhi;
   std::vector<T> ref(cells);
   extract_ref(patch, zlo, zhi, ref.data());
   double t_cpu = 0;  // CPU time of the solver's thread in the adaptor (excludes waiting for a core)
@@ -338,18 +338,28 @@ void BM_Frame(benchmark::State& state, Case c) {
 void register_all() {
   const char* whole = "0..'domainZ'";
   const char* slice = "32..32";  // Listing 4: the plane z = const
+  // Slabs of 4 and 16 planes: the scalar frame's cost between a slice and the whole block (make report's
+  // time against bytes shipped).
+  const char* slab4 = "31..34";
+  const char* slab16 = "25..40";
   struct Named {
     const char* name;
     Case c;
   };
+  // BENCH_FRAMES=N (environment) sets the frames per case: N, and 4 N for up to 4 planes (default 500).
+  const char* frames_env = std::getenv("BENCH_FRAMES");
+  const int frames = frames_env ? std::max(1, std::atoi(frames_env)) : 500;
   for (auto type : {POVSTREAM_FLOAT64, POVSTREAM_FLOAT32}) {
     const std::string t = type == POVSTREAM_FLOAT64 ? "f64" : "f32";
     const Named cases[] = {
-        {"dens_whole", {"FIELD_DENS", whole, type, 1, 1}},
-        {"vel_soa_whole", {"FIELD_VELOCITY", whole, type, 3, 0}},
-        {"vel_aos_whole", {"FIELD_VELOCITY", whole, type, 3, 1}},
-        {"vel_soa_slice", {"FIELD_VELOCITY", slice, type, 3, 0}},
-        {"vel_aos_slice", {"FIELD_VELOCITY", slice, type, 3, 1}},
+        {"dens_whole", {"FIELD_DENS", whole, 1, kN, type, 1, 1}},
+        {"vel_soa_whole", {"FIELD_VELOCITY", whole, 1, kN, type, 3, 0}},
+        {"vel_aos_whole", {"FIELD_VELOCITY", whole, 1, kN, type, 3, 1}},
+        {"vel_soa_slice", {"FIELD_VELOCITY", slice, kN / 2, kN / 2, type, 3, 0}},
+        {"vel_aos_slice", {"FIELD_VELOCITY", slice, kN / 2, kN / 2, type, 3, 1}},
+        {"dens_slice", {"FIELD_DENS", slice, kN / 2, kN / 2, type, 1, 1}},
+        {"dens_slab4", {"FIELD_DENS", slab4, 31, 34, type, 1, 1}},
+        {"dens_slab16", {"FIELD_DENS", slab16, 25, 40, type, 1, 1}},
     };
     for (const auto& n : cases) {
       auto* b =
@@ -358,8 +368,8 @@ void register_all() {
               : benchmark::RegisterBenchmark(("Adaptor/" + t + "/" + n.name).c_str(), BM_Frame<float>, n.c);
       // A fixed number of frames: each one waits untimed for the courier (up to 1 ms) and the drain, so
       // a minimum of timed seconds would mean minutes of waiting for the few-microsecond slices.
-      const bool is_slice = std::string(n.c.z) == slice;
-      b->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(is_slice ? 2000 : 500);
+      const bool small = n.c.zhi - n.c.zlo < 4;
+      b->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(small ? 4 * frames : frames);
     }
   }
 }

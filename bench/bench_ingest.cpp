@@ -1,7 +1,7 @@
 // Table 2: the server's ingest rate against raw ZeroMQ DEALER/ROUTER of the same message sizes.
 //
 // Everything runs in this process over tcp://127.0.0.1, one batch of M frames at a time; a frame carries one
-// bulk part of N bytes (4 KiB, 64 KiB, 1 MiB). Per iteration, in an order shuffled every iteration:
+// bulk part of N bytes (4 KiB to 1 MiB, a factor 4 apart). Per iteration, in an order shuffled every iteration:
 //   raw      a DEALER socket (as the adaptor's) sends M multipart messages [header ~50 B, bulk N B] to a
 //            ROUTER socket (as the server's) whose thread only receives them. Rate: first send -> last
 //            message received.
@@ -326,7 +326,9 @@ void BM_Ingest(benchmark::State& state) {
 BENCHMARK(BM_Ingest)
     ->Name("Ingest/bulk_bytes")
     ->Arg(4 << 10)
+    ->Arg(16 << 10)
     ->Arg(64 << 10)
+    ->Arg(256 << 10)
     ->Arg(1 << 20)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
