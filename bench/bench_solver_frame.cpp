@@ -17,10 +17,15 @@
 //   extract  the adaptor's own extraction (adaptor/src/extract.cpp, streaming stores) into a preallocated
 //            buffer that is never sent: frame - extract is what protocol, pool and queue add
 // The step itself is timed too: the frame's share of a step is what a user pays when every step is written.
+// Besides the means, the medians over a repetition's operations (`*_med_us`, `x_memcpy_med`) and the 90th
+// percentiles and maxima: an operation descheduled by other work on the machine moves a mean by its whole
+// delay, a median hardly at all.
 // BENCH_FRAMES=N (environment) sets the frames per repetition (default 100), e.g. for a profile.
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -41,6 +46,19 @@ using pb::drain;
 namespace {
 
 constexpr int kN = 64;
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+// The q-quantile (0..1) of v, nearest rank.
+double quantile_of(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
 
 pb::TempDir& scratch() {
   static pb::TempDir d("solver-frame");
@@ -105,7 +123,16 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   };
   povstream::config::CellBox box;
   box.lo = {1, 1, slice ? kN / 2 : 1}, box.hi = {kN, kN, slice ? kN / 2 : kN};
-  std::vector<double> own(cells);
+  // Aligned to a cache line, as the adaptor's send buffers are: a vector's heap block would start 16 bytes
+  // into a line, and every row's first and last partial line would then be stored through the cache and
+  // written back after the timed window, which makes the copy look cheaper than the adaptor's.
+  const std::unique_ptr<double, decltype(&std::free)> own_block(
+      static_cast<double*>(std::aligned_alloc(64, (cells * sizeof(double) + 63) / 64 * 64)), &std::free);
+  std::memset(own_block.get(), 0, cells * sizeof(double));
+  struct {
+    double* p;
+    double* data() const { return p; }
+  } own{own_block.get()};
   auto extract = [&] {
     const auto t0 = pb::Clock::now();
     povstream::adaptor::extract(patch, box, own.data());
@@ -113,6 +140,8 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
     return pb::seconds_since(t0);
   };
   double t_frame = 0, t_memcpy = 0, t_read = 0, t_extract = 0, t_step = 0;
+  // Per operation too, for medians: a descheduled operation moves a mean, hardly a median.
+  std::vector<double> each_frame, each_memcpy, each_extract;
   std::uint64_t drops = 0, frames = 0, steps = 0;
   auto frame = [&] {
     const auto f = pb::timed_frame(*a, solver.time_step(), c.field, patch);
@@ -140,15 +169,18 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
       switch (op) {
         case 0:
           tf = frame();
+          each_frame.push_back(tf);
           break;
         case 1:
-          t_memcpy += copy(shipped);
+          each_memcpy.push_back(copy(shipped));
+          t_memcpy += each_memcpy.back();
           break;
         case 2:
           t_read += copy(read);
           break;
         default:
-          t_extract += extract();
+          each_extract.push_back(extract());
+          t_extract += each_extract.back();
           break;
       }
     }
@@ -175,6 +207,15 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   state.counters["step_share"] = 100.0 * t_frame / n / (t_step / static_cast<double>(steps));
   state.counters["x_memcpy"] = t_frame / t_memcpy;
   state.counters["x_memcpy_read"] = t_frame / t_read;
+  const double med_frame = median_of(each_frame), med_memcpy = median_of(each_memcpy);
+  state.counters["adaptor_med_us"] = 1e6 * med_frame;
+  state.counters["memcpy_med_us"] = 1e6 * med_memcpy;
+  state.counters["extract_med_us"] = 1e6 * median_of(each_extract);
+  state.counters["x_memcpy_med"] = med_frame / med_memcpy;
+  state.counters["adaptor_p90_us"] = 1e6 * quantile_of(each_frame, 0.9);
+  state.counters["memcpy_p90_us"] = 1e6 * quantile_of(each_memcpy, 0.9);
+  state.counters["adaptor_max_us"] = 1e6 * quantile_of(each_frame, 1.0);
+  state.counters["memcpy_max_us"] = 1e6 * quantile_of(each_memcpy, 1.0);
   state.counters["drops"] = static_cast<double>(drops);
   state.SetBytesProcessed(static_cast<std::int64_t>(shipped * frames));
 }
