@@ -13,6 +13,8 @@ MEASURES = [
     # how cost grows
     "adaptor",       # the adaptor's time per frame against the bytes shipped, with a memcpy line
     "ingest",        # ingest MB/s against frame size: raw ZeroMQ, the server, adaptor to server end to end
+    "curve",         # CURVE against plaintext: ingest rate and the solver's cost per frame
+    "stall",         # server gone or stalled: the solver's cost per frame, frames lost, close
     "assembly",      # frame assembly against rank count and frame bytes
     "insitu",        # the solver's cost per frame: streamed against written in situ
     "soak",          # the soak's RSS over time

@@ -1,0 +1,167 @@
+"""The adaptor's time per frame against the bytes shipped, with a memcpy line: frames back to back
+(bench_adaptor, scalar DensFields from one plane to the whole 64^3 block) and inside lbm-mini's time loop
+(bench_solver_frame: every frame after a real LBM step, the case a run is in)."""
+from __future__ import annotations
+
+import common
+from measures import _gbench
+
+TITLE = "The adaptor: time per frame against the bytes shipped"
+REPEATS = (2, 5)
+
+# bench_adaptor: scalar frames of 1, 4, 16 and 64 planes of a 64^3 block, float64 and float32.
+BACK_TO_BACK = "Adaptor/f(64|32)/dens_(slice|slab4|slab16|whole)/"
+# bench_solver_frame: the whole block's density (the target's case), and the velocity norm's whole block
+# and slice (full runs only).
+LOOP_QUICK = "SolverFrame/f64/dens_whole"
+LOOP_FULL = "SolverFrame/f64/(dens_whole|vel_whole|vel_slice)"
+LOOP_TARGET = 1.3  # adaptor / memcpy of the shipped bytes, f64 whole block in the loop
+
+B2B_KEYS = ("shipped_KiB", "adaptor_us", "memcpy_us", "own_copy_us", "x_memcpy", "drops")
+LOOP_KEYS = ("shipped_KiB", "read_KiB", "adaptor_us", "memcpy_us", "memcpy_read_us", "extract_us", "x_memcpy",
+             "x_memcpy_read", "step_ms", "step_share", "drops",
+             # medians over the frames of a run: a frame descheduled by other work moves a mean, not these
+             "adaptor_med_us", "memcpy_med_us", "extract_med_us", "x_memcpy_med")
+
+
+def _collect(runs, keys):
+    out = {}
+    for name, reps in runs.items():
+        s = _gbench.spreads(reps, keys)
+        # Extraction alone against the memcpy, per repetition (both from the same loop).
+        if "own_copy_us" in keys:
+            s["x_extract_memcpy"] = common.spread([r["own_copy_us"] / r["memcpy_us"] for r in reps])
+        else:
+            s["x_extract_memcpy"] = common.spread([r["extract_med_us"] / r["memcpy_med_us"] for r in reps])
+        s["shipped_bytes"] = int(round(reps[0]["shipped_KiB"] * 1024))
+        out[_gbench.short(name)] = s
+    return out
+
+
+def run(ctx):
+    frames = 150 if ctx.quick else 500
+    ctx.note(f"bench_adaptor: scalar frames back to back, {frames} frames per case")
+    b2b = _gbench.run(ctx, "bench_adaptor", BACK_TO_BACK, ctx.repeats, env={"BENCH_FRAMES": frames})
+    ctx.note("bench_solver_frame: frames inside lbm-mini's time loop")
+    loop = _gbench.run(ctx, "bench_solver_frame", LOOP_QUICK if ctx.quick else LOOP_FULL, ctx.repeats,
+                       env={"BENCH_FRAMES": 60 if ctx.quick else 100})
+    data = {"back_to_back": _collect(b2b, B2B_KEYS), "loop": _collect(loop, LOOP_KEYS), "target": LOOP_TARGET}
+    for part in ("back_to_back", "loop"):
+        for case, s in data[part].items():
+            if s["drops"]["max"] != 0:
+                raise common.MeasureError(f"{part} {case}: frames dropped")
+    return data
+
+
+def _points(ax, xs, spreads, label, **kw):
+    """Medians with p10..p90 bars, unjoined (common.errorbar joins its points)."""
+    med = [s["median"] for s in spreads]
+    ax.errorbar(xs, med, yerr=[[m - s["p10"] for m, s in zip(med, spreads)],
+                               [s["p90"] - m for m, s in zip(med, spreads)]], label=label, capsize=3,
+                linestyle="none", **kw)
+
+
+def _series(data, prefix):
+    rows = sorted(((s["shipped_bytes"], s) for c, s in data["back_to_back"].items() if c.startswith(prefix)),
+                  key=lambda r: r[0])
+    return [r[0] for r in rows], [r[1] for r in rows]
+
+
+def plots(data, env, out):
+    fig, ax = common.figure("Adaptor time per frame against bytes shipped", "bytes shipped per frame",
+                            "time per frame (µs)", logx=True, logy=True)
+    for prefix, colour in (("f64/", "C0"), ("f32/", "C1")):
+        xs, ss = _series(data, prefix)
+        if not xs:
+            continue
+        common.errorbar(ax, xs, [s["adaptor_us"] for s in ss], f"adaptor, {prefix[:-1]} frames back to back",
+                        color=colour)
+        common.errorbar(ax, xs, [s["memcpy_us"] for s in ss], f"memcpy of the same bytes ({prefix[:-1]})",
+                        color=colour, linestyle="--", alpha=0.6)
+    loop = data["loop"]
+    if loop:
+        xs = [s["shipped_bytes"] for s in loop.values()]
+        _points(ax, xs, [s["adaptor_med_us"] for s in loop.values()], "adaptor in lbm-mini's loop (f64, median frame)",
+                color="C3", marker="s")
+        _points(ax, xs, [s["memcpy_med_us"] for s in loop.values()], "memcpy in lbm-mini's loop (median)",
+                color="C3", marker="x", alpha=0.6)
+    ax.legend(fontsize=8)
+    n = next(iter(data["back_to_back"].values()))["adaptor_us"]["n"]
+    pics = [(common.save(fig, env, out, "adaptor_time.png", f"bars: p10..p90 over {n} runs"),
+             "The adaptor's time per frame against the bytes shipped, with a memcpy of the same bytes")]
+
+    fig, ax = common.figure("Adaptor time / memcpy of the shipped bytes", "bytes shipped per frame",
+                            "adaptor / memcpy", logx=True)
+    for prefix, colour in (("f64/", "C0"), ("f32/", "C1")):
+        xs, ss = _series(data, prefix)
+        if xs:
+            common.errorbar(ax, xs, [s["x_memcpy"] for s in ss], f"{prefix[:-1]} back to back", color=colour)
+    if loop:
+        _points(ax, [s["shipped_bytes"] for s in loop.values()], [s["x_memcpy_med"] for s in loop.values()],
+                "f64 in lbm-mini's loop (medians)", color="C3", marker="s")
+    ax.axhline(data["target"], color="k", linestyle=":", label=f"target in the loop: {data['target']}")
+    ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    pics.append((common.save(fig, env, out, "adaptor_ratio.png", f"bars: p10..p90 over {n} runs"),
+                 "The adaptor's time over a memcpy of the bytes it ships"))
+    return pics
+
+
+def _row(case, s):
+    return [case, common.fmt_bytes(s["shipped_bytes"]), common.fmt_spread(s["adaptor_us"]),
+            common.fmt_spread(s["memcpy_us"]), common.fmt_spread(s["x_extract_memcpy"]),
+            common.fmt_spread(s["x_memcpy"])]
+
+
+def blocks(data):
+    head = ["case", "shipped", "adaptor µs", "memcpy µs", "extraction alone / memcpy", "adaptor / memcpy"]
+    b2b = sorted(data["back_to_back"].items(), key=lambda kv: (kv[0][:3], kv[1]["shipped_bytes"]))
+    out = {"back_to_back": common.md_table(head, [_row(c, s) for c, s in b2b])}
+    loop = data["loop"]
+    rows = []
+    for case, s in loop.items():
+        rows.append([case, common.fmt_bytes(s["shipped_bytes"]), common.fmt_spread(s["adaptor_med_us"]),
+                     common.fmt_spread(s["memcpy_med_us"]), common.fmt_spread(s["x_extract_memcpy"]),
+                     common.fmt_spread(s["x_memcpy_med"]), common.fmt_spread(s["x_memcpy"]),
+                     common.fmt_spread(s["x_memcpy_read"]), common.fmt_spread(s["step_share"])])
+    out["loop"] = common.md_table(
+        ["case", "shipped", "adaptor µs (median frame)", "memcpy µs (median)", "extraction alone / memcpy",
+         "adaptor / memcpy (medians)", "adaptor / memcpy (means)", "adaptor / memcpy of read bytes (means)",
+         "frame / step %"], rows)
+    out["target"] = _target_sentence(data)
+    return out
+
+
+def _target_sentence(data):
+    s = data["loop"].get("f64/dens_whole")
+    if not s:
+        return "The f64 whole block in lbm-mini's loop was not measured."
+    met = s["x_memcpy_med"]["median"] <= data["target"]
+    return (f"In lbm-mini's loop the f64 whole-block frame ({common.fmt_bytes(s['shipped_bytes'])}) costs "
+            f"{common.fmt_spread(s['x_memcpy_med'])} × a memcpy of its bytes (the median frame over the median "
+            f"memcpy of a run; median and min..max over {s['x_memcpy_med']['n']} runs): target ≤ {data['target']} "
+            f"{'met' if met else 'missed'}. The ratio of the means is {common.fmt_spread(s['x_memcpy'])}.")
+
+
+def section(data):
+    b2b = data["back_to_back"]
+    lines = ["`bench_adaptor` times `begin_frame` + `put_field` + `end_frame` of the real adaptor (a 64³ block, "
+             "one ghost layer, streaming to a ROUTER in a child process) for scalar DensFields of 1 to 64 planes, "
+             "frames back to back, against a memcpy of the same bytes in the same shuffled loop. "
+             "`bench_solver_frame` does the same after a real LBM step of lbm-mini before every operation, "
+             "as in a run.", ""]
+    big = [s for c, s in b2b.items() if c.endswith("dens_whole")]
+    small = [s for c, s in b2b.items() if c.endswith("dens_slice")]
+    if big and small:
+        lines.append(
+            f"Back to back the whole block costs {', '.join(common.fmt_spread(s['x_memcpy']) for s in big)} × "
+            f"a memcpy (f64, f32); a one-plane frame {', '.join(common.fmt_spread(s['adaptor_us']) + ' µs' for s in small)}, "
+            f"where the frame's fixed cost (headers, pool, hand-over) dominates a memcpy of "
+            f"{', '.join(common.fmt_spread(s['memcpy_us']) + ' µs' for s in small)}.")
+    lines.append(_target_sentence(data))
+    s = data["loop"].get("f64/dens_whole")
+    if s:
+        lines.append(f"The extraction alone into an unsent buffer is {common.fmt_spread(s['x_extract_memcpy'])} × "
+                     f"the memcpy there; writing every step costs {common.fmt_spread(s['step_share'])} % of an LBM "
+                     f"step of the block.")
+    return "\n".join(lines)
