@@ -21,6 +21,7 @@
 #include <immintrin.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <memory>
@@ -231,10 +232,15 @@ void BM_Frame(benchmark::State& state, Case c) {
   // The adaptor's own extraction (streaming stores) into a preallocated buffer that is never sent.
   povstream::config::CellBox config_box;
   config_box.lo = {1, 1, zlo}, config_box.hi = {kN, kN, zhi};
-  std::vector<T> own(cells);
+  // Aligned to a cache line, as the adaptor's send buffers are: a vector's heap block starts 16 bytes into a
+  // line, and every row's partial first and last lines would then be stored through the cache and written
+  // back after the timed window, which makes this copy look cheaper than the adaptor's.
+  const std::unique_ptr<T, decltype(&std::free)> own(
+      static_cast<T*>(std::aligned_alloc(64, (cells * sizeof(T) + 63) / 64 * 64)), &std::free);
+  std::memset(own.get(), 0, cells * sizeof(T));
   auto own_copy = [&] {
     const auto t0 = pb::Clock::now();
-    povstream::adaptor::extract(patch, config_box, own.data());
+    povstream::adaptor::extract(patch, config_box, own.get());
     benchmark::ClobberMemory();
     return pb::seconds_since(t0);
   };

@@ -256,6 +256,10 @@ int main(int argc, char** argv) {
        {"x_memcpy_read", "adaptor / memcpy of read KiB", "%.2f"},
        {"step_ms", "LBM step ms", "%.2f"},
        {"step_share", "frame / step %", "%.2f"},
+       {"adaptor_med_us", "adaptor median us", "%.1f"},
+       {"memcpy_med_us", "memcpy median us", "%.1f"},
+       {"extract_med_us", "extraction median us", "%.1f"},
+       {"x_memcpy_med", "adaptor / memcpy (medians)", "%.2f"},
        {"drops", "drops", "%.0f"}},
       {{"x_memcpy", "adaptor / memcpy", true, 1.5}});
   reporter.must_be_zero("drops");

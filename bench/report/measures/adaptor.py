@@ -7,7 +7,7 @@ import common
 from measures import _gbench
 
 TITLE = "The adaptor: time per frame against the bytes shipped"
-REPEATS = (2, 5)
+REPEATS = (2, 4)
 
 # bench_adaptor: scalar frames of 1, 4, 16 and 64 planes of a 64^3 block, float64 and float32.
 BACK_TO_BACK = "Adaptor/f(64|32)/dens_(slice|slab4|slab16|whole)/"
@@ -150,18 +150,23 @@ def section(data):
              "frames back to back, against a memcpy of the same bytes in the same shuffled loop. "
              "`bench_solver_frame` does the same after a real LBM step of lbm-mini before every operation, "
              "as in a run.", ""]
-    big = [s for c, s in b2b.items() if c.endswith("dens_whole")]
-    small = [s for c, s in b2b.items() if c.endswith("dens_slice")]
-    if big and small:
-        lines.append(
-            f"Back to back the whole block costs {', '.join(common.fmt_spread(s['x_memcpy']) for s in big)} × "
-            f"a memcpy (f64, f32); a one-plane frame {', '.join(common.fmt_spread(s['adaptor_us']) + ' µs' for s in small)}, "
-            f"where the frame's fixed cost (headers, pool, hand-over) dominates a memcpy of "
-            f"{', '.join(common.fmt_spread(s['memcpy_us']) + ' µs' for s in small)}.")
+    def both(case, key, unit=""):
+        return ", ".join(f"{t} {common.fmt_spread(b2b[f'{t}/{case}'][key])}{unit}" for t in ("f64", "f32")
+                         if f"{t}/{case}" in b2b)
+    if "f64/dens_whole" in b2b and "f64/dens_slice" in b2b:
+        lines.append(f"Back to back the whole block costs {both('dens_whole', 'x_memcpy')} × a memcpy; a one-plane "
+                     f"frame {both('dens_slice', 'adaptor_us', ' µs')}, where the frame's fixed cost (headers, pool, "
+                     f"hand-over) dominates a memcpy of {both('dens_slice', 'memcpy_us', ' µs')}.")
     lines.append(_target_sentence(data))
     s = data["loop"].get("f64/dens_whole")
     if s:
-        lines.append(f"The extraction alone into an unsent buffer is {common.fmt_spread(s['x_extract_memcpy'])} × "
-                     f"the memcpy there; writing every step costs {common.fmt_spread(s['step_share'])} % of an LBM "
-                     f"step of the block.")
+        rest = s["adaptor_med_us"]["median"] - s["extract_med_us"]["median"]
+        lines.append(
+            f"Of that frame's {common.sig(s['adaptor_med_us']['median'])} µs (medians), the extraction into a "
+            f"cache-line-aligned buffer alone takes {common.sig(s['extract_med_us']['median'])} µs, "
+            f"{common.fmt_spread(s['x_extract_memcpy'])} × the memcpy: streaming stores write every byte to memory "
+            f"within the frame, while the memcpy's ordinary stores leave part of their write-backs to the next "
+            f"step. The other {common.sig(rest)} µs are the frame's fixed cost (headers, pool, hand-over) with "
+            f"code and data evicted by the step. Writing every step costs {common.fmt_spread(s['step_share'])} % "
+            f"of an LBM step of the block.")
     return "\n".join(lines)
