@@ -79,13 +79,17 @@ def plots(data, env, out):
         common.errorbar(ax, xs, [s["memcpy_us"] for s in ss], f"memcpy of the same bytes ({prefix[:-1]})",
                         color=colour, linestyle="--", alpha=0.6)
     loop = data["loop"]
-    if loop:
-        xs = [s["shipped_bytes"] for s in loop.values()]
-        _points(ax, xs, [s["adaptor_med_us"] for s in loop.values()], "adaptor in lbm-mini's loop (f64, median frame)",
-                color="C3", marker="s")
-        _points(ax, xs, [s["memcpy_med_us"] for s in loop.values()], "memcpy in lbm-mini's loop (median)",
-                color="C3", marker="x", alpha=0.6)
-    ax.legend(fontsize=8)
+    for kind, marker, colour in (("dens", "s", "C3"), ("vel", "^", "C4")):
+        ss = [s for c, s in loop.items() if c.split("/")[-1].startswith(kind)]
+        if not ss:
+            continue
+        what = "density" if kind == "dens" else "velocity norm"
+        xs = [s["shipped_bytes"] for s in ss]
+        _points(ax, xs, [s["adaptor_med_us"] for s in ss], f"adaptor in lbm-mini's loop, f64 {what} (median frame)",
+                color=colour, marker=marker)
+        _points(ax, xs, [s["memcpy_med_us"] for s in ss], f"memcpy in the loop, {what} (median)",
+                color=colour, marker="x", alpha=0.6)
+    ax.legend(fontsize=7, loc="lower right")
     n = next(iter(data["back_to_back"].values()))["adaptor_us"]["n"]
     pics = [(common.save(fig, env, out, "adaptor_time.png", f"bars: p10..p90 over {n} runs"),
              "The adaptor's time per frame against the bytes shipped, with a memcpy of the same bytes")]
@@ -96,11 +100,18 @@ def plots(data, env, out):
         xs, ss = _series(data, prefix)
         if xs:
             common.errorbar(ax, xs, [s["x_memcpy"] for s in ss], f"{prefix[:-1]} back to back", color=colour)
-    if loop:
-        _points(ax, [s["shipped_bytes"] for s in loop.values()], [s["x_memcpy_med"] for s in loop.values()],
-                "f64 in lbm-mini's loop (medians)", color="C3", marker="s")
+    for kind, marker, colour in (("dens", "s", "C3"), ("vel", "^", "C4")):
+        ss = [s for c, s in loop.items() if c.split("/")[-1].startswith(kind)]
+        if ss:
+            _points(ax, [s["shipped_bytes"] for s in ss], [s["x_memcpy_med"] for s in ss],
+                    f"lbm-mini's loop, f64 {'density' if kind == 'dens' else 'velocity norm'} (medians)",
+                    color=colour, marker=marker)
     ax.axhline(data["target"], color="k", linestyle=":", label=f"target in the loop: {data['target']}")
     ax.set_yscale("log")
+    from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
+    ax.yaxis.set_major_locator(FixedLocator([1, data["target"], 1.5, 2, 3, 4, 6, 8, 12]))
+    ax.yaxis.set_minor_locator(NullLocator())
+    ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.legend(fontsize=8)
     pics.append((common.save(fig, env, out, "adaptor_ratio.png", f"bars: p10..p90 over {n} runs"),
                  "The adaptor's time over a memcpy of the bytes it ships"))
