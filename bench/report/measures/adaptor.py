@@ -33,6 +33,8 @@ def _collect(runs, keys):
             s["x_extract_memcpy"] = common.spread([r["own_copy_us"] / r["memcpy_us"] for r in reps])
         else:
             s["x_extract_memcpy"] = common.spread([r["extract_med_us"] / r["memcpy_med_us"] for r in reps])
+            # What the frame adds to its extraction (headers, pool, hand-over), per run.
+            s["fixed_us"] = common.spread([r["adaptor_med_us"] - r["extract_med_us"] for r in reps])
         s["shipped_bytes"] = int(round(reps[0]["shipped_KiB"] * 1024))
         out[_gbench.short(name)] = s
     return out
@@ -171,13 +173,18 @@ def section(data):
     lines.append(_target_sentence(data))
     s = data["loop"].get("f64/dens_whole")
     if s:
-        rest = s["adaptor_med_us"]["median"] - s["extract_med_us"]["median"]
+        frame = s["adaptor_med_us"]["median"]
+        fixed = s["fixed_us"] if "fixed_us" in s else None
+        rest = fixed["median"] if fixed else frame - s["extract_med_us"]["median"]
+        rest_text = common.fmt_spread(fixed) if fixed else common.sig(rest)
         lines.append(
-            f"Of that frame's {common.sig(s['adaptor_med_us']['median'])} µs (medians), the extraction into a "
-            f"cache-line-aligned buffer alone takes {common.sig(s['extract_med_us']['median'])} µs, "
-            f"{common.fmt_spread(s['x_extract_memcpy'])} × the memcpy: streaming stores write every byte to memory "
-            f"within the frame, while the memcpy's ordinary stores leave part of their write-backs to the next "
-            f"step. The other {common.sig(rest)} µs are the frame's fixed cost (headers, pool, hand-over) with "
-            f"code and data evicted by the step. Writing every step costs {common.fmt_spread(s['step_share'])} % "
-            f"of an LBM step of the block.")
+            f"Of that frame's {common.sig(frame)} µs (medians), the extraction into a cache-line-aligned buffer "
+            f"alone takes {common.sig(s['extract_med_us']['median'])} µs, {common.fmt_spread(s['x_extract_memcpy'])} × "
+            "the memcpy: streaming stores write every byte to memory within the frame, while the memcpy's ordinary "
+            "stores leave part of their write-backs to the next step. "
+            + (f"The rest, {rest_text} µs, is the frame's fixed cost (headers, pool, hand-over) with code and data "
+               "evicted by the step. " if rest > 0.05 * frame else
+               f"The rest ({rest_text} µs) is within the spread of the two medians: the frame's fixed cost "
+               "(headers, pool, hand-over) is small beside its copy. ")
+            + f"Writing every step costs {common.fmt_spread(s['step_share'])} % of an LBM step of the block.")
     return "\n".join(lines)
