@@ -181,7 +181,7 @@ def section(data):
             f"Of that frame's {common.sig(frame)} µs (medians), the extraction into a cache-line-aligned buffer "
             f"alone takes {common.sig(s['extract_med_us']['median'])} µs, {common.fmt_spread(s['x_extract_memcpy'])} × "
             "the memcpy: streaming stores write every byte to memory within the frame, while the memcpy's ordinary "
-            "stores leave part of their write-backs to the next step. "
+            "stores can leave part of their write-backs to the next step. "
             + (f"The rest, {rest_text} µs, is the frame's fixed cost (headers, pool, hand-over) with code and data "
                "evicted by the step. " if rest > 0.05 * frame else
                f"The rest ({rest_text} µs) is within the spread of the two medians: the frame's fixed cost "
