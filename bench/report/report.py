@@ -6,6 +6,8 @@
     report.py render     plots docs/report/*.png, writes docs/REPORT.md and rewrites every generated block
     report.py check      exit 1 when a generated block of README.md or docs/*.md, or docs/REPORT.md, is not
                          what the committed results give (no plots drawn: needs only python3)
+    report.py lint       exit 1 when a doc states a measured figure outside a generated block (a number
+                         with a decimal point and a unit, a ratio such as 1.5x or 1/145, a percentage)
     report.py list       the registered measures and whether results are committed
 
 A generated block in a doc is the text between
@@ -100,7 +102,7 @@ def report_md(results: dict, with_plots: dict | None) -> str:
              "Every figure here, and every figure between `<!-- report:... -->` markers in the README and in",
              "docs/, is computed from the results in `docs/report/` (one JSON file per measure). `make report`",
              "measures everything again (`QUICK=1`: smaller cases and fewer runs; `ONLY=<measure>`: one measure)",
-             "and rewrites them; `ctest -R docs.generated` fails when a doc no longer matches the results.",
+             "and rewrites them; `ctest -R report` fails when a doc no longer matches the results.",
              "Times are medians over the runs stated; bars and ranges are p10..p90 or min..max as labelled.", "",
              "Measured on: " + "; ".join(sorted(machines)) + ".", ""]
     n = 0
@@ -177,6 +179,61 @@ def check(root: Path) -> int:
     return 1 if problems else 0
 
 
+# ---------------------------------------------------------------------------------------------------- lint
+
+# What a measured figure looks like in prose: 7.5 ms, 1.36x, 34x fewer, 4.48 frames/s, 12 %, 1/145, 145 MiB,
+# 5 million. Settings pass: integers in seconds, minutes or hours (a 600 s timeout, 1 h), counts (64 runs,
+# 16 ranks x 1000 frames), and round sizes and intervals (16 MiB, 1 GiB, 250 ms: a power of two, or one or
+# two leading digits 1, 2, 25 or 5 followed by zeros).
+UNIT = r"(?:ns|µs|us|ms|s|min|h|B|KiB|MiB|GiB|kB|KB|MB|GB|TB|MB/s|GB/s|Gvalues/s|frames/s|fps|ms/frame|µs/frame)"
+FINE = r"(?:ns|µs|us|ms|KiB|MiB|GiB|kB|KB|MB|GB|MB/s|GB/s|Gvalues/s|frames/s|fps)"
+FIGURE = re.compile(rf"(?<![\w.\-/])(?:\d+\.\d+\s?{UNIT}(?![\w/])|\d+\s?{FINE}(?![\w/])|\d+(?:\.\d+)?\s(?:million|thousand)\b|\d+(?:\.\d+)?\s?×(?![\d])|\d+(?:\.\d+)?\s?%|\b1/\d{{2,}}\b)")
+FENCE = re.compile(r"^\s*```")
+
+
+def _round_setting(figure: str) -> bool:
+    m = re.fullmatch(rf"(\d+)\s?{FINE}", figure)
+    if not m:
+        return False
+    n = int(m[1])
+    return n > 0 and (n & (n - 1) == 0 or re.fullmatch(r"(?:[1-9]|25)0*", m[1]) is not None)
+
+
+def hand_typed(text: str) -> list[tuple[int, str]]:
+    """(line number, figure) of every figure outside generated blocks, code fences and inline code."""
+    hits, in_block, in_fence = [], None, False
+    for no, line in enumerate(text.splitlines(), 1):
+        if in_block:
+            if f"<!-- /report:{in_block} -->" in line:
+                in_block = None
+            continue
+        m = OPEN.search(line)
+        if m:
+            in_block = f"{m[1]}.{m[2]}"
+            continue
+        if FENCE.match(line):
+            in_fence = not in_fence
+            continue
+        if in_fence:
+            continue
+        prose = re.sub(r"`[^`]*`", "", line)
+        prose = re.sub(r"\]\([^)]*\)", "]", prose)  # link targets
+        hits += [(no, f[0]) for f in FIGURE.finditer(prose) if not _round_setting(f[0])]
+    return hits
+
+
+def lint(root: Path) -> int:
+    bad = 0
+    for doc in doc_files(root):
+        for no, fig in hand_typed(doc.read_text()):
+            print(f"{doc.relative_to(root)}:{no}: '{fig}' looks like a measured figure typed by hand: "
+                  "generate it (a measure's blocks()) or state it as a setting", file=sys.stderr)
+            bad += 1
+    if not bad:
+        print(f"report lint: no hand-typed figures in {len(doc_files(root))} docs")
+    return 1 if bad else 0
+
+
 # ---------------------------------------------------------------------------------------------- measuring
 
 def run(root: Path, build: Path, quick: bool, only, repeats) -> int:
@@ -226,6 +283,7 @@ def main(argv=None) -> int:
     r.add_argument("--build", type=Path, default=None, help="build tree (default: $BUILD, else build/)")
     sub.add_parser("render", help="plots, REPORT.md and the docs' blocks from the committed results")
     sub.add_parser("check", help="do the docs match the committed results?")
+    sub.add_parser("lint", help="figures typed by hand outside generated blocks")
     sub.add_parser("list", help="the registered measures")
     a = ap.parse_args(argv)
     root = a.root.resolve()
@@ -241,6 +299,8 @@ def main(argv=None) -> int:
         return render(root)
     if a.cmd == "check":
         return check(root)
+    if a.cmd == "lint":
+        return lint(root)
     results = load_results(root)
     for name in MEASURES:
         print(f"{name:12} {'committed' if name in results else '-'}")
