@@ -7,7 +7,8 @@
 #              NoSlip cells, to `povstream serve` on the other core;
 #   vtk        waLBerla's VTK output of the same fields every N steps (binary, as waLBerla writes by default).
 # The solver runs on core 0 and the server on core 1 (taskset). Prints a markdown table: the time per step,
-# and per frame what povstream's and VTK's functions took in the timing pool.
+# and per frame what povstream's and VTK's functions took in the timing pool. RAW=FILE also appends every
+# run's "mode step_seconds povstream_seconds vtk_seconds steps frames" to FILE (the report's walberla measure).
 set -euo pipefail
 BUILD=$(cd "${1:-build}" && pwd)
 ROUNDS=${2:-3}
@@ -62,6 +63,7 @@ for ((r = 0; r < ROUNDS; ++r)); do
   for mode in none povstream vtk; do
     read -r t p v < <(run "$mode")
     step[$mode]+="$t "$'\n'; pov[$mode]+="$p "$'\n'; vtk[$mode]+="$v "$'\n'
+    [[ -z ${RAW:-} ]] || echo "$mode $t $p $v $STEPS $((STEPS / N))" >> "$RAW"
   done
 done
 frames=$((STEPS / N))
