@@ -113,7 +113,8 @@ def report_md(results: dict, with_plots: dict | None) -> str:
         mod = load_module(name)
         n += 1
         lines += [f"## {n}. {mod.TITLE}", "",
-                  f"`{env['command']}` — {env['repeats']} runs" + (" (quick)" if env.get("quick") else ""), ""]
+                  f"`{env['command']}` — {env['repeats']} run{'s' if env['repeats'] != 1 else ''}"
+                  + (" (quick)" if env.get("quick") else ""), ""]
         pics = with_plots[name] if with_plots is not None else env.get("plots", [])
         for png, caption in pics:
             lines += [f"![{caption}](report/{png})", ""]

@@ -16,6 +16,7 @@ MEASURES = [
     "assembly",      # frame assembly against rank count and frame bytes
     "insitu",        # the solver's cost per frame: streamed against written in situ
     "soak",          # the soak's RSS over time
+    "render",        # povray processes against Slurm jobs; the live preview against a full picture
     "fuzz",          # the fuzz targets' executions
     "walberla",      # a waLBerla app: povstream's share of the run against waLBerla's VTK output
 ]

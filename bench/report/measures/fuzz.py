@@ -57,5 +57,5 @@ def section(data):
         "runs each from `fuzz/corpus/`; the measure fails if any target finds a crash, a leak or a timeout.", "",
         blocks(data)["table"], "",
         f"**Reading.** No target found a problem in {_millions(data['total'])} executions. The slowest target, "
-        f"`{ts[0]['target']}`, runs {ts[0]['per_second']} inputs a second (each a whole session through the "
-        f"server's ingest when it is `fuzz_ingest`); `make fuzz FUZZ_SECONDS=N` runs longer."])
+        f"`{ts[0]['target']}`, runs {ts[0]['per_second']} inputs a second; `make fuzz FUZZ_SECONDS=N` runs "
+        "longer and merges what it finds into the corpus with `FUZZ_MERGE=1`."])
