@@ -157,8 +157,12 @@ def machine() -> dict:
                 mem_gib = round(int(line.split()[1]) / (1 << 20))
     except OSError:
         pass
+    try:
+        cxx = "GCC " + subprocess.run(["c++", "-dumpfullversion"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        cxx = "unknown compiler"
     return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": mem_gib, "kernel": platform.release(),
-            "system": _os_release()}
+            "system": _os_release(), "compiler": cxx}
 
 
 def _os_release() -> str:
