@@ -6,6 +6,7 @@ A measure module (measures/<name>.py) defines
     plots(data, env, out) -> [(png_name, caption)]   draws into out/ with figure()/save() below
     blocks(data) -> {key: markdown}   the doc blocks <!-- report:<name>.<key> --> ... <!-- /report:<name>.<key> -->
     section(data) -> markdown         the REPORT.md section body after the plots: a short reading
+    targets(data) -> [(target, result, verdict)]   optional: rows of BENCHMARKS.md's targets table
 and is registered in measures/__init__.py. Everything a block or a section says is computed from `data`,
 so the docs change only when the committed results do.
 """

@@ -81,10 +81,22 @@ def machines_table(results: dict) -> str:
     return common.md_table(["machine", "kernel", "compiler", "measures"], rows)
 
 
+def targets_table(results: dict) -> str:
+    """Every measure's targets (a module's optional targets(data) -> [(target, result, verdict)]), in the
+    registry's order: the table at the top of docs/BENCHMARKS.md."""
+    rows = []
+    for name in MEASURES:
+        mod = load_module(name) if name in results else None
+        if mod is not None and hasattr(mod, "targets"):
+            rows += [[target, result, verdict, f"[{name}](REPORT.md)"] for target, result, verdict in mod.targets(results[name]["data"])]
+    return common.md_table(["target", "result (median; min..max over runs)", "", "measure"], rows)
+
+
 def expected_blocks(results: dict) -> dict:
-    """(measure, key) -> markdown of every block the committed results give; `report.machine` is the
-    machines'."""
-    out = {("report", "machine"): machines_table(results) + "\n"} if results else {}
+    """(measure, key) -> markdown of every block the committed results give; `report.machine` and
+    `report.targets` are every measure's."""
+    out = {("report", "machine"): machines_table(results) + "\n",
+           ("report", "targets"): targets_table(results) + "\n"} if results else {}
     for name, env in results.items():
         for key, text in load_module(name).blocks(env["data"]).items():
             out[(name, key)] = text.strip("\n") + "\n"

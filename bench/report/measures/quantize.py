@@ -74,6 +74,13 @@ def blocks(data):
     return {"table": table, "target": summary}
 
 
+def targets(data):
+    worst = min(data["cases"], key=lambda c: c["x_memcpy"]["median"])
+    met = all(c["x_memcpy"]["median"] >= data["target"] for c in data["cases"])
+    return [(f"quantization ≥ {data['target']}× memcpy of its input", f"slowest of {len(data['cases'])} cases: "
+             f"{worst['case']} **{common.fmt_spread(worst['x_memcpy'])}**", "met" if met else "not met")]
+
+
 def section(data):
     cs = data["cases"]
     big = [c for c in cs if c["values_M"] > 1]

@@ -75,6 +75,12 @@ def blocks(data):
     return {"table": table, "target": target, "verdict": verdict}
 
 
+def targets(data):
+    b = blocks(data)
+    return [(f"a waLBerla app: povstream ≤ {SHARE_TARGET:.0%} of the run and ≥ {PER_FRAME_TARGET}× cheaper per frame "
+             "than waLBerla's VTK output", b["target"], b["verdict"])]
+
+
 def section(data):
     return "\n".join([
         f"{data['cells']} cells in 8 blocks on one rank, {data['steps']} steps; the streamed frame is density and "
