@@ -208,11 +208,11 @@ def check(root: Path) -> int:
 
 # What a measured figure looks like in prose: 7.5 ms, 1.36x, 34x fewer, 4.48 frames/s, 12 %, 1/145, 145 MiB,
 # 5 million. Settings pass: integers in seconds, minutes or hours (a 600 s timeout, 1 h), counts (64 runs,
-# 16 ranks x 1000 frames), and round sizes and intervals (16 MiB, 1 GiB, 250 ms: a power of two, or one or
-# two leading digits 1, 2, 25 or 5 followed by zeros).
+# 16 ranks x 1000 frames, 8 x 4 x 4 cells), and round sizes and intervals (16 MiB, 384 MiB, 1 GiB, 250 ms: a
+# multiple of 64, or a digit or 25 followed by zeros).
 UNIT = r"(?:ns|µs|us|ms|s|min|h|B|KiB|MiB|GiB|kB|KB|MB|GB|TB|MB/s|GB/s|Gvalues/s|frames/s|fps|ms/frame|µs/frame)"
 FINE = r"(?:ns|µs|us|ms|KiB|MiB|GiB|kB|KB|MB|GB|MB/s|GB/s|Gvalues/s|frames/s|fps)"
-FIGURE = re.compile(rf"(?<![\w.\-/])(?:\d+\.\d+\s?{UNIT}(?![\w/])|\d+\s?{FINE}(?![\w/])|\d+(?:\.\d+)?\s(?:million|thousand)\b|\d+(?:\.\d+)?\s?×(?![\d])|\d+(?:\.\d+)?\s?%|\b1/\d{{2,}}\b)")
+FIGURE = re.compile(rf"(?<![\w.\-/])(?:\d+\.\d+\s?{UNIT}(?![\w/])|\d+\s?{FINE}(?![\w/])|\d+(?:\.\d+)?\s(?:million|thousand)\b|\d+(?:\.\d+)?\s?×(?!\s?\d)|\d+(?:\.\d+)?\s?%|\b1/\d{{2,}}\b)")
 FENCE = re.compile(r"^\s*```")
 
 
@@ -221,7 +221,7 @@ def _round_setting(figure: str) -> bool:
     if not m:
         return False
     n = int(m[1])
-    return n > 0 and (n & (n - 1) == 0 or re.fullmatch(r"(?:[1-9]|25)0*", m[1]) is not None)
+    return n > 0 and (n % 64 == 0 or n & (n - 1) == 0 or re.fullmatch(r"(?:[1-9]|25)0*", m[1]) is not None)
 
 
 def hand_typed(text: str) -> list[tuple[int, str]]:
