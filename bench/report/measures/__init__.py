@@ -10,6 +10,7 @@ MEASURES = [
     "simplify",      # the mesh simplified within a distance bound: triangles, error, POV-Ray's parse time
     "surface",       # free surfaces: band bytes against dense bytes, volume error against the fill-level sum
     "cells",         # CellFields: objects, parse time and memory, merged against one box per cell
+    "objects",       # rigid objects: the adaptor per object, the Objects stage per frame, POV-Ray's parse time
     # how cost grows
     "adaptor",       # the adaptor's time per frame against the bytes shipped, with a memcpy line
     "ingest",        # ingest MB/s against frame size: raw ZeroMQ, the server, adaptor to server end to end
