@@ -4,7 +4,7 @@
   porous medium) at several domain sizes (40 % solid) and solid fractions; `povstream cells` writes the
   include both ways (`--merge on`: maximal boxes, cells no ray can reach left out; `--merge off`: one box per
   cell, the report's way). POV-Ray 3.7 parses each scene for a 1x1 image (`-D +W1 +H1`): its own Parse and
-  Bounding times, and its peak resident set (the child's ru_maxrss). POV-Ray must exit 0 and count as many
+  Bounding times, and its peak resident set (GNU time's %M). POV-Ray must exit 0 and count as many
   finite objects as `povstream cells` says it wrote.
 - Wire: `bench_cell_mask_bytes XxYxZ`: the adaptor's selection and the wire codec per rank block (1, 16,
   64 blocks), bytes against the raw u8 field.
@@ -46,23 +46,27 @@ def povray_parse(ctx, inc, expect_objects: int, where: str) -> dict:
     scene.write_text("camera { location <0, 200, -100> look_at <50, 0, 50> }\n"
                      "light_source { <0, 500, -200> color rgb 1 }\n"
                      f'#include "{inc.name}"\n')
-    log = d / "povray.log"
+    log, rss_file = d / "povray.log", d / "povray.rss"
+    # Peak RSS from GNU time, which forks POV-Ray itself: a child forked from this (large) Python process
+    # would carry the parent's resident set in its ru_maxrss from before the exec.
     t0 = time.perf_counter()
     with open(log, "w") as f:
-        p = subprocess.Popen(["povray", "+Iscene.pov", "+W1", "+H1", "-D", "+O/dev/null"], cwd=d,
-                             stdout=f, stderr=subprocess.STDOUT)
-        _, status, usage = os.wait4(p.pid, 0)
+        p = subprocess.run(["/usr/bin/time", "-o", str(rss_file), "-f", "%M", "povray", "+Iscene.pov", "+W1", "+H1",
+                            "-D", "+O/dev/null"], cwd=d, stdout=f, stderr=subprocess.STDOUT)
     wall = time.perf_counter() - t0
     text = log.read_text(errors="replace")
-    rc = os.waitstatus_to_exitcode(status)
-    if rc != 0:
-        raise common.MeasureError(f"{where}: povray exited {rc}:\n{text[-2000:]}")
+    if p.returncode != 0:
+        raise common.MeasureError(f"{where}: povray exited {p.returncode}:\n{text[-2000:]}")
+    try:
+        rss_kib = int(rss_file.read_text().split()[-1])
+    except (OSError, ValueError, IndexError):
+        raise common.MeasureError(f"{where}: /usr/bin/time gave no peak RSS ({rss_file})")
     parse, bound, finite = POV_TIME["Parse"].search(text), POV_TIME["Bounding"].search(text), POV_FINITE.search(text)
     if not (parse and bound and finite):
         raise common.MeasureError(f"{where}: povray printed no Parse/Bounding time or object count:\n{text[-2000:]}")
     if int(finite[1]) != expect_objects:
         raise common.MeasureError(f"{where}: POV-Ray counted {finite[1]} finite objects, povstream cells wrote {expect_objects}")
-    return {"parse_s": float(parse[1]), "bound_s": float(bound[1]), "rss_mib": usage.ru_maxrss / 1024.0, "wall_s": wall}
+    return {"parse_s": float(parse[1]), "bound_s": float(bound[1]), "rss_mib": rss_kib / 1024.0, "wall_s": wall}
 
 
 def build(ctx, raw, dims, merge: bool, out, where):
@@ -104,6 +108,8 @@ def measure_case(ctx, name, gen_args, dims, runs_per_cell):
 
 
 def run(ctx) -> dict:
+    if not os.access("/usr/bin/time", os.X_OK):
+        raise common.Skip("/usr/bin/time (GNU time) is not installed: POV-Ray's peak memory cannot be read")
     q = ctx.quick
     sizes = [measure_case(ctx, f"porous {e}x{e}x{Z}", ["porous", SOLID, 1, 8], (e, e, Z), 1) for e in SIZES[q]]
     same, edge = {c["dims"][0]: c for c in sizes}, SWEEP_EDGE[q]

@@ -210,9 +210,24 @@ def _table(data):
                             "verdict"], rows)
 
 
+def _reliability(data):
+    """RELIABILITY.md's form: counts, frames written against what every rank sent, peak RSS against bound."""
+    rows = []
+    for v in data["variants"]:
+        s = v["settings"]
+        how = ("steady server" if v["name"] == "steady" else
+               f"slow server, stopped {s['SLOW_STALL']} s every {s['SLOW_EVERY']} s")
+        lost = "none" if not v["dropped"] else "only frames the ranks dropped (their queue was full)"
+        rows.append([how, f"{v['produced']} / {v['sent']} / {v['dropped']}", f"{v['written']} ({v['expected_written']})",
+                     f"{common.sig(v['rss_max'], 3)} MiB ({common.sig(v['bound_observed'], 3)} MiB)",
+                     "all checks hold", lost])
+    return common.md_table(["run", "rank-frames produced / sent / dropped", "frames written (every rank sent)",
+                            "server RSS peak (bound)", "result", "frames lost"], rows)
+
+
 def blocks(data):
     steady = data["variants"][0]
-    return {"table": _table(data),
+    return {"table": _table(data), "reliability": _reliability(data),
             "steady": (f"{data['ranks']} ranks × {data['frames']} frames: server RSS at most {steady['rss_max']} MiB "
                        f"(bound {common.sig(steady['bound_observed'])} MiB), {steady['dropped']} frames dropped, "
                        f"{steady['written']} of {data['frames']} frames written")}
