@@ -218,6 +218,11 @@ def _wire_table(data):
                             "select+encode ms / u8 memcpy ms (1 block)"], rows)
 
 
+def _range(lo, hi, digits=2):
+    a, b = common.sig(lo, digits), common.sig(hi, digits)
+    return a if a == b else f"{a}-{b}"
+
+
 def _cases(data):
     """Every case once: the sizes, the sweep's other fractions, the sparse geometry."""
     out = list(data["sizes"])
@@ -247,17 +252,16 @@ def section(data):
         "",
         common.md_table(HEAD, [_row(c) for c in _cases(data)]), "",
         f"**Where merging pays: everywhere an opaque CellField is drawn.** Merged boxes are "
-        f"{common.sig(min(c['per_cell']['objects'] / c['merged']['objects'] for c in sizes), 2)}-"
-        f"{common.sig(max(c['per_cell']['objects'] / c['merged']['objects'] for c in sizes), 2)}× fewer objects at {100 * data['solid']:.0f} % "
+        f"{_range(min(c['per_cell']['objects'] / c['merged']['objects'] for c in sizes), max(c['per_cell']['objects'] / c['merged']['objects'] for c in sizes))}× fewer objects at {100 * data['solid']:.0f} % "
         f"solid ({common.sig(min(red), 2)}× at {100 * fr[red.index(min(red))]:.0f} % to {common.sig(max(red), 2)}× at "
-        f"{100 * fr[red.index(max(red))]:.0f} % solid), and POV-Ray parses them {common.sig(min(speed), 2)}-"
-        f"{common.sig(max(speed), 2)}× faster in {common.sig(min(mem), 2)}-{common.sig(max(mem), 2)}× less memory; "
+        f"{100 * fr[red.index(max(red))]:.0f} % solid), and POV-Ray parses them {_range(min(speed), max(speed))}× "
+        f"faster in {_range(min(mem), max(mem))}× less memory; "
         f"at {big['name']} one box per cell takes {common.fmt_spread(big['per_cell']['parse_s'])} s and "
         f"{common.sig(big['per_cell']['rss_mib']['median'] / 1024, 2)} GiB against "
         f"{common.fmt_spread(big['merged']['parse_s'])} s and {common.sig(big['merged']['rss_mib']['median'], 2)} MiB.",
         (f"The difference passes a second of parse per frame from {pays['name']} on; below that both are "
          "interactive." if pays else "Below a second of parse per frame both ways are interactive at these sizes."),
-        f"Building the merged include takes the server {common.sig(min(build), 2)}-{common.sig(max(build), 2)}× the time of "
+        f"Building the merged include takes the server {_range(min(build), max(build))}× the time of "
         "one box per cell (in its writer pool, off the solver): "
         f"{'merging saves text to write' if max(build) < 1 else 'the merge costs more than the text it saves'}. "
         "Transparent or refracting vis types keep one box per cell (docs/SCENE.md).",

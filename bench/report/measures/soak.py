@@ -181,13 +181,18 @@ def run(ctx) -> dict:
 
 # ------------------------------------------------------------------------------------------------ output
 
+def _label(v):
+    s = v["settings"]
+    return v["name"] if "SLOW_STALL" not in s else f"slow, stopped {s['SLOW_STALL']} s every {s['SLOW_EVERY']} s"
+
+
 def plots(data, env, out):
     fig, ax = common.figure(f"Soak, {data['ranks']} ranks x {data['frames']} frames: resident set over time",
                             "seconds since the ranks started", "VmRSS (MiB)")
     colors = ["C0", "C1", "C2", "C3"]
     for v, c in zip(data["variants"], colors):
-        ax.plot([t for t, _ in v["server_rss"]], [m for _, m in v["server_rss"]], "-", color=c, label=f"server, {v['name']}")
-        ax.plot([t for t, _ in v["rank_rss"]], [m for _, m in v["rank_rss"]], ":", color=c, label=f"rank 0, {v['name']}")
+        ax.plot([t for t, _ in v["server_rss"]], [m for _, m in v["server_rss"]], "-", color=c, label=f"server, {_label(v)}")
+        ax.plot([t for t, _ in v["rank_rss"]], [m for _, m in v["rank_rss"]], ":", color=c, label=f"rank 0, {_label(v)}")
         ax.axhline(v["bound_observed"], color=c, lw=0.8, ls="--", alpha=0.6)
         for a, b in v["stalls"]:
             ax.axvspan(a, b, color=c, alpha=0.06)
@@ -200,9 +205,7 @@ def plots(data, env, out):
 def _table(data):
     rows = []
     for v in data["variants"]:
-        s = v["settings"]
-        how = v["name"] + (f" (stopped {s['SLOW_STALL']} s every {s['SLOW_EVERY']} s)" if "SLOW_STALL" in s else "")
-        rows.append([how, f"{v['wall_s']} s ({v['loop_s']} s)", v["produced"], v["sent"], v["dropped"], v["written"],
+        rows.append([_label(v), f"{v['wall_s']} s ({v['loop_s']} s)", v["produced"], v["sent"], v["dropped"], v["written"],
                      v["discarded"], f"{v['rss_min']} / {v['rss_median']} / {v['rss_max']}",
                      f"{common.sig(v['bound_observed'])} / {common.sig(v['bound_static'])}", v["rank_rss_max"], "PASS"])
     return common.md_table(["run", "wall (time loop)", "produced", "sent", "dropped", "written", "discarded",
@@ -214,9 +217,7 @@ def _reliability(data):
     """RELIABILITY.md's form: counts, frames written against what every rank sent, peak RSS against bound."""
     rows = []
     for v in data["variants"]:
-        s = v["settings"]
-        how = ("steady server" if v["name"] == "steady" else
-               f"slow server, stopped {s['SLOW_STALL']} s every {s['SLOW_EVERY']} s")
+        how = _label(v).replace("steady", "steady server").replace("slow,", "slow server,")
         lost = "none" if not v["dropped"] else "only frames the ranks dropped (their queue was full)"
         rows.append([how, f"{v['produced']} / {v['sent']} / {v['dropped']}", f"{v['written']} ({v['expected_written']})",
                      f"{common.sig(v['rss_max'], 3)} MiB ({common.sig(v['bound_observed'], 3)} MiB)",
@@ -248,7 +249,7 @@ def section(data):
     ]
     if slow:
         out.append("Slow server: the ranks dropped " + ", ".join(
-            f"{v['dropped']} of {v['produced']} ({v['name']})" for v in slow) +
+            f"{v['dropped']} of {v['produced']} ({_label(v)})" for v in slow) +
             "; every frame every rank sent whole was written, and the RSS stayed within the bound "
             f"(at most {max(v['rss_max'] for v in slow)} MiB).")
     return "\n".join(out)
