@@ -273,3 +273,25 @@ def section(data):
         "every 32 frames); an unchanged frame sends only a header per CellField, flag and block.",
     ]
     return "\n".join(out)
+
+
+def targets(data):
+    big = data["sizes"][-1]
+    m, p = big["merged"], big["per_cell"]
+    objs = p["objects"] / m["objects"]
+    parse = p["parse_s"]["median"] / m["parse_s"]["median"]
+    mem = p["rss_mib"]["median"] / m["rss_mib"]["median"]
+    porous = [r for r in data["wire"] if r["geometry"] == "porous"]
+    worst = max((r["wire_bytes"] + r["header_bytes"]) / r["u8_bytes"] for r in porous)
+    others = ", ".join(
+        f"{g} 1/{common.sig(min(r['u8_bytes'] / (r['wire_bytes'] + r['header_bytes']) for r in data['wire'] if r['geometry'] == g))}"
+        for g in dict.fromkeys(r["geometry"] for r in data["wire"]) if g != "porous")
+    return [(f"CellFields: ≥ 20× fewer objects, POV-Ray parse and peak memory ≥ 10× lower than one box per cell "
+             f"(porous, {100 * data['solid']:.0f} % solid)",
+             f"{big['name']}: {common.sig(objs, 2)}× fewer objects; parse {common.fmt_spread(m['parse_s'])} s against "
+             f"{common.fmt_spread(p['parse_s'])} s; {common.sig(m['rss_mib']['median'])} against "
+             f"{common.sig(p['rss_mib']['median'])} MiB",
+             "met" if objs >= 20 and parse >= 10 and mem >= 10 else "not met"),
+            (f"CellField masks ≤ 1/8 of a u8 flag field on the wire (porous medium, {data['wire_dims']})",
+             f"porous 1/{common.sig(1 / worst)} at worst over 1-64 blocks; {others}",
+             "met" if worst <= 1 / 8 else "not met")]

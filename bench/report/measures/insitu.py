@@ -160,8 +160,20 @@ def _table(data):
                             "in situ / stream", "without fsync / stream"], rows)
 
 
+def _readme(data):
+    rows = data["rows"]
+    st = [r["stream_ms"]["median"] for r in rows]
+    ins = [r["insitu_ms"]["median"] for r in rows]
+    fs = [(r["df3_fsync_ms"]["median"] + r["inc_fsync_ms"]["median"]) / r["insitu_ms"]["median"] for r in rows]
+    rng = lambda v, d=2: common.sig(min(v), d) if common.sig(min(v), d) == common.sig(max(v), d) else f"{common.sig(min(v), d)}-{common.sig(max(v), d)}"
+    return (f"A canal frame streamed costs the solver {rng(st)} ms (the slowest of {' or '.join(str(r['ranks']) for r in rows)} "
+            f"ranks); written in situ as the report's module does (each rank quantizes and writes its files, flushed) "
+            f"it costs {rng(ins)} ms, {rng([r['ratio']['median'] for r in rows], 2)}× as much, "
+            f"{100 * min(fs):.0f}-{100 * max(fs):.0f} % of it waiting for the disk.")
+
+
 def blocks(data):
-    return {"table": _table(data)}
+    return {"table": _table(data), "readme": _readme(data)}
 
 
 def section(data):
@@ -186,3 +198,15 @@ def section(data):
         f"{common.sig(rows[-1]['insitu_ms']['median'] / rows[0]['insitu_ms']['median'], 2)}× one rank's. A module that skips fsync "
         "still pays the writes (last column), and the page cache writes them back later on the same node.",
     ])
+
+
+TARGET = 20   # streaming at least this many times cheaper for the solver than writing in situ
+
+
+def targets(data):
+    rows = data["rows"]
+    res = "; ".join(f"{r['ranks']} rank{'s' if r['ranks'] > 1 else ''}: **{common.fmt_spread(r['ratio'], 2)}**" for r in rows)
+    every = all(r["ratio"]["min"] >= TARGET for r in rows)
+    met = all(r["ratio"]["median"] >= TARGET for r in rows)
+    return [(f"streaming ≥ {TARGET}× cheaper for the solver than writing in situ (canal, per frame, slowest rank)",
+             res, "met in every run" if every else ("met (median)" if met else "not met"))]

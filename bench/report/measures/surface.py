@@ -265,3 +265,14 @@ def section(data):
         f"The server sustains {common.fmt_spread(s['frames_per_s'])} frames/s on a {s['n']}³ dam with "
         f"{s['writers']} writers; frames beyond that wait in the writer queue and then push back on the ranks.",
     ])
+
+
+def targets(data):
+    one = [r for r in data["band"] if r["blocks"] == 1]
+    eight = [r for r in data["band"] if r["blocks"] == 8]
+    s = data["stage"]
+    res = (f"band 1/{common.sig(one[0]['ratio'])} ({one[0]['n']}³) to 1/{common.sig(one[-1]['ratio'])} ({one[-1]['n']}³) "
+           "of the dense bytes" + (f", 1/{common.sig(eight[0]['ratio'])} in 2x2x2 blocks" if eight else "") +
+           f"; the server sustains **{common.fmt_spread(s['frames_per_s'])} frames/s** of {s['n']}³ ({s['writers']} writers)")
+    return [("free surface: the band against the dense fill levels on the wire; the server's frame rate on a dam",
+             res, "measured")]
