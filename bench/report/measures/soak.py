@@ -72,12 +72,13 @@ def _rank0(root: int):
         if not d.name.isdigit():
             continue
         try:
-            if d.joinpath("comm").read_text().strip() != "soak_driver":
+            # Only our own soak.sh's ranks: no other process's environment is read.
+            if d.joinpath("comm").read_text().strip() != "soak_driver" or not _descends(int(d.name), root):
                 continue
             env = d.joinpath("environ").read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"OMPI_COMM_WORLD_RANK=0" in env and _descends(int(d.name), root):
+        if b"OMPI_COMM_WORLD_RANK=0" in env:
             return int(d.name)
     return None
 
