@@ -35,7 +35,27 @@ def run(ctx) -> dict:
                       "gvalues_s": common.spread([b["q_Gvps"] for b in bs]),
                       "memcpy_gbs": common.spread([b["memcpy_GBps"] for b in bs]),
                       "x_memcpy": common.spread([b["x_memcpy"] for b in bs])})
-    return {"cases": cases, "target": TARGET}
+    return {"cases": cases, "target": TARGET, "cli": _cli(ctx)}
+
+
+def _cli(ctx) -> list:
+    """`povstream df3` as a user runs it, a raw float32 file in and a df3 out, against `povstream --help`
+    (process start-up and command-line parsing): what the command costs beyond starting a program."""
+    import numpy as np
+    rng = np.random.default_rng(7)
+    cases = {}
+    for n in (64, 256):
+        raw = ctx.tmp / f"u{n}.raw"
+        (rng.random(n ** 3, dtype=np.float32) * 4 - 1).astype("<f4").tofile(raw)
+        for p in (1, 4):
+            cases[f"df3 {n}³ p{p}"] = [ctx.bin / "povstream", "df3", "--in", raw, "--dims", f"{n},{n},{n}", "--type",
+                                      "f32", "--range=-1..3", "--precision", p, "--out", ctx.tmp / f"u{n}p{p}.df3"]
+    cases["povstream --help"] = [ctx.bin / "povstream", "--help"]
+    times = {k: [] for k in cases}
+    for name, _ in common.interleaved(list(cases), 3 * ctx.repeats, seed=3):
+        t, _ = ctx.time(cases[name])
+        times[name].append(t)
+    return [{"command": k, "seconds": common.spread(v)} for k, v in times.items()]
 
 
 def _input(case: str) -> str:
@@ -71,7 +91,9 @@ def blocks(data):
     met = sum(c["x_memcpy"]["median"] >= data["target"] for c in data["cases"])
     summary = (f"{met} of {len(data['cases'])} cases at or above {data['target']}× memcpy (median); slowest "
                f"{worst['case']} at {common.fmt_spread(worst['x_memcpy'])}")
-    return {"table": table, "target": summary}
+    cli = common.md_table(["command", "time per run"],
+                          [[f"`{c['command']}`", common.fmt_spread(c["seconds"], scale=1000, unit=" ms")] for c in data["cli"]])
+    return {"table": table, "target": summary, "cli": cli}
 
 
 def targets(data):
@@ -93,6 +115,8 @@ def section(data):
         "of the input run in the same loop; the error is the largest |decode(code) − v| over the values inside "
         "the range.", "",
         blocks(data)["table"], "",
+        "`povstream df3` on a raw float32 file of uniform values, against starting the program:", "",
+        blocks(data)["cli"], "",
         f"**Reading.** On the 256³ volumes the quantizer runs at {ratio(big)}× a memcpy of its input (it reads "
         f"once and writes p bytes per value); on the cache-resident 64³ volume at {ratio(small)}×. "
         + ("The largest error equals the bound on every 256³ input, so the bound is tight; "
