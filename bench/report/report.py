@@ -265,6 +265,22 @@ def _is_spread(x) -> bool:
     return isinstance(x, dict) and {"median", "min", "max", "n"} <= set(x)
 
 
+def _identity(old: list, new: list):
+    """A key naming each entry of both lists uniquely (a case's name), if there is one."""
+    for key in ("case", "name", "command", "target", "variant", "label", "size", "cells", "ranks", "bytes", "n"):
+        ok = True
+        for lst in (old, new):
+            if not lst or not all(isinstance(e, dict) and key in e and isinstance(e[key], (str, int)) for e in lst):
+                ok = False
+                break
+            if len({e[key] for e in lst}) != len(lst):
+                ok = False
+                break
+        if ok:
+            return key
+    return None
+
+
 def compare(old, new, path="") -> tuple[list, list, int]:
     """Walks two results alike. Returns (timed figures whose new median lies outside the committed min..max,
     exact figures that changed, how many figures were compared). Keys only one side has are not compared
@@ -280,10 +296,18 @@ def compare(old, new, path="") -> tuple[list, list, int]:
         for k in old.keys() & new.keys():
             o, c, m = compare(old[k], new[k], f"{path}.{k}" if path else k)
             outside += o; changed += c; n += m
-    elif isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
-        for i, (a, b) in enumerate(zip(old, new)):
-            o, c, m = compare(a, b, f"{path}[{i}]")
-            outside += o; changed += c; n += m
+    elif isinstance(old, list) and isinstance(new, list):
+        key = _identity(old, new)
+        if key:  # cases matched by name: a quick run measures a subset of them
+            olds = {e[key]: e for e in old}
+            for e in new:
+                if e[key] in olds:
+                    o, c, m = compare(olds[e[key]], e, f"{path}[{e[key]}]")
+                    outside += o; changed += c; n += m
+        elif len(old) == len(new):
+            for i, (a, b) in enumerate(zip(old, new)):
+                o, c, m = compare(a, b, f"{path}[{i}]")
+                outside += o; changed += c; n += m
     elif isinstance(old, (int, float)) and isinstance(new, (int, float)) and not isinstance(old, bool):
         n = 1
         if abs(old - new) > 1e-9 * max(abs(old), abs(new), 1e-300):
