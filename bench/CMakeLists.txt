@@ -114,3 +114,8 @@ add_subdirectory(soak)
 # Not Google Benchmark: a serial solver whose server goes away or stalls (bench_server_gone.sh, §14).
 add_executable(server_gone_driver server_gone_driver.cpp)
 target_link_libraries(server_gone_driver PRIVATE povstream::adaptor)
+
+# Not Google Benchmark: the solver of the report's DensField measures (bench/report/measures/densfield.py,
+# isosurface.py): streams a float64 volume (a solver's dump, an analytic field) through the adaptor (MPI).
+add_executable(bench_field_source field_source.cpp)
+target_link_libraries(bench_field_source PRIVATE povstream::adaptor MPI::MPI_C)
