@@ -119,3 +119,7 @@ target_link_libraries(server_gone_driver PRIVATE povstream::adaptor)
 # isosurface.py): streams a float64 volume (a solver's dump, an analytic field) through the adaptor (MPI).
 add_executable(bench_field_source field_source.cpp)
 target_link_libraries(bench_field_source PRIVATE povstream::adaptor MPI::MPI_C)
+if(POVSTREAM_BUILD_TESTS)
+  add_test(NAME bench.field_source.ships_the_volume
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/field_source_test.sh $<TARGET_FILE_DIR:povstream>)
+endif()

@@ -554,7 +554,9 @@ def reading(data) -> str:
         r = min(good, key=lambda r: (r["df3_bytes"], r["bytes"]))
         out.append(f"- **For a measurement by eye ({f}):** p = {r['precision']}, interpolation {r['interpolation']}, "
                    f"{_e(r['between_max'])} of the range between centres (the best that does not wrap: {_e(best)}), "
-                   f"{r['df3_bytes']} df3 bytes per frame.")
+                   f"{r['df3_bytes']} df3 bytes per frame"
+                   + (", if the values keep clear of the top of the `range` (interpolation 2 wraps there)"
+                      if r["interpolation"] == 2 and w else "") + ".")
     return "\n".join(out)
 
 

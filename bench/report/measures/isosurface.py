@@ -10,7 +10,6 @@ and the exact surface (the first root of y - s(x, z) on the ray), in cells.
 """
 from __future__ import annotations
 
-import shutil
 import time
 
 import numpy as np
@@ -120,24 +119,27 @@ def run(ctx) -> dict:
     extra = (f"  resource {{ file {work / 'iso.inc'}; append; }}\n"
              "  PovVisType { id 6; texture pigment{ rgbt 1.0 }; no_shadow; hollow; }\n")
     configs = [(p, i) for p in df.PRECISIONS for i in df.INTERPOLATIONS]
+    # One server run per setting (its time is the DensField measure's); the renders are then repeated on
+    # the kept outputs, interleaved over the settings.
+    outs, results = {}, {}
+    for p, i in configs:
+        key = f"iso-p{p}-i{i}"
+        s = df.stream(ctx, ctx.tmp / key, df.densfield_prm(box, lo, hi, p, i, cam, extra), raw, case["dims"], 2)
+        outs[(p, i)] = s
+        hit, t, _ = trace_probe(ctx, s["out"], s["last"], start, d, key)
+        e = np.abs(t - exact)[hit]
+        results[(p, i)] = {
+            "precision": p, "interpolation": i, "rays": RAYS, "hits": int(hit.sum()),
+            "max": float(e.max()) if e.size else None, "rms": float(np.sqrt(np.mean(e ** 2))) if e.size else None,
+            "median": float(np.median(e)) if e.size else None}
     timing = {k: {"parse": [], "trace": []} for k in configs}
-    results = {}
     for (p, i), r in common.interleaved(configs, ctx.repeats, seed=9):
         key = f"iso-p{p}-i{i}"
-        prm = df.densfield_prm(box, lo, hi, p, i, cam, extra)
-        s = df.stream(ctx, ctx.tmp / f"{key}-r{r}", prm, raw, case["dims"], 2)
+        s = outs[(p, i)]
         log = df.povray(ctx, s["out"], "Cam0.pov", s["last"], df.RENDER_SIZE, threads=1, what=key)
         timing[(p, i)]["parse"].append(df.pov_seconds(log, "Parse"))
         timing[(p, i)]["trace"].append(df.pov_seconds(log, "Trace"))
-        if (p, i) not in results:
-            hit, t, _ = trace_probe(ctx, s["out"], s["last"], start, d, key)
-            e = np.abs(t - exact)[hit]
-            results[(p, i)] = {
-                "precision": p, "interpolation": i, "rays": RAYS, "hits": int(hit.sum()),
-                "max": float(e.max()) if e.size else None, "rms": float(np.sqrt(np.mean(e ** 2))) if e.size else None,
-                "median": float(np.median(e)) if e.size else None}
         ctx.note(f"{key} run {r + 1}: parse {timing[(p, i)]['parse'][-1]:.3f} s, trace {timing[(p, i)]['trace'][-1]:.3f} s")
-        shutil.rmtree(ctx.tmp / f"{key}-r{r}", ignore_errors=True)
     rows = []
     for k in configs:
         row = dict(results[k])
