@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
   if (argc == 9 && std::string(argv[7]) == "--go") go = argv[8];
   if (argc != 7 && go.empty()) {
     if (rank == 0)
-      std::fprintf(stderr, "usage: mpiexec -n R bench_field_source FILE.prm RAW NX NY NZ FRAMES [--go FILE]\n");
+      std::fprintf(stderr,
+                   "usage: mpiexec -n R bench_field_source FILE.prm RAW NX NY NZ FRAMES [--go FILE]\n");
     MPI_Finalize();
     return 2;
   }
@@ -62,8 +63,8 @@ int main(int argc, char** argv) {
     std::ifstream in(argv[2], std::ios::binary);
     in.read(reinterpret_cast<char*>(all.data()), std::streamsize(cells * sizeof(double)));
     if (!in || in.peek() != std::char_traits<char>::eof()) {
-      std::fprintf(stderr, "bench_field_source rank %d: %s: not %zu float64 values (%d x %d x %d)\n", rank, argv[2],
-                   cells, N[0], N[1], N[2]);
+      std::fprintf(stderr, "bench_field_source rank %d: %s: not %zu float64 values (%d x %d x %d)\n", rank,
+                   argv[2], cells, N[0], N[1], N[2]);
       MPI_Finalize();
       return 2;
     }
@@ -114,14 +115,15 @@ int main(int argc, char** argv) {
                        sum[5] = {};
     MPI_Reduce(mine, sum, 5, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
     if (rank == 0) {
-      std::printf("bytes_per_frame %llu\nframes produced %llu sent %llu delivered %llu dropped %llu\n", sum[0],
-                  sum[1], sum[2], sum[3], sum[4]);
+      std::printf("bytes_per_frame %llu\nframes produced %llu sent %llu delivered %llu dropped %llu\n",
+                  sum[0], sum[1], sum[2], sum[3], sum[4]);
       const unsigned long long want = static_cast<unsigned long long>(frames) * size;
       if (sum[1] != want || sum[2] != want || sum[3] != want || sum[4] != 0) {
-        std::fprintf(stderr,
-                     "bench_field_source: %llu of %llu frames (all ranks) delivered, %llu dropped: the run is "
-                     "not complete\n",
-                     sum[3], want, sum[4]);
+        std::fprintf(
+            stderr,
+            "bench_field_source: %llu of %llu frames (all ranks) delivered, %llu dropped: the run is "
+            "not complete\n",
+            sum[3], want, sum[4]);
         rc = 1;
       }
     }
