@@ -526,7 +526,7 @@ def reading(data) -> str:
                           for f in FIELDS if any(r["field"] == f for r in w))
         out.append(f"- **Interpolation 2 wraps around** ({which}; largest error {_e(max(r['between_max'] for r in w))} "
                    "of the range): where POV-Ray's tricubic overshoots the top of the df3's values, the pattern's "
-                   "value wraps to near 0 (POV-Ray takes pattern values modulo 1). A DensField whose values reach "
+                   "value wraps to near 0 (POV-Ray returns a pattern value above 1 modulo 1). A DensField whose values reach "
                    "the upper end of its `range` shows dark spots and false isosurface sheets with "
                    "`interpolation 2`; interpolation 1 never leaves the range.")
     for f in FIELDS:
