@@ -375,7 +375,7 @@ def run(ctx) -> dict:
     return {"rows": rows, "frames_timed": frames - 1, "ranks": RANKS, "canal_steps": CANAL_STEPS,
             "shear_n": SHEAR_N, "delta": DELTA, "probes": PROBES, "render_size": list(RENDER_SIZE),
             "box_cells": cells, "ranges": {c["name"]: list(c["range"]) for c in cases},
-            "values": {c["name"]: list(field_range(c)) for c in cases}, "seconds": round(wall, 1)}
+            "values": {c["name"]: list(field_range(c)) for c in cases}}
 
 
 # ------------------------------------------------------------------------------------------------ output

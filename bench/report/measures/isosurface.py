@@ -149,7 +149,7 @@ def run(ctx) -> dict:
     wall = time.monotonic() - t0
     ctx.note(f"isosurface: {wall:.1f} s")
     return {"rows": rows, "max_gradient": grad, "rays": RAYS, "shear_n": df.SHEAR_N, "delta": df.DELTA,
-            "render_size": list(df.RENDER_SIZE), "seconds": round(wall, 1)}
+            "render_size": list(df.RENDER_SIZE)}
 
 
 def plots(data, env, out):
