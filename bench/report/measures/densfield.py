@@ -354,7 +354,7 @@ def run(ctx) -> dict:
                     " probe is wrong")
             df3 = s["out"] / "dat" / f"DensField0_{s['last']}.df3"
             results[(name, p, i)] = {
-                "field": name, "precision": p, "interpolation": i, "bytes": s["bytes"],
+                "case": f"{name} p{p} i{i}", "field": name, "precision": p, "interpolation": i, "bytes": s["bytes"],
                 "df3_bytes": df3.stat().st_size, "range": [lo, hi],
                 "centre_max": float(ec.max()), "centre_rms": float(np.sqrt(np.mean(ec ** 2))),
                 "between_max": float(eb.max()), "between_rms": float(np.sqrt(np.mean(eb ** 2)))}

@@ -129,7 +129,7 @@ def run(ctx) -> dict:
         hit, t, _ = trace_probe(ctx, s["out"], s["last"], start, d, key)
         e = np.abs(t - exact)[hit]
         results[(p, i)] = {
-            "precision": p, "interpolation": i, "rays": RAYS, "hits": int(hit.sum()),
+            "case": f"p{p} i{i}", "precision": p, "interpolation": i, "rays": RAYS, "hits": int(hit.sum()),
             "max": float(e.max()) if e.size else None, "rms": float(np.sqrt(np.mean(e ** 2))) if e.size else None,
             "median": float(np.median(e)) if e.size else None}
     timing = {k: {"parse": [], "trace": []} for k in configs}
