@@ -10,6 +10,7 @@ MEASURES = [
     "simplify",      # the mesh simplified within a distance bound: triangles, error, POV-Ray's parse time
     "surface",       # free surfaces: band bytes against dense bytes, volume error against the fill-level sum
     "cells",         # CellFields: objects, parse time and memory, merged against one box per cell
+    "objects",       # rigid objects: the adaptor per object, the Objects stage per frame, POV-Ray's parse time
     # how cost grows
     "adaptor",       # the adaptor's time per frame against the bytes shipped, with a memcpy line
     "ingest",        # ingest MB/s against frame size: raw ZeroMQ, the server, adaptor to server end to end
@@ -18,6 +19,7 @@ MEASURES = [
     "assembly",      # frame assembly against rank count and frame bytes
     "insitu",        # the solver's cost per frame: streamed against written in situ
     "soak",          # the soak's RSS over time
+    "render",        # povray processes against Slurm jobs; the live preview against a full picture
     "fuzz",          # the fuzz targets' executions
     "walberla",      # a waLBerla app: povstream's share of the run against waLBerla's VTK output
 ]
