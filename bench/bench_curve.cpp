@@ -37,9 +37,18 @@ namespace {
 
 constexpr std::array<int, 3> kDomain{128, 128, 64};
 
+// A key pair that a parameter file can hold: Z85 text may contain "//" or "/*", which the parameter file
+// refuses inside a quoted string (waLBerla would cut the line there), so such a pair is drawn again, as
+// `povstream keygen` does. Both keys are checked: this benchmark writes the client's secret key inline too.
+bool writable(const std::string& key) {
+  return key.find("//") == std::string::npos && key.find("/*") == std::string::npos;
+}
 struct Keys {
   std::string pub, sec;
-  Keys() { std::tie(pub, sec) = povstream::server::new_key_pair(); }
+  Keys() {
+    do std::tie(pub, sec) = povstream::server::new_key_pair();
+    while (!writable(pub) || !writable(sec));
+  }
 };
 
 povstream::config::CellBox patch_box(std::size_t n_bytes) {

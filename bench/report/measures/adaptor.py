@@ -142,7 +142,23 @@ def blocks(data):
          "adaptor / memcpy (medians)", "adaptor / memcpy (means)", "adaptor / memcpy of read bytes (means)",
          "frame / step %"], rows)
     out["target"] = _target_sentence(data)
+    out["readme"] = _readme(data)
     return out
+
+
+def _readme(data):
+    """README's sentence: what a frame costs the solver in a time loop, and a small one back to back."""
+    s = data["loop"].get("f64/dens_whole")
+    small = data["back_to_back"].get("f64/dens_slice")
+    if not s:
+        return "The adaptor's cost per frame was not measured in lbm-mini's loop."
+    text = (f"A frame of a 64³ block's density ({common.fmt_bytes(s['shipped_bytes'])} of float64) costs the solver "
+            f"{common.fmt_spread(s['adaptor_med_us'])} µs in lbm-mini's time loop, "
+            f"{common.fmt_spread(s['x_memcpy_med'], 2)}× a memcpy of its bytes and "
+            f"{common.fmt_spread(s['step_share'], 2)} % of a time step (medians over frames, min..max over runs)")
+    if small:
+        text += f"; a one-plane frame ({common.fmt_bytes(small['shipped_bytes'])}) {common.fmt_spread(small['adaptor_us'])} µs back to back"
+    return text + "."
 
 
 def _target_sentence(data):
@@ -188,3 +204,14 @@ def section(data):
                "(headers, pool, hand-over) is small beside its copy. ")
             + f"Writing every step costs {common.fmt_spread(s['step_share'])} % of an LBM step of the block.")
     return "\n".join(lines)
+
+
+def targets(data):
+    s = data["loop"].get("f64/dens_whole")
+    if not s:
+        return []
+    r = s["x_memcpy_med"]
+    return [(f"adaptor ≤ {data['target']}× a memcpy of the shipped bytes in lbm-mini's loop (f64 whole 64³ block, "
+             "median frame)", f"**{common.fmt_spread(r, 2)}** (means: {common.fmt_spread(s['x_memcpy'], 2)})",
+             "met in every run" if r["max"] <= data["target"] else
+             ("met (median)" if r["median"] <= data["target"] else "not met"))]

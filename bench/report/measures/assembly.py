@@ -22,6 +22,7 @@ def run(ctx):
         s["ranks"] = int(reps[0]["ranks"])
         s["frame_bytes"] = int(round(reps[0]["frame_KiB"] * 1024))
         s["frames_per_batch"] = int(reps[0]["frames_per_batch"])
+        s["case"] = f"{common.fmt_bytes(s['frame_bytes'])} from {s['ranks']} ranks"
         cases.append(s)
     cases.sort(key=lambda s: (s["frame_bytes"], s["ranks"]))
     return {"cases": cases}

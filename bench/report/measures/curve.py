@@ -22,6 +22,7 @@ def run(ctx):
         if s["drops"]["max"] or s["lost"]["max"]:
             raise common.MeasureError(f"{name}: frames dropped, rejected, discarded or refused")
         s["frame_bytes"] = int(name.split("/")[2])
+        s["case"] = common.fmt_bytes(s["frame_bytes"])
         sizes.append(s)
     sizes.sort(key=lambda s: s["frame_bytes"])
     return {"sizes": sizes}

@@ -23,6 +23,7 @@ def run(ctx):
         if s["drops"]["max"] or s["lost"]["max"]:
             raise common.MeasureError(f"{name}: frames dropped, rejected or discarded")
         s["frame_bytes"] = int(name.split("/")[2])
+        s["case"] = common.fmt_bytes(s["frame_bytes"])
         sizes.append(s)
     sizes.sort(key=lambda s: s["frame_bytes"])
     return {"sizes": sizes, "target": TARGET}
@@ -74,3 +75,11 @@ def section(data):
         f"{common.fmt_spread(first['x_adaptor'])} and {common.fmt_spread(last['x_adaptor'])} × raw there, "
         "bounded by its copy on the same two cores as the server, which is not the server's limit.",
     ])
+
+
+def targets(data):
+    res = "; ".join(f"{common.fmt_bytes(s['frame_bytes'])}: **{common.fmt_spread(s['x_raw'], 2)}**" for s in data["sizes"])
+    every = all(s["x_raw"]["min"] >= data["target"] for s in data["sizes"])
+    met = all(s["x_raw"]["median"] >= data["target"] for s in data["sizes"])
+    return [(f"server ingest ≥ {data['target']}× raw ZeroMQ DEALER/ROUTER (frames of 4 KiB to 1 MiB)", res,
+             "met in every run" if every else ("met (median)" if met else "not met"))]

@@ -130,8 +130,14 @@ def blocks(data):
             lost = "..".join(str(v) for v in sorted({min(c["dropped"]), max(c["dropped"])}))
             rows.append([s, policy, common.fmt_spread(c["mean_ms"]), common.fmt_spread(c["p99_ms"]),
                          common.fmt_spread(c["max_ms"]), f"{lost} of {c['frames']}", common.fmt_spread(c["close_s"])])
+    c = data["cases"]
+    faults = [c[f"drop/{s}"]["mean_ms"]["median"] for s in ("none", "killed", "stalled")]
+    readme = (f"{common.sig(min(faults))}..{common.sig(max(faults))} ms on average in queue policy `drop` "
+              f"({common.fmt_spread(c['drop/healthy']['mean_ms'])} ms with a healthy server; policy `block` waits "
+              f"at most `block_timeout` for room)")
     return {"table": common.md_table(["scenario", "policy", "mean ms", "99th pct ms", "max ms", "frames dropped",
-                                      "close s"], rows)}
+                                      "close s"], rows),
+            "readme": readme}
 
 
 def section(data):
