@@ -154,7 +154,7 @@ def _readme(data):
         return "The adaptor's cost per frame was not measured in lbm-mini's loop."
     text = (f"A frame of a 64³ block's density ({common.fmt_bytes(s['shipped_bytes'])} of float64) costs the solver "
             f"{common.fmt_spread(s['adaptor_med_us'])} µs in lbm-mini's time loop, "
-            f"{common.fmt_spread(s['x_memcpy_med'], 2)}× a memcpy of its bytes and "
+            f"{common.fmt_spread(s['x_memcpy_med'])}× a memcpy of its bytes and "
             f"{common.fmt_spread(s['step_share'], 2)} % of a time step (medians over frames, min..max over runs)")
     if small:
         text += f"; a one-plane frame ({common.fmt_bytes(small['shipped_bytes'])}) {common.fmt_spread(small['adaptor_us'])} µs back to back"
@@ -212,6 +212,6 @@ def targets(data):
         return []
     r = s["x_memcpy_med"]
     return [(f"adaptor ≤ {data['target']}× a memcpy of the shipped bytes in lbm-mini's loop (f64 whole 64³ block, "
-             "median frame)", f"**{common.fmt_spread(r, 2)}** (means: {common.fmt_spread(s['x_memcpy'], 2)})",
+             "median frame)", f"**{common.fmt_spread(r)}** (means: {common.fmt_spread(s['x_memcpy'])})",
              "met in every run" if r["max"] <= data["target"] else
              ("met (median)" if r["median"] <= data["target"] else "not met"))]
