@@ -1,7 +1,11 @@
 // Marching cubes throughput: povstream::mesh::extract against VTK's vtkFlyingEdges3D (when built with
 // VTK) on the same float32 volumes, both with vertex normals; and the zero-area triangles each emits on
 // values exactly at the threshold. Prints markdown tables (docs/BENCHMARKS.md, section "Meshing").
-//   bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid] [--raw FILE]
+//   bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid] [--raw FILE] [--json]
+//   bench_mesh --vtk-inc IN.raw OUT.inc --sizes N [--threads 1]
+// --json: one JSON object per mesher, size and field (every timed run), for bench/report/measures/mesh.py.
+// --vtk-inc: the whole process a VTK user runs (raw float32 N^3 in, vtkFlyingEdges3D, a %g mesh2 out),
+// to time as a process against `povstream mesh`.
 // Times are of the whole extraction (ours: into a povstream::mesh::Mesh; VTK: Update() into a
 // vtkPolyData): the best and the median wall time of --reps runs after one untimed run, the meshers taking
 // turns; and the process CPU time, which a loaded machine disturbs less than the wall time.
@@ -14,6 +18,7 @@
 #include <cstring>
 #include <functional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -56,6 +61,17 @@ struct Row {
   std::vector<double> wall, cpu;
   std::size_t vertices = 0, triangles = 0;
 };
+
+void print_json(const Row& r) {
+  std::printf("{\"field\": \"%s\", \"mesher\": \"%s\", \"n\": %d, \"threads\": %d, \"triangles\": %zu, "
+              "\"vertices\": %zu, \"wall\": [",
+              r.field.c_str(), r.tool.c_str(), r.n, r.threads, r.triangles, r.vertices);
+  for (std::size_t i = 0; i < r.wall.size(); ++i) std::printf("%s%.6g", i ? ", " : "", r.wall[i]);
+  std::printf("], \"cpu\": [");
+  for (std::size_t i = 0; i < r.cpu.size(); ++i) std::printf("%s%.6g", i ? ", " : "", r.cpu[i]);
+  std::printf("]}\n");
+  std::fflush(stdout);
+}
 
 void print(const Row& r) {
   const double voxels = double(r.n) * r.n * r.n;
@@ -110,6 +126,9 @@ int main(int argc, char** argv) {
   int reps = 3, threads = 2;
   std::string only;  // --field sphere|gyroid: one field only
   std::string raw;   // --raw FILE: write the field (of the first size) as raw float32 and stop
+  std::string vtk_in, vtk_out;  // --vtk-inc IN OUT
+  bool json = false;
+  bool threads_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc)
@@ -121,10 +140,15 @@ int main(int argc, char** argv) {
     else if (a == "--field" && i + 1 < argc)
       only = argv[++i];
     else if (a == "--threads" && i + 1 < argc)
-      threads = std::max(1, std::atoi(argv[++i]));
+      threads = std::max(1, std::atoi(argv[++i])), threads_given = true;
+    else if (a == "--json")
+      json = true;
+    else if (a == "--vtk-inc" && i + 2 < argc)
+      vtk_in = argv[++i], vtk_out = argv[++i];
     else {
       std::fprintf(stderr,
-                   "usage: bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid] [--raw FILE]\n");
+                   "usage: bench_mesh [--sizes 128,256] [--reps 3] [--threads 2] [--field sphere|gyroid] [--raw FILE] "
+                   "[--json]\n       bench_mesh --vtk-inc IN.raw OUT.inc --sizes N [--threads 1]\n");
       return 2;
     }
   }
@@ -138,6 +162,35 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  if (!vtk_in.empty()) {
+#ifdef POVSTREAM_HAVE_VTK
+    const int n = sizes.at(0);
+    std::vector<float> v(std::size_t(n) * n * n);
+    FILE* f = std::fopen(vtk_in.c_str(), "rb");
+    if (!f || std::fread(v.data(), sizeof(float), v.size(), f) != v.size()) {
+      std::fprintf(stderr, "bench_mesh: %s: cannot read %d^3 float32 values\n", vtk_in.c_str(), n);
+      return 1;
+    }
+    std::fclose(f);
+    try {
+      const auto r = bench::vtk_mesh2_file(v.data(), {n, n, n}, 0.0, threads_given ? threads : 1, vtk_out.c_str());
+      std::printf("%s: %zu vertices, %zu triangles (VTK %s vtkFlyingEdges3D, %%g writer)\n", vtk_out.c_str(),
+                  r.vertices, r.triangles, bench::vtk_version());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_mesh: %s\n", e.what());
+      return 1;
+    }
+    return 0;
+#else
+    std::fprintf(stderr, "bench_mesh: --vtk-inc: built without VTK (install libvtk9-dev and reconfigure)\n");
+    return 1;
+#endif
+  }
+  if (json) {
+#ifndef POVSTREAM_HAVE_VTK
+    std::fprintf(stderr, "bench_mesh: note: built without VTK: no vtkFlyingEdges3D rows\n");
+#endif
+  } else {
 #ifdef POVSTREAM_HAVE_VTK
   std::printf("Reference: VTK %s vtkFlyingEdges3D, ComputeNormals on.\n\n", bench::vtk_version());
 #else
@@ -147,6 +200,7 @@ int main(int argc, char** argv) {
       "| field | volume | mesher | threads | best ms | median ms | CPU ms (best) | Mvoxel/s | Mtriangles/s | "
       "triangles | vertices |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  }
   for (int n : sizes) {
     const struct {
       const char* name;
@@ -172,9 +226,10 @@ int main(int argc, char** argv) {
 #endif
           ours(r, f.values, 0.0, rep > 0);
         }
-      for (const auto& r : rows) print(r);
+      for (const auto& r : rows) json ? print_json(r) : print(r);
     }
   }
+  if (json) return 0;
   // Values exactly at the threshold.
   const int n = 64;
   const auto ball = bench::exact_iso_ball(n, 20);

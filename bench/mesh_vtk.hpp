@@ -15,4 +15,11 @@ VtkResult vtk_flying_edges(const float* values, std::array<int, 3> dims, double 
                            int threads);
 const char* vtk_version();
 
+// The whole process a VTK user runs: vtkFlyingEdges3D (normals on, `threads` threads) on the volume, then
+// the mesh written as a POV-Ray mesh2 with plain fprintf("%g") (vertices and normals <x, z, y>, one per
+// line, no indentation). Returns the counts; seconds is the whole of it. Throws std::runtime_error when
+// the file cannot be written.
+VtkResult vtk_mesh2_file(const float* values, std::array<int, 3> dims, double iso, int threads,
+                         const char* path);
+
 }  // namespace povstream::bench

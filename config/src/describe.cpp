@@ -152,6 +152,9 @@ void describe_freesurface(Writer& w, const FreeSurfaceSpec& f) {
           "glyphs: surface points (fill level 0.5) with their normals as small cones (no "
           "smoothsurface), per frame dat/FreeSurface_<frame>.inc");
   w.row("vis type", f.povvistype ? num(*f.povvistype) : "(default: a light blue texture)");
+  if (f.smoothsurface)
+    w.row("digits", f.digits ? num(*f.digits) + " decimals of the mesh's coordinates and normals"
+                             : "(default: the mesher's)");
 }
 
 void describe_vistype(Writer& w, const VisType& v) {

@@ -132,7 +132,7 @@ const Vocabulary kDensField{
     "DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
 const Vocabulary kCellField{"CellField", {"x", "y", "z", "field", "merge"}, {"flag"}};
 const Vocabulary kCellFlag{"flag", {"value", "povvistype", "wireframe"}, {}};
-const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface"}, {}};
+const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface", "digits"}, {}};
 
 // Evaluation errors know the value but not the key; prefix the key so the message stands alone.
 template <class F>
@@ -441,6 +441,11 @@ FreeSurfaceSpec freesurface(const Block& b, const Domain& d, const Key*& vistype
     // Outside (0, 1) every fill level is on one side: there would never be a surface.
     if (!(iso > 0 && iso < 1)) bad_value(*k, "a fill level strictly between 0 and 1 (e.g. 0.5)");
     s.smoothsurface = iso;
+  }
+  if (const Key* k = b.find_key("digits")) {
+    const int n = integer(*k, d);
+    if (n < 1 || n > 9) bad_value(*k, "1 to 9 decimals for the mesh's coordinates (cells) and normals");
+    s.digits = n;
   }
   return s;
 }

@@ -51,6 +51,19 @@ mesh::Mesh mesh_file(const std::string& path, const std::array<int, 3>& dims, co
   return mesh::extract(v, o);
 }
 
+// The mesh2 text written block by block, atomically: the text of a large mesh (hundreds of MB) is never
+// held whole in memory. Returns the bytes written.
+std::size_t write_include(const std::string& path, const mesh::Mesh& m, int digits) {
+  std::size_t bytes = 0;
+  scene::AtomicFile file(path);
+  mesh::write_mesh2(m, {}, digits, [&](std::string_view block) {
+    file.write(block.data(), block.size());
+    bytes += block.size();
+  });
+  file.commit();
+  return bytes;
+}
+
 }  // namespace
 
 Command add_mesh(CLI::App& app) {
@@ -62,6 +75,7 @@ Command add_mesh(CLI::App& app) {
       "Inside is value > ISO; NaN and Inf are gas; the volume's outside is gas, so the mesh is closed.\n"
       "A volume with no surface writes an empty file (no mesh2: POV-Ray rejects an empty one).");
   struct Opts {
+    int digits = mesh::kDefaultDigits;
     std::string in, out, dims, type = "f32", normals = "gradient";
     double iso = 0.5;
     int threads = 1;
@@ -73,6 +87,12 @@ Command add_mesh(CLI::App& app) {
   sub->add_option("--iso", o->iso, "threshold: inside is value > ISO (finite)")->capture_default_str();
   sub->add_option("--normals", o->normals, "vertex normals: gradient (3x3x3 Sobel) or none")
       ->check(CLI::IsMember({"gradient", "none"}))
+      ->capture_default_str();
+  sub->add_option("--digits", o->digits,
+                  "decimals of vertex coordinates (cell units) and normals: a rounding error of at most "
+                  "0.5*10^-DIGITS cell; the default keeps it well below marching cubes' own (about h^2/8R, "
+                  "R the surface's radius of curvature in cells)")
+      ->check(int_range(1, mesh::kMaxDigits))
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "worker threads (the mesh is the same for any number)")
       ->check(int_range(1, kMaxWorkers))
@@ -100,17 +120,14 @@ Command add_mesh(CLI::App& app) {
             opt.threads = o->threads;
             const auto m = type == scene::ValueType::Float32 ? mesh_file<float>(o->in, dims, opt)
                                                              : mesh_file<double>(o->in, dims, opt);
-            const auto text = mesh::mesh2_sdl(m);
-            if (const auto parent = fs::path(o->out).parent_path(); !parent.empty())
-              fs::create_directories(parent);
-            scene::write_file_atomic(o->out, text.data(), text.size());
+            const std::size_t bytes = write_include(o->out, m, o->digits);
             if (m.empty())
               std::printf(
                   "%s: no surface (no sample above %g): no mesh2 written; %llu non-finite samples as gas\n",
                   o->out.c_str(), o->iso, static_cast<unsigned long long>(m.non_finite_samples));
             else
               std::printf("%s: %zu vertices, %zu triangles, %zu bytes; %llu non-finite samples as gas\n",
-                          o->out.c_str(), m.vertices.size(), m.triangles.size(), text.size(),
+                          o->out.c_str(), m.vertices.size(), m.triangles.size(), bytes,
                           static_cast<unsigned long long>(m.non_finite_samples));
             return kExitOk;
           }};

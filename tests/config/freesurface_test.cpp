@@ -40,6 +40,19 @@ TEST(FreeSurface, WithoutSmoothsurfaceItIsGlyphModeAtHalf) {
   EXPECT_FALSE(c.freesurface->povvistype.has_value());
 }
 
+TEST(FreeSurface, DigitsSetTheMeshDecimals) {
+  EXPECT_FALSE(load("povray { }\nfreesurface { smoothsurface 0.5; }").freesurface->digits.has_value());
+  const auto c = load("povray { }\nfreesurface { smoothsurface 0.5; Digits 3; }");
+  EXPECT_EQ(c.freesurface->digits, 3);
+  EXPECT_TRUE(c.warnings.empty());
+  auto e = load_error("povray { }\nfreesurface {\n  digits 0;\n}");
+  EXPECT_EQ(at(e), "3:10");
+  EXPECT_EQ(e.message(),
+            "in 'digits': expected 1 to 9 decimals for the mesh's coordinates (cells) and normals, found '0'");
+  e = load_error("povray { }\nfreesurface { digits 10; }");
+  EXPECT_EQ(e.where().line, 2);
+}
+
 TEST(FreeSurface, ErrorsNameThePlace) {
   auto e = load_error("povray { }\nfreesurface {\n  smoothsurface 1.5;\n}");
   EXPECT_EQ(at(e), "3:17");

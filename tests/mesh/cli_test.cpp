@@ -71,6 +71,20 @@ TEST_F(MeshCli, WritesTheSameBytesAsTheLibraryForF32AndF64) {
   EXPECT_EQ(slurp(dir_ / "n.inc").find("normal_vectors"), std::string::npos);
 }
 
+TEST_F(MeshCli, DigitsSetTheDecimalsWrittenAndTheDefaultIsTheLibrarys) {
+  const std::array<int, 3> d{21, 17, 13};
+  const auto fill = test::sphere_fill(d, {10.2, 8.9, 6.1}, 5.5);
+  raw("d.raw", fill);
+  ASSERT_EQ(run("--in d.raw --dims 21,17,13 --type f64 --digits 2 --out two.inc"), 0) << out_;
+  ASSERT_EQ(run("--in d.raw --dims 21,17,13 --type f64 --digits 9 --out nine.inc"), 0) << out_;
+  const auto m = extract(test::view(fill, d), {});
+  EXPECT_EQ(slurp(dir_ / "two.inc"), mesh2_sdl(m, {}, 2));
+  EXPECT_EQ(slurp(dir_ / "nine.inc"), mesh2_sdl(m, {}, 9));
+  EXPECT_LT(fs::file_size(dir_ / "two.inc"), fs::file_size(dir_ / "nine.inc"));
+  ASSERT_EQ(run("--help"), 0);
+  EXPECT_NE(out_.find("--digits"), std::string::npos) << out_;
+}
+
 TEST_F(MeshCli, EmptyVolumeWritesAnEmptyFileAndSaysSo) {
   raw("z.raw", std::vector<float>(8 * 8 * 8, 0.0f));
   ASSERT_EQ(run("--in z.raw --dims 8,8,8 --out z.inc"), 0) << out_;
@@ -105,6 +119,8 @@ TEST_F(MeshCli, UsageErrorsExitTwoAndNameTheCause) {
       {"--in v.raw --dims 4,4,4 --iso inf --out o.inc", "--iso"},
       {"--in v.raw --dims 4,4,4 --normals sobel --out o.inc", "--normals"},
       {"--in v.raw --dims 4,4,4 --threads 0 --out o.inc", "--threads"},
+      {"--in v.raw --dims 4,4,4 --digits 0 --out o.inc", "--digits"},
+      {"--in v.raw --dims 4,4,4 --digits 10 --out o.inc", "--digits"},
       {"--in missing.raw --dims 4,4,4 --out o.inc", "missing.raw does not exist"},
       {"--in adir --dims 4,4,4 --out o.inc", "is a directory"},
       {"--in v.raw --dims 4,4,4 --out adir", "adir is a directory"},

@@ -3,10 +3,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "check.hpp"
 #include "fields.hpp"
@@ -31,6 +35,76 @@ fs::path scratch(const std::string& name) {
   return dir;
 }
 
+// v with `digits` decimals, trailing zeros (and a bare point) dropped: what the writer is to produce.
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  std::string s = buf;
+  if (s.find('.') != std::string::npos) {
+    while (s.back() == '0') s.pop_back();
+    if (s.back() == '.') s.pop_back();
+  }
+  return s == "-0" ? "0" : s;
+}
+
+// The numbers of the text's vertex_vectors or normal_vectors list, as written.
+std::vector<std::string> numbers_of(const std::string& text, const std::string& list) {
+  const auto begin = text.find(list + " {");
+  const auto end = text.find('}', begin);
+  std::vector<std::string> out;
+  std::string cur;
+  bool in = false;
+  for (auto i = text.find(",", begin); i < end; ++i) {
+    const char c = text[i];
+    if (c == '<') in = true, cur.clear();
+    else if (in && (c == ',' || c == '>')) {
+      out.push_back(cur);
+      cur.clear();
+      if (c == '>') in = false;
+    } else if (in)
+      cur += c;
+  }
+  return out;
+}
+
+TEST(Mesh2Sdl, DigitsRoundEveryCoordinateAndNormalToThatManyDecimals) {
+  const int n = 12;
+  const auto fill = test::sphere_fill({n, n, n}, {6.13, 5.71, 6.02}, 3.7);
+  const auto m = extract(view(fill, {n, n, n}), {});
+  ASSERT_FALSE(m.empty());
+  for (int digits : {1, 2, 3, 4, 6, 9}) {
+    const auto text = mesh2_sdl(m, {}, digits);
+    const auto v = numbers_of(text, "vertex_vectors");
+    const auto nv = numbers_of(text, "normal_vectors");
+    ASSERT_EQ(v.size(), 3 * m.vertices.size()) << digits;
+    ASSERT_EQ(nv.size(), 3 * m.normals.size()) << digits;
+    const int order[3] = {0, 2, 1};  // POV-Ray's <x, z, y>
+    // Within half a unit of the last decimal (the product v * 10^digits rounds once more: a value a hair
+    // from a half may go either way), at most `digits` decimals, no trailing zero, no "-0".
+    const double half = 0.5 * std::pow(10.0, -digits) * (1 + 1e-9);
+    auto well_formed = [digits](const std::string& s) {
+      const auto point = s.find('.');
+      if (s == "-0") return false;
+      if (point == std::string::npos) return true;
+      return s.size() - point - 1 <= std::size_t(digits) && s.back() != '0' && s.back() != '.';
+    };
+    for (std::size_t i = 0; i < m.vertices.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const std::string& sv = v[3 * i + k];
+        const std::string& sn = nv[3 * i + k];
+        EXPECT_TRUE(well_formed(sv)) << sv;
+        EXPECT_TRUE(well_formed(sn)) << sn;
+        EXPECT_LE(std::abs(std::stod(sv) - m.vertices[i][order[k]]), half) << digits << ": " << sv;
+        EXPECT_LE(std::abs(std::stod(sn) - m.normals[i][order[k]]), half) << digits << ": " << sn;
+      }
+  }
+  // Fewer digits, fewer bytes; the default is kDefaultDigits.
+  EXPECT_LT(mesh2_sdl(m, {}, 2).size(), mesh2_sdl(m, {}, 6).size());
+  EXPECT_EQ(mesh2_sdl(m), mesh2_sdl(m, {}, kDefaultDigits));
+  EXPECT_THROW(mesh2_sdl(m, {}, 0), std::invalid_argument);
+  EXPECT_THROW(mesh2_sdl(m, {}, kMaxDigits + 1), std::invalid_argument);
+}
+
 TEST(Mesh2Sdl, EmptyMeshWritesNothingAtAll) {
   EXPECT_EQ(mesh2_sdl(Mesh{}), "");
   EXPECT_EQ(mesh2_sdl(Mesh{}, "texture { T }"), "");
@@ -48,12 +122,11 @@ TEST(Mesh2Sdl, DropletLayoutSwapsYAndZAndPlacesModifiersLast) {
   EXPECT_NE(text.find("  inside_vector <0.3119, 0.5417, 0.7806>\n"), std::string::npos);
   EXPECT_NE(text.find("  texture { Water }\ninterior { ior 1.33 }\n}\n"), std::string::npos);
   EXPECT_EQ(text.substr(text.size() - 2), "}\n");
-  // The first vertex: solver (x, y, z) written <x, z, y>.
+  // The first vertex: solver (x, y, z) written <x, z, y>, kDefaultDigits decimals, one per line.
   const auto& p = m.vertices[0];
-  std::ostringstream expect;
-  expect << "<" << float(p[0]) << "," << float(p[2]) << "," << float(p[1]) << ">";
-  EXPECT_NE(text.find("    6,\n    " + expect.str() + ",\n"), std::string::npos) << expect.str() << "\n"
-                                                                                 << text;
+  const std::string expect = "<" + fixed(p[0], kDefaultDigits) + "," + fixed(p[2], kDefaultDigits) + "," +
+                             fixed(p[1], kDefaultDigits) + ">";
+  EXPECT_NE(text.find("    6,\n" + expect + ",\n"), std::string::npos) << expect << "\n" << text;
   // Every vertex is near the droplet, in POV-Ray order: z (solver) about 9.5 second.
   EXPECT_NE(text.find("<1.5,9.5,5>"), std::string::npos) << text;
 }

@@ -231,7 +231,8 @@ void SurfaceStage::write(const RunConfig& run, const CompleteFrame& frame, const
   const std::string text = fs.glyphs()
                                ? scene::freesurface_glyphs_inc(frame.frame, fs.iso(), m.vertices, m.normals)
                                : scene::freesurface_mesh_inc(frame.frame, fs.iso(), m.triangles.size(),
-                                                             m.vertices.size(), mesh::mesh2_sdl(m));
+                                                             m.vertices.size(),
+                                                             mesh::mesh2_sdl(m, {}, fs.digits.value_or(mesh::kDefaultDigits)));
   write_text(out_dir, scene::freesurface_frame_path(frame.frame), text, w);
 }
 

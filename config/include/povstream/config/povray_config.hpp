@@ -112,12 +112,16 @@ std::uint64_t resolve_flag(const CellFlagSpec& f, const std::string& flag_field,
 // u32" (256 and up) or "u32" (65536 and up). A flag field of a narrower type never has those bits.
 const char* flag_types_that_hold(std::uint32_t value);
 
-// The solver's top-level `freesurface { povvistype N; smoothsurface ISO; }` block (report Listing 12). With
+// The solver's top-level `freesurface { povvistype N; smoothsurface ISO; digits N; }` block (report Listing 12;
+// digits is povstream's). With
 // `smoothsurface` the free surface is one welded triangle mesh at that fill level; without it, glyph mode:
 // the surface's points drawn with their normals as small cones (at fill level 0.5).
 struct FreeSurfaceSpec {
   std::optional<int> povvistype;        // PovVisType id of the surface (mesh) or of its glyphs
   std::optional<double> smoothsurface;  // the iso level, 0 < ISO < 1; none: glyph mode
+  // povstream's `digits N`: decimals of the mesh2's vertex coordinates (cells) and normals, 1..9; none:
+  // povstream::mesh::kDefaultDigits. Fewer digits, a smaller include (POV-Ray's parse hardly changes).
+  std::optional<int> digits;
   bool glyphs() const { return !smoothsurface; }
   double iso() const { return smoothsurface.value_or(0.5); }  // what inside (liquid) means: fill > iso
   SourceLocation where;

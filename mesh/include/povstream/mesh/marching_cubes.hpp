@@ -13,6 +13,7 @@
 // values exactly equal to iso give neither coincident vertices nor zero-area triangles.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -61,10 +62,25 @@ Mesh extract(const VolumeView<T>& volume, const ExtractOptions& options);
 extern template Mesh extract<float>(const VolumeView<float>&, const ExtractOptions&);
 extern template Mesh extract<double>(const VolumeView<double>&, const ExtractOptions&);
 
+// The decimals mesh2_sdl writes by default for vertex coordinates (cell units) and normal components:
+// a rounding error of at most 0.5e-4 cell per coordinate, well below marching cubes' own (h^2/8R, 1.2e-3
+// cell on a sphere of radius 100 cells; docs/REPORT.md, "Marching cubes", measures digits against error,
+// bytes and POV-Ray's parse time). POV-Ray keeps mesh vertices in single precision: beyond about 5
+// decimals at coordinates in the hundreds, more digits change nothing it holds.
+inline constexpr int kDefaultDigits = 4;
+inline constexpr int kMaxDigits = 9;
+
 // POV-Ray text: `mesh2 { vertex_vectors {...} normal_vectors {...} face_indices {...} inside_vector <...> }`
 // with POV-Ray's <x, z, y>; nothing at all for an empty mesh (the caller writes no object). `modifiers`
-// (the vis type's texture/interior/...) go inside the mesh2 before its closing brace.
-std::string mesh2_sdl(const Mesh& mesh, std::string_view modifiers = {});
+// (the vis type's texture/interior/...) go inside the mesh2 before its closing brace. Coordinates and
+// normal components are rounded to `digits` decimals (1..kMaxDigits, else std::invalid_argument), trailing
+// zeros dropped; one vector or triangle per line.
+std::string mesh2_sdl(const Mesh& mesh, std::string_view modifiers = {}, int digits = kDefaultDigits);
+
+// The same text handed to `sink` in blocks of up to ~128 KiB, in order (a file written this way never
+// holds the whole text in memory). Nothing for an empty mesh.
+using Mesh2Sink = std::function<void(std::string_view)>;
+void write_mesh2(const Mesh& mesh, std::string_view modifiers, int digits, const Mesh2Sink& sink);
 
 // The inside_vector mesh2_sdl writes (POV-Ray frame): not parallel to any axis or cube diagonal, so the
 // inside test's ray does not run along the grid-aligned edges of the mesh.
