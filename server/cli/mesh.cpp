@@ -1,4 +1,9 @@
 // `povstream mesh`: a raw volume -> the mesh2 the server's FreeSurface stage writes for it.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -42,13 +47,42 @@ std::vector<T> read_raw(const std::string& path, std::size_t count) {
   return v;
 }
 
+// A file mapped read-only. Meshing the mapping instead of a copy: zeroing and filling a buffer of the
+// volume (64 MB for 256^3 float32) was half of `povstream mesh`'s time on a 256^3 sphere.
+class Mapped {
+ public:
+  Mapped(const std::string& path, std::size_t size) : size_(size) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw std::runtime_error(path + ": cannot open: " + std::strerror(errno));
+    data_ = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    const int err = errno;
+    ::close(fd);
+    if (data_ == MAP_FAILED) throw std::runtime_error(path + ": cannot map: " + std::strerror(err));
+  }
+  Mapped(const Mapped&) = delete;
+  Mapped& operator=(const Mapped&) = delete;
+  ~Mapped() { ::munmap(data_, size_); }
+  const void* data() const { return data_; }
+
+ private:
+  void* data_ = nullptr;
+  std::size_t size_;
+};
+
 template <class T>
 mesh::Mesh mesh_file(const std::string& path, const std::array<int, 3>& dims, const mesh::ExtractOptions& o) {
-  const auto values = read_raw<T>(path, std::size_t(dims[0]) * dims[1] * dims[2]);
+  const std::size_t count = std::size_t(dims[0]) * dims[1] * dims[2];
   mesh::VolumeView<T> v;
-  v.values = values.data();
   v.dims = dims;
+#if __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  const Mapped file(path, count * sizeof(T));  // the caller checked the file's size
+  v.values = static_cast<const T*>(file.data());
   return mesh::extract(v, o);
+#else
+  const auto values = read_raw<T>(path, count);
+  v.values = values.data();
+  return mesh::extract(v, o);
+#endif
 }
 
 // The mesh2 text written block by block, atomically: the text of a large mesh (hundreds of MB) is never

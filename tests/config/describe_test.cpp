@@ -183,6 +183,10 @@ TEST(Describe, FreeSurfaceBlockWithItsMode) {
                        "(smoothsurface), per frame dat/FreeSurface_<frame>.inc"))
       << f;
   EXPECT_TRUE(has_line(f, "  vis type     2")) << f;
+  EXPECT_TRUE(has_line(f, "  digits       (default: the mesher's)")) << f;
+  const auto d = ParameterFile::parse("povray { }\nfreesurface { smoothsurface 0.5; digits 3; }\n", "d.prm");
+  EXPECT_TRUE(has_line(describe(d, load_povray(d, cube(50)), cube(50)),
+                       "  digits       3 decimals of the mesh's coordinates and normals"));
   const auto pov = ParameterFile::parse("povray { }\nFreeSurface { }\n", "g.prm");
   const std::string g = describe(pov, load_povray(pov, cube(50)), cube(50));
   EXPECT_NE(
