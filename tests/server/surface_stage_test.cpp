@@ -337,6 +337,21 @@ TEST(SurfaceStage, OneTwoFourAndEightRanksWriteTheSameMeshAsPovstreamMesh) {
   fs::remove_all(dir);
 }
 
+// The freesurface block's `digits` sets the decimals of the frame's mesh2, as `povstream mesh --digits`.
+TEST(SurfaceStage, DigitsKeySetsTheMeshDecimals) {
+  const auto f = dam(11.2);
+  std::string prm = kMeshPrm;
+  prm.replace(prm.find("smoothsurface 0.5;"), 18, "smoothsurface 0.5; digits 2;");
+  const fs::path out = temp("digits");
+  serve(prm, {}, {f}, 2, out);
+  if (HasFatalFailure()) return;
+  const std::string inc = slurp(out / "dat/FreeSurface_0.inc");
+  const auto m = dense_mesh(f, 0.5);
+  EXPECT_TRUE(mesh2_of(inc) == mesh::mesh2_sdl(m, {}, 2)) << mesh2_of(inc).substr(0, 300);
+  EXPECT_FALSE(mesh2_of(inc) == mesh::mesh2_sdl(m)) << "digits 2 wrote the default's text";
+  fs::remove_all(out);
+}
+
 TEST(SurfaceStage, RefusesWhatItCannotUseWithAReason) {
   povstream::server::RunConfig run;
   run.domain.cells = kDomain;
