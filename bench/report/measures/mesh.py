@@ -502,7 +502,9 @@ def section(data) -> str:
         f"{common.sig(dr[('sphere', d0)]['round_max_normal_deg'], 2)}° at most, against a gradient normal error of "
         f"{common.sig(dr[('gyroid', d0)]['mesh_rms_normal_deg'], 2)}° RMS on the gyroid "
         f"(the exact SDF sphere's gradient normals are closer still, "
-        f"{common.sig(dr[('sphere', d0)]['mesh_rms_normal_deg'], 2)}° RMS, below that rounding).",
+        f"{common.sig(dr[('sphere', d0)]['mesh_rms_normal_deg'], 2)}° RMS, below that rounding). At "
+        f"{_digits_word(ds[-1])} the rounding is still {common.sig(dr[('sphere', ds[-1])]['round_max'], 2)} cell: the "
+        "single precision POV-Ray keeps vertices in, not the text, sets the floor.",
         f"- **Default.** {d0} digits" + (
             f": the fewest whose rounding is at most {data['well_below']} of marching cubes' own error on both "
             f"volumes (from this data: {chosen})." if chosen == d0 else
