@@ -1,4 +1,5 @@
-// docs/BENCHMARKS.md §12: what CURVE (encryption and authentication, serve --key) costs against plaintext
+// docs/BENCHMARKS.md, "CURVE against plaintext" (make report ONLY=curve): what CURVE (encryption and
+// authentication, serve --key) costs against plaintext
 // on the ingest path, at 4 KiB, 64 KiB and 1 MiB messages.
 //
 // Everything runs in this process over tcp://127.0.0.1, one batch of M frames at a time, four rows in an

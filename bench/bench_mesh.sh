@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The meshing tables of docs/BENCHMARKS.md (section 7): povstream::mesh against VTK's vtkFlyingEdges3D
+# The meshing tables of docs/BENCHMARKS.md ("Marching cubes"; make report ONLY=mesh): povstream::mesh
+# against VTK's vtkFlyingEdges3D
 # (when bench_mesh was built with VTK: POVSTREAM_WITH_VTK=1 deploy/install-deps.sh, then reconfigure), and
 # the accuracy tables.
 #

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# BENCHMARKS.md §14: what a frame costs the solver with a healthy server, with none, with one killed
+# docs/BENCHMARKS.md, "Server gone or stalled" (make report ONLY=stall): what a frame costs the solver
+# with a healthy server, with none, with one killed
 # (SIGKILL) or stalled (SIGSTOP) mid-run, in policy drop and policy block; and how long close takes.
 #   bench/bench_server_gone.sh [BUILD_DIR] [FRAMES] [PERIOD_MS]
 # A serial solver (bench/server_gone_driver.cpp) puts one 64^3 float field (1 MiB) every PERIOD_MS; the

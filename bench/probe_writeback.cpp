@@ -1,4 +1,5 @@
-// The machine facts behind bench_adaptor's write-back step (docs/BENCHMARKS.md §1), as a plain program:
+// The machine facts behind bench_adaptor's write-back step (docs/BENCHMARKS.md, "The adaptor"), as a plain
+// program:
 //   1. a 2 MiB streaming-store copy run right after a 2 MiB memcpy pays for writing that memcpy's dirty
 //      lines back; after a memcpy whose lines were written back (clwb) it does not;
 //   2. clwb also evicts here: a small memcpy into a written-back buffer loses its L1/L2 hits, a large one

@@ -1,4 +1,5 @@
-// BENCHMARKS.md §14: the solver's cost per frame when the server is gone or stalled. A serial solver of
+// docs/BENCHMARKS.md, "Server gone or stalled": the solver's cost per frame when the server is gone or
+// stalled. A serial solver of
 // one 64^3 float field (1 MiB per frame through a whole-domain DensField) that calls the adaptor every
 // `period` and prints, per frame, the wall time of its adaptor calls (begin_frame, put_field, end_frame),
 // whether the frame was dropped and whether the server was alive; then how long close took.
