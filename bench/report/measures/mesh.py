@@ -512,3 +512,28 @@ def section(data) -> str:
             f"own error on both volumes) gives {chosen}."),
     ]
     return "\n".join(lines)
+
+
+def targets(data):
+    rows = []
+    proc = {p["volume"]: p for p in data["process"]}
+    if proc:
+        met = all(p["speedup_wall"]["median"] >= data["target"] for p in proc.values())
+        result = "; ".join(f"{v} {data['n']}³ **{common.fmt_spread(p['speedup_wall'], 3)}×**" for v, p in proc.items())
+        rows.append((f"the whole `povstream mesh` process (raw volume in, mesh2 include out, one core) ≥ "
+                     f"{data['target']}× vtkFlyingEdges3D plus a `%g` mesh2 writer", result, "met" if met else "not met"))
+    largest = max(c["cells"] for c in data["cells"])
+    parts = []
+    ok = True
+    for field in sorted({c["field"] for c in data["cells"]}):
+        ours = [c for c in data["cells"] if c["field"] == field and c["cells"] == largest and c["threads"] == 1]
+        by = {c["mesher"]: c for c in ours}
+        if "povstream::mesh" in by and "vtkFlyingEdges3D" in by:
+            ratio = by["vtkFlyingEdges3D"]["wall"]["median"] / by["povstream::mesh"]["wall"]["median"]
+            ok = ok and ratio >= data["target"]
+            parts.append(f"{field} **{common.sig(ratio, 3)}×**")
+    if parts:
+        n = round(largest ** (1 / 3))
+        rows.append((f"marching cubes alone ≥ {data['target']}× vtkFlyingEdges3D, one thread, {n}³ (ratio of medians)",
+                     "; ".join(parts), "met" if ok else "not met"))
+    return rows
