@@ -4,6 +4,7 @@
 #   bench_adaptor   adaptor time per frame vs memcpy of the shipped bytes
 #   bench_solver_frame  the same inside lbm-mini's time loop (every frame follows a real LBM step)
 #   bench_ingest    server ingest rate vs raw ZeroMQ DEALER/ROUTER of the same messages
+#   bench_assembly  the server's assembly of a frame against the rank count and the frame's bytes
 #   bench_curve     CURVE against plaintext: server ingest and adaptor->server, the adaptor's cost per frame
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
 #   bench_objects   rigid objects: adaptor per object, Objects stage per frame
@@ -40,6 +41,11 @@ add_executable(probe_writeback probe_writeback.cpp)
 add_executable(bench_ingest bench_ingest.cpp)
 target_link_libraries(bench_ingest PRIVATE povstream_bench_common povstream::server povstream::adaptor
                                            povstream::proto cppzmq spdlog::spdlog)
+
+# The server's assembly of a frame from 1 to 64 simulated ranks, against the frame's bytes (make report).
+add_executable(bench_assembly bench_assembly.cpp)
+target_link_libraries(bench_assembly PRIVATE povstream_bench_common povstream::server povstream::proto cppzmq
+                                             spdlog::spdlog)
 
 # CURVE against plaintext on the ingest path (docs/BENCHMARKS.md §12).
 add_executable(bench_curve bench_curve.cpp)
@@ -116,3 +122,12 @@ add_subdirectory(soak)
 # Not Google Benchmark: a serial solver whose server goes away or stalls (bench_server_gone.sh, §14).
 add_executable(server_gone_driver server_gone_driver.cpp)
 target_link_libraries(server_gone_driver PRIVATE povstream::adaptor)
+
+# Not Google Benchmark: the solver of the report's DensField measures (bench/report/measures/densfield.py,
+# isosurface.py): streams a float64 volume (a solver's dump, an analytic field) through the adaptor (MPI).
+add_executable(bench_field_source field_source.cpp)
+target_link_libraries(bench_field_source PRIVATE povstream::adaptor MPI::MPI_C)
+if(POVSTREAM_BUILD_TESTS)
+  add_test(NAME bench.field_source.ships_the_volume
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/field_source_test.sh $<TARGET_FILE_DIR:povstream>)
+endif()

@@ -6,6 +6,7 @@ A measure module (measures/<name>.py) defines
     plots(data, env, out) -> [(png_name, caption)]   draws into out/ with figure()/save() below
     blocks(data) -> {key: markdown}   the doc blocks <!-- report:<name>.<key> --> ... <!-- /report:<name>.<key> -->
     section(data) -> markdown         the REPORT.md section body after the plots: a short reading
+    targets(data) -> [(target, result, verdict)]   optional: rows of BENCHMARKS.md's targets table
 and is registered in measures/__init__.py. Everything a block or a section says is computed from `data`,
 so the docs change only when the committed results do.
 """
@@ -157,8 +158,12 @@ def machine() -> dict:
                 mem_gib = round(int(line.split()[1]) / (1 << 20))
     except OSError:
         pass
+    try:
+        cxx = "GCC " + subprocess.run(["c++", "-dumpfullversion"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        cxx = "unknown compiler"
     return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": mem_gib, "kernel": platform.release(),
-            "system": _os_release()}
+            "system": _os_release(), "compiler": cxx}
 
 
 def _os_release() -> str:

@@ -1,4 +1,9 @@
 // `povstream mesh`: a raw volume -> the mesh2 the server's FreeSurface stage writes for it.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -43,13 +48,55 @@ std::vector<T> read_raw(const std::string& path, std::size_t count) {
   return v;
 }
 
+// A file mapped read-only. Meshing the mapping instead of a copy: zeroing and filling a buffer of the
+// volume (64 MB for 256^3 float32) was half of `povstream mesh`'s time on a 256^3 sphere.
+class Mapped {
+ public:
+  Mapped(const std::string& path, std::size_t size) : size_(size) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw std::runtime_error(path + ": cannot open: " + std::strerror(errno));
+    data_ = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    const int err = errno;
+    ::close(fd);
+    if (data_ == MAP_FAILED) throw std::runtime_error(path + ": cannot map: " + std::strerror(err));
+  }
+  Mapped(const Mapped&) = delete;
+  Mapped& operator=(const Mapped&) = delete;
+  ~Mapped() { ::munmap(data_, size_); }
+  const void* data() const { return data_; }
+
+ private:
+  void* data_ = nullptr;
+  std::size_t size_;
+};
+
 template <class T>
 mesh::Mesh mesh_file(const std::string& path, const std::array<int, 3>& dims, const mesh::ExtractOptions& o) {
-  const auto values = read_raw<T>(path, std::size_t(dims[0]) * dims[1] * dims[2]);
+  const std::size_t count = std::size_t(dims[0]) * dims[1] * dims[2];
   mesh::VolumeView<T> v;
-  v.values = values.data();
   v.dims = dims;
+#if __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  const Mapped file(path, count * sizeof(T));  // the caller checked the file's size
+  v.values = static_cast<const T*>(file.data());
   return mesh::extract(v, o);
+#else
+  const auto values = read_raw<T>(path, count);
+  v.values = values.data();
+  return mesh::extract(v, o);
+#endif
+}
+
+// The mesh2 text written block by block, atomically: the text of a large mesh (hundreds of MB) is never
+// held whole in memory. Returns the bytes written.
+std::size_t write_include(const std::string& path, const mesh::Mesh& m, int digits) {
+  std::size_t bytes = 0;
+  scene::AtomicFile file(path);
+  mesh::write_mesh2(m, {}, digits, [&](std::string_view block) {
+    file.write(block.data(), block.size());
+    bytes += block.size();
+  });
+  file.commit();
+  return bytes;
 }
 
 }  // namespace
@@ -63,6 +110,7 @@ Command add_mesh(CLI::App& app) {
       "Inside is value > ISO; NaN and Inf are gas; the volume's outside is gas, so the mesh is closed.\n"
       "A volume with no surface writes an empty file (no mesh2: POV-Ray rejects an empty one).");
   struct Opts {
+    int digits = mesh::kDefaultDigits;
     std::string in, out, dims, type = "f32", normals = "gradient";
     double iso = 0.5;
     int threads = 1;
@@ -75,6 +123,12 @@ Command add_mesh(CLI::App& app) {
   sub->add_option("--iso", o->iso, "threshold: inside is value > ISO (finite)")->capture_default_str();
   sub->add_option("--normals", o->normals, "vertex normals: gradient (3x3x3 Sobel) or none")
       ->check(CLI::IsMember({"gradient", "none"}))
+      ->capture_default_str();
+  sub->add_option("--digits", o->digits,
+                  "decimals of vertex coordinates (cell units) and normals: a rounding error of at most "
+                  "0.5*10^-DIGITS cell; the default keeps it well below marching cubes' own (about h^2/8R, "
+                  "R the surface's radius of curvature in cells)")
+      ->check(int_range(1, mesh::kMaxDigits))
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "worker threads (the mesh is the same for any number)")
       ->check(int_range(1, kMaxWorkers))
@@ -114,17 +168,14 @@ Command add_mesh(CLI::App& app) {
               so.max_distance = o->simplify;
               m = mesh::simplify(m, so, &simplified);
             }
-            const auto text = mesh::mesh2_sdl(m);
-            if (const auto parent = fs::path(o->out).parent_path(); !parent.empty())
-              fs::create_directories(parent);
-            scene::write_file_atomic(o->out, text.data(), text.size());
+            const std::size_t bytes = write_include(o->out, m, o->digits);
             if (m.empty())
               std::printf(
                   "%s: no surface (no sample above %g): no mesh2 written; %llu non-finite samples as gas\n",
                   o->out.c_str(), o->iso, static_cast<unsigned long long>(m.non_finite_samples));
             else
               std::printf("%s: %zu vertices, %zu triangles, %zu bytes; %llu non-finite samples as gas\n",
-                          o->out.c_str(), m.vertices.size(), m.triangles.size(), text.size(),
+                          o->out.c_str(), m.vertices.size(), m.triangles.size(), bytes,
                           static_cast<unsigned long long>(m.non_finite_samples));
             if (o->simplify > 0 && !m.empty())
               std::printf("%s: simplified within %g cells: %zu of %zu triangles kept\n", o->out.c_str(),
