@@ -2,11 +2,12 @@
 //
 // Speed: values go in blocks through two branch-free loops that the compiler vectorizes:
 //   count:   nan += v != v;  below += v < lo;  above += v > hi
-//   convert: t = (v - lo) * scale;  t = t > 0 ? t : 0;  t = t < max ? t : max;  q = round_half_up(t)
-// with scale = (2^(8p)-1)/(hi-lo). NaN fails `t > 0` and becomes 0. The arithmetic is in double for both
-// input types; float32 input is counted in float lanes against float thresholds that give exactly the double
-// comparisons. On x86-64 these loops are compiled for AVX2 and the baseline, and an AVX-512 kernel written
-// with intrinsics does both in one pass (bit-identical); the best one is picked once at run time.
+//   convert: t = (v - lo) * scale;  t = t > 0 ? t : 0;  t = t < top ? t : top;  q = round_half_up(t)
+// with scale = top/(hi-lo), top the code of hi (2^(8p)-1, or less with the tricubic headroom). NaN fails `t >
+// 0` and becomes 0. The arithmetic is in double for both input types; float32 input is counted in float lanes
+// against float thresholds that give exactly the double comparisons. On x86-64 these loops are compiled for
+// AVX2 and the baseline, and an AVX-512 kernel written with intrinsics does both in one pass (bit-identical);
+// the best one is picked once at run time.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -49,7 +50,7 @@ namespace {
 constexpr std::size_t kBlock = 1024;
 
 struct Params {
-  double lo, hi, scale2, max2;  // twice the scale (2^(8p)-1)/(hi-lo) and twice the largest code
+  double lo, hi, scale2, max2;  // twice the scale top/(hi-lo) and twice the top code
   float lo_f, hi_f;             // for float v: (double)v < lo  <=>  v < lo_f,  (double)v > hi  <=>  v > hi_f
 };
 
@@ -184,6 +185,7 @@ namespace avx512 {
 struct Consts {
   __m512 lo_f, hi_f;      // counting thresholds of float input
   __m512d lo, hi, scale;  // counting thresholds of double input; lo and scale = scale2 / 2
+  __m512d top;            // the top code (max2 / 2)
 };
 
 // Counts of NaN, below and above: popcounts of the compare masks, on the integer units (masked vector adds
@@ -234,10 +236,12 @@ POVSTREAM_AVX512 POVSTREAM_INLINE Vals load16(const double* s, __mmask16 k, cons
 // rounding; where t is subnormal or t2 overflows both give the code 0 or the largest). floor(t + 1/2) is
 // the floor of t + 1/2 rounded down (the integer below the sum is a double no larger than it), which the
 // truncating conversion gives. vmaxpd returns its second operand unless the first compares greater: t = 0
-// for NaN and -0 exactly like `t2 > 0 ? t2 : 0`. The clamp to the largest code is left to the saturating
-// narrowing in store8: t beyond it gives a larger integer or, from 2^64 on, the conversion's 2^64 - 1.
+// for NaN and -0 exactly like `t2 > 0 ? t2 : 0`. vminpd clamps t to the top code (an integer, so
+// floor(top + 1/2) = top, like `t2 < max2 ? t2 : max2`); without headroom the top code is the largest and
+// the clamp gives what the saturating narrowing in store8 gave alone.
 POVSTREAM_AVX512 POVSTREAM_INLINE __m512i codes8(__m512d v, const Consts& c) {
-  const __m512d t = _mm512_max_pd(_mm512_mul_pd(_mm512_sub_pd(v, c.lo), c.scale), _mm512_setzero_pd());
+  const __m512d t = _mm512_min_pd(
+      _mm512_max_pd(_mm512_mul_pd(_mm512_sub_pd(v, c.lo), c.scale), _mm512_setzero_pd()), c.top);
   return _mm512_cvttpd_epu64(
       _mm512_add_round_pd(t, _mm512_set1_pd(0.5), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
 }
@@ -286,8 +290,8 @@ POVSTREAM_AVX512 POVSTREAM_INLINE void step16(const In* s, std::uint8_t* d, __mm
 
 template <typename In, int P>
 POVSTREAM_AVX512 void run_fused(const In* src, std::size_t n, std::uint8_t* dst, const Params& p, Counts& c) {
-  const Consts k{_mm512_set1_ps(p.lo_f), _mm512_set1_ps(p.hi_f), _mm512_set1_pd(p.lo), _mm512_set1_pd(p.hi),
-                 _mm512_set1_pd(0.5 * p.scale2)};
+  const Consts k{_mm512_set1_ps(p.lo_f), _mm512_set1_ps(p.hi_f),         _mm512_set1_pd(p.lo),
+                 _mm512_set1_pd(p.hi),   _mm512_set1_pd(0.5 * p.scale2), _mm512_set1_pd(0.5 * p.max2)};
   Tally t;
   std::size_t i = 0;
   for (; i + 16 <= n; i += 16) step16<In, P, false>(src + i, dst + i * P, __mmask16(0xFFFF), k, t);
@@ -359,15 +363,32 @@ float float_at_or_below(double d) {
 
 }  // namespace
 
-Quantizer::Quantizer(double lo, double hi, int precision) : lo_(lo), hi_(hi), precision_(precision) {
+std::uint32_t df3_max_code(int precision) {
   if (precision != 1 && precision != 2 && precision != 4)
     throw std::invalid_argument("df3 precision must be 1, 2 or 4 bytes, not " + std::to_string(precision));
+  return precision == 4 ? 0xFFFFFFFFu : (1u << (8 * precision)) - 1u;
+}
+
+std::uint32_t df3_top_code(int precision, int interpolation) {
+  const std::uint32_t max = df3_max_code(precision);
+  if (interpolation != 2) return max;
+  // Tricubic: the largest T with T * 189/128 <= max (df3.hpp derives 189/128).
+  return static_cast<std::uint32_t>(std::uint64_t(max) * 128u / 189u);
+}
+
+DecodeFactor densfield_decode_factor(int precision, int interpolation) {
+  return {df3_max_code(precision), df3_top_code(precision, interpolation)};
+}
+
+Quantizer::Quantizer(double lo, double hi, int precision, int interpolation)
+    : lo_(lo), hi_(hi), precision_(precision) {
+  max_code_ = df3_max_code(precision);  // validates the precision
   if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi))
     throw std::invalid_argument("df3 range must be finite with lo < hi, not " + std::to_string(lo) + ".." +
                                 std::to_string(hi));
-  max_code_ = precision == 4 ? 0xFFFFFFFFu : (1u << (8 * precision)) - 1u;
+  top_code_ = df3_top_code(precision, interpolation);
   const double width = hi - lo;
-  scale_ = static_cast<double>(max_code_) / width;
+  scale_ = static_cast<double>(top_code_) / width;
   if (!std::isfinite(width) || !std::isfinite(2.0 * scale_))
     throw std::invalid_argument("df3 range " + std::to_string(lo) + ".." + std::to_string(hi) +
                                 " is too wide or too narrow to quantize");
@@ -376,7 +397,7 @@ Quantizer::Quantizer(double lo, double hi, int precision) : lo_(lo), hi_(hi), pr
 }
 
 QuantizeStats Quantizer::run(const void* src, ValueType type, std::size_t n, std::uint8_t* dst) const {
-  const Params p{lo_, hi_, 2.0 * scale_, 2.0 * static_cast<double>(max_code_), lo_f_, hi_f_};
+  const Params p{lo_, hi_, 2.0 * scale_, 2.0 * static_cast<double>(top_code_), lo_f_, hi_f_};
   const Kernel kernel = picked().fn;
   Counts c;
   const bool f32 = type == ValueType::Float32;

@@ -27,7 +27,7 @@ gtest_discover_tests(povstream_scene_tests TEST_PREFIX "scene." DISCOVERY_TIMEOU
 # The quantizer's other code paths (the CPU's best is picked at run time; these force the lower ones).
 foreach(isa baseline avx2)
   add_test(NAME scene.Quantizer.isa_${isa}
-           COMMAND povstream_scene_tests --gtest_filter=Quantizer.*:RawToDf3.*)
+           COMMAND povstream_scene_tests --gtest_filter=Quantizer.*:RawToDf3.*:TricubicHeadroom.*)
   # Quantizer.UsesTheRequestedInstructionSet skips on a CPU without the kernel: ctest reports it skipped.
   set_tests_properties(scene.Quantizer.isa_${isa} PROPERTIES ENVIRONMENT POVSTREAM_QUANTIZER_ISA=${isa}
                        SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\] Quantizer.UsesTheRequestedInstructionSet")

@@ -517,5 +517,178 @@ TEST(Quantizer, ValueSize) {
   EXPECT_EQ(a.above, 4u);
 }
 
+// --- the tricubic headroom (interpolation 2) ---------------------------------------------------------------
+
+// POV-Ray 3.7's intp3() (source/core/material/pattern.cpp), in float like POV-Ray, and its tricubic
+// density_file lookup of a 4x4x4 neighbourhood at fractions t (z first, then y, then x, as POV-Ray does).
+float intp3(float t, float fa, float fb, float fc, float fd) {
+  const float b = (fc - fa) * 0.5f, d = (fd - fb) * 0.5f;
+  const float e = 2.0f * (fb - fc) + b + d, f = -3.0f * (fb - fc) - 2.0f * b - d;
+  return ((e * t + f) * t + b) * t + fb;
+}
+double pov_tricubic(const double (&v)[4][4][4], float tx, float ty, float tz) {
+  float yz[4][4], x[4];
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      yz[i][j] = intp3(tz, float(v[i][j][0]), float(v[i][j][1]), float(v[i][j][2]), float(v[i][j][3]));
+  for (int i = 0; i < 4; ++i) x[i] = intp3(ty, yz[i][0], yz[i][1], yz[i][2], yz[i][3]);
+  return intp3(tx, x[0], x[1], x[2], x[3]);
+}
+// What POV-Ray's pattern returns for an interpolated value: 0 below 0, and the wave's
+// fmod(value, 1.00001) (ContinuousPattern::Evaluate, ramp wave, frequency 1).
+double pov_pattern_value(double v) {
+  if (v < 0) v = 0;
+  return std::fmod(v, 1.00001);
+}
+// The 1-D weights of intp3 on fa, fb, fc, fd at t.
+std::array<double, 4> weights(double t) {
+  return {(-t * t * t + 2 * t * t - t) / 2, (3 * t * t * t - 5 * t * t + 2) / 2,
+          (-3 * t * t * t + 4 * t * t + t) / 2, (t * t * t - t * t) / 2};
+}
+// The voxels (as POV-Ray reads them, code/max) for which the lookup at t overshoots most: the top code
+// where the tensor weight is positive, 0 where it is negative.
+void worst_case(std::uint32_t top, std::uint32_t max, double t, double (&v)[4][4][4]) {
+  const auto w = weights(t);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k) v[i][j][k] = w[i] * w[j] * w[k] > 0 ? double(top) / double(max) : 0.0;
+}
+
+TEST(TricubicHeadroom, TopCodes) {
+  for (int p : {1, 2, 4}) {
+    const std::uint32_t max = df3_max_code(p);
+    EXPECT_EQ(df3_top_code(p, 0), max);
+    EXPECT_EQ(df3_top_code(p, 1), max);
+    const std::uint64_t top = df3_top_code(p, 2);
+    // The largest T with T * 189/128 <= max.
+    EXPECT_LE(top * 189, std::uint64_t(max) * 128) << "p" << p;
+    EXPECT_GT((top + 1) * 189, std::uint64_t(max) * 128) << "p" << p;
+    const DecodeFactor f = densfield_decode_factor(p, 2);
+    EXPECT_EQ(f.max_code, max);
+    EXPECT_EQ(f.top_code, top);
+    EXPECT_FALSE(f.identity());
+    EXPECT_TRUE(densfield_decode_factor(p, 1).identity());
+    EXPECT_TRUE(densfield_decode_factor(p, 0).identity());
+  }
+  EXPECT_EQ(df3_top_code(1, 2), 172u);
+  EXPECT_EQ(df3_top_code(2, 2), 44383u);
+  EXPECT_EQ(df3_top_code(4, 2), 2908760919u);
+  EXPECT_THROW(df3_top_code(3, 2), std::invalid_argument);
+}
+
+// The bound df3.hpp derives: the positive weights of the 3-D tensor product sum to at most 189/128, at
+// t = 1/2 in every axis.
+TEST(TricubicHeadroom, PositiveWeightsSumToAtMost189Over128) {
+  double worst = 0;
+  for (int a = 0; a <= 64; ++a)
+    for (int b = 0; b <= 64; ++b)
+      for (int c = 0; c <= 64; ++c) {
+        const auto wx = weights(a / 64.0), wy = weights(b / 64.0), wz = weights(c / 64.0);
+        double pos = 0;
+        for (int i = 0; i < 4; ++i)
+          for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k) pos += std::max(0.0, wx[i] * wy[j] * wz[k]);
+        worst = std::max(worst, pos);
+      }
+  EXPECT_NEAR(worst, 189.0 / 128.0, 1e-12);
+}
+
+// POV-Ray's own arithmetic on the worst-case voxels: with codes up to the top code it never wraps; with
+// codes up to the largest (no headroom) it wraps to near 0, which is the defect.
+TEST(TricubicHeadroom, PovRayLookupNeverWrapsWithTheTopCode) {
+  for (int p : {1, 2, 4}) {
+    const std::uint32_t max = df3_max_code(p), top = df3_top_code(p, 2);
+    for (double t : {0.5, 0.25, 0.4, 0.6, 0.75}) {
+      double v[4][4][4];
+      worst_case(top, max, t, v);
+      const double got = pov_tricubic(v, float(t), float(t), float(t));
+      EXPECT_LT(got, 1.00001) << "p" << p << " t " << t;
+      EXPECT_EQ(pov_pattern_value(got), got) << "p" << p << " t " << t;
+      worst_case(max, max, t, v);
+      const double wrapped = pov_tricubic(v, float(t), float(t), float(t));
+      EXPECT_GT(wrapped, 1.00001) << "without headroom the worst case overshoots";
+      EXPECT_LT(pov_pattern_value(wrapped), 0.5) << "and POV-Ray wraps it around";
+    }
+    // Random voxels of 0..top anywhere in the cell: never past 1.
+    std::mt19937 rng(40 + p);
+    std::uniform_int_distribution<std::uint32_t> code(0, top);
+    std::uniform_real_distribution<float> u(0, 1);
+    double hi = 0;
+    for (int n = 0; n < 20000; ++n) {
+      double v[4][4][4];
+      for (auto& a : v)
+        for (auto& b : a)
+          for (auto& c : b)
+            c = (code(rng) & 1u) ? double(top) / double(max) : double(code(rng)) / double(max);
+      hi = std::max(hi, pov_tricubic(v, u(rng), u(rng), u(rng)));
+    }
+    EXPECT_LT(hi, 1.00001) << "p" << p;
+  }
+}
+
+TEST(TricubicHeadroom, QuantizesIntoTheTopCodeAndDecodesBack) {
+  for (int p : {1, 2, 4}) {
+    const double lo = -1, hi = 1;
+    const Quantizer q(lo, hi, p, 2), plain(lo, hi, p, 0);
+    EXPECT_EQ(q.max_code(), df3_max_code(p));
+    EXPECT_EQ(q.top_code(), df3_top_code(p, 2));
+    EXPECT_EQ(plain.top_code(), plain.max_code());
+    EXPECT_DOUBLE_EQ(q.error_bound(), (hi - lo) / (2.0 * double(q.top_code())));
+    // fmin, fmax, beyond both (clamped to 0 and the top code, counted), NaN, infinities.
+    const std::vector<double> edge{lo, hi, 5.0, -5.0, kNaN, kInf, -kInf, 0.0};
+    QuantizeStats st;
+    const auto c = codes(quantize(q, edge, &st), p);
+    const std::uint32_t top = q.top_code();
+    EXPECT_EQ(c, (std::vector<std::uint32_t>{0, top, top, 0, 0, top, 0, std::uint32_t((top + 1) / 2)}))
+        << "p" << p;
+    EXPECT_EQ(st.above, 2u);
+    EXPECT_EQ(st.below, 2u);
+    EXPECT_EQ(st.nan, 1u);
+    EXPECT_DOUBLE_EQ(q.decode(top), hi);
+    EXPECT_DOUBLE_EQ(q.decode(0), lo);
+    // Random values (float and double, every length that takes a vector and a scalar tail): the decode
+    // of the access function, POV-Ray's code/max times max/top, is within the (new) bound, and the
+    // codes are what the documented formula with scale top/(hi-lo) gives.
+    std::mt19937 rng(7 + p);
+    std::uniform_real_distribution<double> u(-1.2, 1.2);
+    std::vector<double> v(1037);
+    for (auto& x : v) x = u(rng);
+    std::vector<float> vf(v.begin(), v.end());
+    const auto cd = codes(quantize(q, v), p), cf = codes(quantize(q, vf), p);
+    const DecodeFactor f = densfield_decode_factor(p, 2);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      for (const auto& [x, code] : {std::pair<double, std::uint32_t>{v[i], cd[i]}, {double(vf[i]), cf[i]}}) {
+        ASSERT_LE(code, top);
+        const double cl = std::min(std::max(x, lo), hi);
+        double t = (cl - lo) * (double(top) / (hi - lo));
+        const double k = std::floor(t);
+        EXPECT_EQ(code, std::uint32_t(t - k >= 0.5 ? k + 1 : k)) << x << " p" << p;
+        // The scene's decode: lo + (code/max) * (max/top) * (hi - lo).
+        const double scene =
+            lo + double(code) / double(f.max_code) * (double(f.max_code) / double(f.top_code)) * (hi - lo);
+        EXPECT_LE(std::fabs(scene - cl), q.error_bound() * (1 + 1e-9)) << x << " p" << p;
+        EXPECT_NEAR(q.decode(code), scene, 1e-15);
+      }
+    }
+  }
+}
+
+// Interpolation 0 and 1 give exactly the bytes of the quantizer without headroom.
+TEST(TricubicHeadroom, InterpolationZeroAndOneAreUnchanged) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.2, 1.2);
+  std::vector<double> v(777);
+  for (auto& x : v) x = u(rng);
+  for (int p : {1, 2, 4}) {
+    const auto want = quantize(Quantizer(0, 1, p), v);
+    for (int i : {0, 1}) {
+      EXPECT_EQ(quantize(Quantizer(0, 1, p, i), v), want) << "p" << p << " interpolation " << i;
+      EXPECT_EQ(codes(want, p), codes(quantize(Quantizer(0, 1, p, i), v), p));
+    }
+    const auto c = codes(want, p);
+    for (std::size_t n = 0; n < v.size(); ++n) ASSERT_EQ(c[n], reference(v[n], 0, 1, p)) << n;
+  }
+}
+
 }  // namespace
 }  // namespace povstream::scene
