@@ -158,8 +158,12 @@ class InSitu {
     mine.lo = block.lo;
     mine.hi = block.hi;
     for (const auto& df : config.densfields) {
-      InSituField f{
-          df, df.box.intersect(mine), scene::Quantizer(df.range_lo, df.range_hi, df.precision), {}, {}, {}};
+      InSituField f{df,
+                    df.box.intersect(mine),
+                    scene::Quantizer(df.range_lo, df.range_hi, df.precision, df.interpolation),
+                    {},
+                    {},
+                    {}};
       const auto cells = static_cast<std::size_t>(f.local.empty() ? 0 : f.local.cells());
       f.values.assign(cells, 0.0);
       f.voxels.assign(cells * static_cast<std::size_t>(df.precision), 0);

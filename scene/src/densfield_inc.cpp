@@ -13,8 +13,14 @@
 // the boundary cell repeated beyond the domain's walls), the lookup is shifted by half a voxel when
 // densfield<id>_interpolation > 0, so that every cell's value sits at its centre, and the patch function
 // counts only inside its own cells: the halo is read by the interpolation, never returned twice.
+//
+// Tricubic headroom (interpolation 2): the df3 codes of fmin..fmax are 0..T with T below the largest code
+// M (df3.hpp: POV-Ray's tricubic overshoot would otherwise wrap around past M), so each patch term is
+// multiplied by the decode factor (M/T), written as that ratio of integers: the access function returns
+// (f - fmin)/(fmax - fmin) as without headroom. Interpolation 0 and 1 have no factor.
 #include <string>
 
+#include "povstream/scene/df3.hpp"
 #include "povstream/scene/scene_writer.hpp"
 #include "sdl_util.hpp"
 
@@ -56,12 +62,19 @@ std::string interpolation_guard(const config::DensFieldSpec& df) {
   return t + "\n";
 }
 
+// " * (M/T)", the decode factor of the DensField's df3 codes (df3.hpp), or "" without headroom.
+std::string decode_factor(const config::DensFieldSpec& df) {
+  const DecodeFactor f = densfield_decode_factor(df.precision, df.interpolation);
+  if (f.identity()) return "";
+  return " * (" + std::to_string(f.max_code) + "/" + std::to_string(f.top_code) + ")";
+}
+
 // The call of a df3's pattern function for the cells `b` of a DensField with a halo: the df3 covers
 // b.grown(h); voxel n lies at (n + shift)/S of the cube when interpolating (shift 0.5), fills
 // [n/S, (n+1)/S) otherwise (shift 0); outside b the call counts 0 (the halo belongs to the neighbours).
 std::string halo_call(const config::DensFieldSpec& df, const std::string& function,
                       const config::CellBox& b) {
-  if (df.halo() == 0) return unit_cube_call(function, b);
+  if (df.halo() == 0) return unit_cube_call(function, b) + decode_factor(df);
   const int h = df.halo();
   const config::CellBox g = b.grown(h);
   const auto s = g.size();
@@ -77,7 +90,7 @@ std::string halo_call(const config::DensFieldSpec& df, const std::string& functi
     return "(" + std::string(axis) + ">=" + id_str(b.lo[a] - 1) + ")*(" + axis + "<" + id_str(b.hi[a]) + ")";
   };
   return function + "(" + coord("x", 0) + ", " + coord("z", 1) + ", " + coord("y", 2) + ")\n     * " +
-         inside("x", 0) + "*" + inside("z", 1) + "*" + inside("y", 2);
+         inside("x", 0) + "*" + inside("z", 1) + "*" + inside("y", 2) + decode_factor(df);
 }
 
 // The df3 of one patch: the file name for the frame, its existence check and the pattern function.
@@ -117,7 +130,15 @@ std::string file_header(const config::DensFieldSpec& df, const std::string& what
          id_str(df.halo()) + " cell layer(s)\n";
     t += "// around its cells that the interpolation reads; a patch counts only inside its own cells, so "
          "the\n";
-    t += "// patches of a sum do not overlap. Every cell's value sits at its centre.\n\n";
+    t += "// patches of a sum do not overlap. Every cell's value sits at its centre.\n";
+    const DecodeFactor f = densfield_decode_factor(df.precision, df.interpolation);
+    if (!f.identity())
+      t += "// Tricubic headroom: fmax is code " + std::to_string(f.top_code) + " of " +
+           std::to_string(f.max_code) +
+           ", so that the interpolant never passes the top code (POV-Ray\n"
+           "// would wrap it around to 0); each patch term is multiplied by " +
+           std::to_string(f.max_code) + "/" + std::to_string(f.top_code) + " to return 0..1 again.\n";
+    t += "\n";
   }
   return t;
 }

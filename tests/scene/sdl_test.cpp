@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "configs.hpp"
+#include "povstream/scene/df3.hpp"
 #include "povstream/scene/scene_writer.hpp"
 #include "support.hpp"
 
@@ -113,6 +114,37 @@ TEST(Sdl, InterpolatedAccessFunctionReadsTheHaloAndShiftsHalfAVoxel) {
   const std::string plain = densfield_inc_seamless(df);
   EXPECT_FALSE(contains(plain, "povstream_densfield1_shift")) << plain;
   EXPECT_TRUE(contains_tokens(plain, "#if (densfield1_interpolation > 0)")) << plain;
+}
+
+// Tricubic: the df3 codes of fmin..fmax are 0..T (the headroom, df3.hpp), so every patch term is
+// multiplied by the decode factor M/T from the same function the quantizer uses; trilinear has none.
+TEST(Sdl, TricubicAccessFunctionDecodesTheHeadroom) {
+  auto df = test::listing7_densfield(1);  // cells <10,10,1> to <40,25,50>, 4-byte voxels
+  df.interpolation = 2;
+  const auto f = densfield_decode_factor(df.precision, 2);
+  const std::string factor = "(" + std::to_string(f.max_code) + "/" + std::to_string(f.top_code) + ")";
+  const std::string inc = densfield_inc_seamless(df);
+  EXPECT_TRUE(contains_tokens(inc,
+                              "#declare densfunction1 = function{ "
+                              "densfunction1patch((x-7-povstream_densfield1_shift)/35, "
+                              "(z-7-povstream_densfield1_shift)/20, (y+2-povstream_densfield1_shift)/54) "
+                              "* (x>=9)*(x<40)*(z>=9)*(z<25)*(y>=0)*(y<50) * " +
+                                  factor + " }"))
+      << inc;
+  EXPECT_TRUE(contains(inc, "Tricubic headroom: fmax is code " + std::to_string(f.top_code))) << inc;
+  // Layout patches: each patch term carries it, so every process function is in 0..1 too.
+  const std::vector<config::CellBox> boxes{test::cells({10, 10, 1}, {25, 25, 50}),
+                                           test::cells({26, 10, 1}, {40, 25, 50})};
+  const std::string patches = densfield_inc_patches(df, 2, boxes);
+  std::size_t n = 0;
+  for (auto at = patches.find(factor); at != std::string::npos; at = patches.find(factor, at + 1)) ++n;
+  EXPECT_EQ(n, 2u) << patches;
+  // Trilinear and none: no factor.
+  for (int i : {0, 1}) {
+    df.interpolation = i;
+    EXPECT_FALSE(contains(densfield_inc_seamless(df), "/" + std::to_string(f.top_code))) << i;
+    EXPECT_FALSE(contains(densfield_inc_seamless(df), "headroom")) << i;
+  }
 }
 
 TEST(Sdl, SeamlessSection) {

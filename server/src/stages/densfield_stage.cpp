@@ -173,7 +173,8 @@ void DensFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
       cfg.layout == config::Layout::Patches ? patch_map(run, valid) : scene::PatchMap{};
   scene::QuantizeStats stats;
   for (const auto& df : cfg.densfields) {
-    const scene::Quantizer q(df.range_lo, df.range_hi, df.precision);
+    // Interpolation 2 quantizes into the tricubic headroom (df3.hpp); the include decodes with it.
+    const scene::Quantizer q(df.range_lo, df.range_hi, df.precision, df.interpolation);
     std::vector<const Payload*> mine;
     for (const Payload* p : valid)
       if (p->item == df.id) mine.push_back(p);
