@@ -115,8 +115,8 @@ std::array<double, 2> parse_range(const std::string& text) {
 }
 
 RawToDf3Stats raw_to_df3(const RawToDf3Options& o) {
-  const Quantizer q(o.lo, o.hi, o.precision);  // validates range and precision
-  df3_header(o.dims);                          // validates dims
+  const Quantizer q(o.lo, o.hi, o.precision, o.interpolation);  // validates range and precision
+  df3_header(o.dims);                                           // validates dims
   const std::size_t width = value_size(o.type);
   const std::uint64_t n = std::uint64_t(o.dims[0]) * std::uint64_t(o.dims[1]) * std::uint64_t(o.dims[2]);
   const std::uint64_t expected = n * width;
@@ -132,7 +132,7 @@ RawToDf3Stats raw_to_df3(const RawToDf3Options& o) {
   in.seekg(0);
 
   RawToDf3Stats stats;
-  stats.error_bound = (o.hi - o.lo) / (2.0 * double(q.max_code()));
+  stats.error_bound = q.error_bound();
   AtomicFile out(o.out);
   const auto header = df3_header(o.dims);
   out.write(header.data(), header.size());

@@ -88,6 +88,14 @@ expect 2 "^povstream df3: error: --range: range must have LO < HI, not '1..0'" \
   "$P" df3 --in "$WORK/raw.f32" --dims 2,2,2 --range 1..0 --out "$WORK/x.df3"
 expect 0 "values, 14 bytes" "$P" df3 --in "$WORK/raw.f32" --dims 2,2,2 --range 0..1 --out "$WORK/new/dir/x.df3"
 [[ $(stat -c %s "$WORK/new/dir/x.df3") == 14 ]] || fail "df3 into a missing directory"
+# --interpolation 2: HI is the tricubic headroom's top code, 172 of 255 at 1 byte (docs/SCENE.md).
+expect 2 "--interpolation" "$P" df3 --in "$WORK/raw.f32" --dims 2,2,2 --range 0..1 --interpolation 3 --out "$WORK/x.df3"
+expect 0 "values, 14 bytes" "$P" df3 --in "$WORK/raw.f32" --dims 2,2,2 --range=-1..0 --interpolation 2 --out "$WORK/i2.df3"
+[[ $(od -An -tu1 -j6 "$WORK/i2.df3" | xargs) == "172 172 172 172 172 172 172 172" ]] ||
+  fail "df3 --interpolation 2: $(od -An -tu1 -j6 "$WORK/i2.df3" | xargs)"
+expect 0 "values, 14 bytes" "$P" df3 --in "$WORK/raw.f32" --dims 2,2,2 --range=-1..0 --interpolation 1 --out "$WORK/i1.df3"
+[[ $(od -An -tu1 -j6 "$WORK/i1.df3" | xargs) == "255 255 255 255 255 255 255 255" ]] ||
+  fail "df3 --interpolation 1: $(od -An -tu1 -j6 "$WORK/i1.df3" | xargs)"
 
 # movie: the same rule for its output; no pictures is a usage error.
 expect 2 "^povstream movie: error: no png/Cam3_<frame>.png in $out \(povstream render $out makes them\)" "$P" movie "$out" --camera 3

@@ -36,7 +36,7 @@ std::string little_endian(const std::vector<T>& v) {
 }
 
 template <typename T>
-void check_conversion(ValueType type, int precision) {
+void check_conversion(ValueType type, int precision, int interpolation = 0) {
   TempDir dir;
   const std::array<int, 3> dims{4, 3, 2};
   std::vector<T> v(24);
@@ -55,14 +55,16 @@ void check_conversion(ValueType type, int precision) {
   o.lo = 0.98;
   o.hi = 1.02;
   o.precision = precision;
+  o.interpolation = interpolation;
   const RawToDf3Stats s = raw_to_df3(o);
   EXPECT_EQ(s.values, 24u);
   EXPECT_EQ(s.nan, 1u);
   EXPECT_EQ(s.below, 2u);
   EXPECT_EQ(s.above, 1u);
   EXPECT_EQ(s.bytes_written, 6u + 24u * unsigned(precision));
-  const Quantizer q(0.98, 1.02, precision);
-  EXPECT_DOUBLE_EQ(s.error_bound, (1.02 - 0.98) / (2.0 * double(q.max_code())));
+  const Quantizer q(0.98, 1.02, precision, interpolation);
+  // Interpolation 2: the bound of the tricubic headroom's top code.
+  EXPECT_DOUBLE_EQ(s.error_bound, (1.02 - 0.98) / (2.0 * double(df3_top_code(precision, interpolation))));
   EXPECT_LE(s.max_abs_error, s.error_bound * (1 + 1e-9) + 1e-15);
   EXPECT_GT(s.max_abs_error, 0.0);
 
@@ -73,8 +75,8 @@ void check_conversion(ValueType type, int precision) {
   EXPECT_EQ(d.dims, dims);
   EXPECT_EQ(d.precision, precision);
   EXPECT_EQ(d.voxels, want);
-  EXPECT_EQ(d.at(1, 1, 0), 0u);            // the NaN (index 5 = x 1, y 1)
-  EXPECT_EQ(d.at(3, 1, 0), q.max_code());  // 2.0 (index 7)
+  EXPECT_EQ(d.at(1, 1, 0), 0u);                                      // the NaN (index 5 = x 1, y 1)
+  EXPECT_EQ(d.at(3, 1, 0), df3_top_code(precision, interpolation));  // 2.0 (index 7)
   EXPECT_NE(describe(o, s).find("nan 1"), std::string::npos) << describe(o, s);
 }
 
@@ -84,6 +86,14 @@ TEST(RawToDf3, Float32AllPrecisions) {
 
 TEST(RawToDf3, Float64AllPrecisions) {
   for (int p : {1, 2, 4}) check_conversion<double>(ValueType::Float64, p);
+}
+
+// --interpolation 2: the server's bytes for a DensField with `interpolation 2` (the tricubic headroom).
+TEST(RawToDf3, InterpolationTwoLeavesTheTricubicHeadroom) {
+  for (int p : {1, 2, 4}) {
+    check_conversion<float>(ValueType::Float32, p, 2);
+    check_conversion<double>(ValueType::Float64, p, 2);
+  }
 }
 
 TEST(RawToDf3, LargeVolumeStreamsInChunks) {
