@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "povstream/scene/atomic_file.hpp"
+#include "povstream/scene/df3.hpp"
 #include "povstream/server/server.hpp"
 #include "wire_client.hpp"
 
@@ -295,15 +296,27 @@ Errors evaluate_linear(const std::string& layout, int interpolation, const std::
   return e;
 }
 
-// The quantization bound of a 4-byte voxel of 0..10, and what POV-Ray's arithmetic adds: trilinear
-// interpolates in double (and #write prints 14 decimals), tricubic in float (2^-24 relative to the
-// range, a few operations deep; its negative weights sum the quantization errors up to 1.25^3 times).
-const double kQuant = (kHi - kLo) / (2.0 * 4294967295.0);
+// The quantization bound of a 4-byte voxel of 0..10 written for `interpolation written` (2: fmax is the
+// tricubic headroom's top code T, not 2^32-1, scene/df3.hpp), and what POV-Ray's arithmetic adds at the
+// `scene` interpolation: trilinear interpolates in double (and #write prints 14 decimals), tricubic in
+// float (2^-24 relative to the range, a few operations deep, times the decode factor (2^32-1)/T; its
+// negative weights sum the quantization errors up to 1.25^3 times).
+double quant_bound(double lo, double hi, int precision, int written) {
+  return (hi - lo) / (2.0 * double(povstream::scene::df3_top_code(precision, written)));
+}
+double decode_gain(int precision, int written) {
+  const auto f = povstream::scene::densfield_decode_factor(precision, written);
+  return double(f.max_code) / double(f.top_code);
+}
 const double kDoubleArith = 1e-12;
-const double kFloatArith = 4 * (kHi - kLo) / 16777216.0;
 
+double tolerance(int written, int scene) {
+  const double q = quant_bound(kLo, kHi, 4, written);
+  return scene == 2 ? 1.25 * 1.25 * 1.25 * q + 4 * decode_gain(4, written) * (kHi - kLo) / 16777216.0
+                    : q + kDoubleArith;
+}
 double tolerance(int interpolation) {
-  return interpolation == 2 ? 1.25 * 1.25 * 1.25 * kQuant + kFloatArith : kQuant + kDoubleArith;
+  return tolerance(interpolation, interpolation);
 }
 
 class Interpolation : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
@@ -335,8 +348,8 @@ TEST(InterpolationLowered, OnTheCommandLineValuesStayAtTheCellCentres) {
                             " Declare=densfield1_interpolation=" + std::to_string(lower);
       const Errors e = evaluate_linear(layout, 2, d, lower);
       if (HasFailure()) return;
-      EXPECT_LE(e.centre, tolerance(lower)) << layout << ", lowered to " << lower;
-      EXPECT_LE(e.linear, tolerance(lower)) << layout << ", lowered to " << lower;
+      EXPECT_LE(e.centre, tolerance(2, lower)) << layout << ", lowered to " << lower;
+      EXPECT_LE(e.linear, tolerance(2, lower)) << layout << ", lowered to " << lower;
       EXPECT_EQ(e.outside, 0.0) << layout << ", lowered to " << lower;
     }
     if (!HasFailure()) fs::remove_all(out_dir(layout, 2));
@@ -349,6 +362,138 @@ INSTANTIATE_TEST_SUITE_P(Modes, Interpolation,
                          [](const auto& info) {
                            return std::get<0>(info.param) + "_interpolation" +
                                   std::to_string(std::get<1>(info.param));
+                         });
+
+// --- interpolation 2 where the field reaches the top of its range: the tricubic headroom ------------------
+
+// A field of steep steps between fmin and fmax (range -1..1, like the report's shear layer), laid out so
+// that tricubic overshoots most: per axis, cells 4n+2 and 4n+3 are "inner", 4n and 4n+1 "outer", and a
+// cell is at fmax when an even number of its three axes are outer (the sign of Catmull-Rom's tensor
+// weight at the point between cells 4n+2 and 4n+3 in every axis). The cells off the top carry a few
+// different values near fmin, so that the cell centres test quantization too. Without the headroom,
+// POV-Ray's tricubic value there passes the top code and comes back modulo 1 (near fmin): an error of
+// about the range.
+constexpr std::array<int, 3> kStepDomain{12, 12, 12};
+constexpr double kStepLo = -1, kStepHi = 1;
+
+double step_cell(int i, int j, int k) {
+  auto outer = [](int c) { return (c % 4) < 2 ? 1 : 0; };
+  if ((outer(i) + outer(j) + outer(k)) % 2 == 0) return kStepHi;
+  return kStepLo + 0.01 * ((3 * i + 5 * j + 7 * k) % 10);
+}
+double step_field(const Vec& p) {
+  return step_cell(int(std::lround(p.x + 0.5)), int(std::lround(p.y + 0.5)), int(std::lround(p.z + 0.5)));
+}
+
+// Catmull-Rom (POV-Ray's intp3) of the exact cell values at a point whose 4x4x4 neighbourhood of cell
+// centres lies inside the domain, with POV-Ray's clamp of a pattern value below 0 (i.e. below fmin).
+double step_tricubic(const Vec& p) {
+  auto w = [](double t) {
+    return std::array<double, 4>{(-t * t * t + 2 * t * t - t) / 2, (3 * t * t * t - 5 * t * t + 2) / 2,
+                                 (-3 * t * t * t + 4 * t * t + t) / 2, (t * t * t - t * t) / 2};
+  };
+  // Cell c is centred at c - 0.5: u = p + 0.5 is the position in cell units, a the cell left of it.
+  const double ux = p.x + 0.5, uy = p.y + 0.5, uz = p.z + 0.5;
+  const int ax = int(std::floor(ux)), ay = int(std::floor(uy)), az = int(std::floor(uz));
+  const auto wx = w(ux - ax), wy = w(uy - ay), wz = w(uz - az);
+  double v = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k)
+        v += wx[i] * wy[j] * wz[k] * (step_cell(ax - 1 + i, ay - 1 + j, az - 1 + k) - kStepLo);
+  return kStepLo + std::max(v, 0.0);
+}
+
+class TricubicHeadroom : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
+
+TEST_P(TricubicHeadroom, StepsToTheTopOfTheRangeNeverWrap) {
+  const auto [layout, precision] = GetParam();
+  const fs::path out = fs::temp_directory_path() / ("povstream-headroom-" + std::to_string(getpid()) + "-" +
+                                                    layout + std::to_string(precision));
+  fs::remove_all(out);
+  const CellBox whole = box({1, 1, 1}, kStepDomain);
+  const std::string prm = "povray {\n  layout " + layout +
+                          ";\n"
+                          "  DensField { field FIELD_DENS; range -1..1; precision " +
+                          std::to_string(precision) +
+                          "; interpolation 2; }\n"
+                          "  camera { position L <6,6,30>; lookAt L <6,6,6>; pointlight { position L "
+                          "<6,6,30>; } }\n"
+                          "}\n";
+  // Two ranks split at x = 6|7.
+  RunSpec s{
+      prm, kStepDomain, {box({1, 1, 1}, {6, 12, 12}), box({7, 1, 1}, {12, 12, 12})}, {whole}, {step_field}};
+  serve_one_frame(s, out);
+  if (HasFatalFailure()) return;
+
+  struct Probe {
+    Vec p;
+    double expect;
+    bool centre;
+  };
+  std::vector<Probe> probes;
+  for (int k = 1; k <= kStepDomain[2]; ++k)
+    for (int j = 1; j <= kStepDomain[1]; ++j)
+      for (int i = 1; i <= kStepDomain[0]; ++i)
+        probes.push_back({{i - 0.5, j - 0.5, k - 0.5}, step_cell(i, j, k), true});
+  // Between the centres where the neighbourhood is real cells (2..10 per axis): the worst points (between
+  // cells 4n+2 and 4n+3 in every axis: 2, 6, 10) and uniform ones.
+  for (double x : {2.0, 6.0, 10.0})
+    for (double y : {2.0, 6.0, 10.0})
+      for (double z : {2.0, 6.0, 10.0}) probes.push_back({{x, y, z}, step_tricubic({x, y, z}), false});
+  std::mt19937 rng(17 + precision);
+  std::uniform_real_distribution<double> u(2, 10);
+  for (int n = 0; n < 400; ++n) {
+    const Vec p{u(rng), u(rng), u(rng)};
+    probes.push_back({p, step_tricubic(p), false});
+  }
+  std::string body;
+  for (const auto& pr : probes) body += probe_line(0, pr.p);
+  std::string log;
+  const auto got = povray_probe(out, body, "", &log);
+  ASSERT_EQ(got.size(), probes.size()) << log;
+
+  // At the centres: the solver's value within the quantization bound of the headroom's top code, plus
+  // POV-Ray's float arithmetic (2^-24 of the range a few operations deep, times the decode factor).
+  // Between them: Catmull-Rom of the exact values within what the quantization errors add up to through
+  // its weights (1.25^3) plus float arithmetic on values up to 189/128 of the range; a wrapped value
+  // would be off by about the range.
+  const double range = kStepHi - kStepLo;
+  const double q = quant_bound(kStepLo, kStepHi, precision, 2);
+  const double arith = 4 * decode_gain(precision, 2) * range / 16777216.0;
+  const double tol_centre = q + arith, tol_between = 1.25 * 1.25 * 1.25 * q + 4 * arith;
+  double worst_centre = 0, worst_between = 0, highest = -1e300, lowest = 1e300;
+  for (std::size_t n = 0; n < probes.size(); ++n) {
+    const double err = std::fabs(got[n] - probes[n].expect);
+    if (err > (probes[n].centre ? tol_centre : tol_between) && std::getenv("POVSTREAM_DEBUG_PROBES"))
+      std::printf("at %g,%g,%g: %.9g, expected %.9g\n", probes[n].p.x, probes[n].p.y, probes[n].p.z, got[n],
+                  probes[n].expect);
+    (probes[n].centre ? worst_centre : worst_between) =
+        std::max(probes[n].centre ? worst_centre : worst_between, err);
+    highest = std::max(highest, got[n]);
+    lowest = std::min(lowest, got[n]);
+  }
+  std::printf(
+      "layout %s precision %d: max |error| centres %.3g (tolerance %.3g), between %.3g (tolerance %.3g); "
+      "values %.6g..%.6g of range -1..1\n",
+      layout.c_str(), precision, worst_centre, tol_centre, worst_between, tol_between, lowest, highest);
+  RecordProperty("max_error_centre", num(worst_centre));
+  RecordProperty("max_error_between", num(worst_between));
+  EXPECT_LE(worst_centre, tol_centre) << "at the cell centres";
+  EXPECT_LE(worst_between, tol_between) << "between the cell centres (a wrap is an error of about the range)";
+  // The probes do reach far into tricubic's overshoot above fmax (at most 189/128 - 1 of the range; the
+  // cells off the top sit a little above fmin, which takes some of it), where a value without the
+  // headroom would have wrapped; nothing is below fmin (POV-Ray clamps there).
+  EXPECT_GT(highest, kStepHi + 0.4 * range) << "the overshoot was not probed";
+  EXPECT_GE(lowest, kStepLo - tol_centre);
+  if (!HasFailure()) fs::remove_all(out);
+}
+
+INSTANTIATE_TEST_SUITE_P(Precisions, TricubicHeadroom,
+                         ::testing::Combine(::testing::Values("seamless", "patches"),
+                                            ::testing::Values(1, 2, 4)),
+                         [](const auto& info) {
+                           return std::get<0>(info.param) + "_p" + std::to_string(std::get<1>(info.param));
                          });
 
 // --- Listing 9's isosurface on a linear ramp ---------------------------------------------------------------

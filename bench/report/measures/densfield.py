@@ -311,8 +311,10 @@ def field_range(case) -> tuple[float, float]:
 
 def centre_bound(p: int, interp: int) -> float:
     """What docs/SCENE.md states POV-Ray reproduces at a cell centre, relative to the range."""
-    q = 1 / (2 * (2 ** (8 * p) - 1))
-    return q + 1e-12 if interp < 2 else 1.25 ** 3 * q + 4 / 2 ** 24
+    m = 2 ** (8 * p) - 1
+    t = m if interp < 2 else m * 128 // 189  # the tricubic headroom: fmax is code t of m
+    q = 1 / (2 * t)
+    return q + 1e-12 if interp < 2 else 1.25 ** 3 * q + 4 * (m / t) / 2 ** 24
 
 
 def run(ctx) -> dict:

@@ -74,10 +74,14 @@ for i, name, lo, hi, interp, prec in fields:
     assert lines[pos] == fn, (lines[pos], fn)
     got = [float(v) for v in lines[pos + 1:pos + 1 + len(cells)]]
     pos += 1 + len(cells)
-    q = (hi - lo) / (2 * (2 ** (8 * prec) - 1))
+    # HI is code T of M = 2^(8p)-1: T = M, or floor(M * 128/189) with interpolation 2 (the tricubic
+    # headroom, docs/SCENE.md), whose decode factor M/T also scales POV-Ray's float error.
+    m = 2 ** (8 * prec) - 1
+    t = m if interp < 2 else m * 128 // 189
+    q = (hi - lo) / (2 * t)
     # Trilinear at a centre is the voxel; tricubic is evaluated in single precision by POV-Ray's density
     # sampling, and its weights' magnitudes sum to at most 1.25 per axis.
-    tol = q + 1e-12 if interp < 2 else 1.25 ** 3 * q + 4 * (hi - lo) / 2 ** 24
+    tol = q + 1e-12 if interp < 2 else 1.25 ** 3 * q + 4 * (m / t) * (hi - lo) / 2 ** 24
     worst, n_bad, clamped = 0.0, 0, 0
     for c, v in zip(cells, got):
         w = want(name, c)

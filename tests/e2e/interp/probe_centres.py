@@ -20,8 +20,12 @@ if len(data) != 8 * N**3:
     sys.exit("%s: %d bytes, expected %d" % (raw, len(data), 8 * N**3))
 rho = struct.unpack("<%dd" % N**3, data)
 
-Q = (HI - LO) / (2 * (2**32 - 1))
-TOL = Q + 1e-12 if interp == 1 else 1.25**3 * Q + 4 * (HI - LO) / 2**24
+# With interpolation 2, HI is code T = floor(M * 128/189) of M (the tricubic headroom, docs/SCENE.md):
+# the quantization bound is (HI - LO)/(2T), and POV-Ray's float error is scaled by the decode factor M/T.
+M = 2**32 - 1
+T = M if interp < 2 else M * 128 // 189
+Q = (HI - LO) / (2 * T)
+TOL = Q + 1e-12 if interp == 1 else 1.25**3 * Q + 4 * (M / T) * (HI - LO) / 2**24
 
 rng = random.Random(3000)
 cells = [(rng.randint(5, 19), rng.randint(5, 12), rng.randint(1, 24)) for _ in range(3000)]

@@ -22,10 +22,15 @@ def f(p):
     return 2 + 0.3 * p[0] - 0.2 * p[1] + 0.45 * p[2]
 
 
-Q = 10 / (2 * (2**32 - 1))  # the quantization bound
-# trilinear: double arithmetic; tricubic: float (2^-24 of the range per value, a few operations deep) and
-# Catmull-Rom's negative weights, which add up the quantization errors at most 1.25^3 times.
-TOL = Q + 1e-12 if interp == 1 else 1.25**3 * Q + 4 * 10 / 2**24
+# The quantization bound: 10/(2T), T the code of the range's top, M = 2^32-1 or, with interpolation 2,
+# floor(M * 128/189) (the tricubic headroom, docs/SCENE.md).
+M = 2**32 - 1
+T = M if interp < 2 else M * 128 // 189
+Q = 10 / (2 * T)
+# trilinear: double arithmetic; tricubic: float (2^-24 of the range per value, a few operations deep,
+# times the decode factor M/T) and Catmull-Rom's negative weights, which add up the quantization errors
+# at most 1.25^3 times.
+TOL = Q + 1e-12 if interp == 1 else 1.25**3 * Q + 4 * (M / T) * 10 / 2**24
 # Where the interpolation reads only real cells: trilinear up to the first and last cell centre of the
 # domain, tricubic one cell further in (past it, it reads the boundary cell repeated beyond the wall).
 W = 0.5 if interp == 1 else 1.5
