@@ -19,7 +19,8 @@ namespace {
 
 constexpr std::array<int, 3> kDomain{4, 3, 2};
 
-// Cell (i, j, k)'s value: a distinct code per cell with precision 1 and range 0..255.
+// Cell (i, j, k)'s value: a distinct code per cell with precision 1 and range 0..T, T the code of fmax
+// (255, or the tricubic headroom's top code for interpolation 2: scene/df3.hpp), so a value is its code.
 double code(int i, int j, int k) {
   return 10 * k + 4 * j + i;  // 15..52
 }
@@ -39,9 +40,9 @@ Payload payload(int rank, int patch, const CellBox& b) {
 }
 
 std::shared_ptr<const RunConfig> run(const std::string& layout, int interpolation) {
-  const std::string prm = "povray { layout " + layout +
-                          "; DensField { field FIELD_DENS; range 0..255; precision 1; interpolation " +
-                          std::to_string(interpolation) + "; } }\n";
+  const std::string prm = "povray { layout " + layout + "; DensField { field FIELD_DENS; range 0.." +
+                          std::to_string(povstream::scene::df3_top_code(1, interpolation)) +
+                          "; precision 1; interpolation " + std::to_string(interpolation) + "; } }\n";
   return make_run_config(1, 1, "halo.prm", prm, kDomain, 1.0, {});
 }
 
