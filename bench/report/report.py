@@ -328,7 +328,7 @@ def print_comparison(name, old, new) -> None:
 
 # ---------------------------------------------------------------------------------------------- measuring
 
-def run(root: Path, build: Path, quick: bool, only, repeats) -> int:
+def run(root: Path, build: Path, quick: bool, only, repeats, no_render=False) -> int:
     names = [n for n in MEASURES if not only or n in only]
     unknown = set(only or ()) - set(MEASURES)
     if unknown:
@@ -362,7 +362,7 @@ def run(root: Path, build: Path, quick: bool, only, repeats) -> int:
             env["plots"] = old["plots"]
         common.write_json_atomic(path, env)
         print(f"report: {name}: {env['seconds']} s -> docs/report/{name}.json", flush=True)
-    status = render(root, only=set(names))
+    status = 0 if no_render else render(root, only=set(names))
     if failed:
         print(f"report: failed: {' '.join(failed)}", file=sys.stderr)
         return 1
@@ -378,6 +378,7 @@ def main(argv=None) -> int:
     r.add_argument("--only", default="", help="comma- or space-separated measures (default: all)")
     r.add_argument("--repeats", type=int, default=0, help="runs per case (default: the measure's)")
     r.add_argument("--build", type=Path, default=None, help="build tree (default: $BUILD, else build/)")
+    r.add_argument("--no-render", action="store_true", help="only the results: no plots, REPORT.md or doc blocks")
     sub.add_parser("render", help="plots, REPORT.md and the docs' blocks from the committed results")
     sub.add_parser("check", help="do the docs match the committed results?")
     sub.add_parser("lint", help="figures typed by hand outside generated blocks")
@@ -391,7 +392,7 @@ def main(argv=None) -> int:
             print(f"report: {build}/bin/povstream is missing: build first (make build)", file=sys.stderr)
             return 2
         only = [n for n in re.split(r"[,\s]+", a.only) if n]
-        return run(root, build.resolve(), a.quick, only, a.repeats)
+        return run(root, build.resolve(), a.quick, only, a.repeats, a.no_render)
     if a.cmd == "render":
         return render(root)
     if a.cmd == "check":
