@@ -547,7 +547,8 @@ def reading(data) -> str:
         r = min(pic, key=lambda r: (r["df3_bytes"], r["bytes"], r["interpolation"]))
         out.append(f"- **For a picture:** p = {r['precision']}, interpolation {r['interpolation']}: its quantization "
                    f"({_e(r['centre_max'])} of the range) is within half an 8-bit colour step ({_e(step)}), it is smooth "
-                   "between centres and never wraps; more bytes change nothing a colour map shows.")
+                   "between centres" + (" and never wraps" if w else "") + "; more bytes change nothing a colour map "
+                   "shows.")
     for f in FIELDS:
         cand = [r for r in ok if r["field"] == f]
         best = min(r["between_max"] for r in cand)
@@ -555,7 +556,8 @@ def reading(data) -> str:
         good = [r for r in cand if r["between_max"] <= max(1.1 * best, 1e-4)]
         r = min(good, key=lambda r: (r["df3_bytes"], r["bytes"]))
         out.append(f"- **For a measurement by eye ({f}):** p = {r['precision']}, interpolation {r['interpolation']}, "
-                   f"{_e(r['between_max'])} of the range between centres (the best that does not wrap: {_e(best)}), "
+                   f"{_e(r['between_max'])} of the range between centres (the best setting: {_e(best)}"
+                   + (" among those that do not wrap" if w else "") + "), "
                    f"{r['df3_bytes']} df3 bytes per frame"
                    + (", if the values keep clear of the top of the `range` (interpolation 2 wraps there)"
                       if r["interpolation"] == 2 and w else "") + ".")
