@@ -320,8 +320,12 @@ def print_comparison(name, old, new) -> None:
         print(f"report: {name}: no committed results to compare with")
         return
     outside, changed, n = compare(old["data"], new["data"])
+    kinds = {True: "quick", False: "full"}
+    unlike = bool(old.get("quick")) != bool(new.get("quick"))
     print(f"report: {name}: against the committed results: {n} figures compared, {len(outside)} timed ones outside "
-          f"the committed spread, {len(changed)} exact ones changed")
+          f"the committed spread, {len(changed)} exact ones changed"
+          + (f" (a {kinds[bool(new.get('quick'))]} run against {kinds[bool(old.get('quick'))]} results: cases of the "
+             "same name may differ in size and runs; compare like with like)" if unlike else ""))
     for line in (outside + changed)[:20]:
         print(f"    {line}")
 
