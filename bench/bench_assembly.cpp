@@ -20,6 +20,7 @@
 #include <zmq.hpp>
 
 #include "bench_common.hpp"
+#include "wire_frames.hpp"
 #include "povstream.pb.h"
 #include "povstream/server/server.hpp"
 
@@ -48,48 +49,6 @@ std::string prm_for(int n) {
          "range 0.9..1.1; precision 1; }\n}\n";
 }
 
-wire::Header header(std::uint64_t run_id, int rank) {
-  wire::Header h;
-  h.set_version(wire::VERSION_CURRENT);
-  h.set_run_id(run_id);
-  h.set_rank(static_cast<std::uint32_t>(rank));
-  return h;
-}
-
-class ServerThread {
- public:
-  explicit ServerThread(const std::string& out) {
-    povstream::server::ServeOptions o;
-    o.listen = "tcp://127.0.0.1:*";
-    o.out = out;
-    o.write = false;
-    server_ = std::make_unique<povstream::server::Server>(o);
-    endpoint_ = server_->bound_endpoint();
-    thread_ = std::thread([this] { server_->run(stop_); });
-  }
-  ~ServerThread() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& endpoint() const { return endpoint_; }
-  povstream::server::ServeCounters counters() const { return server_->counters(); }
-  template <class Pred>
-  bool wait(Pred pred, double limit = 60.0) const {
-    const auto t0 = pb::Clock::now();
-    while (!pred(counters())) {
-      if (pb::seconds_since(t0) > limit) return false;
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
-    return true;
-  }
-
- private:
-  std::unique_ptr<povstream::server::Server> server_;
-  std::string endpoint_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
 void BM_Assembly(benchmark::State& state) {
   const std::size_t want_bytes = static_cast<std::size_t>(state.range(0)) << 10;
   const int ranks = static_cast<int>(state.range(1));
@@ -106,7 +65,7 @@ void BM_Assembly(benchmark::State& state) {
   std::vector<std::uint8_t> bulk(slab_bytes);
   for (std::size_t i = 0; i < bulk.size(); ++i) bulk[i] = static_cast<std::uint8_t>(i * 131);
 
-  ServerThread server((dir.path / "out").string());
+  pb::ServerThread server(pb::counting_server((dir.path / "out").string()));
   zmq::context_t ctx(1);
   std::vector<zmq::socket_t> rank_sockets;
   const std::uint64_t run_id = 0xa55e0000beefull;
@@ -116,20 +75,9 @@ void BM_Assembly(benchmark::State& state) {
     s.set(zmq::sockopt::sndhwm, 100000);  // as the adaptor's
     s.set(zmq::sockopt::linger, 1000);
     s.connect(server.endpoint());
-    wire::Header h = header(run_id, r);
-    h.mutable_hello()->set_size(static_cast<std::uint32_t>(ranks));
-    h.mutable_hello()->set_config_digest(kDigest);
-    s.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
-    if (r == 0) {
-      h = header(run_id, 0);
-      auto* c = h.mutable_config();
-      c->set_parameter_path(prm);
-      c->set_parameter_text(prm_text);
-      c->add_domain(n), c->add_domain(n), c->add_domain(kNZ);
-      c->set_dx(1.0);
-      c->set_config_digest(kDigest);
-      s.send(zmq::buffer(h.SerializeAsString()), zmq::send_flags::none);
-    }
+    s.send(zmq::buffer(pb::hello(run_id, r, ranks, kDigest)), zmq::send_flags::none);
+    if (r == 0)
+      s.send(zmq::buffer(pb::config(run_id, prm, prm_text, {n, n, kNZ}, kDigest)), zmq::send_flags::none);
   }
   if (!server.wait([&](const auto& c) { return c.messages >= static_cast<std::uint64_t>(ranks) + 1; }, 20))
     return state.SkipWithError("the server did not receive every rank's Hello and the Config");
@@ -137,21 +85,11 @@ void BM_Assembly(benchmark::State& state) {
   // Per rank, its payload header for frame f (only the frame number changes) and its end of frame.
   std::vector<wire::Header> payload(ranks), eof(ranks);
   for (int r = 0; r < ranks; ++r) {
-    payload[r] = header(run_id, r);
-    auto* p = payload[r].mutable_payload();
-    p->set_kind(wire::PAYLOAD_KIND_DENSFIELD);
-    p->set_item(0);
-    p->set_patch(0);
-    p->set_encoding(wire::ENCODING_RAW);
-    p->set_type(wire::VALUE_TYPE_FLOAT64);
-    p->set_components(1);
-    auto* b = p->mutable_box();
-    b->set_xlo(1), b->set_ylo(1), b->set_zlo(1 + r * planes);
-    b->set_xhi(n), b->set_yhi(n), b->set_zhi((r + 1) * planes);
-    eof[r] = header(run_id, r);
-    auto* e = eof[r].mutable_end_of_frame();
-    e->set_messages(1);
-    e->set_config_digest(kDigest);
+    povstream::config::CellBox slab;
+    slab.lo = {1, 1, 1 + r * planes};
+    slab.hi = {n, n, (r + 1) * planes};
+    payload[r] = pb::payload(run_id, r, slab);
+    eof[r] = pb::end_of_frame(run_id, r, kDigest);
   }
   std::uint64_t next_frame = 0;
   std::string buf;

@@ -24,6 +24,7 @@
 #include <zmq_addon.hpp>
 
 #include "bench_common.hpp"
+#include "wire_frames.hpp"
 #include "povstream.pb.h"
 #include "povstream/adaptor.hpp"
 #include "povstream/config/curve_keys.hpp"
@@ -32,7 +33,6 @@
 #include "povstream/server/server.hpp"
 
 namespace pb = povstream::bench;
-namespace wire = povstream::wire;
 
 namespace {
 
@@ -77,134 +77,53 @@ std::size_t frames_for(std::size_t n_bytes) {
   return std::clamp<std::size_t>((std::size_t(32) << 20) / n_bytes, 64, 4000);
 }
 
-class Push {
- public:
-  Push(const std::string& endpoint, const Keys* client, const std::string& server_pub)
-      : push_(ctx_, zmq::socket_type::dealer) {
-    push_.set(zmq::sockopt::sndhwm, 100000);
-    push_.set(zmq::sockopt::linger, 1000);
-    if (client) {
-      push_.set(zmq::sockopt::curve_serverkey, server_pub);
-      push_.set(zmq::sockopt::curve_publickey, client->pub);
-      push_.set(zmq::sockopt::curve_secretkey, client->sec);
-    }
-    push_.connect(endpoint);
+// A server on loopback, CURVE with `server` keys allowing `allowed` when `server` is given.
+povstream::server::ServeOptions serve_options(const std::string& out, const Keys* server,
+                                              const std::vector<std::string>& allowed) {
+  auto o = pb::counting_server(out);
+  if (server) {
+    o.curve.secret_key = server->sec;
+    o.curve.public_key = server->pub;
+    for (const auto& k : allowed) o.curve.allowed.push_back({k, ""});
   }
-  void send(const std::string& header) { push_.send(zmq::buffer(header), zmq::send_flags::none); }
-  void send(const std::string& header, const void* bulk, std::size_t n) {
-    push_.send(zmq::buffer(header), zmq::send_flags::sndmore);
-    zmq::message_t body(const_cast<void*>(bulk), n, nullptr, nullptr);  // constant: zero-copy, never freed
-    push_.send(body, zmq::send_flags::none);
-  }
-
- private:
-  zmq::context_t ctx_{1};
-  zmq::socket_t push_;
-};
-
-wire::Header header(std::uint64_t run_id) {
-  wire::Header h;
-  h.set_version(wire::VERSION_CURRENT);
-  h.set_run_id(run_id);
-  h.set_rank(0);
-  return h;
+  return o;
 }
 
-std::string patch_header(std::uint64_t run_id, std::uint64_t frame, const povstream::config::CellBox& b) {
-  wire::Header h = header(run_id);
-  auto* p = h.mutable_payload();
-  p->set_frame(frame);
-  p->set_kind(wire::PAYLOAD_KIND_DENSFIELD);
-  p->set_encoding(wire::ENCODING_RAW);
-  p->set_type(wire::VALUE_TYPE_FLOAT64);
-  p->set_components(1);
-  auto* box = p->mutable_box();
-  box->set_xlo(b.lo[0]), box->set_ylo(b.lo[1]), box->set_zlo(b.lo[2]);
-  box->set_xhi(b.hi[0]), box->set_yhi(b.hi[1]), box->set_zhi(b.hi[2]);
-  return h.SerializeAsString();
+std::vector<std::string> allowed_of(const Keys* client) {
+  return client ? std::vector<std::string>{client->pub} : std::vector<std::string>{};
 }
 
-std::string eof_header(std::uint64_t run_id, std::uint64_t frame, std::uint64_t digest) {
-  wire::Header h = header(run_id);
-  auto* e = h.mutable_end_of_frame();
-  e->set_frame(frame);
-  e->set_step(static_cast<std::int64_t>(frame));
-  e->set_messages(1);
-  e->set_config_digest(digest);
-  return h.SerializeAsString();
+// The DEALER's CURVE keys (a client of `server_pub` with `client`'s), when `client` is given.
+std::function<void(zmq::socket_t&)> curve_client(const Keys* client, const std::string& server_pub) {
+  return [client, server_pub](zmq::socket_t& s) {
+    if (!client) return;
+    s.set(zmq::sockopt::curve_serverkey, server_pub);
+    s.set(zmq::sockopt::curve_publickey, client->pub);
+    s.set(zmq::sockopt::curve_secretkey, client->sec);
+  };
 }
-
-class ServerThread {
- public:
-  ServerThread(const std::string& out, const Keys* server, const std::vector<std::string>& allowed) {
-    povstream::server::ServeOptions o;
-    o.listen = "tcp://127.0.0.1:*";
-    o.out = out;
-    o.write = false;
-    if (server) {
-      o.curve.secret_key = server->sec;
-      o.curve.public_key = server->pub;
-      for (const auto& k : allowed) o.curve.allowed.push_back({k, ""});
-    }
-    server_ = std::make_unique<povstream::server::Server>(o);
-    endpoint_ = server_->bound_endpoint();
-    thread_ = std::thread([this] { server_->run(stop_); });
-  }
-  ~ServerThread() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& endpoint() const { return endpoint_; }
-  povstream::server::ServeCounters counters() const { return server_->counters(); }
-  template <class Pred>
-  bool wait(Pred pred, double limit = 120.0) const {
-    const auto t0 = pb::Clock::now();
-    while (!pred(counters())) {
-      if (pb::seconds_since(t0) > limit) return false;
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
-    return true;
-  }
-
- private:
-  std::unique_ptr<povstream::server::Server> server_;
-  std::string endpoint_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
 
 // One hand-made client into one server.
 struct WireRow {
-  ServerThread server;
-  Push push;
+  pb::ServerThread server;
+  pb::Dealer push;
   std::uint64_t frame = 0;
   WireRow(const std::string& out, const Keys* server_keys, const Keys* client, const std::string& prm,
           const std::string& prm_text, std::uint64_t run_id, std::uint64_t digest)
-      : server(out, server_keys, client ? std::vector<std::string>{client->pub} : std::vector<std::string>{}),
-        push(server.endpoint(), client, server_keys ? server_keys->pub : "") {
-    wire::Header h = header(run_id);
-    h.mutable_hello()->set_size(1);
-    h.mutable_hello()->set_config_digest(digest);
-    push.send(h.SerializeAsString());
-    h = header(run_id);
-    auto* c = h.mutable_config();
-    c->set_parameter_path(prm);
-    c->set_parameter_text(prm_text);
-    for (int a = 0; a < 3; ++a) c->add_domain(kDomain[a]);
-    c->set_dx(1.0);
-    c->set_config_digest(digest);
-    push.send(h.SerializeAsString());
+      : server(serve_options(out, server_keys, allowed_of(client))),
+        push(server.endpoint(), curve_client(client, server_keys ? server_keys->pub : "")) {
+    push.send(pb::hello(run_id, 0, 1, digest));
+    push.send(pb::config(run_id, prm, prm_text, kDomain, digest));
   }
 };
 
 struct AdaptorRow {
-  ServerThread server;
+  pb::ServerThread server;
   std::unique_ptr<povstream::Adaptor> adaptor;
   std::uint64_t frame = 0, drops = 0;
   double busy = 0;  // seconds in the adaptor's calls, over the measured batches
   AdaptorRow(const std::string& out, const Keys* server_keys, const Keys* client, const std::string& prm)
-      : server(out, server_keys,
-               client ? std::vector<std::string>{client->pub} : std::vector<std::string>{}) {
+      : server(serve_options(out, server_keys, allowed_of(client))) {
     povstream::AdaptorOptions ao;
     ao.parameter_file = prm;
     ao.domain = kDomain;
@@ -244,11 +163,11 @@ void BM_Curve(benchmark::State& state) {
   auto run_wire = [&](WireRow& r) {
     const auto t0 = pb::Clock::now();
     for (std::size_t f = 0; f < m; ++f) {
-      r.push.send(patch_header(run_id, r.frame + f, box), bulk.data(), n);
-      r.push.send(eof_header(run_id, r.frame + f, digest));
+      r.push.send(pb::patch_header(run_id, r.frame + f, box), bulk.data(), n);
+      r.push.send(pb::eof_header(run_id, r.frame + f, digest));
     }
     r.frame += m;
-    const bool ok = r.server.wait([&](const auto& c) { return c.frames_written >= r.frame; });
+    const bool ok = r.server.wait([&](const auto& c) { return c.frames_written >= r.frame; }, 120);
     if (!ok) state.SkipWithError("a server did not complete its frames");
     return pb::seconds_since(t0);
   };
@@ -261,7 +180,7 @@ void BM_Curve(benchmark::State& state) {
       r.drops += r.adaptor->end_frame() == povstream::FrameStatus::Dropped;
     }
     r.frame += m;
-    const bool ok = r.server.wait([&](const auto& c) { return c.frames_written >= r.frame - r.drops; });
+    const bool ok = r.server.wait([&](const auto& c) { return c.frames_written >= r.frame - r.drops; }, 120);
     const double t = pb::seconds_since(t0);
     if (!ok) state.SkipWithError("an adaptor's server did not complete its frames");
     if (measured) r.busy += r.adaptor->stats().seconds - busy0;

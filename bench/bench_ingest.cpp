@@ -25,13 +25,13 @@
 #include <zmq_addon.hpp>
 
 #include "bench_common.hpp"
+#include "wire_frames.hpp"
 #include "povstream.pb.h"
 #include "povstream/adaptor.hpp"
 #include "povstream/config/povray_config.hpp"
 #include "povstream/server/server.hpp"
 
 namespace pb = povstream::bench;
-namespace wire = povstream::wire;
 
 namespace {
 
@@ -98,97 +98,6 @@ class RawPull {
   std::thread thread_;
 };
 
-class Push {
- public:
-  explicit Push(const std::string& endpoint) : push_(ctx_, zmq::socket_type::dealer) {
-    push_.set(zmq::sockopt::sndhwm, 100000);  // as the adaptor's
-    push_.set(zmq::sockopt::linger, 1000);
-    push_.connect(endpoint);
-  }
-  void send(const std::string& header) { push_.send(zmq::buffer(header), zmq::send_flags::none); }
-  void send(const std::string& header, const void* bulk, std::size_t n) {
-    push_.send(zmq::buffer(header), zmq::send_flags::sndmore);
-    zmq::message_t body(const_cast<void*>(bulk), n, nullptr, nullptr);  // constant: zero-copy, never freed
-    push_.send(body, zmq::send_flags::none);
-  }
-
- private:
-  zmq::context_t ctx_{1};
-  zmq::socket_t push_;
-};
-
-// ---- povstream frames ------------------------------------------------------------------------------------
-
-wire::Header header(std::uint64_t run_id) {
-  wire::Header h;
-  h.set_version(wire::VERSION_CURRENT);
-  h.set_run_id(run_id);
-  h.set_rank(0);
-  return h;
-}
-
-std::string patch_header(std::uint64_t run_id, std::uint64_t frame, const povstream::config::CellBox& b) {
-  wire::Header h = header(run_id);
-  auto* p = h.mutable_payload();
-  p->set_frame(frame);
-  p->set_kind(wire::PAYLOAD_KIND_DENSFIELD);
-  p->set_item(0);
-  p->set_patch(0);
-  p->set_encoding(wire::ENCODING_RAW);
-  p->set_type(wire::VALUE_TYPE_FLOAT64);
-  p->set_components(1);
-  auto* box = p->mutable_box();
-  box->set_xlo(b.lo[0]), box->set_ylo(b.lo[1]), box->set_zlo(b.lo[2]);
-  box->set_xhi(b.hi[0]), box->set_yhi(b.hi[1]), box->set_zhi(b.hi[2]);
-  return h.SerializeAsString();
-}
-
-std::string eof_header(std::uint64_t run_id, std::uint64_t frame, std::uint64_t digest) {
-  wire::Header h = header(run_id);
-  auto* e = h.mutable_end_of_frame();
-  e->set_frame(frame);
-  e->set_step(static_cast<std::int64_t>(frame));
-  e->set_messages(1);
-  e->set_config_digest(digest);
-  return h.SerializeAsString();
-}
-
-// A Server (write=false) in a thread.
-class ServerThread {
- public:
-  explicit ServerThread(const std::string& out) {
-    povstream::server::ServeOptions o;
-    o.listen = "tcp://127.0.0.1:*";
-    o.out = out;
-    o.write = false;
-    server_ = std::make_unique<povstream::server::Server>(o);
-    endpoint_ = server_->bound_endpoint();
-    thread_ = std::thread([this] { server_->run(stop_); });
-  }
-  ~ServerThread() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& endpoint() const { return endpoint_; }
-  povstream::server::ServeCounters counters() const { return server_->counters(); }
-  // Waits until `pred(counters)`; false after `limit`.
-  template <class Pred>
-  bool wait(Pred pred, double limit = 60.0) const {
-    const auto t0 = pb::Clock::now();
-    while (!pred(counters())) {
-      if (pb::seconds_since(t0) > limit) return false;
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
-    return true;
-  }
-
- private:
-  std::unique_ptr<povstream::server::Server> server_;
-  std::string endpoint_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
 void BM_Ingest(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::size_t m = frames_for(n);
@@ -201,33 +110,21 @@ void BM_Ingest(benchmark::State& state) {
 
   // Raw DEALER/ROUTER.
   RawPull raw_pull;
-  Push raw_push(raw_pull.endpoint());
+  pb::Dealer raw_push(raw_pull.endpoint());
   std::uint64_t raw_expected = 0;
 
   // Hand-made povstream frames into server A.
-  ServerThread server_a((dir.path / "out-a").string());
-  Push push_a(server_a.endpoint());
+  pb::ServerThread server_a(pb::counting_server((dir.path / "out-a").string()));
+  pb::Dealer push_a(server_a.endpoint());
   const std::uint64_t run_id = 0x5eed0000beefull, digest = 7;
-  {
-    wire::Header h = header(run_id);
-    h.mutable_hello()->set_size(1);
-    h.mutable_hello()->set_config_digest(digest);
-    push_a.send(h.SerializeAsString());
-    h = header(run_id);
-    auto* c = h.mutable_config();
-    c->set_parameter_path(prm);
-    c->set_parameter_text(prm_text);
-    for (int a = 0; a < 3; ++a) c->add_domain(kDomain[a]);
-    c->set_dx(1.0);
-    c->set_config_digest(digest);
-    push_a.send(h.SerializeAsString());
-  }
+  push_a.send(pb::hello(run_id, 0, 1, digest));
+  push_a.send(pb::config(run_id, prm, prm_text, kDomain, digest));
   if (!server_a.wait([](const auto& c) { return c.messages >= 2; }, 10))
     return state.SkipWithError("server A did not receive hello and config");
   std::uint64_t frame_a = 0;
 
   // The real adaptor into server B.
-  ServerThread server_b((dir.path / "out-b").string());
+  pb::ServerThread server_b(pb::counting_server((dir.path / "out-b").string()));
   std::vector<double> field(static_cast<std::size_t>(kDomain[0]) * kDomain[1] * kDomain[2], 1.0);
   povstream::AdaptorOptions ao;
   ao.parameter_file = prm;
@@ -242,8 +139,8 @@ void BM_Ingest(benchmark::State& state) {
   auto run_raw = [&](bool with_eof) {
     const auto t0 = pb::Clock::now();
     for (std::size_t f = 0; f < m; ++f) {
-      raw_push.send(patch_header(run_id, frame_a + f, box), bulk.data(), n);
-      if (with_eof) raw_push.send(eof_header(run_id, frame_a + f, digest));
+      raw_push.send(pb::patch_header(run_id, frame_a + f, box), bulk.data(), n);
+      if (with_eof) raw_push.send(pb::eof_header(run_id, frame_a + f, digest));
     }
     raw_expected += with_eof ? 2 * m : m;
     while (raw_pull.messages() < raw_expected) std::this_thread::sleep_for(std::chrono::microseconds(100));
@@ -252,8 +149,8 @@ void BM_Ingest(benchmark::State& state) {
   auto run_server = [&] {
     const auto t0 = pb::Clock::now();
     for (std::size_t f = 0; f < m; ++f) {
-      push_a.send(patch_header(run_id, frame_a + f, box), bulk.data(), n);
-      push_a.send(eof_header(run_id, frame_a + f, digest));
+      push_a.send(pb::patch_header(run_id, frame_a + f, box), bulk.data(), n);
+      push_a.send(pb::eof_header(run_id, frame_a + f, digest));
     }
     frame_a += m;
     const bool ok = server_a.wait([&](const auto& c) { return c.frames_written >= frame_a; });

@@ -113,23 +113,14 @@ class TriangleGrid {
     const double e2 = enough * enough;
     double best = limit * limit;
     bool found = false;
-    const std::array<int, 3> lo{cell(p[0] - limit), cell(p[1] - limit), cell(p[2] - limit)},
-        hi{cell(p[0] + limit), cell(p[1] + limit), cell(p[2] + limit)};
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) {
-          const Slot* s = find(key(x, y, z));
-          if (!s) continue;
-          for (std::uint32_t k = 0; k < s->count; ++k) {
-            const Tri& t = t_[items_[s->start + k]];
-            const double d2 = dist2_point_triangle(p, v_[t[0]], v_[t[1]], v_[t[2]]);
-            if (d2 <= best) {
-              best = d2;
-              found = true;
-              if (d2 <= e2) return std::sqrt(d2);
-            }
-          }
-        }
+    for_each_near(p, limit, [&](std::uint32_t i) {
+      const Tri& t = t_[i];
+      const double d2 = dist2_point_triangle(p, v_[t[0]], v_[t[1]], v_[t[2]]);
+      if (d2 > best) return false;
+      best = d2;
+      found = true;
+      return d2 <= e2;
+    });
     return found ? std::sqrt(best) : std::numeric_limits<double>::infinity();
   }
 
@@ -144,37 +135,41 @@ class TriangleGrid {
     PieceTest r;
     const double b2 = bound * bound;
     double best = std::numeric_limits<double>::infinity();
-    const std::array<int, 3> lo{cell(m[0] - bound), cell(m[1] - bound), cell(m[2] - bound)},
-        hi{cell(m[0] + bound), cell(m[1] + bound), cell(m[2] + bound)};
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) {
-          const Slot* s = find(key(x, y, z));
-          if (!s) continue;
-          for (std::uint32_t k = 0; k < s->count; ++k) {
-            const std::uint32_t i = items_[s->start + k];
-            // The triangle's bounding sphere (float, widened) rejects most candidates cheaply.
-            const auto& sp = sphere_[i];
-            const double dx = m[0] - sp[0], dy = m[1] - sp[1], dz = m[2] - sp[2], reach = bound + sp[3];
-            if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
-            const Tri& t = t_[i];
-            const Vec &a = v_[t[0]], &b = v_[t[1]], &c = v_[t[2]];
-            const double d2 = dist2_point_triangle(m, a, b, c);
-            if (d2 > b2) continue;
-            best = std::min(best, d2);
-            if (dist2_point_triangle(q[0], a, b, c) <= b2 && dist2_point_triangle(q[1], a, b, c) <= b2 &&
-                dist2_point_triangle(q[2], a, b, c) <= b2) {
-              r.covered = true;
-              r.centroid = std::sqrt(best);
-              return r;
-            }
-          }
-        }
+    for_each_near(m, bound, [&](std::uint32_t i) {
+      // The triangle's bounding sphere (float, widened) rejects most candidates cheaply.
+      const auto& sp = sphere_[i];
+      const double dx = m[0] - sp[0], dy = m[1] - sp[1], dz = m[2] - sp[2], reach = bound + sp[3];
+      if (dx * dx + dy * dy + dz * dz > reach * reach) return false;
+      const Tri& t = t_[i];
+      const Vec &a = v_[t[0]], &b = v_[t[1]], &c = v_[t[2]];
+      const double d2 = dist2_point_triangle(m, a, b, c);
+      if (d2 > b2) return false;
+      best = std::min(best, d2);
+      r.covered = dist2_point_triangle(q[0], a, b, c) <= b2 && dist2_point_triangle(q[1], a, b, c) <= b2 &&
+                  dist2_point_triangle(q[2], a, b, c) <= b2;
+      return r.covered;
+    });
     r.centroid = std::sqrt(best);
     return r;
   }
 
  private:
+  // Calls f(triangle index) for the triangles filed in the grid cells within r of p (a triangle that
+  // spans several cells may come more than once), until f returns true.
+  template <class F>
+  void for_each_near(const Vec& p, double r, F f) const {
+    const std::array<int, 3> lo{cell(p[0] - r), cell(p[1] - r), cell(p[2] - r)},
+        hi{cell(p[0] + r), cell(p[1] + r), cell(p[2] + r)};
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const Slot* s = find(key(x, y, z));
+          if (!s) continue;
+          for (std::uint32_t k = 0; k < s->count; ++k)
+            if (f(items_[s->start + k])) return;
+        }
+  }
+
   static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
   struct Slot {
     std::uint64_t key = kEmpty;
