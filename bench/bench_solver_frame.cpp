@@ -16,12 +16,19 @@
 //   read     memcpy of the bytes the adaptor reads (3x the shipped bytes for the velocity norm)
 //   extract  the adaptor's own extraction (adaptor/src/extract.cpp, streaming stores) into a preallocated
 //            buffer that is never sent: frame - extract is what protocol, pool and queue add
+//   written  the memcpy, then its destination written back to memory (clwb) inside the timed window: the
+//            memcpy leaves its dirty lines for the next step to write back, where they are lost in the
+//            step's spread, while the adaptor's streaming stores have written every byte by the frame's end
 // The step itself is timed too: the frame's share of a step is what a user pays when every step is written.
 // Besides the means, the medians over a repetition's operations (`*_med_us`, `x_memcpy_med`) and the 90th
 // percentiles and maxima: an operation descheduled by other work on the machine moves a mean by its whole
 // delay, a median hardly at all.
 // BENCH_FRAMES=N (environment) sets the frames per repetition (default 100), e.g. for a profile.
 #include <mpi.h>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <cpuid.h>
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <chrono>
@@ -59,6 +66,28 @@ double quantile_of(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
 }
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("clwb"))) void write_back_clwb(const std::uint8_t* p, std::size_t n) {
+  for (std::size_t o = 0; o < n; o += 64) _mm_clwb(const_cast<std::uint8_t*>(p + o));
+  _mm_sfence();
+}
+void write_back_clflush(const std::uint8_t* p, std::size_t n) {
+  for (std::size_t o = 0; o < n; o += 64) _mm_clflush(p + o);
+  _mm_mfence();
+}
+// Writes the lines of [p, p + n) back to memory: clwb where the CPU has it (it keeps the lines), else
+// clflush (which also evicts them).
+void write_back(const std::uint8_t* p, std::size_t n) {
+  static const bool has_clwb = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    return __get_cpuid_count(7, 0, &a, &b, &c, &d) && (b & (1u << 24));
+  }();
+  has_clwb ? write_back_clwb(p, n) : write_back_clflush(p, n);
+}
+#else
+void write_back(const std::uint8_t*, std::size_t) {}  // no portable equivalent: the column reads as memcpy
+#endif
 
 pb::TempDir& scratch() {
   static pb::TempDir d("solver-frame");
@@ -141,7 +170,7 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   };
   double t_frame = 0, t_memcpy = 0, t_read = 0, t_extract = 0, t_step = 0;
   // Per operation too, for medians: a descheduled operation moves a mean, hardly a median.
-  std::vector<double> each_frame, each_memcpy, each_extract;
+  std::vector<double> each_frame, each_memcpy, each_extract, each_written;
   std::uint64_t drops = 0, frames = 0, steps = 0;
   auto frame = [&] {
     const auto f = pb::timed_frame(*a, solver.time_step(), c.field, patch);
@@ -158,9 +187,15 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
     benchmark::ClobberMemory();
     return pb::seconds_since(t0);
   };
+  auto copy_written = [&] {
+    const auto t0 = pb::Clock::now();
+    std::memcpy(dst.data(), src, shipped);
+    write_back(dst.data(), shipped);
+    return pb::seconds_since(t0);
+  };
   for (int i = 0; i < 3; ++i) step(), frame(), copy(read);  // warm-up: first touches
 
-  pb::Order<4> order;
+  pb::Order<5> order;
   for (auto _ : state) {
     double tf = 0;
     for (int op : order.next()) {
@@ -177,6 +212,9 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
           break;
         case 2:
           t_read += copy(read);
+          break;
+        case 3:
+          each_written.push_back(copy_written());
           break;
         default:
           each_extract.push_back(extract());
@@ -212,6 +250,8 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   state.counters["memcpy_med_us"] = 1e6 * med_memcpy;
   state.counters["extract_med_us"] = 1e6 * median_of(each_extract);
   state.counters["x_memcpy_med"] = med_frame / med_memcpy;
+  state.counters["written_med_us"] = 1e6 * median_of(each_written);
+  state.counters["x_written_med"] = med_frame / median_of(each_written);
   state.counters["adaptor_p90_us"] = 1e6 * quantile_of(each_frame, 0.9);
   state.counters["memcpy_p90_us"] = 1e6 * quantile_of(each_memcpy, 0.9);
   state.counters["adaptor_max_us"] = 1e6 * quantile_of(each_frame, 1.0);
@@ -235,7 +275,7 @@ void register_all() {
         ->UseManualTime()
         ->Unit(benchmark::kMicrosecond)
         ->Iterations(std::getenv("BENCH_FRAMES") ? std::atoi(std::getenv("BENCH_FRAMES"))
-                                                 : 100);  // every iteration runs 4 solver steps
+                                                 : 100);  // every iteration runs 5 solver steps
 }
 
 }  // namespace
@@ -260,6 +300,8 @@ int main(int argc, char** argv) {
        {"memcpy_med_us", "memcpy median us", "%.1f"},
        {"extract_med_us", "extraction median us", "%.1f"},
        {"x_memcpy_med", "adaptor / memcpy (medians)", "%.2f"},
+       {"written_med_us", "memcpy + write-back median us", "%.1f"},
+       {"x_written_med", "adaptor / (memcpy + write-back) (medians)", "%.2f"},
        {"drops", "drops", "%.0f"}},
       {{"x_memcpy", "adaptor / memcpy", true, 1.5}});
   reporter.must_be_zero("drops");

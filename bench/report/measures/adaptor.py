@@ -21,7 +21,9 @@ B2B_KEYS = ("shipped_KiB", "adaptor_us", "memcpy_us", "own_copy_us", "x_memcpy",
 LOOP_KEYS = ("shipped_KiB", "read_KiB", "adaptor_us", "memcpy_us", "memcpy_read_us", "extract_us", "x_memcpy",
              "x_memcpy_read", "step_ms", "step_share", "drops",
              # medians over the frames of a run: a frame descheduled by other work moves a mean, not these
-             "adaptor_med_us", "memcpy_med_us", "extract_med_us", "x_memcpy_med")
+             "adaptor_med_us", "memcpy_med_us", "extract_med_us", "x_memcpy_med",
+             # the memcpy with its write-back (clwb) inside the timed window, as the streaming stores have it
+             "written_med_us", "x_written_med")
 
 
 def _collect(runs, keys):
@@ -108,10 +110,13 @@ def plots(data, env, out):
             _points(ax, [s["shipped_bytes"] for s in ss], [s["x_memcpy_med"] for s in ss],
                     f"lbm-mini's loop, f64 {'density' if kind == 'dens' else 'velocity norm'} (medians)",
                     color=colour, marker=marker)
+            _points(ax, [s["shipped_bytes"] for s in ss], [s["x_written_med"] for s in ss],
+                    f"the same over memcpy + write-back ({'density' if kind == 'dens' else 'velocity norm'})",
+                    color=colour, marker="o", mfc="none")
     ax.axhline(data["target"], color="k", linestyle=":", label=f"target in the loop: {data['target']}")
     ax.set_yscale("log")
     from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
-    ax.yaxis.set_major_locator(FixedLocator([1, data["target"], 1.5, 2, 3, 4, 6, 8, 12]))
+    ax.yaxis.set_major_locator(FixedLocator([0.8, 1, data["target"], 1.5, 2, 3, 4, 6, 8, 12]))
     ax.yaxis.set_minor_locator(NullLocator())
     ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.legend(fontsize=8)
@@ -136,11 +141,12 @@ def blocks(data):
         rows.append([case, common.fmt_bytes(s["shipped_bytes"]), common.fmt_spread(s["adaptor_med_us"]),
                      common.fmt_spread(s["memcpy_med_us"]), common.fmt_spread(s["x_extract_memcpy"]),
                      common.fmt_spread(s["x_memcpy_med"]), common.fmt_spread(s["x_memcpy"]),
-                     common.fmt_spread(s["x_memcpy_read"]), common.fmt_spread(s["step_share"])])
+                     common.fmt_spread(s["x_memcpy_read"]), common.fmt_spread(s["x_written_med"]),
+                     common.fmt_spread(s["step_share"])])
     out["loop"] = common.md_table(
         ["case", "shipped", "adaptor µs (median frame)", "memcpy µs (median)", "extraction alone / memcpy",
          "adaptor / memcpy (medians)", "adaptor / memcpy (means)", "adaptor / memcpy of read bytes (means)",
-         "frame / step %"], rows)
+         "adaptor / (memcpy + write-back) (medians)", "frame / step %"], rows)
     out["target"] = _target_sentence(data)
     out["readme"] = _readme(data)
     return out
@@ -169,7 +175,10 @@ def _target_sentence(data):
     return (f"In lbm-mini's loop the f64 whole-block frame ({common.fmt_bytes(s['shipped_bytes'])}) costs "
             f"{common.fmt_spread(s['x_memcpy_med'])} × a memcpy of its bytes (the median frame over the median "
             f"memcpy of a run; median and min..max over {s['x_memcpy_med']['n']} runs): target ≤ {data['target']} "
-            f"{'met' if met else 'missed'}. The ratio of the means is {common.fmt_spread(s['x_memcpy'])}.")
+            f"{'met' if met else 'missed'}. The ratio of the means is {common.fmt_spread(s['x_memcpy'])}. "
+            f"Against the same memcpy with its lines written back to memory (clwb) inside the timed window, as the "
+            f"adaptor's streaming stores have them by the frame's end, the frame costs "
+            f"{common.fmt_spread(s['x_written_med'])} ×.")
 
 
 def section(data):
