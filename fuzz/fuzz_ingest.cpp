@@ -117,7 +117,12 @@ class Harness {
       const std::string_view m = in.substr(begin, end - begin);
       auto parts = povstream::fuzz::split_parts(reinterpret_cast<const std::uint8_t*>(m.data()), m.size());
       wire::Header h;
-      if (server::decode_header(parts, &h).empty()) note(h);
+      if (server::decode_header(parts, &h).empty()) {
+        if (verbose()) std::fprintf(stderr, "recorded: %s\n", h.ShortDebugString().c_str());
+        note(h);
+      } else if (verbose()) {
+        std::fprintf(stderr, "recorded: a message whose header does not decode\n");
+      }
       ingest_->handle(parts);
       ingest_->send_due_acks(std::chrono::steady_clock::now());
       begin = end + povstream::fuzz::kMessageSeparator.size();
@@ -191,6 +196,7 @@ class Harness {
     parts.emplace_back(id.data(), id.size());
     parts.emplace_back(h.SerializeAsString());
     if (bulk) parts.emplace_back(bulk->data(), bulk->size());
+    if (verbose()) std::fprintf(stderr, "%s: %s\n", id.c_str(), h.ShortDebugString().c_str());
     note(h);
     ingest_->handle(parts);
   }
@@ -425,9 +431,10 @@ zmq::socket_t* router;
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  spdlog::set_level(spdlog::level::off);
-  google::protobuf::SetLogHandler(nullptr);  // nor protobuf's complaints about invalid UTF-8 in strings  //
-                                             // the log of every refused message would cost most of the time
+  // The log of every refused message would cost most of the time (FUZZ_VERBOSE shows it), and so would
+  // protobuf's complaints about invalid UTF-8 in strings.
+  spdlog::set_level(verbose() ? spdlog::level::info : spdlog::level::off);
+  google::protobuf::SetLogHandler(nullptr);
   context = new zmq::context_t(1);
   router = new zmq::socket_t(*context, zmq::socket_type::router);
   router->bind("inproc://fuzz-ingest");

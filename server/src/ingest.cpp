@@ -176,21 +176,7 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
     }
   std::vector<CompleteFrame> ready;
   ready.swap(waiting_);
-  for (auto& f : ready) {
-    bool foreign = false;
-    for (const auto& [kind, list] : f.payloads)
-      for (const auto& p : list) {
-        const auto it = rank_.find(static_cast<std::uint32_t>(p.rank));
-        foreign = foreign || (it != rank_.end() && it->second.rejected);
-      }
-    const std::string bad = foreign ? "" : check_placements(*run_, f);
-    if (foreign)
-      discarded(f.frame, f.step, "it holds data of a rank that runs another configuration");
-    else if (!bad.empty())
-      discarded(f.frame, f.step, bad);
-    else
-      deliver_(run_, std::move(f));
-  }
+  for (auto& f : ready) deliver(std::move(f));
 }
 
 void Ingest::refuse_rank(std::uint32_t rank, Rank& r) {
@@ -345,10 +331,23 @@ void Ingest::deliver(CompleteFrame f) {
     waiting_.push_back(std::move(f));
     return;
   }
+  // Every frame passes here, so none holds data of a refused rank, whatever order the ranks were refused
+  // in: refusing one rank can close a frame that another rank, refused right after, has data in.
+  if (const std::string why = refused_data(f); !why.empty()) return discarded(f.frame, f.step, why);
   // Payloads that came before the configuration were not checked against it yet.
   if (const std::string bad = check_placements(*run_, f); !bad.empty())
     return discarded(f.frame, f.step, bad);
   deliver_(run_, std::move(f));
+}
+
+std::string Ingest::refused_data(const CompleteFrame& f) const {
+  for (const auto& [kind, list] : f.payloads)
+    for (const auto& p : list) {
+      const auto it = rank_.find(static_cast<std::uint32_t>(p.rank));
+      if (it != rank_.end() && it->second.rejected)
+        return "it holds data of rank " + std::to_string(p.rank) + ", which runs another configuration";
+    }
+  return "";
 }
 
 void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string& why) {

@@ -112,6 +112,8 @@ class Ingest {
   void on_bye(const wire::Header& h, std::uint32_t rank, Rank& r);
   void refuse_rank(std::uint32_t rank, Rank& r);
   void deliver(CompleteFrame f);
+  // Why a frame may not be delivered because a refused rank has data in it ("" if none has).
+  std::string refused_data(const CompleteFrame& f) const;
   void discarded(std::uint64_t frame, std::int64_t step, const std::string& why);
   void send_ack(std::uint32_t rank, Rank& r, bool bye);
 

@@ -230,6 +230,31 @@ TEST(Ingest, RankOfAnotherConfigurationIsRefused) {
   }
 }
 
+// Every rank said hello with one digest and rank 0's Config, coming after their frames, carries another:
+// both ranks are refused, and no frame with their data is written. (Refusing rank 1 stops frames waiting
+// for it, which closed frame 1 with rank 0's data before rank 0 was refused: found by fuzz_ingest.)
+TEST(Ingest, ConfigOfAnotherDigestThanEveryHelloWritesNoFrame) {
+  TempDir dir;
+  Serving server(dir.path / "out");
+  WireClient r0(server.endpoint(), 0, kRun), r1(server.endpoint(), 1, kRun);
+  r0.hello(2, kDigest);
+  r1.hello(2, kDigest);
+  ASSERT_TRUE(r0.receive(kPatience));
+  ASSERT_TRUE(r1.receive(kPatience));
+  r0.densfield(1, 0, 0, box({1, 1, 1}, {2, 2, 2}), std::vector<double>(8, 1.0));
+  r0.end_of_frame(1, 10, 1, kDigest);  // frame 1 waits for rank 1, which sends nothing of it
+  ASSERT_TRUE(server.wait_for([](const auto& c) { return c.messages >= 4; }));
+  r0.config(kPrm, kDomain, kDigest + 1);
+  ASSERT_TRUE(server.wait_for([](const auto& c) { return c.messages >= 5; }));
+  r0.bye(1, 1, 0);
+  r1.bye(0, 0, 0);
+  acks_until_bye(r0);
+  acks_until_bye(r1);
+  server.finished();
+  EXPECT_EQ(server.counters().frames_written, 0u);
+  EXPECT_FALSE(fs::exists(dir.path / "out/dat/DensField0_1.df3"));
+}
+
 // An end of frame with another digest than the run's: that frame is discarded, the next one is written.
 TEST(Ingest, EndOfFrameOfAnotherConfigurationDiscardsTheFrame) {
   TempDir dir;

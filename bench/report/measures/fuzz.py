@@ -4,6 +4,7 @@ the measure: a fuzz figure is only reported for a run that found nothing."""
 from __future__ import annotations
 
 import re
+import shutil
 
 import common
 
@@ -20,8 +21,16 @@ def run(ctx) -> dict:
     if p.returncode == 77:
         raise common.Skip(p.stdout.strip().splitlines()[-1] if p.stdout.strip() else "fuzz/run.sh skipped")
     if p.returncode != 0:
+        # The inputs that found something outlive the run's temporary directory: they are the bug report.
+        kept = ctx.build / "fuzz-crashes"
+        found = sorted((ctx.tmp / "work" / "crashes").glob("*")) if (ctx.tmp / "work" / "crashes").is_dir() else []
+        if found:
+            kept.mkdir(parents=True, exist_ok=True)
+            for f in found:
+                shutil.copy2(f, kept / f.name)
         raise common.MeasureError(f"fuzz/run.sh exited {p.returncode} (a target found a problem, or the build "
-                                  f"failed):\n{p.stdout[-4000:]}")
+                                  f"failed){f'; its inputs are kept in {kept}' if found else ''}:\n"
+                                  f"{p.stdout[-4000:]}")
     targets = []
     for m in re.finditer(r"^\s*(fuzz_\w+)\s+(\d+) executions \((\d+)/s\)", p.stdout, re.M):
         targets.append({"target": m[1], "executions": int(m[2]), "per_second": int(m[3])})
