@@ -11,6 +11,7 @@ add_library(povstream_scene
   src/freesurface_sdl.cpp
   src/globals_inc.cpp
   src/objects_sdl.cpp
+  src/overlay_sdl.cpp
   src/quantize.cpp
   src/sdl_format.cpp)
 add_library(povstream::scene ALIAS povstream_scene)

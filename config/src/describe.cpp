@@ -80,6 +80,7 @@ void describe_povray(Writer& w, const PovrayConfig& c) {
                      (drop ? "" : ", block timeout " + num(c.block_timeout_s) + " s") + ", close timeout " +
                      num(c.close_timeout_s) + " s");
   w.row("layout", c.layout == Layout::Seamless ? "seamless" : "patches");
+  w.row("stamp", !c.stamp ? "off" : c.dt ? "step and time (dt " + num(*c.dt) + " s)" : "step");
 }
 
 void describe_densfield(Writer& w, const DensFieldSpec& d) {
@@ -103,6 +104,7 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
                          " cells: " + num(d.halo()) + " more cell layer" + (d.halo() > 1 ? "s" : "") +
                          " around the box for the interpolation, within the domain");
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
+  w.row("legend", d.legend ? d.legend_label() + (d.unit.empty() ? "" : " (" + d.unit + ")") : "off");
 }
 
 // "256 (needs a u16 or u32 flag field)": the flag field types that can carry a value when a u8 one cannot

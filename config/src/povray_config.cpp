@@ -2,6 +2,7 @@
 #include "povstream/config/povray_config.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <array>
 #include <cmath>
 #include <sstream>
@@ -76,6 +77,15 @@ std::uint32_t builtin_flag_value(std::string_view name) {
   return 0;
 }
 
+std::string DensFieldSpec::legend_label() const {
+  if (!label.empty()) return label;
+  if (field == "FIELD_VELOCITY") return "|u|";
+  if (field == "FIELD_DENS" || field == "FIELD_DENSITY") return "density";
+  std::string n = field.rfind("FIELD_", 0) == 0 ? field.substr(6) : field;
+  for (char& ch : n) ch = ch == '_' ? ' ' : static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return n;
+}
+
 std::string CellFlagSpec::value_text() const {
   return name.empty() ? std::to_string(value) : name;
 }
@@ -115,7 +125,8 @@ using detail::Vocabulary;
 
 const Vocabulary kPovray{"povray",
                          {"spacing", "filename", "server", "server_key", "client_key", "queue", "queue_mb",
-                          "block_timeout", "close_timeout", "heartbeat", "server_timeout", "layout"},
+                          "block_timeout", "close_timeout", "heartbeat", "server_timeout", "layout", "stamp",
+                          "dt"},
                          {"camera", "resource", "PovVisType", "DensField", "CellField"}};
 const Vocabulary kCamera{"camera", {"position", "lookAt", "sky", "angle"}, {"pointlight", "arealight"}};
 const Vocabulary kPointLight{"pointlight", {"position", "rgb"}, {}};
@@ -129,7 +140,9 @@ const Vocabulary kVisType{"PovVisType",
                           {"photons"}};
 const Vocabulary kPhotons{"photons", {"collect", "target", "reflection", "refraction"}, {}};
 const Vocabulary kDensField{
-    "DensField", {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype"}, {}};
+    "DensField",
+    {"x", "y", "z", "field", "range", "precision", "interpolation", "povvistype", "legend", "label", "unit"},
+    {}};
 const Vocabulary kCellField{"CellField", {"x", "y", "z", "field", "merge"}, {"flag"}};
 const Vocabulary kCellFlag{"flag", {"value", "povvistype", "wireframe"}, {}};
 const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface", "digits", "simplify"}, {}};
@@ -338,8 +351,17 @@ bool box_axis(const Block& b, const Domain& d, int axis, CellBox& box, std::vect
   return true;
 }
 
+// Text a picture shows (a legend's title or unit): printable, one line, short enough to fit beside it.
+std::string display_text(const Key& k) {
+  const std::string t = word(k);
+  if (t.size() > 40) bad_value(k, "at most 40 characters of text");
+  for (unsigned char c : t)
+    if (c < 0x20 || c == 0x7f) bad_value(k, "text without control characters");
+  return t;
+}
+
 DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vistype_key,
-                        std::vector<std::string>& warnings) {
+                        const Key*& legend_key, std::vector<std::string>& warnings) {
   detail::check_vocabulary(b, kDensField, warnings);
   DensFieldSpec s;
   s.id = id;
@@ -372,6 +394,11 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
   s.shipped = s.box.grown(s.halo()).intersect(domain);
   vistype_key = b.find_key("povvistype");
   if (vistype_key) s.povvistype = integer(*vistype_key, d);
+  // `legend` is resolved against the look in load_povray, once every PovVisType is known.
+  legend_key = b.find_key("legend");
+  if (legend_key) s.legend = choice(*legend_key, {"on", "off"}) == "on";
+  if (const Key* k = b.find_key("label")) s.label = display_text(*k);
+  if (const Key* k = b.find_key("unit")) s.unit = display_text(*k);
   return s;
 }
 
@@ -522,6 +549,11 @@ void top_level_keys(const Block& pov, const Domain& d, PovrayConfig& c) {
   }
   if (const Key* k = pov.find_key("layout"))
     c.layout = choice(*k, {"seamless", "patches"}) == "seamless" ? Layout::Seamless : Layout::Patches;
+  if (const Key* k = pov.find_key("stamp")) c.stamp = choice(*k, {"on", "off"}) == "on";
+  if (const Key* k = pov.find_key("dt")) {
+    c.dt = number(*k, d);
+    if (!(*c.dt > 0 && std::isfinite(*c.dt))) bad_value(*k, "the solver's time step in seconds, above 0");
+  }
 }
 
 }  // namespace
@@ -535,10 +567,12 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
                                              std::to_string(povrays[0]->where.line) + "); use a single one");
   const Block& pov = *povrays[0];
   PovrayConfig c;
+  c.domain = domain.cells;
   detail::check_vocabulary(pov, kPovray, c.warnings);
   top_level_keys(pov, domain, c);
 
   std::vector<const Key*> vistype_refs;       // per DensField, for the error if the id is undefined
+  std::vector<const Key*> legend_refs;        // per DensField: its `legend` key, if any
   std::vector<const Key*> flag_vistype_refs;  // per CellField flag, in order
   int user_resources = 0;
   for (const Block& b : pov.blocks) {  // in order of definition: that order numbers them
@@ -556,8 +590,11 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
                                                              ")");
     } else if (kind == "densfield") {
       const Key* ref = nullptr;
-      c.densfields.push_back(densfield(b, domain, static_cast<int>(c.densfields.size()), ref, c.warnings));
+      const Key* legend = nullptr;
+      c.densfields.push_back(
+          densfield(b, domain, static_cast<int>(c.densfields.size()), ref, legend, c.warnings));
       vistype_refs.push_back(ref);
+      legend_refs.push_back(legend);
     } else if (kind == "cellfield") {
       c.cellfields.push_back(
           cellfield(b, domain, static_cast<int>(c.cellfields.size()), flag_vistype_refs, c.warnings));
@@ -582,8 +619,20 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
         "povvistype " + std::to_string(*id) + " is not defined by any PovVisType block" +
             (defined.empty() ? std::string(" (none defined)") : " (defined ids: " + defined + ")"));
   };
-  for (std::size_t i = 0; i < c.densfields.size(); ++i)
-    check_vistype(c.densfields[i].povvistype, vistype_refs[i]);
+  for (std::size_t i = 0; i < c.densfields.size(); ++i) {
+    DensFieldSpec& df = c.densfields[i];
+    check_vistype(df.povvistype, vistype_refs[i]);
+    // A legend shows the look applied to a ramp: only a look that maps values to colours has one.
+    const bool maps_colour = !df.povvistype || !c.vistypes.at(*df.povvistype).macro.empty();
+    if (!legend_refs[i]) {
+      df.legend = maps_colour;
+    } else if (df.legend && !maps_colour) {
+      throw ConfigError(legend_refs[i]->value.where,
+                        "in 'legend': DensField " + std::to_string(df.id) + " has no colour map to show: " +
+                            "its PovVisType " + std::to_string(*df.povvistype) +
+                            " has no macro (a legend applies the look's macro to a ramp over 'range')");
+    }
+  }
   std::size_t flag_ref = 0;
   for (const CellFieldSpec& cf : c.cellfields)
     for (const CellFlagSpec& f : cf.flags) check_vistype(f.povvistype, flag_vistype_refs[flag_ref++]);

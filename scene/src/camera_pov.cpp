@@ -6,7 +6,6 @@
 namespace povstream::scene {
 
 std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& cam) {
-  (void)cfg;
   const std::string id = std::to_string(cam.id);
   std::string t;
   t += "// Cam" + id + ".pov: camera " + id +
@@ -17,24 +16,26 @@ std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& ca
   t += "global_settings{ assumed_gamma 1.0 }\n";
   t += "#include \"Globals.inc\"\n\n";
 
+  // The point looked at, declared for the camera and for the overlay (camera_overlay).
+  if (cam.follow) {
+    // Follows the object: dat/Objects_<frame>.inc (included by Globals.inc) declares its position from
+    // the first frame that knows it on; before that the camera looks at the domain's centre.
+    const std::string name = "object" + std::to_string(*cam.follow) + "_position";
+    t += "#ifdef (" + name + ")\n";
+    t += "   #declare povstream_camera_look_at = " + name + ";\n";
+    t += "#else\n";
+    t += "   #declare povstream_camera_look_at = " + pov_vector(cam.look_at) + ";\n";
+    t += "#end\n";
+  } else {
+    t += "#declare povstream_camera_look_at = " + pov_vector(cam.look_at) + ";\n";
+  }
   // look_at last: POV-Ray orients the camera from the sky and right vectors given before it.
   t += "camera{\n";
   t += "   location " + pov_vector(cam.position) + "\n";
   t += "   right x*image_width/image_height\n";
   if (cam.sky) t += "   sky " + pov_vector(*cam.sky) + "\n";
   if (cam.angle) t += "   angle " + pov_number(*cam.angle) + "\n";
-  if (cam.follow) {
-    // Follows the object: dat/Objects_<frame>.inc (included by Globals.inc) declares its position from
-    // the first frame that knows it on; before that the camera looks at the domain's centre.
-    const std::string name = "object" + std::to_string(*cam.follow) + "_position";
-    t += "#ifdef (" + name + ")\n";
-    t += "   look_at " + name + "\n";
-    t += "#else\n";
-    t += "   look_at " + pov_vector(cam.look_at) + "\n";
-    t += "#end\n";
-  } else {
-    t += "   look_at " + pov_vector(cam.look_at) + "\n";
-  }
+  t += "   look_at povstream_camera_look_at\n";
   t += "}\n";
 
   for (const auto& l : cam.point_lights)
@@ -48,6 +49,7 @@ std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& ca
     if (l.fade_power) t += "   fade_power " + pov_number(*l.fade_power) + "\n";
     t += "}\n";
   }
+  t += camera_overlay(cfg, cam);
   return t;
 }
 

@@ -16,35 +16,6 @@ std::string id_str(int v) {
   return std::to_string(v);
 }
 
-// The object modifiers of the DensField's box: the visualization type, or the report's default.
-std::string box_modifiers(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
-                          const std::string& densfield) {
-  const config::VisType* vt = nullptr;
-  if (df.povvistype) {
-    const auto it = cfg.vistypes.find(*df.povvistype);
-    if (it != cfg.vistypes.end()) vt = &it->second;
-  }
-  std::string t;
-  if (!vt) {
-    // Sec. 5.2: a colour-mapped interior, 0 transparent (no emission), 0.33 blue, 1 red.
-    if (df.povvistype)
-      t += "   // povvistype " + id_str(*df.povvistype) + " is not defined: the default visualization\n";
-    t += "   texture { pigment { rgbt 1 } }\n";
-    t += "   interior {\n";
-    t += "      media {\n";
-    t += "         emission 1\n";
-    t += "         density {\n";
-    t += "            function { " + densfield + "(x,y,z) }\n";
-    t += "            color_map { [0 rgb 0] [0.33 rgb <0,0,1>] [1 rgb <1,0,0>] }\n";
-    t += "         }\n";
-    t += "      }\n";
-    t += "   }\n";
-    t += "   hollow\n";
-    return t;
-  }
-  return t + detail::vis_type_modifiers(*vt, densfield);
-}
-
 // A name in a line comment: a line break (or any control character) would end the comment and make the
 // rest of the name SDL.
 std::string comment_text(const std::string& s) {
@@ -118,7 +89,7 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
     t += "// the DensField's box is empty: no object\n";
   } else {
     t += "box{" + pov_box_corners(df.box) + "\n";
-    t += box_modifiers(cfg, df, densfield);
+    t += detail::densfield_look(cfg, df, densfield);
     t += "}\n";
   }
 
@@ -202,6 +173,9 @@ std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vect
     t += section;
   }
 
+  t += "\n";
+  t += overlay_section(cfg);
+
   if (appended) {
     // `append;` resources use the functions declared above (e.g. Listing 9's isosurface of FIELD_DENS1).
     t += "\n";
@@ -234,6 +208,35 @@ std::string on_off(bool b) {
 }
 
 }  // namespace
+
+// The object modifiers of a DensField's box (and its legend's bar): the visualization type, or the report's default.
+std::string densfield_look(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
+                           const std::string& densfield) {
+  const config::VisType* vt = nullptr;
+  if (df.povvistype) {
+    const auto it = cfg.vistypes.find(*df.povvistype);
+    if (it != cfg.vistypes.end()) vt = &it->second;
+  }
+  std::string t;
+  if (!vt) {
+    // Sec. 5.2: a colour-mapped interior, 0 transparent (no emission), 0.33 blue, 1 red.
+    if (df.povvistype)
+      t += "   // povvistype " + id_str(*df.povvistype) + " is not defined: the default visualization\n";
+    t += "   texture { pigment { rgbt 1 } }\n";
+    t += "   interior {\n";
+    t += "      media {\n";
+    t += "         emission 1\n";
+    t += "         density {\n";
+    t += "            function { " + densfield + "(x,y,z) }\n";
+    t += "            color_map { [0 rgb 0] [0.33 rgb <0,0,1>] [1 rgb <1,0,0>] }\n";
+    t += "         }\n";
+    t += "      }\n";
+    t += "   }\n";
+    t += "   hollow\n";
+    return t;
+  }
+  return t + vis_type_modifiers(*vt, densfield);
+}
 
 std::string vis_type_modifiers(const config::VisType& vt, const std::string& macro_argument) {
   std::string t;

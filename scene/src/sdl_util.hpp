@@ -18,5 +18,9 @@ std::string frame_expr();
 // The object modifiers of a PovVisType (Listing 2): texture, interior (a text that already starts with its
 // keyword and '{' is used verbatim), macro(macro_argument), hollow, no_shadow, photons.
 std::string vis_type_modifiers(const config::VisType& vt, const std::string& macro_argument);
+// The object modifiers of a DensField's look: its PovVisType's, or the report's default colour-mapped
+// media (Sec. 5.2), with `densfield` the density function the look evaluates.
+std::string densfield_look(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
+                           const std::string& densfield);
 
 }  // namespace povstream::scene::detail

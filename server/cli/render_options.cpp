@@ -29,6 +29,16 @@ void add_render_queue_options(CLI::App* sub, RenderQueueCli& c, const std::strin
                   "Globals.inc's vis types")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  sub->add_option("--legend", c.legend,
+                  "on: the DensFields' colour legends as the scene has them; off: none (declares "
+                  "povstream_legends 0)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  sub->add_option("--stamp", c.stamp,
+                  "on: the frame's step and time in a corner as the povray block's `stamp` says; off: none "
+                  "(declares povstream_stamp 0)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   sub->add_option("--threads", q.settings.threads,
                   "POV-Ray threads per render (slurm: --cpus-per-task); 0: local cores / workers, slurm 1")
       ->check(int_range(0, 1024))
@@ -67,6 +77,8 @@ void finish_render_queue_options(RenderQueueCli& c, const std::string& backend_o
   }
   std::tie(q.settings.width, q.settings.height) = parse_size(c.size);
   q.settings.photons = c.photons == "on";
+  q.settings.legends = c.legend == "on";
+  q.settings.stamp = c.stamp == "on";
   q.settings.timeout = std::chrono::milliseconds(static_cast<long long>(c.timeout_s * 1000));
   q.slurm.poll = std::chrono::milliseconds(static_cast<long long>(c.poll_s * 1000));
   q.order = c.order == "newest-first" ? server::RenderOrder::NewestFirst : server::RenderOrder::InOrder;

@@ -12,7 +12,7 @@ namespace povstream::cli {
 struct RenderQueueCli {
   server::RenderQueueOptions queue;
   std::string backend = "local";
-  std::string size = "640x480", photons = "on", order = "in-order";
+  std::string size = "640x480", photons = "on", legend = "on", stamp = "on", order = "in-order";
   std::vector<std::string> cam_settings;
   double timeout_s = 600, poll_s = 1;
 };

@@ -45,6 +45,8 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
   WrittenFrame w;
   w.frame = frame.frame;
   w.step = frame.step;
+  // The frame's solver step, for the picture's stamp: a scene file, visible with the frame.
+  w.scene_files.push_back({scene::frame_inc_path(frame.frame), scene::frame_inc(frame.frame, frame.step)});
   try {
     for (const auto& stage : stages_) stage->write(run, frame, out_, w);
   } catch (...) {

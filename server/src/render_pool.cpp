@@ -119,6 +119,8 @@ std::vector<std::string> povray_argv(const RenderJob& job, const RenderSettings&
       // parser's "File 'x' line N: Parse Error" line, which +GF does not bring back.
       "-GS", "-GR", "-GD", "Declare=timestep=" + std::to_string(job.frame),
       std::string("Declare=povstream_photons=") + (s.photons ? "1" : "0")};
+  if (!s.legends) argv.push_back("Declare=povstream_legends=0");
+  if (!s.stamp) argv.push_back("Declare=povstream_stamp=0");
   if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
   if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
   return argv;

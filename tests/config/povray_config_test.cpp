@@ -486,6 +486,61 @@ TEST(PovrayError, DensFieldInterpolation) {
   EXPECT_THROW(load(pov("DensField { field F; interpolation trilinear; }")), ConfigError);
 }
 
+// A legend is on by default when the look maps values to colours: the default look (a colour map) or a
+// PovVisType with a macro; a PovVisType without one (a transparent box for an isosurface) has none.
+TEST(PovrayConfig, DensFieldLegendFollowsTheLook) {
+  const auto c = load(pov(
+      "DensField { field FIELD_VELOCITY; }\n"
+      "  DensField { field FIELD_DENS; povvistype 5; }\n"
+      "  DensField { field FIELD_DENS; povvistype 6; }\n"
+      "  DensField { field FIELD_DENS; povvistype 5; legend off; label \"rho\"; unit kg/m^3; }\n"
+      "  PovVisType { id 5; macro BlendedDensityInterior; }\n"
+      "  PovVisType { id 6; texture pigment{ rgbt 1 }; }"));
+  ASSERT_EQ(c.densfields.size(), 4u);
+  EXPECT_TRUE(c.densfields[0].legend);
+  EXPECT_EQ(c.densfields[0].legend_label(), "|u|");
+  EXPECT_TRUE(c.densfields[1].legend);
+  EXPECT_EQ(c.densfields[1].legend_label(), "density");
+  EXPECT_FALSE(c.densfields[2].legend);
+  EXPECT_FALSE(c.densfields[3].legend);
+  EXPECT_EQ(c.densfields[3].legend_label(), "rho");
+  EXPECT_EQ(c.densfields[3].unit, "kg/m^3");
+  EXPECT_TRUE(c.stamp);
+  EXPECT_FALSE(c.dt);
+  DensFieldSpec other;
+  other.field = "FIELD_FILL_LEVEL";
+  EXPECT_EQ(other.legend_label(), "fill level");
+}
+
+TEST(PovrayError, DensFieldLegend) {
+  const auto e = load_error(pov("DensField { field F; legend maybe; }"));
+  EXPECT_EQ(at(e), "2:31");
+  EXPECT_EQ(e.message(), "in 'legend': expected on or off, found 'maybe'");
+  const auto none = load_error(
+      pov("DensField { field F; povvistype 6; legend on; }\n  PovVisType { id 6; texture pigment{ rgbt 1 }; }"));
+  EXPECT_EQ(at(none), "2:45");
+  EXPECT_EQ(none.message(),
+            "in 'legend': DensField 0 has no colour map to show: its PovVisType 6 has no macro (a legend "
+            "applies the look's macro to a ramp over 'range')");
+  EXPECT_EQ(load_error(pov("DensField { field F; label \"" + std::string(41, 'a') + "\"; }"))
+                .message()
+                .rfind("in 'label': expected at most 40 characters of text, found '", 0),
+            0u);
+  EXPECT_THROW(load(pov("DensField { field F; unit \"a\tb\"; }")), ConfigError);
+}
+
+TEST(PovrayConfig, StampAndDt) {
+  const auto c = load(pov("stamp off;\n  dt 1e-4;"));
+  EXPECT_FALSE(c.stamp);
+  ASSERT_TRUE(c.dt);
+  EXPECT_DOUBLE_EQ(*c.dt, 1e-4);
+  EXPECT_EQ(load_error(pov("stamp no;")).message(), "in 'stamp': expected on or off, found 'no'");
+  const auto e = load_error(pov("dt 0;"));
+  EXPECT_EQ(at(e), "2:6");
+  EXPECT_EQ(e.message(), "in 'dt': expected the solver's time step in seconds, above 0, found '0'");
+  EXPECT_THROW(load(pov("dt -1;")), ConfigError);
+}
+
 TEST(PovrayError, DensFieldExpressionErrorsKeepTheirPlace) {
   const auto e = load_error(pov("DensField { field F; x L 0..'domainW'; }"));
   EXPECT_EQ(at(e), "2:31");

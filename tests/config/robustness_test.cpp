@@ -122,7 +122,8 @@ TEST(LongTokens, EveryMessageQuotingUserTextIsShort) {
   };
   for (const std::string& text : cases) {
     const auto e = load_error(text);
-    EXPECT_LT(std::string(e.what()).size(), 300u) << std::string(e.what()).substr(0, 400);
+    // The user's text is abbreviated to 32 characters; the rest is ours (the block's vocabulary).
+    EXPECT_LT(std::string(e.what()).size(), 400u) << std::string(e.what()).substr(0, 500);
   }
 }
 

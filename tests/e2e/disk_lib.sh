@@ -94,7 +94,7 @@ outage_run() {
       ((n == 0)) || fail "$name: lost frame $f left $n file(s)"
       grep -q "^$f	" "$out/manifest.tsv" && fail "$name: lost frame $f is in the manifest"
     else
-      ((n == 6)) || fail "$name: frame $f has $n files, not 6"
+      ((n == 7)) || fail "$name: frame $f has $n files, not 7 (its df3s and includes, dat/Frame_$f.inc)"
       grep -q "^$f	" "$out/manifest.tsv" || fail "$name: frame $f is not in the manifest"
     fi
   done

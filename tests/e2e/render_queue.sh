@@ -38,6 +38,15 @@ while IFS=$'\t' read -r f c a b id state ex secs png log err; do
     fail "jobs.tsv line: $f $c $a $b $id $state $ex $png $log $err"
 done < <(grep -v '^#' "$out/log/jobs.tsv")
 rm "$out/log/jobs.tsv"
+
+# 2b. --legend off and --stamp off reach the scene: the same frame again without its overlay.
+cp "$out/png/Cam0_4.png" "$WORK/with-overlay.png"
+"${R[@]}" --frames 4..4 --size 80x60 --legend off --stamp off --force > "$WORK/r1b.log" 2>&1 ||
+  { cat "$WORK/r1b.log"; fail "render --legend off --stamp off failed"; }
+grep -q "Declare=povstream_legends=0 Declare=povstream_stamp=0" "$out/log/render_4_0.log" ||
+  fail "--legend off --stamp off: $(head -1 "$out/log/render_4_0.log")"
+cmp -s "$WORK/with-overlay.png" "$out/png/Cam0_4.png" && fail "the picture is the same without its legend and stamp"
+rm "$out/log/jobs.tsv"
 "${R[@]}" --frames 4..5 --size 80x60 --order newest-first --force > "$WORK/r2.log" 2>&1 || { cat "$WORK/r2.log"; fail "render failed"; }
 [[ "$(order)" == "5:0 5:1 4:0 4:1" ]] || fail "newest-first: $(order)"
 

@@ -16,6 +16,7 @@ add_executable(povstream_scene_tests
   cellfield_test.cpp
   objects_test.cpp
   camera_follow_test.cpp
+  legend_test.cpp
 )
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE

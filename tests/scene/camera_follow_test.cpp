@@ -35,14 +35,16 @@ TEST(CameraFollow, LookAtAnObjectsPosition) {
   // POV-Ray's <x, z, y> for the fallback; the declaration from dat/Objects_<frame>.inc when it exists.
   EXPECT_NE(
       pov.find(
-          "#ifdef (object17_position)\n   look_at object17_position\n#else\n   look_at <20, 5, 10>\n#end\n"),
+          "#ifdef (object17_position)\n   #declare povstream_camera_look_at = object17_position;\n#else\n"
+          "   #declare povstream_camera_look_at = <20, 5, 10>;\n#end\n"),
       std::string::npos)
       << pov;
-  EXPECT_LT(pov.find("#include \"Globals.inc\""), pov.find("look_at object17_position"));
+  EXPECT_LT(pov.find("#include \"Globals.inc\""), pov.find("= object17_position;"));
+  EXPECT_NE(pov.find("   look_at povstream_camera_look_at\n"), std::string::npos);
 
   const auto fixed = load("    position L <1,2,3>;\n    lookAt L <4,5,6>;");
   EXPECT_FALSE(fixed.cameras[0].follow.has_value());
-  EXPECT_NE(scene::camera_pov(fixed, fixed.cameras[0]).find("   look_at <4, 6, 5>\n"), std::string::npos);
+  EXPECT_NE(scene::camera_pov(fixed, fixed.cameras[0]).find("#declare povstream_camera_look_at = <4, 6, 5>;\n"), std::string::npos);
 }
 
 // Any uint64 id: its digits, exactly (2^53 + 1 is not 2^53); beyond 2^64 - 1 an error that says so.
@@ -52,7 +54,7 @@ TEST(CameraFollow, AnyUint64IdAndNoLarger) {
     ASSERT_TRUE(c.cameras[0].follow.has_value());
     EXPECT_EQ(*c.cameras[0].follow, id);
     EXPECT_NE(
-        scene::camera_pov(c, c.cameras[0]).find("   look_at object" + std::to_string(id) + "_position\n"),
+        scene::camera_pov(c, c.cameras[0]).find("   #declare povstream_camera_look_at = object" + std::to_string(id) + "_position;\n"),
         std::string::npos);
   }
   try {

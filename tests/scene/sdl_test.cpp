@@ -324,8 +324,9 @@ TEST(Sdl, CameraOfListing1) {
             0u)
       << c;
   EXPECT_TRUE(contains_tokens(c,
+                              "#declare povstream_camera_look_at = <25, 25, 25>; "
                               "camera{ location <-25, 75, -25> right x*image_width/image_height "
-                              "look_at <25, 25, 25> }"))
+                              "look_at povstream_camera_look_at }"))
       << c;
   EXPECT_TRUE(contains_tokens(c, "light_source{ <-25, 75, -25> color rgb <1, 1, 1> }")) << c;
   // the rectangle's axes are directions: swapped like points, not shifted
@@ -337,7 +338,7 @@ TEST(Sdl, CameraOfListing1) {
   cam.angle = 50;
   EXPECT_TRUE(contains_tokens(camera_pov(cfg, cam),
                               "right x*image_width/image_height sky <0, 0, 1> angle 50 "
-                              "look_at <25, 25, 25>"));
+                              "look_at povstream_camera_look_at"));
 }
 
 }  // namespace

@@ -532,7 +532,7 @@ povray {
     EXPECT_NE(inc.find("// force of object 18446744073709551615:"), std::string::npos) << inc;
   }
   const std::string cam = read(out / "Cam0.pov");
-  EXPECT_NE(cam.find("look_at object18446744073709551615_position"), std::string::npos) << cam;
+  EXPECT_NE(cam.find("povstream_camera_look_at = object18446744073709551615_position;"), std::string::npos) << cam;
   // POV-Ray parses the identifiers (35 characters at most) and the camera following the last one.
   for (int f : {2, 0, 1}) {
     const std::string cmd = "cd '" + out.string() +

@@ -51,7 +51,16 @@ struct DensFieldSpec {
   CellBox shipped;  // box.grown(halo()) clipped to the domain: the cells the ranks send
   int halo() const { return interpolation; }
   std::optional<int> povvistype;
+  // The colour legend drawn beside the picture (docs/SCENE.md, "Legends and the frame stamp"): its look
+  // applied to a ramp over `range`. `legend on|off;`, on by default when the look maps values to colours
+  // (no PovVisType: the default colour map; or one with a macro).
+  bool legend = false;
+  std::string label;  // `label TEXT;`: the legend's title; "" -> legend_label() derives it from the field
+  std::string unit;   // `unit TEXT;`: shown after the title, e.g. m/s; "" none
   SourceLocation where;
+  // The legend's title: `label`, or a name for the solver field (FIELD_VELOCITY: "|u|", FIELD_DENS:
+  // "density", FIELD_<NAME>: its lower-case name).
+  std::string legend_label() const;
 };
 
 // One `flag { value V; povvistype N; wireframe; }` of a CellField. A cell carries the flag when every bit
@@ -201,11 +210,16 @@ struct PovrayConfig {
   double heartbeat_s = 1;       // the adaptor's heartbeat when it sends nothing else (0: none)
   double server_timeout_s = 5;  // no answer from the server this long after a frame: it is gone
   Layout layout = Layout::Seamless;
+  std::array<int, 3> domain{0, 0, 0};  // the domain's cells it was typed against (0: unknown)
   std::vector<DensFieldSpec> densfields;
   std::vector<CellFieldSpec> cellfields;
   std::optional<FreeSurfaceSpec> freesurface;  // the top-level freesurface block, if there is one
   std::map<int, VisType> vistypes;
   std::vector<Camera> cameras;
+  // The frame's stamp, a line with its time step (and physical time when `dt` is given) in a corner of
+  // every picture: `stamp on|off;`, on by default.
+  bool stamp = true;
+  std::optional<double> dt;  // `dt SECONDS;`: the solver's time step, for the stamp's physical time
   std::vector<Resource> resources;
   std::vector<std::string> warnings;  // "file:line:col: warning: ..." (blocks of later issues, ...)
 

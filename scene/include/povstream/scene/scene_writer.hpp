@@ -9,6 +9,7 @@
 //   dat/<pid>/DensField<id>Patch<n>_<f>.df3  layout `patches`: one df3 per rank, patch and frame
 //   dat/DensField<id>.inc                    layout `seamless`: densfunction<id>(x,y,z)
 //   dat/DensField<id>_<f>.df3                layout `seamless`: one df3 stitched from all ranks
+//   dat/Frame_<f>.inc                        frame f's solver time step (the stamp's)
 //   png/                                     rendered images
 // Whatever can change between frames lives in a file of its frame, selected by `timestep`: rendering an
 // old frame after newer ones were written shows that frame's data and layout.
@@ -46,6 +47,13 @@ std::string densfield_inc_patches(const config::DensFieldSpec& df, int pid,
                                   const std::vector<config::CellBox>& boxes);
 std::string densfield_inc_seamless(const config::DensFieldSpec& df);
 std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& cam);
+// The overlay (docs/SCENE.md, "Legends and the frame stamp"): its macros and DensField legends in Globals.inc,
+// and a camera's call of them, at the end of its Cam<N>.pov.
+std::string overlay_section(const config::PovrayConfig& cfg);
+std::string camera_overlay(const config::PovrayConfig& cfg, const config::Camera& cam);
+// dat/Frame_<frame>.inc: the solver's time step of a frame (povstream_step), for the stamp.
+std::string frame_inc(std::uint64_t frame, std::int64_t step);
+std::string frame_inc_path(std::uint64_t frame);
 
 // File names relative to the output directory.
 std::string df3_path_patch(int densfield, int pid, int patch, std::uint64_t frame);

@@ -33,6 +33,9 @@ struct RenderSettings {
   // every vis type's photons block inside `#if (povstream_photons) ... #end`, and a user's resource may
   // test it too.
   bool photons = true;
+  // The overlay (docs/SCENE.md, "Legends and the frame stamp"): off declares povstream_legends or
+  // povstream_stamp 0; on leaves them to the scene (Globals.inc: legends on, the stamp as the povray block says).
+  bool legends = true, stamp = true;
   std::chrono::milliseconds timeout{std::chrono::minutes(10)};  // per attempt (slurm: the job's --time)
 };
 
