@@ -201,16 +201,6 @@ std::string value_label(double v, double step) {
   return s;
 }
 
-// A POV-Ray string literal of display text.
-std::string sdl_string(const std::string& text) {
-  std::string t = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') t += '\\';
-    t += c;
-  }
-  return t + "\"";
-}
-
 std::string legend_macro(const config::PovrayConfig& cfg, const config::DensFieldSpec& df) {
   const std::string id = id_str(df.id);
   const double step = (df.range_hi - df.range_lo) / 2;
@@ -227,9 +217,9 @@ std::string legend_macro(const config::PovrayConfig& cfg, const config::DensFiel
   t += detail::densfield_look(cfg, df, "povstream_legend_ramp");
   t += "      no_shadow no_reflection\n";
   t += "   }\n";
-  t += "   povstream_ov_labels(Slot, " + sdl_string(title) + ", " +
-       sdl_string(value_label(df.range_lo, step)) + ", " +
-       sdl_string(value_label(df.range_lo + step, step)) + ", " + sdl_string(value_label(df.range_hi, step)) +
+  t += "   povstream_ov_labels(Slot, " + pov_string(title) + ", " +
+       pov_string(value_label(df.range_lo, step)) + ", " +
+       pov_string(value_label(df.range_lo + step, step)) + ", " + pov_string(value_label(df.range_hi, step)) +
        ")\n";
   t += "#end\n";
   return t;

@@ -30,6 +30,15 @@ std::string pov_color(const config::Vec3& rgb) {
   return "<" + pov_number(rgb.x) + ", " + pov_number(rgb.y) + ", " + pov_number(rgb.z) + ">";
 }
 
+std::string pov_string(const std::string& text) {
+  std::string t = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') t += '\\';
+    t += c;
+  }
+  return t + "\"";
+}
+
 std::string df3_path_patch(int densfield, int pid, int patch, std::uint64_t frame) {
   return "dat/" + std::to_string(pid) + "/DensField" + std::to_string(densfield) + "Patch" +
          std::to_string(patch) + "_" + std::to_string(frame) + ".df3";

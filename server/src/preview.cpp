@@ -88,16 +88,6 @@ std::string json_escape(const std::string& s) {
   return out;
 }
 
-// A POV-Ray string literal.
-std::string pov_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
 // POV-Ray's own messages for the lines that matter: errors and the file/line they name.
 std::string error_lines(const std::string& output) {
   std::istringstream in(output);
@@ -214,7 +204,7 @@ std::string render_preview(const std::string& out_dir, const PreviewFrame& f, co
   // global_settings, and with that spacing it shoots no photons whatever the scene asked for, targets of
   // the user's own resources too (povstream_photons, declared below, switches only those a scene tests).
   std::string wrapper = "// povstream's preview of " + cam + ".pov (written by --preview; safe to delete)\n";
-  wrapper += "#version 3.7;\n#include " + pov_string(cam + ".pov") + "\n";
+  wrapper += "#version 3.7;\n#include " + scene::pov_string(cam + ".pov") + "\n";
   if (!s.photons) wrapper += "global_settings { photons { spacing 0 } }\n";
   const std::string wrapper_rel = ".preview-" + cam + ".pov";
   try {

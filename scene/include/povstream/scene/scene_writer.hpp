@@ -72,5 +72,7 @@ std::string pov_vector(const config::Vec3& v);
 std::string pov_number(double v);  // throws std::invalid_argument for NaN and infinities
 // A colour: "<r, g, b>" (no axis swap).
 std::string pov_color(const config::Vec3& rgb);
+// A POV-Ray string literal of text: "..." with quotes and backslashes escaped.
+std::string pov_string(const std::string& text);
 
 }  // namespace povstream::scene
