@@ -66,13 +66,7 @@ Command add_keygen(CLI::App& app) {
       "(created with mode 0600): copy it only to where its side runs. PREFIX.pub may be shown to anyone.\n"
       "Every rank may share one client key, or each job its own; the server logs and counts refused peers.");
   return {sub, [prefix, force] {
-            // About one key in a hundred holds "//" or "/*", which waLBerla's reader cuts even inside
-            // quotes: such a public key could not stand in a parameter file, so draw another (the ~1 %
-            // of public keys never drawn leave the key space practically as large).
-            auto pair = server::new_key_pair();
-            while (pair.first.find("//") != std::string::npos || pair.first.find("/*") != std::string::npos)
-              pair = server::new_key_pair();
-            const auto& [pub, sec] = pair;
+            const auto [pub, sec] = server::new_parameter_file_key_pair();
             const std::string key_path = *prefix + ".key", pub_path = *prefix + ".pub";
             const auto parent = std::filesystem::path(key_path).parent_path();
             if (!parent.empty()) std::filesystem::create_directories(parent);

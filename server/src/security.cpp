@@ -272,6 +272,13 @@ std::pair<std::string, std::string> new_key_pair() {
   return {pub, sec};
 }
 
+std::pair<std::string, std::string> new_parameter_file_key_pair() {
+  auto pair = new_key_pair();
+  while (pair.first.find("//") != std::string::npos || pair.first.find("/*") != std::string::npos)
+    pair = new_key_pair();
+  return pair;
+}
+
 std::string public_of(const std::string& secret_z85) {
   if (!config::z85_key_problem(secret_z85).empty()) return "";
   char pub[41] = {0};

@@ -41,7 +41,8 @@ class TempDir {
 
 struct Keys {
   std::string pub, sec;
-  Keys() { std::tie(pub, sec) = povstream::server::new_key_pair(); }
+  // The public key goes into the tests' parameter files, as povstream keygen's would.
+  Keys() { std::tie(pub, sec) = povstream::server::new_parameter_file_key_pair(); }
   std::string key_file() const { return povstream::config::key_file_text(pub, sec, "x.pub"); }
 };
 

@@ -38,6 +38,10 @@ bool has_curve();
 
 // A new key pair {public, secret} in Z85 (zmq_curve_keypair). Throws std::runtime_error without CURVE.
 std::pair<std::string, std::string> new_key_pair();
+// A new key pair whose public key can stand in a parameter file: without "//" or "/*", which waLBerla's
+// reader cuts even inside quotes (about one key in a hundred has one; the key space stays practically as
+// large). What `povstream keygen` writes.
+std::pair<std::string, std::string> new_parameter_file_key_pair();
 // The public key of a Z85 secret key (zmq_curve_public); empty if it is not one.
 std::string public_of(const std::string& secret_z85);
 
