@@ -190,7 +190,12 @@ std::string value_label(double v, double step) {
     std::snprintf(buf, sizeof buf, "%.3g", v);
     return buf;
   }
-  const int decimals = std::clamp(int(std::ceil(-std::log10(step))) + 1, 0, 12);
+  // A decimal more than the step needs, and up to two more where the value has them (0.0175, not 0.018).
+  const int least = std::clamp(int(std::ceil(-std::log10(step))) + 1, 0, 12);
+  int decimals = least;
+  while (decimals < least + 2 && std::fabs(std::round(v * std::pow(10.0, decimals)) / std::pow(10.0, decimals) - v) >
+                                     1e-9 * std::max(std::fabs(v), step))
+    ++decimals;
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   std::string s = buf;
   if (s.find('.') != std::string::npos) {

@@ -182,6 +182,24 @@ TEST(Legend, StampSaysTheStepAndTheTime) {
   EXPECT_EQ(test::read_bytes(dir / "stamp.txt"), "frame 0\n");
 }
 
+// The labels are the range's ends and middle, with as many decimals as they have (within two more than
+// the range needs) and no trailing zeros.
+TEST(Legend, LabelsSayTheRangesValues) {
+  auto cfg = media_config();
+  auto label_line = [&](double lo, double hi) {
+    cfg.densfields[0].range_lo = lo, cfg.densfields[0].range_hi = hi;
+    const std::string g = globals_inc(cfg);
+    const auto at = g.find("povstream_ov_labels(Slot, \"");
+    return g.substr(at, g.find('\n', at) - at);
+  };
+  EXPECT_EQ(label_line(0, 0.017), "povstream_ov_labels(Slot, \"|u| (m/s)\", \"0\", \"0.0085\", \"0.017\")");
+  EXPECT_EQ(label_line(0, 0.035), "povstream_ov_labels(Slot, \"|u| (m/s)\", \"0\", \"0.0175\", \"0.035\")");
+  EXPECT_EQ(label_line(0.995, 1.015),
+            "povstream_ov_labels(Slot, \"|u| (m/s)\", \"0.995\", \"1.005\", \"1.015\")");
+  EXPECT_EQ(label_line(0, 1.0 / 3), "povstream_ov_labels(Slot, \"|u| (m/s)\", \"0\", \"0.1667\", \"0.3333\")");
+  EXPECT_EQ(label_line(-5000, 5000), "povstream_ov_labels(Slot, \"|u| (m/s)\", \"-5000\", \"0\", \"5000\")");
+}
+
 // An isosurface's look (a PovVisType without a macro: Listing 7's transparent box) has no legend.
 TEST(Legend, NoLegendWithoutAColourMap) {
   TempDir dir;
