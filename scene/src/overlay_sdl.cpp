@@ -15,7 +15,6 @@
 // of the ray inside the volume, the bar is a shell between two spheres around the camera, so that every
 // ray crosses the same length: the DensField's box's depth along the line of sight through its centre.
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -72,7 +71,7 @@ const char* kOverlayMacros = R"(// The camera's screen: povstream_overlay_camera
                                          + (2 * SY - 1) * povstream_ov_th * povstream_ov_U))
 #end
 
-// Picture heights to screen fractions across (SX) and up (SY).
+// A length in picture heights as a fraction of the width (SX); SY is in picture heights already.
 #macro povstream_ov_sx(H) (H / povstream_ov_aspect) #end
 
 // The left edge of legend slot Slot (0 next to the picture's edge), in SX.
