@@ -79,10 +79,14 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
   const std::string sum = "densfunction" + id + "(x,y,z)";
 
   // A function (not a density{}): the vis type's macro evaluates it as dens(x,y,z), and POV-Ray rejects
-  // a density there.
+  // a density there. The look's function closes the box: POV-Ray's density pattern is 0 at exactly 1 of
+  // its cube (pattern.cpp tests Ex < 1.0) and a ray meets a face a rounding error to either side of it, so
+  // a pigment look, evaluated on the box's surface, would read 0 on the upper faces and speckle on the
+  // others. FIELD_<NAME><id> keeps the plain call: isosurfaces evaluate it far more often (the selects
+  // would cost them half their time) and never on a face.
   t += "\n#declare " + densfield + " = function{\n";
-  t += "      // global access function for density values\n";
-  t += "      " + sum + "\n";
+  t += "      // global access function for density values (the box's faces carry their cells' values)\n";
+  t += "      " + (df.box.empty() ? sum : detail::onto_box_call("densfunction" + id, df.box)) + "\n";
   t += "}\n\n";
 
   if (df.box.empty()) {

@@ -53,6 +53,18 @@ run_solver() {  # run_solver RANKS ENDPOINT CASE [args...]
   POVSTREAM_ENDPOINT="$ep" mpiexec --oversubscribe -n "$ranks" "$BIN/lbm-mini" "$case" "$@"
 }
 
+# run_demo_case OUT CASE [solver args...]: one of the demos' cases (solver-mini/cases/CASE) from lbm-mini
+# on 4 ranks through a server of its own that writes OUT and exits after the run.
+run_demo_case() {
+  local out="$1" case="$2" ep
+  shift 2
+  ep=$(free_endpoint)
+  start_server "$ep" "$out"
+  run_solver 4 "$ep" "$HERE/../../solver-mini/cases/$case" "$@" > "$WORK/solver.log" 2>&1 ||
+    { cat "$WORK/solver.log"; fail "solver failed on $case"; }
+  wait_server "$SERVER_PID" 180
+}
+
 frames_in_manifest() { grep -vc '^#' "$1/manifest.tsv" || true; }
 
 # wait_for SECONDS DESCRIPTION COMMAND...: polls COMMAND every 0.1 s; fails after SECONDS. The bound

@@ -21,6 +21,7 @@ add_executable(povstream_scene_tests
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE
   POVSTREAM_SCENE_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+  POVSTREAM_DEMO_CASES="${PROJECT_SOURCE_DIR}/solver-mini/cases"
   POVSTREAM_SHARED_DIR="${POVSTREAM_SHARED_DIR}"
   POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}"
   POVSTREAM_SPIRAL_DF3="${POVSTREAM_SPIRAL_DF3}")

@@ -101,11 +101,8 @@ double distance(const Image::Pixel& a, const Image::Pixel& b) {
   return std::max({std::fabs(a.r - b.r), std::fabs(a.g - b.g), std::fabs(a.b - b.b)});
 }
 
-TEST(Legend, MediaLookShowsTheSlicesColoursAtItsValues) {
-  TempDir dir;
-  const auto cfg = media_config();
-  write_scene(dir, cfg);
-  const Image img = render(dir, "", "on.ppm");
+// The legend's colours at 0, 1/2 and 1 of its length are the slice's where the field has those values.
+void expect_legend_matches_the_slice(const Image& img) {
   const Bar b = bar();
   const int col = int(std::lround((b.x0 + b.x1) / 2));
   for (double q : {0.0, 0.5, 1.0}) {
@@ -124,10 +121,51 @@ TEST(Legend, MediaLookShowsTheSlicesColoursAtItsValues) {
         << "q " << q << ": slice " << slice.r << "," << slice.g << "," << slice.b << " legend " << legend.r
         << "," << legend.g << "," << legend.b;
   }
+}
+
+TEST(Legend, MediaLookShowsTheSlicesColoursAtItsValues) {
+  TempDir dir;
+  write_scene(dir, media_config());
+  const Image img = render(dir, "", "on.ppm");
+  expect_legend_matches_the_slice(img);
   // The colour map runs from transparent over green (1/2) to red (1): the bar shows it, not a flat fill.
+  const Bar b = bar();
+  const int col = int(std::lround((b.x0 + b.x1) / 2));
   const auto mid = img.mean(col, int(std::lround((b.top + b.bottom) / 2)));
   EXPECT_GT(mid.g, 100);
   EXPECT_GT(img.mean(col, int(b.top) + 2).r, 150);
+}
+
+// The sphere demo's pigment look (solver-mini/cases/PigmentLook.inc) on the slice's top face, which the
+// camera sees: the face carries its cells' values (POV-Ray's pattern alone reads 0 there), and the legend
+// shows the same colours.
+TEST(Legend, PigmentLookShowsTheSlicesColoursAtItsValues) {
+  TempDir dir;
+  auto cfg = media_config();
+  cfg.vistypes[5] = config::VisType{};
+  cfg.vistypes[5].id = 5;
+  cfg.vistypes[5].macro = "ViridisPigment";
+  write_scene(dir, cfg);
+  test::write_bytes(dir / resource_path(0), test::fixture("blended-density.inc") + "\n" +
+                                                test::read_bytes(std::string(POVSTREAM_DEMO_CASES) +
+                                                                 "/PigmentLook.inc"));
+  const Image img = render(dir, "", "on.ppm");
+  expect_legend_matches_the_slice(img);
+  // viridis: violet at 0, yellow at 1 (the top face, not the map's 0 everywhere).
+  const auto [c1, r1] = project(44.5, 25, kPlane);
+  const auto top = img.mean(int(c1), int(r1));
+  EXPECT_GT(top.r, 200) << top.r << "," << top.g << "," << top.b;
+  EXPECT_LT(top.b, 100) << top.r << "," << top.g << "," << top.b;
+  // Every pixel of the face shows a value of the map, none the background: no speckles on the face.
+  int speckles = 0;
+  const auto [a0, b0] = project(1, 49, kPlane);
+  const auto [a1, b1] = project(49, 1, kPlane);
+  for (int r = int(b0) + 1; r < int(b1); ++r)
+    for (int c = int(a0) + 1; c < int(a1); ++c) {
+      const auto p = img.mean(c, r, 0);
+      if (p.r + p.g + p.b < 60) ++speckles;
+    }
+  EXPECT_EQ(speckles, 0);
 }
 
 TEST(Legend, LabelsAndStampAreDrawnBesideTheDomainAndGoWithTheirSwitches) {

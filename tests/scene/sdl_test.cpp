@@ -151,7 +151,7 @@ TEST(Sdl, SeamlessSection) {
   const auto cfg = test::listing4_config(config::Layout::Seamless);
   const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s, "#include concat(\"dat/DensField0.inc\")")) << s;
-  EXPECT_TRUE(contains_tokens(s, "#declare densfield0 = function{ densfunction0(x,y,z) }")) << s;
+  EXPECT_TRUE(contains_tokens(s, "#declare densfield0 = function{ densfunction0(select(x+1e-6, x,")) << s;
   EXPECT_TRUE(contains_tokens(s, "#declare FIELD_VELOCITY0=function{ 0 + (densfunction0(x,y,z))*0.017 }"))
       << s;
 }
@@ -166,7 +166,7 @@ TEST(Sdl, PatchesSectionIncludesTheFramesFile) {
       "DensField 0 (FIELD_VELOCITY): frame \", str(timestep,0,0), \" is not available, missing file "
       "dat/DensField0_\", str(timestep,0,0), \".inc\\n\") #end "
       "#include concat(\"dat/DensField0_\", str(timestep,0,0), \".inc\") "
-      "#declare densfield0 = function{ densfunction0(x,y,z) }"))
+      "#declare densfield0 = function{ densfunction0(select(x+1e-6, x,"))
       << s;
   EXPECT_FALSE(contains(s, "process")) << s;
   EXPECT_TRUE(contains_tokens(s, "0 + (densfunction0(x,y,z))*0.017")) << s;
