@@ -5,8 +5,8 @@
 #   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
 #   make test   installs missing packages, builds, runs every test
 #   make report   measures speed against error and how cost grows, writes docs/report/*.json, the plots,
-#                 docs/REPORT.md and every generated block of the docs (QUICK=1: under 10 minutes;
-#                 ONLY="mesh cells": some measures; bench/report/report.py)
+#                 docs/REPORT.md and every generated block of the docs (ONLY="mesh cells": some measures;
+#                 QUICK=1: under 10 minutes, into docs/report/quick/ and build/report-quick/; bench/report/report.py)
 #   make soak   the load test: 16 ranks x 1000 frames through one server (RANKS, FRAMES; bench/soak/soak.sh)
 #   make walberla WALBERLA_SOURCE=<dir>        three waLBerla apps with povstream (clients/walberla), against
 #                                              the waLBerla source tree <dir> (a mirror of it in build/walberla)

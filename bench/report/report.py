@@ -2,8 +2,13 @@
 """The speed-against-error report: measures, plots, docs/REPORT.md and the docs' generated blocks.
 
     report.py run [--quick] [--only a,b] [--repeats N] [--build DIR]
-        measures (every registered measure, or --only), writes docs/report/<measure>.json, then renders
-    report.py render     plots docs/report/*.png, writes docs/REPORT.md and rewrites every generated block
+        measures (every registered measure, or --only), writes docs/report/<measure>.json, then renders;
+        --quick: smaller cases and fewer runs, its own results docs/report/quick/<measure>.json (compared
+        with the committed quick results, like with like), rendered into BUILD/report-quick/ (plots,
+        REPORT.md and the docs with their blocks), so that the committed docs keep the full results
+    report.py render [--quick DIR]
+                         plots docs/report/*.png, writes docs/REPORT.md and rewrites every generated block
+                         (--quick: of the quick results, into DIR)
     report.py check      exit 1 when a generated block of README.md or docs/*.md, or docs/REPORT.md, is not
                          what the committed results give (no plots drawn: needs only python3)
     report.py lint       exit 1 when a doc states a measured figure outside a generated block (a number
@@ -37,19 +42,20 @@ BLOCK = re.compile(r"<!-- report:([a-z0-9_]+)\.([a-z0-9_]+) -->\n(.*?)<!-- /repo
 OPEN = re.compile(r"<!-- report:([a-z0-9_]+)\.([a-z0-9_]+) -->")
 
 
-def results_dir(root: Path) -> Path:
-    return root / "docs" / "report"
+def results_dir(root: Path, quick: bool = False) -> Path:
+    """Where the results are: a quick run's are a set of their own, never mixed with the full ones."""
+    return root / "docs" / "report" / ("quick" if quick else "")
 
 
 def load_module(name: str):
     return importlib.import_module(f"measures.{name}")
 
 
-def load_results(root: Path) -> dict:
+def load_results(root: Path, quick: bool = False) -> dict:
     """measure -> envelope, for every registered measure with committed results."""
     out = {}
     for name in MEASURES:
-        path = results_dir(root) / f"{name}.json"
+        path = results_dir(root, quick) / f"{name}.json"
         if path.exists():
             try:
                 out[name] = json.loads(path.read_text())
@@ -125,8 +131,9 @@ def report_md(results: dict, with_plots: dict | None) -> str:
              "",
              "Every figure here, and every figure between `<!-- report:... -->` markers in the README and in",
              "docs/, is computed from the results in `docs/report/` (one JSON file per measure). `make report`",
-             "measures everything again (`QUICK=1`: smaller cases and fewer runs; `ONLY=<measure>`: one measure)",
-             "and rewrites them; `ctest -R report` fails when a doc no longer matches the results.",
+             "measures everything again (`ONLY=<measure>`: one measure) and rewrites them; `ctest -R report`",
+             "fails when a doc no longer matches the results. `QUICK=1` (smaller cases, fewer runs) keeps results",
+             "of its own in `docs/report/quick/` and compares them with the committed quick results.",
              "Times are medians over the runs stated; bars and ranges are p10..p90 or min..max as labelled.", "",
              machines_table(results), ""]
     n = 0
@@ -146,31 +153,44 @@ def report_md(results: dict, with_plots: dict | None) -> str:
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def render(root: Path, only=None) -> int:
-    results = load_results(root)
+def render(root: Path, only=None, quick_out: Path | None = None) -> int:
+    """Plots, REPORT.md and the docs' blocks from the committed results; with quick_out, from the quick
+    results, written under quick_out (report/*.png, REPORT.md, the docs at their paths) instead of docs/."""
+    quick = quick_out is not None
+    results = load_results(root, quick)
+    out = quick_out if quick else root
+    plot_dir = out / "docs" / "report" if quick else results_dir(root)
+    plot_dir.mkdir(parents=True, exist_ok=True)
     plots = {}
     for name, env in results.items():
-        if only and name not in only:
+        if only and name not in only and not quick:
             plots[name] = env.get("plots", [])
             continue
         mod = load_module(name)
-        pics = [tuple(p) for p in mod.plots(env["data"], env, results_dir(root))]
+        pics = [tuple(p) for p in mod.plots(env["data"], env, plot_dir)]
         plots[name] = pics
         if env.get("plots") != [list(p) for p in pics]:
             env["plots"] = [list(p) for p in pics]
-            common.write_json_atomic(results_dir(root) / f"{name}.json", env)
+            common.write_json_atomic(results_dir(root, quick) / f"{name}.json", env)
     problems = []
     blocks = expected_blocks(results)
     for doc in doc_files(root):
         text = doc.read_text()
-        new = rewrite_doc(text, blocks, str(doc.relative_to(root)), problems)
-        if new != text:
-            tmp = doc.with_name(doc.name + ".tmp")
+        where = doc.relative_to(root)
+        # A quick run gives only some blocks of a doc (its measures): the others keep the committed text.
+        new = rewrite_doc(text, blocks, str(where), [] if quick else problems)
+        target = out / where
+        if new != text or quick:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            tmp = target.with_name(target.name + ".tmp")
             tmp.write_text(new)
-            os.replace(tmp, doc)
-            print(f"report: rewrote the generated blocks of {doc.relative_to(root)}")
-    report = root / "docs" / "REPORT.md"
-    report.write_text(report_md(results, plots))
+            os.replace(tmp, target)
+            if not quick:
+                print(f"report: rewrote the generated blocks of {where}")
+    (out / "docs" / "REPORT.md").write_text(report_md(results, plots))
+    if quick:
+        print(f"report: the quick results' plots, REPORT.md and docs are in {out}/docs and {out}/README.md "
+              "(the committed docs keep the full results)")
     for p in problems:
         print(f"report: {p}", file=sys.stderr)
     return 1 if problems else 0
@@ -315,10 +335,12 @@ def compare(old, new, path="") -> tuple[list, list, int]:
     return outside, changed, n
 
 
-def print_comparison(name, old, new) -> None:
+def print_comparison(name, old, new) -> tuple[int, int, int]:
+    """Prints how new differs from the committed old; returns (figures compared, timed ones outside the
+    committed spread, exact ones changed)."""
     if old is None:
         print(f"report: {name}: no committed results to compare with")
-        return
+        return 0, 0, 0
     outside, changed, n = compare(old["data"], new["data"])
     kinds = {True: "quick", False: "full"}
     unlike = bool(old.get("quick")) != bool(new.get("quick"))
@@ -328,6 +350,7 @@ def print_comparison(name, old, new) -> None:
              "same name may differ in size and runs; compare like with like)" if unlike else ""))
     for line in (outside + changed)[:20]:
         print(f"    {line}")
+    return n, len(outside), len(changed)
 
 
 # ---------------------------------------------------------------------------------------------- measuring
@@ -339,6 +362,7 @@ def run(root: Path, build: Path, quick: bool, only, repeats, no_render=False) ->
         print(f"report: unknown measure(s) {', '.join(sorted(unknown))}; registered: {' '.join(MEASURES)}", file=sys.stderr)
         return 2
     failed = []
+    totals = [0, 0, 0]  # figures compared, timed ones outside the spread, exact ones changed
     mach = common.machine()
     for name in names:
         mod = load_module(name)
@@ -359,14 +383,17 @@ def run(root: Path, build: Path, quick: bool, only, repeats, no_render=False) ->
                 continue
         env = {"measure": name, "title": mod.TITLE, "command": command_of(name, quick), "quick": quick,
                "repeats": reps, "machine": mach, "seconds": round(time.time() - t0, 1), "data": data}
-        path = results_dir(root) / f"{name}.json"
+        path = results_dir(root, quick) / f"{name}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
         old = json.loads(path.read_text()) if path.exists() else None
-        print_comparison(name, old, env)
+        totals = [a + b for a, b in zip(totals, print_comparison(name, old, env))]
         if old and "plots" in old:
             env["plots"] = old["plots"]
         common.write_json_atomic(path, env)
-        print(f"report: {name}: {env['seconds']} s -> docs/report/{name}.json", flush=True)
-    status = 0 if no_render else render(root, only=set(names))
+        print(f"report: {name}: {env['seconds']} s -> {path.relative_to(root)}", flush=True)
+    print(f"report: against the committed {'quick ' if quick else ''}results: {totals[0]} figures compared, "
+          f"{totals[1]} timed ones outside the committed spread, {totals[2]} exact ones changed", flush=True)
+    status = 0 if no_render else render(root, only=set(names), quick_out=build / "report-quick" if quick else None)
     if failed:
         print(f"report: failed: {' '.join(failed)}", file=sys.stderr)
         return 1
@@ -383,7 +410,9 @@ def main(argv=None) -> int:
     r.add_argument("--repeats", type=int, default=0, help="runs per case (default: the measure's)")
     r.add_argument("--build", type=Path, default=None, help="build tree (default: $BUILD, else build/)")
     r.add_argument("--no-render", action="store_true", help="only the results: no plots, REPORT.md or doc blocks")
-    sub.add_parser("render", help="plots, REPORT.md and the docs' blocks from the committed results")
+    rd = sub.add_parser("render", help="plots, REPORT.md and the docs' blocks from the committed results")
+    rd.add_argument("--quick", type=Path, metavar="DIR", default=None,
+                    help="from the committed quick results (docs/report/quick/), into DIR instead of docs/")
     sub.add_parser("check", help="do the docs match the committed results?")
     sub.add_parser("lint", help="figures typed by hand outside generated blocks")
     sub.add_parser("list", help="the registered measures")
@@ -398,7 +427,7 @@ def main(argv=None) -> int:
         only = [n for n in re.split(r"[,\s]+", a.only) if n]
         return run(root, build.resolve(), a.quick, only, a.repeats, a.no_render)
     if a.cmd == "render":
-        return render(root)
+        return render(root, quick_out=a.quick.resolve() if a.quick else None)
     if a.cmd == "check":
         return check(root)
     if a.cmd == "lint":

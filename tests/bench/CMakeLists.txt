@@ -7,3 +7,5 @@ add_test(NAME report.no_hand_typed_figures
          COMMAND ${POVSTREAM_REPORT_PYTHON} ${PROJECT_SOURCE_DIR}/bench/report/report.py lint)
 add_test(NAME report.catches_edits
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_catches_edits.sh ${POVSTREAM_REPORT_PYTHON} ${PROJECT_SOURCE_DIR})
+add_test(NAME report.quick_results_apart
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_quick_apart.sh ${POVSTREAM_REPORT_PYTHON} ${PROJECT_SOURCE_DIR})
