@@ -39,7 +39,7 @@ diff -r -x quick "$work/before" "$work/root" > "$work/diff" || { cat "$work/diff
 grep -q "(quick)" "$work/out/docs/REPORT.md" || fail "the quick REPORT.md does not say quick"
 ls "$work/out/docs/report/"quantize*.png > /dev/null 2>&1 || fail "no quantize plot in $work/out/docs/report"
 changed=0
-for doc in README.md docs/*.md; do
+for doc in README.md $(cd "$work/root" && ls docs/*.md); do
   [[ -f $work/out/$doc ]] || fail "no $doc in the quick output"
   cmp -s "$work/root/$doc" "$work/out/$doc" || changed=$((changed + 1))
 done
