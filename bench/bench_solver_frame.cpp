@@ -19,7 +19,12 @@
 //   written  the memcpy, then its destination written back to memory (clwb) inside the timed window: the
 //            memcpy leaves its dirty lines for the next step to write back, where they are lost in the
 //            step's spread, while the adaptor's streaming stores have written every byte by the frame's end
+//   none     nothing: the step after it is the step as it is without any frame
 // The step itself is timed too: the frame's share of a step is what a user pays when every step is written.
+// And the step is timed by what came before it: an operation's cost to the solver is its own time plus
+// what it adds to the next step (the median step after it less the median step after none). That counts
+// what a memcpy defers: its destination's dirty lines, written back while the next step streams its
+// populations.
 // Besides the means, the medians over a repetition's operations (`*_med_us`, `x_memcpy_med`) and the 90th
 // percentiles and maxima: an operation descheduled by other work on the machine moves a mean by its whole
 // delay, a median hardly at all.
@@ -31,6 +36,7 @@
 #endif
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -171,6 +177,8 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   double t_frame = 0, t_memcpy = 0, t_read = 0, t_extract = 0, t_step = 0;
   // Per operation too, for medians: a descheduled operation moves a mean, hardly a median.
   std::vector<double> each_frame, each_memcpy, each_extract, each_written;
+  enum Op { kFrame, kMemcpy, kRead, kWritten, kExtract, kNone, kOps };
+  std::array<std::vector<double>, kOps> step_after;  // the step times after each operation
   std::uint64_t drops = 0, frames = 0, steps = 0;
   auto frame = [&] {
     const auto f = pb::timed_frame(*a, solver.time_step(), c.field, patch);
@@ -195,30 +203,36 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   };
   for (int i = 0; i < 3; ++i) step(), frame(), copy(read);  // warm-up: first touches
 
-  pb::Order<5> order;
+  pb::Order<kOps> order;
+  int last = kNone;
   for (auto _ : state) {
     double tf = 0;
     for (int op : order.next()) {
-      t_step += step();
+      const double ts = step();
+      t_step += ts;
       ++steps;
+      step_after[std::size_t(last)].push_back(ts);
+      last = op;
       switch (op) {
-        case 0:
+        case kFrame:
           tf = frame();
           each_frame.push_back(tf);
           break;
-        case 1:
+        case kMemcpy:
           each_memcpy.push_back(copy(shipped));
           t_memcpy += each_memcpy.back();
           break;
-        case 2:
+        case kRead:
           t_read += copy(read);
           break;
-        case 3:
+        case kWritten:
           each_written.push_back(copy_written());
           break;
-        default:
+        case kExtract:
           each_extract.push_back(extract());
           t_extract += each_extract.back();
+          break;
+        default:
           break;
       }
     }
@@ -252,6 +266,16 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   state.counters["x_memcpy_med"] = med_frame / med_memcpy;
   state.counters["written_med_us"] = 1e6 * median_of(each_written);
   state.counters["x_written_med"] = med_frame / median_of(each_written);
+  // The cost to the solver: the operation plus what it adds to the step after it.
+  const double step_alone = median_of(step_after[kNone]);
+  const double solver_frame = med_frame + median_of(step_after[kFrame]) - step_alone;
+  const double solver_memcpy = med_memcpy + median_of(step_after[kMemcpy]) - step_alone;
+  state.counters["step_alone_ms"] = 1e3 * step_alone;
+  state.counters["after_frame_us"] = 1e6 * (median_of(step_after[kFrame]) - step_alone);
+  state.counters["after_memcpy_us"] = 1e6 * (median_of(step_after[kMemcpy]) - step_alone);
+  state.counters["solver_frame_us"] = 1e6 * solver_frame;
+  state.counters["solver_memcpy_us"] = 1e6 * solver_memcpy;
+  state.counters["x_solver"] = solver_frame / solver_memcpy;
   state.counters["adaptor_p90_us"] = 1e6 * quantile_of(each_frame, 0.9);
   state.counters["memcpy_p90_us"] = 1e6 * quantile_of(each_memcpy, 0.9);
   state.counters["adaptor_max_us"] = 1e6 * quantile_of(each_frame, 1.0);
@@ -275,7 +299,7 @@ void register_all() {
         ->UseManualTime()
         ->Unit(benchmark::kMicrosecond)
         ->Iterations(std::getenv("BENCH_FRAMES") ? std::atoi(std::getenv("BENCH_FRAMES"))
-                                                 : 100);  // every iteration runs 5 solver steps
+                                                 : 100);  // every iteration runs 6 solver steps
 }
 
 }  // namespace
@@ -302,6 +326,9 @@ int main(int argc, char** argv) {
        {"x_memcpy_med", "adaptor / memcpy (medians)", "%.2f"},
        {"written_med_us", "memcpy + write-back median us", "%.1f"},
        {"x_written_med", "adaptor / (memcpy + write-back) (medians)", "%.2f"},
+       {"after_frame_us", "next step's extra after a frame us", "%.1f"},
+       {"after_memcpy_us", "next step's extra after a memcpy us", "%.1f"},
+       {"x_solver", "cost to the solver: adaptor / memcpy", "%.2f"},
        {"drops", "drops", "%.0f"}},
       {{"x_memcpy", "adaptor / memcpy", true, 1.5}});
   reporter.must_be_zero("drops");

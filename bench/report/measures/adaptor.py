@@ -23,7 +23,9 @@ LOOP_KEYS = ("shipped_KiB", "read_KiB", "adaptor_us", "memcpy_us", "memcpy_read_
              # medians over the frames of a run: a frame descheduled by other work moves a mean, not these
              "adaptor_med_us", "memcpy_med_us", "extract_med_us", "x_memcpy_med",
              # the memcpy with its write-back (clwb) inside the timed window, as the streaming stores have it
-             "written_med_us", "x_written_med")
+             "written_med_us", "x_written_med",
+             # the cost to the solver: each operation plus what it adds to the next step
+             "after_frame_us", "after_memcpy_us", "x_solver")
 
 
 def _collect(runs, keys):
@@ -48,7 +50,7 @@ def run(ctx):
     b2b = _gbench.run(ctx, "bench_adaptor", BACK_TO_BACK, ctx.repeats, env={"BENCH_FRAMES": frames})
     ctx.note("bench_solver_frame: frames inside lbm-mini's time loop")
     loop = _gbench.run(ctx, "bench_solver_frame", LOOP_QUICK if ctx.quick else LOOP_FULL, ctx.repeats,
-                       env={"BENCH_FRAMES": 60 if ctx.quick else 100})
+                       env={"BENCH_FRAMES": 60 if ctx.quick else 200})
     data = {"back_to_back": _collect(b2b, B2B_KEYS), "loop": _collect(loop, LOOP_KEYS), "target": LOOP_TARGET}
     for part in ("back_to_back", "loop"):
         for case, s in data[part].items():
@@ -178,7 +180,12 @@ def _target_sentence(data):
             f"{'met' if met else 'missed'}. The ratio of the means is {common.fmt_spread(s['x_memcpy'])}. "
             f"Against the same memcpy with its lines written back to memory (clwb) inside the timed window, as the "
             f"adaptor's streaming stores have them by the frame's end, the frame costs "
-            f"{common.fmt_spread(s['x_written_med'])} ×.")
+            f"{common.fmt_spread(s['x_written_med'])} ×."
+            + (f" Counted as what each costs the solver, the operation plus what it adds to the step after it "
+               f"(the median step after it less the median step after no operation: "
+               f"{common.fmt_spread(s['after_frame_us'])} µs after a frame, {common.fmt_spread(s['after_memcpy_us'])} µs "
+               f"after a memcpy), the frame costs {common.fmt_spread(s['x_solver'])} × the memcpy."
+               if "x_solver" in s else ""))
 
 
 def section(data):
