@@ -125,6 +125,80 @@ std::string frame_caption(const PreviewFrame& f) {
   return "frame " + std::to_string(f.frame) + " · step " + std::to_string(f.step);
 }
 
+// The page's script: steps through the strip (buttons, the ← and → keys, a click on a thumbnail) and
+// reloads the page every refresh_s seconds. The frame chosen lives in the URL's fragment (#frame=N), so a
+// reload keeps it and a link shares it. Everything it shows comes from the strip's data- attributes: a
+// page opened from a file:// URL may not fetch latest.json. Text goes in with textContent only.
+constexpr const char* kPageScript = R"js(
+(function () {
+  "use strict";
+  setTimeout(function () { location.reload(); }, REFRESH_S * 1000);
+  var picture = document.getElementById("picture");
+  if (!picture) return;
+  var info = document.getElementById("info");
+  var caption = document.getElementById("caption");
+  var note = document.getElementById("note");
+  var older = document.getElementById("older");
+  var newer = document.getElementById("newer");
+  var live = document.getElementById("live");
+  var liveSrc = picture.getAttribute("src");
+  var figs = Array.prototype.slice.call(document.querySelectorAll("#strip figure"));
+  var shown = 0;
+  function label(e) { return "frame " + e.dataset.frame + " \u00b7 step " + e.dataset.step; }
+  function wanted() {
+    var m = /^#frame=([0-9]+)$/.exec(location.hash);
+    return m && figs.length ? m[1] : null;
+  }
+  function show() {
+    var want = wanted(), i = 0, gone = false;
+    if (want !== null) {
+      i = figs.findIndex(function (f) { return f.dataset.frame === want; });
+      if (i < 0) { i = figs.length - 1; gone = true; }
+    }
+    shown = i;
+    var pinned = want !== null;
+    picture.setAttribute("src", pinned ? figs[i].dataset.file : liveSrc);
+    caption.textContent = pinned ? label(figs[i]) : label(info);
+    picture.setAttribute("alt", caption.textContent);
+    var text = "";
+    if (gone)
+      text = "frame " + want + " has left the strip: showing the oldest kept, " + label(figs[i]);
+    else if (pinned && i > 0)
+      text = "an older frame, " + i + " back: the latest is " + label(info);
+    note.textContent = text;
+    note.hidden = text === "";
+    figs.forEach(function (f, j) {
+      f.classList.toggle("chosen", j === i);
+      if (j === i) f.setAttribute("aria-current", "true"); else f.removeAttribute("aria-current");
+    });
+    older.disabled = i >= figs.length - 1;
+    newer.disabled = !pinned;
+    live.disabled = !pinned;
+  }
+  function choose(j) {  // 0 and below: the latest, live
+    j = Math.min(j, figs.length - 1);
+    location.replace(j <= 0 ? "#" : "#frame=" + figs[j].dataset.frame);
+    show();
+  }
+  older.addEventListener("click", function () { choose(shown + 1); });
+  newer.addEventListener("click", function () { choose(shown - 1); });
+  live.addEventListener("click", function () { choose(0); });
+  figs.forEach(function (f, j) {
+    f.querySelector("a").addEventListener("click", function (e) { e.preventDefault(); choose(j); });
+  });
+  document.addEventListener("keydown", function (e) {
+    if (e.altKey || e.ctrlKey || e.metaKey || e.shiftKey) return;
+    if (e.key === "ArrowLeft") choose(shown + 1);
+    else if (e.key === "ArrowRight") choose(shown - 1);
+    else return;
+    e.preventDefault();
+  });
+  window.addEventListener("hashchange", show);
+  document.getElementById("nav").hidden = false;
+  show();
+})();
+)js";
+
 }  // namespace
 
 std::string strip_file(const PreviewFrame& f) {
@@ -132,21 +206,28 @@ std::string strip_file(const PreviewFrame& f) {
 }
 
 std::string preview_page(const PreviewState& s) {
+  const std::string refresh = std::to_string(s.refresh_s);
   std::string t;
   t += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   // A static page that reloads itself: no server, opens from a file:// URL. Every file it names is
-  // complete before the page that names it is renamed into place.
-  t += "<meta http-equiv=\"refresh\" content=\"" + std::to_string(s.refresh_s) + "\">\n";
+  // complete before the page that names it is renamed into place. The script reloads it (keeping the
+  // fragment, the frame chosen); without script the meta refresh does.
+  t += "<noscript><meta http-equiv=\"refresh\" content=\"" + refresh + "\"></noscript>\n";
   t += "<title>povstream preview" + (s.latest ? ": " + frame_caption(*s.latest) : std::string()) +
        "</title>\n";
+  // The picture 640 px wide: a 160x120 preview's legend labels are readable only enlarged.
   t += "<style>\n"
        "body { margin: 8px; background: #202020; color: #e0e0e0; font: 14px sans-serif; }\n"
-       "#latest { display: block; width: 640px; max-width: 100%; image-rendering: auto; background: #000; }\n"
-       "#info { margin: 6px 0; font-size: 18px; }\n"
+       "#picture { display: block; width: 640px; max-width: 100%; image-rendering: auto; background: #000; }\n"
+       "#caption { margin: 6px 0; font-size: 18px; }\n"
+       "#nav { margin: 4px 0; }\n"
+       "#note { margin-left: 8px; color: #ffd080; }\n"
+       "#info { margin: 4px 0; }\n"
        ".meta { margin: 4px 0; color: #a0a0a0; }\n"
        ".error { margin: 4px 0; color: #ff8080; }\n"
        "#strip { display: flex; flex-wrap: wrap; gap: 6px; margin-top: 8px; }\n"
-       "#strip figure { margin: 0; }\n"
+       "#strip figure { margin: 0; padding: 2px; border: 2px solid transparent; }\n"
+       "#strip figure.chosen { border-color: #ffd080; }\n"
        "#strip img { display: block; height: 72px; }\n"
        "#strip figcaption { font-size: 11px; color: #a0a0a0; }\n"
        "</style>\n</head>\n<body>\n";
@@ -154,24 +235,38 @@ std::string preview_page(const PreviewState& s) {
     t += "<p id=\"info\">waiting for the first frame</p>\n";
   } else {
     const PreviewFrame& f = *s.latest;
+    const std::string caption = html_escape(frame_caption(f));
     // The query string makes each new picture a new URL, so the browser does not show a cached one.
-    t += "<img id=\"latest\" src=\"latest.png?frame=" + std::to_string(f.frame) + "\" alt=\"" +
-         frame_caption(f) + "\">\n";
+    t += "<img id=\"picture\" src=\"latest.png?frame=" + std::to_string(f.frame) + "\" alt=\"" + caption +
+         "\">\n";
+    t += "<p id=\"caption\">" + caption + "</p>\n";
+    // Stepping through the strip: the script shows these (a page without script has nothing to step).
+    t += "<p id=\"nav\" hidden><button id=\"older\" type=\"button\">◀ older</button> "
+         "<button id=\"newer\" type=\"button\">newer ▶</button> "
+         "<button id=\"live\" type=\"button\">latest</button> (← →)"
+         "<span id=\"note\" hidden></span></p>\n";
     t += "<p id=\"info\" data-frame=\"" + std::to_string(f.frame) + "\" data-step=\"" +
-         std::to_string(f.step) + "\">" + frame_caption(f) + " · written " + utc_text(f.written) +
+         std::to_string(f.step) + "\">latest: " + caption + " · written " + html_escape(utc_text(f.written)) +
          " · camera " + std::to_string(f.camera) + "</p>\n";
   }
   t += "<p class=\"meta\" id=\"counts\">previews: " + std::to_string(s.rendered) + " rendered, " +
        std::to_string(s.skipped) + " skipped (newer frames came first), " + std::to_string(s.failed) +
-       " failed · " + html_escape(settings_text(s.settings)) + " · reloads every " +
-       std::to_string(s.refresh_s) + " s</p>\n";
+       " failed · " + html_escape(settings_text(s.settings)) + " · reloads every " + refresh + " s</p>\n";
   if (!s.last_error.empty())
     t += "<p class=\"error\" id=\"error\">last preview failed: " + html_escape(s.last_error) + "</p>\n";
+  // Newest first. Each entry carries its frame, step and file for the script; without script a click
+  // opens the picture.
   t += "<div id=\"strip\">\n";
-  for (const auto& f : s.strip)
-    t += "<figure><img src=\"" + strip_file(f) + "\" alt=\"" + frame_caption(f) + "\"><figcaption>" +
-         frame_caption(f) + "</figcaption></figure>\n";
-  t += "</div>\n</body>\n</html>\n";
+  for (const auto& f : s.strip) {
+    const std::string file = html_escape(strip_file(f)), caption = html_escape(frame_caption(f));
+    t += "<figure data-frame=\"" + std::to_string(f.frame) + "\" data-step=\"" + std::to_string(f.step) +
+         "\" data-file=\"" + file + "\"><a href=\"" + file + "\"><img src=\"" + file + "\" alt=\"" + caption +
+         "\"></a><figcaption>" + caption + "</figcaption></figure>\n";
+  }
+  t += "</div>\n";
+  std::string script = kPageScript;
+  script.replace(script.find("REFRESH_S"), 9, refresh);
+  t += "<script>" + script + "</script>\n</body>\n</html>\n";
   return t;
 }
 

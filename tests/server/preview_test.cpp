@@ -109,9 +109,15 @@ TEST(PreviewPage, ShowsTheLatestFrameItsStepAndTimeAndTheStrip) {
   s.refresh_s = 3;
   s.last_error = "povray failed: <parse error> & more";
   const std::string page = preview_page(s);
-  EXPECT_NE(page.find("<meta http-equiv=\"refresh\" content=\"3\">"), std::string::npos);
+  // The script reloads the page (keeping its fragment); the meta refresh is for browsers without script.
+  EXPECT_NE(page.find("<noscript><meta http-equiv=\"refresh\" content=\"3\"></noscript>"), std::string::npos);
+  EXPECT_EQ(page.find("<meta http-equiv"), page.find("<noscript>") + 10);  // no other meta refresh
+  EXPECT_NE(page.find("setTimeout(function () { location.reload(); }, 3 * 1000);"), std::string::npos);
   EXPECT_NE(page.find("src=\"latest.png?frame=7\""), std::string::npos);
-  EXPECT_NE(page.find("frame 7 · step 700 · written 2026-12-15 17:30:31 UTC"), std::string::npos);
+  EXPECT_NE(page.find("<p id=\"info\" data-frame=\"7\" data-step=\"700\">latest: frame 7 · step 700 · "
+                      "written 2026-12-15 17:30:31 UTC · camera 0</p>"),
+            std::string::npos);
+  EXPECT_NE(page.find("<p id=\"caption\">frame 7 · step 700</p>"), std::string::npos);
   EXPECT_NE(page.find("3 rendered, 4 skipped"), std::string::npos);
   EXPECT_NE(page.find("&lt;parse error&gt; &amp; more"), std::string::npos);
   EXPECT_EQ(page.find("<parse error>"), std::string::npos);
@@ -125,9 +131,44 @@ TEST(PreviewPage, ShowsTheLatestFrameItsStepAndTimeAndTheStrip) {
   EXPECT_EQ(page.find("http://"), std::string::npos);
   EXPECT_EQ(page.find("src=\"/"), std::string::npos);
 
+  EXPECT_EQ(page.substr(page.size() - 8), "</html>\n");
+
   PreviewState empty;
-  EXPECT_NE(preview_page(empty).find("waiting for the first frame"), std::string::npos);
-  EXPECT_EQ(preview_page(empty).find("latest.png"), std::string::npos);
+  const std::string waiting = preview_page(empty);
+  EXPECT_NE(waiting.find("waiting for the first frame"), std::string::npos);
+  EXPECT_EQ(waiting.find("latest.png"), std::string::npos);
+  EXPECT_EQ(waiting.find("id=\"nav\""), std::string::npos);  // nothing to step through
+  EXPECT_NE(waiting.find("location.reload()"), std::string::npos);  // but it reloads
+}
+
+// What the script steps through: each strip entry's frame, step and file as data- attributes (a page on a
+// file:// URL may not fetch latest.json), a link to the picture for browsers without script, the buttons
+// hidden until the script shows them, and the latest frame's the first data-frame of the page (readers
+// of the page take that one).
+TEST(PreviewPage, TheStripCarriesFrameStepAndFileForStepping) {
+  PreviewState s;
+  s.latest = frame(12, 1200, 3);
+  s.strip = {frame(12, 1200, 3), frame(9, 900, 3)};
+  const std::string page = preview_page(s);
+  const std::string entry9 =
+      "<figure data-frame=\"9\" data-step=\"900\" data-file=\"strip/Cam3_9.png\"><a href=\"strip/Cam3_9.png\">"
+      "<img src=\"strip/Cam3_9.png\" alt=\"frame 9 · step 900\"></a><figcaption>frame 9 · step 900</figcaption>"
+      "</figure>\n";
+  EXPECT_NE(page.find(entry9), std::string::npos);
+  EXPECT_LT(page.find("data-file=\"strip/Cam3_12.png\""), page.find(entry9));  // newest first
+  EXPECT_EQ(page.find("data-frame=\""), page.find("<p id=\"info\" data-frame=\"12\"") + 13);
+  EXPECT_NE(page.find("<p id=\"nav\" hidden><button id=\"older\" type=\"button\">◀ older</button> "
+                      "<button id=\"newer\" type=\"button\">newer ▶</button> "
+                      "<button id=\"live\" type=\"button\">latest</button>"),
+            std::string::npos);
+  EXPECT_NE(page.find("<img id=\"picture\" src=\"latest.png?frame=12\""), std::string::npos);
+  // The script keeps the choice in the fragment and shows what it reads with textContent only.
+  EXPECT_NE(page.find("/^#frame=([0-9]+)$/"), std::string::npos);
+  EXPECT_EQ(page.find("innerHTML"), std::string::npos);
+  // One script, closed once: nothing in it ends it early.
+  EXPECT_EQ(page.find("<script>"), page.rfind("<script>"));
+  EXPECT_EQ(page.find("</script>"), page.rfind("</script>"));
+  EXPECT_LT(page.find("</script>"), page.find("</body>"));
 }
 
 TEST(PreviewPage, JsonHasTheLatestFrameAndTheCounts) {

@@ -6,7 +6,8 @@
 //            the newest one (counted as skipped), so the preview shows the run as it is now;
 //   files    DIR/latest.png (replaced by rename: a reader only ever sees a complete picture), the last
 //            `strip` previews as DIR/strip/Cam<N>_<frame>.png, DIR/latest.json and DIR/index.html (static,
-//            reloads itself, works from a file:// URL). Each file is written whole and renamed into place.
+//            reloads itself, works from a file:// URL, steps back through the strip with the frame chosen in
+//            its URL fragment, #frame=N). Each file is written whole and renamed into place.
 // POV-Ray only reads and writes files under its working directory (and /tmp, $HOME): it renders into a
 // temporary picture in the output directory, which the lane then copies into DIR.
 #include <atomic>
@@ -81,7 +82,7 @@ struct PreviewState {
 };
 
 std::string strip_file(const PreviewFrame& f);  // relative to DIR: strip/Cam<N>_<frame>.png
-std::string preview_page(const PreviewState& s);
+std::string preview_page(const PreviewState& s);  // index.html: plain HTML and an inline script
 std::string preview_json(const PreviewState& s);
 
 // Renders frame f of camera f.camera in out_dir into `png` (the picture's bytes). Returns "" on success,
