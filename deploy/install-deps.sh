@@ -20,6 +20,9 @@ PACKAGES=(
   # The render farm's tests run a real single-node Slurm cluster (tests/slurm/cluster.sh).
   slurm-wlm munge
   chromium  # headless, for the test of the --preview page
+  # Selenium drives that Chromium in the test that steps through the preview's strip (e2e.preview_browse);
+  # PIL reads its screenshots.
+  python3-selenium chromium-driver python3-pil
   # libFuzzer targets (fuzz/, `make fuzz`, the ctest test fuzz.short): clang with its fuzzer and
   # sanitizer runtimes.
   clang libclang-rt-14-dev

@@ -28,8 +28,9 @@ set_tests_properties(e2e.objects_listing3 PROPERTIES TIMEOUT 300 PROCESSORS 2 RU
 # Listings 11-12 and photons; the pixels against the solver's fill levels.
 add_test(NAME e2e.dam_freesurface COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dam_freesurface.sh $<TARGET_FILE_DIR:povstream>)
 set_tests_properties(e2e.dam_freesurface PROPERTIES TIMEOUT 600 PROCESSORS 2 RUN_SERIAL TRUE)
-# The preview directory in headless Chromium (real server, ranks, povray); progress on a terminal and off it.
-foreach(t preview_page progress)
+# The preview directory in headless Chromium (real server, ranks, povray); the page's legend and stepping
+# through its strip in Chromium driven by Selenium; progress on a terminal and off it.
+foreach(t preview_page preview_browse progress)
   add_test(NAME e2e.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE_DIR:povstream>)
   set_tests_properties(e2e.${t} PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 endforeach()
