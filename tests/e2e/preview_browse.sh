@@ -20,11 +20,12 @@ command -v chromium > /dev/null || fail "no chromium: deploy/install-deps.sh ins
 ep=$(free_endpoint)
 out="$WORK/canal"
 prev="$WORK/preview"
-# 6 frames, 50 steps apart: at 20 ms a step, one a second. The first and the last frame are always
-# previewed, and one between them unless a preview takes more than the run's 5 s. The page does not reload
+# 6 frames, 50 steps apart: at 30 ms a step, one every 1.5 s. The first and the last frame are always
+# previewed, and one between them unless a preview takes more than the run's 7.5 s (each takes under a
+# second, about 2 s with two busy processes beside it on two cores). The page does not reload
 # itself while the browser steps through it (--preview-refresh 3600); its own reload is checked below.
 start_server "$ep" "$out" --preview "$prev" --preview-size 320x240 --preview-refresh 3600
-run_solver 1 "$ep" "$HERE/cases/canal-small.prm" --step-time 0.02 > "$WORK/solver.log" 2>&1 ||
+run_solver 1 "$ep" "$HERE/cases/canal-small.prm" --step-time 0.03 > "$WORK/solver.log" 2>&1 ||
   { cat "$WORK/solver.log"; fail "solver failed"; }
 wait_server "$SERVER_PID" 180
 echo "the run: $SECONDS s"
