@@ -26,8 +26,10 @@ latest = json.load(open(prev + "/latest.json"))
 strip = latest["strip"]  # newest first, the latest included
 W, H = latest["settings"]["width"], latest["settings"]["height"]
 print(f"latest frame {latest['frame']}, strip {[e['frame'] for e in strip]}, previews {W}x{H}")
-if len(strip) < 3:
-    sys.exit(f"FAIL: only {len(strip)} previews in the strip, 3 or more needed to step through it")
+# `render --preview` previews every frame: all of them are in the strip (12 kept by default).
+if len(strip) < 3 or len(strip) != latest["rendered"]:
+    sys.exit(f"FAIL: {len(strip)} previews in the strip of {latest['rendered']} rendered; every one, 3 or more, "
+             "is needed to step through it")
 
 
 def fail(what):

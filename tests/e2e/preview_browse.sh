@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The preview page in a real browser, driven by Selenium (headless Chromium through chromedriver): lbm-mini
-# streams the small canal (a velocity slice with a legend) to `povstream serve --preview --preview-size
-# 320x240`, whose lane renders the frames with real POV-Ray. Once the server is done (the strip no longer
-# changes), preview_browse.py opens DIR/index.html from a file:// URL and checks that
+# streams the small canal (a velocity slice with a legend) to `povstream serve`; `povstream render
+# --preview --preview-size 320x240` previews its frames with real POV-Ray, as the server's lane does. Then
+# preview_browse.py opens DIR/index.html from a file:// URL and checks that
 #   - the picture shown has the legend: against the same frame rendered by POV-Ray with the overlay off,
 #     the bar's place differs, and the bar's colours are a ramp (the same check on the picture without
 #     the overlay must fail);
@@ -20,16 +20,17 @@ command -v chromium > /dev/null || fail "no chromium: deploy/install-deps.sh ins
 ep=$(free_endpoint)
 out="$WORK/canal"
 prev="$WORK/preview"
-# 6 frames, 50 steps apart: at 30 ms a step, one every 1.5 s. The first and the last frame are always
-# previewed, and one between them unless a preview takes more than the run's 7.5 s (each takes under a
-# second, about 2 s with two busy processes beside it on two cores). The page does not reload
-# itself while the browser steps through it (--preview-refresh 3600); its own reload is checked below.
-start_server "$ep" "$out" --preview "$prev" --preview-size 320x240 --preview-refresh 3600
-run_solver 1 "$ep" "$HERE/cases/canal-small.prm" --step-time 0.03 > "$WORK/solver.log" 2>&1 ||
+# The run's 6 frames, then `render --preview`, which previews every frame in order (a live server's lane
+# skips frames when newer ones come first: tests/e2e/preview_page.sh), so the strip holds all 6 whatever
+# the machine's speed. The page does not reload itself while the browser steps through it
+# (--preview-refresh 3600); its own reload is checked below.
+start_server "$ep" "$out"
+run_solver 1 "$ep" "$HERE/cases/canal-small.prm" > "$WORK/solver.log" 2>&1 ||
   { cat "$WORK/solver.log"; fail "solver failed"; }
 wait_server "$SERVER_PID" 180
-echo "the run: $SECONDS s"
-grep "previews in" "$out.log" || { cat "$out.log"; fail "no preview summary"; }
+"$BIN/povstream" render "$out" --frames 0..5 --size 32x24 --preview "$prev" --preview-size 320x240 \
+  --preview-refresh 3600 > "$WORK/render.log" 2>&1 || { cat "$WORK/render.log"; fail "render --preview failed"; }
+grep "previews in" "$WORK/render.log" || { cat "$WORK/render.log"; fail "no preview summary"; }
 latest=$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["frame"])' "$prev/latest.json")
 
 # The latest frame as the preview lane renders it (its wrapper .preview-Cam0.pov, its settings), with the
