@@ -38,8 +38,25 @@ std::string camera_pov(const config::PovrayConfig& cfg, const config::Camera& ca
   t += "   look_at povstream_camera_look_at\n";
   t += "}\n";
 
-  for (const auto& l : cam.point_lights)
-    t += "light_source{ " + pov_vector(l.position) + " color rgb " + pov_color(l.color) + " }\n";
+  // Soft shadows at render time (povstream render --area-lights N declares povstream_area_lights): each
+  // point light becomes a disc of N x N samples facing the point it lights (orient), its diameter a tenth
+  // of its distance to the camera's look-at point, so it is about 6 degrees wide seen from the scene
+  // whatever the domain's size. A shadow's soft edge is then a tenth of the distance from the object that
+  // casts it to the surface it falls on: contact shadows stay sharp and keep their shape, a shadow thrown
+  // across the domain gets an edge that reads as light, not as geometry. Lights the povray block gives as
+  // area lights keep their own rectangle.
+  if (!cam.point_lights.empty())
+    t += "#ifndef (povstream_area_lights)\n   #declare povstream_area_lights = 0;\n#end\n";
+  for (const auto& l : cam.point_lights) {
+    const std::string pos = pov_vector(l.position);
+    t += "light_source{ " + pos + " color rgb " + pov_color(l.color) + "\n";
+    t += "#if (povstream_area_lights > 0)\n";
+    const std::string size = "0.1 * vlength(" + pos + " - povstream_camera_look_at)";
+    t += "   area_light x * " + size + ", z * " + size +
+         ", povstream_area_lights, povstream_area_lights adaptive 1 jitter circular orient\n";
+    t += "#end\n";
+    t += "}\n";
+  }
   for (const auto& l : cam.area_lights) {
     // lowerleft and topright are the rectangle's two axes: directions, swapped like points.
     t += "light_source{ " + pov_vector(l.position) + " color rgb " + pov_color(l.color) + "\n";

@@ -41,6 +41,8 @@ std::pair<int, int> parse_size(const std::string& text, const std::string& optio
 std::string size_help();
 
 // Validators with messages that say what is wrong and what is expected.
+// A whole number (else "must be a whole number DESCRIPTION, got 'X'") for which problem() returns "".
+CLI::Validator whole_number(std::function<std::string(long long)> problem, const std::string& description);
 CLI::Validator int_range(long long lo, long long hi);  // "must be LO..HI, got X"
 CLI::Validator positive_up_to(double hi);              // "must be a number > 0 and at most HI, got X"
 CLI::Validator endpoint();  // tcp://HOST:PORT (1..65535 or *), ipc://PATH; rewrites tcp:H:P (->transform)

@@ -26,10 +26,9 @@ std::pair<int, int> parse_size(const std::string& text, const std::string& optio
   return {static_cast<int>(w), static_cast<int>(h)};
 }
 
-CLI::Validator int_range(long long lo, long long hi) {
-  const std::string range = std::to_string(lo) + ".." + std::to_string(hi);
+CLI::Validator whole_number(std::function<std::string(long long)> problem, const std::string& description) {
   return CLI::Validator(
-      [lo, hi, range](std::string& s) -> std::string {
+      [problem = std::move(problem), description](std::string& s) -> std::string {
         std::size_t used = 0;
         long long v = 0;
         try {
@@ -37,11 +36,20 @@ CLI::Validator int_range(long long lo, long long hi) {
         } catch (const std::exception&) {
           used = 0;
         }
-        if (used == 0 || used != s.size()) return "must be a whole number " + range + ", got '" + s + "'";
-        if (v < lo || v > hi) return "must be " + range + ", got " + s;
+        if (used == 0 || used != s.size()) return "must be a whole number " + description + ", got '" + s + "'";
+        return problem(v);
+      },
+      description, "whole_number");
+}
+
+CLI::Validator int_range(long long lo, long long hi) {
+  const std::string range = std::to_string(lo) + ".." + std::to_string(hi);
+  return whole_number(
+      [lo, hi, range](long long v) -> std::string {
+        if (v < lo || v > hi) return "must be " + range + ", got " + std::to_string(v);
         return "";
       },
-      range, "int_range");
+      range);
 }
 
 CLI::Validator positive_up_to(double hi) {

@@ -39,13 +39,19 @@ void add_render_queue_options(CLI::App* sub, RenderQueueCli& c, const std::strin
                   "(declares povstream_stamp 0)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  sub->add_option("--area-lights", q.settings.area_lights,
+                  "N: each point light of the scene becomes a disc of NxN samples, a tenth of its distance "
+                  "to the look-at point wide, for soft shadows (declares povstream_area_lights N); 0: point "
+                  "lights as the scene has them")
+      ->check(whole_number(server::area_lights_problem, "0 or 2.." + std::to_string(server::kMaxAreaLights)))
+      ->capture_default_str();
   sub->add_option("--threads", q.settings.threads,
                   "POV-Ray threads per render (slurm: --cpus-per-task); 0: local cores / workers, slurm 1")
       ->check(int_range(0, 1024))
       ->capture_default_str();
   sub->add_option("--cam-settings", c.cam_settings,
-                  "one camera's settings over the others: N:size=WxH,antialias=A,quality=Q,photons=on|off "
-                  "(any of the keys; repeatable)")
+                  "one camera's settings over the others: "
+                  "N:size=WxH,antialias=A,quality=Q,photons=on|off,area_lights=L (any of the keys; repeatable)")
       ->allow_extra_args(false);
   sub->add_option("--order", c.order,
                   "which renders go first: in-order (oldest frame first) or newest-first (the latest frame)")

@@ -33,13 +33,14 @@ RenderSettings CameraSettings::apply(RenderSettings s) const {
   if (quality) s.quality = *quality;
   if (antialias) s.antialias = *antialias;
   if (photons) s.photons = *photons;
+  if (area_lights) s.area_lights = *area_lights;
   return s;
 }
 
 std::pair<int, CameraSettings> parse_camera_settings(const std::string& text) {
   const auto bad = [&](const std::string& why) {
     return std::invalid_argument("'" + text + "': " + why +
-                                 " (expected N:size=WxH,antialias=A,quality=Q,photons=on|off)");
+                                 " (expected N:size=WxH,antialias=A,quality=Q,photons=on|off,area_lights=L)");
   };
   const auto colon = text.find(':');
   if (colon == std::string::npos || colon == 0) throw bad("no camera number before ':'");
@@ -75,6 +76,11 @@ std::pair<int, CameraSettings> parse_camera_settings(const std::string& text) {
     } else if (k == "photons") {
       if (v != "on" && v != "off") throw bad("photons '" + v + "' is not on or off");
       c.photons = v == "on";
+    } else if (k == "area_lights") {
+      long long a = -1;
+      if (!(in >> a) || in.peek() != EOF) throw bad("area_lights '" + v + "' is not a whole number");
+      if (const std::string why = area_lights_problem(a); !why.empty()) throw bad("area_lights " + why);
+      c.area_lights = static_cast<int>(a);
     } else {
       throw bad("unknown key '" + k + "'");
     }
@@ -82,6 +88,13 @@ std::pair<int, CameraSettings> parse_camera_settings(const std::string& text) {
   }
   if (n == 0) throw bad("no setting after ':'");
   return {std::stoi(cam), c};
+}
+
+std::string area_lights_problem(long long n) {
+  if (n == 0 || (n >= 2 && n <= kMaxAreaLights)) return {};
+  const std::string range = "must be 0 (point lights) or 2.." + std::to_string(kMaxAreaLights) + " samples per side";
+  if (n == 1) return range + ", got 1 (one sample is a point light)";
+  return range + ", got " + std::to_string(n);
 }
 
 RenderBackend parse_backend(const std::string& name) {
@@ -121,6 +134,7 @@ std::vector<std::string> povray_argv(const RenderJob& job, const RenderSettings&
       std::string("Declare=povstream_photons=") + (s.photons ? "1" : "0")};
   if (!s.legends) argv.push_back("Declare=povstream_legends=0");
   if (!s.stamp) argv.push_back("Declare=povstream_stamp=0");
+  if (s.area_lights > 0) argv.push_back("Declare=povstream_area_lights=" + std::to_string(s.area_lights));
   if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
   if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
   return argv;

@@ -60,6 +60,8 @@ expect 2 "--workers: must be 1..256, got 0" "$P" serve --out "$WORK/s1" --worker
 expect 2 "--workers: must be 1..256, got 100000" "$P" serve --out "$WORK/s1" --workers 100000
 expect 2 "--size: 100000x100000 is larger than the limit of 16384 pixels per side" \
   "$P" serve --out "$WORK/s1" --size 100000x100000
+expect 2 "^povstream serve: error: --area-lights: must be 0 \(point lights\) or 2..64 samples per side, got 65" \
+  "$P" serve --out "$WORK/s1" --area-lights 65
 [[ ! -e "$WORK/s1" ]] || fail "a refused serve created its output directory"
 expect 0 "image size WIDTHxHEIGHT, each side 1..16384" "$P" serve --help
 
@@ -72,6 +74,10 @@ expect 2 "^povstream render: error: no frame in 40..50 in $out: manifest.tsv lis
 expect 2 "--workers: must be 1..256, got 0" "$P" render "$out" --workers 0
 expect 2 "--size: 100000x100000 is larger than the limit of 16384 pixels per side" "$P" render "$out" --size 100000x100000
 expect 2 "--size: expected WIDTHxHEIGHT \(each side 1..16384\), got '640x'" "$P" render "$out" --size 640x
+expect 2 "^povstream render: error: --area-lights: must be 0 \(point lights\) or 2..64 samples per side, got 1 \(one sample is a point light\)" \
+  "$P" render "$out" --area-lights 1
+expect 2 "--area-lights: must be 0 \(point lights\) or 2..64 samples per side, got -3" "$P" render "$out" --area-lights=-3
+expect 2 "--area-lights: must be a whole number 0 or 2..64, got '4x4'" "$P" render "$out" --area-lights 4x4
 expect 2 "^povstream render: error: no Cam<N>.pov in $WORK: not a povstream output directory" "$P" render "$WORK"
 [[ -z "$(ls "$out/png")" ]] || fail "a refused render wrote pictures: $(ls "$out/png")"
 expect 0 "^rendered png/Cam0_2.png" "$P" render "$out" --frames 2 --size 32x24

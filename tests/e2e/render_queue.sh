@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The render queue with the local backend: priorities (in-order, newest-first), per-camera settings over
-# the queue's, photons on/off reaching the scene, bounded retries with POV-Ray's exit status and error
+# the queue's, photons on/off and area lights reaching the scene, bounded retries with POV-Ray's exit status and error
 # lines kept per job (log/render_<frame>_<cam>.log, log/jobs.tsv), --backend none, bad settings.
 source "$(dirname "$0")/lib.sh"
 ep=$(free_endpoint)
@@ -47,6 +47,15 @@ grep -q "Declare=povstream_legends=0 Declare=povstream_stamp=0" "$out/log/render
   fail "--legend off --stamp off: $(head -1 "$out/log/render_4_0.log")"
 cmp -s "$WORK/with-overlay.png" "$out/png/Cam0_4.png" && fail "the picture is the same without its legend and stamp"
 rm "$out/log/jobs.tsv"
+
+# 2c. --area-lights reaches the scene, and camera 1's own count over it: the point lights become area lights.
+cp "$out/png/Cam0_4.png" "$WORK/point-lights.png"
+"${R[@]}" --frames 4..4 --size 80x60 --legend off --stamp off --area-lights 3 --cam-settings 1:area_lights=0 \
+  --force > "$WORK/r1c.log" 2>&1 || { cat "$WORK/r1c.log"; fail "render --area-lights 3 failed"; }
+grep -q "Declare=povstream_area_lights=3" "$out/log/render_4_0.log" || fail "--area-lights 3: $(head -1 "$out/log/render_4_0.log")"
+grep -q "area_lights" "$out/log/render_4_1.log" && fail "camera 1's area_lights=0: $(head -1 "$out/log/render_4_1.log")"
+cmp -s "$WORK/point-lights.png" "$out/png/Cam0_4.png" && fail "the picture is the same with area lights"
+rm "$out/log/jobs.tsv"
 "${R[@]}" --frames 4..5 --size 80x60 --order newest-first --force > "$WORK/r2.log" 2>&1 || { cat "$WORK/r2.log"; fail "render failed"; }
 [[ "$(order)" == "5:0 5:1 4:0 4:1" ]] || fail "newest-first: $(order)"
 
@@ -90,4 +99,6 @@ expect_usage "unknown key 'bogus'" --cam-settings 1:bogus=1
 expect_usage "no camera number" --cam-settings size=10x10
 expect_usage "camera 1 is given twice" --cam-settings 1:quality=1 --cam-settings 1:quality=2
 expect_usage "retries" --retries 11
+expect_usage "area_lights must be 0 (point lights) or 2..64 samples per side, got 65" --cam-settings 1:area_lights=65
+expect_usage "area_lights 'two' is not a whole number" --cam-settings 1:area_lights=two
 echo "PASS"

@@ -15,11 +15,7 @@ bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-// Token-wise containment (whitespace and comments do not matter).
-bool contains_tokens(const std::string& text, const std::string& part) {
-  return contains(" " + test::join(test::sdl_tokens(text)) + " ",
-                  " " + test::join(test::sdl_tokens(part)) + " ");
-}
+using test::contains_tokens;
 
 TEST(Sdl, Numbers) {
   EXPECT_EQ(pov_number(0), "0");
@@ -328,7 +324,9 @@ TEST(Sdl, CameraOfListing1) {
                               "camera{ location <-25, 75, -25> right x*image_width/image_height "
                               "look_at povstream_camera_look_at }"))
       << c;
-  EXPECT_TRUE(contains_tokens(c, "light_source{ <-25, 75, -25> color rgb <1, 1, 1> }")) << c;
+  // a point light, an area light when the render asks for them (tests/scene/area_lights_test.cpp)
+  EXPECT_TRUE(contains_tokens(c, "light_source{ <-25, 75, -25> color rgb <1, 1, 1> #if (povstream_area_lights > 0)"))
+      << c;
   // the rectangle's axes are directions: swapped like points, not shifted
   EXPECT_TRUE(contains_tokens(c,
                               "light_source{ <10, 40, 1> color rgb <1, 0.5, 0.25> "

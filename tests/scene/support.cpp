@@ -136,6 +136,10 @@ std::string join(const std::vector<std::string>& tokens) {
   return s;
 }
 
+bool contains_tokens(const std::string& text, const std::string& part) {
+  return (" " + join(sdl_tokens(text)) + " ").find(" " + join(sdl_tokens(part)) + " ") != std::string::npos;
+}
+
 bool replace_once(std::vector<std::string>& tokens, const std::vector<std::string>& from,
                   const std::vector<std::string>& to) {
   auto it = std::search(tokens.begin(), tokens.end(), from.begin(), from.end());

@@ -39,6 +39,8 @@ std::vector<std::string> list_files(const std::string& dir);          // names i
 // ("...") are one token, numbers and identifiers are one token each, any other character is one token.
 std::vector<std::string> sdl_tokens(const std::string& text);
 std::string join(const std::vector<std::string>& tokens);
+// Token-wise containment of `part` in `text` (whitespace and comments do not matter).
+bool contains_tokens(const std::string& text, const std::string& part);
 // Replaces the single occurrence of `from` in tokens by `to`; returns false (and leaves tokens) unless
 // `from` occurs exactly once.
 bool replace_once(std::vector<std::string>& tokens, const std::vector<std::string>& from,

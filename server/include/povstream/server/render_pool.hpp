@@ -36,6 +36,9 @@ struct RenderSettings {
   // The overlay (docs/SCENE.md, "Legends and the frame stamp"): off declares povstream_legends or
   // povstream_stamp 0; on leaves them to the scene (Globals.inc: legends on, the stamp as the povray block says).
   bool legends = true, stamp = true;
+  // Soft shadows (docs/SCENE.md, "Lights"): N > 0 declares povstream_area_lights N, which turns each of the
+  // scene's point lights into a disc of N x N samples; 0 leaves them point lights.
+  int area_lights = 0;
   std::chrono::milliseconds timeout{std::chrono::minutes(10)};  // per attempt (slurm: the job's --time)
 };
 
@@ -44,10 +47,12 @@ struct CameraSettings {
   std::optional<int> width, height, quality;
   std::optional<double> antialias;
   std::optional<bool> photons;
+  std::optional<int> area_lights;
   RenderSettings apply(RenderSettings s) const;
 };
 
-// "N:size=WxH,antialias=A,quality=Q,photons=on|off" (any of the keys, at least one) -> {N, settings}.
+// "N:size=WxH,antialias=A,quality=Q,photons=on|off,area_lights=L" (any of the keys, at least one)
+// -> {N, settings}.
 // Throws std::invalid_argument naming the part that is wrong.
 std::pair<int, CameraSettings> parse_camera_settings(const std::string& text);
 
@@ -88,6 +93,11 @@ inline constexpr const char* kJobsFile = "log/jobs.tsv";
 // Image size limit per side (POV-Ray holds the whole picture in memory: 16384^2 is ~3 GB of RGBA floats).
 inline constexpr int kMaxImageSide = 16384;
 inline constexpr int kMaxRetries = 10;
+// Area light samples per side: 0 (point lights) or 2..kMaxAreaLights. One sample is a point light that
+// costs more; beyond 64 x 64 shadow rays per light and pixel the penumbra shows no more detail.
+inline constexpr int kMaxAreaLights = 64;
+// "" if n is a valid --area-lights value, else why not.
+std::string area_lights_problem(long long n);
 
 // One attempt of a render, whatever ran it.
 struct RenderOutcome {
