@@ -3,6 +3,8 @@
 #   make demo-porous   the same with the porous medium (CellField of the solid cells, velocity plane)
 #   make demo-sphere   a sphere moving through the fluid, drawn with its track and force (Listing 3)
 #   make demo-dam      the breaking dam: free-surface LBM, the water's surface meshed and rendered with photons
+#   make gallery   the README's pictures: one frame of each demo at 1280x720, antialiased, with area lights,
+#                  timed; docs/images/gallery/ and README's gallery block (deploy/run-gallery.sh)
 #   make test   installs missing packages, builds, runs every test
 #   make report   measures speed against error and how cost grows, writes docs/report/*.json, the plots,
 #                 docs/REPORT.md and every generated block of the docs (QUICK=1: under 10 minutes;
@@ -18,7 +20,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam test walberla test-walberla fuzz bench report soak clean format
+.PHONY: all deps configure build demo demo-porous demo-sphere demo-dam gallery test walberla test-walberla fuzz bench report soak clean format
 
 all: build
 
@@ -41,6 +43,9 @@ demo-sphere: build
 	@./deploy/run-demo-sphere.sh
 demo-dam: build
 	@./deploy/run-demo-dam.sh
+
+gallery: build
+	@./deploy/run-gallery.sh
 
 test: build
 	@cd $(BUILD) && WALBERLA_SOURCE="$(WALBERLA_SOURCE)" ctest --output-on-failure -j 2 --timeout 600

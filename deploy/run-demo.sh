@@ -8,6 +8,8 @@ case_file="${POVSTREAM_DEMO_CASE:-$root/solver-mini/cases/canal.prm}"
 out="${POVSTREAM_DEMO_OUT:-$root/demo-out}"
 ranks="${POVSTREAM_DEMO_RANKS:-4}"
 size="${POVSTREAM_DEMO_SIZE:-480x360}"
+# none: the scene only, no frame rendered and no movie (make gallery renders the frame it shows itself).
+render="${POVSTREAM_DEMO_RENDER:-local}"
 
 rm -rf "$out"
 mkdir -p "$out"
@@ -15,7 +17,7 @@ port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0));
 endpoint="tcp://127.0.0.1:$port"
 
 echo "povstream demo: serving on $endpoint, writing to $out"
-"$bin/povstream" serve --listen "$endpoint" --out "$out" --render local --workers 2 --size "$size" \
+"$bin/povstream" serve --listen "$endpoint" --out "$out" --render "$render" --workers 2 --size "$size" \
   --exit-after-run > "$out/serve.log" 2>&1 &
 server=$!
 trap 'kill "$server" 2> /dev/null || true' EXIT
@@ -23,9 +25,13 @@ trap 'kill "$server" 2> /dev/null || true' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 start=$(date +%s)
 POVSTREAM_ENDPOINT="$endpoint" mpiexec --oversubscribe -n "$ranks" "$bin/lbm-mini" "$case_file"
-echo "povstream demo: solver done after $(($(date +%s) - start)) s; waiting for the last renders"
+echo "povstream demo: solver done after $(($(date +%s) - start)) s; waiting for the server"
 wait "$server"
 trap - EXIT
+if [[ $render == none ]]; then
+  echo "povstream demo: scene written to $out (render it: $bin/povstream render $out)"
+  exit 0
+fi
 movies=()
 for cam in "$out"/Cam*.pov; do
   n=$(basename "$cam" .pov)

@@ -15,7 +15,7 @@ function(povstream_add_mpi_test name ranks)
     PROCESSORS ${ranks})
 endfunction()
 
-foreach(sub config proto scene mesh adaptor server solver-mini e2e install slurm fuzz clients bench)
+foreach(sub config proto scene mesh adaptor server solver-mini e2e install slurm fuzz clients bench gallery)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()
