@@ -73,9 +73,10 @@ for demo in $demos; do
     # The last frame from the side (camera 1, Fig. 6): the velocity plane in front of the solid half.
     porous) picture porous run-demo-porous.sh solver-mini/cases/porous.prm 1 last \
       "CellField, velocity plane" "porous medium" "the velocity plane in front of the solid cells" ;;
-    # The last frame: the sphere's longest track.
-    sphere) picture sphere run-demo-sphere.sh solver-mini/cases/sphere.prm 0 last "track, force" \
-      "moving sphere" "the sphere at the end of its track, with the force on it" ;;
+    # Frame 9 (step 1000): the longest track with the sphere still inside the duct, clear of its end and
+    # of the legend, its shadow on the velocity slice; later it leaves the duct through the picture's edge.
+    sphere) picture sphere run-demo-sphere.sh solver-mini/cases/sphere.prm 0 9 "track, force" \
+      "moving sphere" "the sphere with its track, the force on it and its shadow on the slice" ;;
     # Frame 1 (step 600): the collapsing column and its surge across the floor; later frames show water
     # that has mostly settled.
     dam) picture dam run-demo-dam.sh solver-mini/cases/dam.prm 0 1 "free surface, photons" \
