@@ -79,20 +79,21 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
   const std::string sum = "densfunction" + id + "(x,y,z)";
 
   // A function (not a density{}): the vis type's macro evaluates it as dens(x,y,z), and POV-Ray rejects
-  // a density there. The look's function closes the box: POV-Ray's density pattern is 0 at exactly 1 of
-  // its cube (pattern.cpp tests Ex < 1.0) and a ray meets a face a rounding error to either side of it, so
-  // a pigment look, evaluated on the box's surface, would read 0 on the upper faces and speckle on the
-  // others. FIELD_<NAME><id> keeps the plain call: isosurfaces evaluate it far more often (the selects
-  // would cost them half their time) and never on a face.
+  // a density there.
   t += "\n#declare " + densfield + " = function{\n";
-  t += "      // global access function for density values (the box's faces carry their cells' values)\n";
-  t += "      " + (df.box.empty() ? sum : detail::onto_box_call("densfunction" + id, df.box)) + "\n";
+  t += "      // global access function for density values\n";
+  t += "      " + sum + "\n";
   t += "}\n\n";
 
   if (df.box.empty()) {
     t += "// the DensField's box is empty: no object\n";
   } else {
-    t += "box{" + pov_box_corners(df.box) + "\n";
+    // The box stands 1e-6 cell inside its cells on every side. POV-Ray's density pattern is 0 at exactly 1
+    // of its cube (pattern.cpp tests Ex < 1.0) and a ray meets a face a rounding error to either side of
+    // it, so on the cells' own box a pigment look, which POV-Ray evaluates on the box's surface, reads 0
+    // on the upper faces and speckles on the others. Inset, every point of the surface lies in a cell, the
+    // look's function costs no more per sample, and no picture can show the difference.
+    t += "box{" + pov_box_corners(df.box, "1e-6") + "\n";
     t += detail::densfield_look(cfg, df, densfield);
     t += "}\n";
   }
@@ -213,7 +214,8 @@ std::string on_off(bool b) {
 
 }  // namespace
 
-// The object modifiers of a DensField's box (and its legend's bar): the visualization type, or the report's default.
+// The object modifiers of a DensField's box (and its legend's bar): the visualization type, or the report's
+// default.
 std::string densfield_look(const config::PovrayConfig& cfg, const config::DensFieldSpec& df,
                            const std::string& densfield) {
   const config::VisType* vt = nullptr;

@@ -77,9 +77,10 @@ std::string cells_text(const config::CellBox& b) {
   return v(b.lo) + " to " + v(b.hi);
 }
 
-std::string pov_box_corners(const config::CellBox& b) {
+std::string pov_box_corners(const config::CellBox& b, const std::string& inset) {
   const config::Vec3 lo{double(b.lo[0] - 1), double(b.lo[1] - 1), double(b.lo[2] - 1)};
   const config::Vec3 hi{double(b.hi[0]), double(b.hi[1]), double(b.hi[2])};
+  if (!inset.empty()) return pov_vector(lo) + " + " + inset + ", " + pov_vector(hi) + " - " + inset;
   return pov_vector(lo) + ", " + pov_vector(hi);
 }
 
@@ -93,24 +94,6 @@ std::string unit_cube_call(const std::string& function, const config::CellBox& b
   };
   return function + "(" + coord("x", b.lo[0] - 1, s[0]) + ", " + coord("z", b.lo[1] - 1, s[1]) + ", " +
          coord("y", b.lo[2] - 1, s[2]) + ")";
-}
-
-std::string onto_box_call(const std::string& function, const config::CellBox& b) {
-  // "x-24", "x", "x+3": no "x--1", which POV-Ray reads as x - (-1).
-  auto minus = [](const char* axis, int v) {
-    return std::string(axis) + (v > 0 ? "-" + std::to_string(v) : v < 0 ? "+" + std::to_string(-v) : "");
-  };
-  // The faces lo and hi of one axis: below lo - 1e-6 and from hi + 1e-6 on the point stays (outside),
-  // from lo - 1e-6 to lo it becomes lo, from hi to hi + 1e-6 it becomes hi - 1e-6, inside it stays.
-  auto onto = [&](const char* axis, int lo, int hi) {
-    const std::string u(axis), l = std::to_string(lo), h = std::to_string(hi);
-    return "select(" + minus(axis, lo) + "+1e-6, " + u + ", select(" + minus(axis, lo) + ", " + l +
-           ", select(" + minus(axis, hi) + ", " + u + ", select(" + minus(axis, hi) + "-1e-6, " + h +
-           "-1e-6, " + u + "))))";
-  };
-  // POV-Ray x is waLBerla x, POV-Ray y is waLBerla z, POV-Ray z is waLBerla y.
-  return function + "(\n         " + onto("x", b.lo[0] - 1, b.hi[0]) + ",\n         " +
-         onto("y", b.lo[2] - 1, b.hi[2]) + ",\n         " + onto("z", b.lo[1] - 1, b.hi[1]) + ")";
 }
 
 std::string frame_expr() {

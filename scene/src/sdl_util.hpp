@@ -8,15 +8,12 @@ namespace povstream::scene::detail {
 
 // "<1,1,25> to <50,50,25>" (the report's header comment of a DensField section).
 std::string cells_text(const config::CellBox& b);
-// The POV-Ray corners of a cell box: "<x0, z0, y0>, <x1, z1, y1>" with cell i covering [i-1, i].
-std::string pov_box_corners(const config::CellBox& b);
+// The POV-Ray corners of a cell box: "<x0, z0, y0>, <x1, z1, y1>" with cell i covering [i-1, i]; with an
+// inset, "<x0, z0, y0> + inset, <x1, z1, y1> - inset" (the box that far inside its cells on every side).
+std::string pov_box_corners(const config::CellBox& b, const std::string& inset = "");
 // A call of a unit-cube pattern function with the world point mapped into the box:
 // "f(x/50, z/50, (y-24))" -- df3 axes are waLBerla's (x, y, z) = POV-Ray's (x, z, y).
 std::string unit_cube_call(const std::string& function, const config::CellBox& b);
-// A call of an access function that is 0 outside the half-open box [lo-1, hi) with the world point moved
-// onto the box when it lies on a face or within 1e-6 cell outside one, so that the faces carry their cells'
-// values (a pigment look is evaluated on the box's surface; globals_inc.cpp says why).
-std::string onto_box_call(const std::string& function, const config::CellBox& b);
 // The frame number as SDL text: str(timestep,0,0).
 std::string frame_expr();
 // The object modifiers of a PovVisType (Listing 2): texture, interior (a text that already starts with its

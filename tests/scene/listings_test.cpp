@@ -13,10 +13,8 @@
 //      functions in Globals.inc; the patches of a frame may change, so Globals.inc includes the frame's
 //      dat/DensField<id>_<timestep>.inc (after checking that it exists), which defines
 //      densfunction<id>(x,y,z) as that sum.
-//   4. the look's function `densfield<id>` calls densfunction<id> at the point moved onto the box when it
-//      lies on a face (within 1e-6): POV-Ray's pattern is 0 at exactly 1 of its cube, so a pigment look
-//      would read 0 on the box's upper faces. The point's selects, one per axis, are in the actual tokens
-//      exactly as the text below (for the listings' boxes); FIELD_<NAME><id> keeps the listing's call.
+//   4. the box stands 1e-6 cell inside its cells (`<lo> + 1e-6, <hi> - 1e-6`), so that a pigment look on
+//      its surface reads the cells there: POV-Ray's pattern is 0 at exactly 1 of its cube.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -73,23 +71,17 @@ void apply_frame_include(Tokens& expected, const std::string& id, const std::str
   ASSERT_EQ(replaced, 2) << "the listing's sum is in densfield" << id << " and its FIELD_ function";
 }
 
-// Deviation 4: the selects of densfield<id>'s call (POV-Ray axes x, y, z of the box) -> (x,y,z).
-void apply_faces(Tokens& actual, const std::string& id, const std::string& selects) {
-  Tokens from = sdl_tokens("densfunction" + id + "(" + selects + ")");
-  ASSERT_TRUE(test::replace_once(actual, from, {"densfunction" + id, "(", "x", ",", "y", ",", "z", ")"}))
-      << "densfield" << id << " does not move points on the faces onto the box as expected";
+// Deviation 4 in the expected tokens: box{<lo>, <hi> -> box{<lo> + 1e-6, <hi> - 1e-6.
+void apply_box_inset(Tokens& expected) {
+  auto it = std::find(expected.begin(), expected.end(), "box");
+  ASSERT_NE(it, expected.end()) << "the listing's box not found";
+  it = std::find(it, expected.end(), ">");  // the end of <lo>
+  ASSERT_NE(it, expected.end());
+  it = expected.insert(it + 1, {"+", "1e-6"}) + 2;
+  it = std::find(it, expected.end(), ">");  // the end of <hi>
+  ASSERT_NE(it, expected.end());
+  expected.insert(it + 1, {"-", "1e-6"});
 }
-
-// The selects of deviation 4 for Listing 4's slice (POV-Ray box <0,24,0>..<50,25,50>) and Listing 7's
-// box (<9,0,9>..<40,50,25>).
-const char* const kSliceFaces =
-    "select(x+1e-6, x, select(x, 0, select(x-50, x, select(x-50-1e-6, 50-1e-6, x)))),"
-    "select(y-24+1e-6, y, select(y-24, 24, select(y-25, y, select(y-25-1e-6, 25-1e-6, y)))),"
-    "select(z+1e-6, z, select(z, 0, select(z-50, z, select(z-50-1e-6, 50-1e-6, z))))";
-const char* const kDensityBoxFaces =
-    "select(x-9+1e-6, x, select(x-9, 9, select(x-40, x, select(x-40-1e-6, 40-1e-6, x)))),"
-    "select(y+1e-6, y, select(y, 0, select(y-50, y, select(y-50-1e-6, 50-1e-6, y)))),"
-    "select(z-9+1e-6, z, select(z-9, 9, select(z-25, z, select(z-25-1e-6, 25-1e-6, z))))";
 
 // Deviation 2: our guarded declare (in the actual tokens) -> the listing's plain declare of
 // `listing_name` (in the expected tokens it is replaced by the name we declare).
@@ -199,7 +191,7 @@ TEST(Listings, Listing6IsTheSectionOfListing4) {
   apply_frame_include(expected, "0", "FIELD_VELOCITY", "densfunction0process0");
   apply_function_declaration(expected, "0", "densfunction0");
   apply_interpolation_declare(expected, actual, "0", "densfield0_interpolation");
-  apply_faces(actual, "0", kSliceFaces);
+  apply_box_inset(expected);
   EXPECT_EQ(test::join(actual), test::join(expected)) << section;
   // The header comment as in the listing.
   EXPECT_NE(section.find(" * densfield 0 from <1,1,25> to <50,50,25>\n"), std::string::npos) << section;
@@ -215,7 +207,7 @@ TEST(Listings, Listing8IsTheSectionOfListing7) {
   apply_frame_include(expected, "1", "FIELD_DENS", "densfunction1process0");
   apply_function_declaration(expected, "1", "densfunction1");
   apply_interpolation_declare(expected, actual, "1", "densfunction1_interpolation");
-  apply_faces(actual, "1", kDensityBoxFaces);
+  apply_box_inset(expected);
   EXPECT_EQ(test::join(actual), test::join(expected)) << section;
   EXPECT_NE(section.find(" * densfield 1 from <10,10,1> to <40,25,50>\n"), std::string::npos) << section;
   EXPECT_NE(section.find(" * field id: FIELD_DENS, range: 0.98..1.02\n"), std::string::npos) << section;

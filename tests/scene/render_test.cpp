@@ -208,10 +208,12 @@ TEST(Render, Listing6DensityDeclarationIsRejectedByPovray) {
   write_scene(dir.path(), cfg, pm);
   write_frame(dir.path(), cfg, cfg.densfields[0], pm, velocity, 0);
   std::string g = test::read_bytes(dir / "Globals.inc");
-  const auto at = g.find("#declare densfield0 = function{"), end = g.find("\n}\n", at);
+  const std::string ours =
+      "#declare densfield0 = function{\n      // global access function for density values\n"
+      "      densfunction0(x,y,z)\n}";
+  const auto at = g.find(ours);
   ASSERT_NE(at, std::string::npos) << g;
-  ASSERT_NE(end, std::string::npos) << g;
-  g.replace(at, end + 2 - at, "#declare densfield0 = density{function{ densfunction0(x,y,z) }}");
+  g.replace(at, ours.size(), "#declare densfield0 = density{function{ densfunction0(x,y,z) }}");
   test::write_bytes(dir / "Globals.inc", g);
   const auto run = render(dir.path(), 0);
   EXPECT_NE(run.exit_code, 0) << run.log;

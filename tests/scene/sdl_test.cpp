@@ -147,7 +147,7 @@ TEST(Sdl, SeamlessSection) {
   const auto cfg = test::listing4_config(config::Layout::Seamless);
   const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s, "#include concat(\"dat/DensField0.inc\")")) << s;
-  EXPECT_TRUE(contains_tokens(s, "#declare densfield0 = function{ densfunction0(select(x+1e-6, x,")) << s;
+  EXPECT_TRUE(contains_tokens(s, "#declare densfield0 = function{ densfunction0(x,y,z) }")) << s;
   EXPECT_TRUE(contains_tokens(s, "#declare FIELD_VELOCITY0=function{ 0 + (densfunction0(x,y,z))*0.017 }"))
       << s;
 }
@@ -162,7 +162,7 @@ TEST(Sdl, PatchesSectionIncludesTheFramesFile) {
       "DensField 0 (FIELD_VELOCITY): frame \", str(timestep,0,0), \" is not available, missing file "
       "dat/DensField0_\", str(timestep,0,0), \".inc\\n\") #end "
       "#include concat(\"dat/DensField0_\", str(timestep,0,0), \".inc\") "
-      "#declare densfield0 = function{ densfunction0(select(x+1e-6, x,"))
+      "#declare densfield0 = function{ densfunction0(x,y,z) }"))
       << s;
   EXPECT_FALSE(contains(s, "process")) << s;
   EXPECT_TRUE(contains_tokens(s, "0 + (densfunction0(x,y,z))*0.017")) << s;
@@ -194,7 +194,7 @@ TEST(Sdl, DefaultVisualizationWithoutVisType) {
   cfg.densfields[0].povvistype.reset();
   const std::string s = densfield_section(cfg, cfg.densfields[0]);
   EXPECT_TRUE(contains_tokens(s,
-                              "box{<0, 24, 0>, <50, 25, 50> texture { pigment { rgbt 1 } } "
+                              "box{<0, 24, 0> + 1e-6, <50, 25, 50> - 1e-6 texture { pigment { rgbt 1 } } "
                               "interior { media { emission 1 density { function { densfield0(x,y,z) } "
                               "color_map { [0 rgb 0] [0.33 rgb <0,0,1>] [1 rgb <1,0,0>] } } } } hollow }"))
       << s;
@@ -213,18 +213,19 @@ TEST(Sdl, VisTypeModifiers) {
   cfg.vistypes[1] = vt;
   cfg.densfields[0].povvistype = 1;
   const std::string s = densfield_section(cfg, cfg.densfields[0]);
-  EXPECT_TRUE(contains_tokens(s,
-                              "box{<0, 24, 0>, <50, 25, 50> texture { DMFWood6 } interior { MineralOilInt } "
-                              "DensityInterior(densfield0) hollow no_shadow #if ( povstream_photons ) "
-                              "photons { target reflection on refraction off collect on } #end }"))
+  EXPECT_TRUE(contains_tokens(
+      s,
+      "box{<0, 24, 0> + 1e-6, <50, 25, 50> - 1e-6 texture { DMFWood6 } interior { MineralOilInt } "
+      "DensityInterior(densfield0) hollow no_shadow #if ( povstream_photons ) "
+      "photons { target reflection on refraction off collect on } #end }"))
       << s;
   // text that already is a texture/interior block stays as it is
   cfg.vistypes[1].texture = "texture { pigment { rgb 1 } }";
   cfg.vistypes[1].interior = "interior{ ior 1.33 }";
   cfg.vistypes[1].photons = config::Photons{};
   const std::string t = densfield_section(cfg, cfg.densfields[0]);
-  EXPECT_TRUE(
-      contains_tokens(t, "<50, 25, 50> texture { pigment { rgb 1 } } interior{ ior 1.33 } DensityInterior"))
+  EXPECT_TRUE(contains_tokens(
+      t, "<50, 25, 50> - 1e-6 texture { pigment { rgb 1 } } interior{ ior 1.33 } DensityInterior"))
       << t;
   EXPECT_TRUE(contains_tokens(t, "photons { reflection off refraction off collect off }")) << t;
 }
@@ -325,7 +326,8 @@ TEST(Sdl, CameraOfListing1) {
                               "look_at povstream_camera_look_at }"))
       << c;
   // a point light, an area light when the render asks for them (tests/scene/area_lights_test.cpp)
-  EXPECT_TRUE(contains_tokens(c, "light_source{ <-25, 75, -25> color rgb <1, 1, 1> #if (povstream_area_lights > 0)"))
+  EXPECT_TRUE(
+      contains_tokens(c, "light_source{ <-25, 75, -25> color rgb <1, 1, 1> #if (povstream_area_lights > 0)"))
       << c;
   // the rectangle's axes are directions: swapped like points, not shifted
   EXPECT_TRUE(contains_tokens(c,

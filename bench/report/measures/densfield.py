@@ -198,9 +198,11 @@ def stream(ctx, work: Path, prm: str, raw: Path, dims, frames: int) -> dict:
 # ------------------------------------------------------------------------------------------------ POV-Ray
 
 def povray(ctx, out: Path, pov: str, timestep: int, size=(8, 8), threads=None, what="") -> str:
-    """Runs POV-Ray on out/pov (no display, no file); returns its output. MeasureError unless it exits 0."""
+    """Runs POV-Ray on out/pov (no display, no file); returns its output. MeasureError unless it exits 0.
+    Without the legend and the stamp: the times are the DensField's (the legend's bar repeats its look)."""
     args = ["povray", f"+I{pov}", "-D", "-P", "+FN", f"+O{out / 'probe_image.png'}", f"+W{size[0]}",
-            f"+H{size[1]}", "+Q9", f"Declare=timestep={timestep}"]
+            f"+H{size[1]}", "+Q9", f"Declare=timestep={timestep}", "Declare=povstream_legends=0",
+            "Declare=povstream_stamp=0"]
     if threads:
         args.append(f"+WT{threads}")
     p = subprocess.run(args, cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
