@@ -360,6 +360,20 @@ std::size_t value_size(povstream_value_type t) {
   return t == POVSTREAM_FLOAT64 ? 8 : 4;
 }
 
+void stream_to_send_buffer(void* dst, const void* src, std::size_t bytes) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  detail::stream_copy(static_cast<std::uint8_t*>(dst), static_cast<const std::uint8_t*>(src), bytes);
+#else
+  std::memcpy(dst, src, bytes);
+#endif
+}
+
+void stream_fence() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  _mm_sfence();
+#endif
+}
+
 void extract(const povstream_patch& patch, const config::CellBox& box, void* out) {
   if (patch.type == POVSTREAM_FLOAT64)
     extract_typed(patch, box, static_cast<double*>(out));

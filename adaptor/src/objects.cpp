@@ -1,8 +1,10 @@
 #include "objects.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
+#include "extract.hpp"
 #include "log.hpp"
 #include "povstream/wire/object_record.hpp"
 
@@ -154,12 +156,25 @@ std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t cou
   const std::size_t bytes = valid_.size() * rec::kDoubles * sizeof(double);
   Bulk values = frames.reserve(bytes);
   if (!values.data()) return bad;
-  double* out = reinterpret_cast<double*>(values.data());
-  for (std::size_t i : valid_) {
-    const double* q = objects[i].rotation;
-    write_record(objects[i], std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), out);
-    out += rec::kDoubles;
+  // Records are written into a chunk that stays in L1 and streamed into the send buffer from there
+  // (extract.hpp says why): written in place, a frame of many objects is several times slower whenever
+  // the network thread's CPU still holds the buffer's lines (bench_objects).
+  constexpr std::size_t kChunk = 16;  // records
+  alignas(64) double chunk[kChunk * rec::kDoubles];
+  auto* out = values.data();
+  for (std::size_t first = 0; first < valid_.size(); first += kChunk) {
+    const std::size_t n = std::min(kChunk, valid_.size() - first);
+    for (std::size_t j = 0; j < n; ++j) {
+      const povstream_object& o = objects[valid_[first + j]];
+      const double* q = o.rotation;
+      write_record(o, std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]),
+                   chunk + j * rec::kDoubles);
+    }
+    const std::size_t chunk_bytes = n * rec::kDoubles * sizeof(double);
+    stream_to_send_buffer(out, chunk, chunk_bytes);
+    out += chunk_bytes;
   }
+  stream_fence();
   PayloadSpec spec;
   spec.kind = wire::PAYLOAD_KIND_OBJECTS;
   spec.item = 0;
