@@ -22,7 +22,8 @@
 //   none     nothing: the step after it is the step as it is without any frame
 // The step itself is timed too: the frame's share of a step is what a user pays when every step is written.
 // And the step is timed by what came before it: an operation's cost to the solver is its own time plus
-// what it adds to the next step (the median step after it less the median step after none). That counts
+// what it adds to the next step (the median over iterations of the step after it less the step after none
+// in the same iteration). That counts
 // what a memcpy defers: its destination's dirty lines, written back while the next step streams its
 // populations.
 // Besides the means, the medians over a repetition's operations (`*_med_us`, `x_memcpy_med`) and the 90th
@@ -204,14 +205,14 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   for (int i = 0; i < 3; ++i) step(), frame(), copy(read);  // warm-up: first touches
 
   pb::Order<kOps> order;
-  int last = kNone;
+  int last = -1;  // the first step follows the warm-up, no timed operation
   for (auto _ : state) {
     double tf = 0;
     for (int op : order.next()) {
       const double ts = step();
       t_step += ts;
       ++steps;
-      step_after[std::size_t(last)].push_back(ts);
+      if (last >= 0) step_after[std::size_t(last)].push_back(ts);
       last = op;
       switch (op) {
         case kFrame:
@@ -266,13 +267,24 @@ void BM_SolverFrame(benchmark::State& state, Case c) {
   state.counters["x_memcpy_med"] = med_frame / med_memcpy;
   state.counters["written_med_us"] = 1e6 * median_of(each_written);
   state.counters["x_written_med"] = med_frame / median_of(each_written);
-  // The cost to the solver: the operation plus what it adds to the step after it.
+  // The cost to the solver: the operation plus what it adds to the step after it. What it adds is the
+  // median over iterations of (the step after it - the step after no operation in the same iteration):
+  // pairs taken a few steps apart cancel the slow drifts of the step's time that a difference of two
+  // medians over the whole run keeps.
   const double step_alone = median_of(step_after[kNone]);
-  const double solver_frame = med_frame + median_of(step_after[kFrame]) - step_alone;
-  const double solver_memcpy = med_memcpy + median_of(step_after[kMemcpy]) - step_alone;
+  auto added = [&](Op op) {
+    std::vector<double> d;
+    const auto& a = step_after[op];
+    const auto& none = step_after[kNone];
+    for (std::size_t i = 0; i < std::min(a.size(), none.size()); ++i) d.push_back(a[i] - none[i]);
+    return median_of(d);
+  };
+  const double after_frame = added(kFrame), after_memcpy = added(kMemcpy);
+  const double solver_frame = med_frame + after_frame;
+  const double solver_memcpy = med_memcpy + after_memcpy;
   state.counters["step_alone_ms"] = 1e3 * step_alone;
-  state.counters["after_frame_us"] = 1e6 * (median_of(step_after[kFrame]) - step_alone);
-  state.counters["after_memcpy_us"] = 1e6 * (median_of(step_after[kMemcpy]) - step_alone);
+  state.counters["after_frame_us"] = 1e6 * after_frame;
+  state.counters["after_memcpy_us"] = 1e6 * after_memcpy;
   state.counters["solver_frame_us"] = 1e6 * solver_frame;
   state.counters["solver_memcpy_us"] = 1e6 * solver_memcpy;
   state.counters["x_solver"] = solver_frame / solver_memcpy;

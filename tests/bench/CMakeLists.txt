@@ -9,3 +9,5 @@ add_test(NAME report.catches_edits
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_catches_edits.sh ${POVSTREAM_REPORT_PYTHON} ${PROJECT_SOURCE_DIR})
 add_test(NAME report.quick_results_apart
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_quick_apart.sh ${POVSTREAM_REPORT_PYTHON} ${PROJECT_SOURCE_DIR})
+add_test(NAME report.compare_runs
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_compare.sh ${POVSTREAM_REPORT_PYTHON} ${PROJECT_SOURCE_DIR})

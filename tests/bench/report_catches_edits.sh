@@ -4,10 +4,8 @@
 # to a copy of the docs (report.py --root), never to the checkout.
 #   report_catches_edits.sh PYTHON REPO
 set -euo pipefail
-py=$1 repo=$2
-report="$repo/bench/report/report.py"
-work=$(mktemp -d /tmp/povstream-report-edits.XXXXXX)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/report_lib.sh"
+report_setup report_catches_edits "$@"
 
 fresh() {
   rm -rf "$work/root" && mkdir -p "$work/root/clients/walberla"
@@ -16,7 +14,6 @@ fresh() {
   [[ -f $repo/clients/walberla/README.md ]] && cp "$repo/clients/walberla/README.md" "$work/root/clients/walberla/"
   return 0
 }
-fail() { echo "report_catches_edits: $*" >&2; exit 1; }
 expect_failure() {  # what, subcommand, a string the complaint must contain
   local what=$1 cmd=$2 needle=$3
   if "$py" "$report" --root "$work/root" "$cmd" > "$work/out" 2>&1; then

@@ -1,28 +1,29 @@
 #!/usr/bin/env bash
 # Quick results are a set of their own: `report.py render --quick DIR` draws the plots, REPORT.md and the
 # docs from docs/report/quick/ into DIR, and leaves the committed docs, their blocks and the full results
-# as they were. Run on a copy of the docs (report.py --root) with a quick result made from the committed
-# quantize result, one of its figures doubled.
+# as they were. Run on a copy of the docs (report.py --root) whose quick quantize result is made from the
+# committed full one, one of its figures doubled.
 #   report_quick_apart.sh PYTHON REPO
 set -euo pipefail
-py=$1 repo=$2
-report="$repo/bench/report/report.py"
-work=$(mktemp -d /tmp/povstream-report-quick.XXXXXX)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "report_quick_apart: $*" >&2; exit 1; }
+source "$(dirname "$0")/report_lib.sh"
+report_setup report_quick_apart "$@"
 
 mkdir -p "$work/root/clients/walberla"
 cp "$repo/README.md" "$work/root/"
 cp -r "$repo/docs" "$work/root/docs"
 [[ -f $repo/clients/walberla/README.md ]] && cp "$repo/clients/walberla/README.md" "$work/root/clients/walberla/"
-rm -rf "$work/root/docs/report/quick"
 mkdir -p "$work/root/docs/report/quick"
 "$py" - "$work/root/docs/report" << 'PY'
-import json, sys
+import json, os, sys
 d = sys.argv[1]
 env = json.load(open(f"{d}/quantize.json"))
 env["quick"] = True
 env["command"] += " QUICK=1"
+# How far the committed quick run lay from the one before is in REPORT.md: keep it.
+committed = f"{d}/quick/quantize.json"
+env.pop("between_runs", None)
+if os.path.exists(committed) and "between_runs" in json.load(open(committed)):
+    env["between_runs"] = json.load(open(committed))["between_runs"]
 case = env["data"]["cases"][0]
 for k in ("min", "p10", "median", "p90", "max"):
     case["x_memcpy"][k] *= 2

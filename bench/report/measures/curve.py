@@ -8,6 +8,9 @@ from measures import _gbench
 
 TITLE = "CURVE against plaintext: ingest rate and the solver's cost per frame"
 REPEATS = (1, 3)
+# Timed figures of two runs agree within this factor: the plain ZeroMQ baseline at small frames is
+# bimodal between runs.
+BETWEEN_RUNS = 3
 
 KEYS = ("plain_MBps", "curve_MBps", "x_curve", "ad_plain_MBps", "ad_curve_MBps", "x_ad_curve",
         "ad_plain_us_frame", "ad_curve_us_frame", "frames_per_batch", "drops", "lost")

@@ -10,6 +10,9 @@ import common
 
 TITLE = "Fuzzing: executions of each target with sanitizers, none finding a problem"
 REPEATS = (1, 1)
+BETWEEN_RUNS = 1.5  # timed figures of two runs agree within this factor
+# Executions in a fixed time depend on the machine's speed: compared between runs as timed figures.
+VARIES = {"executions", "per_second", "total"}
 SECONDS = (5, 60)  # each target, quick and full
 
 

@@ -8,6 +8,9 @@ from measures import _gbench
 
 TITLE = "Ingest: MB/s against frame size, raw ZeroMQ, the server, adaptor to server"
 REPEATS = (1, 3)
+# Timed figures of two runs agree within this factor: raw ZeroMQ throughput at small frames, the
+# baseline, is bimodal between runs.
+BETWEEN_RUNS = 3
 TARGET = 0.8  # server / raw
 
 ROWS = (("raw_MBps", "raw ZeroMQ"), ("raw_eof_MBps", "raw + end of frame"), ("server_MBps", "server"),

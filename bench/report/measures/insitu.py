@@ -22,6 +22,8 @@ import common
 
 TITLE = "In situ as the report's module writes, against streaming: the solver's cost per frame"
 REPEATS = (2, 5)
+# Timed figures of two runs agree within this factor: sub-millisecond writes through the page cache.
+BETWEEN_RUNS = 2.5
 
 RANKS = [1, 4]
 FRAMES = {True: 30, False: 100}

@@ -29,6 +29,7 @@ import common
 
 TITLE = "Marching cubes: accuracy against h²/8R, time against VTK, digits written against error and cost"
 REPEATS = (3, 5)
+VARIES = {"measure_seconds"}  # the measure's own wall time
 
 N = 256                                    # the whole-process volumes (issue 21's 256^3 gyroid and sphere)
 VOLUMES = ("gyroid", "sphere")

@@ -14,6 +14,7 @@ import common
 
 TITLE = "Rendering: a povray process against a Slurm job per picture, a preview against a full picture"
 REPEATS = (2, 4)
+BETWEEN_RUNS = 1.5  # timed figures of two runs agree within this factor
 SIZE, WORKERS = "320x240", 2
 CASE = "tests/e2e/cases/canal-small.prm"
 

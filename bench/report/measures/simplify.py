@@ -12,6 +12,8 @@ import common
 
 TITLE = "Mesh simplification: triangles, distance error and POV-Ray's parse time"
 REPEATS = (1, 3)
+BETWEEN_RUNS = 1.5  # timed figures of two runs agree within this factor
+VARIES = {"wall_s", "mesh_s"}  # single wall-clock timings
 
 # Indistinguishable: at most this fraction of the pixels differs by more than LEVELS (of 255) in a channel.
 LEVELS = 8

@@ -22,7 +22,16 @@ from pathlib import Path
 import common
 
 TITLE = "Soak: the server's and a rank's memory over a long run, frames delivered and dropped"
-REPEATS = (1, 1)    # one soak per variant is the measurement (its RSS is a time series, its counts exact)
+REPEATS = (1, 1)    # one soak per variant is the measurement (its RSS is a time series)
+# Timed figures of two runs agree within this factor: the slow reader falls behind by as much as the
+# machine lets it.
+BETWEEN_RUNS = 3
+# A soak's counts and memory depend on its timing (the slow variant's reader falls behind by as much as the
+# machine lets it); its settings and what the adaptor produced are exact.
+VARIES = {"bound_observed", "bound_static", "driver_s", "rank_rss", "rank_rss_max", "rss_drift", "rss_idle",
+          "rss_max", "rss_median", "rss_min", "server_rss", "t0", "complete", "delivered", "discarded",
+          "dropped", "dropped_frames", "expected_written", "loop_s", "mb", "messages", "seconds", "sent",
+          "stalls", "written", "wall_s"}
 
 # name -> environment for soak.sh (VARIANTS steady|slow and its SLOW_* knobs)
 VARIANTS = {

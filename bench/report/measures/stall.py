@@ -14,6 +14,10 @@ import common
 
 TITLE = "Server gone or stalled: the solver's cost per frame, frames lost, close"
 REPEATS = (1, 2)
+# Timed figures of two runs agree within this factor: when a stall catches the frames decides how many
+# are lost.
+BETWEEN_RUNS = 3
+VARIES = {"dropped"}  # frames lost while the server stalls depend on when the stall catches the frames
 SCENARIOS = ("healthy", "none", "killed", "stalled")
 POLICIES = ("drop", "block")
 BLOCK_TIMEOUT_S = 0.05

@@ -11,6 +11,7 @@ import common
 
 TITLE = "A waLBerla application: povstream against waLBerla's own VTK output"
 REPEATS = (1, 3)
+BETWEEN_RUNS = 1.5  # timed figures of two runs agree within this factor
 SHARE_TARGET = 0.02  # povstream's share of the run
 PER_FRAME_TARGET = 20  # VTK's time per frame / povstream's
 
