@@ -5,7 +5,8 @@
 #
 # Environment:
 #   ONLY="a b"         run only these of bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize
-#                      bench_objects bench_insitu cli (default: all), e.g. ONLY=bench_insitu
+#                      bench_objects bench_assembly bench_insitu cli (default: all), e.g. ONLY=bench_insitu
+#                      (mesh simplification has no Google Benchmark: make report ONLY=simplify measures it)
 #   REPS=3             repetitions of every benchmark (Google Benchmark, randomly interleaved)
 #   BENCH_ARGS=...     extra Google Benchmark flags for every program, e.g. --benchmark_filter=f64
 #   CLI_RUNS=20        runs of `povstream df3` in the CLI timing loop (0 skips it)
@@ -33,9 +34,9 @@ cli_runs=${CLI_RUNS:-20}
 fuel=${POVSTREAM_FUEL64:-$root/../shared/data/fuel-64.txt}
 if [[ -n ${POVSTREAM_FUEL64:-} || -f $fuel ]]; then export POVSTREAM_FUEL64="$fuel"; fi
 
-only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_insitu cli} "
+only=" ${ONLY:-bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_assembly bench_insitu cli} "
 selected() { [[ $only == *" $1 "* ]]; }
-for b in bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_insitu povstream; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_assembly bench_insitu povstream; do
   if { selected "$b" || [[ $b = povstream ]]; } && [[ ! -x $bin/$b ]]; then
     echo "run-benchmarks: $bin/$b is missing: build first (make build, or cmake --build $build)" >&2
     exit 1
@@ -56,7 +57,7 @@ echo "- repetitions: $reps (interleaved at random); every ratio is measured with
 
 status=0
 start=$(date +%s)
-for b in bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects; do
+for b in bench_adaptor bench_solver_frame bench_ingest bench_curve bench_quantize bench_objects bench_assembly; do
   selected "$b" || continue
   t0=$(date +%s)
   # shellcheck disable=SC2086

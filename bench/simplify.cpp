@@ -108,11 +108,17 @@ std::vector<double> parse_list(const char* s) {
   return v;
 }
 
+constexpr const char* kUsage =
+    "usage: bench_simplify --field sphere|gyroid --n N [--radius R] [--periods P] --bounds B1,B2,... "
+    "[--out-dir DIR] [--samples K] [--angle DEGREES] [--checks C]\n"
+    "  Meshes the field on an N^3 grid, simplifies the mesh to each distance bound (cells) and prints one\n"
+    "  JSON object per bound: triangles kept, times, and the distance between the simplified and the\n"
+    "  marching-cubes mesh measured both ways (K: barycentric samples per triangle edge, default 4).\n"
+    "  --out-dir: writes each simplified mesh2 include there. --angle: the largest turn of a face normal a\n"
+    "  collapse may make (default 20). --checks: distance checks per triangle at most (default 4096).\n";
+
 [[noreturn]] void usage(const char* why) {
-  std::fprintf(stderr,
-               "bench_simplify: %s\nusage: bench_simplify --field sphere|gyroid --n N [--radius R] [--periods P] "
-               "--bounds B1,B2,... [--out-dir DIR] [--samples K]\n",
-               why);
+  std::fprintf(stderr, "bench_simplify: %s\n%s", why, kUsage);
   std::exit(2);
 }
 
@@ -129,6 +135,10 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) usage((std::string(argv[i]) + " needs a value").c_str());
       return argv[++i];
     };
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
     if (!std::strcmp(argv[i], "--field")) field = val();
     else if (!std::strcmp(argv[i], "--n")) n = std::atoi(val());
     else if (!std::strcmp(argv[i], "--radius")) radius = std::atof(val());
