@@ -3,12 +3,8 @@
 # (instrument.cmake), and this folder. Of the server only the sources the decoder and the ingest thread
 # consist of are compiled, so that the tree stays small enough to build inside `make test`.
 set(POVSTREAM_SERVER_SRC ${PROJECT_SOURCE_DIR}/server/src)
-add_library(povstream_fuzz_server STATIC
-  ${POVSTREAM_SERVER_SRC}/decode.cpp
-  ${POVSTREAM_SERVER_SRC}/frame.cpp
-  ${POVSTREAM_SERVER_SRC}/frame_assembler.cpp
-  ${POVSTREAM_SERVER_SRC}/ingest.cpp
-  ${POVSTREAM_SERVER_SRC}/run.cpp)
+include(${PROJECT_SOURCE_DIR}/server/ingest_sources.cmake)
+add_library(povstream_fuzz_server STATIC ${POVSTREAM_SERVER_INGEST_SOURCES})
 target_include_directories(povstream_fuzz_server PUBLIC ${PROJECT_SOURCE_DIR}/server/include ${POVSTREAM_SERVER_SRC})
 target_link_libraries(povstream_fuzz_server PUBLIC povstream::config povstream::proto povstream::cell_mask cppzmq
                                                    spdlog::spdlog Threads::Threads)

@@ -1,6 +1,6 @@
 // The server's message decoder (server/src/decode.hpp) on one multipart message (parts.hpp): the
 // Header (decode_header), a Payload against its bulk part (check_payload), and a CellField payload's
-// place in the run (check_cellfield, check_cellfields against run_fixture.hpp). Beyond "no crash, no
+// place in the run (check_placement, check_placements against run_fixture.hpp). Beyond "no crash, no
 // undefined behaviour", what the decoder accepts must be safe to use as the stages use it: a raw
 // payload's bulk is exactly its values, an accepted mask decodes.
 #include <cstdint>
@@ -64,7 +64,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   if (p.kind == server::PayloadKind::CellField) {
     const auto& run = povstream::fuzz::run_fixture();
-    const std::string why = server::check_cellfield(run, p);
+    const std::string why = server::check_placement(run, p);
     if (why.empty()) {
       const auto& cf = run.povray.cellfields.at(static_cast<std::size_t>(p.item));
       if (!cf.box.contains(p.box)) fail("a CellField payload outside its CellField passed");
@@ -74,8 +74,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     server::CompleteFrame f;
     p.bulk = std::make_shared<zmq::message_t>(bulk.data(), bulk.size());
     f.payloads[server::PayloadKind::CellField].push_back(p);
-    if (server::check_cellfields(run, f).empty() != why.empty())
-      fail("check_cellfields and check_cellfield disagree");
+    if (server::check_placements(run, f).empty() != why.empty())
+      fail("check_placements and check_placement disagree");
   }
   return 0;
 }

@@ -83,7 +83,7 @@ void check_delivery(Model& m, const server::RunConfig& run, const server::Comple
         fail("a delivered raw payload whose bulk is not its values");
       }
       if (p.kind == server::PayloadKind::CellField) {
-        const std::string why = server::check_cellfield(run, p);
+        const std::string why = server::check_placement(run, p);
         if (!why.empty()) fail("a delivered CellField payload: " + why);
       }
     }

@@ -2,20 +2,17 @@
 # (serve, render, movie, df3, check) built on it.
 # manifest.tsv checksums: CRC-32 from zlib.
 find_package(ZLIB REQUIRED)
+include(ingest_sources.cmake)
 add_library(povstream_server
-  src/decode.cpp
-  src/frame.cpp
-  src/frame_assembler.cpp
+  ${POVSTREAM_SERVER_INGEST_SOURCES}
   src/frame_pipeline.cpp
   src/frame_writer.cpp
-  src/ingest.cpp
   src/manifest.cpp
   src/movie.cpp
   src/preview.cpp
   src/process.cpp
   src/render_pool.cpp
   src/render_slurm.cpp
-  src/run.cpp
   src/run_dir.cpp
   src/security.cpp
   src/server.cpp

@@ -7,35 +7,11 @@
 #include <limits>
 #include <set>
 
+#include "kind.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
 namespace povstream::server {
 namespace {
-
-// The kinds the wire layer knows, and their shape: gridded (a cell box) or records. A kind's own rules
-// (value types, components, ids) are its stage's.
-bool payload_kind(wire::PayloadKind k, PayloadKind* kind, bool* gridded) {
-  switch (k) {
-    case wire::PAYLOAD_KIND_DENSFIELD:
-      *kind = PayloadKind::DensField;
-      *gridded = true;
-      return true;
-    case wire::PAYLOAD_KIND_CELLFIELD:
-      *kind = PayloadKind::CellField;
-      *gridded = true;
-      return true;
-    case wire::PAYLOAD_KIND_OBJECTS:  // one record per object (the Objects stage reads them)
-      *kind = PayloadKind::Objects;
-      *gridded = false;
-      return true;
-    case wire::PAYLOAD_KIND_SURFACE:  // masks over the block (gridded), band values and normals (records)
-      *kind = PayloadKind::Surface;
-      *gridded = true;
-      return true;
-    default:
-      return false;
-  }
-}
 
 bool value_type(wire::ValueType t, ValueType* out) {
   switch (t) {
@@ -59,28 +35,25 @@ bool value_type(wire::ValueType t, ValueType* out) {
   }
 }
 
-constexpr std::uint32_t kMaxIndex = 1u << 20;       // item and patch numbers beyond this are absurd
 constexpr std::uint32_t kMaxComponents = 1u << 10;  // values per cell or record
 
 constexpr unsigned __int128 kMaxMaskCells = kMaxDomainCells;  // a mask piece beyond this is absurd
 
-// A CellField payload: a selection mask (cell_mask.hpp) of one flag over the box, or `unchanged` and no
-// bytes. Returns "" or the reason.
-std::string check_cell_mask_payload(const wire::Payload& w, const Payload& p, unsigned __int128 cells,
-                                    const zmq::message_t& bulk) {
-  const std::string kind = kind_name(p.kind);
+// A Mask payload: a selection mask (cell_mask.hpp) over the box, or, for a kind that keeps masks,
+// `unchanged` and no bytes. Returns "" or the reason.
+std::string check_mask_payload(const wire::Payload& w, const Kind& k, const Payload& p, unsigned __int128 cells,
+                               const zmq::message_t& bulk) {
+  const std::string kind = k.name;
   if (w.encoding() != wire::ENCODING_BITMASK && w.encoding() != wire::ENCODING_RUNS)
     return "a " + kind + " payload with encoding " + std::to_string(w.encoding()) + " (BITMASK or RUNS)";
   if (p.type != ValueType::UInt8 || p.components != 1)
     return "a " + kind + " payload of " + std::to_string(p.components) + " x " + value_type_name(p.type) +
            " (a selection mask is 1 x uint8)";
-  if (w.sub() > kMaxIndex) return "a CellField payload for flag " + std::to_string(w.sub());
   if (cells > kMaxMaskCells) return "a " + kind + " payload with the absurd box " + p.box.str();
-  if (w.unchanged() && p.kind != PayloadKind::CellField)
-    return "an unchanged " + kind + " mask (never sent so)";
+  if (w.unchanged() && !k.unchanged_masks) return "an unchanged " + kind + " mask (never sent so)";
   if (w.unchanged()) {
     if (bulk.size() != 0)
-      return "an unchanged CellField payload with " + std::to_string(bulk.size()) + " bytes (it has none)";
+      return "an unchanged " + kind + " payload with " + std::to_string(bulk.size()) + " bytes (it has none)";
     return "";
   }
   const auto* data = bulk.data<std::uint8_t>();
@@ -164,12 +137,6 @@ bool finite(const config::Vec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
-config::CellBox domain_box(const RunConfig& run) {
-  config::CellBox d;
-  d.hi = run.domain.cells;
-  return d;
-}
-
 }  // namespace
 
 std::string hex(std::uint64_t v) {
@@ -200,21 +167,15 @@ std::string decode_header(const std::vector<zmq::message_t>& parts, wire::Header
 std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Payload* out) {
   const std::size_t bulk_bytes = bulk.size();
   if (w.kind() == wire::PAYLOAD_KIND_UNSPECIFIED) return "a payload without a kind";
-  bool gridded = false;
-  if (!payload_kind(w.kind(), &out->kind, &gridded))
-    return "a payload of unknown kind " + std::to_string(w.kind()) +
-           " (this server knows DENSFIELD, CELLFIELD, OBJECTS, SURFACE)";
-  const char* kind = kind_name(out->kind);
+  const Kind* k = find_kind(w.kind());
+  if (!k)
+    return "a payload of unknown kind " + std::to_string(w.kind()) + " (this server knows " + known_kinds() + ")";
+  out->kind = k->id;
   const std::string a_kind =
-      (std::string("AEIOU").find(kind[0]) != std::string::npos ? "an " : "a ") + std::string(kind);
-  // A Surface block's parts: its masks are gridded, its band values and normals records.
-  if (out->kind == PayloadKind::Surface) {
-    if (w.sub() > wire::SURFACE_PART_NORMALS)
-      return "a Surface payload of unknown part " + std::to_string(w.sub()) + " (0 to 4: LIQUID to NORMALS)";
-    gridded = w.sub() == wire::SURFACE_PART_LIQUID || w.sub() == wire::SURFACE_PART_BAND ||
-              w.sub() == wire::SURFACE_PART_NORMAL_BAND;
-  }
-  const bool mask = out->kind == PayloadKind::CellField || (out->kind == PayloadKind::Surface && gridded);
+      (std::string("AEIOU").find(k->name[0]) != std::string::npos ? "an " : "a ") + std::string(k->name);
+  Shape shape = Shape::Grid;
+  if (const std::string why = k->shape(w.sub(), &shape); !why.empty()) return a_kind + " payload " + why;
+  const bool gridded = shape != Shape::Records, mask = shape == Shape::Mask;
   out->encoding = static_cast<int>(w.encoding());
   out->sub = static_cast<int>(w.sub());
   if (!mask && w.encoding() != wire::ENCODING_RAW)
@@ -258,7 +219,7 @@ std::string check_payload(const wire::Payload& w, const zmq::message_t& bulk, Pa
       return a_kind + " payload of " + std::to_string(w.records()) + " records (absurd: more than " +
              std::to_string(kMaxDomainCells) + ")";
   }
-  if (mask) return check_cell_mask_payload(w, *out, values, bulk);
+  if (mask) return check_mask_payload(w, *k, *out, values, bulk);
   const unsigned __int128 expect = values * w.components() * value_size(out->type);
   if (expect != bulk_bytes) {
     const std::string what = gridded ? "box " + out->box.str() : std::to_string(w.records()) + " records";
@@ -357,13 +318,9 @@ std::string check_run(const RunConfig& run) {
       return "PovVisType " + std::to_string(id) + " (" + v.where.str() + "): its macro '" + shown(v.macro) +
              "' is not an identifier";
   }
-  for (const config::DensFieldSpec& df : c.densfields) {
-    const double width = df.range_hi - df.range_lo;
-    if (!(std::isfinite(df.range_lo) && std::isfinite(df.range_hi) && std::isfinite(width) && width > 0 &&
-          std::isfinite(2.0 * 4294967295.0 / width)))
-      return "DensField " + std::to_string(df.id) + " (" + df.where.str() +
-             "): its range cannot be quantized (finite, fmin < fmax, not too wide or narrow)";
-  }
+  for (const Kind& k : kinds())
+    if (k.check_run)
+      if (const std::string why = k.check_run(run); !why.empty()) return why;
   for (const config::Camera& cam : c.cameras) {
     bool ok = finite(cam.position) && finite(cam.look_at) && (!cam.sky || finite(*cam.sky)) &&
               (!cam.angle || std::isfinite(*cam.angle));
@@ -380,40 +337,7 @@ std::string check_run(const RunConfig& run) {
 }
 
 std::string check_placement(const RunConfig& run, const Payload& p) {
-  switch (p.kind) {
-    case PayloadKind::DensField: {
-      const auto& dfs = run.povray.densfields;
-      if (p.item < 0 || static_cast<std::size_t>(p.item) >= dfs.size())
-        return "a payload for DensField " + std::to_string(p.item) + ", the configuration has " +
-               std::to_string(dfs.size());
-      const config::DensFieldSpec& df = dfs[static_cast<std::size_t>(p.item)];
-      if (!p.gridded || !df.shipped.contains(p.box))
-        return "DensField " + std::to_string(p.item) + " payload box " + p.box.str() +
-               " is not inside the cells the DensField ships, " + df.shipped.str();
-      return "";
-    }
-    case PayloadKind::CellField:
-      return check_cellfield(run, p);
-    case PayloadKind::Objects:
-      if (p.gridded) return "an Objects payload over a cell box (objects are records)";
-      if (p.records > kMaxObjectRecords)
-        return "an Objects payload of " + std::to_string(p.records) + " records (at most " +
-               std::to_string(kMaxObjectRecords) + ")";
-      return "";
-    case PayloadKind::Surface: {
-      const config::CellBox domain = domain_box(run);
-      if (p.gridded) {
-        if (!domain.contains(p.box))
-          return "a Surface payload box " + p.box.str() + " is not inside the domain " + domain.str();
-        return "";
-      }
-      if (p.records > static_cast<std::uint64_t>(domain.cells()))
-        return "a Surface payload of " + std::to_string(p.records) + " records, more than the domain's " +
-               std::to_string(domain.cells()) + " cells";
-      return "";
-    }
-  }
-  return "a payload of unknown kind";
+  return kind_of(p.kind).placement(run, p);
 }
 
 std::string check_placements(const RunConfig& run, const CompleteFrame& f) {
@@ -422,31 +346,6 @@ std::string check_placements(const RunConfig& run, const CompleteFrame& f) {
       const std::string why = check_placement(run, p);
       if (!why.empty()) return "rank " + std::to_string(p.rank) + ": " + why;
     }
-  return "";
-}
-
-// Where a CellField payload lies in the run's configuration: its CellField, flag and box. "" or the reason.
-std::string check_cellfield(const RunConfig& run, const Payload& p) {
-  const auto& cfs = run.povray.cellfields;
-  if (p.item < 0 || static_cast<std::size_t>(p.item) >= cfs.size())
-    return "a payload for CellField " + std::to_string(p.item) + ", the configuration has " +
-           std::to_string(cfs.size());
-  const config::CellFieldSpec& cf = cfs[static_cast<std::size_t>(p.item)];
-  if (p.sub < 0 || static_cast<std::size_t>(p.sub) >= cf.flags.size())
-    return "a payload for flag " + std::to_string(p.sub) + " of CellField " + std::to_string(p.item) +
-           ", which has " + std::to_string(cf.flags.size());
-  if (!cf.box.contains(p.box))
-    return "CellField " + std::to_string(p.item) + " payload box " + p.box.str() +
-           " is not inside the CellField's " + cf.box.str();
-  return "";
-}
-
-// Every CellField payload of a frame that was complete before the configuration came. "" or the reason.
-std::string check_cellfields(const RunConfig& run, const CompleteFrame& f) {
-  for (const Payload& p : f.of(PayloadKind::CellField)) {
-    const std::string why = check_cellfield(run, p);
-    if (!why.empty()) return "rank " + std::to_string(p.rank) + ": " + why;
-  }
   return "";
 }
 

@@ -32,6 +32,7 @@ inline constexpr int kMaxDomainAxis = 1 << 24;
 inline constexpr std::int64_t kMaxDomainCells = std::int64_t(1) << 31;
 inline constexpr double kMaxDx = 1e30;                        // Config.dx: finite, positive, not absurd
 inline constexpr std::uint64_t kMaxObjectRecords = 1u << 20;  // records of one Objects payload
+inline constexpr std::uint32_t kMaxIndex = 1u << 20;  // item, sub and patch numbers beyond this are absurd
 // The last whole CellField mask of every piece (what `unchanged` stands for): pieces per rank, bytes per run.
 inline constexpr std::size_t kMaxMasksPerRank = 4096;
 inline constexpr std::uint64_t kMaxMaskBytes = std::uint64_t(1) << 30;
@@ -55,24 +56,16 @@ std::string check_config(const wire::Config& c);
 // The run's configuration once parsed, for what its strings and numbers become in the scene: standard
 // includes are relative names of plain characters (no "..", nothing absolute, no quote), the user
 // resources' names hold no control characters (they appear in comments), vis types' inline POV-Ray text
-// holds no directive ('#') outside strings, macros are identifiers, DensField ranges quantize, cameras and
-// lights are finite.
+// holds no directive ('#') outside strings, macros are identifiers, cameras and lights are finite; and
+// each kind's own rules (kind.hpp: a DensField's range must quantize).
 std::string check_run(const RunConfig& run);
 
-// Where a payload lies in the run's configuration, for every kind: DensField (its DensField, the box
-// inside the cells it ships), CellField (check_cellfield), Objects (float64 records of the proto's layout,
-// at most kMaxObjectRecords), Surface (masks inside the domain, values and normals of the types the stage
-// reads, at most one per domain cell).
+// Where a payload lies in the run's configuration: its kind's rule (kind.hpp; e.g. a DensField's box
+// inside the cells the DensField ships, a CellField's flag and box inside its CellField's).
 std::string check_placement(const RunConfig& run, const Payload& p);
 
 // Every payload of a frame (one that was complete before the configuration came): "" or the first reason,
 // naming the rank.
 std::string check_placements(const RunConfig& run, const CompleteFrame& f);
-
-// Where a CellField payload lies in the run's configuration: its CellField, flag and box.
-std::string check_cellfield(const RunConfig& run, const Payload& p);
-
-// Every CellField payload of a frame (one that was complete before the configuration came).
-std::string check_cellfields(const RunConfig& run, const CompleteFrame& f);
 
 }  // namespace povstream::server

@@ -1,20 +1,10 @@
 #include "povstream/server/frame.hpp"
 
+#include "kind.hpp"
+
 namespace povstream::server {
 
-const char* kind_name(PayloadKind k) {
-  switch (k) {
-    case PayloadKind::DensField:
-      return "DensField";
-    case PayloadKind::CellField:
-      return "CellField";
-    case PayloadKind::Objects:
-      return "Objects";
-    case PayloadKind::Surface:
-      return "Surface";
-  }
-  return "unknown kind";
-}
+const char* kind_name(PayloadKind k) { return kind_of(k).name; }
 
 std::size_t value_size(ValueType t) {
   switch (t) {

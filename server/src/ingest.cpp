@@ -48,7 +48,10 @@ Ingest::Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deli
       reject_(std::move(reject)),
       deliver_(std::move(deliver)),
       server_name_(std::string("povstream serve ") + POVSTREAM_VERSION + " (protocol " +
-                   std::to_string(wire::VERSION_CURRENT) + ")") {}
+                   std::to_string(wire::VERSION_CURRENT) + ")") {
+  for (const Kind& k : kinds())
+    if (k.make_ingest) kept_[k.id] = k.make_ingest();
+}
 
 void Ingest::handle(std::vector<zmq::message_t>& parts) {
   wire::Header h;
@@ -210,55 +213,11 @@ void Ingest::on_payload(const wire::Header& h, std::uint32_t rank, std::vector<z
       return;
     }
   }
-  if (p.kind == PayloadKind::CellField) {
-    // Static geometry: an unchanged mask is the last whole one of the same piece, put into the frame here
-    // so that the stages see a whole mask in every payload.
-    const MaskKey key{p.rank, p.item, p.sub, p.patch};
-    if (!w.unchanged()) {
-      // The store is capped per rank (pieces) and per run (bytes): a peer cannot fill it without bound.
-      const auto it = masks_.find(key);
-      const std::uint64_t before = it != masks_.end() && it->second.bulk ? it->second.bulk->size() : 0;
-      const auto pieces = [&] {
-        return std::distance(masks_.lower_bound(MaskKey{p.rank, -1, -1, -1}),
-                             masks_.lower_bound(MaskKey{p.rank + 1, -1, -1, -1}));
-      };
-      std::string full;
-      if (it == masks_.end() && static_cast<std::size_t>(pieces()) >= kMaxMasksPerRank)
-        full = "rank " + std::to_string(rank) + " has " + std::to_string(kMaxMasksPerRank) +
-               " CellField pieces stored, the most a rank may have";
-      else if (mask_bytes_ - before + parts[2].size() > kMaxMaskBytes)
-        full = "the run's stored CellField masks would exceed " + std::to_string(kMaxMaskBytes) + " bytes";
-      if (!full.empty()) {
-        if (assembler_.discard(w.frame())) discarded(w.frame(), 0, full);
-        return;
-      }
-      mask_bytes_ += parts[2].size() - before;
-    }
-    // An unchanged piece never stored creates no entry: only whole masks (capped above) fill the store.
-    static const Mask kNone{};
-    const Mask* stored = &kNone;
-    if (!w.unchanged()) {
-      stored = &(masks_[key] = Mask{p.box, p.encoding, w.digest(),
-                                    std::make_shared<zmq::message_t>(std::move(parts[2]))});
-    } else if (const auto it = masks_.find(key); it != masks_.end()) {
-      stored = &it->second;
-    }
-    const Mask& m = *stored;
-    if (w.unchanged() && (!m.bulk || m.digest != w.digest() || !(m.box == p.box))) {
-      const std::string have = !m.bulk ? "none (the server attached after it was sent?)"
-                                       : "one of digest " + hex(m.digest) + " over " + m.box.str();
-      if (assembler_.discard(w.frame()))
-        discarded(w.frame(), 0,
-                  "rank " + std::to_string(rank) + "'s CellField " + std::to_string(p.item) + " flag " +
-                      std::to_string(p.sub) + " patch " + std::to_string(p.patch) +
-                      " is unchanged from mask " + hex(w.digest()) + " over " + p.box.str() +
-                      ", and the last mask this server has is " + have +
-                      "; the adaptor sends it whole again within " + std::to_string(wire::kFullMaskEvery) +
-                      " frames");
+  if (const auto kept = kept_.find(p.kind); kept != kept_.end()) {
+    if (const std::string why = kept->second->take(w, std::move(parts[2]), p); !why.empty()) {
+      if (assembler_.discard(w.frame())) discarded(w.frame(), 0, why);
       return;
     }
-    p.encoding = m.encoding;
-    p.bulk = m.bulk;
     assembler_.add_payload(w.frame(), std::move(p));
     return;
   }

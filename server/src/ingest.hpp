@@ -21,11 +21,11 @@
 #include <map>
 #include <memory>
 #include <string>
-#include <tuple>
 #include <unordered_map>
 #include <vector>
 #include <zmq.hpp>
 
+#include "kind.hpp"
 #include "povstream.pb.h"
 #include "povstream/server/frame_assembler.hpp"
 #include "povstream/server/run.hpp"
@@ -92,14 +92,6 @@ class Ingest {
     std::chrono::steady_clock::time_point last_heard{};
   };
 
-  // The last whole mask of each CellField piece: what an `unchanged` payload stands for.
-  struct Mask {
-    config::CellBox box;
-    int encoding = 0;
-    std::uint64_t digest = 0;
-    std::shared_ptr<zmq::message_t> bulk;
-  };
-  using MaskKey = std::tuple<int, int, int, int>;  // rank, CellField, flag, patch
 
   void dispatch(const wire::Header& h, std::vector<zmq::message_t>& parts);
   void on_hello(const wire::Header& h, std::uint32_t rank, const zmq::message_t& identity);
@@ -131,8 +123,8 @@ class Ingest {
   std::unordered_map<std::uint32_t, Rank> rank_;
   std::shared_ptr<const RunConfig> run_;
   std::vector<CompleteFrame> waiting_;  // complete before the configuration arrived
-  std::map<MaskKey, Mask> masks_;
-  std::uint64_t mask_bytes_ = 0;  // of every mask in masks_ (capped: decode.hpp)
+  // What the kinds keep between messages (kind.hpp: a CellField's last whole masks), by kind.
+  std::map<PayloadKind, std::unique_ptr<KindIngest>> kept_;
 
   std::vector<std::uint32_t> dirty_;  // ranks with frames received since their last Ack
   std::chrono::steady_clock::time_point next_scan_{};

@@ -13,9 +13,10 @@
 
 namespace povstream::server {
 
-// What a payload is (the wire's PayloadKind). Each kind has one stage that writes it (stage.hpp).
+// What a payload is (the wire's PayloadKind). Each kind has one entry (server/src/kind.hpp, listed in
+// kinds.cpp) and one stage that writes it (stage.hpp).
 enum class PayloadKind { DensField = 1, CellField = 2, Objects = 3, Surface = 4 };
-const char* kind_name(PayloadKind k);  // "DensField", "CellField", "Objects", "Surface"
+const char* kind_name(PayloadKind k);  // its entry's name: "DensField"
 
 // The value types of the wire. Which ones a kind accepts is its stage's decision.
 enum class ValueType { Float32, Float64, UInt8, UInt16, UInt32 };
@@ -26,9 +27,9 @@ struct Payload {
   int rank = 0;
   PayloadKind kind = PayloadKind::DensField;
   int item = 0;      // which object of its kind (DensField id, CellField id, ...)
-  int sub = 0;       // CellField: the flag index within the CellField; Surface: its wire SurfacePart
+  int sub = 0;       // a part of the item, numbered as its kind says (kind.hpp: a CellField's flag)
   int patch = 0;     // the rank's patch number for the item
-  int encoding = 1;  // the wire's Encoding of the bulk: 1 RAW; CellField 2 BITMASK or 3 RUNS (cell_mask.hpp)
+  int encoding = 1;  // the wire's Encoding of the bulk: 1 RAW; masks 2 BITMASK or 3 RUNS (cell_mask.hpp)
   ValueType type = ValueType::Float32;
   int components = 1;         // values per cell or record
   bool gridded = true;        // box (true) or records (false)
