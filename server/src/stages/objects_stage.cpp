@@ -207,7 +207,7 @@ void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std
                    out->notes.back(), before + duplicate);
   }
   rejected_ += refused;
-  w.ordered[PayloadKind::Objects] = out;
+  w.ordered[PayloadKind::Objects] = std::shared_ptr<const FrameObjects>(std::move(out));
 }
 
 void ObjectsStage::commit(const RunConfig& run, WrittenFrame& w) {
@@ -226,7 +226,9 @@ void ObjectsStage::commit(const RunConfig& run, WrittenFrame& w) {
           w.frame);
   }
   const auto it = w.ordered.find(PayloadKind::Objects);
-  const auto* fo = it == w.ordered.end() ? nullptr : static_cast<const FrameObjects*>(it->second.get());
+  const auto* held =
+      it == w.ordered.end() ? nullptr : std::any_cast<std::shared_ptr<const FrameObjects>>(&it->second);
+  const FrameObjects* fo = held ? held->get() : nullptr;
   for (auto& [id, k] : known_) k.present = false;
   std::uint64_t not_kept = 0;
   bool tracks_full = false;

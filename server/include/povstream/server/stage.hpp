@@ -2,6 +2,7 @@
 // One kind of data's part of writing a frame (stages/: DensField, CellField, Objects, Surface).
 // A frame is written by every stage in order; each writes its own per-frame files and contributes its
 // own section of Globals.inc. docs/ARCHITECTURE.md ("How to add a kind of data") says how to add one.
+#include <any>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -29,8 +30,9 @@ struct WrittenFrame {
   std::uint64_t bytes = 0;
   std::vector<SceneFile> scene_files;  // the frame's scene files, written when the frame is committed
   std::vector<std::string> problems;   // invalid payloads skipped, cells not covered, NaNs
-  // What a stage's write() leaves for its ordered commit() step, by kind (the stage's own type).
-  std::map<PayloadKind, std::shared_ptr<void>> ordered;
+  // What a stage's write() leaves for its ordered commit() step, by kind: a value of the stage's own type,
+  // which its commit() takes back with std::any_cast (checked: another type reads as nothing).
+  std::map<PayloadKind, std::any> ordered;
 };
 
 class Stage {
