@@ -187,8 +187,8 @@ void CellFieldProducer::put(std::string_view field, const povstream_patch& p, co
       spec.components = 1;
       spec.box = &box;
       spec.encoding = e;
-      spec.digest = digest;
-      spec.unchanged = !whole;
+      spec.mask.digest = digest;
+      spec.mask.unchanged = !whole;
       frames.send(spec, std::move(bytes));
       if (whole) sent_[key] = Sent{box, digest, frames.number()};
     }

@@ -83,8 +83,8 @@ void Frames::send(const PayloadSpec& spec, Bulk values) {
   p->set_components(spec.components);
   p->set_encoding(spec.encoding);
   p->set_sub(spec.sub);
-  p->set_digest(spec.digest);
-  p->set_unchanged(spec.unchanged);
+  p->set_digest(spec.mask.digest);
+  p->set_unchanged(spec.mask.unchanged);
   if (spec.box) {
     auto* b = p->mutable_box();
     const config::CellBox& c = *spec.box;

@@ -32,10 +32,14 @@ struct PayloadSpec {
   std::uint32_t components = 1;
   const config::CellBox* box = nullptr;  // gridded payload: values for box->cells() * components
   std::uint64_t records = 0;             // record payload (box == nullptr): records * components values
-  wire::Encoding encoding = wire::ENCODING_RAW;
-  std::uint32_t sub = 0;     // CellField: flag index
-  std::uint64_t digest = 0;  // CellField: the mask's digest
-  bool unchanged = false;    // CellField: no bulk, the server's last mask of this piece stands
+  wire::Encoding encoding = wire::ENCODING_RAW;  // RAW, or a mask's (wire/cell_mask.hpp)
+  std::uint32_t sub = 0;  // a part of the item, numbered as its kind says (a CellField's flag)
+  // A mask payload's: the digest of its encoded bytes, and whether it is unchanged (no bulk: the server's
+  // last whole mask of this piece stands, for kinds whose server entry keeps masks).
+  struct Mask {
+    std::uint64_t digest = 0;
+    bool unchanged = false;
+  } mask;
 };
 
 class Frames {

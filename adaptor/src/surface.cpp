@@ -256,7 +256,7 @@ bool SurfaceProducer::send_mask(const std::vector<std::uint8_t>& mask, wire::Sur
   spec.type = wire::VALUE_TYPE_UINT8;
   spec.box = &block;
   spec.encoding = e;
-  spec.digest = wire::cell_mask_digest(e, encoded_.data(), encoded_.size());
+  spec.mask.digest = wire::cell_mask_digest(e, encoded_.data(), encoded_.size());
   frames.send(spec, std::move(bytes));
   return true;
 }
