@@ -165,8 +165,10 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
       }
     return;
   }
-  spdlog::info("configuration {}: {} DensField(s), {} CellField(s), {} camera(s), {} resource(s), layout {}",
-               c.parameter_path(), run_->povray.densfields.size(), run_->povray.cellfields.size(),
+  std::string items;
+  for (const Kind& k : kinds())
+    if (k.configured) items += std::to_string(k.configured(*run_)) + " " + k.name + "(s), ";
+  spdlog::info("configuration {}: {}{} camera(s), {} resource(s), layout {}", c.parameter_path(), items,
                run_->povray.cameras.size(), run_->povray.resources.size(),
                run_->povray.layout == config::Layout::Seamless ? "seamless" : "patches");
   // Ranks that said hello before the configuration came: the same digest, or their frames are refused.

@@ -45,6 +45,8 @@ struct Kind {
   std::string (*check_run)(const RunConfig& run);
   // What ingest keeps of the kind; null: its payloads go into the frame as received.
   std::unique_ptr<KindIngest> (*make_ingest)();
+  // How many items of the kind the configuration declares, for the log; null: the kind has no items.
+  std::size_t (*configured)(const RunConfig& run);
 };
 
 // Every kind the server knows, in the order of their PayloadKind.

@@ -90,7 +90,8 @@ std::unique_ptr<KindIngest> make_store() { return std::make_unique<MaskStore>();
 
 const Kind& cellfield() {
   static const Kind k{PayloadKind::CellField, wire::PAYLOAD_KIND_CELLFIELD, "CellField", shape, true,
-                      placement, nullptr, make_store};
+                      placement, nullptr, make_store,
+                      [](const RunConfig& r) { return r.povray.cellfields.size(); }};
   return k;
 }
 

@@ -41,7 +41,8 @@ std::string check_run(const RunConfig& run) {
 
 const Kind& densfield() {
   static const Kind k{PayloadKind::DensField, wire::PAYLOAD_KIND_DENSFIELD, "DensField", shape, false, placement,
-                      check_run, nullptr};
+                      check_run, nullptr,
+                      [](const RunConfig& r) { return r.povray.densfields.size(); }};
   return k;
 }
 

@@ -23,7 +23,7 @@ std::string placement(const RunConfig&, const Payload& p) {
 
 const Kind& objects() {
   static const Kind k{PayloadKind::Objects, wire::PAYLOAD_KIND_OBJECTS, "Objects", shape, false, placement,
-                      nullptr, nullptr};
+                      nullptr, nullptr, nullptr};
   return k;
 }
 

@@ -38,7 +38,7 @@ std::string placement(const RunConfig& run, const Payload& p) {
 
 const Kind& surface() {
   static const Kind k{PayloadKind::Surface, wire::PAYLOAD_KIND_SURFACE, "Surface", shape, false, placement,
-                      nullptr, nullptr};
+                      nullptr, nullptr, nullptr};
   return k;
 }
 
