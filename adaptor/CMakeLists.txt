@@ -1,14 +1,18 @@
 # povstream::adaptor — linked into every solver rank. Depends on ZeroMQ, Protobuf and MPI only
 # (plus povstream's own config parser and wire schema); nothing of POV-Ray, VTK or the server.
 add_library(povstream_adaptor
+  src/acks.cpp
   src/adaptor.cpp
+  src/buffer_pool.cpp
   src/c_api.cpp
   src/cellfield.cpp
   src/comm.cpp
+  src/courier.cpp
   src/delivery.cpp
   src/densfield.cpp
   src/extract.cpp
   src/frames.cpp
+  src/liveness.cpp
   src/log.cpp
   src/objects.cpp
   src/patch.cpp

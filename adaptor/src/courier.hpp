@@ -1,0 +1,88 @@
+#pragma once
+// The thread that moves the solver's messages into the socket. The solver's thread never enters the
+// kernel to send: ZeroMQ's send wakes its I/O thread when that thread sleeps, which is every frame when
+// frames are sparse, and a cross-CPU wake-up is expensive for the waker on a virtual machine (an
+// inter-processor interrupt is a hypervisor exit; docs/BENCHMARKS.md). So the solver's thread only appends
+// to a hand-over queue under a spinlock, and the courier, which wakes on its own timer (kCourierPeriod,
+// longer when idle), moves the queue into the socket; the wake-up of ZeroMQ's I/O thread is then the
+// courier's cost, and a frame reaches the network one period later. The courier alone uses the socket:
+// once per wake-up it also reads what the server sends back (Acks) and keeps the link alive (Liveness).
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <thread>
+#include <vector>
+#include <zmq.hpp>
+
+#include "acks.hpp"
+#include "buffer_pool.hpp"
+#include "liveness.hpp"
+
+namespace povstream::adaptor {
+
+// How often the courier moves queued messages into the socket while messages come (the latency it adds
+// to a frame), and at most how long it sleeps when none come (the latency of the first frame after a
+// pause, and an idle adaptor's ~60 wake-ups a second).
+inline constexpr std::chrono::microseconds kCourierPeriod{1000};
+inline constexpr std::chrono::microseconds kCourierIdlePeriod{16000};
+
+class Courier {
+ public:
+  // One message handed over: pooled payloads, already counted in flight (BufferPool::hand_over).
+  struct Outgoing {
+    std::uint8_t* header;
+    std::size_t header_size;
+    std::uint8_t* bulk;  // nullptr: a header-only message
+    std::size_t bulk_size;
+    bool answered;  // the peer answers it (Liveness::expect_answer)
+  };
+
+  Courier(zmq::socket_t& socket, BufferPool& pool, Acks& acks, Liveness& liveness);
+  ~Courier();  // stops the thread if it still runs
+  Courier(const Courier&) = delete;
+  Courier& operator=(const Courier&) = delete;
+
+  // Starts the thread, once the socket is connected.
+  void start();
+  // Any thread: queues `m` for the next wake-up. Never blocks, makes no system call; the lock is held for
+  // a push_back only, never across a system call.
+  void hand_over(const Outgoing& m) {
+    lock();
+    queue_.push_back(m);
+    unlock();
+  }
+  // Close waits: the courier polls at its short period, and Liveness holds its verdict.
+  void flushing() { flushing_.store(true, std::memory_order_relaxed); }
+  // Hands over what is still queued, then stops; returns once the thread ended.
+  void stop();
+  bool running() const { return thread_.joinable(); }
+  // Messages ZeroMQ refused (its message high-water mark, only reachable with no server for a very long
+  // time, or no connection left after the peer broke it off); the courier released them.
+  std::uint64_t refused() const { return refused_.load(std::memory_order_relaxed); }
+
+ private:
+  using Clock = Liveness::Clock;
+  void run();
+  void deliver(std::vector<Outgoing>& batch, Clock::time_point now);
+  bool receive();
+  void lock() {
+    while (queue_lock_.test_and_set(std::memory_order_acquire)) {
+    }
+  }
+  void unlock() { queue_lock_.clear(std::memory_order_release); }
+
+  zmq::socket_t& socket_;  // used by the courier thread only (ZeroMQ sockets are single-threaded)
+  BufferPool& pool_;
+  Acks& acks_;
+  Liveness& liveness_;
+  // The hand-over queue: held for a push_back or a swap, never across a system call.
+  std::atomic_flag queue_lock_ = ATOMIC_FLAG_INIT;
+  std::vector<Outgoing> queue_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> flushing_{false};
+  std::atomic<std::uint64_t> refused_{0};
+  std::thread thread_;
+};
+
+}  // namespace povstream::adaptor
