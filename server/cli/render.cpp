@@ -169,12 +169,10 @@ Command add_render(CLI::App& app) {
           } catch (const std::invalid_argument& e) {
             throw UsageError(e.what());
           }
-          const auto times = server::frame_write_times(o->dir);
           for (const auto& e : entries) {
             if (e.frame < first || e.frame > last) continue;
-            const auto t = times.find(e.frame);
             lane->offer({e.frame, e.step, po.camera,
-                         t != times.end() ? t->second : std::chrono::system_clock::now()});
+                         server::written_time(o->dir, e).value_or(std::chrono::system_clock::now())});
           }
         }
         const auto& stop = stop_on_signals("stopping the renders (Ctrl-C again to quit at once)");

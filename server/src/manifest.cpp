@@ -1,15 +1,16 @@
 #include "povstream/server/manifest.hpp"
 
+#include <sys/stat.h>
 #include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/scene_writer.hpp"
 
 namespace povstream::server {
@@ -134,15 +135,29 @@ ManifestFile Manifest::parse(const std::string& text) {
 }
 
 ManifestFile Manifest::read_file(const std::string& out_dir) {
-  std::ifstream in(out_dir + "/manifest.tsv", std::ios::binary);
-  if (!in) return {};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse(s.str());
+  std::string text;
+  try {
+    text = scene::read_file(out_dir + "/manifest.tsv");
+  } catch (const std::runtime_error&) {
+    return {};  // absent or unreadable: no manifest
+  }
+  return parse(text);
 }
 
 std::vector<ManifestEntry> Manifest::read(const std::string& out_dir) {
   return read_file(out_dir).entries;
+}
+
+std::optional<std::chrono::system_clock::time_point> written_time(const std::string& out_dir,
+                                                                  const ManifestEntry& e) {
+  std::optional<std::chrono::system_clock::time_point> newest;
+  for (const auto& p : e.paths) {
+    struct stat st {};
+    if (::stat((out_dir + "/" + p).c_str(), &st) != 0) continue;
+    const auto t = std::chrono::system_clock::from_time_t(st.st_mtime);
+    if (!newest || t > *newest) newest = t;
+  }
+  return newest;
 }
 
 std::uint32_t file_crc32(const std::string& path) {

@@ -1,19 +1,16 @@
 #include "povstream/server/preview.hpp"
 
 #include <spdlog/spdlog.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
 
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/scene_writer.hpp"
-#include "povstream/server/process.hpp"
 #include "render_backend.hpp"
 
 namespace povstream::server {
@@ -86,31 +83,6 @@ std::string json_escape(const std::string& s) {
     }
   }
   return out;
-}
-
-// POV-Ray's own messages for the lines that matter: errors and the file/line they name.
-std::string error_lines(const std::string& output) {
-  std::istringstream in(output);
-  std::string line, out;
-  bool in_error = false;
-  while (std::getline(in, line)) {
-    if (in_error && !line.empty() && line[0] == ' ') {
-      out += line;  // POV-Ray wraps long messages onto lines that start with a space
-    } else if (line.find("rror") != std::string::npos || line.find("File '") != std::string::npos) {
-      out += (out.empty() ? "" : " | ") + line;
-      in_error = true;
-    } else {
-      in_error = false;
-    }
-  }
-  return out.empty() ? output.substr(output.size() > 400 ? output.size() - 400 : 0) : out;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 std::string settings_text(const PreviewSettings& s) {
@@ -291,76 +263,44 @@ std::string preview_json(const PreviewState& s) {
   return t.str();
 }
 
+PreviewRun preview_run(const PreviewFrame& f, const PreviewSettings& s) {
+  const std::string cam = "Cam" + std::to_string(f.camera);
+  PreviewRun r;
+  r.scene = ".preview-" + cam + ".pov";
+  r.picture = ".preview-" + cam + "_" + std::to_string(f.frame) + "." + std::to_string(getpid()) + ".tmp.png";
+  r.argv = detail::povray_argv(RenderJob{f.frame, f.camera}, s, r.picture, r.scene);
+  return r;
+}
+
 std::string render_preview(const std::string& out_dir, const PreviewFrame& f, const PreviewSettings& s,
                            std::string& png, const std::atomic<bool>* cancel) {
   const std::string cam = "Cam" + std::to_string(f.camera);
   if (!fs::exists(fs::path(out_dir) / (cam + ".pov"))) return "no " + cam + ".pov in " + out_dir;
   // The camera's scene as it is, then (photons off) a global photon spacing of 0: POV-Ray merges
   // global_settings, and with that spacing it shoots no photons whatever the scene asked for, targets of
-  // the user's own resources too (povstream_photons, declared below, switches only those a scene tests).
+  // the user's own resources too (povstream_photons, declared as for a render, switches only those a
+  // scene tests).
+  const PreviewRun run = preview_run(f, s);
   std::string wrapper = "// povstream's preview of " + cam + ".pov (written by --preview; safe to delete)\n";
   wrapper += "#version 3.7;\n#include " + scene::pov_string(cam + ".pov") + "\n";
   if (!s.photons) wrapper += "global_settings { photons { spacing 0 } }\n";
-  const std::string wrapper_rel = ".preview-" + cam + ".pov";
   try {
-    scene::write_text_atomic(out_dir, wrapper_rel, wrapper);
+    scene::write_text_atomic(out_dir, run.scene, wrapper);
   } catch (const std::exception& e) {
     return e.what();  // the output is full or unwritable: this preview fails, the lane goes on
   }
-
-  const std::string tmp_rel =
-      ".preview-" + cam + "_" + std::to_string(f.frame) + "." + std::to_string(getpid()) + ".tmp.png";
-  std::vector<std::string> argv{
-      "povray",
-      "+I" + wrapper_rel,
-      "+O" + tmp_rel,
-      "+W" + std::to_string(s.width),
-      "+H" + std::to_string(s.height),
-      "+Q" + std::to_string(s.quality),
-      "+FN",
-      "-D",
-      "-P",
-      "-GS",  // no statistics, no render messages; parse errors with their file and line
-      "-GR",
-      "Declare=timestep=" + std::to_string(f.frame),
-      std::string("Declare=povstream_photons=") + (s.photons ? "1" : "0")};  // as the render queue does
-  if (s.antialias > 0) argv.push_back("+A" + std::to_string(s.antialias));
-  if (s.threads > 0) argv.push_back("+WT" + std::to_string(s.threads));
-  const ProcessResult r = run_process(argv, out_dir, s.timeout, cancel);
-  const fs::path tmp = fs::path(out_dir) / tmp_rel;
-  std::error_code ec;
-  std::string error;
-  if (r.cancelled)
-    error = "cancelled";
-  else if (r.timed_out)
-    error = "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s";
-  else if (r.exit_code != 0 || !fs::exists(tmp))
-    error = "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output);
-  else if (const std::string bad = detail::png_problem(tmp.string()); !bad.empty())
-    error = "povray exited 0 but " + bad;  // out of space: never published
-  else
-    png = read_file(tmp);
-  // With POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
-  detail::remove_temporary_png(tmp.string());
-  return error;
-}
-
-std::map<std::uint64_t, std::chrono::system_clock::time_point> frame_write_times(const std::string& out_dir) {
-  std::map<std::uint64_t, std::chrono::system_clock::time_point> times;
-  const std::regex re(".*_([0-9]{1,18})\\.(inc|df3)");
-  std::error_code ec;
-  for (auto it = fs::recursive_directory_iterator(fs::path(out_dir) / "dat", ec);
-       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    std::smatch m;
-    const std::string name = it->path().filename().string();
-    if (!std::regex_match(name, m, re)) continue;
-    struct stat st {};
-    if (::stat(it->path().c_str(), &st) != 0) continue;
-    const auto t = std::chrono::system_clock::from_time_t(st.st_mtime);
-    auto& slot = times[std::stoull(m[1])];
-    slot = std::max(slot, t);
+  std::string error = detail::run_povray(out_dir, run.argv, run.picture, s.timeout, cancel).error;
+  const std::string tmp = (fs::path(out_dir) / run.picture).string();
+  if (error.empty()) {
+    try {
+      png = scene::read_file(tmp);
+    } catch (const std::runtime_error& e) {
+      error = e.what();
+    }
   }
-  return times;
+  // With POV-Ray's state file for +C (continue) beside the picture: left behind when POV-Ray was stopped.
+  detail::remove_temporary_png(tmp);
+  return error;
 }
 
 PreviewLane::PreviewLane(std::string out_dir, PreviewOptions o)

@@ -123,10 +123,10 @@ std::string temporary_png(const RenderJob& job) {
          std::to_string(getpid()) + ".tmp.png";
 }
 
-std::vector<std::string> povray_argv(const RenderJob& job, const RenderSettings& s,
-                                     const std::string& output) {
+std::vector<std::string> povray_argv(const RenderJob& job, const RenderSettings& s, const std::string& output,
+                                     const std::string& scene) {
   std::vector<std::string> argv{
-      "povray", "+ICam" + std::to_string(job.camera) + ".pov", "+O" + output, "+W" + std::to_string(s.width),
+      "povray", "+I" + (scene.empty() ? "Cam" + std::to_string(job.camera) + ".pov" : scene), "+O" + output, "+W" + std::to_string(s.width),
       "+H" + std::to_string(s.height), "+Q" + std::to_string(s.quality), "+FN", "-D", "-P",
       // No statistics, render or debug streams. Not -GA: that also drops the
       // parser's "File 'x' line N: Parse Error" line, which +GF does not bring back.
@@ -149,10 +149,16 @@ std::string join_command(const std::vector<std::string>& argv) {
 std::string error_lines(const std::string& output) {
   std::istringstream in(output);
   std::string line, out;
+  bool in_error = false;
   while (std::getline(in, line)) {
-    if (line.find("rror") != std::string::npos || line.find("File '") != std::string::npos ||
-        line.find("#error") != std::string::npos)
+    if (in_error && !line.empty() && line[0] == ' ') {
+      out += line;  // POV-Ray wraps long messages onto lines that start with a space
+    } else if (line.find("rror") != std::string::npos || line.find("File '") != std::string::npos) {
       out += (out.empty() ? "" : " | ") + line;
+      in_error = true;
+    } else {
+      in_error = false;
+    }
   }
   return out.empty() ? output.substr(output.size() > 400 ? output.size() - 400 : 0) : out;
 }
@@ -183,37 +189,48 @@ void remove_temporary_png(const std::string& path) {
   fs::remove(fs::path(path).replace_extension(".pov-state"), ec);
 }
 
-RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
-                           const std::atomic<bool>* cancel) {
+RenderOutcome run_povray(const std::string& out_dir, const std::vector<std::string>& argv,
+                         const std::string& picture, std::chrono::milliseconds timeout,
+                         const std::atomic<bool>* cancel) {
   RenderOutcome o;
-  std::error_code ec;
-  fs::create_directories(fs::path(out_dir) / "png", ec);
-  const std::string final_rel = png_path(job.camera, job.frame);
-  const std::string tmp_rel = temporary_png(job);
-  const auto argv = povray_argv(job, s, tmp_rel);
   o.command = join_command(argv);
   const auto t0 = std::chrono::steady_clock::now();
-  const ProcessResult r = run_process(argv, out_dir, s.timeout, cancel);
+  const ProcessResult r = run_process(argv, out_dir, timeout, cancel);
   o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   o.exit_code = r.exit_code;
   o.output = r.output;
+  const fs::path tmp = fs::path(out_dir) / picture;
   const auto fail = [&](std::string state, std::string error) {
-    remove_temporary_png((fs::path(out_dir) / tmp_rel).string());
+    remove_temporary_png(tmp.string());
     o.state = std::move(state);
     o.error = std::move(error);
     return o;
   };
   if (r.cancelled) return fail("CANCELLED", "cancelled");
   if (r.timed_out)
-    return fail("TIMEOUT", "povray timed out after " + std::to_string(s.timeout.count() / 1000) + " s");
-  if (r.exit_code != 0 || !fs::exists(fs::path(out_dir) / tmp_rel))
+    return fail("TIMEOUT", "povray timed out after " + std::to_string(timeout.count() / 1000) + " s");
+  if (r.exit_code != 0 || !fs::exists(tmp))
     return fail("FAILED",
                 "povray failed (exit " + std::to_string(r.exit_code) + "): " + error_lines(r.output));
-  if (const std::string bad = png_problem((fs::path(out_dir) / tmp_rel).string()); !bad.empty())
+  if (const std::string bad = png_problem(tmp.string()); !bad.empty())
     return fail("FAILED", "povray exited 0 but " + bad);
-  fs::rename(fs::path(out_dir) / tmp_rel, fs::path(out_dir) / final_rel, ec);
-  if (ec) return fail("FAILED", "cannot rename " + tmp_rel + ": " + ec.message());
   o.state = "COMPLETED";
+  return o;
+}
+
+RenderOutcome render_local(const std::string& out_dir, const RenderJob& job, const RenderSettings& s,
+                           const std::atomic<bool>* cancel) {
+  std::error_code ec;
+  fs::create_directories(fs::path(out_dir) / "png", ec);
+  const std::string tmp_rel = temporary_png(job);
+  RenderOutcome o = run_povray(out_dir, povray_argv(job, s, tmp_rel), tmp_rel, s.timeout, cancel);
+  if (!o.error.empty()) return o;
+  fs::rename(fs::path(out_dir) / tmp_rel, fs::path(out_dir) / png_path(job.camera, job.frame), ec);
+  if (ec) {
+    remove_temporary_png((fs::path(out_dir) / tmp_rel).string());
+    o.state = "FAILED";
+    o.error = "cannot rename " + tmp_rel + ": " + ec.message();
+  }
   return o;
 }
 

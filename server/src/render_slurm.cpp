@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -89,13 +88,6 @@ End job_end(const std::string& id, const std::string& cwd) {
   }
   e.how = "scontrol: " + trim(s.output) + "; sacct: " + trim(a.output);
   return e;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
 }
 
 }  // namespace
@@ -191,7 +183,11 @@ RenderOutcome render_slurm(const std::string& out_dir, const RenderJob& job, con
   }
 
   const End end = job_end(o.job_id, out.string());
-  o.output = read_file(output);
+  try {
+    o.output = scene::read_file(output.string());
+  } catch (const std::runtime_error&) {
+    // no output file: the job never started
+  }
   fs::remove(output, ec);
   o.state = cancelled ? "CANCELLED" : end.state;
   o.exit_code = end.exit;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <utime.h>
 #include <zlib.h>
 
 #include <chrono>
@@ -154,4 +155,25 @@ TEST(Manifest, ChecksumsAreZlibCrc32) {
   EXPECT_EQ(povstream::server::text_crc32(text), expect);
   EXPECT_EQ(povstream::server::text_crc32("123456789"), 0xcbf43926u);  // the CRC-32 check value
   EXPECT_THROW(povstream::server::file_crc32((t.path / "missing").string()), std::runtime_error);
+}
+
+// `render DIR --preview` dates each frame by the files its manifest entry lists, not by names in dat/.
+TEST(Manifest, WrittenTimeIsTheNewestFileTheEntryLists) {
+  TempDir dir;
+  const auto touch = [&](const std::string& rel, std::time_t t) {
+    fs::create_directories((dir.path / rel).parent_path());
+    std::ofstream(dir.path / rel) << "x";
+    utimbuf u{t, t};
+    ASSERT_EQ(utime((dir.path / rel).c_str(), &u), 0);
+  };
+  touch("dat/DensField0_3.inc", 1000);
+  touch("dat/0/DensField0Patch1_3.df3", 2000);
+  touch("dat/DensField0_4.inc", 5000);  // another frame's
+  ManifestEntry e = entry(3, true);
+  e.paths = {"dat/0/DensField0Patch1_3.df3", "dat/DensField0_3.inc", "dat/gone_3.inc"};
+  const auto t = povstream::server::written_time(dir.path.string(), e);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(std::chrono::system_clock::to_time_t(*t), 2000);
+  e.paths.clear();  // a manifest of an earlier version: no files listed
+  EXPECT_FALSE(povstream::server::written_time(dir.path.string(), e).has_value());
 }

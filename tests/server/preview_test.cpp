@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <utime.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
@@ -233,6 +233,32 @@ TEST(RenderPreview, DeclaresPovstreamPhotons) {
   EXPECT_NE(render_preview(out.path.string(), frame(0, 0), s, png).find("photons are on"), std::string::npos);
 }
 
+// The preview's povray command line is the render queue's for the same frame and settings, its wrapper
+// scene and temporary picture aside: povstream_photons is declared as --preview-photons says.
+TEST(RenderPreview, CommandLineIsTheRenderQueuesAndDeclaresPovstreamPhotons) {
+  for (bool photons : {false, true}) {
+    PreviewSettings s;
+    s.photons = photons;
+    const PreviewFrame f = frame(7, 700, 2);
+    const PreviewRun run = preview_run(f, s);
+    EXPECT_EQ(run.scene, ".preview-Cam2.pov");
+    EXPECT_EQ(run.picture.rfind(".preview-Cam2_7.", 0), 0u) << run.picture;
+    const RenderJob job{f.frame, f.camera};
+    const auto queue = detail::povray_argv(job, s, detail::temporary_png(job));
+    ASSERT_EQ(run.argv.size(), queue.size());
+    for (std::size_t i = 0; i < queue.size(); ++i)
+      if (queue[i].rfind("+I", 0) == 0)
+        EXPECT_EQ(run.argv[i], "+I" + run.scene);
+      else if (queue[i].rfind("+O", 0) == 0)
+        EXPECT_EQ(run.argv[i], "+O" + run.picture);
+      else
+        EXPECT_EQ(run.argv[i], queue[i]) << "argument " << i;
+    const std::string declared = std::string("Declare=povstream_photons=") + (photons ? "1" : "0");
+    EXPECT_NE(std::find(run.argv.begin(), run.argv.end(), declared), run.argv.end()) << declared;
+    EXPECT_NE(std::find(run.argv.begin(), run.argv.end(), "Declare=timestep=7"), run.argv.end());
+  }
+}
+
 TEST(RenderPreview, ErrorsNameTheCauseWithPovRaysLines) {
   TempDir out;
   std::string png;
@@ -370,23 +396,6 @@ TEST(PreviewLane, CancelStopsWithoutRenderingWhatWaits) {
   lane.offer(frame(60, 60));  // after cancel: dropped
   lane.close();
   EXPECT_FALSE(fs::exists(prev.path / "strip" / "Cam0_60.png"));
-}
-
-TEST(FrameWriteTimes, TheNewestFileOfEachFrameInDat) {
-  TempDir out;
-  const auto touch = [&](const fs::path& p, std::time_t t) {
-    put(p, "x");
-    utimbuf u{t, t};
-    ASSERT_EQ(utime(p.c_str(), &u), 0);
-  };
-  touch(out.path / "dat" / "DensField0_3.inc", 1000);
-  touch(out.path / "dat" / "0" / "DensField0Patch1_3.df3", 2000);
-  touch(out.path / "dat" / "CellField0_12.inc", 3000);
-  touch(out.path / "dat" / "unrelated.txt", 5000);
-  const auto t = frame_write_times(out.path.string());
-  ASSERT_EQ(t.size(), 2u);
-  EXPECT_EQ(system_clock::to_time_t(t.at(3)), 2000);
-  EXPECT_EQ(system_clock::to_time_t(t.at(12)), 3000);
 }
 
 // The output full or unwritable when the preview's wrapper scene is written: the preview fails with the

@@ -10,6 +10,7 @@
 // order. `povstream render` and `movie` read it to find the frames; a restarted server reads it to resume
 // the run (every entry kept, no frame written twice). Manifests of earlier versions (frame step files
 // bytes, no run line) are read too.
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -57,6 +58,11 @@ class Manifest {
   std::optional<std::uint64_t> run_;
   std::map<std::uint64_t, ManifestEntry> entries_;
 };
+
+// When a frame's files were written: the newest modification time (to the second) of the files its entry
+// lists; nullopt if none of them is there (a manifest of an earlier version lists no files).
+std::optional<std::chrono::system_clock::time_point> written_time(const std::string& out_dir,
+                                                                  const ManifestEntry& e);
 
 // CRC-32 (zlib) of a file's bytes; throws std::runtime_error naming the file if it cannot be read.
 std::uint32_t file_crc32(const std::string& path);

@@ -8,31 +8,38 @@
 //            `strip` previews as DIR/strip/Cam<N>_<frame>.png, DIR/latest.json and DIR/index.html (static,
 //            reloads itself, works from a file:// URL, steps back through the strip with the frame chosen in
 //            its URL fragment, #frame=N). Each file is written whole and renamed into place.
-// POV-Ray only reads and writes files under its working directory (and /tmp, $HOME): it renders into a
-// temporary picture in the output directory, which the lane then copies into DIR.
+// A preview renders as the render queue's local backend does (render_backend.hpp): the same povray command
+// line with the preview's settings (povstream_photons declared alike), the same checks of the picture,
+// the same error lines. POV-Ray only reads and writes files under its working directory (and /tmp,
+// $HOME): it renders into a temporary picture in the output directory, which the lane then copies into DIR.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
-#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
+
+#include "povstream/server/render_pool.hpp"
 
 namespace povstream::server {
 
-struct PreviewSettings {
-  int width = 160;
-  int height = 120;
-  // POV-Ray's +Q. Below 9 POV-Ray draws no media, and media draw the DensFields: 9 is the lowest quality
-  // that shows the fields. The preview is fast by its size, no antialiasing and no photons.
-  int quality = 9;
-  double antialias = 0;  // 0: off; else POV-Ray's +A threshold
-  bool photons = false;  // false: photons off whatever the scene's global_settings say
-  int threads = 1;       // POV-Ray +WT: a small picture; the cores stay with the full-quality renders
-  std::chrono::milliseconds timeout{std::chrono::minutes(5)};
+// A render's settings with the preview's defaults: fast by its size, no antialiasing and no photons.
+struct PreviewSettings : RenderSettings {
+  PreviewSettings() {
+    width = 160;
+    height = 120;
+    // POV-Ray's +Q. Below 9 POV-Ray draws no media, and media draw the DensFields: 9 is the lowest quality
+    // that shows the fields.
+    quality = 9;
+    antialias = 0;
+    photons = false;  // and photons off whatever the scene's global_settings say (the wrapper scene)
+    threads = 1;      // POV-Ray +WT: a small picture; the cores stay with the full-quality renders
+    timeout = std::chrono::minutes(5);
+  }
 };
 
 struct PreviewOptions {
@@ -85,13 +92,19 @@ std::string strip_file(const PreviewFrame& f);  // relative to DIR: strip/Cam<N>
 std::string preview_page(const PreviewState& s);  // index.html: plain HTML and an inline script
 std::string preview_json(const PreviewState& s);
 
+// What the preview of frame f runs in the output directory: the render queue's povray command line for
+// the frame with the preview's settings, rendering the wrapper scene `scene` into the temporary `picture`.
+struct PreviewRun {
+  std::string scene;    // .preview-Cam<N>.pov
+  std::string picture;  // .preview-Cam<N>_<frame>.<pid>.tmp.png
+  std::vector<std::string> argv;
+};
+PreviewRun preview_run(const PreviewFrame& f, const PreviewSettings& s);
+
 // Renders frame f of camera f.camera in out_dir into `png` (the picture's bytes). Returns "" on success,
 // else the reason with POV-Ray's error lines. `cancel` stops POV-Ray.
 std::string render_preview(const std::string& out_dir, const PreviewFrame& f, const PreviewSettings& s,
                            std::string& png, const std::atomic<bool>* cancel = nullptr);
-
-// When each frame of an output directory was written: the newest modification time of its files in dat/.
-std::map<std::uint64_t, std::chrono::system_clock::time_point> frame_write_times(const std::string& out_dir);
 
 class PreviewLane {
  public:
