@@ -4,6 +4,7 @@
 # consist of are compiled, so that the tree stays small enough to build inside `make test`.
 set(POVSTREAM_SERVER_SRC ${PROJECT_SOURCE_DIR}/server/src)
 add_library(povstream_fuzz_server STATIC
+  ${POVSTREAM_SERVER_SRC}/ack.cpp
   ${POVSTREAM_SERVER_SRC}/decode.cpp
   ${POVSTREAM_SERVER_SRC}/frame.cpp
   ${POVSTREAM_SERVER_SRC}/frame_assembler.cpp

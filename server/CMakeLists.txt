@@ -3,6 +3,7 @@
 # manifest.tsv checksums: CRC-32 from zlib.
 find_package(ZLIB REQUIRED)
 add_library(povstream_server
+  src/ack.cpp
   src/decode.cpp
   src/frame.cpp
   src/frame_assembler.cpp
@@ -15,11 +16,15 @@ add_library(povstream_server
   src/process.cpp
   src/render_pool.cpp
   src/render_slurm.cpp
+  src/resend_throttle.cpp
+  src/router.cpp
   src/run.cpp
   src/run_dir.cpp
-  src/security.cpp
-  src/server.cpp
   src/run_session.cpp
+  src/security.cpp
+  src/serve_tally.cpp
+  src/server.cpp
+  src/session_threads.cpp
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp

@@ -1,5 +1,7 @@
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <memory>
 #include <zmq.hpp>
 
 #include "commands.hpp"
@@ -12,6 +14,14 @@
 namespace povstream::cli {
 namespace {
 constexpr double kMaxTimeout = 86400;  // seconds: --frame-timeout, --rank-timeout
+
+// The timeouts are read in seconds and kept in milliseconds (IngestOptions).
+double to_seconds(std::chrono::milliseconds t) {
+  return std::chrono::duration<double>(t).count();
+}
+std::chrono::milliseconds from_seconds(double s) {
+  return std::chrono::milliseconds(static_cast<long long>(s * 1000));
+}
 }  // namespace
 
 Command add_serve(CLI::App& app) {
@@ -39,20 +49,22 @@ Command add_serve(CLI::App& app) {
   sub->add_flag("--exit-after-run", o->exit_after_run,
                 "exit when every rank of the run has closed and all is written");
   sub->add_option(
-         "--max-pending", o->max_pending,
+         "--max-pending", o->ingest.max_pending,
          "frames gathered at once; beyond it the oldest is closed with what arrived, as by --frame-timeout "
          "(1.." +
              std::to_string(kMaxPending) + ")")
       ->check(int_range(1, kMaxPending))
       ->capture_default_str();
   // A rank that dies or stops sending (docs/RELIABILITY.md).
-  sub->add_option("--frame-timeout", o->frame_timeout_s,
+  auto frame_timeout_s = std::make_shared<double>(to_seconds(o->ingest.frame_timeout));
+  auto rank_timeout_s = std::make_shared<double>(to_seconds(o->ingest.rank_timeout));
+  sub->add_option("--frame-timeout", *frame_timeout_s,
                   "seconds a frame may stay incomplete after its first message; then it is closed with the "
                   "ranks' parts that arrived (see --incomplete)")
       ->check(positive_up_to(kMaxTimeout))
       ->capture_default_str();
   sub->add_option(
-         "--rank-timeout", o->rank_timeout_s,
+         "--rank-timeout", *rank_timeout_s,
          "seconds a rank may be silent (no message, no heartbeat) before frames stop waiting for it; "
          "they wait again once it sends")
       ->check(positive_up_to(kMaxTimeout))
@@ -73,12 +85,11 @@ Command add_serve(CLI::App& app) {
       "at once with 130 (SIGINT) or 143 (SIGTERM). Each committed frame becomes one render job per camera; "
       "POV-Ray's output of each is kept in OUT/log/render_<frame>_<cam>.log, every attempt in "
       "OUT/log/jobs.tsv.");
-  return {sub, [o, queue, verbose, preview, incomplete, security] {
-            o->write_incomplete = *incomplete == "write";
-            finish_render_queue_options(*queue, "--render");
-            o->render = queue->backend;
-            o->workers = queue->queue.workers;
-            o->render_settings = queue->queue.settings;
+  return {sub, [o, queue, verbose, preview, frame_timeout_s, rank_timeout_s, incomplete, security] {
+            o->ingest.frame_timeout = from_seconds(*frame_timeout_s);
+            o->ingest.rank_timeout = from_seconds(*rank_timeout_s);
+            o->ingest.write_incomplete = *incomplete == "write";
+            finish_render_queue_options(*queue, "--render");  // the backend's name parsed: a bad one exits 2
             o->render_queue = queue->queue;
             if (*verbose) spdlog::set_level(spdlog::level::debug);
             if (preview->finish()) o->preview = preview->options;

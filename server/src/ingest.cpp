@@ -6,12 +6,9 @@
 #include <cstdio>
 #include <limits>
 
+#include "ack.hpp"
 #include "decode.hpp"
 #include "povstream/wire/cell_mask.hpp"
-
-#ifndef POVSTREAM_VERSION
-#define POVSTREAM_VERSION "unknown"
-#endif
 
 namespace povstream::server {
 namespace {
@@ -46,9 +43,7 @@ Ingest::Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deli
       assembler_(options.max_pending),
       max_pending_(options.max_pending),
       reject_(std::move(reject)),
-      deliver_(std::move(deliver)),
-      server_name_(std::string("povstream serve ") + POVSTREAM_VERSION + " (protocol " +
-                   std::to_string(wire::VERSION_CURRENT) + ")") {}
+      deliver_(std::move(deliver)) {}
 
 void Ingest::handle(std::vector<zmq::message_t>& parts) {
   wire::Header h;
@@ -512,27 +507,13 @@ void Ingest::tick(std::chrono::steady_clock::time_point now) {
 }
 
 void Ingest::send_ack(std::uint32_t rank, Rank& r, bool bye) {
-  wire::Header h;
-  h.set_version(wire::VERSION_CURRENT);
-  h.set_run_id(run_id_);
-  h.set_rank(rank);
-  auto* a = h.mutable_ack();
-  a->set_frames_received(r.frames_received);
-  a->set_last_frame(r.last_frame);
-  a->set_bye(bye);
-  a->set_server(server_name_);
-  a->set_instance(options_.instance);
-  const std::string bytes = h.SerializeAsString();
   r.dirty = false;
   r.last_ack = std::chrono::steady_clock::now();
-  try {
-    // Never blocks: a peer that is gone or does not read loses its Ack (ROUTER drops it), ingest goes on.
-    zmq::message_t id(r.identity.data(), r.identity.size());
-    if (!socket_.send(id, zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return;
-    socket_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
-  } catch (const zmq::error_t& e) {
-    spdlog::debug("ack to rank {} not sent: {}", rank, e.what());
-  }
+  AckContent a;
+  a.frames_received = r.frames_received;
+  a.last_frame = r.last_frame;
+  a.bye = bye;
+  server::send_ack(socket_, r.identity, run_id_, rank, options_.instance, a);
 }
 
 }  // namespace povstream::server

@@ -28,22 +28,10 @@
 
 #include "povstream.pb.h"
 #include "povstream/server/frame_assembler.hpp"
+#include "povstream/server/ingest_options.hpp"
 #include "povstream/server/run.hpp"
 
 namespace povstream::server {
-
-// How the ingest thread treats one run's ranks and frames.
-struct IngestOptions {
-  std::size_t max_pending = 16;  // frames gathered at once; older incomplete ones are given up
-  // A frame not complete this long after its first message is closed with what arrived (a rank died or
-  // stopped sending): written and marked incomplete (write_incomplete) or discarded.
-  std::chrono::milliseconds frame_timeout{10000};
-  // A rank silent this long (no message, not even a Heartbeat) counts as gone: frames stop waiting for it
-  // until it sends again.
-  std::chrono::milliseconds rank_timeout{10000};
-  bool write_incomplete = true;
-  std::uint64_t instance = 0;  // this server process's Ack.instance
-};
 
 class Ingest {
  public:
@@ -140,7 +128,6 @@ class Ingest {
   bool ticked_ = false, run_stamped_ = false, absent_gone_ = false, all_silent_ = false;
   std::chrono::steady_clock::time_point last_tick_{}, next_check_{}, run_started_{};
   std::size_t gone_ = 0;  // ranks silent now (said hello, no Bye)
-  std::string server_name_;
   std::atomic<std::uint64_t> discarded_{0}, incomplete_{0};
 };
 

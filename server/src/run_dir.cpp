@@ -93,4 +93,17 @@ RunDir choose_run_dir(const std::string& root, std::uint64_t run_id, const std::
   return d;
 }
 
+RunDir RunDirsInUse::claim(std::uint64_t run_id, const std::string& filename) {
+  const RunDir d = choose_run_dir(root_, run_id, filename, [this, run_id](const std::string& p) {
+    const auto it = run_of_.find(p);
+    return it != run_of_.end() && it->second != run_id;
+  });
+  run_of_[d.path] = run_id;
+  return d;
+}
+
+void RunDirsInUse::release(const std::string& path) {
+  if (!path.empty()) run_of_.erase(path);
+}
+
 }  // namespace povstream::server

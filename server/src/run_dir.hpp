@@ -8,7 +8,9 @@
 // A `filename` directory that holds another run falls back the same way, to <that directory>/run-<id>.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
+#include <utility>
 
 namespace povstream::server {
 
@@ -39,5 +41,20 @@ struct RunDir {
 // Creates nothing.
 RunDir choose_run_dir(const std::string& root, std::uint64_t run_id, const std::string& filename,
                       const std::function<bool(const std::string&)>& in_use);
+
+// The directories the live and closing runs write to, so that no two runs get the same one (ingest
+// thread only).
+class RunDirsInUse {
+ public:
+  explicit RunDirsInUse(std::string root) : root_(std::move(root)) {}
+  // Chooses the run's directory (choose_run_dir: never one that another run writes to) and marks it
+  // in use by the run.
+  RunDir claim(std::uint64_t run_id, const std::string& filename);
+  void release(const std::string& path);  // the run is removed; "" (it had no directory yet): nothing
+
+ private:
+  std::string root_;
+  std::map<std::string, std::uint64_t> run_of_;  // path -> the run writing there
+};
 
 }  // namespace povstream::server

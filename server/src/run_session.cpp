@@ -14,7 +14,7 @@ RunSession::RunSession(std::uint64_t run_id, RunSessionEnv env)
     : run_id_(run_id),
       env_(std::move(env)),
       ingest_(
-          *env_.router, env_.ingest,
+          *env_.router, env_.options->ingest,
           [this](const std::string& why) {
             last_rejected_ = true;
             env_.reject(why);
@@ -70,11 +70,8 @@ void RunSession::open_outputs(const RunConfig& run) {
   if (ec) throw std::runtime_error("cannot create " + d.path + ": " + ec.message());
   std::unique_ptr<RenderPool> pool;
   std::unique_ptr<PreviewLane> preview;
-  if (o.render != "none") {
-    RenderQueueOptions q = o.render_queue;
-    q.backend = parse_backend(o.render);
-    q.workers = o.workers;
-    q.settings = o.render_settings;
+  if (o.render_queue.backend != RenderBackend::None) {
+    const RenderQueueOptions& q = o.render_queue;
     pool = std::make_unique<RenderPool>(d.path, q);
     const std::string where = fs::path(d.path) == fs::path(o.out) ? "" : d.path + "/";
     pool->on_done([where](const RenderJob& j, const std::string& err) {

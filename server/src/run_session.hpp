@@ -30,8 +30,7 @@ struct RunSessionCounters {
 
 struct RunSessionEnv {
   zmq::socket_t* router = nullptr;
-  const ServeOptions* options = nullptr;
-  IngestOptions ingest;
+  const ServeOptions* options = nullptr;  // its `ingest` for the run's Ingest
   std::function<void(const std::string&)> reject;
   // Chooses the run's directory and marks it in use (called once, on the ingest thread).
   std::function<RunDir(std::uint64_t run_id, const RunConfig&)> claim_dir;

@@ -8,7 +8,7 @@ gtest_discover_tests(server_test DISCOVERY_TIMEOUT 30)
 
 # A standing server: run directories, the manifest, many runs at once and after each other, restarts.
 find_package(ZLIB REQUIRED)  # the test checks the manifest against zlib itself
-add_executable(runs_test wire_client.cpp run_dir_test.cpp manifest_test.cpp runs_test.cpp)
+add_executable(runs_test wire_client.cpp run_dir_test.cpp manifest_test.cpp runs_test.cpp server_parts_test.cpp)
 target_include_directories(runs_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_link_libraries(runs_test PRIVATE povstream::server povstream::proto cppzmq spdlog::spdlog ZLIB::ZLIB
                                         GTest::gtest_main)

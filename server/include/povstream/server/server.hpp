@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "povstream/server/ingest_options.hpp"
 #include "povstream/server/preview.hpp"
 #include "povstream/server/render_pool.hpp"
 #include "povstream/server/security.hpp"
@@ -19,21 +20,25 @@
 
 namespace povstream::server {
 
+// A render queue that renders nothing: `serve` only writes the scene unless --render says otherwise.
+inline RenderQueueOptions no_render() {
+  RenderQueueOptions q;
+  q.backend = RenderBackend::None;
+  return q;
+}
+
 struct ServeOptions {
   std::string listen = "tcp://127.0.0.1:5555";
   std::string out = "povray-out";
-  std::string render = "none";  // none | local | slurm
-  int workers = 1;
-  RenderSettings render_settings;
-  RenderQueueOptions render_queue;  // order, retries, per-camera settings, slurm (backend, workers and
-                                    // settings come from the three fields above)
-  bool exit_after_run = false;      // stop once every rank of the first run said goodbye (and all is written)
-  std::size_t max_runs = 64;        // runs served at once; a Hello of one more is refused
-  double run_idle_s = 3600;  // a run without any message this long is closed (it resumes if it comes back)
-  std::size_t max_pending = 16;   // frames gathered at once
-  double frame_timeout_s = 10;    // a frame not complete after this is closed with what arrived
-  double rank_timeout_s = 10;     // a rank silent this long counts as gone (frames stop waiting for it)
-  bool write_incomplete = true;   // closed frames are written, marked incomplete (false: discarded)
+  // The render queue: backend (none, the default here, local or slurm), workers, settings, order,
+  // retries, per-camera settings, slurm.
+  RenderQueueOptions render_queue = no_render();
+  bool exit_after_run = false;  // stop once every rank of the first run said goodbye (and all is written)
+  std::size_t max_runs = 64;    // runs served at once; a Hello of one more is refused
+  double run_idle_s = 3600;     // a run without any message this long is closed (it resumes if it comes back)
+  // Each run's ingest: frames gathered at once, the frame and rank timeouts, what happens to a frame closed
+  // without every rank (ingest_options.hpp). Its `instance` is the server's own.
+  IngestOptions ingest;
   int writers = 2;                // writer threads: frames are written in parallel, committed in order
   std::size_t writer_queue = 64;  // complete frames waiting to be written or being written, at most
   std::size_t writer_queue_bytes = std::size_t(1) << 30;  // and their bytes (one frame always fits)
