@@ -13,10 +13,14 @@ add_library(povstream_server
   src/process.cpp
   src/render_pool.cpp
   src/render_slurm.cpp
+  src/resend_throttle.cpp
+  src/router.cpp
   src/run_dir.cpp
-  src/security.cpp
-  src/server.cpp
   src/run_session.cpp
+  src/security.cpp
+  src/serve_tally.cpp
+  src/server.cpp
+  src/session_threads.cpp
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp

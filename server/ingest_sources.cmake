@@ -2,6 +2,7 @@
 # compiled into povstream::server and, alone, into the fuzz tree (fuzz/CMakeLists.txt). One list, so that
 # a new kind's entry reaches both.
 set(POVSTREAM_SERVER_INGEST_SOURCES
+  ${CMAKE_CURRENT_LIST_DIR}/src/ack.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/decode.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/frame.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/frame_assembler.cpp
