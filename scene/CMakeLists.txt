@@ -17,6 +17,7 @@ add_library(povstream_scene
 add_library(povstream::scene ALIAS povstream_scene)
 target_include_directories(povstream_scene PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(povstream_scene PUBLIC povstream::config)
+target_link_libraries(povstream_scene PUBLIC povstream::config
+  PRIVATE povstream::wire_layout)  # the objects' shape numbers and names, no more of the wire
 # The quantizer is the server's hot loop: vectorized kernels (AVX-512/AVX2/baseline picked at run time).
 set_source_files_properties(src/quantize.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")

@@ -1,8 +1,7 @@
 #include "objects.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <cstring>
+#include <string>
 
 #include "extract.hpp"
 #include "log.hpp"
@@ -18,51 +17,18 @@ static_assert(rec::kShapeSphere == POVSTREAM_SPHERE && rec::kShapeBox == POVSTRE
                   rec::kShapePlane == POVSTREAM_PLANE,
               "the wire's shape numbers are the C API's");
 
-// "position[1] is nan" or "".
-std::string not_finite(const char* what, const double* v, int n) {
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(v[i]))
-      return std::string(what) + "[" + std::to_string(i) + "] is " +
-             (std::isnan(v[i]) ? "nan"
-              : v[i] > 0       ? "inf"
-                               : "-inf");
-  return "";
-}
-
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
 constexpr std::size_t kMaxLines = 8;  // objects named in one call's error; the rest are counted
 
-int used_sizes(int shape) {
-  return shape == POVSTREAM_BOX ? 3 : shape == POVSTREAM_SPHERE ? 1 : shape == POVSTREAM_PLANE ? 0 : 2;
-}
-
-// check_object's checks without their messages (the path every valid object takes, with no string
-// built); on success *norm is |q|. x * 0 is 0 for finite x and NaN for NaN and infinities.
-bool object_ok(const povstream_object& o, double* norm) {
-  if (o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE || o.vis_type < 0) return false;
-  double zero = 0;
-  for (int i = 0; i < 3; ++i)
-    zero += o.position[i] * 0 + o.velocity[i] * 0 + o.angular_velocity[i] * 0 + o.force[i] * 0;
-  for (int i = 0; i < 4; ++i) zero += o.rotation[i] * 0;
-  if (zero != 0) return false;
-  const int used = used_sizes(o.shape);
-  for (int i = 0; i < used; ++i)
-    if (!(o.size[i] > 0 || (o.shape == POVSTREAM_CAPSULE && i == 1 && o.size[i] == 0)) ||
-        !std::isfinite(o.size[i]))
-      return false;
-  const double* q = o.rotation;
-  *norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  return std::fabs(*norm - 1.0) <= kQuaternionTolerance;
+// The object's fields as the record's rules read them (object_record.hpp).
+rec::Fields fields(const povstream_object& o) {
+  return {double(o.shape), double(o.vis_type), o.size, o.position, o.rotation,
+          o.velocity,      o.angular_velocity, o.force};
 }
 
 // The record of a valid object (layout in povstream.proto).
 void write_record(const povstream_object& o, double norm, double* r) {
-  const int used = used_sizes(o.shape);
+  const rec::ShapeRule* shape = rec::shape_rule(o.shape);
+  const int used = shape ? shape->sizes : 0;
   rec::put_id(r, o.id);  // any uint64: its bits travel
   r[rec::kShape] = o.shape;
   r[rec::kVisType] = o.vis_type;
@@ -78,42 +44,6 @@ void write_record(const povstream_object& o, double norm, double* r) {
 
 }  // namespace
 
-std::string check_object(const povstream_object& o, double* r) {
-  if (o.shape < POVSTREAM_SPHERE || o.shape > POVSTREAM_PLANE)
-    return "unknown shape " + std::to_string(o.shape) + " (1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane)";
-  if (o.vis_type < 0) return "vis_type " + std::to_string(o.vis_type) + " is negative (0 = none)";
-  std::string why;
-  if (!(why = not_finite("position", o.position, 3)).empty() ||
-      !(why = not_finite("rotation", o.rotation, 4)).empty() ||
-      !(why = not_finite("velocity", o.velocity, 3)).empty() ||
-      !(why = not_finite("angular_velocity", o.angular_velocity, 3)).empty() ||
-      !(why = not_finite("force", o.force, 3)).empty())
-    return why;
-  // The size entries each shape uses; the others are ignored (and travel as 0).
-  double size[3] = {0, 0, 0};
-  const int used = o.shape == POVSTREAM_BOX      ? 3
-                   : o.shape == POVSTREAM_SPHERE ? 1
-                   : o.shape == POVSTREAM_PLANE  ? 0
-                                                 : 2;
-  if (!(why = not_finite("size", o.size, used)).empty()) return why;
-  for (int i = 0; i < used; ++i) {
-    size[i] = o.size[i];
-    // A capsule's cylindrical part may be empty (a sphere); every other used size is positive.
-    const bool may_be_zero = o.shape == POVSTREAM_CAPSULE && i == 1;
-    if (size[i] < 0 || (size[i] == 0 && !may_be_zero))
-      return "size[" + std::to_string(i) + "] is " + number(size[i]) + " (must be " +
-             (may_be_zero ? "zero or positive" : "positive") + ")";
-  }
-  const double* q = o.rotation;
-  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  if (!(std::fabs(norm - 1.0) <= kQuaternionTolerance))
-    return "rotation <" + number(q[0]) + ", " + number(q[1]) + ", " + number(q[2]) + ", " + number(q[3]) +
-           "> has norm " + number(norm) + " (a unit quaternion w, x, y, z within 1e-3)";
-
-  write_record(o, norm, r);
-  return "";
-}
-
 std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t count, Frames& frames) {
   if (counted_frame_ != frames.number()) {
     counted_frame_ = frames.number();
@@ -123,15 +53,15 @@ std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t cou
   error_.clear();
   valid_.clear();
   std::size_t bad = 0;
-  double scratch[rec::kDoubles];
   for (std::size_t i = 0; i < count; ++i) {
+    const rec::Fields f = fields(objects[i]);
     double norm;
-    if (object_ok(objects[i], &norm)) {
+    if (rec::ok(f, rec::Source::Object, &norm)) {
       valid_.push_back(i);
       continue;
     }
-    const std::string why = check_object(objects[i], scratch);
-    if (why.empty()) {  // the two checks agree (tests); should they not, the object is not lost
+    const std::string why = rec::why(f, rec::Source::Object);  // built for bad objects only
+    if (why.empty()) {  // ok() and why() agree (tests); should they not, the object is not lost
       valid_.push_back(i);
       continue;
     }
@@ -166,9 +96,7 @@ std::size_t ObjectProducer::put(const povstream_object* objects, std::size_t cou
     const std::size_t n = std::min(kChunk, valid_.size() - first);
     for (std::size_t j = 0; j < n; ++j) {
       const povstream_object& o = objects[valid_[first + j]];
-      const double* q = o.rotation;
-      write_record(o, std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]),
-                   chunk + j * rec::kDoubles);
+      write_record(o, rec::quaternion_norm(o.rotation), chunk + j * rec::kDoubles);
     }
     const std::size_t chunk_bytes = n * rec::kDoubles * sizeof(double);
     stream_to_send_buffer(out, chunk, chunk_bytes);

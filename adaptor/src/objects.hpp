@@ -2,9 +2,10 @@
 // The producer of PAYLOAD_KIND_OBJECTS: the rigid objects a rank owns, one record of 22 doubles per object
 // (povstream/wire/object_record.hpp, layout in povstream.proto), one payload per put_objects call.
 //
-// Every object is checked on the rank, before anything travels: finite numbers, a known shape, a positive
-// size, a unit quaternion (|q| within kQuaternionTolerance of 1; it travels normalized). Every id is
-// valid: its 64 bits travel in the record's id slot.
+// Every object is checked on the rank, before anything travels, with the record's rules (object_record.hpp,
+// the server checks every record with the same ones): finite numbers, a known shape, a positive size, a
+// unit quaternion (|q| within its kQuaternionTolerance of 1; it travels normalized). Every id is valid: its
+// 64 bits travel in the record's id slot.
 // An invalid object is left out, counted and described; the valid ones of the same call still travel, so a
 // single broken object never costs the frame.
 #include <cstddef>
@@ -16,12 +17,6 @@
 #include "povstream/adaptor.h"
 
 namespace povstream::adaptor {
-
-inline constexpr double kQuaternionTolerance = 1e-3;
-
-// "" if the object can travel, else the cause ("position[1] is nan", "unknown shape 9", ...). On success
-// `record` (22 doubles) holds what travels: the quaternion normalized, unused size entries zero.
-std::string check_object(const povstream_object& o, double* record);
 
 class ObjectProducer {
  public:

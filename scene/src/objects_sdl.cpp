@@ -7,12 +7,14 @@
 
 #include "povstream/scene/objects.hpp"
 #include "povstream/scene/scene_writer.hpp"
+#include "povstream/wire/object_record.hpp"
 #include "sdl_util.hpp"
 
 namespace povstream::scene {
 
 namespace {
 
+namespace rec = wire::object_record;  // the shapes' numbers and names
 using config::Vec3;
 
 constexpr double kPi = 3.14159265358979323846;
@@ -72,12 +74,12 @@ std::string accent_texture(const config::PovrayConfig& cfg, const ObjectState& s
 std::string shape_body(const ObjectState& s) {
   const Vec3& z = s.size;
   switch (s.shape) {
-    case 1:
+    case rec::kShapeSphere:
       return "sphere { <0, 0, 0>, " + number(z.x) + "\n";
-    case 2:
+    case rec::kShapeBox:
       return "box { " + pov_xyz(-z.x / 2, -z.z / 2, -z.y / 2) + ", " + pov_xyz(z.x / 2, z.z / 2, z.y / 2) +
              "\n";
-    case 3: {
+    case rec::kShapeCapsule: {
       // Along the body's x axis (POV-Ray's x too). Without a cylindrical part a capsule is a sphere (a
       // cylinder of length 0 is an error in POV-Ray).
       if (!(z.y > 0)) return "sphere { <0, 0, 0>, " + number(z.x) + "\n";
@@ -85,10 +87,10 @@ std::string shape_body(const ObjectState& s) {
       return "merge {\n   cylinder { " + a + ", " + b + ", " + r + " }\n   sphere { " + a + ", " + r +
              " }\n   sphere { " + b + ", " + r + " }\n";
     }
-    case 4:
+    case rec::kShapeCylinder:
       return "cylinder { " + pov_xyz(-z.y / 2, 0, 0) + ", " + pov_xyz(z.y / 2, 0, 0) + ", " + number(z.x) +
              "\n";
-    case 5:
+    case rec::kShapePlane:
       // The body's +z axis is POV-Ray's +y axis in the body's swapped axes.
       return "plane { <0, 1, 0>, 0\n";
   }
@@ -149,19 +151,8 @@ std::string pov_number_fast(double v) {
 }
 
 const char* shape_name(int shape) {
-  switch (shape) {
-    case 1:
-      return "sphere";
-    case 2:
-      return "box";
-    case 3:
-      return "capsule";
-    case 4:
-      return "cylinder";
-    case 5:
-      return "plane";
-  }
-  return "unknown shape";
+  const rec::ShapeRule* rule = rec::shape_rule(shape);
+  return rule ? rule->name : "unknown shape";
 }
 
 Mat3 quaternion_matrix(const std::array<double, 4>& q) {
@@ -229,12 +220,12 @@ Vec3 object_rotation_angles(const std::array<double, 4>& q) {
 double track_radius(const ObjectState& s) {
   double scale = 1;
   switch (s.shape) {
-    case 1:
-    case 3:
-    case 4:
+    case rec::kShapeSphere:
+    case rec::kShapeCapsule:
+    case rec::kShapeCylinder:
       scale = s.size.x;
       break;
-    case 2:
+    case rec::kShapeBox:
       scale = std::min({s.size.x, s.size.y, s.size.z}) / 2;
       break;
   }

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <iterator>
 #include <memory>
 
 #include "povstream/wire/object_record.hpp"
@@ -28,53 +27,25 @@ std::string from(const Payload& p) {
   return "rank " + std::to_string(p.rank) + "'s objects (patch " + std::to_string(p.patch) + ")";
 }
 
-bool integral(double v, double lo, double hi) {
-  return v >= lo && v < hi && std::floor(v) == v;
-}
-
-// "position[1]": the name of a record's value (povstream.proto).
-std::string field_name(std::size_t i) {
-  static const struct {
-    std::size_t at;
-    const char* name;
-  } fields[] = {{rec::kId, "id"},
-                {rec::kShape, "shape"},
-                {rec::kVisType, "vis type"},
-                {rec::kSize, "size"},
-                {rec::kPosition, "position"},
-                {rec::kRotation, "rotation"},
-                {rec::kVelocity, "velocity"},
-                {rec::kAngularVelocity, "angular velocity"},
-                {rec::kForce, "force"}};
-  std::size_t k = 0;
-  while (k + 1 < std::size(fields) && fields[k + 1].at <= i) ++k;
-  const bool vector = i > rec::kVisType;
-  return std::string(fields[k].name) + (vector ? "[" + std::to_string(i - fields[k].at) + "]" : "");
-}
-
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
 
-// The record's object, or why not. The adaptor checks the same on the rank; a record from another client
-// is checked again here, since the scene text must never hold a NaN. Slot kId holds the id's 64 bits, not
-// a number: every slot but that one is checked as a value, and any bit pattern there is an id.
+// The record's object, or why not. The adaptor checks the same rules on the rank (object_record.hpp); a
+// record from another client is checked again here, since the scene text must never hold a NaN.
 std::string decode(const double* r, scene::ObjectState& s) {
-  static_assert(rec::kId == 0, "the values checked as numbers are the slots after the id");
-  for (std::size_t i = rec::kId + 1; i < rec::kDoubles; ++i)
-    if (!std::isfinite(r[i])) return field_name(i) + " is " + number(r[i]);
-  // Sizes, positions, velocities and forces beyond this are absurd for any lattice, and their squares (a
-  // force's magnitude, a track's steps) would overflow to infinity, which POV-Ray cannot read.
+  const rec::Fields f = rec::of_record(r);
+  double n;
+  if (!rec::ok(f, rec::Source::Record, &n)) return rec::why(f, rec::Source::Record);
+  // The scene's own bound, beyond the record's rules: sizes, positions, velocities and forces beyond this
+  // are absurd for any lattice, and their squares (a force's magnitude, a track's steps) would overflow to
+  // infinity, which POV-Ray cannot read.
   for (std::size_t i = rec::kSize; i < rec::kDoubles; ++i)
     if (!(std::fabs(r[i]) <= ObjectsStage::kMaxMagnitude))
-      return field_name(i) + " is " + number(r[i]) + " (absurd: beyond " +
+      return rec::slot_name(i) + " is " + number(r[i]) + " (absurd: beyond " +
              number(ObjectsStage::kMaxMagnitude) + ")";
-  if (!integral(r[rec::kShape], rec::kShapeSphere, rec::kShapePlane + 1))
-    return "unknown shape " + number(r[rec::kShape]) + " (1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane)";
-  if (!integral(r[rec::kVisType], 0, 2147483648.0))
-    return "vis type " + number(r[rec::kVisType]) + " is not a PovVisType id";
   s.id = rec::get_id(r);
   s.shape = static_cast<int>(r[rec::kShape]);
   s.vis_type = static_cast<int>(r[rec::kVisType]);
@@ -84,17 +55,7 @@ std::string decode(const double* r, scene::ObjectState& s) {
   s.velocity = vec(rec::kVelocity);
   s.angular_velocity = vec(rec::kAngularVelocity);
   s.force = vec(rec::kForce);
-  const double* q = r + rec::kRotation;
-  const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  if (!(std::fabs(n - 1) <= 1e-3))
-    return "rotation quaternion of norm " + number(n) + " (a unit quaternion within 1e-3)";
-  for (int i = 0; i < 4; ++i) s.rotation[i] = q[i] / n;
-  const double need =
-      s.shape == rec::kShapePlane ? 1 : s.size.x;  // every shape but a plane has a radius/edge
-  const bool box_ok = s.shape != rec::kShapeBox || (s.size.y > 0 && s.size.z > 0);
-  const bool length_ok = s.shape != rec::kShapeCylinder || s.size.y > 0;
-  if (!(need > 0) || !box_ok || !length_ok || (s.shape == rec::kShapeCapsule && s.size.y < 0))
-    return std::string("size of a ") + scene::shape_name(s.shape) + " is not positive";
+  for (int i = 0; i < 4; ++i) s.rotation[i] = r[rec::kRotation + i] / n;
   return "";
 }
 

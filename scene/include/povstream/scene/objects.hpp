@@ -27,7 +27,7 @@ namespace povstream::scene {
 // One object's state as the solver reported it (solver frame, lattice units; povstream_object).
 struct ObjectState {
   std::uint64_t id = 0;
-  int shape = 1;     // 1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane
+  int shape = 1;     // 1 sphere, 2 box, 3 capsule, 4 cylinder, 5 plane (wire/object_record.hpp)
   int vis_type = 0;  // PovVisType id, 0 = none
   config::Vec3 size, position;
   std::array<double, 4> rotation{1, 0, 0, 0};  // unit quaternion w, x, y, z: body -> solver frame
