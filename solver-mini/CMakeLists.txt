@@ -22,7 +22,9 @@ add_executable(lbm-mini
   app/lbm_block.cpp       # the `lbm { }` block -> povstream::lbm::Params
   app/inner_block.cpp     # the `inner { sphere { } }` blocks (Listing 3) -> moving spheres
   app/povstream_sink.cpp  # FieldSink over the adaptor's C API
-  app/free_surface_run.cpp  # the time loop of a free-surface run (breaking dam)
+  app/run_common.cpp      # what both kinds of run share: exit codes, the time loop, the field dump
+  app/flow_run.cpp        # a run of one fluid (walls, inflow, obstacles, moving spheres)
+  app/free_surface_run.cpp  # a free-surface run (breaking dam)
 )
 target_include_directories(lbm-mini PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(lbm-mini PRIVATE povstream::lbm povstream::config povstream::adaptor)

@@ -10,38 +10,29 @@
 // Exit codes of --check (povstream check's convention): 0 valid, 2 invalid file or usage error.
 #include <mpi.h>
 
-#include <algorithm>
-#include <array>
-#include <cmath>
-#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
-#include <fstream>
-#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "field_sink.hpp"
+#include "flow_run.hpp"
 #include "free_surface_run.hpp"
 #include "inner_block.hpp"
 #include "lbm_block.hpp"
 #include "povstream/config/parameter_file.hpp"
 #include "povstream/config/povray_config.hpp"
 #include "povstream/config/resources.hpp"
-#include "povstream/lbm/moving_sphere.hpp"
 #include "povstream/lbm/solver.hpp"
+#include "run_common.hpp"
 
 namespace {
 
+using lbm_mini::kExitUsage;
 using povstream::lbm::Collision;
-using povstream::lbm::Comm;
-using povstream::lbm::MovingSphere;
-using povstream::lbm::Solver;
 
-// povstream's convention: 0 ok, 1 runtime failure, 2 usage or configuration error; and 3 when the
-// simulation itself went unstable (a runtime failure of its own kind, so scripts can tell it apart).
-constexpr int kExitRuntime = 1, kExitUsage = 2, kExitUnstable = 3;
+// The exit codes of a run are run_common.hpp's; --check has povstream check's.
 constexpr int kCheckValid = 0, kCheckInvalid = 2;
 
 struct Options {
@@ -120,25 +111,6 @@ bool parse_args(int argc, char** argv, Options& o, std::string& error) {
     return false;
   }
   return true;
-}
-
-bool write_raw(const std::string& path, const std::vector<double>& v) {
-  static_assert(sizeof(double) == 8, "float64");
-  const std::uint16_t probe = 1;
-  const bool little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
-  std::ofstream out(path, std::ios::binary);
-  if (!out) return false;
-  if (little) {
-    out.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(double)));
-  } else {
-    for (double d : v) {
-      unsigned char b[8];
-      const unsigned char* s = reinterpret_cast<const unsigned char*>(&d);
-      for (int i = 0; i < 8; ++i) b[i] = s[7 - i];
-      out.write(reinterpret_cast<const char*>(b), 8);
-    }
-  }
-  return bool(out);
 }
 
 // What the inner block's expressions see: the lbm block's domain and its dx (for values without `L`).
@@ -254,279 +226,64 @@ int check_main(int argc, char** argv) {
   return check_file(opt.file);
 }
 
-class Printer {
- public:
-  explicit Printer(int rank) : rank_(rank) {}
-  int rank_;
-  void say(const std::string& s) const {
-    if (rank_ == 0) std::fprintf(stdout, "%s\n", s.c_str()), std::fflush(stdout);
-  }
-  void complain(const std::string& s) const {
-    if (rank_ == 0) std::fprintf(stderr, "lbm-mini: %s\n", s.c_str()), std::fflush(stderr);
-  }
+// What a run reads before MPI work starts: the command line and the parameter file.
+struct RunInput {
+  Options opt;
+  lbm_mini::RunSettings settings;
+  std::vector<lbm_mini::SphereSpec> spheres;
+  bool has_povray = false, has_freesurface = false;
 };
 
-int run(int argc, char** argv) {
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  Printer out(rank);
-
-  Options opt;
+// Reads the command line and the file (every rank itself: the same text gives the same decisions
+// everywhere). An exit code when the run ends here (--help, a usage or configuration error: said).
+std::optional<int> read_input(int argc, char** argv, const lbm_mini::Printer& out, RunInput& in) {
   std::string error;
-  if (!parse_args(argc, argv, opt, error)) {
+  if (!parse_args(argc, argv, in.opt, error)) {
     out.complain(error);
-    if (rank == 0) std::fputs(kUsage, stderr);
+    if (out.rank() == 0) std::fputs(kUsage, stderr);
     return kExitUsage;
   }
-  if (opt.help) {
-    if (rank == 0)
+  if (in.opt.help) {
+    if (out.rank() == 0)
       std::printf("%s\n%s\n%s", kUsage, lbm_mini::lbm_block_help(), lbm_mini::inner_block_help());
     return 0;
   }
-
-  // Every rank reads the (small) file itself: the same text gives the same decisions everywhere.
-  lbm_mini::RunSettings settings;
-  std::vector<lbm_mini::SphereSpec> sphere_specs;
-  bool has_povray = false, has_freesurface = false;
   try {
-    const auto file = povstream::config::ParameterFile::load(opt.file);
+    const auto file = povstream::config::ParameterFile::load(in.opt.file);
     const auto* block = file.root().find_block("lbm");
     if (!block)
-      throw povstream::config::ConfigError({opt.file, 1, 1}, "no `lbm { ... }` block (see lbm-mini --help)");
-    settings = lbm_mini::read_lbm_block(*block);
-    sphere_specs =
-        lbm_mini::read_inner_blocks(file.root(), object_domain(file, settings.params), settings.params);
-    has_povray = file.root().find_block("povray") != nullptr;
-    has_freesurface = file.root().find_block("freesurface") != nullptr;
+      throw povstream::config::ConfigError({in.opt.file, 1, 1},
+                                           "no `lbm { ... }` block (see lbm-mini --help)");
+    in.settings = lbm_mini::read_lbm_block(*block);
+    in.spheres =
+        lbm_mini::read_inner_blocks(file.root(), object_domain(file, in.settings.params), in.settings.params);
+    in.has_povray = file.root().find_block("povray") != nullptr;
+    in.has_freesurface = file.root().find_block("freesurface") != nullptr;
   } catch (const povstream::config::ConfigError& e) {
     out.complain(e.what());
     return kExitUsage;
   }
-  if (opt.steps >= 0) settings.timesteps = opt.steps;
-  settings.step_time = opt.step_time;
-  if (settings.free_surface && !sphere_specs.empty()) {
-    out.complain(opt.file +
+  if (in.opt.steps >= 0) in.settings.timesteps = in.opt.steps;
+  in.settings.step_time = in.opt.step_time;
+  if (in.settings.free_surface && !in.spheres.empty()) {
+    out.complain(in.opt.file +
                  ": moving spheres (`inner { sphere { } }`) and a free surface (the lbm block's "
                  "liquid boxes) cannot be combined in one run");
     return kExitUsage;
   }
-  if (settings.free_surface)
-    return lbm_mini::run_free_surface({opt.file, opt.dump_prefix, has_povray, has_freesurface}, settings);
-  const auto& p = settings.params;
+  return std::nullopt;
+}
 
-  std::unique_ptr<Comm> comm;
-  std::unique_ptr<Solver> solver;
-  std::vector<std::unique_ptr<MovingSphere>> spheres;
-  try {
-    comm = std::make_unique<Comm>(MPI_COMM_WORLD, p.domain, p.periodic);
-    solver = std::make_unique<Solver>(p, *comm);
-    for (const auto& spec : sphere_specs)
-      spheres.push_back(std::make_unique<MovingSphere>(*solver, spec.physics));
-  } catch (const std::exception& e) {
-    out.complain(e.what());
-    return kExitUsage;
-  }
-  const auto& blk = comm->block();
-
-  {
-    char line[512];
-    std::snprintf(line, sizeof line,
-                  "lbm-mini: %s, domain %dx%dx%d on %d rank(s) as %dx%dx%d blocks, %s tau %.6g (nu %.6g",
-                  opt.file.c_str(), p.domain[0], p.domain[1], p.domain[2], comm->size(), comm->dims()[0],
-                  comm->dims()[1], comm->dims()[2], p.collision == Collision::TRT ? "TRT" : "BGK", p.tau,
-                  p.viscosity());
-    std::string s = line;
-    if (p.collision == Collision::TRT) {
-      std::snprintf(line, sizeof line, ", tau- %.6g, Lambda %.6g", 1.0 / solver->omega_minus(), p.magic);
-      s += line;
-    }
-    std::snprintf(line, sizeof line, "), %lld steps", (long long)settings.timesteps);
-    s += line;
-    out.say(s);
-  }
-
-  std::unique_ptr<lbm_mini::FieldSink> sink;
-  if (has_povray) {
-    sink = lbm_mini::open_povstream_sink(opt.file, MPI_COMM_WORLD, p.domain.data(), error);
-    if (!sink) {
-      out.complain("cannot open the povstream adaptor: " + error);
-      return kExitUsage;  // its configuration or endpoint: open makes no connection that could fail
-    }
-  } else {
-    out.say("lbm-mini: no povray block: running without visualization");
-  }
-  const bool need_rho = sink && sink->needs_field("FIELD_DENS");
-  const bool need_u = sink && sink->needs_field("FIELD_VELOCITY");
-  const bool need_flags = sink && sink->needs_field("FLAG_FIELD");
-  if (sink)
-    out.say(std::string("lbm-mini: streaming") + (need_rho ? " FIELD_DENS" : "") +
-            (need_u ? " FIELD_VELOCITY" : "") + (need_flags ? " FLAG_FIELD" : "") +
-            (need_rho || need_u || need_flags
-                 ? ""
-                 : " no field (the scene needs none of FIELD_DENS, FIELD_VELOCITY, FLAG_FIELD)"));
-
-  auto patch = [&](const double* data, int comps) { return lbm_mini::block_field_patch(blk, data, comps); };
-
-  // The force an object's state carries: the hydrodynamic force averaged over the steps since the last
-  // frame (the momentum the fluid gave it over that time, per step), which the per-step momentum
-  // exchange of covered and uncovered cells makes far steadier than a single step's.
-  std::vector<std::array<double, 3>> force_sum(spheres.size(), {0, 0, 0});
-  std::int64_t force_steps = 0;
-  int rejected_reports = 0;
-  auto put_objects = [&](std::int64_t step) {
-    std::vector<lbm_mini::ObjectRecord> mine;
-    for (std::size_t i = 0; i < spheres.size(); ++i) {
-      if (!spheres[i]->owned()) continue;
-      const auto& st = spheres[i]->state();
-      lbm_mini::ObjectRecord r;
-      r.id = sphere_specs[i].physics.id;
-      r.shape = 1;  // POVSTREAM_SPHERE
-      r.vis_type = sphere_specs[i].vis_type;
-      r.size[0] = sphere_specs[i].physics.radius;
-      for (int a = 0; a < 3; ++a) {
-        r.position[a] = st.position[a];
-        r.velocity[a] = st.velocity[a];
-        r.angular_velocity[a] = st.angular_velocity[a];
-        r.force[a] = force_sum[i][a] / double(std::max<std::int64_t>(force_steps, 1));
-      }
-      for (int a = 0; a < 4; ++a) r.rotation[a] = st.rotation[a];
-      mine.push_back(r);
-    }
-    std::string why;
-    if (sink->put_objects(mine.data(), mine.size(), why) && ++rejected_reports <= 3) {
-      // The first few are told, the rest counted (the summary at the end has them all).
-      std::fprintf(stderr, "lbm-mini: rank %d: step %lld: the adaptor rejected object states: %s%s\n", rank,
-                   (long long)step, why.c_str(),
-                   rejected_reports == 3 ? " (further rejections on this rank are only counted)" : "");
-      std::fflush(stderr);
-    }
-    for (auto& f : force_sum) f = {0, 0, 0};
-    force_steps = 0;
-  };
-
-  const double cells = double(p.domain[0]) * p.domain[1] * p.domain[2];
-  double t_solver = 0;  // this rank's time in Solver::step
-  const double t_start = MPI_Wtime();
-  double t_last = t_start;
-  std::int64_t step_last = 0;
-  int exit_code = 0;
-  try {
-    for (std::int64_t step = 1; step <= settings.timesteps; ++step) {
-      const double t0 = MPI_Wtime();
-      solver->step();
-      t_solver += MPI_Wtime() - t0;
-      for (std::size_t i = 0; i < spheres.size(); ++i)
-        for (int a = 0; a < 3; ++a) force_sum[i][a] += spheres[i]->state().force[a];
-      ++force_steps;
-      bool fresh = false;  // macroscopic fields computed for this step
-      if (sink && sink->begin_frame(step)) {
-        solver->compute_macroscopic();
-        fresh = true;
-        if (need_rho) sink->put_field("FIELD_DENS", patch(solver->density().data(), 1));
-        if (need_u) sink->put_field("FIELD_VELOCITY", patch(solver->velocity().data(), 3));
-        if (need_flags) {
-          lbm_mini::FlagPatch fp;
-          for (int a = 0; a < 3; ++a) {
-            fp.lo[a] = blk.lo[a];
-            fp.hi[a] = blk.hi[a];
-          }
-          fp.ghost = blk.ghost;
-          fp.data = solver->flags().data();
-          fp.stride_x = blk.stride[0];
-          fp.stride_y = blk.stride[1];
-          fp.stride_z = blk.stride[2];
-          sink->put_flags("FLAG_FIELD", fp);
-        }
-        if (!spheres.empty()) put_objects(step);
-        sink->end_frame();
-      }
-      const bool last = step == settings.timesteps;
-      if (step % settings.check_every == 0 || last) {
-        if (!fresh) solver->compute_macroscopic();
-        fresh = true;
-        if (auto bad = solver->check()) {
-          out.complain(bad->message() + " - stopping");
-          exit_code = kExitUnstable;
-          break;
-        }
-      }
-      if (step % settings.progress_every == 0 || last) {
-        if (!fresh) solver->compute_macroscopic();
-        const auto d = solver->diagnostics();
-        const double now = MPI_Wtime();
-        const double mlups = cells * double(step - step_last) / std::max(now - t_last, 1e-12) / 1e6;
-        t_last = now;
-        step_last = step;
-        char line[400];
-        std::snprintf(line, sizeof line,
-                      "step %lld/%lld  %.1f MLUPS  max|u| %.6g  rho %.6f..%.6f  mass %.12g", (long long)step,
-                      (long long)settings.timesteps, mlups, d.max_speed, d.min_density, d.max_density,
-                      d.mass);
-        std::string s = line;
-        if (sink) {
-          const auto st = sink->stats();
-          std::snprintf(line, sizeof line, "  frames delivered %llu dropped %llu  adaptor %.2f ms/frame",
-                        (unsigned long long)st.frames_delivered, (unsigned long long)st.frames_dropped,
-                        st.frames_produced ? 1e3 * st.seconds / double(st.frames_produced) : 0.0);
-          s += line;
-        }
-        for (std::size_t i = 0; i < spheres.size() && i < 2; ++i) {
-          const auto& st = spheres[i]->state();
-          const std::int64_t owner = comm->min(spheres[i]->owned() ? comm->rank() : comm->size());
-          std::snprintf(line, sizeof line,
-                        "  sphere %llu on rank %lld <%.4f,%.4f,%.4f> |U| %.4g F <%.4g,%.4g,%.4g>",
-                        (unsigned long long)sphere_specs[i].physics.id, (long long)owner, st.position[0],
-                        st.position[1], st.position[2],
-                        std::sqrt(st.velocity[0] * st.velocity[0] + st.velocity[1] * st.velocity[1] +
-                                  st.velocity[2] * st.velocity[2]),
-                        st.force[0], st.force[1], st.force[2]);
-          s += line;
-        }
-        out.say(s);
-      }
-      lbm_mini::pace_step(t0, settings.step_time);
-    }
-  } catch (const std::exception& e) {
-    // An adaptor call failed on this rank; the others may already wait in the next halo exchange.
-    std::fprintf(stderr, "lbm-mini: rank %d: %s\n", rank, e.what());
-    std::fflush(stderr);
-    MPI_Abort(MPI_COMM_WORLD, kExitRuntime);
-    return kExitRuntime;
-  }
-  const double t_total = MPI_Wtime() - t_start;
-  const std::int64_t done = solver->time_step();
-  if (done > 0) {
-    double t_solver_max = comm->max(t_solver);
-    char line[300];
-    std::snprintf(line, sizeof line,
-                  "lbm-mini: %lld steps in %.3f s: %.2f MLUPS overall, %.2f MLUPS in the solver (%d ranks)",
-                  (long long)done, t_total, cells * double(done) / t_total / 1e6,
-                  cells * double(done) / std::max(t_solver_max, 1e-12) / 1e6, comm->size());
-    out.say(line);
-  }
-
-  if (!opt.dump_prefix.empty()) {
-    solver->compute_macroscopic();
-    const auto rho = solver->gather_density();
-    const auto u = solver->gather_velocity();
-    if (rank == 0) {
-      if (!write_raw(opt.dump_prefix + ".rho", rho) || !write_raw(opt.dump_prefix + ".u", u)) {
-        out.complain("cannot write " + opt.dump_prefix + ".rho/.u");
-        if (exit_code == 0) exit_code = kExitRuntime;
-      }
-    }
-  }
-  if (sink && !spheres.empty()) {
-    const auto st = sink->stats();
-    double counts[2] = {double(st.objects_put), double(st.objects_rejected)};
-    comm->sum_in_place(counts, 2);
-    char line[200];
-    std::snprintf(line, sizeof line, "lbm-mini: object states put %.0f, rejected %.0f (all ranks)", counts[0],
-                  counts[1]);
-    out.say(line);
-  }
-  if (sink) sink->close();
-  return exit_code;
+int run(int argc, char** argv) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  const lbm_mini::Printer out(rank);
+  RunInput in;
+  if (const auto code = read_input(argc, argv, out, in)) return *code;
+  if (in.settings.free_surface)
+    return lbm_mini::run_free_surface({in.opt.file, in.opt.dump_prefix, in.has_povray, in.has_freesurface},
+                                      in.settings);
+  return lbm_mini::run_flow({in.opt.file, in.opt.dump_prefix, in.has_povray}, in.settings, in.spheres);
 }
 
 }  // namespace
@@ -539,7 +296,7 @@ int main(int argc, char** argv) {
     code = run(argc, argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lbm-mini: %s\n", e.what());
-    code = 1;
+    code = lbm_mini::kExitRuntime;
   }
   MPI_Finalize();
   return code;
