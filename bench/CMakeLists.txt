@@ -8,6 +8,7 @@
 #   bench_curve     CURVE against plaintext: server ingest and adaptor->server, the adaptor's cost per frame
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
 #   bench_objects   rigid objects: adaptor per object, Objects stage per frame
+#   bench_streamlines  the VectorField's streamline integrator: lines and points per second vs its error
 #   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
 # Optional inputs: fuel-64.txt, a real CFD volume. Without it bench_quantize generates a volume like it
 # (and says so); POVSTREAM_FUEL64=FILE or POVSTREAM_FUEL64=generated choose at run time.
@@ -51,6 +52,10 @@ target_link_libraries(bench_assembly PRIVATE povstream_bench_common povstream::s
 add_executable(bench_curve bench_curve.cpp)
 target_link_libraries(bench_curve PRIVATE povstream_bench_common povstream::server povstream::adaptor
                                           povstream::proto cppzmq spdlog::spdlog)
+
+# The VectorField's streamlines: lines and points per second against the radius error of a rotation.
+add_executable(bench_streamlines bench_streamlines.cpp)
+target_link_libraries(bench_streamlines PRIVATE povstream_bench_common povstream::scene)
 
 add_executable(bench_quantize bench_quantize.cpp)
 target_link_libraries(bench_quantize PRIVATE povstream_bench_common povstream::scene)

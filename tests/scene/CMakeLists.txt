@@ -18,6 +18,7 @@ add_executable(povstream_scene_tests
   camera_follow_test.cpp
   legend_test.cpp
   area_lights_test.cpp
+  streamlines_test.cpp
 )
 target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE
