@@ -20,6 +20,7 @@ add_library(povstream_adaptor
   src/security.cpp
   src/sender.cpp
   src/surface.cpp
+  src/vectorfield.cpp
   src/wire.cpp)
 add_library(povstream::adaptor ALIAS povstream_adaptor)
 set_target_properties(povstream_adaptor PROPERTIES EXPORT_NAME adaptor)

@@ -7,7 +7,9 @@ add_library(povstream_config
   src/parser.cpp         # statements and nested blocks
   src/expression.cpp     # numbers, vectors, ranges, L, 'domainX' arithmetic
   src/vocabulary.cpp     # known names per block, "did you mean"
+  src/keys.cpp           # one key's value typed, with its name and place in errors
   src/povray_config.cpp  # typing of the povray block, find_domain, CellBox
+  src/vectorfield.cpp    # the VectorField block: its box, sample lattice, glyphs and streamline seeds
   src/resources.cpp      # resource files looked up as the adaptor and POV-Ray will
   src/describe.cpp       # the `povstream check` summary
   src/curve_keys.cpp     # CURVE key files and allow-lists (povstream keygen, serve --key/--allow, client_key)

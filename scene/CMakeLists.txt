@@ -15,7 +15,8 @@ add_library(povstream_scene
   src/overlay_sdl.cpp
   src/quantize.cpp
   src/sdl_format.cpp
-  src/streamlines.cpp)
+  src/streamlines.cpp
+  src/vectorfield_sdl.cpp)
 add_library(povstream::scene ALIAS povstream_scene)
 target_include_directories(povstream_scene PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

@@ -24,7 +24,8 @@ add_library(povstream_server
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp
-  src/stages/surface_stage.cpp)
+  src/stages/surface_stage.cpp
+  src/stages/vectorfield_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server

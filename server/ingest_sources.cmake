@@ -12,4 +12,5 @@ set(POVSTREAM_SERVER_INGEST_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/stages/cellfield_kind.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/stages/densfield_kind.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/stages/objects_kind.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/src/stages/surface_kind.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/src/stages/surface_kind.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/stages/vectorfield_kind.cpp)

@@ -28,6 +28,7 @@
 #include "security.hpp"
 #include "sender.hpp"
 #include "surface.hpp"
+#include "vectorfield.hpp"
 #include "wire.hpp"
 
 namespace povstream {
@@ -55,6 +56,7 @@ class Adaptor::Impl {
         cellfields_(cfg_.cellfields, rank_),
         objects_(rank_),
         surface_(cfg_.freesurface, options_.domain),
+        vectorfields_(cfg_.vectorfields, rank_),
         hello_(adaptor::make_header(run_id_, rank_)) {
     auto* h = hello_.mutable_hello();
     h->set_size(static_cast<std::uint32_t>(comm_->size()));
@@ -71,7 +73,9 @@ class Adaptor::Impl {
   }
 
   // Producers of further kinds go beside densfields_: asked here, fed by put_field or calls of their own.
-  bool needs_field(std::string_view f) const { return densfields_.needs(f) || cellfields_.needs(f); }
+  bool needs_field(std::string_view f) const {
+    return densfields_.needs(f) || cellfields_.needs(f) || vectorfields_.needs(f);
+  }
 
   bool begin_frame(std::int64_t step) {
     const Busy busy(frames_.seconds());
@@ -85,6 +89,7 @@ class Adaptor::Impl {
       throw error("put_field('" + std::string(field) + "') outside a frame: call begin_frame first");
     const config::CellBox block = adaptor::validate_patch(field, p, options_.domain, rank_);
     densfields_.put(field, p, block, frames_);
+    vectorfields_.put(field, p, block, frames_);
   }
 
   void put_flags(std::string_view field, const povstream_patch& p) {
@@ -314,6 +319,7 @@ class Adaptor::Impl {
   adaptor::CellFieldProducer cellfields_;
   adaptor::ObjectProducer objects_;
   adaptor::SurfaceProducer surface_;
+  adaptor::VectorFieldProducer vectorfields_;
   wire::Header hello_;       // said again (resent) after a reconnection
   wire::Header config_msg_;  // rank 0: sent again after each Hello said again
   std::uint64_t reconnects_ = 0;

@@ -83,16 +83,21 @@ void describe_povray(Writer& w, const PovrayConfig& c) {
   w.row("stamp", !c.stamp ? "off" : c.dt ? "step and time (dt " + num(*c.dt) + " s)" : "step");
 }
 
+// A box's cells, and the axes not given (the whole domain along them).
+void box_rows(Writer& w, const CellBox& box, const std::array<bool, 3>& whole_axis) {
+  const auto s = box.size();
+  w.row("cells", box.str() + "   " + num(s[0]) + " x " + num(s[1]) + " x " + num(s[2]) + " = " +
+                     num(static_cast<double>(box.cells())) + " cells");
+  std::string whole;
+  for (int a = 0; a < 3; ++a)
+    if (whole_axis[a]) whole += (whole.empty() ? "" : ", ") + std::string(1, "xyz"[a]);
+  if (!whole.empty()) w.row("not given", whole + ": the full extent of the domain is used");
+}
+
 void describe_densfield(Writer& w, const DensFieldSpec& d) {
   w.heading("DensField " + num(d.id) + " (" + line_of(d.where) + ")");
   w.row("field", d.field);
-  const auto s = d.box.size();
-  w.row("cells", d.box.str() + "   " + num(s[0]) + " x " + num(s[1]) + " x " + num(s[2]) + " = " +
-                     num(static_cast<double>(d.box.cells())) + " cells");
-  std::string whole;
-  for (int a = 0; a < 3; ++a)
-    if (d.whole_axis[a]) whole += (whole.empty() ? "" : ", ") + std::string(1, "xyz"[a]);
-  if (!whole.empty()) w.row("not given", whole + ": the full extent of the domain is used");
+  box_rows(w, d.box, d.whole_axis);
   w.row("range", num(d.range_lo) + ".." + num(d.range_hi));
   w.row("precision", num(d.precision) + (d.precision == 1 ? " byte" : " bytes") + " per voxel");
   static const char* const kInterp[] = {"0 (none: each cell's value fills the cell)",
@@ -105,6 +110,34 @@ void describe_densfield(Writer& w, const DensFieldSpec& d) {
                          " around the box for the interpolation, within the domain");
   w.row("vis type", d.povvistype ? num(*d.povvistype) : "(default color-mapped interior)");
   w.row("legend", d.legend ? d.legend_label() + (d.unit.empty() ? "" : " (" + d.unit + ")") : "off");
+}
+
+void describe_vectorfield(Writer& w, const VectorFieldSpec& v) {
+  w.heading("VectorField " + num(v.id) + " (" + line_of(v.where) + ")");
+  w.row("field", v.field + " (3 components)");
+  box_rows(w, v.box, v.whole_axis);
+  const auto n = v.samples();
+  w.row("samples", "every " + num(v.stride) + (v.stride == 1 ? " cell" : " cells") + ": " + num(n[0]) +
+                       " x " + num(n[1]) + " x " + num(n[2]) + " = " +
+                       num(static_cast<double>(v.sample_box().cells())) + " samples of 3 values");
+  w.row("range", num(v.range_lo) + ".." + num(v.range_hi) + " (|v| the colour map spans)");
+  w.row("vis type", v.povvistype ? num(*v.povvistype) : "(the colour map by |v|)");
+  if (v.glyphs)
+    w.row("glyphs", "a cone per sample, " + num(v.glyphs->scale) + " cells long per unit of |v|, radius " +
+                        num(v.glyphs->radius));
+  if (v.streamlines) {
+    const auto& l = *v.streamlines;
+    static const char* const kDir[] = {"forward", "backward", "both ways"};
+    w.row("streamlines",
+          num(static_cast<double>(l.seeds.size())) + " seeds, RK4 steps of " + num(l.step) +
+              " cells, up to " + num(l.length) + " cells " + kDir[static_cast<int>(l.direction)] +
+              ", tubes of radius " + num(l.radius) +
+              "; a line ends at the box, at a wall (a sample of 3 zeros) or where |v| <= " + num(l.stop));
+    std::string seeds;
+    for (std::size_t i = 0; i < l.seeds.size() && i < 4; ++i) seeds += (i ? " " : "") + vec(l.seeds[i]);
+    if (l.seeds.size() > 4) seeds += " ...";
+    w.row("seeds", seeds);
+  }
 }
 
 // "256 (needs a u16 or u32 flag field)": the flag field types that can carry a value when a u8 one cannot
@@ -127,13 +160,7 @@ std::string flag_value_text(const CellFlagSpec& f, const std::string& field) {
 void describe_cellfield(Writer& w, const CellFieldSpec& c) {
   w.heading("CellField " + num(c.id) + " (" + line_of(c.where) + ")");
   w.row("flag field", c.field);
-  const auto s = c.box.size();
-  w.row("cells", c.box.str() + "   " + num(s[0]) + " x " + num(s[1]) + " x " + num(s[2]) + " = " +
-                     num(static_cast<double>(c.box.cells())) + " cells");
-  std::string whole;
-  for (int a = 0; a < 3; ++a)
-    if (c.whole_axis[a]) whole += (whole.empty() ? "" : ", ") + std::string(1, "xyz"[a]);
-  if (!whole.empty()) w.row("not given", whole + ": the full extent of the domain is used");
+  box_rows(w, c.box, c.whole_axis);
   w.row("merge", c.merge ? "on (cells merged into large boxes)" : "off (one box per cell)");
   for (std::size_t i = 0; i < c.flags.size(); ++i) {
     const CellFlagSpec& f = c.flags[i];
@@ -158,7 +185,8 @@ void describe_freesurface(Writer& w, const FreeSurfaceSpec& f) {
     w.row("digits", f.digits ? num(*f.digits) + " decimals of the mesh's coordinates and normals"
                              : "(default: the mesher's)");
   if (f.simplify > 0)
-    w.row("simplify", "within " + num(f.simplify) + " cells of the marching-cubes surface (quadric edge collapse)");
+    w.row("simplify",
+          "within " + num(f.simplify) + " cells of the marching-cubes surface (quadric edge collapse)");
 }
 
 void describe_vistype(Writer& w, const VisType& v) {
@@ -236,10 +264,10 @@ void describe_resources(Writer& w, const std::vector<Resource>& resources) {
 std::string describe(const ParameterFile& file, const PovrayConfig& c, const Domain& d) {
   Writer w;
   w.heading("povray configuration of " + file.path());
-  w.row("domain", d.known()
-                      ? num(d.cells[0]) + " x " + num(d.cells[1]) + " x " + num(d.cells[2]) + " cells, dx " +
-                            num(d.dx) + (d.where.line > 0 ? " (from `" + d.key + "` at " + d.where.str() + ")" : "")
-                      : "(unknown)");
+  w.row("domain", d.known() ? num(d.cells[0]) + " x " + num(d.cells[1]) + " x " + num(d.cells[2]) +
+                                  " cells, dx " + num(d.dx) +
+                                  (d.where.line > 0 ? " (from `" + d.key + "` at " + d.where.str() + ")" : "")
+                            : "(unknown)");
   std::size_t width = 0;
   for (const Block& b : file.root().blocks) width = std::max(width, b.name.size());
   bool first = true;
@@ -254,6 +282,7 @@ std::string describe(const ParameterFile& file, const PovrayConfig& c, const Dom
   describe_povray(w, c);
   for (const DensFieldSpec& df : c.densfields) describe_densfield(w, df);
   for (const CellFieldSpec& cf : c.cellfields) describe_cellfield(w, cf);
+  for (const VectorFieldSpec& vf : c.vectorfields) describe_vectorfield(w, vf);
   if (c.freesurface) describe_freesurface(w, *c.freesurface);
   for (const auto& [id, v] : c.vistypes) describe_vistype(w, v);
   if (c.cameras.empty()) {

@@ -2,15 +2,17 @@
 #include "povstream/config/povray_config.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <sstream>
 
 #include "excerpt.hpp"
+#include "keys.hpp"
 #include "lexer.hpp"
 #include "povstream/config/curve_keys.hpp"
 #include "povstream/config/endpoint.hpp"
+#include "vectorfield.hpp"
 #include "vocabulary.hpp"
 
 namespace povstream::config {
@@ -53,6 +55,7 @@ std::set<std::string> PovrayConfig::fields() const {
   std::set<std::string> out;
   for (const DensFieldSpec& d : densfields) out.insert(d.field);
   for (const CellFieldSpec& c : cellfields) out.insert(c.field);
+  for (const VectorFieldSpec& v : vectorfields) out.insert(v.field);
   return out;
 }
 
@@ -121,13 +124,25 @@ std::uint64_t resolve_flag(const CellFlagSpec& f, const std::string& flag_field,
 
 namespace {
 
+using detail::bad_value;
+using detail::box_axis;
+using detail::choice;
+using detail::flag;
+using detail::in_key;
+using detail::integer;
+using detail::is_identifier;
+using detail::num;
+using detail::number;
+using detail::required;
+using detail::vector;
 using detail::Vocabulary;
+using detail::word;
 
-const Vocabulary kPovray{"povray",
-                         {"spacing", "filename", "server", "server_key", "client_key", "queue", "queue_mb",
-                          "block_timeout", "close_timeout", "heartbeat", "server_timeout", "layout", "stamp",
-                          "dt"},
-                         {"camera", "resource", "PovVisType", "DensField", "CellField"}};
+const Vocabulary kPovray{
+    "povray",
+    {"spacing", "filename", "server", "server_key", "client_key", "queue", "queue_mb", "block_timeout",
+     "close_timeout", "heartbeat", "server_timeout", "layout", "stamp", "dt"},
+    {"camera", "resource", "PovVisType", "DensField", "CellField", "VectorField"}};
 const Vocabulary kCamera{"camera", {"position", "lookAt", "sky", "angle"}, {"pointlight", "arealight"}};
 const Vocabulary kPointLight{"pointlight", {"position", "rgb"}, {}};
 const Vocabulary kAreaLight{
@@ -146,70 +161,6 @@ const Vocabulary kDensField{
 const Vocabulary kCellField{"CellField", {"x", "y", "z", "field", "merge"}, {"flag"}};
 const Vocabulary kCellFlag{"flag", {"value", "povvistype", "wireframe"}, {}};
 const Vocabulary kFreeSurface{"freesurface", {"povvistype", "smoothsurface", "digits", "simplify"}, {}};
-
-// Evaluation errors know the value but not the key; prefix the key so the message stands alone.
-template <class F>
-auto in_key(const Key& k, F&& f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const ConfigError& e) {
-    throw ConfigError(e.where(), "in '" + k.name + "': " + e.message());
-  }
-}
-
-[[noreturn]] void bad_value(const Key& k, const std::string& expected) {
-  throw ConfigError(k.value.where, "in '" + k.name + "': expected " + expected + ", found '" +
-                                       detail::excerpt(k.value.text) + "'");
-}
-
-const Key& required(const Block& b, const char* name, const char* why) {
-  const Key* k = b.find_key(name);
-  if (!k) throw ConfigError(b.where, "'" + b.name + "' block without '" + name + "' (required: " + why + ")");
-  return *k;
-}
-
-double number(const Key& k, const Domain& d, bool physical = false) {
-  return in_key(k, [&] { return eval_number(k.value, d, physical); });
-}
-
-int integer(const Key& k, const Domain& d, long long min = -2147483647LL) {
-  const long long v = in_key(k, [&] { return eval_integer(k.value, d); });
-  if (v < min || v > 2147483647LL) bad_value(k, "an integer of at least " + std::to_string(min));
-  return static_cast<int>(v);
-}
-
-Vec3 vector(const Key& k, const Domain& d, bool physical) {
-  return in_key(k, [&] { return eval_vector(k.value, d, physical); });
-}
-
-std::string word(const Key& k, bool* quoted = nullptr) {
-  return in_key(k, [&] { return eval_word(k.value, quoted); });
-}
-
-// Report section 3.2: a flag is on when present. `hollow false;` is accepted too, so a flag can be
-// switched off without deleting the line.
-bool flag(const Block& b, const char* name) {
-  const Key* k = b.find_key(name);
-  if (!k) return false;
-  const std::string v = canonical_name(k->value.text);
-  if (v.empty() || v == "true" || v == "yes" || v == "on" || v == "1") return true;
-  if (v == "false" || v == "no" || v == "off" || v == "0") return false;
-  bad_value(*k, "no value (a flag such as '" + k->name + ";') or true/false");
-}
-
-std::string choice(const Key& k, const std::vector<const char*>& options) {
-  const std::string v = canonical_name(word(k));
-  std::string list;
-  for (const char* o : options) {
-    if (v == o) return v;
-    list += (list.empty() ? "" : " or ") + std::string(o);
-  }
-  bad_value(k, list);
-}
-
-bool is_identifier(const std::string& s) {
-  return !s.empty() && detail::is_name_start(s[0]) && std::all_of(s.begin(), s.end(), detail::is_name_char);
-}
 
 // `object<id>_position`, the name dat/Objects_<frame>.inc declares (POV-Ray identifiers are
 // case-sensitive): the id (any uint64, its decimal digits), else nullopt. Throws ConfigError for an id
@@ -306,51 +257,6 @@ VisType vistype(const Block& b, const Domain& d, std::vector<std::string>& warni
   return v;
 }
 
-// A lattice coordinate as the user would write it: 5, 2.5.
-std::string num(double x) {
-  std::ostringstream o;
-  o << x;
-  return o.str();
-}
-
-// One axis of a DensField: the range a..b covers cells max(round(a),1)..min(round(b),N); cell 0 and
-// cell N+1 are ghost layers, which is why `0..'domainX'` means the whole domain.
-// Returns whether the axis was given.
-bool box_axis(const Block& b, const Domain& d, int axis, CellBox& box, std::vector<std::string>& warnings,
-              const std::string& kind = "DensField") {
-  static const char* const names[3] = {"x", "y", "z"};
-  const int n = d.cells[axis];
-  const Key* k = b.find_key(names[axis]);
-  if (!k) {  // not given: the whole extent (docs/SCENE.md; `povstream check` prints it)
-    box.lo[axis] = 1;
-    box.hi[axis] = n;
-    return false;
-  }
-  const Range r = in_key(*k, [&] { return eval_range(k->value, d, true); });
-  // Checked before clamping: `5..2` is a slip of the pen, and "empty after clamping" would hide it.
-  if (r.lo > r.hi)
-    throw ConfigError(k->value.where, kind + " range " + std::string(names[axis]) + " " + num(r.lo) + ".." +
-                                          num(r.hi) +
-                                          " is reversed (the first bound is above the second); write " +
-                                          names[axis] + " L " + num(r.hi) + ".." + num(r.lo));
-  auto cell = [](double x) { return static_cast<int>(std::lround(std::clamp(x, -1e9, 1e9))); };
-  const int lo = std::max(cell(r.lo), 1), hi = std::min(cell(r.hi), n);
-  const std::string asked = std::to_string(cell(r.lo)) + ".." + std::to_string(cell(r.hi));
-  const std::string domain = "1.." + std::to_string(n);
-  if (lo > hi)
-    throw ConfigError(k->value.where,
-                      kind + " box is empty after clamping to the domain: " + std::string(names[axis]) + " " +
-                          asked + " covers no cell of " + domain);
-  if (cell(r.lo) < 0 || cell(r.hi) > n + 1)
-    warnings.push_back(
-        detail::warning_at(k->value.where, kind + " " + std::string(names[axis]) + " " + asked +
-                                               " reaches beyond the domain; clamped to cells " +
-                                               std::to_string(lo) + ".." + std::to_string(hi)));
-  box.lo[axis] = lo;
-  box.hi[axis] = hi;
-  return true;
-}
-
 // Text a picture shows (a legend's title or unit): printable, one line, short enough to fit beside it.
 std::string display_text(const Key& k) {
   const std::string t = word(k);
@@ -366,8 +272,7 @@ DensFieldSpec densfield(const Block& b, const Domain& d, int id, const Key*& vis
   DensFieldSpec s;
   s.id = id;
   s.where = b.where;
-  if (!d.known()) throw ConfigError(b.where, "DensField needs the domain size to resolve its cells");
-  for (int axis = 0; axis < 3; ++axis) s.whole_axis[axis] = !box_axis(b, d, axis, s.box, warnings);
+  detail::resolve_box(b, d, "DensField", s.box, s.whole_axis, warnings);
 
   const Key& f = required(b, "field", "the solver field to write, e.g. FIELD_VELOCITY");
   s.field = word(f);
@@ -424,9 +329,7 @@ CellFieldSpec cellfield(const Block& b, const Domain& d, int id, std::vector<con
   CellFieldSpec s;
   s.id = id;
   s.where = b.where;
-  if (!d.known()) throw ConfigError(b.where, "CellField needs the domain size to resolve its cells");
-  for (int axis = 0; axis < 3; ++axis)
-    s.whole_axis[axis] = !box_axis(b, d, axis, s.box, warnings, "CellField");
+  detail::resolve_box(b, d, "CellField", s.box, s.whole_axis, warnings);
   if (const Key* f = b.find_key("field")) {
     s.field = word(*f);
     if (!is_identifier(s.field)) bad_value(*f, "a flag field identifier such as FLAG_FIELD");
@@ -479,8 +382,9 @@ FreeSurfaceSpec freesurface(const Block& b, const Domain& d, const Key*& vistype
     if (!(dist >= 0) || !std::isfinite(dist)) bad_value(*k, "a distance in cells >= 0 (e.g. 0.1; 0: off)");
     // Glyph mode draws the surface's points: there is no mesh to simplify.
     if (s.glyphs() && dist > 0)
-      throw ConfigError(k->value.where, "in 'simplify': glyph mode has no mesh to simplify; add 'smoothsurface "
-                                        "ISO;' to draw the surface as a mesh");
+      throw ConfigError(k->value.where,
+                        "in 'simplify': glyph mode has no mesh to simplify; add 'smoothsurface "
+                        "ISO;' to draw the surface as a mesh");
     s.simplify = dist;
   }
   return s;
@@ -574,6 +478,7 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
   std::vector<const Key*> vistype_refs;       // per DensField, for the error if the id is undefined
   std::vector<const Key*> legend_refs;        // per DensField: its `legend` key, if any
   std::vector<const Key*> flag_vistype_refs;  // per CellField flag, in order
+  std::vector<const Key*> vectorfield_vistype_refs;
   int user_resources = 0;
   for (const Block& b : pov.blocks) {  // in order of definition: that order numbers them
     const std::string kind = canonical_name(b.name);
@@ -598,6 +503,11 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
     } else if (kind == "cellfield") {
       c.cellfields.push_back(
           cellfield(b, domain, static_cast<int>(c.cellfields.size()), flag_vistype_refs, c.warnings));
+    } else if (kind == "vectorfield") {
+      const Key* ref = nullptr;
+      c.vectorfields.push_back(
+          detail::vectorfield(b, domain, static_cast<int>(c.vectorfields.size()), ref, c.warnings));
+      vectorfield_vistype_refs.push_back(ref);
     }
   }
   // The free surface is the solver's top-level block (Listing 12), beside povray.
@@ -637,6 +547,8 @@ PovrayConfig load_povray(const ParameterFile& file, const Domain& domain) {
   for (const CellFieldSpec& cf : c.cellfields)
     for (const CellFlagSpec& f : cf.flags) check_vistype(f.povvistype, flag_vistype_refs[flag_ref++]);
   if (c.freesurface) check_vistype(c.freesurface->povvistype, freesurface_vistype_ref);
+  for (std::size_t i = 0; i < c.vectorfields.size(); ++i)
+    check_vistype(c.vectorfields[i].povvistype, vectorfield_vistype_refs[i]);
   return c;
 }
 
@@ -669,7 +581,8 @@ const Key* walberla_domain(const Block& b, std::array<int, 3>& cells) {
   const auto n = counts(*nb, "waLBerla's number of blocks <X,Y,Z>, positive whole counts");
   const auto c = counts(*per, "waLBerla's cells per block <X,Y,Z>, positive whole counts");
   for (int a = 0; a < 3; ++a) {
-    if (n[a] * c[a] >= 2147483647LL) bad_value(*per, "a domain (blocks times cellsPerBlock) below 2^31 cells");
+    if (n[a] * c[a] >= 2147483647LL)
+      bad_value(*per, "a domain (blocks times cellsPerBlock) below 2^31 cells");
     cells[a] = static_cast<int>(n[a] * c[a]);
   }
   return per;

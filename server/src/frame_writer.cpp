@@ -11,6 +11,7 @@
 #include "povstream/server/stages/densfield_stage.hpp"
 #include "povstream/server/stages/objects_stage.hpp"
 #include "povstream/server/stages/surface_stage.hpp"
+#include "povstream/server/stages/vectorfield_stage.hpp"
 
 namespace povstream::server {
 namespace {
@@ -35,6 +36,7 @@ std::vector<std::unique_ptr<Stage>> default_stages() {
   s.push_back(std::make_unique<stages::CellFieldStage>());
   s.push_back(std::make_unique<stages::ObjectsStage>());
   s.push_back(std::make_unique<stages::SurfaceStage>());
+  s.push_back(std::make_unique<stages::VectorFieldStage>());
   return s;
 }
 

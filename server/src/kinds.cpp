@@ -11,11 +11,13 @@ const Kind& densfield();
 const Kind& cellfield();
 const Kind& objects();
 const Kind& surface();
+const Kind& vectorfield();
 }  // namespace kinds_builtin
 
 const std::vector<Kind>& kinds() {
   static const std::vector<Kind> all = {kinds_builtin::densfield(), kinds_builtin::cellfield(),
-                                        kinds_builtin::objects(), kinds_builtin::surface()};
+                                        kinds_builtin::objects(), kinds_builtin::surface(),
+                                        kinds_builtin::vectorfield()};
   return all;
 }
 

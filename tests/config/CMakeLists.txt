@@ -13,6 +13,7 @@ add_executable(povstream_config_tests
   cellfield_test.cpp
   freesurface_test.cpp
   curve_keys_test.cpp
+  vectorfield_test.cpp
 )
 target_link_libraries(povstream_config_tests PRIVATE povstream::config GTest::gtest_main)
 target_compile_definitions(povstream_config_tests PRIVATE

@@ -21,19 +21,14 @@ A0 + 0.5 .. A1 - 0.5.
 """
 import argparse
 import os
-import subprocess
 import sys
+
+from pov_render import SCREEN_MACRO, png_to_ppm, ppm, run
 
 PROBE = """// Writes the legend's bar, the domain's corners and the DensField's value at each grid point, with its
 // place in the picture, as the overlay's camera basis has them.
 #include concat("Cam", str(povstream_probe_camera, 0, 0), ".pov")
-#macro Screen(P)
-   #local V = P - povstream_ov_C;
-   #local Depth = vdot(V, povstream_ov_D);
-   concat(str((vdot(V, povstream_ov_R) / Depth / povstream_ov_tw + 1) / 2, 0, 6), " ",
-          str((vdot(V, povstream_ov_U) / Depth / povstream_ov_th + 1) / 2, 0, 6))
-#end
-#macro Axis(A0, A1, I) (A0 + (A1 > A0) * (0.5 + I)) #end
+""" + SCREEN_MACRO + """#macro Axis(A0, A1, I) (A0 + (A1 > A0) * (0.5 + I)) #end
 #macro Count(A0, A1) max(1, A1 - A0) #end
 #fopen Out "probe.txt" write
 #local Rect = povstream_ov_bar_rect(0);
@@ -60,20 +55,6 @@ PROBE = """// Writes the legend's bar, the domain's corners and the DensField's 
 #end
 #fclose Out
 """
-
-
-def run(cmd, cwd, what):
-    r = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    if r.returncode != 0:
-        sys.exit(f"FAIL: {what}: {' '.join(cmd)}\n{r.stdout[-3000:]}")
-
-
-def ppm(path):
-    d = open(path, "rb").read()
-    parts = d.split(maxsplit=4)
-    w, h = int(parts[1]), int(parts[2])
-    px = parts[4]
-    return w, h, lambda c, r: tuple(px[3 * (r * w + c):3 * (r * w + c) + 3])
 
 
 def mean(at, c, r, k=1):
@@ -107,12 +88,14 @@ def main():
 
     ok = True
     for cam in a.camera:
-        for name, extra in (("on", []), ("off", ["Declare=povstream_legends=0", "Declare=povstream_stamp=0"])):
+        # Without the demos' streamlines, which lie on the canal's slice: the legend is about the DensField.
+        for name, extra in (("on", ["Declare=povstream_vectorfields=0"]),
+                            ("off", ["Declare=povstream_vectorfields=0", "Declare=povstream_legends=0",
+                                     "Declare=povstream_stamp=0"])):
             png = os.path.join(a.work, f"{name}{cam}.png")
             run(["povray", f"+W{w}", f"+H{h}", "+FN", "-D", f"Declare=timestep={a.frame}", *extra,
                  f"+ICam{cam}.pov", f"+O{png}"], a.out, f"povray on camera {cam} ({name})")
-            run(["ffmpeg", "-loglevel", "error", "-y", "-i", png, "-f", "image2", "-vcodec", "ppm",
-                 os.path.join(a.work, f"{name}{cam}.ppm")], a.work, "ffmpeg")
+            png_to_ppm(png, os.path.join(a.work, f"{name}{cam}.ppm"), a.work)
         run(["povray", f"+W{w}", f"+H{h}", "-F", "-D", "-GA", f"Declare=timestep={a.frame}",
              f"Declare=povstream_probe_camera={cam}", *decl, "+Iprobe.pov"], a.out, f"the probe on camera {cam}")
         os.replace(os.path.join(a.out, "probe.txt"), os.path.join(a.work, f"probe{cam}.txt"))

@@ -89,3 +89,8 @@ gtest_discover_tests(server_fuzz_findings_test DISCOVERY_TIMEOUT 30)
 add_executable(security_test security_test.cpp)
 target_link_libraries(security_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
 gtest_discover_tests(security_test DISCOVERY_TIMEOUT 30)
+# The VectorField stage: one lattice from every rank, streamlines and glyphs as the real POV-Ray sees them.
+add_executable(vectorfield_stage_test wire_client.cpp vectorfield_stage_test.cpp)
+target_link_libraries(vectorfield_stage_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
+target_compile_definitions(vectorfield_stage_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
+gtest_discover_tests(vectorfield_stage_test DISCOVERY_TIMEOUT 30)

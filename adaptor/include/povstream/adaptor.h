@@ -66,7 +66,7 @@ typedef struct povstream_patch {
   int ghost;
   const void* data;
   povstream_value_type type;
-  int components; /* 1 (scalar) or 3 (vector: shipped as its Euclidean norm) */
+  int components; /* 1 (scalar) or 3 (vector: a DensField ships its Euclidean norm, a VectorField all 3) */
   int64_t stride_x, stride_y, stride_z, stride_c;
 } povstream_patch;
 

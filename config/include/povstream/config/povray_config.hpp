@@ -92,6 +92,49 @@ struct CellFieldSpec {
   SourceLocation where;
 };
 
+// A `VectorField { field F; x ..; y ..; z ..; stride S; range a..b; glyphs { } streamlines { } }`
+// (povstream's, not the report's; docs/SCENE.md, "Vector fields"): a solver vector field of 3 components
+// shown as glyphs (a cone per sample along the vector, sized and coloured by its magnitude) and/or
+// streamlines integrated on the server from seed points. The ranks ship the box's cells lo, lo + stride,
+// lo + 2 stride, ... along each axis (the sample lattice), 3 components each.
+struct VectorFieldSpec {
+  int id = 0;  // order of definition, as DensFields
+  std::string field;
+  CellBox box;
+  std::array<bool, 3> whole_axis{false, false, false};
+  int stride = 1;  // cells between samples, >= 1
+  // The speeds |v| the colour map spans (and glyphs are sized by): `range fmin..fmax`.
+  double range_lo = 0.0, range_hi = 1.0;
+  std::optional<int> povvistype;  // a PovVisType for glyphs and lines; none: the colour map by |v|
+
+  struct Glyphs {
+    double scale = 0;   // a glyph's length per unit of |v|, cells; 0: stride / fmax
+    double radius = 0;  // the cone's base radius, cells; 0: stride / 4
+  };
+  std::optional<Glyphs> glyphs;
+
+  enum class Direction { Forward, Backward, Both };
+  struct Streamlines {
+    std::vector<Vec3> seeds;  // lattice coordinates (cell i covers [i-1, i]), from line/plane/point blocks
+    double step = 0.5;        // arc length of one RK4 step, cells
+    double length = 0;        // of each direction, cells; 0: the box's diagonal times 2
+    double radius = 0.3;      // the tube's radius, cells
+    double stop = 0;          // stagnation: a line ends where |v| <= stop; 0: fmax / 1000
+    Direction direction = Direction::Both;
+  };
+  std::optional<Streamlines> streamlines;
+
+  SourceLocation where;
+  // Samples along each axis: (box.hi - box.lo) / stride + 1.
+  std::array<int, 3> samples() const;
+  // The sample lattice as a box of 1-based sample indices, <1,1,1> to samples(): what payloads are placed in.
+  CellBox sample_box() const;
+  // The 1-based global cell of sample s (1-based) along `axis`.
+  int cell_of_sample(int axis, int s) const { return box.lo[axis] + (s - 1) * stride; }
+  // The samples whose cells lie in `cells` (a rank's block), as a box of sample indices (may be empty).
+  CellBox samples_in(const CellBox& cells) const;
+};
+
 // The built-in flag names: what a `value NAME` selects in a flag field whose flags the solver did not name
 // (docs/SCENE.md).
 struct FlagName {
@@ -213,6 +256,7 @@ struct PovrayConfig {
   std::array<int, 3> domain{0, 0, 0};  // the domain's cells it was typed against (0: unknown)
   std::vector<DensFieldSpec> densfields;
   std::vector<CellFieldSpec> cellfields;
+  std::vector<VectorFieldSpec> vectorfields;
   std::optional<FreeSurfaceSpec> freesurface;  // the top-level freesurface block, if there is one
   std::map<int, VisType> vistypes;
   std::vector<Camera> cameras;

@@ -15,7 +15,7 @@ namespace povstream::server {
 
 // What a payload is (the wire's PayloadKind). Each kind has one entry (server/src/kind.hpp, listed in
 // kinds.cpp) and one stage that writes it (stage.hpp).
-enum class PayloadKind { DensField = 1, CellField = 2, Objects = 3, Surface = 4 };
+enum class PayloadKind { DensField = 1, CellField = 2, Objects = 3, Surface = 4, VectorField = 5 };
 const char* kind_name(PayloadKind k);  // its entry's name: "DensField"
 
 // The value types of the wire. Which ones a kind accepts is its stage's decision.
