@@ -109,6 +109,23 @@ std::string densfield_section(const config::PovrayConfig& cfg, const config::Den
 std::string densfields_section(const config::PovrayConfig& cfg) {
   if (cfg.densfields.empty()) return "";
   std::string t = kBanner;
+  t += "// DensFields (Sec. 5): densfield<id>(x,y,z) is the density 0..1 of DensField <id>, and\n";
+  t += "// FIELD_<NAME><id>(x,y,z) = fmin + densfield<id>(x,y,z)*(fmax-fmin) the original value.\n";
+  t += "// densfield<id>_interpolation (0 none, 1 trilinear, 2 tricubic) defaults to the DensField's\n";
+  t += "// `interpolation`, which the df3s are written for; declare it before including this file to lower "
+       "it.\n";
+  t += "// Either way each cell's value sits at its centre. The data layout of this output is `";
+  t += cfg.layout == config::Layout::Patches ? "patches" : "seamless";
+  t += "`:\n";
+  t += "//   seamless (default): one df3 per DensField and frame, stitched from all ranks,\n";
+  t += "//     dat/DensField<id>_<frame>.df3; dat/DensField<id>.inc defines densfunction<id>(x,y,z).\n";
+  t += "//     Interpolation is smooth across the whole DensField.\n";
+  t += "//   patches (the report's): one df3 per rank, patch and frame,\n";
+  t += "//     dat/<pid>/DensField<id>Patch<n>_<frame>.df3; dat/DensField<id>_<frame>.inc defines the "
+       "frame's\n";
+  t +=
+      "//     densfunction<id>process<pid>(x,y,z), the sum over that rank's patches, and densfunction<id>,\n";
+  t += "//     the sum over the ranks. POV-Ray interpolates per df3, not across patch borders.\n";
   for (const auto& df : cfg.densfields) {
     t += "\n";
     t += densfield_section(cfg, df);
@@ -134,24 +151,8 @@ std::string compose_globals_inc(const config::PovrayConfig& cfg, const std::vect
   t += "//   povray Declare=povstream_photons=0 renders without them (povstream render --photons off).\n";
   t += "// Coordinates: waLBerla <x,y,z> is POV-Ray <x,z,y>; lattice cell i covers [i-1, i].\n";
   t += "//\n";
-  t += "// DensFields (Sec. 5): densfield<id>(x,y,z) is the density 0..1 of DensField <id>, and\n";
-  t += "// FIELD_<NAME><id>(x,y,z) = fmin + densfield<id>(x,y,z)*(fmax-fmin) the original value.\n";
-  t += "// densfield<id>_interpolation (0 none, 1 trilinear, 2 tricubic) defaults to the DensField's\n";
-  t += "// `interpolation`, which the df3s are written for; declare it before including this file to lower "
-       "it.\n";
-  t += "// Either way each cell's value sits at its centre. The data layout of this output is `";
-  t += cfg.layout == config::Layout::Patches ? "patches" : "seamless";
-  t += "`:\n";
-  t += "//   seamless (default): one df3 per DensField and frame, stitched from all ranks,\n";
-  t += "//     dat/DensField<id>_<frame>.df3; dat/DensField<id>.inc defines densfunction<id>(x,y,z).\n";
-  t += "//     Interpolation is smooth across the whole DensField.\n";
-  t += "//   patches (the report's): one df3 per rank, patch and frame,\n";
-  t += "//     dat/<pid>/DensField<id>Patch<n>_<frame>.df3; dat/DensField<id>_<frame>.inc defines the "
-       "frame's\n";
-  t +=
-      "//     densfunction<id>process<pid>(x,y,z), the sum over that rank's patches, and densfunction<id>,\n";
-  t += "//     the sum over the ranks. POV-Ray interpolates per df3, not across patch borders.\n";
-  t += "// Resources are included before the DensFields, those marked `append;` at the end.\n";
+  t += "// Resources are included before the sections of the kinds of data, those marked `append;` at the "
+       "end.\n";
   t += "\n";
   t += "#ifndef (timestep)\n";
   t += "   #declare timestep = frame_number;\n";
