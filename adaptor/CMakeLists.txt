@@ -33,6 +33,13 @@ target_link_libraries(povstream_adaptor
 # a field's df3 does not depend on the CPU of the rank that shipped it.
 target_compile_options(povstream_adaptor PRIVATE -O3 -fno-math-errno -ffp-contract=off)
 
+# The adaptor's internal headers (src/), exported deliberately for the tests that test its parts through
+# them (extraction, the sender, delivery, the surface band encoder; they link povstream::adaptor beside
+# it). Not part of the API: for tests/ only, never installed.
+add_library(povstream_adaptor_internal INTERFACE)
+add_library(povstream::adaptor_internal ALIAS povstream_adaptor_internal)
+target_include_directories(povstream_adaptor_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
 if(CMAKE_Fortran_COMPILER_LOADED)
   add_subdirectory(fortran)  # module povstream over the C API -> povstream::adaptor_fortran
 endif()

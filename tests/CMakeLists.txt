@@ -15,6 +15,9 @@ function(povstream_add_mpi_test name ranks)
     PROCESSORS ${ranks})
 endfunction()
 
+# The test-support library (povstream::test_support) first: the folders below link it.
+add_subdirectory(support)
+
 foreach(sub config proto scene mesh adaptor server solver-mini e2e install slurm fuzz clients bench gallery)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})

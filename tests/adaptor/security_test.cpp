@@ -7,37 +7,22 @@
 
 #include <atomic>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <thread>
 
 #include "povstream/adaptor.hpp"
 #include "povstream/adaptor/comm.hpp"
 #include "povstream/config/curve_keys.hpp"
 #include "povstream/server/server.hpp"
+#include "povstream/test/temp_dir.hpp"
 
 namespace {
 
-namespace fs = std::filesystem;
 using namespace std::chrono;
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/povstream-adaptor-security-XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name, const std::string& content) const {
-    const std::string p = path_ + "/" + name;
-    std::ofstream(p) << content;
-    ::chmod(p.c_str(), 0600);
-    return p;
-  }
+using povstream::test::TempDir;
 
- private:
-  std::string path_;
-};
+// Key files as users must keep them: readable by their owner only.
+constexpr mode_t kOwnerOnly = 0600;
 
 struct Keys {
   std::string pub, sec;
@@ -69,7 +54,7 @@ std::string prm(const std::string& keys) {
 std::unique_ptr<povstream::Adaptor> open(const TempDir& dir, const std::string& keys,
                                          const std::string& endpoint) {
   povstream::AdaptorOptions o;
-  o.parameter_file = dir.file("run.prm", prm(keys));
+  o.parameter_file = dir.file("run.prm", prm(keys), kOwnerOnly);
   o.domain = {8, 6, 4};
   o.endpoint = endpoint;
   return povstream::Adaptor::open(o, std::make_unique<povstream::adaptor::SerialComm>());
@@ -88,8 +73,8 @@ TEST(AdaptorSecurity, AMisconfiguredKeyIsAClearOpenError) {
   const CleanEnv env;
   const TempDir dir;
   const Keys server, client;
-  dir.file("client.key", client.key_file());
-  dir.file("client.pub", povstream::config::public_file_text(client.pub, "client.key"));
+  dir.file("client.key", client.key_file(), kOwnerOnly);
+  dir.file("client.pub", povstream::config::public_file_text(client.pub, "client.key"), kOwnerOnly);
   const std::string server_key = "  server_key \"" + server.pub + "\";\n";
   EXPECT_NE(
       open_error(dir, server_key).find("run.prm:4:14: server_key is given but not this client's key file"),
@@ -144,8 +129,8 @@ TEST(AdaptorSecurity, AnAllowedRankStreamsAndARefusedOneIsToldAtClose) {
   const TempDir dir;
   const Keys server, allowed, stranger;
   CurveServer s(server, {allowed.pub});
-  dir.file("allowed.key", allowed.key_file());
-  dir.file("stranger.key", stranger.key_file());
+  dir.file("allowed.key", allowed.key_file(), kOwnerOnly);
+  dir.file("stranger.key", stranger.key_file(), kOwnerOnly);
   const std::string keys = "  server_key \"" + server.pub + "\";\n  client_key allowed.key;\n";
   {
     auto a = open(dir, keys, s.endpoint());
@@ -157,7 +142,7 @@ TEST(AdaptorSecurity, AnAllowedRankStreamsAndARefusedOneIsToldAtClose) {
     a->close();
     EXPECT_EQ(a->stats().frames_delivered, 3u);
   }
-  setenv("POVSTREAM_CLIENT_KEY", (dir.file("stranger2.key", stranger.key_file())).c_str(), 1);
+  setenv("POVSTREAM_CLIENT_KEY", dir.file("stranger2.key", stranger.key_file(), kOwnerOnly).c_str(), 1);
   testing::internal::CaptureStderr();
   {
     auto a = open(dir, keys, s.endpoint());

@@ -4,103 +4,27 @@
 #include "surface.hpp"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
-#include <mutex>
-#include <thread>
-#include <zmq.hpp>
-#include <zmq_addon.hpp>
 
 #include "povstream.pb.h"
 #include "povstream/adaptor.hpp"
+#include "povstream/test/fake_server.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
-namespace fs = std::filesystem;
 namespace wire = povstream::wire;
 
 namespace {
 
 constexpr int NX = 16, NY = 12, NZ = 10;
 
-// A ROUTER on loopback that records every message and answers Hello and Bye as the server does.
-class Router {
- public:
-  Router() : router_(ctx_, zmq::socket_type::router) {
-    router_.set(zmq::sockopt::linger, 0);
-    router_.bind("tcp://127.0.0.1:*");
-    endpoint_ = router_.get(zmq::sockopt::last_endpoint);
-    thread_ = std::thread([this] { loop(); });
-  }
-  ~Router() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& endpoint() const { return endpoint_; }
-  std::vector<std::vector<std::string>> messages() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return messages_;
-  }
-
- private:
-  void loop() {
-    std::uint64_t frames = 0;
-    while (!stop_) {
-      zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
-      zmq::poll(&item, 1, std::chrono::milliseconds(50));
-      std::vector<zmq::message_t> parts;
-      if (!zmq::recv_multipart(router_, std::back_inserter(parts), zmq::recv_flags::dontwait)) continue;
-      std::vector<std::string> m;
-      for (std::size_t i = 1; i < parts.size(); ++i) m.push_back(parts[i].to_string());
-      wire::Header h;
-      if (m.empty() || !h.ParseFromString(m[0])) continue;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        messages_.push_back(m);
-      }
-      if (h.has_end_of_frame() && !h.end_of_frame().dropped()) ++frames;
-      if (h.has_hello() || h.has_bye()) {
-        wire::Header ack;
-        ack.set_version(wire::VERSION_CURRENT);
-        ack.set_run_id(h.run_id());
-        ack.set_rank(h.rank());
-        ack.mutable_ack()->set_frames_received(frames);
-        ack.mutable_ack()->set_bye(h.has_bye());
-        router_.send(zmq::buffer(parts[0].to_string()), zmq::send_flags::sndmore);
-        router_.send(zmq::buffer(ack.SerializeAsString()));
-      }
-    }
-  }
-  zmq::context_t ctx_{1};
-  zmq::socket_t router_;
-  std::string endpoint_;
-  std::atomic<bool> stop_{false};
-  mutable std::mutex mutex_;
-  std::vector<std::vector<std::string>> messages_;
-  std::thread thread_;
-};
-
-class TempDir {
- public:
-  TempDir() : path_(fs::temp_directory_path() / ("povstream-surface-" + std::to_string(getpid()))) {
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name) << text;
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
-};
+using povstream::test::FakeServer;  // records every message, answers Hello and Bye as the server does
+using povstream::test::TempDir;
 
 const char* kPrm = R"(
 povray {
@@ -223,7 +147,7 @@ std::vector<T> rebuild(const std::vector<Part>& parts, std::vector<float>* norma
 
 template <class T>
 void band_is_exact_where_read(int blocks) {
-  Router server;
+  FakeServer server;
   TempDir dir;
   auto a = open(dir, server.endpoint());
   Fill<T> f;
@@ -275,7 +199,7 @@ TEST(AdaptorSurface, FourBlocksOfDoublesToo) {
 }
 
 TEST(AdaptorSurface, NormalsTravelAtTheCornersOfCrossingCubes) {
-  Router server;
+  FakeServer server;
   TempDir dir;
   auto a = open(dir, server.endpoint());
   Fill<double> f;
@@ -311,7 +235,7 @@ TEST(AdaptorSurface, NormalsTravelAtTheCornersOfCrossingCubes) {
 }
 
 TEST(AdaptorSurface, RefusesBadCallsWithClearErrors) {
-  Router server;
+  FakeServer server;
   TempDir dir;
   auto a = open(dir, server.endpoint());
   Fill<float> f;
