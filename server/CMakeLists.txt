@@ -33,6 +33,13 @@ target_link_libraries(povstream_server
 # The Ack's server name ("povstream serve 0.1.0 (protocol 3)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
 
+# The server's internal headers (src/: ingest, decode, the router, the render backends, ...), exported
+# deliberately for the tests that test those parts through them (they link povstream::server beside it).
+# For tests/ only, never installed; the fuzz tree does not build this folder and names src/ itself.
+add_library(povstream_server_internal INTERFACE)
+add_library(povstream::server_internal ALIAS povstream_server_internal)
+target_include_directories(povstream_server_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
 add_executable(povstream
   cli/main.cpp
   cli/options.cpp

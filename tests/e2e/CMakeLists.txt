@@ -38,7 +38,7 @@ endforeach()
 # directory (a hand-made rank with a chosen run id, tests/server/wire_client.hpp; and lbm-mini mid-run).
 add_executable(povstream_wire_rank restart/wire_rank.cpp ${PROJECT_SOURCE_DIR}/tests/server/wire_client.cpp)
 target_include_directories(povstream_wire_rank PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
-target_link_libraries(povstream_wire_rank PRIVATE povstream::proto povstream::config cppzmq)
+target_link_libraries(povstream_wire_rank PRIVATE povstream::proto povstream::config cppzmq povstream::test_support)
 add_test(NAME e2e.serve_kill9_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve_kill9_resume.sh $<TARGET_FILE_DIR:povstream>
                  $<TARGET_FILE:povstream_wire_rank>)

@@ -19,7 +19,8 @@ add_executable(povstream_scene_tests
   legend_test.cpp
   area_lights_test.cpp
 )
-target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config GTest::gtest_main)
+target_link_libraries(povstream_scene_tests PRIVATE povstream::scene povstream::config povstream::test_support
+                                                    GTest::gtest_main)
 target_compile_definitions(povstream_scene_tests PRIVATE
   POVSTREAM_SCENE_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   POVSTREAM_DEMO_CASES="${PROJECT_SOURCE_DIR}/solver-mini/cases"

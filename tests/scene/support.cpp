@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -37,25 +36,6 @@ std::string seed_listings_missing() {
 
 std::string seed_listing(const std::string& name) {
   return read_bytes(shared_dir() + "/seed/listings/" + name);
-}
-
-TempDir::TempDir() {
-  std::random_device rd;
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const fs::path p = fs::temp_directory_path() / ("povstream-scene-" + std::to_string(rd()));
-    std::error_code ec;
-    if (fs::create_directory(p, ec)) {
-      path_ = p.string();
-      return;
-    }
-  }
-  throw std::runtime_error("cannot create a temporary directory");
-}
-
-TempDir::~TempDir() {
-  if (std::getenv("POVSTREAM_KEEP_TMP")) return;
-  std::error_code ec;
-  fs::remove_all(path_, ec);
 }
 
 std::string read_bytes(const std::string& path) {

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "povstream/test/temp_dir.hpp"
+
 namespace povstream::scene::test {
 
 // The tests' own fixtures, in tests/scene/fixtures (always there).
@@ -17,19 +19,8 @@ std::string seed_listings_missing();                // "" if the listings are th
 std::string seed_listing(const std::string& name);  // text of shared/seed/listings/<name>
 
 // A fresh directory under the system temp dir, removed with its contents at destruction
-// (kept if POVSTREAM_KEEP_TMP is set, for inspection).
-class TempDir {
- public:
-  TempDir();
-  ~TempDir();
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::string& path() const { return path_; }
-  std::string operator/(const std::string& relative) const { return path_ + "/" + relative; }
-
- private:
-  std::string path_;
-};
+// (kept if POVSTREAM_KEEP_TMP is set, for inspection): the test-support library's.
+using povstream::test::TempDir;
 
 std::string read_bytes(const std::string& path);
 void write_bytes(const std::string& path, const std::string& bytes);  // creates parent directories

@@ -8,6 +8,7 @@
 
 #include "ingest.hpp"
 #include "povstream.pb.h"
+#include "povstream/test/wire_messages.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
 namespace wire = povstream::wire;
@@ -35,13 +36,7 @@ class Harness {
           delivered.push_back(std::move(f));
         });
   }
-  wire::Header header(std::uint32_t rank) const {
-    wire::Header h;
-    h.set_version(wire::VERSION_CURRENT);
-    h.set_run_id(kRun);
-    h.set_rank(rank);
-    return h;
-  }
+  wire::Header header(std::uint32_t rank) const { return povstream::test::header_of_run(kRun, rank); }
   void handle(const wire::Header& h, const std::string* bulk = nullptr) {
     std::vector<zmq::message_t> parts;
     parts.emplace_back(std::string("id"));

@@ -16,11 +16,16 @@
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/cellfield.hpp"
 #include "povstream/scene/scene_writer.hpp"
+#include "povstream/test/files.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
 namespace fs = std::filesystem;
 
 namespace povstream::server {
+using povstream::test::slurp;
+using povstream::test::TempDir;
+
 namespace {
 
 config::CellBox cbox(std::array<int, 3> lo, std::array<int, 3> hi) {
@@ -31,15 +36,6 @@ config::CellBox cbox(std::array<int, 3> lo, std::array<int, 3> hi) {
 }
 
 const config::CellBox kBox = cbox({1, 1, 1}, {20, 16, 8});
-
-struct TmpDir {
-  fs::path path;
-  TmpDir() {
-    char t[] = "/tmp/povstream_cellstage_XXXXXX";
-    path = mkdtemp(t);
-  }
-  ~TmpDir() { fs::remove_all(path); }
-};
 
 RunConfig run_config(config::Layout layout) {
   RunConfig run;
@@ -120,22 +116,15 @@ CompleteFrame frame_of(int frame) {
   return f;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(CellFieldStage, StitchesTheRanksMasksAndMergesAcrossTheirBorder) {
-  TmpDir dir;
+  TempDir dir;
   const RunConfig run = run_config(config::Layout::Seamless);
   const stages::CellFieldStage stage;
   WrittenFrame w;
-  stage.write(run, frame_of(1), dir.path.string(), w);
+  stage.write(run, frame_of(1), dir.path().string(), w);
   EXPECT_TRUE(w.problems.empty()) << w.problems.front();
   ASSERT_EQ(w.files, std::vector<std::string>{"dat/CellField0_1.inc"});
-  const std::string inc = slurp(dir.path / "dat/CellField0_1.inc");
+  const std::string inc = slurp(dir.path() / "dat/CellField0_1.inc");
   // The block x 5..15 straddles both ranks and is one box: <4,0,3> to <15,5,9> in POV-Ray <x,z,y>.
   EXPECT_NE(inc.find("object {\nbox{<4,0,3>,<15,5,9>}"), std::string::npos) << inc;
   // The same text as the builder gives for the whole mask at once.
@@ -150,7 +139,7 @@ TEST(CellFieldStage, StitchesTheRanksMasksAndMergesAcrossTheirBorder) {
 }
 
 TEST(CellFieldStage, RefusesWhatDoesNotFitWithAReason) {
-  TmpDir dir;
+  TempDir dir;
   const RunConfig run = run_config(config::Layout::Seamless);
   const std::vector<std::uint8_t> m(std::size_t(kRank0.cells()), 1);
   CompleteFrame f;
@@ -167,7 +156,7 @@ TEST(CellFieldStage, RefusesWhatDoesNotFitWithAReason) {
   std::memset(bad.bulk->data(), 0xff, 3);
   v.push_back(bad);
   WrittenFrame w;
-  stages::CellFieldStage().write(run, f, dir.path.string(), w);
+  stages::CellFieldStage().write(run, f, dir.path().string(), w);
   ASSERT_EQ(w.problems.size(), 5u + 2u);  // five refused, and neither flag fully arrived
   EXPECT_NE(w.problems[0].find("CellField 3, the configuration has 1"), std::string::npos) << w.problems[0];
   EXPECT_NE(w.problems[1].find("flag 2, CellField 0 has 2 flags"), std::string::npos) << w.problems[1];
@@ -176,25 +165,25 @@ TEST(CellFieldStage, RefusesWhatDoesNotFitWithAReason) {
   EXPECT_NE(w.problems[4].find("rank 1 sent CellField 0 flag 1 patch"), std::string::npos) << w.problems[4];
   EXPECT_NE(w.problems[5].find("0 of 2560 cells arrived"), std::string::npos) << w.problems[5];
   // The frame's include exists anyway (Globals.inc includes it): without cells.
-  const std::string inc = slurp(dir.path / "dat/CellField0_5.inc");
+  const std::string inc = slurp(dir.path() / "dat/CellField0_5.inc");
   EXPECT_EQ(inc.find("box{"), std::string::npos) << inc;
 }
 
 TEST(CellFieldStage, PatchesLayoutWritesOneIncludePerRank) {
-  TmpDir dir;
+  TempDir dir;
   const RunConfig run = run_config(config::Layout::Patches);
   WrittenFrame w;
-  stages::CellFieldStage().write(run, frame_of(1), dir.path.string(), w);
+  stages::CellFieldStage().write(run, frame_of(1), dir.path().string(), w);
   EXPECT_TRUE(w.problems.empty());
   const std::vector<std::string> expect{"dat/0/CellField0_1.inc", "dat/1/CellField0_1.inc",
                                         "dat/CellField0_1.inc"};
   EXPECT_EQ(w.files, expect);
-  const std::string top = slurp(dir.path / "dat/CellField0_1.inc");
+  const std::string top = slurp(dir.path() / "dat/CellField0_1.inc");
   EXPECT_NE(top.find("#include \"dat/0/CellField0_1.inc\""), std::string::npos) << top;
   EXPECT_NE(top.find("#include \"dat/1/CellField0_1.inc\""), std::string::npos) << top;
   // Each rank's boxes stop at its border (x 5..10 in rank 0, 11..15 in rank 1).
-  EXPECT_NE(slurp(dir.path / "dat/0/CellField0_1.inc").find("box{<4,0,3>,<10,5,9>}"), std::string::npos);
-  EXPECT_NE(slurp(dir.path / "dat/1/CellField0_1.inc").find("box{<10,0,3>,<15,5,9>}"), std::string::npos);
+  EXPECT_NE(slurp(dir.path() / "dat/0/CellField0_1.inc").find("box{<4,0,3>,<10,5,9>}"), std::string::npos);
+  EXPECT_NE(slurp(dir.path() / "dat/1/CellField0_1.inc").find("box{<10,0,3>,<15,5,9>}"), std::string::npos);
 }
 
 struct Picture {
@@ -222,19 +211,19 @@ Picture render(const fs::path& dir, int timestep) {
 // was written, and frame 2 (one more block) is another picture.
 TEST(CellFieldStage, AnOldFrameRendersWithItsOwnCellsAfterANewerOne) {
   for (auto layout : {config::Layout::Seamless, config::Layout::Patches}) {
-    TmpDir dir;
+    TempDir dir;
     const RunConfig run = run_config(layout);
     const stages::CellFieldStage stage;
-    scene::write_text_atomic(dir.path.string(), "Globals.inc",
+    scene::write_text_atomic(dir.path().string(), "Globals.inc",
                              scene::compose_globals_inc(run.povray, {stage.globals_section(run)}));
-    scene::write_text_atomic(dir.path.string(), "Cam0.pov",
+    scene::write_text_atomic(dir.path().string(), "Cam0.pov",
                              scene::camera_pov(run.povray, run.povray.cameras[0]));
     WrittenFrame w1, w2;
-    stage.write(run, frame_of(1), dir.path.string(), w1);
-    const Picture before = render(dir.path, 1);
+    stage.write(run, frame_of(1), dir.path().string(), w1);
+    const Picture before = render(dir.path(), 1);
     ASSERT_EQ(before.exit_code, 0) << before.log;
-    stage.write(run, frame_of(2), dir.path.string(), w2);
-    const Picture again = render(dir.path, 1), newer = render(dir.path, 2);
+    stage.write(run, frame_of(2), dir.path().string(), w2);
+    const Picture again = render(dir.path(), 1), newer = render(dir.path(), 2);
     ASSERT_EQ(again.exit_code, 0) << again.log;
     ASSERT_EQ(newer.exit_code, 0) << newer.log;
     ASSERT_EQ(before.ppm.size(), 120u * 90u * 3u);
@@ -242,7 +231,7 @@ TEST(CellFieldStage, AnOldFrameRendersWithItsOwnCellsAfterANewerOne) {
     EXPECT_TRUE(before.ppm == again.ppm) << "frame 1 changed after frame 2 was written";
     EXPECT_FALSE(before.ppm == newer.ppm) << "frame 2 looks like frame 1";
     // A frame that was never written stops POV-Ray with a message naming the file.
-    const Picture missing = render(dir.path, 7);
+    const Picture missing = render(dir.path(), 7);
     EXPECT_NE(missing.exit_code, 0);
     EXPECT_NE(missing.log.find("CellField 0: frame 7 is not available"), std::string::npos) << missing.log;
   }

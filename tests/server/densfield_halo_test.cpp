@@ -10,10 +10,12 @@
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/run.hpp"
 #include "povstream/server/stages/densfield_stage.hpp"
+#include "povstream/test/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using povstream::config::CellBox;
 using namespace povstream::server;
+using povstream::test::TempDir;
 
 namespace {
 
@@ -63,12 +65,6 @@ void expect_halo(const povstream::scene::Df3& d, const CellBox& cells, int h) {
       }
 }
 
-struct Out {
-  fs::path dir = fs::temp_directory_path() / ("povstream-halo-" + std::to_string(getpid()));
-  Out() { fs::remove_all(dir); }
-  ~Out() { fs::remove_all(dir); }
-};
-
 // Two ranks split in x at 2|3, as the adaptor ships them: each block's part of the grown box.
 CompleteFrame two_ranks(const RunConfig& r) {
   CompleteFrame f;
@@ -80,38 +76,38 @@ CompleteFrame two_ranks(const RunConfig& r) {
 
 TEST(DensFieldHalo, SeamlessVolumeRepeatsTheBoundaryCellBeyondTheWalls) {
   for (int h : {1, 2}) {
-    Out out;
+    TempDir out;
     const auto r = run("seamless", h);
     WrittenFrame w;
-    stages::DensFieldStage().write(*r, two_ranks(*r), out.dir.string(), w);
+    stages::DensFieldStage().write(*r, two_ranks(*r), out.path().string(), w);
     EXPECT_TRUE(w.problems.empty()) << w.problems[0];
-    const auto d = povstream::scene::read_df3((out.dir / "dat/DensField0_0.df3").string());
+    const auto d = povstream::scene::read_df3((out.path() / "dat/DensField0_0.df3").string());
     expect_halo(d, CellBox{{1, 1, 1}, kDomain}, h);
   }
 }
 
 TEST(DensFieldHalo, EveryPatchGetsItsNeighboursCells) {
   for (int h : {1, 2}) {
-    Out out;
+    TempDir out;
     const auto r = run("patches", h);
     WrittenFrame w;
-    stages::DensFieldStage().write(*r, two_ranks(*r), out.dir.string(), w);
+    stages::DensFieldStage().write(*r, two_ranks(*r), out.path().string(), w);
     EXPECT_TRUE(w.problems.empty()) << w.problems[0];
-    expect_halo(povstream::scene::read_df3((out.dir / "dat/0/DensField0Patch0_0.df3").string()),
+    expect_halo(povstream::scene::read_df3((out.path() / "dat/0/DensField0Patch0_0.df3").string()),
                 CellBox{{1, 1, 1}, {2, 3, 2}}, h);
-    expect_halo(povstream::scene::read_df3((out.dir / "dat/1/DensField0Patch0_0.df3").string()),
+    expect_halo(povstream::scene::read_df3((out.path() / "dat/1/DensField0Patch0_0.df3").string()),
                 CellBox{{3, 1, 1}, {4, 3, 2}}, h);
   }
 }
 
 TEST(DensFieldHalo, PayloadsBeyondTheShippedCellsAreRefused) {
-  Out out;
+  TempDir out;
   const auto r = run("seamless", 1);
   CompleteFrame f;
   const CellBox inside{{1, 1, 1}, {3, 3, 2}};  // accepted
   f.payloads[PayloadKind::DensField] = {payload(0, 0, inside), payload(1, 0, CellBox{{0, 1, 1}, {1, 1, 1}})};
   WrittenFrame w;
-  stages::DensFieldStage().write(*r, f, out.dir.string(), w);
+  stages::DensFieldStage().write(*r, f, out.path().string(), w);
   ASSERT_EQ(w.problems.size(), 2u);  // the refused payload, and the cells that did not arrive
   EXPECT_EQ(
       w.problems[0],

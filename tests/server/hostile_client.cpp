@@ -28,6 +28,7 @@
 #include <zmq.hpp>
 
 #include "povstream.pb.h"
+#include "povstream/test/wire_messages.hpp"
 #include "povstream/wire/cell_mask.hpp"
 #include "povstream/wire/object_record.hpp"
 
@@ -54,19 +55,8 @@ povray {
 freesurface { smoothsurface 0.5; }
 )";
 
-using Record = std::array<double, rec::kDoubles>;
-
-Record sphere(std::uint64_t id, double x, double y, double z) {
-  Record r{};
-  rec::put_id(r.data(), id);
-  r[rec::kShape] = rec::kShapeSphere;
-  r[rec::kVisType] = 1;
-  r[rec::kSize] = 1;
-  r[rec::kPosition] = x, r[rec::kPosition + 1] = y, r[rec::kPosition + 2] = z;
-  r[rec::kRotation] = 1;
-  r[rec::kForce] = 1;
-  return r;
-}
+using Record = povstream::test::ObjectRecord;
+constexpr auto sphere = povstream::test::sphere_record;
 
 template <class T>
 std::string bytes_of(const std::vector<T>& v) {
@@ -82,11 +72,7 @@ class Client {
   }
 
   wire::Header header(std::uint32_t rank = 0, std::uint64_t run = 0) const {
-    wire::Header h;
-    h.set_version(wire::VERSION_CURRENT);
-    h.set_run_id(run ? run : run_);
-    h.set_rank(rank);
-    return h;
+    return povstream::test::header_of_run(run ? run : run_, rank);
   }
 
   // One malformed input of class `what` (counted), or a valid message (what = nullptr).
@@ -115,9 +101,7 @@ class Client {
     return h;
   }
   static void box(wire::Header& h, std::array<int, 3> lo, std::array<int, 3> hi) {
-    auto* b = h.mutable_payload()->mutable_box();
-    b->set_xlo(lo[0]), b->set_ylo(lo[1]), b->set_zlo(lo[2]);
-    b->set_xhi(hi[0]), b->set_yhi(hi[1]), b->set_zhi(hi[2]);
+    povstream::test::set_box(*h.mutable_payload(), lo, hi);
   }
   static void mask(wire::Header& h, const std::vector<std::uint8_t>& m, std::string* bulk) {
     std::vector<std::uint8_t> enc;

@@ -24,6 +24,8 @@
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/frame_assembler.hpp"
 #include "povstream/server/frame_writer.hpp"
+#include "povstream/test/temp_dir.hpp"
+#include "povstream/test/wire_messages.hpp"
 #include "povstream/wire/cell_mask.hpp"
 #include "povstream/wire/object_record.hpp"
 
@@ -32,6 +34,8 @@ namespace wire = povstream::wire;
 namespace rec = povstream::wire::object_record;
 namespace config = povstream::config;
 using namespace povstream::server;
+
+using povstream::test::TempDir;
 
 namespace {
 
@@ -68,10 +72,7 @@ void expect_refused(const std::vector<Case>& cases) {
 }
 
 wire::Header hello(std::uint32_t rank, std::uint32_t size, const std::string& host = "node1") {
-  wire::Header h;
-  h.set_version(wire::VERSION_CURRENT);
-  h.set_run_id(5);
-  h.set_rank(rank);
+  wire::Header h = povstream::test::header_of_run(5, rank);
   h.mutable_hello()->set_size(size);
   h.mutable_hello()->set_host(host);
   return h;
@@ -378,13 +379,7 @@ class Harness {
         router_, 16, [this](const std::string& why) { rejected.push_back(why); },
         [this](std::shared_ptr<const RunConfig>, CompleteFrame f) { delivered.push_back(std::move(f)); });
   }
-  wire::Header header(std::uint32_t rank) const {
-    wire::Header h;
-    h.set_version(wire::VERSION_CURRENT);
-    h.set_run_id(5);
-    h.set_rank(rank);
-    return h;
-  }
+  wire::Header header(std::uint32_t rank) const { return povstream::test::header_of_run(5, rank); }
   void handle(const wire::Header& h, const std::string* bulk = nullptr) {
     std::vector<zmq::message_t> parts;
     parts.emplace_back(std::string("id"));
@@ -473,29 +468,8 @@ TEST(Hostile, AConfigWhoseStringsWouldBreakTheSceneIsRefusedAndCounted) {
 
 namespace {
 
-struct TempDir {
-  fs::path path = fs::temp_directory_path() /
-                  ("povstream-hostile-" + std::to_string(getpid()) + "-" +
-                   std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    if (!std::getenv("POVSTREAM_KEEP_TMP")) fs::remove_all(path);
-  }
-};
-
-using Record = std::array<double, rec::kDoubles>;
-
-Record sphere(std::uint64_t id, double x, double y, double z) {
-  Record r{};
-  rec::put_id(r.data(), id);
-  r[rec::kShape] = rec::kShapeSphere;
-  r[rec::kVisType] = 1;
-  r[rec::kSize] = 1;
-  r[rec::kPosition] = x, r[rec::kPosition + 1] = y, r[rec::kPosition + 2] = z;
-  r[rec::kRotation] = 1;
-  r[rec::kForce] = 1;
-  return r;
-}
+using Record = povstream::test::ObjectRecord;
+constexpr auto sphere = povstream::test::sphere_record;
 
 template <class T>
 Payload bulk_payload(Payload p, const std::vector<T>& values) {
@@ -525,7 +499,7 @@ int povray_parse(const fs::path& out, std::uint64_t frame, std::string* log) {
 
 TEST(Hostile, FramesOfNaNInfinitiesAndAbsurdObjectsAreWrittenCountedAndParsedByPovray) {
   TempDir dir;
-  FrameWriter writer(dir.path.string());
+  FrameWriter writer(dir.path().string());
   const auto run = run_config();
   const config::CellBox domain{{1, 1, 1}, {8, 6, 4}};
   const std::size_t cells = 8 * 6 * 4;
@@ -604,19 +578,20 @@ TEST(Hostile, FramesOfNaNInfinitiesAndAbsurdObjectsAreWrittenCountedAndParsedByP
   EXPECT_NE(problems.find("3 fill levels were NaN or infinite (gas)"), std::string::npos) << problems;
   EXPECT_NE(problems.find("3 normals were NaN or infinite"), std::string::npos) << problems;
 
-  const std::string objects_inc = povstream::scene::read_file((dir.path / "dat/Objects_0.inc").string());
+  const std::string objects_inc = povstream::scene::read_file((dir.path() / "dat/Objects_0.inc").string());
   EXPECT_NE(objects_inc.find("1 duplicate record(s) of 1 id(s)"), std::string::npos) << objects_inc;
   EXPECT_NE(objects_inc.find("// object 2: sphere"), std::string::npos);
   EXPECT_NE(objects_inc.find("// object 18444492273895866368: sphere"), std::string::npos) << objects_inc;
   for (const char* bad : {"nan", "inf", "e+300", "e+200"})
     EXPECT_EQ(objects_inc.find(bad), std::string::npos) << bad << " in\n" << objects_inc;
-  const std::string surface_inc = povstream::scene::read_file((dir.path / "dat/FreeSurface_0.inc").string());
+  const std::string surface_inc =
+      povstream::scene::read_file((dir.path() / "dat/FreeSurface_0.inc").string());
   EXPECT_NE(surface_inc.find("mesh2"), std::string::npos);
   EXPECT_EQ(surface_inc.find("nan"), std::string::npos);
   EXPECT_EQ(surface_inc.find("inf"), std::string::npos);
 
   std::string log;
-  EXPECT_EQ(povray_parse(dir.path, 0, &log), 0) << log;
+  EXPECT_EQ(povray_parse(dir.path(), 0, &log), 0) << log;
 }
 
 // A user resource whose name holds a line break (a bare value inside parentheses may span lines) does not

@@ -10,6 +10,7 @@
 
 #include "ingest.hpp"
 #include "povstream.pb.h"
+#include "povstream/test/wire_messages.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
 namespace wire = povstream::wire;
@@ -45,13 +46,7 @@ class Harness {
     o.rank_timeout = seconds(2);
     return o;
   }
-  wire::Header header(std::uint32_t rank) const {
-    wire::Header h;
-    h.set_version(wire::VERSION_CURRENT);
-    h.set_run_id(kRun);
-    h.set_rank(rank);
-    return h;
-  }
+  wire::Header header(std::uint32_t rank) const { return povstream::test::header_of_run(kRun, rank); }
   void handle(const wire::Header& h, const std::string* bulk = nullptr, std::string id = "") {
     std::vector<zmq::message_t> parts;
     parts.emplace_back(id.empty() ? "rank" + std::to_string(h.rank()) : id);

@@ -1,7 +1,6 @@
 // The server's side of wire v2 through a real ROUTER socket: Acks to each rank on its own connection,
 // the configuration digests, and what the wire layer and the DensField stage refuse.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <filesystem>
@@ -10,6 +9,7 @@
 #include "povstream.pb.h"
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/server.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "wire_client.hpp"
 
 namespace fs = std::filesystem;
@@ -18,18 +18,12 @@ using povstream::server::test::box;
 using povstream::server::test::WireClient;
 namespace wire = povstream::wire;
 
+using povstream::test::TempDir;
+
 namespace {
 
 constexpr std::uint64_t kRun = 0xabcdef0123, kDigest = 0x1111;
 constexpr milliseconds kPatience{20000};  // what a loaded machine may need; never reached when correct
-
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-ingest-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
 
 // A server in a thread that stops once every rank said Bye (exit_after_run).
 class Serving {
@@ -107,7 +101,7 @@ std::vector<wire::Ack> acks_until_bye(WireClient& c) {
 
 TEST(Ingest, AcksAfterHelloAndByeOnTheRanksOwnConnection) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient r0(server.endpoint(), 0, kRun), r1(server.endpoint(), 1, kRun);
   r0.hello(2, kDigest);
   const auto a0 = r0.receive(kPatience);
@@ -152,7 +146,7 @@ TEST(Ingest, AcksAfterHelloAndByeOnTheRanksOwnConnection) {
 // Between Hello and Bye an Ack comes while frames arrive, and never more than one per 250 ms.
 TEST(Ingest, AcksWhileFramesArriveAtMostEvery250ms) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient r0(server.endpoint(), 0, kRun);
   const auto t0 = steady_clock::now();
   r0.hello(1, kDigest);
@@ -199,7 +193,7 @@ TEST(Ingest, AcksWhileFramesArriveAtMostEvery250ms) {
 TEST(Ingest, RankOfAnotherConfigurationIsRefused) {
   for (bool hello_first : {true, false}) {
     TempDir dir;
-    Serving server(dir.path / "out");
+    Serving server(dir.path() / "out");
     WireClient r0(server.endpoint(), 0, kRun), r1(server.endpoint(), 1, kRun);
     if (hello_first) {
       r1.hello(2, kDigest + 1);
@@ -235,7 +229,7 @@ TEST(Ingest, RankOfAnotherConfigurationIsRefused) {
 // for it, which closed frame 1 with rank 0's data before rank 0 was refused: found by fuzz_ingest.)
 TEST(Ingest, ConfigOfAnotherDigestThanEveryHelloWritesNoFrame) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient r0(server.endpoint(), 0, kRun), r1(server.endpoint(), 1, kRun);
   r0.hello(2, kDigest);
   r1.hello(2, kDigest);
@@ -252,13 +246,13 @@ TEST(Ingest, ConfigOfAnotherDigestThanEveryHelloWritesNoFrame) {
   acks_until_bye(r1);
   server.finished();
   EXPECT_EQ(server.counters().frames_written, 0u);
-  EXPECT_FALSE(fs::exists(dir.path / "out/dat/DensField0_1.df3"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out/dat/DensField0_1.df3"));
 }
 
 // An end of frame with another digest than the run's: that frame is discarded, the next one is written.
 TEST(Ingest, EndOfFrameOfAnotherConfigurationDiscardsTheFrame) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient r0(server.endpoint(), 0, kRun);
   r0.hello(1, kDigest);
   r0.config(kPrm, kDomain, kDigest);
@@ -274,15 +268,15 @@ TEST(Ingest, EndOfFrameOfAnotherConfigurationDiscardsTheFrame) {
   EXPECT_EQ(server.finished(), 0);
   EXPECT_EQ(server.counters().frames_written, 1u);
   EXPECT_EQ(server.counters().frames_discarded, 1u);
-  EXPECT_FALSE(fs::exists(dir.path / "out/dat/DensField0_0.df3"));
-  EXPECT_TRUE(fs::exists(dir.path / "out/dat/DensField0_1.df3"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out/dat/DensField0_0.df3"));
+  EXPECT_TRUE(fs::exists(dir.path() / "out/dat/DensField0_1.df3"));
 }
 
 // Payload headers that do not describe their bulk part are rejected one by one (the frame they belong
 // to is then incomplete); integer values pass the wire and are refused by the DensField stage.
 TEST(Ingest, PayloadsAreValidatedAgainstTheirBulk) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient r0(server.endpoint(), 0, kRun);
   r0.hello(1, kDigest);
   r0.config(kPrm, kDomain, kDigest);
@@ -335,9 +329,9 @@ TEST(Ingest, PayloadsAreValidatedAgainstTheirBulk) {
   EXPECT_EQ(server.counters().rejected, rejected);
   EXPECT_EQ(server.counters().frames_written, 2u);
   EXPECT_EQ(server.counters().frames_discarded, 1u);
-  const auto ints_frame = povstream::scene::read_df3((dir.path / "out/dat/DensField0_1.df3").string());
+  const auto ints_frame = povstream::scene::read_df3((dir.path() / "out/dat/DensField0_1.df3").string());
   for (auto b : ints_frame.voxels) ASSERT_EQ(b, 0) << "integer values were written into a DensField";
-  const auto good = povstream::scene::read_df3((dir.path / "out/dat/DensField0_2.df3").string());
+  const auto good = povstream::scene::read_df3((dir.path() / "out/dat/DensField0_2.df3").string());
   EXPECT_EQ(good.at(0, 0, 0), 32768u);  // 5 of 0..10 in 2 bytes: round(0.5 * 65535)
 }
 
@@ -345,7 +339,7 @@ TEST(Ingest, PayloadsAreValidatedAgainstTheirBulk) {
 // not delivered either: its Acks count none of them.
 TEST(Ingest, FramesOfARankRefusedWhenTheConfigCameAreNotDelivered) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient r0(server.endpoint(), 0, kRun), r1(server.endpoint(), 1, kRun);
   r1.hello(2, kDigest + 1);
   r1.densfield(0, 0, 0, box({3, 1, 1}, {4, 2, 2}), std::vector<double>(8, 1.0));
@@ -370,7 +364,7 @@ TEST(Ingest, FramesOfARankRefusedWhenTheConfigCameAreNotDelivered) {
 // being counted; another digest in a Config is rejected, and so is another Config with the run's digest.
 TEST(Ingest, HelloAgainFromANewConnectionIsAnsweredThere) {
   TempDir dir;
-  Serving server(dir.path / "out");
+  Serving server(dir.path() / "out");
   WireClient old(server.endpoint(), 0, kRun);
   old.hello(1, kDigest);
   ASSERT_TRUE(old.receive(kPatience));

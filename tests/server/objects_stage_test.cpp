@@ -23,6 +23,7 @@
 #include "povstream/scene/scene_writer.hpp"
 #include "povstream/server/frame_pipeline.hpp"
 #include "povstream/server/server.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "povstream/wire/object_record.hpp"
 #include "wire_client.hpp"
 
@@ -31,6 +32,8 @@ using namespace std::chrono;
 using namespace povstream::server;
 using povstream::server::test::WireClient;
 namespace rec = povstream::wire::object_record;
+
+using povstream::test::TempDir;
 
 namespace {
 
@@ -47,16 +50,6 @@ Record sphere(std::uint64_t id, double x, double y, double z, double fy = 0, int
   r[rec::kForce + 1] = fy;
   return r;
 }
-
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-objects-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    if (!std::getenv("POVSTREAM_KEEP_TMP")) fs::remove_all(path);
-  }
-};
 
 std::string read(const fs::path& p) {
   return povstream::scene::read_file(p.string());
@@ -133,7 +126,7 @@ std::vector<std::string> track_points(const std::string& inc, std::uint64_t id) 
 TEST(ObjectsStage, TracksAndTheLargestForceFollowFrameOrderWhicheverWriterWritesAFrame) {
   TempDir dir;
   PipelineOptions o;
-  o.out = dir.path.string();
+  o.out = dir.path().string();
   o.writers = 3;
   std::vector<std::unique_ptr<Stage>> stages;
   auto* gate = new FrameOneFirst;
@@ -158,7 +151,7 @@ TEST(ObjectsStage, TracksAndTheLargestForceFollowFrameOrderWhicheverWriterWrites
   EXPECT_TRUE(gate->overlapped_) << "frame 1 was not written before frame 0: the test proves nothing";
   double max_so_far = 0;
   for (int f = 0; f < frames; ++f) {
-    const std::string inc = read(dir.path / ("dat/Objects_" + std::to_string(f) + ".inc"));
+    const std::string inc = read(dir.path() / ("dat/Objects_" + std::to_string(f) + ".inc"));
     max_so_far = std::max(max_so_far, force(f));
     const auto pts = track_points(inc, 1);
     ASSERT_EQ(pts.size(), std::size_t(f + 1)) << "frame " << f << "\n" << inc;
@@ -173,7 +166,7 @@ TEST(ObjectsStage, TracksAndTheLargestForceFollowFrameOrderWhicheverWriterWrites
 TEST(ObjectsStage, ARunWithoutObjectsWritesNoInclude) {
   TempDir dir;
   PipelineOptions o;
-  o.out = dir.path.string();
+  o.out = dir.path().string();
   {
     FramePipeline pipeline(o, nullptr);
     CompleteFrame cf;
@@ -181,15 +174,15 @@ TEST(ObjectsStage, ARunWithoutObjectsWritesNoInclude) {
     pipeline.close();
     EXPECT_EQ(pipeline.written(), 1u);
   }
-  EXPECT_FALSE(fs::exists(dir.path / "dat/Objects_0.inc"));
-  const std::string g = read(dir.path / "Globals.inc");
+  EXPECT_FALSE(fs::exists(dir.path() / "dat/Objects_0.inc"));
+  const std::string g = read(dir.path() / "Globals.inc");
   EXPECT_NE(g.find("#if (file_exists(concat(\"dat/Objects_\""), std::string::npos) << g;
 }
 
 // A server that received its first frame late (frame 5): the tracks start there, and the include says so.
 TEST(ObjectsStage, AServerAttachedDuringTheRunSaysWhereItsTracksStart) {
   TempDir dir;
-  FrameWriter writer(dir.path.string());
+  FrameWriter writer(dir.path().string());
   const auto run = run_config();
   for (std::uint64_t f = 5; f < 7; ++f) {
     CompleteFrame cf;
@@ -198,7 +191,7 @@ TEST(ObjectsStage, AServerAttachedDuringTheRunSaysWhereItsTracksStart) {
     WrittenFrame w = writer.write(*run, cf);
     writer.commit(*run, w);
   }
-  const std::string inc = read(dir.path / "dat/Objects_6.inc");
+  const std::string inc = read(dir.path() / "dat/Objects_6.inc");
   EXPECT_NE(inc.find("// Tracks start at frame 5, the first frame this server received (it attached during "
                      "the run)"),
             std::string::npos)
@@ -284,7 +277,7 @@ int povray_parse(const fs::path& out, int timestep, std::string* log) {
 // the wrong layout: they are refused and the frame is still written and parses.
 TEST(ObjectsServer, AnObjectAcrossARankBorderIsOneObjectWithOneUnbrokenTrack) {
   TempDir dir;
-  const fs::path out = dir.path / "out";
+  const fs::path out = dir.path() / "out";
   RunningServer running(out, 3);
   Server& server = running.server;
   const int frames = 8;
@@ -467,12 +460,12 @@ povstream_object ball(std::uint64_t id, double x, double y, double z) {
 // camera follows object 2^64 - 1; POV-Ray parses every frame through that camera.
 TEST(ObjectsServer, IdsOverTheWholeUint64RangeKeepTheirDigitsFromAdaptorToPovRay) {
   TempDir dir;
-  const fs::path out = dir.path / "out";
+  const fs::path out = dir.path() / "out";
   RunningServer running(out, 2);
   Server& server = running.server;
 
   const std::uint64_t a = 1ull << 53, b = a + 1, c = (1ull << 63) | 5, last = ~0ull;
-  const std::string prm = (dir.path / "ids.prm").string();
+  const std::string prm = (dir.path() / "ids.prm").string();
   std::ofstream(prm) << R"(
 povray {
   PovVisType { id 1; texture pigment{ rgb <0.1,0.2,1> }; track; force; }

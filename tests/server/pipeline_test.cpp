@@ -11,20 +11,15 @@
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/frame_pipeline.hpp"
 #include "povstream/server/manifest.hpp"
+#include "povstream/test/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
 using namespace povstream::server;
 
-namespace {
+using povstream::test::TempDir;
 
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-pipeline-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
+namespace {
 
 // A stage whose frame 0 is slow: it waits until frame 1 has been written completely (by another writer
 // thread) and then looks whether frame 1 was committed before it, which must not happen.
@@ -62,12 +57,12 @@ class SlowFirstFrame : public Stage {
 
 TEST(FramePipeline, WritesFramesInParallelAndCommitsThemInOrder) {
   TempDir dir;
-  auto stage = std::make_unique<SlowFirstFrame>(dir.path);
+  auto stage = std::make_unique<SlowFirstFrame>(dir.path());
   auto* probe = stage.get();
   std::vector<std::unique_ptr<Stage>> stages;
   stages.push_back(std::move(stage));
   PipelineOptions o;
-  o.out = dir.path.string();
+  o.out = dir.path().string();
   o.writers = 2;
   auto run = make_run_config(7, 1, "run.prm", "povray { }", {4, 4, 4}, 1.0, {});
   {
@@ -84,11 +79,11 @@ TEST(FramePipeline, WritesFramesInParallelAndCommitsThemInOrder) {
   }
   EXPECT_TRUE(probe->overlapped_) << "frame 1 was not written while frame 0 was";
   EXPECT_FALSE(probe->committed_early_) << "frame 1 was committed before frame 0";
-  for (int f = 0; f < 6; ++f) EXPECT_TRUE(fs::exists(dir.path / ("frame" + std::to_string(f) + ".inc")));
-  EXPECT_TRUE(fs::exists(dir.path / "static.inc"));
-  const std::string globals = povstream::scene::read_file((dir.path / "Globals.inc").string());
+  for (int f = 0; f < 6; ++f) EXPECT_TRUE(fs::exists(dir.path() / ("frame" + std::to_string(f) + ".inc")));
+  EXPECT_TRUE(fs::exists(dir.path() / "static.inc"));
+  const std::string globals = povstream::scene::read_file((dir.path() / "Globals.inc").string());
   EXPECT_NE(globals.find("// test section"), std::string::npos) << globals;
-  const auto manifest = Manifest::read(dir.path.string());
+  const auto manifest = Manifest::read(dir.path().string());
   ASSERT_EQ(manifest.size(), 6u);
   EXPECT_EQ(manifest[5].step, 50);
 }

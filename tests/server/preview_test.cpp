@@ -14,28 +14,18 @@
 #include <sstream>
 #include <thread>
 
+#include "povstream/test/files.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "render_backend.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
 using namespace povstream::server;
 
+using povstream::test::slurp;
+using povstream::test::TempDir;
+
 namespace {
-
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-preview-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void put(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
@@ -195,23 +185,23 @@ TEST(RenderPreview, PhotonsOffGivesThePictureWithoutPhotons) {
       "plane { y, -1 pigment { rgb 1 } }\n"
       "sphere { 0, 1 pigment { rgbf <1, 1, 1, 0.9> } interior { ior 1.5 }\n"
       "  photons { target refraction on reflection on } }\n";
-  put(with.path / "Cam0.pov",
+  put(with.path() / "Cam0.pov",
       "#version 3.7;\nglobal_settings { assumed_gamma 1.0 photons { count 20000 } }\n" + scene);
-  put(without.path / "Cam0.pov", "#version 3.7;\nglobal_settings { assumed_gamma 1.0 }\n" + scene);
+  put(without.path() / "Cam0.pov", "#version 3.7;\nglobal_settings { assumed_gamma 1.0 }\n" + scene);
   PreviewSettings s;
   s.width = 64;
   s.height = 48;
   std::string off, on, none;
-  ASSERT_EQ(render_preview(with.path.string(), frame(0, 0), s, off), "");
-  ASSERT_EQ(render_preview(without.path.string(), frame(0, 0), s, none), "");
+  ASSERT_EQ(render_preview(with.path().string(), frame(0, 0), s, off), "");
+  ASSERT_EQ(render_preview(without.path().string(), frame(0, 0), s, none), "");
   s.photons = true;
-  ASSERT_EQ(render_preview(with.path.string(), frame(0, 0), s, on), "");
+  ASSERT_EQ(render_preview(with.path().string(), frame(0, 0), s, on), "");
   const std::string p_off = pixels(off), p_on = pixels(on), p_none = pixels(none);
   ASSERT_EQ(p_none.size(), 64u * 48u * 3u);
   EXPECT_EQ(p_off, p_none) << "photons off still shows photons";
   EXPECT_NE(p_on, p_none) << "the scene's photons do not show even when asked for (the test scene is wrong)";
   // No temporaries are left in the output directory.
-  for (const auto& e : fs::directory_iterator(with.path))
+  for (const auto& e : fs::directory_iterator(with.path()))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
@@ -219,7 +209,7 @@ TEST(RenderPreview, PhotonsOffGivesThePictureWithoutPhotons) {
 // own photons (those povstream writes in Globals.inc) switch on it.
 TEST(RenderPreview, DeclaresPovstreamPhotons) {
   TempDir out;
-  put(out.path / "Cam0.pov",
+  put(out.path() / "Cam0.pov",
       "#version 3.7;\n#ifndef (povstream_photons) #error \"povstream_photons is not declared\" #end\n"
       "#if (povstream_photons) #error \"photons are on\" #end\n"
       "camera { location <0, 0, -3> look_at 0 }\nsphere { 0, 1 pigment { rgb 1 } }\n");
@@ -227,10 +217,11 @@ TEST(RenderPreview, DeclaresPovstreamPhotons) {
   s.width = 16;
   s.height = 12;
   std::string png;
-  EXPECT_EQ(render_preview(out.path.string(), frame(0, 0), s, png), "");
+  EXPECT_EQ(render_preview(out.path().string(), frame(0, 0), s, png), "");
   EXPECT_FALSE(png.empty());
   s.photons = true;
-  EXPECT_NE(render_preview(out.path.string(), frame(0, 0), s, png).find("photons are on"), std::string::npos);
+  EXPECT_NE(render_preview(out.path().string(), frame(0, 0), s, png).find("photons are on"),
+            std::string::npos);
 }
 
 // The preview's povray command line is the render queue's for the same frame and settings, its wrapper
@@ -262,10 +253,10 @@ TEST(RenderPreview, CommandLineIsTheRenderQueuesAndDeclaresPovstreamPhotons) {
 TEST(RenderPreview, ErrorsNameTheCauseWithPovRaysLines) {
   TempDir out;
   std::string png;
-  EXPECT_NE(render_preview(out.path.string(), frame(0, 0, 3), PreviewSettings{}, png).find("no Cam3.pov"),
+  EXPECT_NE(render_preview(out.path().string(), frame(0, 0, 3), PreviewSettings{}, png).find("no Cam3.pov"),
             std::string::npos);
-  put(out.path / "Cam0.pov", "#version 3.7;\nsphere { 0, 1 pigment { rgb nonsense_identifier } }\n");
-  const std::string e = render_preview(out.path.string(), frame(0, 0), PreviewSettings{}, png);
+  put(out.path() / "Cam0.pov", "#version 3.7;\nsphere { 0, 1 pigment { rgb nonsense_identifier } }\n");
+  const std::string e = render_preview(out.path().string(), frame(0, 0), PreviewSettings{}, png);
   EXPECT_NE(e.find("povray failed"), std::string::npos) << e;
   EXPECT_NE(e.find("nonsense_identifier"), std::string::npos) << e;
   EXPECT_TRUE(png.empty());
@@ -275,7 +266,7 @@ TEST(RenderPreview, ErrorsNameTheCauseWithPovRaysLines) {
 // POV-Ray writes from the start of a render and removes only when the render ends by itself).
 TEST(RenderPreview, CancelledLeavesNoTemporaries) {
   TempDir out;
-  put(out.path / "Cam0.pov",
+  put(out.path() / "Cam0.pov",
       "#version 3.7;\ncamera { location <0, 0, -5> look_at 0 }\nlight_source { <5, 5, -5> color rgb 1 }\n"
       "sphere { 0, 1 pigment { rgb 1 } finish { reflection 0.5 } }\nplane { y, -1 pigment { checker } }\n");
   PreviewSettings s;
@@ -285,18 +276,18 @@ TEST(RenderPreview, CancelledLeavesNoTemporaries) {
   std::atomic<bool> cancel{false}, saw_state{false};
   std::thread stopper([&] {
     for (int i = 0; i < 1200 && !saw_state; ++i) {
-      for (const auto& e : fs::directory_iterator(out.path))
+      for (const auto& e : fs::directory_iterator(out.path()))
         if (e.path().extension() == ".pov-state") saw_state = true;
       std::this_thread::sleep_for(milliseconds(100));
     }
     cancel = true;
   });
   std::string png;
-  const std::string e = render_preview(out.path.string(), frame(0, 0), s, png, &cancel);
+  const std::string e = render_preview(out.path().string(), frame(0, 0), s, png, &cancel);
   stopper.join();
   EXPECT_EQ(e, "cancelled");
   ASSERT_TRUE(saw_state) << "POV-Ray wrote no .pov-state while rendering: this test tests nothing";
-  for (const auto& f : fs::directory_iterator(out.path)) {
+  for (const auto& f : fs::directory_iterator(out.path())) {
     const std::string name = f.path().filename().string();
     EXPECT_TRUE(name == "Cam0.pov" || name == ".preview-Cam0.pov") << "left behind: " << name;
   }
@@ -306,21 +297,21 @@ TEST(RenderPreview, CancelledLeavesNoTemporaries) {
 // the last frame's picture, the older strip pictures are removed, and the page names exactly the strip.
 TEST(PreviewLane, WritesLatestTheBoundedStripAndThePage) {
   TempDir out, prev;
-  colour_scene(out.path);
-  fs::create_directories(prev.path / "strip");
-  put(prev.path / "strip" / "Cam0_99.png", "an earlier run's preview");
-  put(prev.path / "strip" / "notes.txt", "not ours");
+  colour_scene(out.path());
+  fs::create_directories(prev.path() / "strip");
+  put(prev.path() / "strip" / "Cam0_99.png", "an earlier run's preview");
+  put(prev.path() / "strip" / "notes.txt", "not ours");
   PreviewOptions o;
-  o.dir = prev.path.string();
+  o.dir = prev.path().string();
   o.strip = 3;
   o.newest_only = false;
   o.settings.width = 16;
   o.settings.height = 12;
   {
-    PreviewLane lane(out.path.string(), o);
-    EXPECT_NE(slurp(prev.path / "index.html").find("waiting for the first frame"), std::string::npos);
-    EXPECT_FALSE(fs::exists(prev.path / "strip" / "Cam0_99.png"));  // the earlier run's strip is gone
-    EXPECT_TRUE(fs::exists(prev.path / "strip" / "notes.txt"));     // and nothing else
+    PreviewLane lane(out.path().string(), o);
+    EXPECT_NE(slurp(prev.path() / "index.html").find("waiting for the first frame"), std::string::npos);
+    EXPECT_FALSE(fs::exists(prev.path() / "strip" / "Cam0_99.png"));  // the earlier run's strip is gone
+    EXPECT_TRUE(fs::exists(prev.path() / "strip" / "notes.txt"));     // and nothing else
     for (std::uint64_t f = 0; f < 6; ++f) lane.offer(frame(f, 100 * f));
     lane.close();
     EXPECT_EQ(lane.rendered(), 6u);
@@ -328,85 +319,85 @@ TEST(PreviewLane, WritesLatestTheBoundedStripAndThePage) {
     EXPECT_EQ(lane.failed(), 0u);
   }
   std::vector<std::string> strip;
-  for (const auto& e : fs::directory_iterator(prev.path / "strip"))
+  for (const auto& e : fs::directory_iterator(prev.path() / "strip"))
     if (e.path().extension() == ".png") strip.push_back(e.path().filename().string());
   std::sort(strip.begin(), strip.end());
   EXPECT_EQ(strip, (std::vector<std::string>{"Cam0_3.png", "Cam0_4.png", "Cam0_5.png"}));
-  const std::string latest = slurp(prev.path / "latest.png");
-  EXPECT_EQ(latest, slurp(prev.path / "strip" / "Cam0_5.png"));
+  const std::string latest = slurp(prev.path() / "latest.png");
+  EXPECT_EQ(latest, slurp(prev.path() / "strip" / "Cam0_5.png"));
   // Frame 5's colour: red 0.5 (gamma 1.0 written as sRGB by POV-Ray: well above half of 255).
   const std::string px = pixels(latest);
   ASSERT_EQ(px.size(), 16u * 12u * 3u);
   EXPECT_GT(static_cast<unsigned char>(px[0]), 150);
   EXPECT_LT(static_cast<unsigned char>(px[1]), 10);
-  EXPECT_NE(pixels(slurp(prev.path / "strip" / "Cam0_3.png")), px);
-  const std::string page = slurp(prev.path / "index.html");
+  EXPECT_NE(pixels(slurp(prev.path() / "strip" / "Cam0_3.png")), px);
+  const std::string page = slurp(prev.path() / "index.html");
   EXPECT_NE(page.find("frame 5 · step 500"), std::string::npos);
   for (const char* f : {"Cam0_3", "Cam0_4", "Cam0_5"}) EXPECT_NE(page.find(f), std::string::npos) << f;
   EXPECT_EQ(page.find("Cam0_2"), std::string::npos);
-  EXPECT_NE(slurp(prev.path / "latest.json").find("\"frame\": 5,"), std::string::npos);
+  EXPECT_NE(slurp(prev.path() / "latest.json").find("\"frame\": 5,"), std::string::npos);
 }
 
 TEST(PreviewLane, AFailedPreviewIsCountedAndShown) {
   TempDir out, prev;
-  colour_scene(out.path);
+  colour_scene(out.path());
   PreviewOptions o;
-  o.dir = prev.path.string();
+  o.dir = prev.path().string();
   o.newest_only = false;
   o.settings.width = 8;
   o.settings.height = 8;
-  PreviewLane lane(out.path.string(), o);
+  PreviewLane lane(out.path().string(), o);
   lane.offer(frame(0, 0, 4));  // no Cam4.pov
   lane.close();
   EXPECT_EQ(lane.failed(), 1u);
-  EXPECT_NE(slurp(prev.path / "index.html").find("last preview failed: frame 0: no Cam4.pov"),
+  EXPECT_NE(slurp(prev.path() / "index.html").find("last preview failed: frame 0: no Cam4.pov"),
             std::string::npos);
-  EXPECT_FALSE(fs::exists(prev.path / "latest.png"));
+  EXPECT_FALSE(fs::exists(prev.path() / "latest.png"));
 }
 
 TEST(PreviewLane, RefusesTheOutputDirectoryAndItsPng) {
   TempDir out;
-  colour_scene(out.path);
+  colour_scene(out.path());
   PreviewOptions o;
-  o.dir = out.path.string();
-  EXPECT_THROW(PreviewLane(out.path.string(), o), std::invalid_argument);
-  o.dir = (out.path / "png" / ".").string();
-  EXPECT_THROW(PreviewLane(out.path.string(), o), std::invalid_argument);
-  o.dir = out.path.string() + "/png/";
-  EXPECT_THROW(PreviewLane(out.path.string(), o), std::invalid_argument);
-  o.dir = (out.path / "preview").string();
-  EXPECT_NO_THROW(PreviewLane(out.path.string(), o));
+  o.dir = out.path().string();
+  EXPECT_THROW(PreviewLane(out.path().string(), o), std::invalid_argument);
+  o.dir = (out.path() / "png" / ".").string();
+  EXPECT_THROW(PreviewLane(out.path().string(), o), std::invalid_argument);
+  o.dir = out.path().string() + "/png/";
+  EXPECT_THROW(PreviewLane(out.path().string(), o), std::invalid_argument);
+  o.dir = (out.path() / "preview").string();
+  EXPECT_NO_THROW(PreviewLane(out.path().string(), o));
 }
 
 TEST(PreviewLane, CancelStopsWithoutRenderingWhatWaits) {
   TempDir out, prev;
-  colour_scene(out.path);
+  colour_scene(out.path());
   PreviewOptions o;
-  o.dir = prev.path.string();
+  o.dir = prev.path().string();
   o.newest_only = false;
   o.settings.width = 8;
   o.settings.height = 8;
-  PreviewLane lane(out.path.string(), o);
+  PreviewLane lane(out.path().string(), o);
   for (std::uint64_t f = 0; f < 50; ++f) lane.offer(frame(f, f));
   lane.cancel();
   EXPECT_LT(lane.rendered(), 50u);
   // The page has the counts as the lane ended.
-  EXPECT_NE(slurp(prev.path / "latest.json").find("\"rendered\": " + std::to_string(lane.rendered()) + ","),
+  EXPECT_NE(slurp(prev.path() / "latest.json").find("\"rendered\": " + std::to_string(lane.rendered()) + ","),
             std::string::npos);
   lane.offer(frame(60, 60));  // after cancel: dropped
   lane.close();
-  EXPECT_FALSE(fs::exists(prev.path / "strip" / "Cam0_60.png"));
+  EXPECT_FALSE(fs::exists(prev.path() / "strip" / "Cam0_60.png"));
 }
 
 // The output full or unwritable when the preview's wrapper scene is written: the preview fails with the
 // cause (the lane counts it and goes on); it used to throw out of the lane's thread and end the server.
 TEST(RenderPreview, AWrapperThatCannotBeWrittenFailsThePreview) {
   TempDir out;
-  colour_scene(out.path);
-  fs::create_directories(out.path / ".preview-Cam0.pov");  // rename(2) over a directory fails
+  colour_scene(out.path());
+  fs::create_directories(out.path() / ".preview-Cam0.pov");  // rename(2) over a directory fails
   std::string png;
   std::string e;
-  ASSERT_NO_THROW(e = render_preview(out.path.string(), frame(0, 0), PreviewSettings{}, png));
+  ASSERT_NO_THROW(e = render_preview(out.path().string(), frame(0, 0), PreviewSettings{}, png));
   EXPECT_NE(e.find(".preview-Cam0.pov"), std::string::npos) << e;
   EXPECT_TRUE(png.empty());
 }
@@ -414,15 +405,16 @@ TEST(RenderPreview, AWrapperThatCannotBeWrittenFailsThePreview) {
 // A picture is published only whole: its PNG signature first and its IEND chunk last.
 TEST(PngProblem, AWholePictureOnlyNotATruncatedOne) {
   TempDir out;
-  colour_scene(out.path);
+  colour_scene(out.path());
   std::string png;
-  ASSERT_EQ(render_preview(out.path.string(), frame(0, 0), PreviewSettings{}, png), "");
-  const fs::path whole = out.path / "whole.png", cut = out.path / "cut.png", text = out.path / "text.png";
+  ASSERT_EQ(render_preview(out.path().string(), frame(0, 0), PreviewSettings{}, png), "");
+  const fs::path whole = out.path() / "whole.png", cut = out.path() / "cut.png",
+                 text = out.path() / "text.png";
   std::ofstream(whole, std::ios::binary) << png;
   std::ofstream(cut, std::ios::binary) << png.substr(0, png.size() - 1);
   std::ofstream(text, std::ios::binary) << std::string(100, 'x');
   EXPECT_EQ(detail::png_problem(whole.string()), "");
   EXPECT_NE(detail::png_problem(cut.string()).find("truncated"), std::string::npos);
   EXPECT_NE(detail::png_problem(text.string()).find("not a PNG"), std::string::npos);
-  EXPECT_NE(detail::png_problem((out.path / "none.png").string()).find("cannot open"), std::string::npos);
+  EXPECT_NE(detail::png_problem((out.path() / "none.png").string()).find("cannot open"), std::string::npos);
 }

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "povstream/server/manifest.hpp"
+#include "povstream/test/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using povstream::server::choose_run_dir;
@@ -17,15 +18,9 @@ using povstream::server::ManifestEntry;
 using povstream::server::run_dir_name;
 using povstream::server::safe_run_name;
 
-namespace {
+using povstream::test::TempDir;
 
-struct TempDir {
-  fs::path path = fs::temp_directory_path() /
-                  ("povstream-rundir-" + std::to_string(getpid()) + "-" +
-                   std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
+namespace {
 
 std::string safe(const std::string& name, std::string* why) {
   return safe_run_name(name, why);
@@ -118,7 +113,7 @@ TEST(RunDir, RunIdsAreSixteenHexDigits) {
 
 TEST(RunDir, TheFirstRunAndItsRestartsWriteToTheRoot) {
   TempDir t;
-  const std::string root = (t.path / "out").string();
+  const std::string root = (t.path() / "out").string();
   auto d = choose_run_dir(root, 7, "", nobody);
   EXPECT_EQ(d.path, root);
   EXPECT_FALSE(d.resume);
@@ -131,10 +126,10 @@ TEST(RunDir, TheFirstRunAndItsRestartsWriteToTheRoot) {
 
 TEST(RunDir, AnotherRunGoesToARunDirectoryUnderTheRoot) {
   TempDir t;
-  const std::string root = t.path.string();
+  const std::string root = t.path().string();
   manifest_of(root, 7, 2);
   const auto d = choose_run_dir(root, 8, "", nobody);
-  EXPECT_EQ(d.path, (t.path / "run-0000000000000008").string());
+  EXPECT_EQ(d.path, (t.path() / "run-0000000000000008").string());
   EXPECT_FALSE(d.resume);
   EXPECT_NE(d.note.find("holds another run"), std::string::npos) << d.note;
   // ... and when it restarts, it resumes there.
@@ -146,33 +141,33 @@ TEST(RunDir, AnotherRunGoesToARunDirectoryUnderTheRoot) {
 
 TEST(RunDir, ALiveRunKeepsTheRootToItself) {
   TempDir t;
-  const std::string root = t.path.string();
+  const std::string root = t.path().string();
   const auto d = choose_run_dir(root, 9, "", [&](const std::string& p) { return p == root; });
-  EXPECT_EQ(d.path, (t.path / "run-0000000000000009").string());
+  EXPECT_EQ(d.path, (t.path() / "run-0000000000000009").string());
   EXPECT_NE(d.note.find("in use"), std::string::npos) << d.note;
 }
 
 TEST(RunDir, EmptyAndOldManifests) {
   TempDir t;
   // An idle server's empty manifest holds no run.
-  manifest_of(t.path / "a", std::nullopt, 0);
-  EXPECT_EQ(choose_run_dir((t.path / "a").string(), 1, "", nobody).path, (t.path / "a").string());
+  manifest_of(t.path() / "a", std::nullopt, 0);
+  EXPECT_EQ(choose_run_dir((t.path() / "a").string(), 1, "", nobody).path, (t.path() / "a").string());
   // An old manifest (no run line) with frames holds a run that is not this one.
-  fs::create_directories(t.path / "b");
-  std::ofstream(t.path / "b" / "manifest.tsv") << "# frame\tstep\tfiles\tbytes\n0\t50\t2\t1234\n";
-  EXPECT_EQ(choose_run_dir((t.path / "b").string(), 1, "", nobody).path,
-            (t.path / "b" / "run-0000000000000001").string());
+  fs::create_directories(t.path() / "b");
+  std::ofstream(t.path() / "b" / "manifest.tsv") << "# frame\tstep\tfiles\tbytes\n0\t50\t2\t1234\n";
+  EXPECT_EQ(choose_run_dir((t.path() / "b").string(), 1, "", nobody).path,
+            (t.path() / "b" / "run-0000000000000001").string());
 }
 
 TEST(RunDir, FilenameNamesTheDirectoryAndFallsBackLikeTheRoot) {
   TempDir t;
-  const std::string root = t.path.string();
+  const std::string root = t.path().string();
   auto d = choose_run_dir(root, 1, "/cases/canal", nobody);
-  EXPECT_EQ(d.path, (t.path / "cases/canal").string());
+  EXPECT_EQ(d.path, (t.path() / "cases/canal").string());
   EXPECT_EQ(d.note, "");
   manifest_of(d.path, 1, 1);
   d = choose_run_dir(root, 2, "/cases/canal", nobody);  // the same case again, another run
-  EXPECT_EQ(d.path, (t.path / "cases/canal/run-0000000000000002").string());
+  EXPECT_EQ(d.path, (t.path() / "cases/canal/run-0000000000000002").string());
   d = choose_run_dir(root, 3, "../../etc", nobody);  // refused: the derived name, and the reason
   EXPECT_EQ(d.path, root);
   EXPECT_NE(d.note.find("'..' component"), std::string::npos) << d.note;

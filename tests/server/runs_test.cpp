@@ -15,6 +15,9 @@
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/server.hpp"
+#include "povstream/test/eventually.hpp"
+#include "povstream/test/files.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "spdlog/sinks/ostream_sink.h"
 #include "spdlog/spdlog.h"
 #include "wire_client.hpp"
@@ -26,17 +29,13 @@ using povstream::server::test::box;
 using povstream::server::test::WireClient;
 namespace wire = povstream::wire;
 
+using povstream::test::eventually;
+using povstream::test::slurp;
+using povstream::test::TempDir;
+
 namespace {
 
 constexpr std::uint64_t kDigest = 0x5eedf00d;
-
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-runs-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
 
 class RunningServer {
  public:
@@ -77,16 +76,6 @@ povstream::server::ServeOptions options(const fs::path& out, bool exit_after_run
   o.out = out.string();
   o.exit_after_run = exit_after_run;
   return o;
-}
-
-template <typename F>
-bool eventually(F ready) {
-  const auto end = steady_clock::now() + minutes(2);  // a hang guard only
-  while (!ready()) {
-    if (steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(milliseconds(20));
-  }
-  return true;
 }
 
 class CapturedLog {
@@ -139,13 +128,6 @@ long df3_value(const fs::path& dir, std::uint64_t f) {
   return v;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 ino_t inode(const fs::path& p) {
   struct stat st {};
   return ::stat(p.c_str(), &st) == 0 ? st.st_ino : 0;
@@ -172,7 +154,7 @@ void expect_checksums_match(const fs::path& dir) {
 
 TEST(Runs, ConsecutiveRunsEachGetTheirOwnDirectory) {
   TempDir t;
-  const fs::path out = t.path / "out";
+  const fs::path out = t.path() / "out";
   RunningServer server(options(out, false));
   for (std::uint64_t run : {0xa1ull, 0xb2ull, 0xc3ull}) {
     Rank r(server.endpoint(), run);
@@ -209,7 +191,7 @@ TEST(Runs, ConsecutiveRunsEachGetTheirOwnDirectory) {
 
 TEST(Runs, ConcurrentRunsNeverMix) {
   TempDir t;
-  const fs::path out = t.path / "out";
+  const fs::path out = t.path() / "out";
   RunningServer server(options(out, false));
   {
     Rank a(server.endpoint(), 0x111), b(server.endpoint(), 0x222),
@@ -262,7 +244,7 @@ TEST(Runs, ConcurrentRunsNeverMix) {
 
 TEST(Runs, ARankOfAnUnknownRunIsAskedToSayHelloAgain) {
   TempDir t;
-  RunningServer server(options(t.path / "out", false));
+  RunningServer server(options(t.path() / "out", false));
   WireClient lost(server.endpoint(), 3, 0x77);
   const auto start = steady_clock::now();
   for (int i = 0; i < 5; ++i) lost.end_of_frame(9, 90, 0, kDigest);
@@ -289,7 +271,7 @@ TEST(Runs, LateMessagesOfAFinishedRunAreRejectedWithAReason) {
   TempDir t;
   CapturedLog log;
   {
-    RunningServer server(options(t.path / "out", false));
+    RunningServer server(options(t.path() / "out", false));
     Rank r(server.endpoint(), 0x55);
     r.frame(0, 1);
     r.bye(1);
@@ -310,7 +292,7 @@ TEST(Runs, LateMessagesOfAFinishedRunAreRejectedWithAReason) {
 TEST(Runs, BeyondTheMostRunsAtOnceAHelloIsRefused) {
   TempDir t;
   CapturedLog log;
-  auto o = options(t.path / "out", false);
+  auto o = options(t.path() / "out", false);
   o.max_runs = 2;
   {
     RunningServer server(o);
@@ -332,7 +314,7 @@ TEST(Runs, BeyondTheMostRunsAtOnceAHelloIsRefused) {
 // there stays as it is (same file, same bytes), the frames after it are appended.
 TEST(Runs, ARestartedServerResumesTheRunWithoutWritingAFrameAgain) {
   TempDir t;
-  const fs::path out = t.path / "out";
+  const fs::path out = t.path() / "out";
   const std::uint64_t run = 0xfeed;
   {
     RunningServer first(options(out, false));
@@ -380,7 +362,7 @@ TEST(Runs, ARestartedServerResumesTheRunWithoutWritingAFrameAgain) {
 // finished: when a rank sends again it is asked to say hello again, and the run resumes.
 TEST(Runs, ASilentRunIsClosedAndResumesWhenItComesBack) {
   TempDir t;
-  const fs::path out = t.path / "out";
+  const fs::path out = t.path() / "out";
   auto o = options(out, false);
   o.run_idle_s = 0.5;
   RunningServer server(o);

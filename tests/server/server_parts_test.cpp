@@ -1,7 +1,6 @@
 // The pieces Server is composed of, each on its own: the one Ack builder, the resend throttle, the
 // router's memory of finished runs, the directories in use, and the tally of a server's counts.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -9,6 +8,7 @@
 #include <zmq.hpp>
 
 #include "ack.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "resend_throttle.hpp"
 #include "router.hpp"
 #include "run_dir.hpp"
@@ -109,10 +109,8 @@ TEST(ServerParts, RouterFindsLiveRunsAndRemembersFinishedOnes) {
 }
 
 TEST(ServerParts, RunDirsInUseGiveEveryRunItsOwn) {
-  const fs::path root =
-      fs::temp_directory_path() / ("povstream-parts-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  fs::create_directories(root);
+  const povstream::test::TempDir tmp;
+  const fs::path& root = tmp.path();
   server::RunDirsInUse dirs(root.string());
   const server::RunDir a = dirs.claim(1, "");
   const server::RunDir b = dirs.claim(2, "");
@@ -121,7 +119,6 @@ TEST(ServerParts, RunDirsInUseGiveEveryRunItsOwn) {
   EXPECT_EQ(dirs.claim(1, "").path, a.path);  // a run's own directory is not "in use" for itself
   dirs.release(a.path);
   EXPECT_EQ(dirs.claim(3, "").path, a.path);  // free again (and empty: no manifest yet)
-  fs::remove_all(root);
 }
 
 TEST(ServerParts, TallyKeepsTheCountsOfRemovedRuns) {

@@ -15,6 +15,8 @@
 #include "povstream.pb.h"
 #include "povstream/scene/df3.hpp"
 #include "povstream/server/manifest.hpp"
+#include "povstream/test/eventually.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "spdlog/sinks/ostream_sink.h"
 #include "spdlog/spdlog.h"
 #include "wire_client.hpp"
@@ -22,15 +24,10 @@
 namespace fs = std::filesystem;
 using namespace std::chrono;
 
-namespace {
+using povstream::test::eventually;
+using povstream::test::TempDir;
 
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-server-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
+namespace {
 
 class RunningServer {
  public:
@@ -72,17 +69,6 @@ class RunningServer {
   std::thread thread_;
   std::atomic<int> rc_{-1};
 };
-
-// Waits (bounded only against a hang) until `ready` holds.
-template <typename F>
-bool eventually(F ready) {
-  const auto end = steady_clock::now() + minutes(2);
-  while (!ready()) {
-    if (steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(milliseconds(20));
-  }
-  return true;
-}
 
 // The server's log lines while it lives (spdlog's default logger, redirected).
 class CapturedLog {
@@ -148,7 +134,7 @@ double expected_value(int f, int i, int j, int k) {
 
 TEST(Server, WritesSeamlessDf3sStitchedFromAllPatchesAndTheScene) {
   TempDir dir;
-  const fs::path out = dir.path / "out";
+  const fs::path out = dir.path() / "out";
   RunningServer server(out.string());
   stream_frames("seamless", server.endpoint(), 3);
   ASSERT_TRUE(server.join_within(minutes(2))) << "the server did not exit after the run";
@@ -185,7 +171,7 @@ TEST(Server, WritesSeamlessDf3sStitchedFromAllPatchesAndTheScene) {
 
 TEST(Server, PatchesLayoutWritesOneDf3PerPatchAsTheReport) {
   TempDir dir;
-  const fs::path out = dir.path / "out";
+  const fs::path out = dir.path() / "out";
   RunningServer server(out.string());
   stream_frames("patches", server.endpoint(), 1);
   ASSERT_TRUE(server.join_within(minutes(2))) << "the server did not exit after the run";
@@ -200,7 +186,7 @@ TEST(Server, PatchesLayoutWritesOneDf3PerPatchAsTheReport) {
 
 TEST(Server, SurvivesHostileMessagesAndKeepsServing) {
   TempDir dir;
-  const fs::path out = dir.path / "out";
+  const fs::path out = dir.path() / "out";
   RunningServer server(out.string());
   {
     zmq::context_t ctx;
@@ -234,7 +220,7 @@ TEST(Server, RejectionsBeyondTheTenthAreCountedAndSaidToBeSuppressed) {
   TempDir dir;
   CapturedLog log;
   {
-    RunningServer server((dir.path / "out").string(), false);
+    RunningServer server((dir.path() / "out").string(), false);
     zmq::context_t ctx;
     zmq::socket_t push(ctx, zmq::socket_type::dealer);
     push.set(zmq::sockopt::linger, 2000);
@@ -272,7 +258,7 @@ TEST(Server, HelloFromRankBeyondIntIsRefusedAndPrintedUnsigned) {
   TempDir dir;
   CapturedLog log;
   {
-    RunningServer server((dir.path / "out").string(), false);
+    RunningServer server((dir.path() / "out").string(), false);
     zmq::context_t ctx;
     zmq::socket_t push(ctx, zmq::socket_type::dealer);
     push.set(zmq::sockopt::linger, 2000);

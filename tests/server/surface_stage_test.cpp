@@ -27,6 +27,7 @@
 #include "povstream/mesh/simplify.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/server.hpp"
+#include "povstream/test/files.hpp"
 #include "povstream/wire/cell_mask.hpp"
 #include "surface.hpp"
 #include "wire_client.hpp"
@@ -38,6 +39,8 @@ using povstream::server::test::box;
 using povstream::server::test::WireClient;
 namespace wire = povstream::wire;
 namespace mesh = povstream::mesh;
+
+using povstream::test::slurp;
 
 namespace {
 
@@ -191,11 +194,6 @@ bool bitwise_equal(const mesh::Mesh& a, const mesh::Mesh& b) {
   };
   return same(a.vertices, b.vertices) && same(a.normals, b.normals) && same(a.triangles, b.triangles) &&
          a.non_finite_samples == b.non_finite_samples;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 TEST(SurfaceBand, TheVolumeRebuiltFromBandsMeshesAsTheDenseField) {

@@ -1,5 +1,7 @@
 #include "wire_client.hpp"
 
+#include "povstream/test/wire_messages.hpp"
+
 namespace povstream::server::test {
 
 WireClient::WireClient(const std::string& endpoint, std::uint32_t rank, std::uint64_t run_id)
@@ -10,11 +12,7 @@ WireClient::WireClient(const std::string& endpoint, std::uint32_t rank, std::uin
 }
 
 wire::Header WireClient::header() const {
-  wire::Header h;
-  h.set_version(wire::VERSION_CURRENT);
-  h.set_run_id(run_id_);
-  h.set_rank(rank_);
-  return h;
+  return povstream::test::header_of_run(run_id_, rank_);
 }
 
 void WireClient::send(const wire::Header& h) {
@@ -56,9 +54,7 @@ void WireClient::densfield(std::uint64_t frame, std::uint32_t item, std::uint32_
   p->set_encoding(wire::ENCODING_RAW);
   p->set_type(wire::VALUE_TYPE_FLOAT64);
   p->set_components(1);
-  auto* w = p->mutable_box();
-  w->set_xlo(b.lo[0]), w->set_ylo(b.lo[1]), w->set_zlo(b.lo[2]);
-  w->set_xhi(b.hi[0]), w->set_yhi(b.hi[1]), w->set_zhi(b.hi[2]);
+  povstream::test::set_box(*p, b.lo, b.hi);
   send(h, values.data(), values.size() * sizeof(double));
 }
 

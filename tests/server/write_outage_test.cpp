@@ -13,20 +13,15 @@
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/frame_pipeline.hpp"
 #include "povstream/server/frame_writer.hpp"
+#include "povstream/test/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono;
 using namespace povstream::server;
 
-namespace {
+using povstream::test::TempDir;
 
-struct TempDir {
-  fs::path path =
-      fs::temp_directory_path() / ("povstream-outage-" + std::to_string(getpid()) + "-" +
-                                   std::to_string(steady_clock::now().time_since_epoch().count()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() { fs::remove_all(path); }
-};
+namespace {
 
 // The default logger's lines while it lives.
 struct CapturedLog {
@@ -135,7 +130,7 @@ TEST(FramePipeline, FramesThatCannotBeWrittenAreLostAndWritingResumes) {
   std::vector<std::unique_ptr<Stage>> stages;
   stages.push_back(std::make_unique<TwoFiles>());
   PipelineOptions o;
-  o.out = dir.path.string();
+  o.out = dir.path().string();
   o.writers = 2;
   auto run = make_run_config(7, 1, "run.prm", "povray { }", {4, 4, 4}, 1.0, {});
   FramePipeline p(o, nullptr, std::move(stages));
@@ -148,12 +143,12 @@ TEST(FramePipeline, FramesThatCannotBeWrittenAreLostAndWritingResumes) {
   put(0);
   put(1);
   wait_until([&] { return p.written() == 2; });
-  fs::rename(dir.path / "dat", dir.path / "dat-aside");
-  std::ofstream(dir.path / "dat") << "not a directory\n";
+  fs::rename(dir.path() / "dat", dir.path() / "dat-aside");
+  std::ofstream(dir.path() / "dat") << "not a directory\n";
   for (std::uint64_t f = 2; f < 5; ++f) put(f);
   wait_until([&] { return p.failed() == 3; });
-  fs::remove(dir.path / "dat");
-  fs::rename(dir.path / "dat-aside", dir.path / "dat");
+  fs::remove(dir.path() / "dat");
+  fs::rename(dir.path() / "dat-aside", dir.path() / "dat");
   put(5);
   put(6);
   p.close();
@@ -162,21 +157,21 @@ TEST(FramePipeline, FramesThatCannotBeWrittenAreLostAndWritingResumes) {
   for (std::uint64_t f = 0; f < 7; ++f) {
     const bool lost = f >= 2 && f < 5;
     const std::string n = std::to_string(f);
-    EXPECT_EQ(fs::exists(dir.path / ("top" + n + ".dat")), !lost) << f;
-    EXPECT_EQ(fs::exists(dir.path / "dat" / (n + ".dat")), !lost) << f;
-    EXPECT_EQ(fs::exists(dir.path / ("frame" + n + ".inc")), !lost) << f;
+    EXPECT_EQ(fs::exists(dir.path() / ("top" + n + ".dat")), !lost) << f;
+    EXPECT_EQ(fs::exists(dir.path() / "dat" / (n + ".dat")), !lost) << f;
+    EXPECT_EQ(fs::exists(dir.path() / ("frame" + n + ".inc")), !lost) << f;
   }
-  const std::string manifest = povstream::scene::read_file((dir.path / "manifest.tsv").string());
+  const std::string manifest = povstream::scene::read_file((dir.path() / "manifest.tsv").string());
   EXPECT_TRUE(contains(manifest, "\n0\t") && contains(manifest, "\n1\t") && contains(manifest, "\n5\t") &&
               contains(manifest, "\n6\t") && !contains(manifest, "\n2\t") && !contains(manifest, "\n4\t"))
       << manifest;
   const std::string text = log.text.str();
   EXPECT_TRUE(
-      contains(text, "[error] output " + dir.path.string() + " is not writable: frame 2 lost: cannot "))
+      contains(text, "[error] output " + dir.path().string() + " is not writable: frame 2 lost: cannot "))
       << text;
   EXPECT_TRUE(contains(text, "frame 4 lost")) << text;
   EXPECT_TRUE(contains(text, "writing resumed at frame 5 after 3 frames lost (frames 2..4")) << text;
   EXPECT_FALSE(contains(text, "still not writable at the end")) << text;
-  for (const auto& e : fs::recursive_directory_iterator(dir.path))
+  for (const auto& e : fs::recursive_directory_iterator(dir.path()))
     EXPECT_FALSE(contains(e.path().filename().string(), ".tmp")) << "temporary left: " << e.path();
 }

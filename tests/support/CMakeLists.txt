@@ -9,4 +9,4 @@ add_library(povstream_test_support STATIC
   src/wire_messages.cpp)
 add_library(povstream::test_support ALIAS povstream_test_support)
 target_include_directories(povstream_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(povstream_test_support PUBLIC povstream::proto cppzmq Threads::Threads)
+target_link_libraries(povstream_test_support PUBLIC povstream::proto povstream::cell_mask cppzmq Threads::Threads)

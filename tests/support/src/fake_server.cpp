@@ -9,7 +9,10 @@
 namespace povstream::test {
 
 FakeServer::FakeServer(Answer answer, bool ack_every_frame, const std::string& bind, std::uint64_t instance)
-    : answer_(answer), every_frame_(ack_every_frame), instance_(instance), router_(ctx_, zmq::socket_type::router) {
+    : answer_(answer),
+      every_frame_(ack_every_frame),
+      instance_(instance),
+      router_(ctx_, zmq::socket_type::router) {
   router_.set(zmq::sockopt::linger, 0);
   router_.bind(bind);
   endpoint_ = router_.get(zmq::sockopt::last_endpoint);

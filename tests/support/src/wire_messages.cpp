@@ -16,4 +16,17 @@ void set_box(wire::Payload& p, const std::array<int, 3>& lo, const std::array<in
   b->set_xhi(hi[0]), b->set_yhi(hi[1]), b->set_zhi(hi[2]);
 }
 
+ObjectRecord sphere_record(std::uint64_t id, double x, double y, double z) {
+  namespace rec = wire::object_record;
+  ObjectRecord r{};
+  rec::put_id(r.data(), id);
+  r[rec::kShape] = rec::kShapeSphere;
+  r[rec::kVisType] = 1;
+  r[rec::kSize] = 1;
+  r[rec::kPosition] = x, r[rec::kPosition + 1] = y, r[rec::kPosition + 2] = z;
+  r[rec::kRotation] = 1;
+  r[rec::kForce] = 1;
+  return r;
+}
+
 }  // namespace povstream::test

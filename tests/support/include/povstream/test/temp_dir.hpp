@@ -1,8 +1,9 @@
 #pragma once
 // A fresh directory for one test, removed with everything in it when the test is done.
+#include <sys/types.h>
+
 #include <filesystem>
 #include <string>
-#include <sys/types.h>
 
 namespace povstream::test {
 
