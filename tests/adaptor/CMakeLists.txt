@@ -3,6 +3,7 @@
 add_executable(adaptor_test
   adaptor_support.cpp
   open_test.cpp
+  vectorfield_test.cpp
   densfield_test.cpp
   close_warnings_test.cpp
   queue_test.cpp

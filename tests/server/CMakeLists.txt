@@ -89,6 +89,7 @@ target_link_libraries(security_test PRIVATE povstream::server povstream::proto c
 gtest_discover_tests(security_test DISCOVERY_TIMEOUT 30)
 # The VectorField stage: one lattice from every rank, streamlines and glyphs as the real POV-Ray sees them.
 add_executable(vectorfield_stage_test wire_client.cpp vectorfield_stage_test.cpp)
-target_link_libraries(vectorfield_stage_test PRIVATE povstream::server povstream::proto cppzmq GTest::gtest_main)
+target_link_libraries(vectorfield_stage_test PRIVATE povstream::server povstream::proto cppzmq povstream::test_support
+                                                     GTest::gtest_main)
 target_compile_definitions(vectorfield_stage_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(vectorfield_stage_test DISCOVERY_TIMEOUT 30)

@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -19,8 +20,9 @@
 #include <sstream>
 #include <thread>
 
-#include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/server.hpp"
+#include "povstream/test/files.hpp"
+#include "povstream/test/temp_dir.hpp"
 #include "wire_client.hpp"
 
 namespace fs = std::filesystem;
@@ -64,19 +66,19 @@ void send_samples(WireClient& c, std::uint64_t frame, std::uint32_t item, std::u
 }
 
 struct ServedRun {
+  std::unique_ptr<povstream::test::TempDir> dir;
   fs::path out;
   std::uint64_t frames_written = 0;
 };
 
 // A run of the real server with `ranks` raw ranks; `frames(clients)` sends every frame, its payloads and
 // EndOfFrames.
-ServedRun serve(const std::string& name, const std::string& prm, int ranks,
+ServedRun serve(const std::string& prm, int ranks,
                 const std::function<void(std::vector<std::unique_ptr<WireClient>>&)>& frames) {
-  const fs::path dir = fs::temp_directory_path() / ("povstream-vf-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
+  auto dir = std::make_unique<povstream::test::TempDir>("povstream-vectorfield");
   povstream::server::ServeOptions o;
   o.listen = "tcp://127.0.0.1:*";
-  o.out = (dir / "out").string();
+  o.out = *dir / "out";
   o.exit_after_run = true;
   povstream::server::Server server(o);
   std::atomic<bool> stop{false};
@@ -99,11 +101,12 @@ ServedRun serve(const std::string& name, const std::string& prm, int ranks,
   }
   t.join();
   EXPECT_EQ(rc, 0);
-  return {dir / "out", server.counters().frames_written};
+  const fs::path out = dir->path() / "out";
+  return {std::move(dir), out, server.counters().frames_written};
 }
 
 std::string read(const fs::path& p) {
-  return fs::exists(p) ? povstream::scene::read_file(p.string()) : std::string();
+  return fs::exists(p) ? povstream::test::slurp(p) : std::string();
 }
 
 // Runs POV-Ray on `probe` (SDL after #include "Globals.inc") in `out` at frame `timestep`; returns the
@@ -153,12 +156,12 @@ povray {
 
 TEST(VectorFieldStage, OneLatticeFromEveryRankTheSameBytesForOneRankOrTwo) {
   const CellBox all = box({1, 1, 1}, {16, 16, 1});
-  const ServedRun one = serve("one", kRotationPrm, 1, [&](auto& c) {
+  const ServedRun one = serve(kRotationPrm, 1, [&](auto& c) {
     send_samples(*c[0], 0, 0, 0, all, 1, {1, 1, 1}, rotation);
     c[0]->end_of_frame(0, 0, 1, kDigest);
   });
   // Two ranks split at x = 8 | 9 (the lines circle the centre, so each crosses the border twice).
-  const ServedRun two = serve("two", kRotationPrm, 2, [&](auto& c) {
+  const ServedRun two = serve(kRotationPrm, 2, [&](auto& c) {
     send_samples(*c[0], 0, 0, 0, box({1, 1, 1}, {8, 16, 1}), 1, {1, 1, 1}, rotation);
     send_samples(*c[1], 0, 0, 0, box({9, 1, 1}, {16, 16, 1}), 1, {1, 1, 1}, rotation);
     c[0]->end_of_frame(0, 0, 1, kDigest);
@@ -185,8 +188,6 @@ TEST(VectorFieldStage, OneLatticeFromEveryRankTheSameBytesForOneRankOrTwo) {
   }
   EXPECT_GT(left, 20u);
   EXPECT_GT(right, 20u);
-  fs::remove_all(one.out.parent_path());
-  fs::remove_all(two.out.parent_path());
 }
 
 // Uniform flow along +y (frame 0) or +x (frame 1) at 0.006 in the plane z = 1; VectorField 1 shows the same
@@ -209,7 +210,7 @@ povray {
 )";
 
 TEST(VectorFieldStage, PovRayFindsTubesAndGlyphsWhereTheyAreInTheirSpeedsColour) {
-  const ServedRun run = serve("uniform", kUniformPrm, 1, [&](auto& c) {
+  const ServedRun run = serve(kUniformPrm, 1, [&](auto& c) {
     for (int f = 0; f < 2; ++f) {
       const auto& field = f == 0 ? Field(along_y) : Field(along_x);
       send_samples(*c[0], f, 0, 0, box({1, 1, 1}, {16, 16, 1}), 1, {1, 1, 1}, field);
@@ -283,7 +284,42 @@ TEST(VectorFieldStage, PovRayFindsTubesAndGlyphsWhereTheyAreInTheirSpeedsColour)
   EXPECT_EQ(late, "0.000000 0.000000 0.000000\n");
   const std::string inc1 = read(run.out / "dat/VectorField0_1.inc");
   EXPECT_NE(inc1.find("ends: box and box"), std::string::npos) << inc1;
-  fs::remove_all(run.out.parent_path());
+}
+
+// A frame's VectorField payloads as ingest leaves them, float64 unless told otherwise.
+povstream::server::Payload payload(
+    int item, const CellBox& samples, int components,
+    povstream::server::ValueType type = povstream::server::ValueType::Float64) {
+  povstream::server::Payload p;
+  p.kind = povstream::server::PayloadKind::VectorField;
+  p.item = item;
+  p.box = samples;
+  p.components = components;
+  p.type = type;
+  const std::size_t bytes =
+      static_cast<std::size_t>(samples.cells()) * components * povstream::server::value_size(type);
+  p.bulk = std::make_shared<zmq::message_t>(bytes);
+  std::memset(p.bulk->data(), 0, bytes);
+  return p;
+}
+
+TEST(VectorFieldStage, RefusesWhatIsNoVectorFieldAndSaysWhatIsMissing) {
+  const auto run = povstream::server::make_run_config(1, 2, "t.prm", kRotationPrm, {kN, kN, 4}, 1, {});
+  povstream::server::CompleteFrame frame;
+  auto& ps = frame.payloads[povstream::server::PayloadKind::VectorField];
+  ps.push_back(payload(0, box({1, 1, 1}, {8, 16, 1}), 3));  // half the lattice, valid
+  ps.push_back(payload(0, box({9, 1, 1}, {16, 16, 1}), 1));
+  ps.push_back(payload(0, box({9, 1, 1}, {16, 16, 1}), 3, povstream::server::ValueType::UInt16));
+  std::vector<std::string> problems;
+  const auto grid = povstream::server::stages::assemble_vectorfield(*run, frame, 0, problems);
+  EXPECT_EQ(grid.n, (std::array<int, 3>{16, 16, 1}));
+  ASSERT_EQ(problems.size(), 3u);
+  EXPECT_EQ(
+      problems[0],
+      "rank 0 sent VectorField 0 with 1 components per sample: a VectorField has 3 components per sample "
+      "of its lattice");
+  EXPECT_EQ(problems[1], "rank 0 sent VectorField 0 as uint16 values: a VectorField is floating point");
+  EXPECT_EQ(problems[2], "VectorField 0: 128 of 256 samples arrived (the rest are 0: walls)");
 }
 
 }  // namespace
