@@ -24,6 +24,7 @@ add_library(povstream_server
   src/stages/cellfield_stage.cpp
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp
+  src/stages/stages.cpp
   src/stages/surface_stage.cpp
   src/stages/vectorfield_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)

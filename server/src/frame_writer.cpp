@@ -7,11 +7,6 @@
 #include <sstream>
 
 #include "povstream/scene/scene_writer.hpp"
-#include "povstream/server/stages/cellfield_stage.hpp"
-#include "povstream/server/stages/densfield_stage.hpp"
-#include "povstream/server/stages/objects_stage.hpp"
-#include "povstream/server/stages/surface_stage.hpp"
-#include "povstream/server/stages/vectorfield_stage.hpp"
 
 namespace povstream::server {
 namespace {
@@ -29,16 +24,6 @@ void put_static(const std::string& dir, const std::string& path, const std::stri
 }
 
 }  // namespace
-
-std::vector<std::unique_ptr<Stage>> default_stages() {
-  std::vector<std::unique_ptr<Stage>> s;
-  s.push_back(std::make_unique<stages::DensFieldStage>());
-  s.push_back(std::make_unique<stages::CellFieldStage>());
-  s.push_back(std::make_unique<stages::ObjectsStage>());
-  s.push_back(std::make_unique<stages::SurfaceStage>());
-  s.push_back(std::make_unique<stages::VectorFieldStage>());
-  return s;
-}
 
 FrameWriter::FrameWriter(std::string out_dir, std::vector<std::unique_ptr<Stage>> stages)
     : out_(std::move(out_dir)), stages_(std::move(stages)) {}

@@ -1,5 +1,5 @@
 // The registration list: every kind of data the server knows. A new kind adds its entry here (and its
-// stage to default_stages(), frame_writer.cpp); nothing else in ingest or decode changes.
+// stage to default_stages(), stages/stages.cpp); nothing else in ingest or decode changes.
 #include <stdexcept>
 
 #include "kind.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// One kind of data's part of writing a frame (stages/: DensField, CellField, Objects, Surface).
+// One kind of data's part of writing a frame (stages/: DensField, CellField, Objects, Surface, VectorField).
 // A frame is written by every stage in order; each writes its own per-frame files and contributes its
 // own section of Globals.inc. docs/ARCHITECTURE.md ("How to add a kind of data") says how to add one.
 #include <any>
