@@ -98,6 +98,27 @@ Message densfield(std::uint32_t rank, std::uint64_t frame, int xlo, int xhi, boo
   return m;
 }
 
+// A VectorField piece: samples x xlo..xhi of the whole y, z lattice (2 x 2), 3 components of float64.
+Message vectorfield(std::uint32_t rank, std::uint64_t frame, int xlo, int xhi) {
+  Message m{peer(rank), header(rank), {}};
+  auto* p = m.h.mutable_payload();
+  p->set_frame(frame);
+  p->set_kind(wire::PAYLOAD_KIND_VECTORFIELD);
+  p->set_item(0);
+  p->set_patch(0);
+  p->set_encoding(wire::ENCODING_RAW);
+  p->set_type(wire::VALUE_TYPE_FLOAT64);
+  p->set_components(3);
+  set_box(p, xlo, 1, 1, xhi, 2, 2);
+  std::string bulk;
+  for (std::size_t i = 0; i < std::size_t(xhi - xlo + 1) * 4 * 3; ++i) {
+    const double v = 0.001 * double(i % 7);
+    bulk.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  m.bulk.push_back(bulk);
+  return m;
+}
+
 // A mask over x xlo..xhi, y ylo..yhi, z 1..4 (CellField `item` flag `sub`, or a Surface part), encoded
 // as the adaptor does; `unchanged`: no bytes, the digest of the last whole one.
 Message mask(std::uint32_t rank, std::uint64_t frame, wire::PayloadKind kind, std::uint32_t item,
@@ -229,6 +250,7 @@ int main(int argc, char** argv) {
       {"surface-normals",
        records(0, 3, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_NORMALS, 5, 3, wire::VALUE_TYPE_FLOAT32)},
       {"objects", records(0, 3, wire::PAYLOAD_KIND_OBJECTS, 0, 3, 8, wire::VALUE_TYPE_FLOAT64)},
+      {"vectorfield", vectorfield(0, 3, 1, 4)},
       {"end-of-frame", end_of_frame(0, 3, 5)},
       {"end-of-frame-dropped", end_of_frame(1, 3, 0, true)},
       {"bye", bye(1, 10)},

@@ -1,6 +1,7 @@
 #pragma once
 // The run configuration the decode and ingest targets check payloads against: a DensField over the whole
-// domain and two CellFields (one with two flags) on a 8 x 4 x 4 domain, as a real Config message carries it.
+// domain, two CellFields (one with two flags) and a VectorField sampled every 2nd cell (4 x 2 x 2 samples)
+// on a 8 x 4 x 4 domain, as a real Config message carries it.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -18,6 +19,7 @@ povray {
   DensField { x L 0..'domainX'; y L 0..'domainY'; z L 0..'domainZ'; field FIELD_DENS; range 0..10; precision 2; }
   CellField { x L 3..8; flag { value 256; } flag { value 512; } }
   CellField { x L 1..'domainX'; y L 1..2; flag { value 1; } }
+  VectorField { field FIELD_VELOCITY; stride 2; streamlines { point { at <4,2,2>; } } }
 }
 )";
 
