@@ -79,9 +79,11 @@ if (( insitu_frames > 0 )) && selected bench_insitu; then
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_mpi_yield_when_idle=1
   work=$(mktemp -d /tmp/povstream-bench-insitu.XXXXXX)
   # The report's module writes only the cells of each box; the canal's density box asks for trilinear
-  # interpolation, for which the stream also ships a halo. Both ways write the same cells here.
+  # interpolation, for which the stream also ships a halo. Both ways write the same cells here. The
+  # report's module has no VectorField either: the canal's streamlines are left out of both.
   cp -r "$root/solver-mini/cases" "$work/cases"
   sed -i -E 's/interpolation [12];//' "$work/cases/canal.prm"
+  perl -0pi -e 's/\bVectorField\s*(\{(?:[^{}]++|(?1))*\})//g' "$work/cases/canal.prm"
   header=""
   t0=$(date +%s)
   : >"$out/bench_insitu.txt"

@@ -96,15 +96,31 @@ def one_run(ctx, cases_dir, ranks: int, k: int) -> dict:
     return r
 
 
+def without_block(text: str, name: str) -> str:
+    """The parameter text without its `name { ... }` blocks (braces nested to any depth)."""
+    out, i = [], 0
+    for m in re.finditer(r"\b" + name + r"\s*\{", text):
+        if m.start() < i:
+            continue
+        depth, j = 1, m.end()
+        while depth and j < len(text):
+            depth += {"{": 1, "}": -1}.get(text[j], 0)
+            j += 1
+        out.append(text[i:m.start()])
+        i = j
+    return "".join(out) + text[i:]
+
+
 def run(ctx) -> dict:
     if not shutil.which("mpiexec"):
         raise common.Skip("mpiexec is not installed (deploy/install-deps.sh)")
     cases = ctx.tmp / "cases"
     shutil.copytree(ctx.root / "solver-mini" / "cases", cases)
     # The report's module writes only the cells of each box; the canal's density box asks for
-    # interpolation, for which the stream also ships a halo. Without it both ways write the same cells.
+    # interpolation, for which the stream also ships a halo. Without it both ways write the same cells. The
+    # report's module has no VectorField either: the canal's streamlines are left out of both.
     prm = cases / "canal.prm"
-    prm.write_text(re.sub(r"interpolation [12];", "", prm.read_text()))
+    prm.write_text(without_block(re.sub(r"interpolation [12];", "", prm.read_text()), "VectorField"))
     runs = {n: [] for n in RANKS}
     for ranks, k in common.interleaved(RANKS, ctx.repeats):
         r = one_run(ctx, cases, ranks, k)
