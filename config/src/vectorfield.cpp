@@ -46,6 +46,14 @@ const Vocabulary kSeedLine{"line", {"from", "to", "count"}, {}};
 const Vocabulary kSeedPlane{"plane", {"from", "to", "count"}, {}};
 const Vocabulary kSeedPoint{"point", {"at"}, {}};
 
+// A frame's include holds a cone per glyph and a sphere per line point: beyond these POV-Ray's parse alone
+// takes minutes a frame, so they are slips (a stride forgotten, a step too small), not settings.
+constexpr double kMaxGlyphs = 1048576, kMaxLinePoints = 1e7;
+
+std::string whole(double v) {
+  return std::to_string(static_cast<long long>(std::ceil(v)));
+}
+
 // More seeds than this is a slip (a count of 1000 x 1000): each is a line of up to thousands of points.
 constexpr std::size_t kMaxSeeds = 10000;
 
@@ -198,6 +206,10 @@ VectorFieldSpec vectorfield(const Block& b, const Domain& d, int id, const Key*&
   if (const Block* sl = b.find_block("streamlines")) s.streamlines = streamlines(*sl, d, warnings);
   if (!s.glyphs && !s.streamlines) s.glyphs = VectorFieldSpec::Glyphs{};  // glyphs unless told otherwise
   // The defaults that depend on the box, the stride and the range, resolved once here.
+  if (s.glyphs && s.sample_box().cells() > kMaxGlyphs)
+    throw ConfigError(b.find_block("glyphs") ? b.find_block("glyphs")->where : b.where,
+                      "glyphs: " + whole(double(s.sample_box().cells())) + " samples, a cone each, above " +
+                          whole(kMaxGlyphs) + ": a larger stride or a smaller box");
   if (s.glyphs) {
     if (s.glyphs->scale == 0) s.glyphs->scale = s.stride / s.range_hi;
     if (s.glyphs->radius == 0) s.glyphs->radius = s.stride / 4.0;
@@ -209,6 +221,13 @@ VectorFieldSpec vectorfield(const Block& b, const Domain& d, int id, const Key*&
       l.length = 2 * std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
     }
     if (l.stop == 0) l.stop = s.range_hi / 1000;
+    const double points = double(l.seeds.size()) * (l.length / l.step + 1) *
+                          (l.direction == VectorFieldSpec::Direction::Both ? 2 : 1);
+    if (points > kMaxLinePoints)
+      throw ConfigError(b.find_block("streamlines")->where,
+                        "streamlines: up to " + whole(points) +
+                            " points a frame (seeds x length / step), above " + whole(kMaxLinePoints) +
+                            ": fewer seeds, a shorter length or a longer step");
     if (l.length / l.step > 1e6)
       throw ConfigError(b.find_block("streamlines")->where,
                         "streamlines: length / step is above a million steps per line");

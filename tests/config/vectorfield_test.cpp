@@ -129,6 +129,12 @@ TEST(VectorField, ErrorsNameThePlaceAndTheCause) {
   EXPECT_NE(msg("VectorField { field U; streamlines { point { at <1,1,1>; } direction sideways; } }")
                 .find("forward or backward or both"),
             std::string::npos);
+  EXPECT_EQ(load_error(pov("VectorField { field U; }"), cube(128)).message(),
+            "glyphs: 2097152 samples, a cone each, above 1048576: a larger stride or a smaller box");
+  EXPECT_NE(msg("VectorField { field U; streamlines { plane { from <1,1,1>; to <1,50,50>; count <100,100>; } "
+                "step 0.01; } }")
+                .find("points a frame (seeds x length / step)"),
+            std::string::npos);
   EXPECT_NE(msg("VectorField { field U; povvistype 4; }").find("povvistype 4 is not defined"),
             std::string::npos);
   EXPECT_NE(msg("VectorField { field U; glyph { } }").find("did you mean 'glyphs'"), std::string::npos);
