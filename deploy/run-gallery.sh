@@ -67,9 +67,10 @@ for demo in $demos; do
 done
 for demo in $demos; do
   case $demo in
-    # The last frame: the flow close to steady, the density's isosurface in front of the obstacle.
-    canal) picture canal run-demo.sh solver-mini/cases/canal.prm 0 last "canal, velocity and density" \
-      "canal" "the flow around the obstacle near its steady state" ;;
+    # The last frame: the flow close to steady, its streamlines around the obstacle, the density's
+    # isosurface in front of it.
+    canal) picture canal run-demo.sh solver-mini/cases/canal.prm 0 last "canal, velocity, density, streamlines" \
+      "canal" "the flow and its streamlines around the obstacle near its steady state" ;;
     # The last frame from the side (camera 1, Fig. 6): the velocity plane in front of the solid half.
     porous) picture porous run-demo-porous.sh solver-mini/cases/porous.prm 1 last \
       "CellField, velocity plane" "porous medium" "the velocity plane in front of the solid cells" ;;

@@ -197,14 +197,20 @@ std::string vectorfield_frame_inc(const config::VectorFieldSpec& vf, std::uint64
   std::string t = "// povstream: VectorField " + std::to_string(vf.id) + " (" + vf.field + ") of frame " +
                   std::to_string(frame) + ": " + std::to_string(s.glyphs) + " glyphs, " +
                   std::to_string(s.lines) + " streamlines of " + std::to_string(s.points) + " points\n";
-  if (vf.streamlines)
-    for (std::size_t i = 0; i < lines.size(); ++i)
-      t += "//   line " + std::to_string(i) + ": " + std::to_string(lines[i].points.size()) +
-           " points, ends: " +
-           (lines[i].points.empty() ? std::string("none (its seed is outside the box or in a wall)")
-                                    : std::string(stop_name(lines[i].backward_stop)) + " and " +
-                                          stop_name(lines[i].forward_stop)) +
+  if (vf.streamlines) {
+    // Why each end stopped; a direction not integrated ends at its seed.
+    using D = config::VectorFieldSpec::Direction;
+    const D dir = vf.streamlines->direction;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const Streamline& l = lines[i];
+      const std::string back = dir == D::Forward ? "seed" : stop_name(l.backward_stop);
+      const std::string fwd = dir == D::Backward ? "seed" : stop_name(l.forward_stop);
+      t += "//   line " + std::to_string(i) + ": " + std::to_string(l.points.size()) + " points, ends: " +
+           (l.points.empty() ? std::string("none (its seed is outside the box or in a wall)")
+                             : back + " and " + fwd) +
            "\n";
+    }
+  }
   t += "#declare " + n + "_glyphs = " + std::to_string(s.glyphs) + ";\n";
   t += "#declare " + n + "_lines = " + std::to_string(s.lines) + ";\n";
   // A union of one object is valid; of none it is not (hence the counts above).
