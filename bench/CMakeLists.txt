@@ -8,7 +8,8 @@
 #   bench_curve     CURVE against plaintext: server ingest and adaptor->server, the adaptor's cost per frame
 #   bench_quantize  df3 quantization: speed vs memcpy, and error vs its bound
 #   bench_objects   rigid objects: adaptor per object, Objects stage per frame
-#   bench_streamlines  the VectorField's streamline integrator: lines and points per second vs its error
+#   bench_streamlines  the VectorField's streamline integrator: lines and points per second vs its error,
+#                      against vtkStreamTracer when VTK is found
 #   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
 # Optional inputs: fuel-64.txt, a real CFD volume. Without it bench_quantize generates a volume like it
 # (and says so); POVSTREAM_FUEL64=FILE or POVSTREAM_FUEL64=generated choose at run time.
@@ -54,8 +55,21 @@ target_link_libraries(bench_curve PRIVATE povstream_bench_common povstream::serv
                                           povstream::proto cppzmq spdlog::spdlog)
 
 # The VectorField's streamlines: lines and points per second against the radius error of a rotation.
+# With VTK's FiltersFlowPaths also vtkStreamTracer on the same field and seeds, the reference to beat (a
+# library of its own, as bench_mesh's, so that VTK's headers stay out of the benchmark).
 add_executable(bench_streamlines bench_streamlines.cpp)
 target_link_libraries(bench_streamlines PRIVATE povstream_bench_common povstream::scene)
+find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel FiltersFlowPaths)
+if(VTK_FOUND)
+  message(STATUS "povstream: bench_streamlines compares with VTK ${VTK_VERSION}'s vtkStreamTracer")
+  add_library(povstream_bench_streamlines_vtk STATIC streamlines_vtk.cpp)
+  target_link_libraries(povstream_bench_streamlines_vtk PRIVATE povstream::scene VTK::CommonCore
+                                                                VTK::CommonDataModel VTK::FiltersFlowPaths)
+  target_link_libraries(bench_streamlines PRIVATE povstream_bench_streamlines_vtk)
+  target_compile_definitions(bench_streamlines PRIVATE POVSTREAM_HAVE_VTK=1)
+else()
+  message(STATUS "povstream: VTK (FiltersFlowPaths) not found: bench_streamlines runs without vtkStreamTracer")
+endif()
 
 add_executable(bench_quantize bench_quantize.cpp)
 target_link_libraries(bench_quantize PRIVATE povstream_bench_common povstream::scene)
