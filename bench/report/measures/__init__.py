@@ -8,6 +8,7 @@ MEASURES = [
     "quantize",      # the df3 quantizer: speed against memcpy, error against its bound
     "mesh",          # marching cubes: accuracy against h^2/8R, digits written, whole process against VTK
     "simplify",      # the mesh simplified within a distance bound: triangles, error, POV-Ray's parse time
+    "streamlines",   # VectorField streamlines: points/s against radius error, per step, against vtkStreamTracer
     "surface",       # free surfaces: band bytes against dense bytes, volume error against the fill-level sum
     "cells",         # CellFields: objects, parse time and memory, merged against one box per cell
     "objects",       # rigid objects: the adaptor per object, the Objects stage per frame, POV-Ray's parse time
