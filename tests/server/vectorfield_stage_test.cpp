@@ -111,9 +111,11 @@ std::string read(const fs::path& p) {
 
 // Runs POV-Ray on `probe` (SDL after #include "Globals.inc") in `out` at frame `timestep`; returns the
 // lines it #wrote to probe.txt, "" if it failed (then *log has its output).
-std::string povray(const fs::path& out, int timestep, const std::string& probe, std::string* log) {
-  std::ofstream(out / "probe.pov") << "#include \"Globals.inc\"\n#include \"functions.inc\"\n"
-                                   << "#fopen probe_out \"probe.txt\" write\n"
+// `prelude` comes before Globals.inc (what a resource would declare), after probe_out is opened.
+std::string povray(const fs::path& out, int timestep, const std::string& probe, std::string* log,
+                   const std::string& prelude = "") {
+  std::ofstream(out / "probe.pov") << "#fopen probe_out \"probe.txt\" write\n"
+                                   << prelude << "#include \"Globals.inc\"\n#include \"functions.inc\"\n"
                                    << probe << "#fclose probe_out\n"
                                    << "camera { location <8, 40, 8> look_at <8, 0, 8> }\n";
   fs::remove(out / "probe.txt");
@@ -284,6 +286,39 @@ TEST(VectorFieldStage, PovRayFindsTubesAndGlyphsWhereTheyAreInTheirSpeedsColour)
   EXPECT_EQ(late, "0.000000 0.000000 0.000000\n");
   const std::string inc1 = read(run.out / "dat/VectorField0_1.inc");
   EXPECT_NE(inc1.find("ends: box and box"), std::string::npos) << inc1;
+}
+
+const char* kVisTypePrm = R"(
+povray {
+  VectorField { field FIELD_VELOCITY; z L 4..4; stride 4; range 0..0.008; povvistype 2; glyphs { scale 500; } }
+  PovVisType { id 2; macro GlyphLook; no_shadow; }
+}
+)";
+
+TEST(VectorFieldStage, APovVisTypesMacroGetsTheSpeedAsAFunction) {
+  const ServedRun run = serve(kVisTypePrm, 1, [&](auto& c) {
+    send_samples(*c[0], 0, 0, 0, box({1, 1, 1}, {4, 4, 1}), 4, {1, 1, 4}, along_y);
+    c[0]->end_of_frame(0, 0, 1, kDigest);
+  });
+  ASSERT_EQ(run.frames_written, 1u);
+  // The macro, as a user's resource would define it, sees each glyph's speed fraction: 0.006 / 0.008.
+  const std::string prelude =
+      "#macro GlyphLook(F)\n"
+      "  #write (probe_out, \"glyph \", str(F(0, 0, 0), 0, 4), \"\\n\")\n"
+      "  pigment { function { F(x, y, z) } color_map { [0 rgb 0] [1 rgb <1, 0, 0>] } }\n"
+      "#end\n";
+  std::string log;
+  const std::string got =
+      povray(run.out, 0,
+             "#declare N = <0, 0, 0>; #local G = trace(vectorfield0, <4.5, 10, 4.5>, -y, N);\n"
+             "#write (probe_out, \"hit \", vstr(3, N, \" \", 0, 3), \"\\n\")\n",
+             &log, prelude);
+  ASSERT_FALSE(got.empty()) << log;
+  std::string expected;
+  for (int i = 0; i < 16; ++i) expected += "glyph 0.7500\n";
+  EXPECT_EQ(got.substr(0, expected.size()), expected) << got;
+  EXPECT_NE(got.find("hit "), std::string::npos) << got;
+  EXPECT_EQ(got.find("hit 0.000 0.000 0.000"), std::string::npos) << "no glyph where one stands:\n" << got;
 }
 
 // A frame's VectorField payloads as ingest leaves them, float64 unless told otherwise.
