@@ -5,6 +5,8 @@ find_package(ZLIB REQUIRED)
 include(ingest_sources.cmake)
 add_library(povstream_server
   ${POVSTREAM_SERVER_INGEST_SOURCES}
+  src/cluster/comm.cpp
+  src/cluster/mpi_comm.cpp
   src/frame_pipeline.cpp
   src/frame_writer.cpp
   src/manifest.cpp
@@ -31,7 +33,8 @@ add_library(povstream::server ALIAS povstream_server)
 target_include_directories(povstream_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(povstream_server
   PUBLIC povstream::scene povstream::config povstream::mesh cppzmq Threads::Threads
-  PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog ZLIB::ZLIB)
+  PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog ZLIB::ZLIB
+  PUBLIC MPI::MPI_C)
 # The Ack's server name ("povstream serve 0.1.0 (protocol 3)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
 

@@ -93,3 +93,6 @@ target_link_libraries(vectorfield_stage_test PRIVATE povstream::server povstream
                                                      GTest::gtest_main)
 target_compile_definitions(vectorfield_stage_test PRIVATE POVRAY_EXECUTABLE="${POVRAY_EXECUTABLE}")
 gtest_discover_tests(vectorfield_stage_test DISCOVERY_TIMEOUT 30)
+
+# The server as one MPI job of K processes (mpiexec -n K povstream serve).
+add_subdirectory(cluster)

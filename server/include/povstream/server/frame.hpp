@@ -12,6 +12,9 @@
 #include "povstream/config/povray_config.hpp"
 
 namespace povstream::server {
+namespace cluster {
+class Comm;
+}
 
 // What a payload is (the wire's PayloadKind). Each kind has one entry (server/src/kind.hpp, listed in
 // kinds.cpp) and one stage that writes it (stage.hpp).
@@ -51,6 +54,11 @@ struct CompleteFrame {
   std::map<PayloadKind, std::vector<Payload>> payloads;  // by kind, in order of arrival
   const std::vector<Payload>& of(PayloadKind k) const;   // empty if none arrived
   std::size_t bytes() const;                             // of every payload's values
+  // The server processes that write this frame together (`povstream serve` as an MPI job of K): this
+  // process holds only its share of the ranks' payloads, and a stage exchanges what it needs of the
+  // others' over it (docs/ARCHITECTURE.md, "Several server processes"). Null: the whole frame is here.
+  cluster::Comm* comm = nullptr;
+  cluster::Comm& processes() const;  // *comm, or cluster::self()
 };
 
 }  // namespace povstream::server

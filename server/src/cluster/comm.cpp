@@ -1,0 +1,52 @@
+#include "povstream/server/cluster/comm.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+#include "povstream/scene/atomic_file.hpp"
+#include "povstream/server/frame.hpp"
+
+namespace povstream::server::cluster {
+
+void SelfComm::write_file(const std::string& path, std::uint64_t size, const std::vector<FilePiece>& pieces) {
+  std::vector<std::uint8_t> body(size, 0);
+  for (const FilePiece& p : pieces) {
+    if (p.offset + p.size > size)
+      throw std::runtime_error(path + ": a piece of " + std::to_string(p.size) + " bytes at " +
+                               std::to_string(p.offset) + " lies beyond the file's " + std::to_string(size));
+    if (p.size) std::memcpy(body.data() + p.offset, p.data, p.size);
+  }
+  scene::write_file_atomic(path, body.data(), body.size());
+}
+
+Comm& self() {
+  static SelfComm one;
+  return one;
+}
+
+}  // namespace povstream::server::cluster
+
+namespace povstream::server {
+
+// Here rather than in frame.cpp: the fuzz tree builds frame.cpp without the scene library.
+cluster::Comm& CompleteFrame::processes() const {
+  return comm ? *comm : cluster::self();
+}
+
+}  // namespace povstream::server
+
+namespace povstream::server::cluster {
+
+int share_of(int rank, int ranks, int processes) {
+  if (ranks <= 0 || processes <= 1) return 0;
+  return static_cast<int>(static_cast<std::int64_t>(rank) * processes / ranks);
+}
+
+int share_begin(int process, int ranks, int processes) {
+  if (processes <= 1) return process <= 0 ? 0 : ranks;
+  const std::int64_t n = static_cast<std::int64_t>(process) * ranks;
+  return static_cast<int>((n + processes - 1) / processes);
+}
+
+}  // namespace povstream::server::cluster

@@ -1,0 +1,189 @@
+#include "povstream/server/cluster/mpi_comm.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <climits>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+namespace povstream::server::cluster {
+namespace {
+
+int checked_int(std::size_t n, const char* what) {
+  if (n > static_cast<std::size_t>(INT_MAX))
+    throw std::length_error(std::string(what) + ": more than 2 GiB between two server processes");
+  return static_cast<int>(n);
+}
+
+std::string mpi_error(int code) {
+  char text[MPI_MAX_ERROR_STRING];
+  int len = 0;
+  MPI_Error_string(code, text, &len);
+  return std::string(text, static_cast<std::size_t>(len));
+}
+
+class MpiComm final : public Comm {
+ public:
+  explicit MpiComm(MPI_Comm comm) {
+    MPI_Comm_dup(comm, &comm_);
+    MPI_Comm_rank(comm_, &rank_);
+    MPI_Comm_size(comm_, &size_);
+    // File errors come back as codes (MPI-IO's default handler returns), and are turned into exceptions.
+  }
+  ~MpiComm() override {
+    int finalized = 0;
+    MPI_Finalized(&finalized);
+    if (!finalized) MPI_Comm_free(&comm_);
+  }
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+
+  std::vector<Bytes> allgather(const Bytes& mine) override {
+    std::vector<int> counts(size_), displs(size_);
+    const int n = checked_int(mine.size(), "allgather");
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+    Bytes all(total(counts, displs));
+    MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, comm_);
+    return split(all, counts, displs);
+  }
+
+  std::vector<Bytes> gather(const Bytes& mine, int root) override {
+    std::vector<int> counts(size_), displs(size_);
+    const int n = checked_int(mine.size(), "gather");
+    MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
+    Bytes all;
+    if (rank_ == root) all.resize(total(counts, displs));
+    MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, root, comm_);
+    if (rank_ != root) return {};
+    return split(all, counts, displs);
+  }
+
+  std::vector<Bytes> alltoall(const std::vector<Bytes>& to) override {
+    if (static_cast<int>(to.size()) != size_)
+      throw std::invalid_argument("alltoall: " + std::to_string(to.size()) + " parts for " +
+                                  std::to_string(size_) + " processes");
+    std::vector<int> scounts(size_), sdispls(size_), rcounts(size_), rdispls(size_);
+    for (int q = 0; q < size_; ++q) scounts[q] = checked_int(to[q].size(), "alltoall");
+    Bytes out(total(scounts, sdispls));
+    for (int q = 0; q < size_; ++q) std::copy(to[q].begin(), to[q].end(), out.begin() + sdispls[q]);
+    MPI_Alltoall(scounts.data(), 1, MPI_INT, rcounts.data(), 1, MPI_INT, comm_);
+    Bytes in(total(rcounts, rdispls));
+    MPI_Alltoallv(out.data(), scounts.data(), sdispls.data(), MPI_BYTE, in.data(), rcounts.data(),
+                  rdispls.data(), MPI_BYTE, comm_);
+    return split(in, rcounts, rdispls);
+  }
+
+  Bytes broadcast(const Bytes& mine, int root) override {
+    unsigned long long n = mine.size();
+    MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, root, comm_);
+    Bytes out = rank_ == root ? mine : Bytes(n);
+    if (n) MPI_Bcast(out.data(), checked_int(n, "broadcast"), MPI_BYTE, root, comm_);
+    return out;
+  }
+
+  std::int64_t sum(std::int64_t v) override {
+    long long in = v, out = 0;
+    MPI_Allreduce(&in, &out, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+    return out;
+  }
+
+  std::int64_t exscan_sum(std::int64_t v) override {
+    long long in = v, out = 0;
+    MPI_Exscan(&in, &out, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+    return rank_ == 0 ? 0 : out;  // MPI leaves process 0's result undefined
+  }
+
+  bool all(bool v) override {
+    int in = v ? 1 : 0, out = 0;
+    MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LAND, comm_);
+    return out != 0;
+  }
+
+  void write_file(const std::string& path, std::uint64_t size,
+                  const std::vector<FilePiece>& pieces) override {
+    namespace fs = std::filesystem;
+    // The temporary name is process 0's, so that every process opens the same file.
+    std::string temp;
+    std::string error;
+    if (rank_ == 0) {
+      std::error_code ec;
+      fs::create_directories(fs::path(path).parent_path(), ec);
+      temp = path + ".part" + std::to_string(::getpid());
+    }
+    const Bytes name = broadcast(Bytes(temp.begin(), temp.end()), 0);
+    temp.assign(name.begin(), name.end());
+    MPI_File fh = MPI_FILE_NULL;
+    int rc = MPI_File_open(comm_, temp.c_str(), MPI_MODE_CREATE | MPI_MODE_WRONLY, MPI_INFO_NULL, &fh);
+    if (rc != MPI_SUCCESS) error = "cannot create " + temp + ": " + mpi_error(rc);
+    if (error.empty()) {
+      rc = MPI_File_set_size(fh, static_cast<MPI_Offset>(size));  // collective; also truncates
+      if (rc != MPI_SUCCESS) error = "cannot size " + temp + ": " + mpi_error(rc);
+    }
+    for (const FilePiece& p : pieces) {
+      if (!error.empty()) break;
+      if (p.offset + p.size > size) {
+        error = path + ": a piece of " + std::to_string(p.size) + " bytes at " + std::to_string(p.offset) +
+                " lies beyond the file's " + std::to_string(size);
+        break;
+      }
+      for (std::size_t done = 0; done < p.size;) {
+        const int n = static_cast<int>(std::min<std::size_t>(p.size - done, 1 << 30));
+        MPI_Status st;
+        rc = MPI_File_write_at(fh, static_cast<MPI_Offset>(p.offset + done),
+                               static_cast<const char*>(p.data) + done, n, MPI_BYTE, &st);
+        if (rc != MPI_SUCCESS) {
+          error = "cannot write " + temp + ": " + mpi_error(rc);
+          break;
+        }
+        done += static_cast<std::size_t>(n);
+      }
+    }
+    if (fh != MPI_FILE_NULL) MPI_File_close(&fh);  // collective: every process's pieces are in after it
+    const bool ok = all(error.empty());
+    if (ok && rank_ == 0) {
+      std::error_code ec;
+      fs::rename(temp, path, ec);
+      if (ec) error = "cannot rename " + temp + " to " + path + ": " + ec.message();
+    }
+    if (!all(error.empty())) {
+      if (rank_ == 0) {
+        std::error_code ec;
+        fs::remove(temp, ec);
+      }
+      throw std::runtime_error(error.empty() ? path + ": another server process could not write its part"
+                                             : error);
+    }
+  }
+
+ private:
+  static std::size_t total(const std::vector<int>& counts, std::vector<int>& displs) {
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < counts.size(); ++i) {
+      displs[i] = checked_int(at, "exchange");
+      at += static_cast<std::size_t>(counts[i]);
+    }
+    checked_int(at, "exchange");
+    return at;
+  }
+  static std::vector<Bytes> split(const Bytes& all, const std::vector<int>& counts,
+                                  const std::vector<int>& displs) {
+    std::vector<Bytes> out(counts.size());
+    for (std::size_t i = 0; i < counts.size(); ++i)
+      out[i].assign(all.begin() + displs[i], all.begin() + displs[i] + counts[i]);
+    return out;
+  }
+
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  int rank_ = 0, size_ = 1;
+};
+
+}  // namespace
+
+std::unique_ptr<Comm> make_mpi_comm(MPI_Comm comm) {
+  return std::make_unique<MpiComm>(comm);
+}
+
+}  // namespace povstream::server::cluster
