@@ -6,7 +6,9 @@ include(ingest_sources.cmake)
 add_library(povstream_server
   ${POVSTREAM_SERVER_INGEST_SOURCES}
   src/cluster/comm.cpp
+  src/cluster/job.cpp
   src/cluster/mpi_comm.cpp
+  src/cluster/written.cpp
   src/frame_pipeline.cpp
   src/frame_writer.cpp
   src/manifest.cpp
@@ -50,6 +52,7 @@ add_executable(povstream
   cli/options.cpp
   cli/signals.cpp
   cli/serve.cpp
+  cli/serve_job.cpp
   cli/security_options.cpp
   cli/keygen.cpp
   cli/render.cpp
@@ -61,5 +64,6 @@ add_executable(povstream
   cli/mesh.cpp
   cli/preview_options.cpp
   cli/progress.cpp)
+target_include_directories(povstream PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # cluster/job.hpp
 target_link_libraries(povstream PRIVATE povstream::server povstream::scene povstream::config povstream::mesh
                                          CLI11::CLI11 spdlog::spdlog)

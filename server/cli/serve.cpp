@@ -9,6 +9,7 @@
 #include "preview_options.hpp"
 #include "render_options.hpp"
 #include "security_options.hpp"
+#include "serve_job.hpp"
 #include "signals.hpp"
 
 namespace povstream::cli {
@@ -94,6 +95,7 @@ Command add_serve(CLI::App& app) {
             if (*verbose) spdlog::set_level(spdlog::level::debug);
             if (preview->finish()) o->preview = preview->options;
             o->curve = finish_security_options(*security, o->listen);
+            ServeJob job(*o);  // under mpiexec -n K: this process's part in the job
             const auto& stop = stop_on_signals(
                 "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");
             std::unique_ptr<server::Server> s;

@@ -24,6 +24,7 @@ wire::Header make_ack(std::uint64_t run_id, std::uint32_t rank, std::uint64_t in
   ack->set_last_frame(a.last_frame);
   ack->set_bye(a.bye);
   ack->set_resend(a.resend);
+  if (!a.redirect.empty()) ack->set_redirect(a.redirect);
   ack->set_server(server_name());
   ack->set_instance(instance);
   return h;

@@ -16,6 +16,7 @@ struct AckContent {
   std::uint64_t frames_received = 0, last_frame = 0;  // the rank's frames delivered so far, the newest
   bool bye = false;                                   // the answer to its Bye: frames_received is final
   bool resend = false;  // the server does not know the run: say hello again (rank 0: and the Config)
+  std::string redirect;  // the endpoint of the server process that takes the rank ("": this one)
 };
 
 // Ack.server: "povstream serve <version> (protocol <n>)".

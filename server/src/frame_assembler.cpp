@@ -67,7 +67,7 @@ std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_
     finish(frame);
     return std::nullopt;
   }
-  if (ranks_ <= 0 || static_cast<int>(p.announced.size()) < ranks_) {
+  if (ranks_ <= 0 || static_cast<int>(p.announced.size()) < count_) {
     if (ready(p))
       close(pending_.find(frame), ClosedFrame::Why::NotWaitedFor);
     else
@@ -86,7 +86,8 @@ std::optional<CompleteFrame> FrameAssembler::end_of_frame(int rank, std::uint64_
   CompleteFrame done;
   done.frame = frame;
   done.step = whole.step;
-  done.ranks = done.ranks_heard = ranks_;
+  done.ranks = ranks_;
+  done.ranks_heard = count_;
   done.complete = true;
   done.payloads = std::move(whole.payloads);
   ++counters_.completed;
@@ -108,9 +109,9 @@ std::string FrameAssembler::inconsistent(const Pending& p) const {
 bool FrameAssembler::ready(const Pending& p) const {
   if (ranks_ <= 0) return false;
   std::size_t in = p.announced.size() + static_cast<std::size_t>(absent_);
-  if (in + unwaited_.size() < static_cast<std::size_t>(ranks_)) return false;  // the common case
+  if (in + unwaited_.size() < static_cast<std::size_t>(count_)) return false;  // the common case
   for (int r : unwaited_) in += p.announced.count(r) ? 0 : 1;
-  return in >= static_cast<std::size_t>(ranks_);
+  return in >= static_cast<std::size_t>(count_);
 }
 
 void FrameAssembler::close_before(std::uint64_t frame) {
@@ -132,9 +133,9 @@ void FrameAssembler::close(Iter it, ClosedFrame::Why why) {
   c.frame.ranks = ranks_;
   c.frame.ranks_heard = static_cast<int>(p.announced.size());
   c.frame.complete = false;
-  for (int r = 0; r < ranks_ && c.missing.size() < ClosedFrame::kNamed; ++r)
+  for (int r = first_; r < first_ + count_ && c.missing.size() < ClosedFrame::kNamed; ++r)
     if (!p.announced.count(r)) c.missing.push_back(r);
-  c.missing_count = static_cast<std::uint64_t>(ranks_) - p.announced.size();
+  c.missing_count = static_cast<std::uint64_t>(count_) - p.announced.size();
   for (const auto& [r, n] : p.received)
     if (!p.announced.count(r)) c.partial.push_back(r);
   c.discard = inconsistent(p);
@@ -148,7 +149,10 @@ void FrameAssembler::close(Iter it, ClosedFrame::Why why) {
                  list.end());
       if (!list.empty()) c.frame.payloads[kind] = std::move(list);
     }
-    if (c.frame.ranks_heard == 0) c.discard = "no rank's part of it arrived whole";
+    if (c.frame.ranks_heard == 0) {
+      c.discard = "no rank's part of it arrived whole";
+      c.empty = true;
+    }
   }
   switch (why) {
     case ClosedFrame::Why::NotWaitedFor:
@@ -211,6 +215,11 @@ void FrameAssembler::shift(Clock::duration d) {
     if (p.stamped) p.opened += d;
 }
 
+void FrameAssembler::expect(std::uint64_t frame) {
+  if (finished(frame)) return;
+  if (ready(open(frame))) close(pending_.find(frame), ClosedFrame::Why::NotWaitedFor);
+}
+
 bool FrameAssembler::discard(std::uint64_t frame) {
   if (finished(frame)) return false;
   ++counters_.discarded;
@@ -231,7 +240,7 @@ void FrameAssembler::saw(int rank, std::uint64_t frame) {
 }
 
 bool FrameAssembler::awaits_rank_behind(std::uint64_t frame, const Pending& p) const {
-  for (int r = 0; r < ranks_; ++r) {
+  for (int r = first_; r < first_ + count_; ++r) {
     if (p.announced.count(r) || unwaited_.count(r)) continue;
     const auto it = newest_.find(r);
     if (it == newest_.end()) {

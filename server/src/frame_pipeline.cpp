@@ -4,6 +4,9 @@
 
 #include <algorithm>
 
+#include "cluster/written.hpp"
+#include "povstream/server/cluster/comm.hpp"
+
 namespace povstream::server {
 
 FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders,
@@ -19,7 +22,8 @@ FramePipeline::FramePipeline(PipelineOptions o, RenderPool* renders,
     resumed_frames_ = taken_.size();
     resumed_last_ = taken_.empty() ? 0 : *taken_.rbegin();
   }
-  const int n = std::max(o_.writers, 1);
+  // A K-process job writes one frame at a time: the frames' collectives meet in the order enqueued.
+  const int n = o_.cluster ? 1 : std::max(o_.writers, 1);
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { work(); });
 }
 
@@ -49,6 +53,11 @@ bool FramePipeline::enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame 
     work_.notify_one();
   }
   return true;
+}
+
+bool FramePipeline::taken(std::uint64_t frame) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return taken_.count(frame) > 0;
 }
 
 bool FramePipeline::can_take() const {
@@ -116,6 +125,22 @@ void FramePipeline::work() {
     } catch (const std::exception& e) {
       d.error = e.what();
     }
+    if (o_.cluster) {
+      // Every process's part is written: process 0 gathers them and commits; a failure anywhere loses the
+      // frame everywhere.
+      cluster::Comm& c = item.frame.processes();
+      const bool ok = c.all(d.error.empty());
+      try {
+        cluster::gather_written(c, d.w, d.checksums, d.error);
+      } catch (const std::exception& e) {
+        if (d.error.empty()) d.error = e.what();
+      }
+      if (!ok) {
+        if (d.error.empty()) d.error = "another server process could not write its part";
+        writer_.discard(d.w);
+      }
+      d.committed_elsewhere = o_.process != 0;
+    }
     d.w.frame = item.frame.frame;
     d.w.step = item.frame.step;
     d.w.ranks = item.frame.ranks;
@@ -151,6 +176,10 @@ void FramePipeline::commit_ready(std::unique_lock<std::mutex>& lock) {
 
 void FramePipeline::commit(Done& d) {
   WrittenFrame& w = d.w;
+  if (d.committed_elsewhere) {
+    if (d.error.empty()) ++written_;
+    return;
+  }
   // A frame that cannot be written (disk full, output unwritable) is lost: counted, logged without a
   // line per frame, its files removed; the next frame tries again (the static scene too, if it failed).
   if (!d.error.empty()) {

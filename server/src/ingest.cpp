@@ -8,6 +8,7 @@
 
 #include "ack.hpp"
 #include "decode.hpp"
+#include "povstream/server/cluster/comm.hpp"
 #include "povstream/wire/cell_mask.hpp"
 
 namespace povstream::server {
@@ -67,6 +68,12 @@ void Ingest::dispatch(const wire::Header& h, std::vector<zmq::message_t>& parts)
                    " that has not said hello");
   if (rank >= ranks_)
     return reject_("rank " + std::to_string(rank) + " of a run of " + std::to_string(ranks_));
+  if (rank < share_lo_ || rank >= share_lo_ + share_n_) {
+    // Sent before the rank followed its redirect (the messages queued before its Hello to the process that
+    // takes it): its frames there start after them. Expected, so not a rejection.
+    ++misdirected_;
+    return;
+  }
   const auto it = rank_.find(rank);
   if (it == rank_.end()) return reject_("rank " + std::to_string(rank) + " has not said hello");
   Rank& r = it->second;
@@ -88,17 +95,22 @@ void Ingest::on_hello(const wire::Header& h, std::uint32_t rank, const zmq::mess
   const std::uint32_t size = h.hello().size();
   if (const std::string why = check_hello(h); !why.empty()) return reject_(why);
   if (!run_known_) {
-    run_known_ = true;
-    run_id_ = h.run_id();
-    ranks_ = size;
-    assembler_.set_ranks(static_cast<int>(size));
-    spdlog::info("run {}: {} ranks", hex(run_id_), size);
+    know_run(h.run_id(), size);
   } else if (h.run_id() != run_id_) {
     return reject_("hello from run " + hex(h.run_id()) + " while serving run " + hex(run_id_) +
                    " (one run per server)");
   } else if (size != ranks_) {
     return reject_("rank " + std::to_string(rank) + " says the run has " + std::to_string(size) +
                    " ranks, not " + std::to_string(ranks_));
+  }
+  if (const int p = share_of(rank); p != options_.process) {
+    // A K-process job: another server process takes this rank.
+    AckContent a;
+    a.redirect = options_.endpoints[static_cast<std::size_t>(p)];
+    spdlog::debug("rank {} goes to server process {} ({})", rank, p, a.redirect);
+    server::send_ack(socket_, std::string_view(identity.data<char>(), identity.size()), run_id_, rank,
+                     options_.instance, a);
+    return;
   }
   const bool again = rank_.count(rank) > 0;
   Rank& r = rank_[rank];
@@ -115,9 +127,43 @@ void Ingest::on_hello(const wire::Header& h, std::uint32_t rank, const zmq::mess
     spdlog::debug("hello from rank {} ({} pid {})", rank, h.hello().host(), h.hello().pid());
   if (r.gone) alive(rank, r);
   if (!again && absent_gone_)
-    assembler_.set_absent(static_cast<int>(ranks_ - rank_.size()));  // one fewer rank never heard of
+    assembler_.set_absent(static_cast<int>(share_n_ - rank_.size()));  // one fewer rank never heard of
   if (run_ && !r.rejected && r.digest != run_->digest) refuse_rank(rank, r);
   send_ack(rank, r, false);
+}
+
+void Ingest::know_run(std::uint64_t run_id, std::uint32_t ranks) {
+  run_known_ = true;
+  run_id_ = run_id;
+  ranks_ = ranks;
+  const int k = options_.endpoints.empty() ? 1 : static_cast<int>(options_.endpoints.size());
+  share_lo_ = static_cast<std::uint32_t>(cluster::share_begin(options_.process, static_cast<int>(ranks), k));
+  share_n_ = static_cast<std::uint32_t>(cluster::share_begin(options_.process + 1, static_cast<int>(ranks), k)) -
+             share_lo_;
+  assembler_.set_ranks(static_cast<int>(ranks), static_cast<int>(share_lo_), static_cast<int>(share_n_));
+  if (k == 1)
+    spdlog::info("run {}: {} ranks", hex(run_id_), ranks);
+  else
+    spdlog::info("run {}: {} ranks, of which server process {} takes {}..{}", hex(run_id_), ranks,
+                 options_.process, share_lo_, share_lo_ + share_n_ - 1);
+}
+
+int Ingest::share_of(std::uint32_t rank) const {
+  if (options_.endpoints.size() <= 1) return 0;
+  return cluster::share_of(static_cast<int>(rank), static_cast<int>(ranks_),
+                           static_cast<int>(options_.endpoints.size()));
+}
+
+void Ingest::adopt_config(const wire::Header& config, std::uint32_t ranks) {
+  if (!run_known_) know_run(config.run_id(), ranks);
+  if (config.run_id() != run_id_ || !config.has_config()) return;
+  on_config(config, 0);
+  if (assembler_.has_closed()) take_closed();
+}
+
+void Ingest::expect(std::uint64_t frame) {
+  assembler_.expect(frame);
+  if (assembler_.has_closed()) take_closed();
 }
 
 void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
@@ -174,6 +220,7 @@ void Ingest::on_config(const wire::Header& h, std::uint32_t rank) {
       r.bye_ack_due = false;
       send_ack(n, r, true);
     }
+  if (on_configured_) on_configured_(h, run_);
   std::vector<CompleteFrame> ready;
   ready.swap(waiting_);
   for (auto& f : ready) deliver(std::move(f));
@@ -281,6 +328,7 @@ void Ingest::deliver(CompleteFrame f) {
       spdlog::warn("frame {} given up: no configuration from rank 0 after {} complete frames ({} bytes)",
                    waiting_.front().frame, waiting_.size(), bytes);
       bytes -= waiting_.front().bytes();
+      if (on_discarded_) on_discarded_(waiting_.front().frame, waiting_.front().step, false);
       waiting_.erase(waiting_.begin());
       ++discarded_;
     }
@@ -306,7 +354,9 @@ std::string Ingest::refused_data(const CompleteFrame& f) const {
   return "";
 }
 
-void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string& why) {
+void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string& why, bool empty) {
+  if (on_discarded_) on_discarded_(frame, step, empty);
+  if (empty && options_.endpoints.size() > 1) return;  // the frame may still be written: not counted here
   ++discarded_;
   spdlog::warn("frame {} (step {}) discarded: {}", frame, step, why);
 }
@@ -314,6 +364,7 @@ void Ingest::discarded(std::uint64_t frame, std::int64_t step, const std::string
 void Ingest::take_closed() {
   for (auto f : assembler_.take_over_bytes()) {
     ++discarded_;
+    if (on_discarded_) on_discarded_(f, 0, false);
     spdlog::warn("frame {} given up: the frames pending held more than {} bytes", f, kMaxPendingBytes);
   }
   for (auto& c : assembler_.take_closed()) {
@@ -351,7 +402,7 @@ void Ingest::take_closed() {
     const std::string heard =
         fmt::format("{} of {} ranks, missing rank(s) {}", f.ranks_heard, f.ranks, missing);
     if (!c.discard.empty()) {
-      discarded(f.frame, f.step, why + ": " + c.discard + " (" + heard + ")");
+      discarded(f.frame, f.step, why + ": " + c.discard + " (" + heard + ")", c.empty);
       continue;
     }
     if (!options_.write_incomplete) {
@@ -392,7 +443,7 @@ void Ingest::check_ranks(std::chrono::steady_clock::time_point now) {
     else
       ++live;
   }
-  const std::size_t absent = ranks_ - rank_.size();
+  const std::size_t absent = share_n_ - rank_.size();
   const bool absent_due = absent > 0 && !absent_gone_ && now - run_started_ >= options_.rank_timeout;
   if (all_silent_ && live > 0) {
     // A rank speaks again after every rank was quiet: the others are given their rank_timeout from now
@@ -430,8 +481,8 @@ void Ingest::check_ranks(std::chrono::steady_clock::time_point now) {
 
 bool Ingest::run_over() const {
   // Every rank said Bye or is gone (silent, or never said hello): nothing more can come for its frames.
-  const std::size_t absent = absent_gone_ ? ranks_ - rank_.size() : 0;
-  return run_known_ && byes_ > 0 && byes_ + gone_ + absent >= ranks_;
+  const std::size_t absent = absent_gone_ ? share_n_ - rank_.size() : 0;
+  return run_known_ && byes_ > 0 && byes_ + gone_ + absent >= share_n_;
 }
 
 void Ingest::tick(std::chrono::steady_clock::time_point now) {

@@ -55,10 +55,25 @@ class Ingest {
   // The same (the server's loop calls it by this name).
   void send_due_acks(std::chrono::steady_clock::time_point now) { tick(now); }
 
+  // A K-process job: what else this process's ingest reports besides delivered frames. `discarded`: a
+  // frame given up here (empty: only because none of this share's ranks sent a whole part of it, which
+  // another process's share may still have); `configured`: rank 0's Config accepted (server process 0).
+  using Discarded = std::function<void(std::uint64_t frame, std::int64_t step, bool empty)>;
+  using Configured = std::function<void(const wire::Header& config, std::shared_ptr<const RunConfig> run)>;
+  void on_discarded(Discarded f) { on_discarded_ = std::move(f); }
+  void on_configured(Configured f) { on_configured_ = std::move(f); }
+  // A server process other than 0: the run's Config, which rank 0 sent to server process 0, and the
+  // number of the run's ranks. Accepted as rank 0's own.
+  void adopt_config(const wire::Header& config, std::uint32_t ranks);
+  // A frame some other server process has: gathered here too (closed by its timeouts if this share sends
+  // nothing of it).
+  void expect(std::uint64_t frame);
+
   bool run_over() const;  // every rank of the run said Bye
   std::size_t pending() const { return assembler_.pending(); }
   std::size_t waiting() const { return waiting_.size(); }  // complete, waiting for the configuration
   std::uint64_t frames_discarded() const { return discarded_; }
+  std::uint64_t misdirected() const { return misdirected_; }  // messages of ranks of another process
   std::uint64_t frames_incomplete() const { return incomplete_; }  // delivered marked incomplete
   std::size_t ranks_gone() const { return gone_; }                 // silent now (not counting Byes)
 
@@ -94,7 +109,10 @@ class Ingest {
   void deliver(CompleteFrame f);
   // Why a frame may not be delivered because a refused rank has data in it ("" if none has).
   std::string refused_data(const CompleteFrame& f) const;
-  void discarded(std::uint64_t frame, std::int64_t step, const std::string& why);
+  void discarded(std::uint64_t frame, std::int64_t step, const std::string& why, bool empty = false);
+  void know_run(std::uint64_t run_id, std::uint32_t ranks);  // the first Hello, or an adopted Config
+  int share_of(std::uint32_t rank) const;                    // the server process that takes the rank
+  std::uint32_t share_count() const { return share_n_; }
   void send_ack(std::uint32_t rank, Rank& r, bool bye);
 
   zmq::socket_t& socket_;
@@ -107,7 +125,11 @@ class Ingest {
   bool run_known_ = false, config_broken_ = false;
   std::uint64_t run_id_ = 0;
   std::uint32_t ranks_ = 0;
+  std::uint32_t share_lo_ = 0, share_n_ = 0;  // the ranks this process takes: [share_lo_, share_lo_ + share_n_)
   std::size_t byes_ = 0;
+  std::atomic<std::uint64_t> misdirected_{0};
+  Discarded on_discarded_;
+  Configured on_configured_;
   std::unordered_map<std::uint32_t, Rank> rank_;
   std::shared_ptr<const RunConfig> run_;
   std::vector<CompleteFrame> waiting_;  // complete before the configuration arrived

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <thread>
 
+#include "cluster/job.hpp"
 #include "decode.hpp"
 
 namespace povstream::server {
@@ -21,7 +23,91 @@ RunSession::RunSession(std::uint64_t run_id, RunSessionEnv env)
           },
           [this](std::shared_ptr<const RunConfig> run, CompleteFrame f) {
             deliver(std::move(run), std::move(f));
-          }) {}
+          }) {
+  if (cluster::Job* job = env_.job) {
+    ingest_.on_discarded([this, job](std::uint64_t frame, std::int64_t step, bool empty) {
+      job->report(run_id_, frame, step, empty ? cluster::Part::Empty : cluster::Part::Lost);
+    });
+    ingest_.on_configured([this](const wire::Header& h, std::shared_ptr<const RunConfig> run) {
+      configured(h, std::move(run));
+    });
+  }
+}
+
+bool RunSession::over() const {
+  if (env_.job) return env_.job->run_done(run_id_);
+  return ingest_.run_over();
+}
+
+void RunSession::send_due_acks(std::chrono::steady_clock::time_point now) {
+  ingest_.send_due_acks(now);
+  if (env_.job && !share_over_said_ && ingest_.run_over()) {
+    share_over_said_ = true;
+    env_.job->share_over(run_id_);
+  }
+}
+
+// Process 0 of a K-process job: the run's outputs are opened as soon as its configuration is in, and the
+// others are told the run, its directory and its configuration.
+void RunSession::configured(const wire::Header& h, std::shared_ptr<const RunConfig> run) {
+  job_run_ = run;  // before the pipeline is attached: frames decided from then on are written with it
+  if (!env_.job->leader()) return;
+  if (!pipeline_ && !broken_) {
+    try {
+      open_outputs(*run);
+    } catch (const std::exception& e) {
+      broken_ = true;
+      spdlog::error("run {}: its frames cannot be written: {}", hex(run_id_), e.what());
+    }
+  }
+  env_.job->start_run(run_id_, ranks_ ? ranks_ : h.rank() + 1, dir(), resume_, h.SerializeAsString());
+  attach_to_job();
+}
+
+void RunSession::attach_to_job() {
+  cluster::RunSink sink;
+  FramePipeline* p = pipeline_.get();
+  std::shared_ptr<const RunConfig>* run = &job_run_;
+  sink.enqueue = [p, run](CompleteFrame f) {
+    if (p && *run) p->enqueue(*run, std::move(f));
+  };
+  sink.taken = [p](std::uint64_t frame) { return p && p->taken(frame); };
+  sink.write_incomplete = env_.options->ingest.write_incomplete;
+  env_.job->attach(run_id_, std::move(sink));
+}
+
+void RunSession::on_job_event(const cluster::JobEvent& e) {
+  using T = cluster::JobEvent::Type;
+  if (e.type == T::Expect) return ingest_.expect(e.frame);
+  if (e.type != T::RunStart || pipeline_) return;
+  // A process other than 0: process 0 chose the directory; this process writes its part of each frame there.
+  ranks_ = e.ranks;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    dir_ = e.dir;
+  }
+  wire::Header h;
+  if (!h.ParseFromString(e.config)) {
+    spdlog::error("run {}: the configuration from server process 0 does not parse", hex(run_id_));
+    return;
+  }
+  ingest_.adopt_config(h, e.ranks);  // sets job_run_ (configured)
+  PipelineOptions po;
+  po.out = e.dir;
+  po.max_frames = env_.options->writer_queue;
+  po.max_bytes = env_.options->writer_queue_bytes;
+  po.write = env_.options->write;
+  po.run_id = run_id_;
+  po.cluster = true;
+  po.process = env_.job->process();
+  auto pipeline = std::make_unique<FramePipeline>(po, nullptr,
+                                                  env_.options->stages ? env_.options->stages() : default_stages());
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pipeline_ = std::move(pipeline);
+  }
+  attach_to_job();
+}
 
 RunSession::~RunSession() {
   close(true);
@@ -40,6 +126,16 @@ std::size_t RunSession::not_written() const {
 }
 
 void RunSession::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) {
+  if (env_.job) {
+    if (!job_run_) job_run_ = run;
+    if (f.ranks == 0) f.ranks = static_cast<int>(ranks_);
+    const std::uint64_t frame = f.frame;
+    const std::int64_t step = f.step;
+    const bool complete = f.complete;
+    const int heard = f.ranks_heard;
+    env_.job->report(run_id_, frame, step, cluster::Part::Written, complete, heard, std::move(f));
+    return;
+  }
   if (!pipeline_ && !broken_) {
     try {
       open_outputs(*run);
@@ -109,6 +205,11 @@ void RunSession::open_outputs(const RunConfig& run) {
   po.write = o.write;
   po.run_id = run_id_;
   po.resume = d.resume;
+  resume_ = d.resume;
+  if (env_.job) {
+    po.cluster = true;
+    po.process = env_.job->process();
+  }
   auto pipeline = std::make_unique<FramePipeline>(po, pool.get(), o.stages ? o.stages() : default_stages());
   if (d.resume) {
     if (pipeline->resumed_frames() > 0)
@@ -161,7 +262,13 @@ void RunSession::close(bool interrupted) {
     preview = preview_.get();
     pool = pool_.get();
   }
+  if (env_.job) {
+    // A K-process job: every process's pipeline writes the same frames, so it closes only once the job
+    // has handed it every frame decided.
+    while (!env_.job->settled(run_id_)) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
   if (pipeline) pipeline->close();
+  if (env_.job) env_.job->detach(run_id_);
   if (preview) preview->close();  // the newest frame's preview, if one is waiting
   if (pool) {
     if (!interrupted) pool->drain();

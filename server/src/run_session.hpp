@@ -21,6 +21,10 @@
 #include "run_dir.hpp"
 
 namespace povstream::server {
+namespace cluster {
+class Job;
+struct JobEvent;
+}
 
 struct RunSessionCounters {
   std::uint64_t frames_written = 0, frames_discarded = 0, frames_repeated = 0;
@@ -37,6 +41,9 @@ struct RunSessionEnv {
   // The preview lane made at startup for runs writing to --out itself (it checks --preview early and
   // shows a page before the first run); taken by the first run that writes there. May be null.
   std::function<std::unique_ptr<PreviewLane>()> take_root_preview;
+  // A K-process job (null: this is the one server process). Frames go to the job, which hands the ones
+  // decided to the pipeline; process 0 chooses the directory and renders, the others only write.
+  cluster::Job* job = nullptr;
 };
 
 class RunSession {
@@ -48,8 +55,10 @@ class RunSession {
 
   // Ingest thread only.
   void handle(const wire::Header& h, std::vector<zmq::message_t>& parts);
-  void send_due_acks(std::chrono::steady_clock::time_point now) { ingest_.send_due_acks(now); }
-  bool over() const { return ingest_.run_over(); }  // every rank said Bye
+  void send_due_acks(std::chrono::steady_clock::time_point now);
+  bool over() const;  // every rank said Bye (a K-process job: process 0 said the run is done)
+  // A K-process job's word about this run (RunStart on processes other than 0, Expect).
+  void on_job_event(const cluster::JobEvent& e);
   std::chrono::steady_clock::time_point last_message() const { return last_message_; }
   // Whether the last handle() call rejected its message (a refused first Hello leaves no session).
   bool last_rejected() const { return last_rejected_; }
@@ -68,6 +77,8 @@ class RunSession {
  private:
   void deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f);
   void open_outputs(const RunConfig& run);
+  void configured(const wire::Header& config, std::shared_ptr<const RunConfig> run);  // process 0 of a job
+  void attach_to_job();
   void offer_preview(const RunConfig& run, const WrittenFrame& w);
 
   std::uint64_t run_id_;
@@ -84,6 +95,9 @@ class RunSession {
   std::unique_ptr<FramePipeline> pipeline_;
   std::atomic<bool> preview_camera_warned_{false};
   bool closed_ = false;
+  bool share_over_said_ = false;  // a K-process job: told the job this share is done
+  bool resume_ = false;           // the directory was there: the run resumes
+  std::shared_ptr<const RunConfig> job_run_;  // a K-process job: the run's configuration, once known
   std::uint64_t not_rendered_ = 0;
 
   Ingest ingest_;  // last: its callbacks use the members above

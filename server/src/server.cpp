@@ -14,7 +14,10 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include <unistd.h>
+
 #include "ack.hpp"
+#include "cluster/job.hpp"
 #include "decode.hpp"
 #include "povstream/server/manifest.hpp"
 #include "povstream/server/run.hpp"
@@ -37,6 +40,18 @@ std::uint64_t new_instance() {
          std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
 }
 
+// The endpoint the ranks dial: the bound one, with a wildcard address (tcp://0.0.0.0, tcp://*) replaced by
+// this node's name.
+std::string advertised(const std::string& bound) {
+  for (const std::string wild : {"tcp://0.0.0.0:", "tcp://*:", "tcp://[::]:"})
+    if (bound.rfind(wild, 0) == 0) {
+      char host[256] = {0};
+      if (::gethostname(host, sizeof host - 1) != 0) return bound;
+      return "tcp://" + std::string(host) + ":" + bound.substr(wild.size());
+    }
+  return bound;
+}
+
 }  // namespace
 
 // The composition: the socket and its loop here; where a message goes (Router), how often an unknown
@@ -54,6 +69,14 @@ class Server::Impl {
     socket_.set(zmq::sockopt::linger, 1000);
     curve_ = secure(ctx_, socket_, o_.curve);  // before bind: no handshake without the allow-list
     socket_.bind(o_.listen);
+    if (o_.job) {
+      // Every process's endpoint: process 0 tells each rank which one takes it.
+      o_.ingest.process = o_.job->process();
+      o_.ingest.endpoints = o_.job->exchange_endpoints(advertised(bound()));
+      if (o_.job->leader())
+        for (std::size_t p = 0; p < o_.ingest.endpoints.size(); ++p)
+          spdlog::info("server process {} of {}: {}", p, o_.ingest.endpoints.size(), o_.ingest.endpoints[p]);
+    }
     std::filesystem::create_directories(std::filesystem::path(o_.out) / "png");
     if (!o_.preview.dir.empty()) {
       // Made now: a bad --preview is a usage error at startup, and the page is there before the first run.
@@ -72,16 +95,29 @@ class Server::Impl {
     spdlog::info("listening on {}, writing to {}, render {}", bound(), o_.out,
                  backend_name(o_.render_queue.backend));
     bool first_over = false;
-    while (!stop.load()) {
-      if (wait_input(std::chrono::milliseconds(100))) receive(256);
+    cluster::Job* job = o_.job;
+    const bool follower = job && !job->leader();
+    bool asked = false, job_stopped = false;
+    while (!job_stopped) {
+      if (follower) {
+        // A process other than 0 stops when process 0 stops the job; a signal here asks process 0 to.
+        if (stop.load() && !asked) {
+          asked = true;
+          job->request_stop();
+        }
+      } else if (stop.load() || (job && job->stop_requested())) {
+        break;
+      }
+      if (wait_input(std::chrono::milliseconds(job ? 10 : 100))) receive(256);
+      if (job) job_stopped = job_events();
       const auto now = std::chrono::steady_clock::now();
       runs_.for_each([now](RunSession& s) { s.send_due_acks(now); });
       first_over = end_sessions();
       if (o_.exit_after_run && first_over) break;
       reap(false);
     }
-    const bool interrupted = stop.load();
-    if (interrupted) {
+    const bool interrupted = stop.load() || job_stopped || (job && job->stop_requested());
+    if (interrupted && !follower) {
       spdlog::info("stopping: reading what has arrived for at most {} s, then writing the complete frames",
                    kDrainFor.count());
       // The renders go first: stopping povray takes at most its grace period; what is left can be
@@ -97,6 +133,7 @@ class Server::Impl {
       const auto now = std::chrono::steady_clock::now();
       runs_.for_each([now](RunSession& s) { s.send_due_acks(now); });
     }
+    if (job && !follower) job->stop();  // the others stop too, after the frames decided so far
     runs_.for_each([this](RunSession& s) {
       const std::size_t n = s.not_written();
       tally_.not_written(n);
@@ -109,7 +146,7 @@ class Server::Impl {
     stop_sessions(interrupted);
     if (root_preview_) root_preview_->close();
     // An idle server leaves an empty manifest in a fresh directory (each commit writes it otherwise).
-    if (o_.write && !fs::exists(fs::path(o_.out) / "manifest.tsv")) Manifest(o_.out).write();
+    if (o_.write && !follower && !fs::exists(fs::path(o_.out) / "manifest.tsv")) Manifest(o_.out).write();
     tally_.log_summary(counters(), {interrupted, curve_ != nullptr, o_.out, o_.preview.dir});
     return 0;
   }
@@ -186,6 +223,32 @@ class Server::Impl {
     runs_.add(std::move(s));
   }
 
+  // A K-process job's word to the ingest thread: a run (its configuration and directory, on processes other
+  // than 0), a frame to expect, the job's end. Returns whether the job stops.
+  bool job_events() {
+    bool stopping = false;
+    for (const cluster::JobEvent& e : o_.job->take_events()) {
+      using T = cluster::JobEvent::Type;
+      if (e.type == T::Stop) {
+        stopping = true;
+        continue;
+      }
+      if (e.type == T::RunDone) continue;  // the run's session sees it in over()
+      RunSession* s = runs_.find(e.run_id);
+      if (!s && e.type == T::RunStart && !runs_.finished(e.run_id)) {
+        // None of this process's ranks has said hello yet (or none ever will): the run's part here still
+        // takes part in every frame.
+        auto fresh = std::make_unique<RunSession>(e.run_id, session_env());
+        s = fresh.get();
+        std::lock_guard<std::mutex> lock(mutex_);
+        tally_.run_started();
+        runs_.add(std::move(fresh));
+      }
+      if (s) s->on_job_event(e);
+    }
+    return stopping;
+  }
+
   // Ack{resend} on the sender's connection (ResendThrottle: at most once a second per connection).
   void ask_resend(const wire::Header& from, const zmq::message_t& identity) {
     const std::string_view connection(identity.data<char>(), identity.size());
@@ -209,6 +272,7 @@ class Server::Impl {
       return d;
     };
     e.take_root_preview = [this] { return std::move(root_preview_); };
+    e.job = o_.job;
     return e;
   }
 

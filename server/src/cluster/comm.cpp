@@ -35,18 +35,3 @@ cluster::Comm& CompleteFrame::processes() const {
 }
 
 }  // namespace povstream::server
-
-namespace povstream::server::cluster {
-
-int share_of(int rank, int ranks, int processes) {
-  if (ranks <= 0 || processes <= 1) return 0;
-  return static_cast<int>(static_cast<std::int64_t>(rank) * processes / ranks);
-}
-
-int share_begin(int process, int ranks, int processes) {
-  if (processes <= 1) return process <= 0 ? 0 : ranks;
-  const std::int64_t n = static_cast<std::int64_t>(process) * ranks;
-  return static_cast<int>((n + processes - 1) / processes);
-}
-
-}  // namespace povstream::server::cluster

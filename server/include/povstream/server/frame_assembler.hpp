@@ -50,6 +50,7 @@ struct ClosedFrame {
   std::uint64_t missing_count = 0;
   std::vector<int> partial;  // of the missing, ranks of which some payloads had arrived (left out)
   std::string discard;       // not "": the frame cannot be used (why), e.g. a rank's payloads missing
+  bool empty = false;        // discarded because no rank's part of it arrived whole (and nothing else)
   static constexpr std::size_t kNamed = 16;
 };
 
@@ -62,8 +63,19 @@ class FrameAssembler {
   explicit FrameAssembler(std::size_t max_pending = 16, std::uint64_t max_bytes = kMaxPendingBytes)
       : max_pending_(max_pending), max_bytes_(max_bytes) {}
 
-  void set_ranks(int ranks) { ranks_ = ranks; }
+  // The run has `ranks` ranks; this assembler gathers the parts of `count` of them from `first` on (a
+  // server process of a K-process job: its share; default all). A frame is complete when those are in;
+  // its CompleteFrame says ranks = the run's, ranks_heard = the share's ranks heard.
+  void set_ranks(int ranks) { set_ranks(ranks, 0, ranks); }
+  void set_ranks(int ranks, int first, int count) {
+    ranks_ = ranks;
+    first_ = first;
+    count_ = count;
+  }
   int ranks() const { return ranks_; }
+  // Opens `frame` (if it is not finished): a server process of a K-process job whose ranks sent nothing of a
+  // frame the others have; it closes as any frame does (its ranks' parts, the timeouts).
+  void expect(std::uint64_t frame);
 
   void add_payload(std::uint64_t frame, Payload payload);
   // Returns the frame if this end-of-frame completed it (every rank's part). `why_not` explains a
@@ -127,6 +139,7 @@ class FrameAssembler {
   std::uint64_t max_bytes_;
   std::uint64_t bytes_ = 0;  // of every pending frame's payloads
   int ranks_ = 0;
+  int first_ = 0, count_ = 0;  // the ranks gathered here: [first_, first_ + count_)
   std::map<std::uint64_t, Pending> pending_;
   std::set<std::uint64_t> finished_;  // completed or discarded: late payloads are ignored
   std::uint64_t floor_ = 0;           // and every frame below this one (no longer remembered one by one)

@@ -41,6 +41,11 @@ struct PipelineOptions {
   bool write = true;                             // false: count frames only (benchmarks of ingest)
   std::optional<std::uint64_t> run_id;           // the run, named in the manifest's first line
   bool resume = false;  // keep the entries of the directory's manifest.tsv (a restarted server)
+  // A K-process job: this process's number. Each frame is written by every process (over the frame's
+  // Comm, CompleteFrame::comm), one frame at a time in the order enqueued, which is the same on every
+  // process; process 0 gathers what the others wrote and commits the frame; the others commit nothing.
+  int process = 0;
+  bool cluster = false;
   // Called for every committed frame, before its render jobs are queued (the preview lane's hook).
   std::function<void(const RunConfig&, const WrittenFrame&)> on_commit;
 };
@@ -56,6 +61,8 @@ class FramePipeline {
 
   // False (and logged) if the frame's number is in the manifest or was enqueued already: not written again.
   bool enqueue(std::shared_ptr<const RunConfig> run, CompleteFrame frame);
+  // Whether the frame's number is in the manifest or was enqueued (it would not be written again).
+  bool taken(std::uint64_t frame) const;
   // Writes and commits every frame enqueued so far, then stops the writers. Idempotent.
   void close();
 
@@ -78,6 +85,7 @@ class FramePipeline {
     WrittenFrame w;
     std::vector<std::uint32_t> checksums;  // CRC-32 of w.files
     std::string error;                     // write failed
+    bool committed_elsewhere = false;      // a K-process job's process other than 0: process 0 commits
   };
   void work();
   bool can_take() const;                                  // under mutex_
@@ -90,7 +98,7 @@ class FramePipeline {
   WriteOutage outage_;  // frames lost to a full or unwritable output: logged, not retried
   Manifest manifest_;
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   // work_: the one writer that polls the queue on a timer; park_: the other idle writers, woken only
   // when every awake writer is busy with a frame (so idle writers do not all wake every millisecond).
   std::condition_variable work_, park_, space_;

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace povstream::server {
 
@@ -17,6 +19,11 @@ struct IngestOptions {
   std::chrono::milliseconds rank_timeout{10000};
   bool write_incomplete = true;
   std::uint64_t instance = 0;  // this server process's Ack.instance (the server sets it: random per process)
+  // A K-process job (`mpiexec -n K povstream serve`): this is server process `process` of `endpoints.size()`,
+  // and takes the ranks of its share (cluster::share_of); a Hello of another rank is answered with the
+  // endpoint of the process that takes it. Empty: the one server process takes every rank.
+  int process = 0;
+  std::vector<std::string> endpoints;
 };
 
 }  // namespace povstream::server

@@ -19,6 +19,9 @@
 #include "povstream/server/stage.hpp"
 
 namespace povstream::server {
+namespace cluster {
+class Job;
+}
 
 // A render queue that renders nothing: `serve` only writes the scene unless --render says otherwise.
 inline RenderQueueOptions no_render() {
@@ -50,6 +53,9 @@ struct ServeOptions {
 
   // --preview DIR: a fast preview of each frame (preview.hpp); preview.dir empty: none.
   PreviewOptions preview;
+  // A K-process job (`mpiexec -n K povstream serve`; cli/serve.cpp makes it): this process's part in it.
+  // Null: the one server process.
+  cluster::Job* job = nullptr;
 };
 
 struct ServeCounters {

@@ -65,8 +65,15 @@ Comm& self();
 // Which server process takes solver rank `rank` of `ranks` when the job has `processes`: contiguous
 // shares (process p takes the ranks r with r * processes / ranks == p), so that each share is compact in
 // space when the solver numbers its blocks in space order.
-int share_of(int rank, int ranks, int processes);
-// The first rank of process p's share, and one past its last.
-int share_begin(int process, int ranks, int processes);
+inline int share_of(int rank, int ranks, int processes) {
+  if (ranks <= 0 || processes <= 1) return 0;
+  return static_cast<int>(static_cast<std::int64_t>(rank) * processes / ranks);
+}
+// The first rank of process p's share (share_begin(p + 1, ...): one past its last).
+inline int share_begin(int process, int ranks, int processes) {
+  if (processes <= 1) return process <= 0 ? 0 : ranks;
+  const std::int64_t n = static_cast<std::int64_t>(process) * ranks;
+  return static_cast<int>((n + processes - 1) / processes);
+}
 
 }  // namespace povstream::server::cluster
