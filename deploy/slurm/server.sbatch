@@ -10,6 +10,10 @@
 #
 #   sbatch --export=ALL,POVSTREAM_CONFIG=$PWD/server.conf deploy/slurm/server.sbatch
 #
+# With --ntasks=K (K > 1) the server is one MPI job of K processes (mpiexec inside the allocation): the
+# endpoint below is process 0's, which hands each solver rank to the process of its share; the others
+# listen on free ports of their own nodes (README, "Running across nodes").
+#
 # The configuration is a shell file (server.conf.example). scancel (SIGTERM) stops the server cleanly:
 # it writes the frames that are complete and cancels its render jobs.
 set -euo pipefail
@@ -25,8 +29,13 @@ RENDER=${RENDER:-slurm}
 PORT=${PORT:-$(python3 -c 'import socket, sys; s = socket.socket(); s.bind((sys.argv[1], 0)); print(s.getsockname()[1])' "$BIND_HOST")}
 endpoint="tcp://$ADVERTISE_HOST:$PORT"
 
+launch=()
+if [[ ${SLURM_NTASKS:-1} -gt 1 ]]; then
+  # shellcheck disable=SC2206  # MPIEXEC_ARGS are words
+  launch=("${MPIEXEC:-mpiexec}" ${MPIEXEC_ARGS:-} -n "$SLURM_NTASKS")
+fi
 # shellcheck disable=SC2086  # SERVE_ARGS are words
-"$POVSTREAM" serve --listen "tcp://$BIND_HOST:$PORT" --out "$OUT" --render "$RENDER" ${SERVE_ARGS:-} &
+"${launch[@]}" "$POVSTREAM" serve --listen "tcp://$BIND_HOST:$PORT" --out "$OUT" --render "$RENDER" ${SERVE_ARGS:-} &
 server=$!
 ended() {
   # Only our endpoint: a newer server may have written its own meanwhile.

@@ -69,3 +69,14 @@ add_test(NAME e2e.hostile_barrage
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_barrage.sh $<TARGET_FILE_DIR:povstream>
                  $<TARGET_FILE:povstream_hostile_client>)
 set_tests_properties(e2e.hostile_barrage PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
+
+# `povstream serve` as one MPI job of K = 1, 2, 3 processes (issue 23): the same bytes for every K, one case
+# per test so that each shows up (and fits its timeout) on its own.
+foreach(c canal porous sphere dam)
+  add_test(NAME e2e.cluster_identical_${c}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_identical.sh $<TARGET_FILE_DIR:povstream> ${c})
+  set_tests_properties(e2e.cluster_identical_${c} PROPERTIES TIMEOUT 600 PROCESSORS 2 RUN_SERIAL TRUE)
+endforeach()
+# One server process killed mid-run: the job ends, the solver goes on, a new job resumes the run.
+add_test(NAME e2e.cluster_kill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_kill.sh $<TARGET_FILE_DIR:povstream>)
+set_tests_properties(e2e.cluster_kill PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# `povstream serve` as one MPI job of K = 1, 2 and 3 processes, fed by lbm-mini on 8 ranks: the canal
+# (DensFields, a VectorField), porous medium (a CellField), sphere (objects) and breaking dam (a free
+# surface) write the same df3 files, objects includes, free-surface and VectorField includes byte for byte
+# for every K; the CellField includes select the same cells; the dam's mesh stays closed and manifold
+# across the seams between the server processes.
+#   cluster_identical.sh BIN_DIR [CASE...]   (default: canal porous sphere dam)
+source "$(dirname "$0")/lib.sh"
+CASES=("${@:2}")
+[[ ${#CASES[@]} -gt 0 ]] || CASES=(canal porous sphere dam)
+declare -A STEPS=([canal]=200 [porous]=400 [sphere]=400 [dam]=600)
+cp "$HERE/../../solver-mini/cases/"*.inc "$HERE/../../solver-mini/cases/Densities.dat" "$WORK/"
+
+serve_job() {  # serve_job K ENDPOINT OUT: the K-process job in the background; sets SERVER_PID
+  local k="$1" ep="$2" out="$3"
+  mpiexec --oversubscribe -n "$k" "$BIN/povstream" serve --listen "$ep" --out "$out" --exit-after-run \
+    > "$out.log" 2>&1 &
+  SERVER_PID=$!
+  SERVERS+=("$SERVER_PID")
+}
+
+for c in "${CASES[@]}"; do
+  cp "$HERE/../../solver-mini/cases/$c.prm" "$WORK/$c.prm"
+  for k in 1 2 3; do
+    ep=$(free_endpoint)
+    out="$WORK/$c-k$k"
+    serve_job "$k" "$ep" "$out"
+    (cd "$WORK" && run_solver 8 "$ep" "$c.prm" --steps "${STEPS[$c]}") > "$out.solver.log" 2>&1 ||
+      { cat "$out.solver.log"; fail "$c: solver failed (K = $k)"; }
+    wait_server "$SERVER_PID" 300 || { cat "$out.log"; fail "$c: the K = $k job failed"; }
+    n=$(frames_in_manifest "$out")
+    [[ $n -gt 0 ]] || { cat "$out.log"; fail "$c: K = $k wrote no frame"; }
+  done
+  base="$WORK/$c-k1"
+  files=$(cd "$base" && find dat -type f \( -name '*.df3' -o -name 'Objects*.inc' -o -name 'FreeSurface*.inc' \
+    -o -name 'VectorField*.inc' -o -name 'DensField*.inc' \) | sort)
+  [[ -n "$files" ]] || fail "$c: no data files with K = 1"
+  for k in 2 3; do
+    other="$WORK/$c-k$k"
+    [[ "$(frames_in_manifest "$other")" == "$(frames_in_manifest "$base")" ]] ||
+      fail "$c: K = $k wrote $(frames_in_manifest "$other") frames, K = 1 $(frames_in_manifest "$base")"
+    for f in $files; do
+      [[ -f "$other/$f" ]] || fail "$c: K = $k has no $f"
+      cmp -s "$base/$f" "$other/$f" || fail "$c: $f differs between K = 1 and K = $k"
+    done
+    for f in $(cd "$base" && find dat -type f -name 'CellField*.inc' | sort); do
+      /usr/bin/python3 "$HERE/cluster_cells.py" "$base/$f" "$other/$f" || fail "$c: $f selects other cells with K = $k"
+    done
+  done
+  echo "$c: $(echo "$files" | wc -w) files identical for K = 1, 2, 3"
+done
+if [[ " ${CASES[*]} " == *" dam "* ]]; then
+  last=$(cd "$WORK/dam-k3/dat" && ls FreeSurface*.inc | sort -t_ -k2 -n | tail -1)
+  /usr/bin/python3 "$HERE/cluster_mesh_check.py" "$WORK/dam-k3/dat/$last" || fail "the K = 3 dam mesh is not closed and manifold"
+fi
+echo "PASS: ${CASES[*]} identical for K = 1, 2, 3"
