@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <climits>
 #include <cstdio>
 #include <filesystem>
@@ -45,6 +46,7 @@ class MpiComm final : public Comm {
     std::vector<int> counts(size_), displs(size_);
     const int n = checked_int(mine.size(), "allgather");
     MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+    sent_ += static_cast<std::uint64_t>(n) * static_cast<std::uint64_t>(size_ - 1);
     Bytes all(total(counts, displs));
     MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, comm_);
     return split(all, counts, displs);
@@ -54,6 +56,7 @@ class MpiComm final : public Comm {
     std::vector<int> counts(size_), displs(size_);
     const int n = checked_int(mine.size(), "gather");
     MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm_);
+    if (rank_ != root) sent_ += static_cast<std::uint64_t>(n);
     Bytes all;
     if (rank_ == root) all.resize(total(counts, displs));
     MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, root, comm_);
@@ -66,7 +69,10 @@ class MpiComm final : public Comm {
       throw std::invalid_argument("alltoall: " + std::to_string(to.size()) + " parts for " +
                                   std::to_string(size_) + " processes");
     std::vector<int> scounts(size_), sdispls(size_), rcounts(size_), rdispls(size_);
-    for (int q = 0; q < size_; ++q) scounts[q] = checked_int(to[q].size(), "alltoall");
+    for (int q = 0; q < size_; ++q) {
+      scounts[q] = checked_int(to[q].size(), "alltoall");
+      if (q != rank_) sent_ += to[q].size();
+    }
     Bytes out(total(scounts, sdispls));
     for (int q = 0; q < size_; ++q) std::copy(to[q].begin(), to[q].end(), out.begin() + sdispls[q]);
     MPI_Alltoall(scounts.data(), 1, MPI_INT, rcounts.data(), 1, MPI_INT, comm_);
@@ -79,6 +85,7 @@ class MpiComm final : public Comm {
   Bytes broadcast(const Bytes& mine, int root) override {
     unsigned long long n = mine.size();
     MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, root, comm_);
+    if (rank_ == root) sent_ += static_cast<std::uint64_t>(n) * static_cast<std::uint64_t>(size_ - 1);
     Bytes out = rank_ == root ? mine : Bytes(n);
     if (n) MPI_Bcast(out.data(), checked_int(n, "broadcast"), MPI_BYTE, root, comm_);
     return out;
@@ -139,6 +146,7 @@ class MpiComm final : public Comm {
           break;
         }
         done += static_cast<std::size_t>(n);
+        written_ += static_cast<std::uint64_t>(n);
       }
     }
     if (fh != MPI_FILE_NULL) MPI_File_close(&fh);  // collective: every process's pieces are in after it
@@ -157,6 +165,9 @@ class MpiComm final : public Comm {
                                              : error);
     }
   }
+
+  std::uint64_t bytes_sent() const override { return sent_.load(); }
+  std::uint64_t bytes_written() const override { return written_.load(); }
 
  private:
   static std::size_t total(const std::vector<int>& counts, std::vector<int>& displs) {
@@ -178,6 +189,7 @@ class MpiComm final : public Comm {
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, size_ = 1;
+  std::atomic<std::uint64_t> sent_{0}, written_{0};
 };
 
 }  // namespace
