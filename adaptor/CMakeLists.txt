@@ -17,6 +17,7 @@ add_library(povstream_adaptor
   src/objects.cpp
   src/patch.cpp
   src/resources.cpp
+  src/route.cpp
   src/security.cpp
   src/sender.cpp
   src/surface.cpp

@@ -35,7 +35,7 @@ target_link_libraries(povstream_server
   PUBLIC povstream::scene povstream::config povstream::mesh cppzmq Threads::Threads
   PRIVATE povstream::proto povstream::cell_mask spdlog::spdlog ZLIB::ZLIB
   PUBLIC MPI::MPI_C)
-# The Ack's server name ("povstream serve 0.1.0 (protocol 3)").
+# The Ack's server name ("povstream serve 0.1.0 (protocol 4)").
 target_compile_definitions(povstream_server PRIVATE POVSTREAM_VERSION="${PROJECT_VERSION}")
 
 # The server's internal headers (src/: ingest, decode, the router, the render backends, ...), exported

@@ -52,7 +52,7 @@ module povstream
   end type povstream_patch
 
   ! struct povstream_frame_stats. The C counters are unsigned; they fit in integer(c_int64_t).
-  ! objects_rejected, server_alive and reconnects are the members appended at the end of the C struct
+  ! objects_rejected, server_alive, reconnects and redirects are the members appended at the end of the C struct
   ! over time; with a C adaptor that does not have them yet they keep their defaults (this type is then
   ! longer than the C struct, which is safe: C writes only its own members).
   type, bind(C), public :: povstream_frame_stats
@@ -65,6 +65,7 @@ module povstream
     integer(c_int64_t) :: objects_rejected = 0
     integer(c_int) :: server_alive = 1        ! 1 while the server answers, 0 once it is gone
     integer(c_int64_t) :: reconnects = 0      ! times this rank said Hello again
+    integer(c_int64_t) :: redirects = 0       ! times it followed a server's redirect to another process
   end type povstream_frame_stats
 
   ! struct povstream_object: one rigid object's state (see povstream_put_objects in adaptor.h).

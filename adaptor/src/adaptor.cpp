@@ -46,11 +46,14 @@ class Adaptor::Impl {
         endpoint_(std::move(endpoint)),
         run_id_(config_msg.run_id()),
         digest_(config_msg.config().config_digest()),
-        delivery_(run_id_, rank_),
+        delivery_(run_id_, rank_, [this](const std::string& to) { return sender_.redirect(to); }),
         sender_(
             endpoint_, static_cast<std::size_t>(cfg_.queue_mb * 1024.0 * 1024.0),
             [this](const std::uint8_t* data, std::size_t size) { delivery_.on_message(data, size); },
-            adaptor::curve_setup(cfg_, o.parameter_file, rank_), keepalive(cfg_, run_id_, rank_)),
+            adaptor::curve_setup(cfg_, o.parameter_file, rank_), keepalive(cfg_, run_id_, rank_),
+            [rank = rank_](const std::string& why) {
+              adaptor::log_warning(rank, "the server's redirect is not followed: " + why);
+            }),
         frames_(cfg_, sender_, delivery_, run_id_, rank_, digest_),
         densfields_(cfg_.densfields),
         cellfields_(cfg_.cellfields, rank_),
@@ -65,7 +68,7 @@ class Adaptor::Impl {
     h->set_host(host);
     h->set_pid(static_cast<std::uint32_t>(getpid()));
     h->set_config_digest(digest_);
-    sender_.send(adaptor::serialize(hello_, sender_), adaptor::Bulk(), /*answered=*/true);
+    sender_.send_hello(adaptor::serialize(hello_, sender_));
     if (rank_ == 0) {
       config_msg_ = config_msg;  // kept to be sent again to a server that lost it
       sender_.send(adaptor::serialize(config_msg_, sender_));
@@ -146,6 +149,7 @@ class Adaptor::Impl {
     FrameStats s = frames_.stats();
     s.objects_rejected = objects_.rejected();
     s.reconnects = reconnects_;
+    s.redirects = redirects_;
     return s;
   }
 
@@ -211,30 +215,50 @@ class Adaptor::Impl {
     return k;
   }
 
-  // The connection was made again after it was lost, or the server does not know the run: a server that
-  // is new to this rank (or reads it on a new connection) knows it only from a Hello on that connection,
-  // the run's configuration only from rank 0's Config, a CellField's mask only from a whole one. Sent
-  // before the next frame's payloads; the frames before it that the server had not received are lost.
-  // Returns true if it said Hello again.
+  // The connection was made again after it was lost, the server does not know the run, or the rank moves
+  // to another server process (a server's redirect, or back to the front when the one it was sent to is
+  // lost): a server that is new to this rank (or reads it on a new connection) knows it only from a Hello
+  // on that connection, the run's configuration only from rank 0's Config, a CellField's mask only from a
+  // whole one. Sent before the next frame's payloads; the frames before it that the server had not
+  // received are lost. Returns true if it said Hello again.
   bool resync_if_asked() {
     // In this order: the courier flags a reconnection before it hands over the Acks that came on it, so a
-    // request taken here comes with its reconnection, never before it (which would say Hello twice).
+    // request taken here comes with its reconnection, never before it (which would say Hello twice). A
+    // move asked after this Hello was queued is still made at it (the courier moves at the first Hello
+    // it hands to the socket), and the next one says Hello again to the same server: harmless.
     const bool asked = delivery_.take_resend();
     const bool reconnected = sender_.take_reconnected();
-    if (!reconnected && !asked) return false;
-    ++reconnects_;
+    const adaptor::Sender::Move move = sender_.take_move();
+    if (!reconnected && !asked && move == adaptor::Sender::Move::None) return false;
+    const bool redirected = move == adaptor::Sender::Move::Redirect;
+    const bool back = move == adaptor::Sender::Move::Front;
+    if (redirected) ++redirects_;
+    if (asked || reconnected || back) ++reconnects_;
     delivery_.said_hello_again();
     auto* h = hello_.mutable_hello();
     h->set_resent(true);
     h->set_next_frame(frames_.next_number());
-    sender_.send(adaptor::serialize(hello_, sender_), adaptor::Bulk(), /*answered=*/true);
+    sender_.send_hello(adaptor::serialize(hello_, sender_));
     if (rank_ == 0) sender_.send(adaptor::serialize(config_msg_, sender_));
     cellfields_.resend_whole();
-    adaptor::log_info(rank_, std::string("said Hello again") + (rank_ == 0 ? " and sent the Config" : "") +
-                                 (closed_ ? " while closing," : "") + " before frame " +
-                                 std::to_string(frames_.next_number()) + " (" +
-                                 (reconnected ? "the connection was made again" : "the server asked") +
-                                 "), " + std::to_string(reconnects_) + " time(s) so far");
+    const std::string said = std::string("said Hello again") + (rank_ == 0 ? " and sent the Config" : "");
+    const std::string when = std::string(closed_ ? " while closing," : "") + " before frame " +
+                             std::to_string(frames_.next_number());
+    if (redirected && !asked && !reconnected) {
+      // Every rank of a K-process server job is redirected once: not worth a line unless asked for.
+      if (adaptor::debug_enabled())
+        adaptor::log_debug(rank_, said + " to " + sender_.destination() + when +
+                                      " (the server sent the rank there), " + std::to_string(redirects_) +
+                                      " redirect(s) so far");
+      return true;
+    }
+    const std::string why =
+        back          ? "back to the front " + endpoint_ + ": the server the rank was sent to is lost"
+        : reconnected ? "the connection was made again"
+        : redirected  ? "the server asked, and sent the rank to " + sender_.destination()
+                      : "the server asked";
+    adaptor::log_info(rank_,
+                      said + when + " (" + why + "), " + std::to_string(reconnects_) + " time(s) so far");
     return true;
   }
 
@@ -281,9 +305,9 @@ class Adaptor::Impl {
                 std::to_string(delivery_.instances()) + " server instance(s)";
     const std::uint64_t unconfirmed = st.frames_produced - st.frames_delivered - st.frames_dropped;
     if (!confirmed)
-      adaptor::log_warning(rank_, counts + "; the server at " + endpoint_ + " did not confirm the rest (" +
-                                      std::to_string(unconfirmed) + " frames, " +
-                                      std::to_string(sender_.in_flight()) +
+      adaptor::log_warning(rank_, counts + "; the server at " + sender_.destination() +
+                                      " did not confirm the rest (" + std::to_string(unconfirmed) +
+                                      " frames, " + std::to_string(sender_.in_flight()) +
                                       " bytes unsent) before close gave up" + ignored);
     else if (st.frames_dropped > 0 || unconfirmed > 0 || !ignored.empty() || st.reconnects > 0)
       adaptor::log_warning(
@@ -322,7 +346,7 @@ class Adaptor::Impl {
   adaptor::VectorFieldProducer vectorfields_;
   wire::Header hello_;       // said again (resent) after a reconnection
   wire::Header config_msg_;  // rank 0: sent again after each Hello said again
-  std::uint64_t reconnects_ = 0;
+  std::uint64_t reconnects_ = 0, redirects_ = 0;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };

@@ -5,8 +5,9 @@
 
 namespace povstream::adaptor {
 
-Courier::Courier(zmq::socket_t& socket, BufferPool& pool, Acks& acks, Liveness& liveness)
-    : socket_(socket), pool_(pool), acks_(acks), liveness_(liveness) {
+Courier::Courier(zmq::socket_t& socket, BufferPool& pool, Acks& acks, Liveness& liveness, Route& route,
+                 Warn warn)
+    : socket_(socket), pool_(pool), acks_(acks), liveness_(liveness), route_(route), warn_(std::move(warn)) {
   queue_.reserve(256);
 }
 
@@ -41,7 +42,10 @@ void Courier::run() {
     if (last) return;
     const bool got = receive();
     const bool closing = flushing_.load(std::memory_order_relaxed);
-    liveness_.keep_alive(Clock::now(), got, closing);
+    const bool failing = liveness_.keep_alive(Clock::now(), got, closing);
+    // Away from the front, a lost server sends the rank back there (also while closing: its Bye then
+    // reaches the front); the solver's thread, or close, says the Hello the move waits for.
+    if (failing && route_.away() && route_.back_to_front()) pool_.progress().notify();
     period = moved || got || closing ? kCourierPeriod : std::min(period * 2, kCourierIdlePeriod);
     std::this_thread::sleep_for(period);
   }
@@ -63,6 +67,7 @@ bool Courier::receive() {
 void Courier::deliver(std::vector<Outgoing>& batch, Clock::time_point now) {
   if (!batch.empty()) liveness_.sent(now);
   for (const Outgoing& m : batch) {
+    if (m.opens && route_.moving()) move(now);
     if (m.answered) liveness_.expect_answer(now);
     // From here the message_t objects own the buffers and release them (crediting) when ZeroMQ is done.
     zmq::message_t head(m.header, m.header_size, BufferPool::zmq_free, nullptr);
@@ -79,6 +84,30 @@ void Courier::deliver(std::vector<Outgoing>& batch, Clock::time_point now) {
     }
   }
   batch.clear();
+}
+
+// Right before the Hello that starts the new connection's stream. The old connection goes first: while
+// both exist the DEALER would share messages out between them. Disconnecting drops what ZeroMQ had not
+// written to the old server yet (linger 0), which would have discarded it anyway.
+void Courier::move(Clock::time_point now) {
+  const std::string from = route_.current();
+  std::string to = route_.take_move();
+  try {
+    socket_.disconnect(from);
+  } catch (const zmq::error_t&) {
+  }
+  try {
+    socket_.connect(to);
+  } catch (const zmq::error_t& e) {
+    if (warn_) warn_("cannot connect to " + to + " (" + e.what() + "), staying with " + from);
+    route_.stay(from);
+    to = from;
+    try {
+      socket_.connect(from);
+    } catch (const zmq::error_t&) {
+    }
+  }
+  liveness_.moved(to, now);  // either way a new connection, which the Hello opens
 }
 
 }  // namespace povstream::adaptor

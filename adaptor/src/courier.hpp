@@ -6,11 +6,14 @@
 // to a hand-over queue under a spinlock, and the courier, which wakes on its own timer (kCourierPeriod,
 // longer when idle), moves the queue into the socket; the wake-up of ZeroMQ's I/O thread is then the
 // courier's cost, and a frame reaches the network one period later. The courier alone uses the socket:
-// once per wake-up it also reads what the server sends back (Acks) and keeps the link alive (Liveness).
+// once per wake-up it also reads what the server sends back (Acks), keeps the link alive (Liveness) and
+// moves the connection where the rank is sent (Route).
 #include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <thread>
 #include <vector>
 #include <zmq.hpp>
@@ -18,6 +21,7 @@
 #include "acks.hpp"
 #include "buffer_pool.hpp"
 #include "liveness.hpp"
+#include "route.hpp"
 
 namespace povstream::adaptor {
 
@@ -36,9 +40,14 @@ class Courier {
     std::uint8_t* bulk;  // nullptr: a header-only message
     std::size_t bulk_size;
     bool answered;  // the peer answers it (Liveness::expect_answer)
+    bool opens;     // a Hello: a move the Route asks for is made right before it
   };
+  // Called on the courier thread when a move cannot be made (ZeroMQ refuses the endpoint); the rank
+  // stays where it is. Must be quick and must not throw.
+  using Warn = std::function<void(const std::string& why)>;
 
-  Courier(zmq::socket_t& socket, BufferPool& pool, Acks& acks, Liveness& liveness);
+  Courier(zmq::socket_t& socket, BufferPool& pool, Acks& acks, Liveness& liveness, Route& route,
+          Warn warn = {});
   ~Courier();  // stops the thread if it still runs
   Courier(const Courier&) = delete;
   Courier& operator=(const Courier&) = delete;
@@ -66,6 +75,7 @@ class Courier {
   void run();
   void deliver(std::vector<Outgoing>& batch, Clock::time_point now);
   bool receive();
+  void move(Clock::time_point now);
   void lock() {
     while (queue_lock_.test_and_set(std::memory_order_acquire)) {
     }
@@ -76,6 +86,8 @@ class Courier {
   BufferPool& pool_;
   Acks& acks_;
   Liveness& liveness_;
+  Route& route_;
+  Warn warn_;
   // The hand-over queue: held for a push_back or a swap, never across a system call.
   std::atomic_flag queue_lock_ = ATOMIC_FLAG_INIT;
   std::vector<Outgoing> queue_;

@@ -5,6 +5,7 @@
 
 #include "log.hpp"
 #include "povstream.pb.h"
+#include "povstream/config/endpoint.hpp"
 
 namespace povstream::adaptor {
 namespace {
@@ -27,7 +28,9 @@ void Delivery::on_message(const std::uint8_t* data, std::size_t size) noexcept {
     if (h.rank() != rank_) return ignore("an Ack addressed to rank " + std::to_string(h.rank()));
     const wire::Ack& a = h.ack();
     const bool first = !answered_.load(std::memory_order_relaxed);
-    if (!first && a.instance() != instance_ && !received_by_instance_.count(a.instance()))
+    const bool expected = moved_from_.has_value();  // the server the rank was sent to
+    if (moved_from_ && a.instance() != *moved_from_) moved_from_.reset();
+    if (!first && !expected && a.instance() != instance_ && !received_by_instance_.count(a.instance()))
       log_info(static_cast<int>(rank_),
                "server restarted or replaced (instance " + hex(a.instance()) + ", was " + hex(instance_) +
                    "): the frames it had not received are lost; its count of this rank's frames starts "
@@ -43,9 +46,17 @@ void Delivery::on_message(const std::uint8_t* data, std::size_t size) noexcept {
       for (const auto& [instance, count] : received_by_instance_) sum += count;
       frames_received_.store(sum, std::memory_order_release);
     }
+    bool moving = false;
+    if (!a.redirect().empty() && follow_) {
+      const config::Endpoint to = config::normalize_endpoint(a.redirect());
+      if (!to.problem.empty())
+        log_warning(static_cast<int>(rank_), "the server's redirect is not followed: " + to.problem);
+      else if ((moving = follow_(to.endpoint)))
+        moved_from_ = a.instance();
+    }
     if (!a.resend())
       hello_unanswered_.store(false, std::memory_order_release);
-    else if (!hello_unanswered_.load(std::memory_order_acquire))
+    else if (!moving && !hello_unanswered_.load(std::memory_order_acquire))
       resend_.store(true, std::memory_order_release);
     answered_.store(true, std::memory_order_release);
     if (a.bye()) bye_.store(true, std::memory_order_release);

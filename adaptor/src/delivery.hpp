@@ -7,18 +7,28 @@
 // A server restarted or replaced mid-run is a new server instance (Ack.instance) whose count starts again
 // from 0: what the run has delivered is the sum, over the instances it spoke to, of each one's last count.
 // A server that does not know the run asks for it again (Ack.resend): the rank then says Hello again.
+// A server that sends the rank to another server process (Ack.redirect) hands the endpoint to `follow`;
+// the Hello of that move tells the new server the run, so a resend in the same Ack asks for nothing more,
+// and the new server's instance is not a restart.
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 
 namespace povstream::adaptor {
 
 class Delivery {
  public:
-  Delivery(std::uint64_t run_id, int rank) : run_id_(run_id), rank_(static_cast<std::uint32_t>(rank)) {}
+  // Called on the courier thread with the normalized endpoint of an Ack.redirect; true if the rank moves
+  // there (Sender::redirect). Must be quick and must not throw.
+  using Follow = std::function<bool(const std::string& endpoint)>;
+
+  Delivery(std::uint64_t run_id, int rank, Follow follow = {})
+      : run_id_(run_id), rank_(static_cast<std::uint32_t>(rank)), follow_(std::move(follow)) {}
 
   // The courier's inbox (Sender::Inbox): part 0 of a message from the server. Never throws.
   void on_message(const std::uint8_t* data, std::size_t size) noexcept;
@@ -44,7 +54,7 @@ class Delivery {
   // Messages from the server that were not an Ack of this run and rank (ignored), and why the first was.
   std::uint64_t ignored() const { return ignored_.load(std::memory_order_acquire); }
   std::string first_ignored() const;
-  // The server's name for itself from its first Ack (e.g. "povstream serve 0.3 (protocol 2)").
+  // The server's name for itself from its first Ack (e.g. "povstream serve 0.3 (protocol 4)").
   std::string server() const;
 
  private:
@@ -52,6 +62,10 @@ class Delivery {
 
   const std::uint64_t run_id_;
   const std::uint32_t rank_;
+  Follow follow_;
+  // The courier's alone: the instance of the server that redirected the rank, until another one speaks
+  // (whose instance is new by design, not a restart).
+  std::optional<std::uint64_t> moved_from_;
   std::atomic<bool> answered_{false}, bye_{false}, resend_{false}, hello_unanswered_{false};
   std::atomic<std::uint64_t> frames_received_{0}, ignored_{0};
   // The courier's alone: each server instance's highest count, and the instance that spoke last.

@@ -52,7 +52,7 @@ Liveness::Liveness(zmq::context_t& context, zmq::socket_t& socket, std::string e
 
 // The Heartbeat when nothing was sent for a while (only on a live connection: while it is down ZeroMQ
 // would queue them for nobody), and the verdict on the peer.
-void Liveness::keep_alive(Clock::time_point now, bool got, bool closing) {
+bool Liveness::keep_alive(Clock::time_point now, bool got, bool closing) {
   if (got) answer_due_.reset();
   if (keepalive_.heartbeat.count() > 0 && link_up_ && now - last_sent_ >= keepalive_.heartbeat) {
     last_sent_ = now;
@@ -70,7 +70,7 @@ void Liveness::keep_alive(Clock::time_point now, bool got, bool closing) {
     std::snprintf(buf, sizeof buf, "%.3g s", std::chrono::duration<double>(now - *answer_due_).count());
     why = "no answer from " + endpoint_ + " for " + buf;
   }
-  if (closing) return;
+  if (closing) return !why.empty();
   const bool alive = alive_.load(std::memory_order_relaxed);
   if (alive && !why.empty()) {
     alive_.store(false, std::memory_order_release);
@@ -79,6 +79,16 @@ void Liveness::keep_alive(Clock::time_point now, bool got, bool closing) {
     alive_.store(true, std::memory_order_release);
     if (keepalive_.on_change) keepalive_.on_change(true, endpoint_ + " answers again");
   }
+  return !why.empty();
+}
+
+void Liveness::moved(std::string endpoint, Clock::time_point now) {
+  endpoint_ = std::move(endpoint);
+  link_up_ = link_lost_ = false;
+  link_down_.store(false, std::memory_order_release);
+  reconnected_.store(false, std::memory_order_release);  // the Hello that opens the connection is said
+  answer_due_.reset();
+  last_sent_ = now;
 }
 
 // Reads the monitor's events (part 0: a 16-bit event and a 32-bit value).

@@ -49,8 +49,12 @@ class Liveness {
   void watch();
   // Once per wake-up: the Heartbeat when due, and the verdict (`got`: a message came from the peer). While
   // `closing`, the verdict is held: close reports what became of the run itself, and a server that exits
-  // after the last Bye is not gone.
-  void keep_alive(Clock::time_point now, bool got, bool closing);
+  // after the last Bye is not gone. Returns true while the peer fails (the connection is lost, or no
+  // answer came for `timeout`), closing or not.
+  bool keep_alive(Clock::time_point now, bool got, bool closing);
+  // The socket was moved to `endpoint` at `now` (Route): a new connection, whose first handshake is not a
+  // reconnection, and whose peer has nothing to answer yet. The verdict stands until that peer answers.
+  void moved(std::string endpoint, Clock::time_point now);
   // At close, before the socket closes: stops the monitor.
   void stop_watching();
 

@@ -16,13 +16,14 @@ zmq::socket_t dealer(zmq::context_t& context) {
 }  // namespace
 
 Sender::Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox, SocketSetup setup,
-               Keepalive keepalive)
+               Keepalive keepalive, Warn warn)
     : pool_(max_in_flight),
       context_(1),
       socket_(dealer(context_)),
       acks_(std::move(inbox)),
       liveness_(context_, socket_, endpoint, std::move(keepalive)),
-      courier_(socket_, pool_, acks_, liveness_) {
+      route_(endpoint),
+      courier_(socket_, pool_, acks_, liveness_, route_, std::move(warn)) {
   if (setup) setup(socket_);  // security (CURVE keys) and other options that must precede connect
   socket_.connect(endpoint);
   courier_.start();
@@ -33,10 +34,20 @@ Sender::~Sender() {
 }
 
 void Sender::send(Bulk header, Bulk bulk, bool answered) {
+  queue(header, bulk, answered, /*opens=*/false);
+}
+
+void Sender::send_hello(Bulk header) {
+  Bulk none;
+  queue(header, none, /*answered=*/true, /*opens=*/true);
+}
+
+void Sender::queue(Bulk& header, Bulk& bulk, bool answered, bool opens) {
   Courier::Outgoing m{};
   m.header = pool_.hand_over(header, m.header_size);
   m.bulk = pool_.hand_over(bulk, m.bulk_size);
   m.answered = answered;
+  m.opens = opens;
   courier_.hand_over(m);
 }
 

@@ -4,7 +4,8 @@
 // - BufferPool (buffer_pool.hpp): the pooled zero-copy buffers and the bound on the bytes in flight;
 // - Courier (courier.hpp): the thread that alone uses the socket, its timer and the hand-over queue;
 // - Acks (acks.hpp): what the server sends back, handed to the inbox;
-// - Liveness (liveness.hpp): heartbeats, the verdict on the server, the socket monitor's events.
+// - Liveness (liveness.hpp): heartbeats, the verdict on the server, the socket monitor's events;
+// - Route (route.hpp): which server process the rank speaks to, and the move at a Hello.
 // The solver's thread touches only the pool and the hand-over queue: no system call, no wait on the
 // network.
 #include <chrono>
@@ -18,6 +19,7 @@
 #include "buffer_pool.hpp"
 #include "courier.hpp"
 #include "liveness.hpp"
+#include "route.hpp"
 
 namespace povstream::adaptor {
 
@@ -27,9 +29,12 @@ class Sender {
   // Called with the socket before it connects (socket options such as CURVE keys). May throw.
   using SocketSetup = std::function<void(zmq::socket_t&)>;
   using Keepalive = adaptor::Keepalive;
+  using Move = Route::Move;
+  using Warn = Courier::Warn;
 
+  // `endpoint` is the front: where the rank speaks until a server redirects it, and returns to.
   Sender(const std::string& endpoint, std::size_t max_in_flight, Inbox inbox = {}, SocketSetup setup = {},
-         Keepalive keepalive = {});
+         Keepalive keepalive = {}, Warn warn = {});
   ~Sender();
   Sender(const Sender&) = delete;
   Sender& operator=(const Sender&) = delete;
@@ -41,6 +46,17 @@ class Sender {
   // The bytes count as in flight from here on. `answered`: the peer answers this message (a Hello, an
   // end of frame, a Bye), so a silence after it counts against the peer's liveness.
   void send(Bulk header, Bulk bulk = Bulk(), bool answered = false);
+  // Queues a Hello (answered): the message a connection's stream starts with, so a move asked for
+  // (redirect, back_to_front) is made right before it goes into the socket.
+  void send_hello(Bulk header);
+  // Courier thread (the inbox): a server sent the rank to `endpoint` (normalized). True if the rank is to
+  // move there, at its next Hello (take_move then says so once).
+  bool redirect(const std::string& endpoint) { return route_.redirect(endpoint); }
+  // Once per move asked: the rank must say Hello again (Redirect: to follow a server's redirect; Front:
+  // back to the front after the redirected server was lost). Cheap when None.
+  Move take_move() { return route_.take_asked(); }
+  // Where the next Hello goes.
+  std::string destination() const { return route_.destination(); }
   std::size_t in_flight() const { return pool_.in_flight(); }
   std::size_t max_in_flight() const { return pool_.max_in_flight(); }
   // Idle buffers kept for reuse.
@@ -72,12 +88,15 @@ class Sender {
                        const std::function<bool()>& done = {}, const std::function<bool()>& again = {});
 
  private:
+  void queue(Bulk& header, Bulk& bulk, bool answered, bool opens);
+
   // In this order: the pool outlives the context, whose close returns once ZeroMQ released every buffer.
   BufferPool pool_;
   zmq::context_t context_;
   zmq::socket_t socket_;
   Acks acks_;
   Liveness liveness_;
+  Route route_;
   Courier courier_;
   bool closed_ = false;
 };

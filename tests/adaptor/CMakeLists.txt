@@ -10,7 +10,8 @@ add_executable(adaptor_test
   cellfield_test.cpp
   flag_names_test.cpp
   objects_test.cpp
-  resync_test.cpp)
+  resync_test.cpp
+  redirect_test.cpp)
 target_link_libraries(adaptor_test PRIVATE povstream::adaptor povstream::proto povstream::cell_mask povstream::test_support
                                            cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_test DISCOVERY_TIMEOUT 30)
@@ -23,7 +24,7 @@ target_link_libraries(adaptor_surface_test PRIVATE povstream::adaptor povstream:
 gtest_discover_tests(adaptor_surface_test DISCOVERY_TIMEOUT 30)
 
 # Internals of the adaptor (extraction, the sender's pool and courier), tested through their own headers.
-add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp delivery_test.cpp)
+add_executable(adaptor_internals_test extract_test.cpp sender_test.cpp delivery_test.cpp route_test.cpp)
 target_link_libraries(adaptor_internals_test PRIVATE povstream::adaptor povstream::adaptor_internal povstream::config
                                                      povstream::proto cppzmq GTest::gtest_main)
 gtest_discover_tests(adaptor_internals_test DISCOVERY_TIMEOUT 30)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <zmq.hpp>
 
@@ -108,6 +109,76 @@ povstream_object sphere(std::uint64_t id, double x, double y, double z) {
   o.angular_velocity[2] = 0.125;
   o.force[0] = 1.0, o.force[1] = -2.0, o.force[2] = 3.0;
   return o;
+}
+
+namespace {
+
+const char* kResyncPrm = R"(
+lbm { domain <8,6,4>; }
+povray {
+  close_timeout 5;
+  heartbeat %HEARTBEAT%;
+  server_timeout %TIMEOUT%;
+  DensField { x L 0..'domainX'; y L 0..'domainY'; z L 0..'domainZ'; field FIELD_DENS; range 0.9..1.1; precision 2; }
+  CellField { x L 2..7; flag { value 256; } }
+}
+)";
+
+}  // namespace
+
+std::unique_ptr<povstream::Adaptor> open_resync(const TempDir& dir, const std::string& endpoint,
+                                                double heartbeat, double timeout,
+                                                std::unique_ptr<povstream::adaptor::Comm> comm) {
+  std::string text = kResyncPrm;
+  text.replace(text.find("%HEARTBEAT%"), 11, std::to_string(heartbeat));
+  text.replace(text.find("%TIMEOUT%"), 9, std::to_string(timeout));
+  povstream::AdaptorOptions o;
+  o.parameter_file = dir.file("resync.prm", text);
+  o.domain = {8, 6, 4};
+  o.endpoint = endpoint;
+  if (!comm) comm = std::make_unique<povstream::adaptor::SerialComm>();
+  return povstream::Adaptor::open(o, std::move(comm));
+}
+
+void put_frame(povstream::Adaptor& a, std::int64_t step, Flags<std::uint16_t>& fl) {
+  static std::vector<float> dens(10 * 8 * 6, 1.0f);
+  const int lo[3] = {1, 1, 1}, hi[3] = {8, 6, 4};
+  povstream_patch d;
+  povstream_patch_contiguous(&d, lo, hi, 1, dens.data(), POVSTREAM_FLOAT32, 1, 0);
+  ASSERT_TRUE(a.begin_frame(step));
+  a.put_field("FIELD_DENS", d);
+  a.put_flags("FLAG_FIELD", fl.patch(POVSTREAM_UINT16));
+  a.end_frame();
+}
+
+std::vector<std::string> story(const std::vector<std::vector<std::string>>& msgs, int rank) {
+  std::vector<std::string> out;
+  for (const auto& m : msgs) {
+    const auto h = header_of(m[0]);
+    if (rank >= 0 && h.rank() != static_cast<std::uint32_t>(rank)) continue;
+    if (h.has_hello())
+      out.push_back(h.hello().resent() ? "hello again before " + std::to_string(h.hello().next_frame())
+                                       : "hello");
+    else if (h.has_config())
+      out.push_back("config");
+    else if (h.has_payload() && h.payload().kind() == povstream::wire::PAYLOAD_KIND_CELLFIELD)
+      out.push_back("mask " + std::to_string(h.payload().frame()) +
+                    (h.payload().unchanged() ? " unchanged" : " whole"));
+    else if (h.has_payload())
+      out.push_back("dens " + std::to_string(h.payload().frame()));
+    else if (h.has_end_of_frame())
+      out.push_back("end " + std::to_string(h.end_of_frame().frame()));
+    else if (h.has_bye())
+      out.push_back("bye");
+    else if (h.has_heartbeat())
+      out.push_back("heartbeat");
+  }
+  return out;
+}
+
+std::vector<std::string> without_heartbeats(std::vector<std::string> s) {
+  s.erase(std::remove(s.begin(), s.end(), "heartbeat"), s.end());
+  return s;
 }
 
 const char* const kCellPrm = R"(

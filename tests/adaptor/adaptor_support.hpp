@@ -117,4 +117,22 @@ struct CellPayload {
 // The CellField payloads among `msgs`, in order.
 std::vector<CellPayload> cell_payloads(const std::vector<std::vector<std::string>>& msgs);
 
+// --- A server that goes, comes back or sends the rank elsewhere (resync_test, redirect_test)
+// ----------------
+
+// A run on the 8x6x4 domain with the whole FIELD_DENS and a CellField of one flag, the given heartbeat and
+// server_timeout (seconds), close_timeout 5; one rank of `comm` (a SerialComm when null).
+std::unique_ptr<povstream::Adaptor> open_resync(const TempDir& dir, const std::string& endpoint,
+                                                double heartbeat = 1, double timeout = 5,
+                                                std::unique_ptr<povstream::adaptor::Comm> comm = nullptr);
+
+// One frame of that run: densities and the static flags.
+void put_frame(povstream::Adaptor& a, std::int64_t step, Flags<std::uint16_t>& fl);
+
+// What a server heard from a rank (from every rank when `rank` is negative), message by message:
+// "hello", "hello again before N", "config", "dens N", "mask N whole" / "mask N unchanged", "end N",
+// "bye", "heartbeat".
+std::vector<std::string> story(const std::vector<std::vector<std::string>>& msgs, int rank = -1);
+std::vector<std::string> without_heartbeats(std::vector<std::string> s);
+
 }  // namespace povstream::adaptor::test

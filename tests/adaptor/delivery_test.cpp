@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "povstream.pb.h"
 
@@ -106,6 +107,46 @@ TEST(Delivery, AcksOfAnotherRunOrRankNeitherCountNorAskForResend) {
   EXPECT_FALSE(d.take_resend());
   EXPECT_EQ(d.ignored(), 3u);
   EXPECT_EQ(d.instances(), 0u);
+}
+
+std::string redirect(std::uint64_t instance, const std::string& to, bool resend = false) {
+  povstream::wire::Header h;
+  h.ParseFromString(ack(instance, 0, resend));
+  h.mutable_ack()->set_redirect(to);
+  return h.SerializeAsString();
+}
+
+// A redirect goes to `follow` normalized; when the rank moves, a resend in the same Ack is the move's
+// Hello, and the new server's instance is no restart.
+TEST(Delivery, ARedirectIsFollowedAndItsServerIsNoRestart) {
+  std::vector<std::string> followed;
+  bool moves = true;
+  Delivery d(kRun, 1, [&](const std::string& to) {
+    followed.push_back(to);
+    return moves;
+  });
+  testing::internal::CaptureStderr();
+  feed(d, redirect(7, "tcp:b:5556", /*resend=*/true));
+  EXPECT_EQ(followed, std::vector<std::string>{"tcp://b:5556"});
+  EXPECT_FALSE(d.take_resend()) << "the move's Hello says the run to the new server";
+  feed(d, ack(8, 2));  // the new server
+  feed(d, ack(9, 1));  // a restart of it
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(log.find("instance 0000000000000008"), std::string::npos) << log;
+  EXPECT_NE(log.find("server restarted or replaced (instance 0000000000000009, was 0000000000000008)"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(d.frames_received(), 3u);
+  // Not moved (the endpoint in use): the request for the run stands.
+  moves = false;
+  feed(d, redirect(9, "tcp://c:1", /*resend=*/true));
+  EXPECT_TRUE(d.take_resend());
+  // Not an endpoint: not followed.
+  testing::internal::CaptureStderr();
+  feed(d, redirect(9, "nowhere"));
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("the server's redirect is not followed"),
+            std::string::npos);
+  EXPECT_EQ(followed.size(), 2u);
 }
 
 }  // namespace

@@ -315,19 +315,24 @@ TEST(Hostile, PayloadHeadersWithAbsurdBoxesCountsAndEnumsAreRefused) {
   v1.set_version(wire::VERSION_1);
   parts[1] = zmq::message_t(v1.SerializeAsString());
   EXPECT_NE(
-      decode_header(parts, &h).find("protocol version 1, this server speaks 3 (an older povstream adaptor: "
+      decode_header(parts, &h).find("protocol version 1, this server speaks 4 (an older povstream adaptor: "
                                     "rebuild the solver against this povstream"),
       std::string::npos)
       << decode_header(parts, &h);
   wire::Header v2;
   v2.set_version(wire::VERSION_2);  // an object's id as a float64: never misread
   parts[1] = zmq::message_t(v2.SerializeAsString());
-  EXPECT_NE(decode_header(parts, &h).find("protocol version 2, this server speaks 3 (an older"),
+  EXPECT_NE(decode_header(parts, &h).find("protocol version 2, this server speaks 4 (an older"),
             std::string::npos);
-  wire::Header v4;
-  v4.set_version(static_cast<wire::Version>(4));
-  parts[1] = zmq::message_t(v4.SerializeAsString());
-  EXPECT_NE(decode_header(parts, &h).find("protocol version 4, this server speaks 3 (a newer"),
+  wire::Header v3;
+  v3.set_version(wire::VERSION_3);  // no Ack.redirect: its ranks would not follow a K-process job
+  parts[1] = zmq::message_t(v3.SerializeAsString());
+  EXPECT_NE(decode_header(parts, &h).find("protocol version 3, this server speaks 4 (an older"),
+            std::string::npos);
+  wire::Header v5;
+  v5.set_version(static_cast<wire::Version>(5));
+  parts[1] = zmq::message_t(v5.SerializeAsString());
+  EXPECT_NE(decode_header(parts, &h).find("protocol version 5, this server speaks 4 (a newer"),
             std::string::npos);
   parts.resize(1);
   EXPECT_EQ(decode_header(parts, &h), "header does not decode");

@@ -92,6 +92,10 @@ typedef struct povstream_frame_stats {
   /* Times this rank said Hello again: its connection was made again after it was lost (a server restarted,
    * replaced, or dropped for silence), or the server did not know the run. */
   uint64_t reconnects;
+  /* Times this rank followed a server's redirect to the server process that takes it (a K-process server
+   * job's process 0 sends each rank there once) and said Hello there. A return to the configured endpoint
+   * after that server was lost counts in reconnects. */
+  uint64_t redirects;
 } povstream_frame_stats;
 
 /* Rigid objects (Listing 3). Units: lattice cells, in the solver's frame (x, y, z; not POV-Ray's): the

@@ -24,8 +24,11 @@ check_c_source_compiles("#include <povstream/adaptor.h>
 int main(void) { return (int)sizeof(povstream_object); }" POVSTREAM_HAS_OBJECT)
 check_c_source_compiles("#include <povstream/adaptor.h>
 int main(void) { povstream_frame_stats s; return (int)sizeof s.reconnects; }" POVSTREAM_HAS_SERVER_ALIVE)
+check_c_source_compiles("#include <povstream/adaptor.h>
+int main(void) { povstream_frame_stats s; return (int)sizeof s.redirects; }" POVSTREAM_HAS_REDIRECTS)
 add_executable(layout layout.f90 layout.c)
 target_link_libraries(layout PRIVATE povstream::adaptor_fortran)
 target_compile_definitions(layout PRIVATE $<$<BOOL:${POVSTREAM_HAS_OBJECTS_REJECTED}>:POVSTREAM_HAS_OBJECTS_REJECTED>
                                           $<$<BOOL:${POVSTREAM_HAS_OBJECT}>:POVSTREAM_HAS_OBJECT>
-                                          $<$<BOOL:${POVSTREAM_HAS_SERVER_ALIVE}>:POVSTREAM_HAS_SERVER_ALIVE>)
+                                          $<$<BOOL:${POVSTREAM_HAS_SERVER_ALIVE}>:POVSTREAM_HAS_SERVER_ALIVE>
+                                          $<$<BOOL:${POVSTREAM_HAS_REDIRECTS}>:POVSTREAM_HAS_REDIRECTS>)

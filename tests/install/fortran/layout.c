@@ -39,9 +39,14 @@ int povstream_layout_c(int64_t* out) {
 #ifdef POVSTREAM_HAS_SERVER_ALIVE
   PUT(offsetof(povstream_frame_stats, server_alive));
   PUT(offsetof(povstream_frame_stats, reconnects));
-  PUT(sizeof(povstream_frame_stats));
 #else
   PUT(-1);
+  PUT(-1);
+#endif
+#ifdef POVSTREAM_HAS_REDIRECTS
+  PUT(offsetof(povstream_frame_stats, redirects));
+  PUT(sizeof(povstream_frame_stats));
+#else
   PUT(-1);
   PUT(-1); /* the Fortran type's size is not compared with a struct that is shorter */
 #endif

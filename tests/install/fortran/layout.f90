@@ -18,8 +18,8 @@ program layout
   type(povstream_patch), target :: p
   type(povstream_frame_stats), target :: s
   type(povstream_object), target :: o, last, high
-  integer(c_int64_t) :: c(64), f(34)
-  character(len=24) :: names(34)
+  integer(c_int64_t) :: c(64), f(35)
+  character(len=24) :: names(35)
   integer :: n, i, bad
 
   names = [character(len=24) :: 'patch size', 'patch%lo', 'patch%hi', 'patch%ghost', 'patch%data', &
@@ -27,7 +27,7 @@ program layout
            'patch%stride_c', 'stats%frame', 'stats%dropped', 'stats%frames_produced', 'stats%frames_sent', &
            'stats%frames_dropped', 'stats%bytes_sent', 'stats%bytes_in_flight', 'stats%seconds', &
            'stats%frames_delivered', 'stats%objects_rejected', 'stats%server_alive', &
-           'stats%reconnects', 'stats size', 'object size', 'object%id', &
+           'stats%reconnects', 'stats%redirects', 'stats size', 'object size', 'object%id', &
            'object%shape', 'object%vis_type', 'object%size', 'object%position', 'object%rotation', &
            'object%velocity', 'object%angular_velocity', 'object%force']
   f = [c_sizeof(p), at(c_loc(p%lo), c_loc(p)), at(c_loc(p%hi), c_loc(p)), at(c_loc(p%ghost), c_loc(p)), &
@@ -39,7 +39,7 @@ program layout
        at(c_loc(s%bytes_sent), c_loc(s)), at(c_loc(s%bytes_in_flight), c_loc(s)), &
        at(c_loc(s%seconds), c_loc(s)), at(c_loc(s%frames_delivered), c_loc(s)), &
        at(c_loc(s%objects_rejected), c_loc(s)), at(c_loc(s%server_alive), c_loc(s)), &
-       at(c_loc(s%reconnects), c_loc(s)), c_sizeof(s), &
+       at(c_loc(s%reconnects), c_loc(s)), at(c_loc(s%redirects), c_loc(s)), c_sizeof(s), &
        c_sizeof(o), at(c_loc(o%id), c_loc(o)), at(c_loc(o%shape), c_loc(o)), at(c_loc(o%vis_type), c_loc(o)), &
        at(c_loc(o%size), c_loc(o)), at(c_loc(o%position), c_loc(o)), at(c_loc(o%rotation), c_loc(o)), &
        at(c_loc(o%velocity), c_loc(o)), at(c_loc(o%angular_velocity), c_loc(o)), at(c_loc(o%force), c_loc(o))]

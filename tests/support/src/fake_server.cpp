@@ -29,6 +29,13 @@ std::vector<FakeServer::Message> FakeServer::messages() const {
   return messages_;
 }
 
+void FakeServer::redirect(const std::string& endpoint, int hellos, bool with_resend) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  redirect_ = endpoint;
+  redirect_hellos_ = endpoint.empty() ? 0 : hellos;
+  redirect_resend_ = with_resend;
+}
+
 void FakeServer::loop() {
   while (!stop_) {
     zmq::pollitem_t item{router_.handle(), 0, ZMQ_POLLIN, 0};
@@ -74,6 +81,14 @@ void FakeServer::answer(const std::string& routing_id, const std::string& header
   a->set_bye(h.has_bye());
   a->set_server("povstream test FakeServer");
   a->set_instance(instance_);
+  if (h.has_hello()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (redirect_hellos_ != 0) {
+      a->set_redirect(redirect_);
+      a->set_resend(redirect_resend_);
+      if (redirect_hellos_ > 0) --redirect_hellos_;
+    }
+  }
   if (answer_ == Answer::ResendOnce && h.has_end_of_frame() && !resent_) {
     resent_ = true;
     a->set_resend(true);

@@ -2,7 +2,8 @@
 // A povstream server as far as a rank can tell, in a thread of the test: a ROUTER bound on loopback that
 // records every message (each as its parts, header first, without the routing id) and answers with Acks:
 // after Hello, after Bye, and (ack_every_frame) after each EndOfFrame. Acks count the EndOfFrames of
-// frames that were not dropped, as the server does, and carry `instance`.
+// frames that were not dropped, as the server does, and carry `instance`. As the front of a K-process
+// server job (redirect), it answers Hellos with Ack.redirect naming another server.
 #include <atomic>
 #include <cstdint>
 #include <mutex>
@@ -37,6 +38,9 @@ class FakeServer {
   const std::string& endpoint() const { return endpoint_; }
   // Every message so far.
   std::vector<Message> messages() const;
+  // Answers the next `hellos` Hellos (every one when negative) with Ack.redirect = `endpoint` (and
+  // Ack.resend when `with_resend`); an empty endpoint stops redirecting.
+  void redirect(const std::string& endpoint, int hellos = -1, bool with_resend = false);
 
  private:
   void loop();
@@ -48,6 +52,9 @@ class FakeServer {
   std::uint64_t end_of_frames_ = 0, last_frame_ = 0;
   bool resent_ = false;
   std::set<std::string> heard_;  // Restarted: the connections that said Hello
+  std::string redirect_;         // under mutex_, with the two below
+  int redirect_hellos_ = 0;
+  bool redirect_resend_ = false;
   zmq::context_t ctx_{1};
   zmq::socket_t router_;
   std::string endpoint_;
