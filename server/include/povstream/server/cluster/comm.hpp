@@ -42,6 +42,10 @@ class Comm {
   // every process, when any process could not write.
   virtual void write_file(const std::string& path, std::uint64_t size,
                           const std::vector<FilePiece>& pieces) = 0;
+  // Bytes this process has sent to the others so far (the exchanges above; not the files), and written
+  // into shared files: what the report's model of a K-process job is built from.
+  virtual std::uint64_t bytes_sent() const { return 0; }
+  virtual std::uint64_t bytes_written() const { return 0; }
 };
 
 // The whole job in this process: no MPI call at all.
