@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -12,6 +13,7 @@
 #endif
 
 #include "case_table.hpp"
+#include "povstream/mesh/slab.hpp"
 
 namespace povstream::mesh {
 namespace {
@@ -19,11 +21,12 @@ namespace {
 using detail::cube_cases;
 
 // The volume seen through one layer of gas samples (index -1 and dims on each axis) when outside_is_gas.
+// Only the planes held are in memory (all of them, for extract()); coordinates are the whole volume's.
 template <class T>
 class Field {
  public:
-  Field(const VolumeView<T>& v, const ExtractOptions& o)
-      : values_(v.values), n_(v.dims), iso_(o.iso), gas_(gas_value(o.iso)) {
+  Field(const SlabInput<T>& in, const ExtractOptions& o)
+      : values_(in.values), n_(in.dims), z0_(in.held.begin), iso_(o.iso), gas_(gas_value(o.iso)) {
     sx_ = 1;
     sy_ = std::int64_t(n_[0]);
     sz_ = std::int64_t(n_[0]) * n_[1];
@@ -31,7 +34,7 @@ class Field {
   bool in_range(int x, int y, int z) const {
     return x >= 0 && y >= 0 && z >= 0 && x < n_[0] && y < n_[1] && z < n_[2];
   }
-  std::int64_t index(int x, int y, int z) const { return x * sx_ + y * sy_ + z * sz_; }
+  std::int64_t index(int x, int y, int z) const { return x * sx_ + y * sy_ + (z - z0_) * sz_; }
   // The value used for interpolation: gas outside the volume and for NaN/Inf.
   double value(int x, int y, int z) const {
     if (!in_range(x, y, z)) return gas_;
@@ -69,6 +72,7 @@ class Field {
  private:
   const T* values_;
   std::array<int, 3> n_;
+  int z0_;  // the first plane held
   double iso_, gas_;
   std::int64_t sx_, sy_, sz_;
 };
@@ -76,23 +80,25 @@ class Field {
 // How a vertex's own normal came out (normal_ok).
 constexpr std::uint8_t kUnusable = 0, kOutward = 1, kInward = 2;
 
-// Inside/outside of the volume as bit rows, one plane per padded z (-1 .. nz): row y + 1 (y = -1 .. ny)
-// holds bit x + 1 for sample x (x = -1 .. nx); the padding bits are 0 (gas). Crossed edges and active
-// cubes are found 64 samples at a time with shifts and XORs, and only they are visited.
+// Inside/outside of the volume as bit rows, one plane per padded z of planes [first, last] (-1 .. nz for
+// the whole volume): row y + 1 (y = -1 .. ny) holds bit x + 1 for sample x (x = -1 .. nx); the padding bits
+// and the gas planes are 0. Crossed edges and active cubes are found 64 samples at a time with shifts and
+// XORs, and only they are visited.
 class Bits {
  public:
-  Bits(std::array<int, 3> dims)
+  Bits(std::array<int, 3> dims, int first, int last)
       : words_((dims[0] + 2 + 1 + 63) / 64),
         rows_(dims[1] + 2),
-        bits_(std::size_t(dims[2] + 2) * rows_ * words_, 0) {}
+        first_(first),
+        bits_(std::size_t(std::max(0, last - first + 1)) * rows_ * words_, 0) {}
   int words() const { return words_; }
   const std::uint64_t* row(int y, int z) const {
-    return bits_.data() + (std::size_t(z + 1) * rows_ + (y + 1)) * words_;
+    return bits_.data() + (std::size_t(z - first_) * rows_ + (y + 1)) * words_;
   }
-  std::uint64_t* row(int y, int z) { return bits_.data() + (std::size_t(z + 1) * rows_ + (y + 1)) * words_; }
+  std::uint64_t* row(int y, int z) { return bits_.data() + (std::size_t(z - first_) * rows_ + (y + 1)) * words_; }
 
  private:
-  int words_, rows_;
+  int words_, rows_, first_;
   std::vector<std::uint64_t> bits_;
 };
 
@@ -147,83 +153,182 @@ void parallel(int n, F&& f) {
     if (e) std::rethrow_exception(e);
 }
 
+// Meshes planes [z0, z1) of a volume (every plane, for extract()) from the samples the slab holds, its
+// vertices numbered from a base. Threads split the slab into chunks of planes the same way processes split
+// the volume into slabs: a chunk's last cubes use the next chunk's first plane's vertex numbers, which the
+// counting pass gives before any vertex is made.
 template <class T>
 class Extractor {
  public:
-  Extractor(const VolumeView<T>& v, const ExtractOptions& o, Mesh& m)
-      : view_(v), opt_(o), f_(v, o), bits_(v.dims), m_(m) {
+  Extractor(const SlabInput<T>& in, const ExtractOptions& o, PlaneRange planes, int threads)
+      : in_(in), opt_(o), f_(in, o), m_{} {
     const int pad = o.outside_is_gas ? 1 : 0;
-    for (int i = 0; i < 3; ++i) lo_[i] = -pad, hi_[i] = v.dims[i] - 1 + pad;
-    px_ = v.dims[0] + 2;
-    py_ = v.dims[1] + 2;
+    for (int i = 0; i < 3; ++i) lo_[i] = -pad, hi_[i] = in.dims[i] - 1 + pad;
+    z0_ = planes.begin;
+    z1_ = std::max(planes.begin, planes.end);
+    bits_ = Bits(in.dims, z0_, z1_ > z0_ ? std::min(z1_ + 1, hi_[2]) : z0_ - 1);
+    px_ = in.dims[0] + 2;
+    py_ = in.dims[1] + 2;
     words_ = bits_.words();
     // Cubes and x-edges start at bits lo + 1 .. hi (their left sample).
     edge_valid_.assign(words_, 0);
     for (int b = lo_[0] + 1; b <= hi_[0]; ++b) edge_valid_[b / 64] |= std::uint64_t(1) << (b % 64);
+    count(threads);
   }
 
-  void run(int threads) {
-    const int planes = hi_[2] - lo_[2] + 1;
-    threads = std::max(1, std::min(threads, planes / 2));
-    std::vector<int> first(threads + 1);
-    for (int c = 0; c <= threads; ++c) first[c] = lo_[2] + int(std::int64_t(planes) * c / threads);
-    // 1: classify the samples; 2: count each plane's vertices and each slab's triangles; 3: with every
-    // offset known, make them in place (the order is the same for any number of threads).
-    std::vector<std::uint64_t> non_finite(threads, 0);
-    parallel(threads, [&](int c) {
-      std::vector<std::uint8_t> bytes(std::size_t(words_) * 64 + 8, 0);
-      for (int z = std::max(0, first[c]); z < std::min(view_.dims[2], first[c + 1]); ++z)
-        non_finite[c] += classify(z, bytes);
-    });
-    for (auto n : non_finite) m_.non_finite_samples += n;
-    // One thread appends in id order (the arrays' pages are touched once) and needs no triangle offsets;
-    // several write in place.
-    append_ = threads == 1;
-    vertex_offset_.assign(planes + 1, 0);
-    triangle_offset_.assign(planes + 1, 0);
-    parallel(threads, [&](int c) {
-      for (int z = first[c]; z < first[c + 1]; ++z) {
-        vertex_offset_[z - lo_[2] + 1] = count_vertices(z);
-        if (z < hi_[2] && !append_) triangle_offset_[z - lo_[2] + 1] = count_triangles(z);
-      }
-    });
-    for (int i = 0; i < planes; ++i) {
-      vertex_offset_[i + 1] += vertex_offset_[i];
-      triangle_offset_[i + 1] += triangle_offset_[i];
-    }
-    const std::uint64_t nv = vertex_offset_[planes];
+  std::uint64_t vertex_count() const { return vertex_offset_.back(); }
+  std::uint64_t non_finite_samples() const { return m_.non_finite_samples; }
+
+  void make(std::uint64_t base) {
+    base_ = base;
+    const std::uint64_t nv = vertex_offset_.back();
     // A closed surface has F = 2 (V - chi) triangles: about 2 V, a little more where it has handles.
-    const std::uint64_t nt = append_ ? 2 * nv + nv / 32 + 64 : triangle_offset_[planes];
+    const std::uint64_t nt = append_ ? 2 * nv + nv / 32 + 64 : triangle_offset_.back();
     if (nv == 0 || (!append_ && nt == 0)) return;
-    if (nv >= (std::uint64_t(1) << 32)) throw std::length_error("mesh: more than 2^32 vertices");
+    if (base + nv >= (std::uint64_t(1) << 32)) throw std::length_error("mesh: more than 2^32 vertices");
     const bool normals = opt_.normals != NormalSource::None;
     m_.vertices.reserve(nv);
     m_.triangles.reserve(nt);
-    if (normals) m_.normals.reserve(nv), normal_ok_.reserve(nv);
+    if (normals) m_.normals.reserve(nv), ok_.reserve(nv);
     huge_pages(m_.vertices);
     huge_pages(m_.triangles);
     huge_pages(m_.normals);
     if (!append_) {
       m_.vertices.resize(nv);
       m_.triangles.resize(nt);
-      if (normals) m_.normals.resize(nv), normal_ok_.resize(nv);
+      if (normals) m_.normals.resize(nv), ok_.resize(nv);
     }
-    parallel(threads, [&](int c) { make(first[c], first[c + 1]); });
+    const int n = int(first_.size()) - 1;
+    parallel(n, [&](int c) { make_chunk(first_[c], first_[c + 1]); });
   }
 
-  const std::vector<std::uint8_t>& normal_ok() const { return normal_ok_; }
+  std::uint64_t triangle_count() const { return m_.triangles.size(); }
+  std::uint64_t how_many(std::uint8_t ok) const { return std::uint64_t(std::count(ok_.begin(), ok_.end(), ok)); }
+
+  void orient(bool flip) {
+    if (!flip) return;
+    for (std::size_t i = 0; i < ok_.size(); ++i)
+      if (ok_[i] != kUnusable)
+        for (float& c : m_.normals[i]) c = -c;
+  }
+
+  // The sums of the triangles' normals for the next slab's first plane, whose owner adds them to the
+  // vertices there without a usable normal.
+  NormalSums seam_sums() {
+    if (opt_.normals == NormalSource::None || m_.vertices.empty()) return {};
+    const auto& seam = seam_positions();
+    NormalSums to_next(seam.size(), std::array<float, 3>{0, 0, 0});
+    if (!seam.empty()) add_face_normals([&](std::uint64_t i) -> float* { return i < own() ? nullptr : to_next[i - own()].data(); });
+    return to_next;
+  }
+
+  // Where a vertex's own normal is unusable (vanishing or inward gradient), the area-weighted average of
+  // its triangles' normals. A slab's vertices may all lie in its last plane, their triangles in the
+  // previous slab (an open volume's top): they still take that slab's sums.
+  void fill_unusable(const NormalSums& from_previous) {
+    if (opt_.normals == NormalSource::None || m_.vertices.empty()) return;
+    if (std::find(ok_.begin(), ok_.end(), kUnusable) == ok_.end()) return;
+    // The unusable normals are 0, or the previous slab's sums: add the face normals to them.
+    for (std::size_t i = 0; i < from_previous.size() && i < own(); ++i)
+      if (!ok_[i]) m_.normals[i] = from_previous[i];
+    add_face_normals([&](std::uint64_t i) -> float* { return i < own() && !ok_[i] ? m_.normals[i].data() : nullptr; });
+    for (std::size_t i = 0; i < own(); ++i) {
+      if (ok_[i]) continue;
+      auto& s = m_.normals[i];
+      const double len = std::sqrt(double(s[0]) * s[0] + double(s[1]) * s[1] + double(s[2]) * s[2]);
+      s = len > 0 ? std::array<float, 3>{float(s[0] / len), float(s[1] / len), float(s[2] / len)}
+                  : std::array<float, 3>{0, 0, 1};
+    }
+  }
+
+  Mesh take() { return std::move(m_); }
 
  private:
   std::size_t at(int x, int y) const { return std::size_t(y + 1) * px_ + std::size_t(x + 1); }
+  std::uint64_t own() const { return m_.vertices.size(); }
+
+  // The positions of the next slab's first plane's vertices (the same arithmetic as their owner's), which
+  // the last cube layer's triangles use.
+  const std::vector<std::array<double, 3>>& seam_positions() {
+    if (!seam_ && z1_ <= hi_[2]) {
+      seam_.emplace();
+      for_plane_vertices(z1_, [&](std::uint32_t, int x, int y, int axis, std::size_t) {
+        seam_->push_back(point(x, y, z1_, axis).p);
+      });
+    }
+    if (!seam_) seam_.emplace();
+    return *seam_;
+  }
+
+  // Adds every triangle's normal (its area's weight) to the sums sum(v) gives for its vertices (v: the
+  // vertex's number from the slab's first; nullptr: none), in triangle order.
+  template <class Sum>
+  void add_face_normals(Sum&& sum) {
+    const auto& seam = seam_positions();
+    for (const auto& t : m_.triangles) {
+      const std::uint64_t v[3] = {t[0] - base_, t[1] - base_, t[2] - base_};
+      float* s[3] = {sum(v[0]), sum(v[1]), sum(v[2])};
+      if (!s[0] && !s[1] && !s[2]) continue;
+      auto at = [&](std::uint64_t i) -> const std::array<double, 3>& {
+        return i < own() ? m_.vertices[i] : seam[i - own()];
+      };
+      const auto &a = at(v[0]), &b = at(v[1]), &c = at(v[2]);
+      const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+                   w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+      for (float* p : s)
+        if (p)
+          for (int k = 0; k < 3; ++k) p[k] += float(n[k]);
+    }
+  }
+
+  // 1: classify the samples the slab reads; 2: count each plane's vertices and each cube layer's
+  // triangles. With these offsets make() puts everything in place (the order is the same for any number
+  // of threads, and of slabs).
+  void count(int threads) {
+    const int planes = z1_ - z0_;
+    threads = std::max(1, std::min(threads, planes / 2));
+    first_.assign(threads + 1, z0_);
+    for (int c = 0; c <= threads; ++c) first_[c] = z0_ + int(std::int64_t(planes) * c / threads);
+    std::vector<std::uint64_t> non_finite(threads, 0);
+    const int nz = in_.dims[2];
+    if (planes > 0)
+      parallel(threads, [&](int c) {
+        std::vector<std::uint8_t> bytes(std::size_t(words_) * 64 + 8, 0);
+        // The last chunk also classifies the two planes above the slab, which it reads but does not own.
+        const int end = c + 1 == threads ? z1_ + 2 : first_[c + 1];
+        for (int z = std::max(0, first_[c]); z < std::min(nz, end); ++z) {
+          const std::uint64_t bad = classify(z, bytes);
+          if (z < z1_) non_finite[c] += bad;
+        }
+      });
+    for (auto n : non_finite) m_.non_finite_samples += n;
+    // One thread appends in id order (the arrays' pages are touched once) and needs no triangle offsets;
+    // several write in place.
+    append_ = threads == 1;
+    vertex_offset_.assign(planes + 1, 0);
+    triangle_offset_.assign(planes + 1, 0);
+    if (planes > 0)
+      parallel(threads, [&](int c) {
+        for (int z = first_[c]; z < first_[c + 1]; ++z) {
+          vertex_offset_[z - z0_ + 1] = count_vertices(z);
+          if (z < hi_[2] && !append_) triangle_offset_[z - z0_ + 1] = count_triangles(z);
+        }
+      });
+    for (int i = 0; i < planes; ++i) {
+      vertex_offset_[i + 1] += vertex_offset_[i];
+      triangle_offset_[i + 1] += triangle_offset_[i];
+    }
+  }
 
   std::uint64_t classify(int z, std::vector<std::uint8_t>& bytes) {
-    const int nx = view_.dims[0];
-    const T* v = view_.values + std::int64_t(z) * nx * view_.dims[1];
+    const int nx = in_.dims[0];
+    const T* v = in_.values + std::int64_t(z - in_.held.begin) * nx * in_.dims[1];
     const T iso = static_cast<T>(opt_.iso);
     // A float threshold that rounds differently from the double one compares in double.
     const bool exact_iso = static_cast<double>(iso) == opt_.iso;
     std::uint64_t bad = 0;
-    for (int y = 0; y < view_.dims[1]; ++y) {
+    for (int y = 0; y < in_.dims[1]; ++y) {
       const T* vr = v + std::int64_t(y) * nx;
       std::uint8_t* out = bytes.data() + 1;  // byte x + 1 for sample x; byte 0 and the tail stay 0
       if (exact_iso) {
@@ -279,7 +384,7 @@ class Extractor {
     return n;
   }
 
-  // Calls f(x, y, case) for every active cube of slab z (between planes z and z + 1).
+  // Calls f(x, y, case) for every active cube of layer z (between planes z and z + 1).
   template <class F>
   void cubes(int z, F&& f) const {
     for (int y = lo_[1]; y < hi_[1]; ++y) {
@@ -310,8 +415,8 @@ class Extractor {
     return n;
   }
 
-  // Planes z0 .. z1 - 1 make their vertices and slabs z0 .. z1 - 1 their triangles.
-  void make(int z0, int z1) {
+  // Planes z0 .. z1 - 1 make their vertices and cube layers z0 .. z1 - 1 their triangles.
+  void make_chunk(int z0, int z1) {
     const std::size_t plane = std::size_t(px_) * py_;
     std::vector<std::uint32_t> ids[2][3];  // vertex ids of planes z and z + 1 (by z mod 2)
     for (auto& p : ids)
@@ -322,12 +427,12 @@ class Extractor {
     const auto& cases = cube_cases();
     for (int p = z0; p <= z1 && p <= hi_[2]; ++p) {
       auto& id = ids[p & 1];
-      // Plane z1 belongs to the next chunk: only its ids are needed here.
+      // Plane z1 belongs to the next chunk (or slab): only its ids are needed here.
       plane_vertices(p, id, p < z1 ? &cache : nullptr);
       if (p == z0) continue;
       const int z = p - 1;
       const auto &i0 = ids[z & 1], &i1 = id;
-      auto* tri = append_ ? nullptr : m_.triangles.data() + triangle_offset_[z - lo_[2]];
+      auto* tri = append_ ? nullptr : m_.triangles.data() + triangle_offset_[z - z0_];
       cubes(z, [&](int x, int y, int k) {
         const std::size_t i = at(x, y);
         const auto& cc = cases[k];
@@ -356,10 +461,11 @@ class Extractor {
     }
   }
 
-  // Gives the crossed edges plane z owns their ids, in the order y, x, then x-, y-, z-edge; and with a
-  // cache (the plane is this chunk's), makes their vertices.
-  void plane_vertices(int z, std::vector<std::uint32_t> (&ids)[3], GradientCache* cache) {
-    std::uint32_t next = std::uint32_t(vertex_offset_[z - lo_[2]]);
+  // Calls f(id, x, y, axis, at(x, y)) for the crossed edges plane z owns, in the order of their ids: y,
+  // x, then x-, y-, z-edge.
+  template <class F>
+  void for_plane_vertices(int z, F&& f) const {
+    std::uint32_t next = std::uint32_t(base_ + vertex_offset_[z - z0_]);
     for (int y = lo_[1]; y <= hi_[1]; ++y)
       for (int w = 0; w < words_; ++w) {
         const auto c = crossed(y, z, w);
@@ -369,12 +475,18 @@ class Extractor {
           const int x = 64 * w + j - 1;
           const std::size_t i = at(x, y);
           for (int axis = 0; axis < 3; ++axis)
-            if ((axis == 0 ? c.x : axis == 1 ? c.y : c.z) & bit) {
-              if (cache) vertex(next, x, y, z, axis, *cache);
-              ids[axis][i] = next++;
-            }
+            if ((axis == 0 ? c.x : axis == 1 ? c.y : c.z) & bit) f(next++, x, y, axis, i);
         }
       }
+  }
+
+  // Gives the crossed edges plane z owns their ids and, with a cache (the plane is this chunk's), makes
+  // their vertices.
+  void plane_vertices(int z, std::vector<std::uint32_t> (&ids)[3], GradientCache* cache) {
+    for_plane_vertices(z, [&](std::uint32_t id, int x, int y, int axis, std::size_t i) {
+      if (cache) vertex(id, x, y, z, axis, *cache);
+      ids[axis][i] = id;
+    });
   }
 
   const std::array<float, 3>& gradient(int x, int y, int z, GradientCache& cache) const {
@@ -389,23 +501,38 @@ class Extractor {
     return g;
   }
 
+  // Where the surface crosses the edge from sample (x, y, z) along `axis`.
+  struct EdgePoint {
+    std::array<double, 3> p;
+    double t, va, vb;
+  };
+  EdgePoint point(int x, int y, int z, int axis) const {
+    int b[3] = {x, y, z};
+    b[axis] += 1;
+    EdgePoint e;
+    e.va = f_.value(x, y, z), e.vb = f_.value(b[0], b[1], b[2]);
+    double t = (e.va - f_.iso()) / (e.va - e.vb);
+    if (!(t >= kEdgeMargin)) t = kEdgeMargin;  // also NaN
+    if (!(t <= 1 - kEdgeMargin)) t = 1 - kEdgeMargin;
+    e.t = t;
+    e.p = {double(x), double(y), double(z)};
+    e.p[axis] += t;
+    for (int k = 0; k < 3; ++k) e.p[k] += in_.first_cell[k] - 0.5;
+    return e;
+  }
+
   void vertex(std::uint32_t id, int x, int y, int z, int axis, GradientCache& cache) {
     int b[3] = {x, y, z};
     b[axis] += 1;
-    const double va = f_.value(x, y, z), vb = f_.value(b[0], b[1], b[2]);
-    double t = (va - f_.iso()) / (va - vb);
-    if (!(t >= kEdgeMargin)) t = kEdgeMargin;  // also NaN
-    if (!(t <= 1 - kEdgeMargin)) t = 1 - kEdgeMargin;
-    std::array<double, 3> p{double(x), double(y), double(z)};
-    p[axis] += t;
-    for (int k = 0; k < 3; ++k) p[k] += view_.first_cell[k] - 0.5;
+    const EdgePoint e = point(x, y, z, axis);
+    const double t = e.t;
     if (append_)
-      m_.vertices.push_back(p);
+      m_.vertices.push_back(e.p);
     else
-      m_.vertices[id] = p;
+      m_.vertices[id - base_] = e.p;
     if (opt_.normals == NormalSource::None) return;
     // The direction out of the liquid along this edge: a normal pointing against it is not trusted.
-    const double exit = va > vb ? 1.0 : -1.0;
+    const double exit = e.va > e.vb ? 1.0 : -1.0;
     std::array<double, 3> n{0, 0, 0};
     if (opt_.normals == NormalSource::Gradient) {
       const auto& ga = gradient(x, y, z, cache);
@@ -413,15 +540,15 @@ class Extractor {
       for (int k = 0; k < 3; ++k) n[k] = -((1 - t) * ga[k] + t * gb[k]);
     } else {
       const bool ia = f_.in_range(x, y, z), ib = f_.in_range(b[0], b[1], b[2]);
-      const float* na = ia ? opt_.given_normals + 3 * f_.index(x, y, z) : nullptr;
-      const float* nb = ib ? opt_.given_normals + 3 * f_.index(b[0], b[1], b[2]) : nullptr;
+      const float* na = ia ? in_.given_normals + 3 * f_.index(x, y, z) : nullptr;
+      const float* nb = ib ? in_.given_normals + 3 * f_.index(b[0], b[1], b[2]) : nullptr;
       const double wa = na ? (nb ? 1 - t : 1.0) : 0.0, wb = nb ? (na ? t : 1.0) : 0.0;
       for (int k = 0; k < 3; ++k) n[k] = (na ? wa * na[k] : 0.0) + (nb ? wb * nb[k] : 0.0);
     }
     const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     // A gradient against the edge's way out of the liquid (a vanishing one across a one-cell sheet) is not
     // trusted. The solver's normals are, whichever way they point: kOutward/kInward record how they meet
-    // the edge, and the majority decides the solver's convention for all of them (extract()).
+    // the edge, and the majority decides the solver's convention for all of them (orient()).
     const bool usable = std::isfinite(len) && len > 1e-12;
     const bool along = n[axis] * exit > 0;
     const std::uint8_t ok = !usable                               ? kUnusable
@@ -433,63 +560,61 @@ class Extractor {
                           : std::array<float, 3>{0, 0, 0};
     if (append_) {
       m_.normals.push_back(unit);
-      normal_ok_.push_back(ok);
+      ok_.push_back(ok);
     } else {
-      m_.normals[id] = unit;
-      normal_ok_[id] = ok;
+      m_.normals[id - base_] = unit;
+      ok_[id - base_] = ok;
     }
   }
 
-  const VolumeView<T>& view_;
-  const ExtractOptions& opt_;
+  const SlabInput<T> in_;
+  const ExtractOptions opt_;
   Field<T> f_;
-  Bits bits_;
-  Mesh& m_;
+  Bits bits_{{0, 0, 0}, 0, -1};
+  Mesh m_;
   int lo_[3], hi_[3];
+  int z0_ = 0, z1_ = 0;  // the slab's planes
   int px_, py_, words_;
+  std::uint64_t base_ = 0;  // the number of the slab's first vertex
+  std::vector<int> first_;  // the threads' chunks: planes first_[c] .. first_[c + 1] - 1
   std::vector<std::uint64_t> edge_valid_;
-  std::vector<std::uint64_t> vertex_offset_, triangle_offset_;  // by plane / slab - lo_[2], prefix sums
-  std::vector<std::uint8_t> normal_ok_;
+  std::vector<std::uint64_t> vertex_offset_, triangle_offset_;  // by plane / cube layer - z0_, prefix sums
+  std::vector<std::uint8_t> ok_;  // how each vertex's own normal came out (kOutward, ...)
+  std::optional<std::vector<std::array<double, 3>>> seam_;  // seam_positions(), once made
   bool append_ = false;
 };
+
+void validate_options(const ExtractOptions& o) {
+  if (!std::isfinite(o.iso)) throw std::invalid_argument("mesh: iso must be finite");
+  if (o.threads < 0) throw std::invalid_argument("mesh: threads must be >= 0");
+}
+
+void validate_dims(const std::array<int, 3>& dims) {
+  for (int i = 0; i < 3; ++i)
+    if (dims[i] <= 0)
+      throw std::invalid_argument("mesh: dims must be positive, got " + std::to_string(dims[0]) + "," +
+                                  std::to_string(dims[1]) + "," + std::to_string(dims[2]));
+}
+
+// The samples: present, and the normals when they are read.
+void validate_samples(const void* values, const std::array<int, 3>& dims, const ExtractOptions& o) {
+  if (!values) throw std::invalid_argument("mesh: no values");
+  if (dims[0] > (1 << 28) || dims[1] > (1 << 28) || dims[2] > (1 << 28))
+    throw std::invalid_argument("mesh: a dimension exceeds 2^28");
+  if (o.normals == NormalSource::Given && !o.given_normals)
+    throw std::invalid_argument("mesh: NormalSource::Given without given_normals");
+}
 
 template <class T>
 void validate(const VolumeView<T>& v, const ExtractOptions& o) {
   if (!std::isfinite(o.iso)) throw std::invalid_argument("mesh: iso must be finite");
-  for (int i = 0; i < 3; ++i)
-    if (v.dims[i] <= 0)
-      throw std::invalid_argument("mesh: dims must be positive, got " + std::to_string(v.dims[0]) + "," +
-                                  std::to_string(v.dims[1]) + "," + std::to_string(v.dims[2]));
-  if (!v.values) throw std::invalid_argument("mesh: no values");
-  if (v.dims[0] > (1 << 28) || v.dims[1] > (1 << 28) || v.dims[2] > (1 << 28))
-    throw std::invalid_argument("mesh: a dimension exceeds 2^28");
-  if (o.normals == NormalSource::Given && !o.given_normals)
-    throw std::invalid_argument("mesh: NormalSource::Given without given_normals");
-  if (o.threads < 0) throw std::invalid_argument("mesh: threads must be >= 0");
+  validate_dims(v.dims);
+  validate_samples(v.values, v.dims, o);
+  validate_options(o);
 }
 
-// Where a vertex's own normal is unusable (vanishing or inward gradient), the area-weighted average of
-// its triangles' normals.
-void fallback_normals(Mesh& m, const std::vector<std::uint8_t>& ok) {
-  if (std::find(ok.begin(), ok.end(), kUnusable) == ok.end()) return;
-  // The unusable normals are 0: sum the face normals into them.
-  for (const auto& t : m.triangles) {
-    if (ok[t[0]] && ok[t[1]] && ok[t[2]]) continue;
-    const auto &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
-    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-                 w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    for (const auto v : t)
-      if (!ok[v])
-        for (int k = 0; k < 3; ++k) m.normals[v][k] += float(n[k]);
-  }
-  for (std::size_t v = 0; v < ok.size(); ++v) {
-    if (ok[v]) continue;
-    auto& s = m.normals[v];
-    const double len = std::sqrt(double(s[0]) * s[0] + double(s[1]) * s[1] + double(s[2]) * s[2]);
-    s = len > 0 ? std::array<float, 3>{float(s[0] / len), float(s[1] / len), float(s[2] / len)}
-                : std::array<float, 3>{0, 0, 1};
-  }
+int thread_count(const ExtractOptions& o) {
+  return o.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : o.threads;
 }
 
 }  // namespace
@@ -498,28 +623,114 @@ double gas_value(double iso) {
   return iso > 0 ? 0.0 : iso - 1;
 }
 
+PlaneRange slab_planes(int nz, bool outside_is_gas, int part, int parts) {
+  const int pad = outside_is_gas ? 1 : 0;
+  const std::int64_t planes = std::int64_t(nz) + 2 * pad;
+  return {int(-pad + planes * part / parts), int(-pad + planes * (part + 1) / parts)};
+}
+
+PlaneRange slab_samples(PlaneRange planes, int nz, NormalSource normals) {
+  if (planes.empty()) return {0, 0};
+  const int below = normals == NormalSource::Gradient ? 1 : 0;
+  PlaneRange r{std::max(0, planes.begin - below), std::min(nz, planes.end + 2)};
+  return r.empty() ? PlaneRange{0, 0} : r;
+}
+
+template <class T>
+struct SlabMesher<T>::Impl {
+  Impl(const SlabInput<T>& in, const ExtractOptions& o, PlaneRange planes) : ex(in, o, planes, thread_count(o)) {}
+  Extractor<T> ex;
+};
+
+template <class T>
+SlabMesher<T>::SlabMesher(const SlabInput<T>& in, const ExtractOptions& options, PlaneRange planes) {
+  ExtractOptions o = options;
+  o.given_normals = in.given_normals;
+  validate_options(o);
+  validate_dims(in.dims);
+  const PlaneRange all = slab_planes(in.dims[2], options.outside_is_gas, 0, 1);
+  if (planes.begin < all.begin || planes.end > all.end)
+    throw std::invalid_argument("mesh: the slab's planes " + std::to_string(planes.begin) + ".." +
+                                std::to_string(planes.end) + " lie outside the volume's");
+  const PlaneRange need = slab_samples(planes, in.dims[2], options.normals);
+  if (!need.empty() && (in.held.begin > need.begin || in.held.end < need.end))
+    throw std::invalid_argument("mesh: a slab of planes " + std::to_string(planes.begin) + ".." +
+                                std::to_string(planes.end) + " reads samples " + std::to_string(need.begin) +
+                                ".." + std::to_string(need.end) + ", more than those held");
+  if (!need.empty()) validate_samples(in.values, in.dims, o);
+  impl_ = std::make_unique<Impl>(in, o, planes);
+}
+
+template <class T>
+SlabMesher<T>::~SlabMesher() = default;
+template <class T>
+std::uint64_t SlabMesher<T>::vertex_count() const {
+  return impl_->ex.vertex_count();
+}
+template <class T>
+std::uint64_t SlabMesher<T>::non_finite_samples() const {
+  return impl_->ex.non_finite_samples();
+}
+template <class T>
+void SlabMesher<T>::make(std::uint64_t vertex_base) {
+  impl_->ex.make(vertex_base);
+}
+template <class T>
+std::uint64_t SlabMesher<T>::triangle_count() const {
+  return impl_->ex.triangle_count();
+}
+template <class T>
+std::uint64_t SlabMesher<T>::outward() const {
+  return impl_->ex.how_many(kOutward);
+}
+template <class T>
+std::uint64_t SlabMesher<T>::inward() const {
+  return impl_->ex.how_many(kInward);
+}
+template <class T>
+std::uint64_t SlabMesher<T>::unusable() const {
+  return impl_->ex.how_many(kUnusable);
+}
+template <class T>
+void SlabMesher<T>::orient(bool flip) {
+  impl_->ex.orient(flip);
+}
+template <class T>
+NormalSums SlabMesher<T>::seam_sums() {
+  return impl_->ex.seam_sums();
+}
+template <class T>
+void SlabMesher<T>::fill_unusable_normals(const NormalSums& from_previous) {
+  impl_->ex.fill_unusable(from_previous);
+}
+template <class T>
+Mesh SlabMesher<T>::take() {
+  return impl_->ex.take();
+}
+
+template class SlabMesher<float>;
+template class SlabMesher<double>;
+
+// The whole volume as one slab.
 template <class T>
 Mesh extract(const VolumeView<T>& volume, const ExtractOptions& options) {
   validate(volume, options);
-  Mesh m;
-  Extractor<T> ex(volume, options, m);
-  ex.run(options.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : options.threads);
-  if (m.triangles.empty())
-    return Mesh{{}, {}, {}, m.non_finite_samples};  // vertices without cubes (thin, open)
-  if (!m.triangles.empty() && options.normals != NormalSource::None) {
-    const auto& ok = ex.normal_ok();
-    if (options.normals == NormalSource::Given) {
-      // The solver's normals point into the liquid when most of them do (a count: deterministic).
-      const auto inward = std::count(ok.begin(), ok.end(), kInward),
-                 outward = std::count(ok.begin(), ok.end(), kOutward);
-      if (inward > outward)
-        for (std::size_t i = 0; i < ok.size(); ++i)
-          if (ok[i] != kUnusable)
-            for (float& c : m.normals[i]) c = -c;
-    }
-    fallback_normals(m, ok);
+  SlabInput<T> in;
+  in.values = volume.values;
+  in.given_normals = options.given_normals;
+  in.dims = volume.dims;
+  in.first_cell = volume.first_cell;
+  in.held = {0, volume.dims[2]};
+  SlabMesher<T> slab(in, options, slab_planes(volume.dims[2], options.outside_is_gas, 0, 1));
+  slab.make(0);
+  if (slab.triangle_count() == 0)
+    return Mesh{{}, {}, {}, slab.non_finite_samples()};  // vertices without cubes (thin, open)
+  if (options.normals != NormalSource::None) {
+    // The solver's normals point into the liquid when most of them do (a count: deterministic).
+    if (options.normals == NormalSource::Given) slab.orient(slab.inward() > slab.outward());
+    slab.fill_unusable_normals({});
   }
-  return m;
+  return slab.take();
 }
 
 template Mesh extract<float>(const VolumeView<float>&, const ExtractOptions&);

@@ -101,7 +101,90 @@ char* put_vector(char* p, const V& v, const Fixed& f) {
   return p;
 }
 
+void check_digits(int digits) {
+  if (digits < 1 || digits > kMaxDigits)
+    throw std::invalid_argument("mesh2_sdl: digits must be 1.." + std::to_string(kMaxDigits) + ", got " +
+                                std::to_string(digits));
+}
+
+// Each item follows its own ",\n", so the items of parts written one after the other are the items of
+// the whole.
+template <class V>
+void put_vectors(Out& out, const std::vector<V>& items, const Fixed& fixed) {
+  char* p = out.room();
+  for (const auto& v : items) {
+    *p++ = ',';
+    *p++ = '\n';
+    out.done(p);
+    p = put_vector(out.room(), v, fixed);
+  }
+  out.done(p);
+}
+
+void put_faces(Out& out, const std::vector<std::array<std::uint32_t, 3>>& triangles) {
+  char* p = out.room();
+  for (const auto& t : triangles) {
+    *p++ = ',';
+    *p++ = '\n';
+    out.done(p);
+    p = out.room();
+    *p++ = '<';
+    p = put_uint(p, t[0]);
+    *p++ = ',';
+    p = put_uint(p, t[1]);
+    *p++ = ',';
+    p = put_uint(p, t[2]);
+    *p++ = '>';
+  }
+  out.done(p);
+}
+
+void put_items(Out& out, const Mesh& part, Mesh2Section section, const Fixed& fixed) {
+  switch (section) {
+    case Mesh2Section::Vertices:
+      return put_vectors(out, part.vertices, fixed);
+    case Mesh2Section::Normals:
+      return put_vectors(out, part.normals, fixed);
+    case Mesh2Section::Faces:
+      return put_faces(out, part.triangles);
+  }
+}
+
 }  // namespace
+
+std::string mesh2_open(Mesh2Section section, std::uint64_t count) {
+  static const char* const kOpen[] = {"mesh2 {\n  vertex_vectors {\n    ", "\n  }\n  normal_vectors {\n    ",
+                                      "\n  }\n  face_indices {\n    "};
+  std::string s = kOpen[static_cast<int>(section)];
+  char buf[24];
+  s.append(buf, put_uint(buf, count));
+  return s;
+}
+
+std::string mesh2_close(std::string_view modifiers) {
+  std::string s = "\n  }\n  inside_vector <";
+  for (int k = 0; k < 3; ++k) {
+    if (k) s += ", ";
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, kInsideVector[k]);
+    s.append(buf, r.ptr);
+  }
+  s += ">\n";
+  if (!modifiers.empty()) {
+    s += "  ";
+    s += modifiers;
+    if (modifiers.back() != '\n') s += "\n";
+  }
+  s += "}\n";
+  return s;
+}
+
+void write_mesh2_items(const Mesh& part, Mesh2Section section, int digits, const Mesh2Sink& sink) {
+  check_digits(digits);
+  Out out(sink);
+  put_items(out, part, section, Fixed(digits));
+  out.flush();
+}
 
 std::string mesh2_sdl(const Mesh& mesh, std::string_view modifiers, int digits) {
   std::string s;
@@ -115,71 +198,21 @@ std::string mesh2_sdl(const Mesh& mesh, std::string_view modifiers, int digits) 
 }
 
 void write_mesh2(const Mesh& mesh, std::string_view modifiers, int digits, const Mesh2Sink& sink) {
-  if (digits < 1 || digits > kMaxDigits)
-    throw std::invalid_argument("mesh2_sdl: digits must be 1.." + std::to_string(kMaxDigits) + ", got " +
-                                std::to_string(digits));
+  check_digits(digits);
   if (mesh.empty()) return;
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
     throw std::invalid_argument("mesh2_sdl: " + std::to_string(mesh.normals.size()) + " normals for " +
                                 std::to_string(mesh.vertices.size()) + " vertices");
   const Fixed fixed(digits);
-  {
-    Out out(sink);
-    out.text("mesh2 {\n  vertex_vectors {\n    ");
-    char* p = out.room();
-    p = put_uint(p, mesh.vertices.size());
-    for (const auto& v : mesh.vertices) {
-      *p++ = ',';
-      *p++ = '\n';
-      out.done(p);
-      p = put_vector(out.room(), v, fixed);
-    }
-    out.done(p);
-    out.text("\n  }\n");
-    if (!mesh.normals.empty()) {
-      out.text("  normal_vectors {\n    ");
-      p = put_uint(out.room(), mesh.normals.size());
-      for (const auto& n : mesh.normals) {
-        *p++ = ',';
-        *p++ = '\n';
-        out.done(p);
-        p = put_vector(out.room(), n, fixed);
-      }
-      out.done(p);
-      out.text("\n  }\n");
-    }
-    out.text("  face_indices {\n    ");
-    p = put_uint(out.room(), mesh.triangles.size());
-    for (const auto& t : mesh.triangles) {
-      *p++ = ',';
-      *p++ = '\n';
-      out.done(p);
-      p = out.room();
-      *p++ = '<';
-      p = put_uint(p, t[0]);
-      *p++ = ',';
-      p = put_uint(p, t[1]);
-      *p++ = ',';
-      p = put_uint(p, t[2]);
-      *p++ = '>';
-    }
-    out.done(p);
-    out.text("\n  }\n  inside_vector <");
-    for (int k = 0; k < 3; ++k) {
-      if (k) out.text(", ");
-      char buf[32];
-      const auto r = std::to_chars(buf, buf + sizeof buf, kInsideVector[k]);
-      out.text(std::string_view(buf, std::size_t(r.ptr - buf)));
-    }
-    out.text(">\n");
-    if (!modifiers.empty()) {
-      out.text("  ");
-      out.text(modifiers);
-      if (modifiers.back() != '\n') out.text("\n");
-    }
-    out.text("}\n");
-    out.flush();
+  Out out(sink);
+  for (const auto section : {Mesh2Section::Vertices, Mesh2Section::Normals, Mesh2Section::Faces}) {
+    if (section == Mesh2Section::Normals && mesh.normals.empty()) continue;
+    const std::uint64_t n = section == Mesh2Section::Faces ? mesh.triangles.size() : mesh.vertices.size();
+    out.text(mesh2_open(section, n));
+    put_items(out, mesh, section, fixed);
   }
+  out.text(mesh2_close(modifiers));
+  out.flush();
 }
 
 }  // namespace povstream::mesh

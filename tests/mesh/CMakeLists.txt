@@ -9,6 +9,7 @@ add_executable(povstream_mesh_tests
   sdl_test.cpp
   cli_test.cpp
   simplify_test.cpp
+  slab_test.cpp
 )
 target_link_libraries(povstream_mesh_tests PRIVATE povstream::mesh GTest::gtest_main)
 add_dependencies(povstream_mesh_tests povstream)  # cli_test runs the real program

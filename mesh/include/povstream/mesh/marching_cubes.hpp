@@ -82,6 +82,18 @@ std::string mesh2_sdl(const Mesh& mesh, std::string_view modifiers = {}, int dig
 using Mesh2Sink = std::function<void(std::string_view)>;
 void write_mesh2(const Mesh& mesh, std::string_view modifiers, int digits, const Mesh2Sink& sink);
 
+// The same text in its sections, for a mesh whose parts are written in different places (the K server
+// processes of the FreeSurface stage each write their slab's part into one file): the text is
+//   mesh2_open(Vertices, V) + the parts' items + mesh2_open(Normals, V) + the parts' items (when the mesh has
+//   normals) + mesh2_open(Faces, F) + the parts' items + mesh2_close(modifiers),
+// each section's parts in vertex order (a part's triangles name vertices by their global numbers). For one
+// part holding the whole mesh that is exactly write_mesh2's text.
+enum class Mesh2Section { Vertices, Normals, Faces };
+std::string mesh2_open(Mesh2Section section, std::uint64_t count);  // and the previous section's close
+std::string mesh2_close(std::string_view modifiers);
+// One part's items of a section (",\n<x,z,y>" or ",\n<a,b,c>" each), to `sink` in blocks.
+void write_mesh2_items(const Mesh& part, Mesh2Section section, int digits, const Mesh2Sink& sink);
+
 // The inside_vector mesh2_sdl writes (POV-Ray frame): not parallel to any axis or cube diagonal, so the
 // inside test's ray does not run along the grid-aligned edges of the mesh.
 inline constexpr std::array<double, 3> kInsideVector{0.3119, 0.5417, 0.7806};
