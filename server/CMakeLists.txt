@@ -27,6 +27,8 @@ add_library(povstream_server
   src/stages/densfield_stage.cpp
   src/stages/objects_stage.cpp
   src/stages/stages.cpp
+  src/stages/surface_blocks.cpp
+  src/stages/surface_slabs.cpp
   src/stages/surface_stage.cpp
   src/stages/vectorfield_stage.cpp)
 add_library(povstream::server ALIAS povstream_server)

@@ -82,29 +82,34 @@ std::string freesurface_section(const config::PovrayConfig& cfg) {
   return t;
 }
 
+std::string freesurface_mesh_head(std::uint64_t frame, double iso, std::size_t triangles,
+                                  std::size_t vertices) {
+  std::string t = header(frame, iso);
+  t += "// " + std::to_string(triangles) + " triangles, " + std::to_string(vertices) + " vertices\n";
+  t += "#declare povstream_freesurface_triangles = " + std::to_string(triangles) + ";\n";
+  t += "#declare povstream_freesurface =\n";
+  return t;
+}
+
 std::string freesurface_mesh_inc(std::uint64_t frame, double iso, std::size_t triangles, std::size_t vertices,
                                  std::string_view mesh2) {
-  std::string t = header(frame, iso);
   if (triangles == 0 || mesh2.empty()) {
+    std::string t = header(frame, iso);
     t += "// the surface is empty: no mesh2 (POV-Ray refuses an empty one)\n";
     t += "#declare povstream_freesurface_triangles = 0;\n";
     return t;
   }
-  t += "// " + std::to_string(triangles) + " triangles, " + std::to_string(vertices) + " vertices\n";
-  t += "#declare povstream_freesurface_triangles = " + std::to_string(triangles) + ";\n";
-  t += "#declare povstream_freesurface =\n";
+  std::string t = freesurface_mesh_head(frame, iso, triangles, vertices);
   t.append(mesh2.data(), mesh2.size());
   if (t.back() != '\n') t += '\n';
   return t;
 }
 
-std::string freesurface_glyphs_inc(std::uint64_t frame, double iso,
-                                   const std::vector<std::array<double, 3>>& points,
-                                   const std::vector<std::array<float, 3>>& normals) {
-  std::string t = header(frame, iso);
-  std::size_t n = 0;
+std::string freesurface_glyph_cones(const std::vector<std::array<double, 3>>& points,
+                                    const std::vector<std::array<float, 3>>& normals, std::size_t& count) {
   std::string body;
   body.reserve(points.size() * 96);
+  count = 0;
   for (std::size_t i = 0; i < points.size() && i < normals.size(); ++i) {
     const auto& p = points[i];
     const auto& d = normals[i];
@@ -118,13 +123,29 @@ std::string freesurface_glyphs_inc(std::uint64_t frame, double iso,
     body += " + povstream_freesurface_glyph_length * ";
     put_point(body, d[0], d[1], d[2]);
     body += ", 0 }\n";
-    ++n;
+    ++count;
   }
-  t += "#declare povstream_freesurface_glyphs = " + std::to_string(n) + ";\n";
-  if (n == 0) return t;
+  return body;
+}
+
+std::string freesurface_glyphs_head(std::uint64_t frame, double iso, std::size_t glyphs) {
+  std::string t = header(frame, iso);
+  t += "#declare povstream_freesurface_glyphs = " + std::to_string(glyphs) + ";\n";
   // A union of one object is valid; of none it is not (hence the count above).
-  t += "#declare povstream_freesurface = union {\n" + body + "}\n";
+  if (glyphs) t += "#declare povstream_freesurface = union {\n";
   return t;
+}
+
+std::string freesurface_glyphs_tail(std::size_t glyphs) {
+  return glyphs ? "}\n" : "";
+}
+
+std::string freesurface_glyphs_inc(std::uint64_t frame, double iso,
+                                   const std::vector<std::array<double, 3>>& points,
+                                   const std::vector<std::array<float, 3>>& normals) {
+  std::size_t n = 0;
+  const std::string body = freesurface_glyph_cones(points, normals, n);
+  return freesurface_glyphs_head(frame, iso, n) + body + freesurface_glyphs_tail(n);
 }
 
 }  // namespace povstream::scene

@@ -29,7 +29,7 @@
 #include "povstream/server/server.hpp"
 #include "povstream/test/files.hpp"
 #include "povstream/wire/cell_mask.hpp"
-#include "surface.hpp"
+#include "surface_frames.hpp"
 #include "wire_client.hpp"
 
 namespace fs = std::filesystem;
@@ -45,138 +45,29 @@ using povstream::test::slurp;
 namespace {
 
 constexpr std::uint64_t kRun = 0x5eaf, kDigest = 0x5eaf5;
-constexpr std::array<int, 3> kDomain{24, 20, 16};
+constexpr std::array<int, 3> kDomain = povstream::server::test::kDamDomain;
 const fs::path kFixtures = SURFACE_FIXTURES;
 
 std::size_t cells() {
   return std::size_t(kDomain[0]) * kDomain[1] * kDomain[2];
 }
-std::size_t index(int i, int j, int k) {
-  return (std::size_t(k - 1) * kDomain[1] + (j - 1)) * kDomain[0] + (i - 1);
-}
 
-// A breaking dam's fill levels: a water column x <= ~9.3, z <= `height`, a droplet, and the hard values:
-// a NaN and an infinity near the surface, a value exactly at the iso level, a one-cell sheet.
-std::vector<float> dam(double height, bool droplet = true) {
-  std::vector<float> f(cells(), 0.f);
-  for (int k = 1; k <= kDomain[2]; ++k)
-    for (int j = 1; j <= kDomain[1]; ++j)
-      for (int i = 1; i <= kDomain[0]; ++i) {
-        const double col = std::min(std::clamp(9.8 - i + 0.13 * std::sin(j), 0.0, 1.0),
-                                    std::clamp(height + 0.5 - k, 0.0, 1.0));
-        const double d =
-            std::sqrt((i - 17.3) * (i - 17.3) + (j - 10.1) * (j - 10.1) + (k - 11.2) * (k - 11.2));
-        f[index(i, j, k)] = float(std::max(col, droplet ? std::clamp(2.7 - d, 0.0, 1.0) : 0.0));
-      }
-  if (height > 3) {
-    f[index(9, 5, 2)] = std::numeric_limits<float>::quiet_NaN();
-    f[index(10, 6, 2)] = std::numeric_limits<float>::infinity();
-    f[index(9, 12, 3)] = 0.5f;
-    for (int j = 14; j <= 18; ++j) f[index(20, j, 2)] = 1.f;  // a sheet one cell thick
-    // In open air: liquid at iso 0.1 only if compared as the mesher does (in double: 0.1f > 0.1).
-    f[index(21, 4, 13)] = 0.1f;
-  }
-  return f;
-}
+using povstream::server::test::dam;
+using povstream::server::test::dam_blocks;
+using Message = povstream::server::test::SurfaceMessage;
 
-// The blocks of n ranks (uneven splits, so rank borders fall anywhere).
 std::vector<CellBox> blocks(int n) {
-  const int sx = n >= 2 ? 11 : kDomain[0], sy = n >= 4 ? 9 : kDomain[1], sz = n >= 8 ? 7 : kDomain[2];
-  std::vector<CellBox> b;
-  for (int z0 : {1, sz + 1})
-    for (int y0 : {1, sy + 1})
-      for (int x0 : {1, sx + 1}) {
-        if (x0 > kDomain[0] || y0 > kDomain[1] || z0 > kDomain[2]) continue;
-        b.push_back(box({x0, y0, z0},
-                        {x0 == 1 ? sx : kDomain[0], y0 == 1 ? sy : kDomain[1], z0 == 1 ? sz : kDomain[2]}));
-      }
-  return b;
+  return dam_blocks(n);
 }
 
-// The block as the solver hands it over: a patch into the whole-domain array (no ghost layers).
-povstream_patch patch_of(const std::vector<float>& f, const CellBox& b) {
-  povstream_patch p{};
-  for (int a = 0; a < 3; ++a) p.lo[a] = b.lo[a], p.hi[a] = b.hi[a];
-  p.ghost = 0;
-  p.data = f.data() + index(b.lo[0], b.lo[1], b.lo[2]);
-  p.type = POVSTREAM_FLOAT32;
-  p.components = 1;
-  p.stride_x = 1;
-  p.stride_y = kDomain[0];
-  p.stride_z = std::int64_t(kDomain[0]) * kDomain[1];
-  return p;
-}
-
-// One block's payloads as the adaptor makes them: (header, bulk) in order LIQUID, BAND, VALUES.
-struct Message {
-  wire::Payload p;
-  std::string bulk;
-};
 std::vector<Message> encode_block(const std::vector<float>& f, const CellBox& b, std::uint64_t frame,
                                   std::uint32_t patch, double iso) {
-  povstream::adaptor::SurfaceBand band;
-  const povstream_patch p = patch_of(f, b);
-  povstream::adaptor::classify_band(p, b, kDomain, iso, false, band);
-  std::vector<Message> out;
-  auto mask = [&](const std::vector<std::uint8_t>& m, wire::SurfacePart part) {
-    std::vector<std::uint8_t> enc;
-    const wire::Encoding e = wire::encode_cell_mask(m.data(), m.size(), enc);
-    Message msg;
-    msg.p.set_frame(frame);
-    msg.p.set_kind(wire::PAYLOAD_KIND_SURFACE);
-    msg.p.set_sub(part);
-    msg.p.set_patch(patch);
-    msg.p.set_encoding(e);
-    msg.p.set_type(wire::VALUE_TYPE_UINT8);
-    msg.p.set_components(1);
-    auto* w = msg.p.mutable_box();
-    w->set_xlo(b.lo[0]), w->set_ylo(b.lo[1]), w->set_zlo(b.lo[2]);
-    w->set_xhi(b.hi[0]), w->set_yhi(b.hi[1]), w->set_zhi(b.hi[2]);
-    msg.p.set_digest(wire::cell_mask_digest(e, enc.data(), enc.size()));
-    msg.bulk.assign(enc.begin(), enc.end());
-    out.push_back(msg);
-  };
-  mask(band.liquid, wire::SURFACE_PART_LIQUID);
-  mask(band.band, wire::SURFACE_PART_BAND);
-  Message v;
-  v.p.set_frame(frame);
-  v.p.set_kind(wire::PAYLOAD_KIND_SURFACE);
-  v.p.set_sub(wire::SURFACE_PART_VALUES);
-  v.p.set_patch(patch);
-  v.p.set_encoding(wire::ENCODING_RAW);
-  v.p.set_type(wire::VALUE_TYPE_FLOAT32);
-  v.p.set_components(1);
-  v.p.set_records(band.band_cells);
-  v.bulk.resize(band.band_cells * sizeof(float));
-  povstream::adaptor::gather_band_values(p, b, band.band, v.bulk.data());
-  out.push_back(v);
-  return out;
+  return povstream::server::test::encode_surface_block(f, kDomain, b, frame, patch, iso);
 }
 
 // The frame as the server's ingest would hand it to the stage (for the in-process tests).
 povstream::server::CompleteFrame frame_of(const std::vector<float>& f, int ranks, double iso) {
-  povstream::server::CompleteFrame frame;
-  const auto bs = blocks(ranks);
-  for (std::size_t r = 0; r < bs.size(); ++r)
-    for (const Message& m : encode_block(f, bs[r], 0, 0, iso)) {
-      povstream::server::Payload p;
-      p.rank = int(r);
-      p.kind = povstream::server::PayloadKind::Surface;
-      p.sub = int(m.p.sub());
-      p.patch = 0;
-      p.encoding = int(m.p.encoding());
-      p.gridded = m.p.has_box();
-      if (p.gridded) {
-        p.type = povstream::server::ValueType::UInt8;
-        p.box = bs[r];
-      } else {
-        p.type = povstream::server::ValueType::Float32;
-        p.records = m.p.records();
-      }
-      p.bulk = std::make_shared<zmq::message_t>(m.bulk.data(), m.bulk.size());
-      frame.payloads[p.kind].push_back(std::move(p));
-    }
-  return frame;
+  return povstream::server::test::surface_frame(f, kDomain, blocks(ranks), iso);
 }
 
 mesh::Mesh dense_mesh(const std::vector<float>& f, double iso) {

@@ -6,3 +6,14 @@ target_link_libraries(cluster_test PRIVATE povstream::server povstream::server_i
 foreach(k 1 2 3)
   povstream_add_mpi_test(server.cluster.k${k} ${k} $<TARGET_FILE:cluster_test>)
 endforeach()
+
+# The FreeSurface stage with K processes: the include is byte for byte one process's, and closed. Frames are
+# encoded by the adaptor's band encoder (../surface_frames.hpp); the mesh checker is tests/mesh's.
+add_executable(cluster_surface_test mpi_main.cpp surface_test.cpp ${PROJECT_SOURCE_DIR}/tests/mesh/check.cpp)
+target_include_directories(cluster_surface_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/tests/mesh)
+target_link_libraries(cluster_surface_test PRIVATE povstream::server povstream::server_internal povstream::adaptor
+                                                   povstream::adaptor_internal povstream::mesh povstream::proto
+                                                   povstream::cell_mask povstream::test_support GTest::gtest)
+foreach(k 1 2 3)
+  povstream_add_mpi_test(server.cluster_surface.k${k} ${k} $<TARGET_FILE:cluster_surface_test>)
+endforeach()

@@ -28,11 +28,23 @@ std::string freesurface_section(const config::PovrayConfig& cfg);
 std::string freesurface_mesh_inc(std::uint64_t frame, double iso, std::size_t triangles, std::size_t vertices,
                                  std::string_view mesh2);
 
+// The mesh mode's include before its mesh2 text, for a surface of `triangles` > 0 (freesurface_mesh_inc
+// is this followed by the mesh2), for a mesh2 whose parts are written in different places.
+std::string freesurface_mesh_head(std::uint64_t frame, double iso, std::size_t triangles,
+                                  std::size_t vertices);
+
 // The frame's include in glyph mode: one cone per point (solver frame, cell units) along its unit
 // normal, `povstream_freesurface_glyph_length` long (default 1 cell) with base radius
 // `povstream_freesurface_glyph_radius` (default 0.2), both declarable before Globals.inc.
 std::string freesurface_glyphs_inc(std::uint64_t frame, double iso,
                                    const std::vector<std::array<double, 3>>& points,
                                    const std::vector<std::array<float, 3>>& normals);
+
+// The same include in parts, for points written in different places: head + every part's cones (in point
+// order) + tail. `glyphs` is the count of cones of all parts together.
+std::string freesurface_glyph_cones(const std::vector<std::array<double, 3>>& points,
+                                    const std::vector<std::array<float, 3>>& normals, std::size_t& count);
+std::string freesurface_glyphs_head(std::uint64_t frame, double iso, std::size_t glyphs);
+std::string freesurface_glyphs_tail(std::size_t glyphs);
 
 }  // namespace povstream::scene

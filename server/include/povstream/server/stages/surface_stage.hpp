@@ -5,7 +5,9 @@
 // dat/FreeSurface_<frame>.inc: one welded mesh2 (smoothsurface), or in glyph mode a cone per surface point
 // along its normal; nothing is drawn when the surface is empty. Globals.inc's section selects the frame's
 // file by `timestep` (scene/freesurface.hpp). Meshing is the expensive part: it runs on a writer thread,
-// never on the ingest thread.
+// never on the ingest thread. With K server processes (frame.processes()) each meshes a slab of the domain
+// and the include is written together, the same bytes (src/stages/surface_slabs.hpp); the functions below
+// are the one-process path.
 #include <array>
 #include <cstdint>
 #include <string>
