@@ -8,6 +8,7 @@ add_library(povstream_server
   src/cluster/comm.cpp
   src/cluster/job.cpp
   src/cluster/mpi_comm.cpp
+  src/cluster/payload_exchange.cpp
   src/cluster/written.cpp
   src/frame_pipeline.cpp
   src/frame_writer.cpp

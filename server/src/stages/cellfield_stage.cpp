@@ -1,8 +1,11 @@
 #include "povstream/server/stages/cellfield_stage.hpp"
 
+#include <algorithm>
 #include <map>
 #include <stdexcept>
 
+#include "../cluster/deferred_failure.hpp"
+#include "../cluster/payload_exchange.hpp"
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/scene/cellfield.hpp"
 #include "povstream/wire/cell_mask.hpp"
@@ -99,6 +102,11 @@ std::vector<SceneFile> CellFieldStage::static_files(const RunConfig&) const {
 void CellFieldStage::write(const RunConfig& run, const CompleteFrame& frame, const std::string& out_dir,
                            WrittenFrame& w) const {
   const auto& cfg = run.povray;
+  // With K processes each builds the objects of its share's cells; the frame's include is every
+  // process's part in process order (process 0's starts with the head), written together.
+  cluster::Comm& comm = frame.processes();
+  const bool one = comm.size() == 1, lead = comm.rank() == 0;
+  cluster::DeferredFailure failure(comm);
   std::vector<Decoded> ok;
   for (const auto& p : frame.of(PayloadKind::CellField)) {
     std::string why;
@@ -111,22 +119,37 @@ void CellFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
   for (const auto& cf : cfg.cellfields) {
     const std::string head = "// CellField " + std::to_string(cf.id) + ", frame " +
                              std::to_string(frame.frame) + " (step " + std::to_string(frame.step) + ")\n";
-    std::string text = head;
+    std::string text = lead ? head : std::string();
     if (cfg.layout == config::Layout::Seamless) {
-      // One mask per flag stitched from every rank: boxes merge across what were block borders.
+      // One mask per flag stitched from every rank (of this process's share): boxes merge across what
+      // were block borders.
       for (std::size_t f = 0; f < cf.flags.size(); ++f) {
-        std::vector<std::uint8_t> vol(static_cast<std::size_t>(cf.box.cells()), 0);
+        const auto of_flag = [&](const Decoded& d) { return d.p->item == cf.id && d.p->sub == static_cast<int>(f); };
+        // One process: the whole box. K: the box around its share's patches (the others' cells are not
+        // here; an object never spans two shares).
+        config::CellBox box = cf.box;
+        if (!one) {
+          box = config::CellBox{};
+          for (const auto& d : ok)
+            if (of_flag(d))
+              for (int a = 0; a < 3; ++a) {
+                box.lo[a] = box.empty() ? d.p->box.lo[a] : std::min(box.lo[a], d.p->box.lo[a]);
+                box.hi[a] = box.empty() ? d.p->box.hi[a] : std::max(box.hi[a], d.p->box.hi[a]);
+              }
+        }
+        std::vector<std::uint8_t> vol(static_cast<std::size_t>(box.cells()), 0);
         std::int64_t covered = 0;
         for (const auto& d : ok)
-          if (d.p->item == cf.id && d.p->sub == static_cast<int>(f)) {
-            place(d.mask, d.p->box, cf.box, vol.data());
+          if (of_flag(d)) {
+            place(d.mask, d.p->box, box, vol.data());
             covered += d.p->box.cells();
           }
-        if (covered != cf.box.cells())
+        covered = comm.sum(covered);
+        if (lead && covered != cf.box.cells())
           w.problems.push_back("CellField " + std::to_string(cf.id) + " flag " + std::to_string(f) + ": " +
                                std::to_string(covered) + " of " + std::to_string(cf.box.cells()) +
                                " cells arrived (the rest are not drawn)");
-        if (!cf.box.empty()) text += flag_objects(run, cf, f, vol.data(), cf.box);
+        if (!box.empty()) text += flag_objects(run, cf, f, vol.data(), box);
       }
     } else {
       // The report's layout: each rank's objects in its own file, built from its patches alone.
@@ -139,12 +162,22 @@ void CellFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
         }
       for (const auto& [pid, t] : ranks) {
         const std::string rel = scene::cellfield_rank_inc_path(cf.id, pid, frame.frame);
-        write_text(out_dir, rel, head + t, w);
+        failure.run([&] { write_text(out_dir, rel, head + t, w); });
         text += "#include \"" + rel + "\"\n";
       }
     }
-    write_text(out_dir, scene::cellfield_frame_inc_path(cf.id, frame.frame), text, w);
+    const std::string rel = scene::cellfield_frame_inc_path(cf.id, frame.frame);
+    if (one) {
+      write_text(out_dir, rel, text, w);
+    } else {
+      const std::uint64_t size = cluster::write_in_process_order(comm, out_dir + "/" + rel, text);
+      if (lead) {
+        w.files.push_back(rel);
+        w.bytes += size;
+      }
+    }
   }
+  failure.throw_if_any();
 }
 
 }  // namespace povstream::server::stages

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <memory>
 
+#include "../cluster/payload_exchange.hpp"
+#include "povstream/server/cluster/comm.hpp"
 #include "povstream/wire/object_record.hpp"
 
 namespace povstream::server::stages {
@@ -92,9 +94,21 @@ std::vector<SceneFile> ObjectsStage::static_files(const RunConfig&) const {
 
 void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std::string&,
                          WrittenFrame& w) const {
-  auto out = std::make_shared<FrameObjects>();
   std::vector<const Payload*> payloads;
   for (const auto& p : frame.of(PayloadKind::Objects)) payloads.push_back(&p);
+  cluster::Comm& comm = frame.processes();
+  if (comm.size() == 1) return keep(frame.frame, std::move(payloads), w);
+  // K processes: the records are small, so process 0 takes every process's and keeps them as one process
+  // does (its commit() alone writes the include); the others write nothing.
+  const std::vector<Payload> all = cluster::gather_payloads(comm, payloads, 0);
+  if (comm.rank() != 0) return;
+  payloads.clear();
+  for (const Payload& p : all) payloads.push_back(&p);
+  keep(frame.frame, std::move(payloads), w);
+}
+
+void ObjectsStage::keep(std::uint64_t frame, std::vector<const Payload*> payloads, WrittenFrame& w) const {
+  auto out = std::make_shared<FrameObjects>();
   // Lowest rank first (then patch): the first record of an id is the one kept, whatever the arrival order.
   std::stable_sort(payloads.begin(), payloads.end(), [](const Payload* a, const Payload* b) {
     return a->rank != b->rank ? a->rank < b->rank : a->patch < b->patch;
@@ -144,7 +158,7 @@ void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std
   if (refused) {
     const std::uint64_t before = rejected_.load();
     if (worth_logging(before, before + refused))
-      spdlog::warn("frame {}: {} object record(s) refused ({} so far)", frame.frame, refused,
+      spdlog::warn("frame {}: {} object record(s) refused ({} so far)", frame, refused,
                    before + refused);
   }
   if (duplicate) {
@@ -164,7 +178,7 @@ void ObjectsStage::write(const RunConfig&, const CompleteFrame& frame, const std
                          " id(s) in this frame, the lowest rank's kept: " + ids);
     const std::uint64_t before = duplicates_.fetch_add(duplicate);
     if (worth_logging(before, before + duplicate))
-      spdlog::info("frame {}: {} (objects reported by two ranks; {} so far in this run)", frame.frame,
+      spdlog::info("frame {}: {} (objects reported by two ranks; {} so far in this run)", frame,
                    out->notes.back(), before + duplicate);
   }
   rejected_ += refused;

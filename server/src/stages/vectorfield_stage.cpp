@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "../cluster/payload_exchange.hpp"
 #include "povstream/scene/vectorfield.hpp"
+#include "povstream/server/cluster/comm.hpp"
 
 namespace povstream::server::stages {
 namespace {
@@ -50,10 +52,8 @@ scene::StreamlineOptions options(const config::VectorFieldSpec::Streamlines& l) 
   return o;
 }
 
-}  // namespace
-
-scene::VectorGrid assemble_vectorfield(const RunConfig& run, const CompleteFrame& frame, int id,
-                                       std::vector<std::string>& problems) {
+scene::VectorGrid assemble(const RunConfig& run, const std::vector<Payload>& payloads, int id,
+                           std::vector<std::string>& problems) {
   const config::VectorFieldSpec& vf = run.povray.vectorfields.at(static_cast<std::size_t>(id));
   scene::VectorGrid g;
   g.n = vf.samples();
@@ -61,7 +61,7 @@ scene::VectorGrid assemble_vectorfield(const RunConfig& run, const CompleteFrame
   for (int a = 0; a < 3; ++a) g.origin[a] = vf.box.lo[a] - 0.5;  // the centre of the box's first cell
   g.values.assign(static_cast<std::size_t>(vf.sample_box().cells()) * 3, 0.0);
   std::int64_t covered = 0;
-  for (const Payload& p : frame.of(PayloadKind::VectorField)) {
+  for (const Payload& p : payloads) {
     if (p.item != id) continue;
     if (const std::string why = check(vf, p); !why.empty()) {
       problems.push_back(why);
@@ -79,14 +79,33 @@ scene::VectorGrid assemble_vectorfield(const RunConfig& run, const CompleteFrame
   return g;
 }
 
+}  // namespace
+
+scene::VectorGrid assemble_vectorfield(const RunConfig& run, const CompleteFrame& frame, int id,
+                                       std::vector<std::string>& problems) {
+  return assemble(run, frame.of(PayloadKind::VectorField), id, problems);
+}
+
 std::string VectorFieldStage::globals_section(const RunConfig& run) const {
   return scene::vectorfields_section(run.povray);
 }
 
 void VectorFieldStage::write(const RunConfig& run, const CompleteFrame& frame, const std::string&,
                              WrittenFrame& w) const {
+  if (run.povray.vectorfields.empty()) return;
+  // K processes: the lattice is small (every stride-th cell), so process 0 takes every process's samples
+  // and writes the includes as one process does; the others write nothing.
+  cluster::Comm& comm = frame.processes();
+  std::vector<Payload> gathered;
+  if (comm.size() > 1) {
+    std::vector<const Payload*> mine;
+    for (const Payload& p : frame.of(PayloadKind::VectorField)) mine.push_back(&p);
+    gathered = cluster::gather_payloads(comm, mine, 0);
+    if (comm.rank() != 0) return;
+  }
+  const std::vector<Payload>& payloads = comm.size() > 1 ? gathered : frame.of(PayloadKind::VectorField);
   for (const config::VectorFieldSpec& vf : run.povray.vectorfields) {
-    const scene::VectorGrid grid = assemble_vectorfield(run, frame, vf.id, w.problems);
+    const scene::VectorGrid grid = assemble(run, payloads, vf.id, w.problems);
     std::vector<scene::Streamline> lines;
     if (vf.streamlines) {
       std::vector<std::array<double, 3>> seeds;

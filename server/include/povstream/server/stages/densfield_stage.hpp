@@ -2,6 +2,11 @@
 // The DensField stage: a frame's DensField payloads to df3 volumes (layout seamless: one stitched volume
 // per DensField; layout patches: one per rank and patch, as the report) and, in layout patches, the
 // frame's include dat/DensField<id>_<frame>.inc (its set of patches may differ from other frames').
+// With K server processes (CompleteFrame::processes()) each quantizes its share's patches: layout
+// seamless writes the one df3 together (each process the rows of its patches and of the wall layers that
+// repeat them, process 0 the header); layout patches writes each process's df3s, with interpolation after
+// an exchange of exactly the halo cells another process holds; process 0 writes the frame's include from
+// every process's list of patches.
 #include <string>
 #include <vector>
 

@@ -11,6 +11,8 @@
 //           its declarations with its last state and is not drawn; when it returns, its track goes on from
 //           where it was. The history starts at the first frame this server received (a server attached
 //           during a run says so in the include and its log).
+// With K server processes write() gathers every process's records to process 0, which keeps them as one
+// process does (its commit() alone runs); the others keep nothing.
 #include <atomic>
 #include <cstdint>
 #include <map>
@@ -46,6 +48,9 @@ class ObjectsStage : public Stage {
   static constexpr double kMaxMagnitude = 1e12;
 
  private:
+  // write()'s work on the frame's payloads (every process's, on process 0 of K): keeps them by id.
+  void keep(std::uint64_t frame, std::vector<const Payload*> payloads, WrittenFrame& w) const;
+
   struct Known {
     scene::ObjectState state;
     std::vector<config::Vec3> track;

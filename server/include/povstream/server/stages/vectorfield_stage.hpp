@@ -3,6 +3,8 @@
 // lattice per VectorField, so that glyphs and streamlines do not depend on the decomposition (a line
 // crosses rank borders unbroken); streamlines are integrated here (scene/streamlines.hpp, RK4), on a
 // writer thread. It writes the frame's include dat/VectorField<id>_<frame>.inc (scene/vectorfield.hpp).
+// With K server processes every process's samples are gathered to process 0 (the lattice is small, by
+// stride), which writes the includes as one process does.
 #include <string>
 #include <vector>
 
