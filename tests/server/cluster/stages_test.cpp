@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "cluster/payload_exchange.hpp"
+#include "cluster/written.hpp"
 #include "povstream/scene/cellfield.hpp"
 #include "povstream/server/cluster/mpi_comm.hpp"
 #include "povstream/server/run.hpp"
@@ -98,51 +99,22 @@ CompleteFrame frame_of(std::uint64_t n) {
   return f;
 }
 
-// --- What K processes wrote, as the core puts it together on process 0 -----------------------------------
+// --- What K processes wrote, put together on process 0 -------------------------------------------------
 
-void put_string(BytesWriter& w, const std::string& s) {
-  w.put<std::uint64_t>(s.size());
-  w.raw(s.data(), s.size());
-}
-std::string get_string(BytesReader& r) {
-  const auto n = static_cast<std::size_t>(r.get<std::uint64_t>());
-  const std::uint8_t* p = r.take(n);
-  return std::string(reinterpret_cast<const char*>(p), n);
-}
-
-// Every process's WrittenFrame on process 0: files, bytes, scene files and problems in process order,
-// `ordered` process 0's (as the core gathers them).
+// Every process's WrittenFrame on process 0, as the core brings it together (cluster/written.hpp).
 WrittenFrame gather_written(Comm& c, WrittenFrame mine) {
-  Bytes b;
-  BytesWriter w(b);
-  w.put<std::uint64_t>(mine.bytes);
-  w.put<std::uint64_t>(mine.files.size());
-  for (const auto& f : mine.files) put_string(w, f);
-  w.put<std::uint64_t>(mine.scene_files.size());
-  for (const auto& s : mine.scene_files) {
-    put_string(w, s.path);
-    put_string(w, s.text);
-  }
-  w.put<std::uint64_t>(mine.problems.size());
-  for (const auto& p : mine.problems) put_string(w, p);
-  const std::vector<Bytes> all = c.gather(b, 0);
-  WrittenFrame out;
-  out.frame = mine.frame;
-  out.step = mine.step;
-  out.ordered = std::move(mine.ordered);
-  for (const Bytes& part : all) {
-    BytesReader r(part);
-    out.bytes += r.get<std::uint64_t>();
-    for (auto n = r.get<std::uint64_t>(); n--;) out.files.push_back(get_string(r));
-    for (auto n = r.get<std::uint64_t>(); n--;) {
-      SceneFile s;
-      s.path = get_string(r);
-      s.text = get_string(r);
-      out.scene_files.push_back(s);
-    }
-    for (auto n = r.get<std::uint64_t>(); n--;) out.problems.push_back(get_string(r));
-  }
-  return out;
+  std::vector<std::uint32_t> checksums;
+  std::string error;
+  cluster::gather_written(c, mine, checksums, error);
+  EXPECT_EQ(error, "");
+  return mine;
+}
+
+// A problem without the "server process N: " the core puts before another process's.
+std::vector<std::string> unprefixed(std::vector<std::string> problems) {
+  static const std::regex prefix("^server process \\d+: ");
+  for (auto& p : problems) p = std::regex_replace(p, prefix, "");
+  return problems;
 }
 
 template <class T>
@@ -200,7 +172,7 @@ void expect_same(Comm& c, const Both& b, const std::set<std::string>& differ = {
     EXPECT_EQ(b.k.bytes, b.one.bytes);
   }
   EXPECT_EQ(texts(b.k.scene_files), texts(b.one.scene_files));
-  EXPECT_EQ(sorted(b.k.problems), sorted(b.one.problems));
+  EXPECT_EQ(sorted(unprefixed(b.k.problems)), sorted(b.one.problems));
 }
 
 // --- DensField ----------------------------------------------------------------------------------------------
