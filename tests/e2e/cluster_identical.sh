@@ -8,7 +8,7 @@
 source "$(dirname "$0")/lib.sh"
 CASES=("${@:2}")
 [[ ${#CASES[@]} -gt 0 ]] || CASES=(canal porous sphere dam)
-declare -A STEPS=([canal]=200 [porous]=400 [sphere]=400 [dam]=600)
+declare -A STEPS=([canal]=750 [porous]=400 [sphere]=300 [dam]=900)
 cp "$HERE/../../solver-mini/cases/"*.inc "$HERE/../../solver-mini/cases/Densities.dat" "$WORK/"
 
 serve_job() {  # serve_job K ENDPOINT OUT: the K-process job in the background; sets SERVER_PID
@@ -47,6 +47,22 @@ for c in "${CASES[@]}"; do
       /usr/bin/python3 "$HERE/cluster_cells.py" "$base/$f" "$other/$f" || fail "$c: $f selects other cells with K = $k"
     done
   done
+  if [[ -n "$(cd "$base" && find dat -name 'CellField*.inc')" ]]; then
+    # Other boxes, the same cells: POV-Ray draws the same picture, but for a ray that meets a seam's box
+    # edge exactly (the boxes there are cut differently): at most 1 pixel in 1000.
+    for k in 1 3; do
+      "$BIN/povstream" render "$WORK/$c-k$k" --frames 0 --camera 0 --size 160x120 --photons off > "$WORK/$c-k$k.render.log" 2>&1 ||
+        { cat "$WORK/$c-k$k.render.log"; fail "$c: render of K = $k failed"; }
+    done
+    /usr/bin/python3 -c "
+import sys
+from PIL import Image
+a, b = (Image.open(p).convert('RGB') for p in sys.argv[1:])
+n = sum(1 for p, q in zip(a.getdata(), b.getdata()) if p != q)
+print(f'{n} of {a.width * a.height} pixels differ between K = 1 and K = 3')
+sys.exit(0 if a.size == b.size and n * 1000 <= a.width * a.height else 1)" "$WORK/$c-k1/png/Cam0_0.png" "$WORK/$c-k3/png/Cam0_0.png" ||
+      fail "$c: frame 0 renders differently for K = 1 and K = 3"
+  fi
   echo "$c: $(echo "$files" | wc -w) files identical for K = 1, 2, 3"
 done
 if [[ " ${CASES[*]} " == *" dam "* ]]; then
