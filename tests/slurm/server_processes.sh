@@ -28,7 +28,7 @@ WAIT=300
 CONF
   # --overcommit: the K server processes share one CPU of the node's two, the solver takes the other.
   local server_job solver_job
-  server_job=$(sub --ntasks="$ntasks" --overcommit --output="$WORK/$name-server-job.log" \
+  server_job=$(sub --ntasks="$ntasks" --cpus-per-task=1 --overcommit --output="$WORK/$name-server-job.log" \
     --export=ALL,POVSTREAM_CONFIG="$WORK/$name-server.conf",OMPI_ALLOW_RUN_AS_ROOT=1,OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
     "$DEPLOY/slurm/server.sbatch")
   echo "SERVER_JOB=$server_job" >> "$WORK/$name-solver.conf"
