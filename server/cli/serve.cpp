@@ -85,7 +85,12 @@ Command add_serve(CLI::App& app) {
       "summary and exits 0 (slurm: the render jobs in the batch system are cancelled). A second signal exits "
       "at once with 130 (SIGINT) or 143 (SIGTERM). Each committed frame becomes one render job per camera; "
       "POV-Ray's output of each is kept in OUT/log/render_<frame>_<cam>.log, every attempt in "
-      "OUT/log/jobs.tsv.");
+      "OUT/log/jobs.tsv.\n\nSeveral processes: started by an MPI launcher (mpiexec -n K povstream serve ..., srun), the "
+      "server is one job of K processes. --listen is process 0's endpoint, the one the solver knows; it hands each "
+      "rank to the process of its share, and the others listen on free ports (a loopback --listen keeps them on "
+      "loopback, any other address binds every interface and is advertised by the node's name). Process 0 "
+      "renders, previews and writes manifest.tsv; every process writes its part of each frame, and the files "
+      "are those one process writes. A signal to any process stops the job; if one process dies the job ends.");
   return {sub, [o, queue, verbose, preview, frame_timeout_s, rank_timeout_s, incomplete, security] {
             o->ingest.frame_timeout = from_seconds(*frame_timeout_s);
             o->ingest.rank_timeout = from_seconds(*rank_timeout_s);

@@ -41,14 +41,16 @@ ServeJob::ServeJob(server::ServeOptions& o) {
   MPI_Init_thread(nullptr, nullptr, MPI_THREAD_MULTIPLE, &provided);
   mpi_ = true;
   if (provided < MPI_THREAD_MULTIPLE)
-    throw std::runtime_error("this MPI library does not support MPI_THREAD_MULTIPLE, which a K-process "
-                             "povstream serve needs (the frames' writers and the job's control channel)");
+    throw std::runtime_error(
+        "this MPI library does not support MPI_THREAD_MULTIPLE, which a K-process "
+        "povstream serve needs (the frames' writers and the job's control channel)");
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   if (size <= 1) return;
   spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] [server process " + std::to_string(rank) + "] %v");
-  job_ = std::make_unique<server::cluster::Job>(MPI_COMM_WORLD, static_cast<int>(std::min<std::size_t>(o.max_runs, 64)));
+  job_ = std::make_unique<server::cluster::Job>(MPI_COMM_WORLD,
+                                                static_cast<int>(std::min<std::size_t>(o.max_runs, 64)));
   o.job = job_.get();
   if (rank != 0) {
     o.listen = others_endpoint(o.listen, rank);

@@ -6,58 +6,34 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "bytes_io.hpp"
+
 namespace povstream::server::cluster {
 namespace {
 
 enum Tag : int { kRunStart = 1, kOutcome, kOver, kDecision, kExpect, kRunDone, kStop, kStopRequest };
 
-// The control messages: fixed-width fields and length-prefixed strings, in one binary's layout (every
-// process of the job runs the same executable).
-class Pack {
- public:
+// A control message: its fields one after the other (bytes_io.hpp).
+struct Pack {
+  Bytes bytes;
+  BytesWriter out{bytes};
   Pack& u64(std::uint64_t v) {
-    s_.append(reinterpret_cast<const char*>(&v), sizeof v);
+    out.put<std::uint64_t>(v);
     return *this;
   }
   Pack& i64(std::int64_t v) { return u64(static_cast<std::uint64_t>(v)); }
   Pack& str(const std::string& v) {
-    u64(v.size());
-    s_ += v;
+    out.str(v);
     return *this;
   }
-  std::string take() { return std::move(s_); }
-
- private:
-  std::string s_;
-};
-
-class Unpack {
- public:
-  explicit Unpack(const std::string& s) : s_(s) {}
-  std::uint64_t u64() {
-    std::uint64_t v = 0;
-    if (at_ + sizeof v > s_.size()) throw std::runtime_error("a control message between server processes is short");
-    std::memcpy(&v, s_.data() + at_, sizeof v);
-    at_ += sizeof v;
-    return v;
-  }
-  std::int64_t i64() { return static_cast<std::int64_t>(u64()); }
-  std::string str() {
-    const std::uint64_t n = u64();
-    if (at_ + n > s_.size()) throw std::runtime_error("a control message between server processes is short");
-    std::string v = s_.substr(at_, n);
-    at_ += n;
-    return v;
-  }
-
- private:
-  const std::string& s_;
-  std::size_t at_ = 0;
+  Bytes take() { return std::move(bytes); }
 };
 
 // Process 0 asks a process that has said nothing of a frame for it after this long (the frame then
 // closes there by that process's own rules: its ranks' parts, its timeouts).
 constexpr std::chrono::milliseconds kExpectAfter{200};
+// Frames of a run this process has reported and holds until process 0 decides them, at most.
+constexpr std::size_t kMaxParked = 64;
 
 }  // namespace
 
@@ -86,7 +62,7 @@ std::vector<std::string> Job::exchange_endpoints(const std::string& mine) {
   return out;
 }
 
-void Job::send(int to, int tag, std::string bytes) {
+void Job::send(int to, int tag, Bytes bytes) {
   outbox_.push_back({to, {tag, std::move(bytes)}});  // under mutex_
 }
 
@@ -108,8 +84,14 @@ int Job::start_run(std::uint64_t run_id, std::uint32_t ranks, const std::string&
   Local& l = local_[run_id];
   l.ranks = ranks;
   l.slot = slot;
-  const std::string m =
-      Pack().u64(run_id).u64(ranks).str(dir).u64(resume ? 1 : 0).str(config).u64(static_cast<std::uint64_t>(slot)).take();
+  const Bytes m = Pack()
+                      .u64(run_id)
+                      .u64(ranks)
+                      .str(dir)
+                      .u64(resume ? 1 : 0)
+                      .str(config)
+                      .u64(static_cast<std::uint64_t>(slot))
+                      .take();
   for (int p = 1; p < size_; ++p) send(p, kRunStart, m);
   decide(run_id);
   return slot;
@@ -119,7 +101,14 @@ void Job::report(std::uint64_t run_id, std::uint64_t frame, std::int64_t step, P
                  int ranks_heard, std::optional<CompleteFrame> data) {
   std::unique_lock<std::mutex> lock(mutex_);
   Local& l = local_[run_id];
-  if (part == Part::Written && data) l.parked[frame] = std::move(*data);
+  if (part == Part::Written && data) {
+    // Bounded as a pipeline's queue is: this process's ingest waits (and ZeroMQ pushes back on its ranks)
+    // while as many of its frames wait for process 0's word. The frames waiting are the oldest undecided
+    // ones, which every process has reported, so process 0 can decide them: the wait ends.
+    while (l.parked.size() >= kMaxParked && !quit_ && !stopping_)
+      handed_.wait_for(lock, std::chrono::seconds(1));
+    l.parked[frame] = std::move(*data);
+  }
   Outcome o;
   o.part = part;
   o.complete = complete;
@@ -129,8 +118,14 @@ void Job::report(std::uint64_t run_id, std::uint64_t frame, std::int64_t step, P
     leader_outcome(run_id, 0, frame, o);
   } else {
     send(0, kOutcome,
-         Pack().u64(run_id).u64(frame).i64(step).u64(static_cast<std::uint64_t>(part)).u64(complete ? 1 : 0)
-             .u64(static_cast<std::uint64_t>(ranks_heard)).take());
+         Pack()
+             .u64(run_id)
+             .u64(frame)
+             .i64(step)
+             .u64(static_cast<std::uint64_t>(part))
+             .u64(complete ? 1 : 0)
+             .u64(static_cast<std::uint64_t>(ranks_heard))
+             .take());
   }
 }
 
@@ -157,7 +152,7 @@ void Job::stop() {
     decide(run);
     if (!t.done) finish_run(run);
   }
-  for (int p = 1; p < size_; ++p) send(p, kStop, std::string());
+  for (int p = 1; p < size_; ++p) send(p, kStop, Bytes());
   events_.push_back(JobEvent{JobEvent::Type::Stop});
 }
 
@@ -167,7 +162,7 @@ void Job::request_stop() {
     stop_requested_ = true;
     return;
   }
-  send(0, kStopRequest, std::string());
+  send(0, kStopRequest, Bytes());
 }
 
 void Job::attach(std::uint64_t run_id, RunSink sink) {
@@ -201,7 +196,8 @@ bool Job::settled(std::uint64_t run_id) const {
 }
 
 bool Job::share_empty(const Table& t, int p) const {
-  return share_begin(p, static_cast<int>(t.ranks), size_) == share_begin(p + 1, static_cast<int>(t.ranks), size_);
+  return share_begin(p, static_cast<int>(t.ranks), size_) ==
+         share_begin(p + 1, static_cast<int>(t.ranks), size_);
 }
 
 void Job::leader_outcome(std::uint64_t run, int from, std::uint64_t frame, const Outcome& o) {
@@ -276,27 +272,30 @@ void Job::decide(std::uint64_t run) {
     const bool incomplete_ok = !l.sink || l.sink->write_incomplete;
     d.write = !lost && d.heard > 0 && (d.complete || incomplete_ok) && !taken;
     if (d.write && !d.complete)
-      spdlog::warn("frame {} incomplete: {} of {} ranks heard by the {} server processes; written, marked incomplete",
-                   f, d.heard, t.ranks, size_);
+      spdlog::warn(
+          "frame {} incomplete: {} of {} ranks heard by the {} server processes; written, marked incomplete",
+          f, d.heard, t.ranks, size_);
     else if (!d.write && !lost && !taken && d.heard > 0)
-      spdlog::warn("frame {} incomplete: {} of {} ranks; not written (--incomplete skip)", f, d.heard, t.ranks);
+      spdlog::warn("frame {} incomplete: {} of {} ranks; not written (--incomplete skip)", f, d.heard,
+                   t.ranks);
     t.frames.erase(it);
     t.decided = f;
     t.first_seen.erase(f);
     t.expected.erase(f);
-    const std::string m = Pack()
-                              .u64(run)
-                              .u64(f)
-                              .i64(d.step)
-                              .u64(d.write ? 1 : 0)
-                              .u64(d.complete ? 1 : 0)
-                              .u64(static_cast<std::uint64_t>(d.heard))
-                              .take();
+    const Bytes m = Pack()
+                        .u64(run)
+                        .u64(f)
+                        .i64(d.step)
+                        .u64(d.write ? 1 : 0)
+                        .u64(d.complete ? 1 : 0)
+                        .u64(static_cast<std::uint64_t>(d.heard))
+                        .take();
     for (int p = 1; p < size_; ++p) send(p, kDecision, m);
     apply(run, d);
   }
   bool all_over = true;
-  for (int p = 0; p < size_; ++p) all_over = all_over && (share_empty(t, p) || t.over[static_cast<std::size_t>(p)]);
+  for (int p = 0; p < size_; ++p)
+    all_over = all_over && (share_empty(t, p) || t.over[static_cast<std::size_t>(p)]);
   if (all_over) finish_run(run);
 }
 
@@ -305,7 +304,8 @@ void Job::finish_run(std::uint64_t run) {
   t.done = true;
   for (int p = 1; p < size_; ++p) send(p, kRunDone, Pack().u64(run).take());
   Local& l = local_[run];
-  l.held.push_back(Decision{~std::uint64_t(0)});  // the end marker: done once every frame before it is handed on
+  l.held.push_back(
+      Decision{~std::uint64_t(0)});  // the end marker: done once every frame before it is handed on
   events_.push_back(JobEvent{JobEvent::Type::RunDone, run});
 }
 
@@ -313,18 +313,18 @@ void Job::apply(std::uint64_t run, const Decision& d) {
   local_[run].held.push_back(d);  // handed to the pipeline by the job's thread, in order
 }
 
-void Job::on_message(int from, int tag, const std::string& bytes) {
-  Unpack u(bytes);
+void Job::on_message(int from, int tag, const Bytes& bytes) {
+  BytesReader u(bytes);
   switch (tag) {
     case kRunStart: {
       JobEvent e;
       e.type = JobEvent::Type::RunStart;
-      e.run_id = u.u64();
-      e.ranks = static_cast<std::uint32_t>(u.u64());
+      e.run_id = u.get<std::uint64_t>();
+      e.ranks = static_cast<std::uint32_t>(u.get<std::uint64_t>());
       e.dir = u.str();
-      e.resume = u.u64() != 0;
+      e.resume = u.get<std::uint64_t>() != 0;
       e.config = u.str();
-      e.slot = static_cast<int>(u.u64());
+      e.slot = static_cast<int>(u.get<std::uint64_t>());
       Local& l = local_[e.run_id];
       l.ranks = e.ranks;
       l.slot = e.slot;
@@ -332,36 +332,36 @@ void Job::on_message(int from, int tag, const std::string& bytes) {
       break;
     }
     case kOutcome: {
-      const std::uint64_t run = u.u64(), frame = u.u64();
+      const std::uint64_t run = u.get<std::uint64_t>(), frame = u.get<std::uint64_t>();
       Outcome o;
-      o.step = u.i64();
-      o.part = static_cast<Part>(u.u64());
-      o.complete = u.u64() != 0;
-      o.heard = static_cast<int>(u.u64());
+      o.step = static_cast<std::int64_t>(u.get<std::uint64_t>());
+      o.part = static_cast<Part>(u.get<std::uint64_t>());
+      o.complete = u.get<std::uint64_t>() != 0;
+      o.heard = static_cast<int>(u.get<std::uint64_t>());
       leader_outcome(run, from, frame, o);
       break;
     }
     case kOver:
-      leader_over(u.u64(), from);
+      leader_over(u.get<std::uint64_t>(), from);
       break;
     case kDecision: {
-      const std::uint64_t run = u.u64();
+      const std::uint64_t run = u.get<std::uint64_t>();
       Decision d;
-      d.frame = u.u64();
-      d.step = u.i64();
-      d.write = u.u64() != 0;
-      d.complete = u.u64() != 0;
-      d.heard = static_cast<int>(u.u64());
+      d.frame = u.get<std::uint64_t>();
+      d.step = static_cast<std::int64_t>(u.get<std::uint64_t>());
+      d.write = u.get<std::uint64_t>() != 0;
+      d.complete = u.get<std::uint64_t>() != 0;
+      d.heard = static_cast<int>(u.get<std::uint64_t>());
       apply(run, d);
       break;
     }
     case kExpect: {
-      const std::uint64_t run = u.u64(), frame = u.u64();
+      const std::uint64_t run = u.get<std::uint64_t>(), frame = u.get<std::uint64_t>();
       events_.push_back(JobEvent{JobEvent::Type::Expect, run, frame});
       break;
     }
     case kRunDone: {
-      const std::uint64_t run = u.u64();
+      const std::uint64_t run = u.get<std::uint64_t>();
       local_[run].held.push_back(Decision{~std::uint64_t(0)});
       events_.push_back(JobEvent{JobEvent::Type::RunDone, run});
       break;
@@ -374,20 +374,21 @@ void Job::on_message(int from, int tag, const std::string& bytes) {
       stop_requested_ = true;
       break;
     default:
-      spdlog::error("server process {}: a control message of unknown kind {} from process {}", rank_, tag, from);
+      spdlog::error("server process {}: a control message of unknown kind {} from process {}", rank_, tag,
+                    from);
   }
 }
 
 void Job::loop() {
   struct Sending {
     MPI_Request request;
-    std::string bytes;
+    Bytes bytes;
   };
   std::vector<std::unique_ptr<Sending>> sending;
   auto idle = std::chrono::microseconds(200);
   for (;;) {
     bool busy = false;
-    std::vector<std::pair<int, std::pair<int, std::string>>> out;
+    std::vector<std::pair<int, std::pair<int, Bytes>>> out;
     std::vector<std::pair<RunSink, CompleteFrame>> hand;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -417,6 +418,7 @@ void Job::loop() {
           hand.emplace_back(*l.sink, std::move(f));
         }
         l.held.erase(l.held.begin(), l.held.begin() + static_cast<std::ptrdiff_t>(used));
+        if (used) handed_.notify_all();
       }
       out.swap(outbox_);
       handing_ = !hand.empty();
@@ -425,12 +427,14 @@ void Job::loop() {
     if (!hand.empty()) {
       std::lock_guard<std::mutex> lock(mutex_);
       handing_ = false;
+      handed_.notify_all();
     }
     busy = busy || !hand.empty();
     for (auto& [to, m] : out) {
       auto s = std::make_unique<Sending>();
       s->bytes = std::move(m.second);
-      MPI_Isend(s->bytes.data(), static_cast<int>(s->bytes.size()), MPI_BYTE, to, m.first, control_, &s->request);
+      MPI_Isend(s->bytes.data(), static_cast<int>(s->bytes.size()), MPI_BYTE, to, m.first, control_,
+                &s->request);
       sending.push_back(std::move(s));
       busy = true;
     }
@@ -451,14 +455,15 @@ void Job::loop() {
       if (!flag) break;
       int n = 0;
       MPI_Get_count(&st, MPI_BYTE, &n);
-      std::string bytes(static_cast<std::size_t>(n), '\0');
+      Bytes bytes(static_cast<std::size_t>(n));
       MPI_Recv(bytes.data(), n, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, control_, MPI_STATUS_IGNORE);
       busy = true;
       std::lock_guard<std::mutex> lock(mutex_);
       try {
         on_message(st.MPI_SOURCE, st.MPI_TAG, bytes);
       } catch (const std::exception& e) {
-        spdlog::error("server process {}: a control message from process {}: {}", rank_, st.MPI_SOURCE, e.what());
+        spdlog::error("server process {}: a control message from process {}: {}", rank_, st.MPI_SOURCE,
+                      e.what());
       }
     }
     if (quit_.load()) {

@@ -131,8 +131,8 @@ class Job {
   };
 
   void loop();
-  void send(int to, int tag, std::string bytes);
-  void on_message(int from, int tag, const std::string& bytes);  // under mutex_
+  void send(int to, int tag, Bytes bytes);
+  void on_message(int from, int tag, const Bytes& bytes);  // under mutex_
   void leader_outcome(std::uint64_t run, int from, std::uint64_t frame, const Outcome& o);
   void leader_over(std::uint64_t run, int from);
   void decide(std::uint64_t run);  // process 0: every frame that can be decided now, in order
@@ -146,10 +146,11 @@ class Job {
   std::vector<bool> slot_used_;
 
   mutable std::mutex mutex_;
+  std::condition_variable handed_;         // frames were handed to a pipeline (a parked one may be gone)
   std::map<std::uint64_t, Table> tables_;  // process 0
   std::map<std::uint64_t, Local> local_;
   std::vector<JobEvent> events_;
-  std::vector<std::pair<int, std::pair<int, std::string>>> outbox_;  // to, tag, bytes
+  std::vector<std::pair<int, std::pair<int, Bytes>>> outbox_;  // to, tag, bytes
   bool handing_ = false;  // the job's thread is handing frames to pipelines (outside mutex_)
   std::atomic<bool> stopping_{false}, stop_requested_{false}, quit_{false};
   std::thread thread_;

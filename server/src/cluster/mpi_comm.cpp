@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <climits>
 #include <cstdio>
@@ -129,25 +130,19 @@ class MpiComm final : public Comm {
       rc = MPI_File_set_size(fh, static_cast<MPI_Offset>(size));  // collective; also truncates
       if (rc != MPI_SUCCESS) error = "cannot size " + temp + ": " + mpi_error(rc);
     }
-    for (const FilePiece& p : pieces) {
-      if (!error.empty()) break;
-      if (p.offset + p.size > size) {
+    for (const FilePiece& p : pieces)
+      if (error.empty() && p.offset + p.size > size)
         error = path + ": a piece of " + std::to_string(p.size) + " bytes at " + std::to_string(p.offset) +
                 " lies beyond the file's " + std::to_string(size);
-        break;
-      }
-      for (std::size_t done = 0; done < p.size;) {
-        const int n = static_cast<int>(std::min<std::size_t>(p.size - done, 1 << 30));
-        MPI_Status st;
-        rc = MPI_File_write_at(fh, static_cast<MPI_Offset>(p.offset + done),
-                               static_cast<const char*>(p.data) + done, n, MPI_BYTE, &st);
-        if (rc != MPI_SUCCESS) {
-          error = "cannot write " + temp + ": " + mpi_error(rc);
-          break;
-        }
-        done += static_cast<std::size_t>(n);
-        written_ += static_cast<std::uint64_t>(n);
-      }
+    // Every process takes part in the writes below, with nothing to write when it failed.
+    const std::vector<FilePiece> none;
+    const std::vector<FilePiece>& mine = error.empty() && fh != MPI_FILE_NULL ? pieces : none;
+    std::size_t total = 0;
+    for (const FilePiece& p : mine) total += p.size;
+    if (fh != MPI_FILE_NULL) {
+      const std::string why = all(total <= static_cast<std::size_t>(INT_MAX)) ? write_together(fh, mine)
+                                                                             : write_one_by_one(fh, mine);
+      if (error.empty() && !why.empty()) error = "cannot write " + temp + ": " + why;
     }
     if (fh != MPI_FILE_NULL) MPI_File_close(&fh);  // collective: every process's pieces are in after it
     const bool ok = all(error.empty());
@@ -168,6 +163,54 @@ class MpiComm final : public Comm {
 
   std::uint64_t bytes_sent() const override { return sent_.load(); }
   std::uint64_t bytes_written() const override { return written_.load(); }
+
+  // One collective write: the pieces in file order, adjacent ones joined, packed into one buffer and
+  // written through a view of exactly their extents, so that MPI-IO's collective buffering turns the many
+  // short rows of a share's patches into few large writes.
+  std::string write_together(MPI_File fh, const std::vector<FilePiece>& pieces) {
+    std::vector<const FilePiece*> order;
+    for (const FilePiece& p : pieces)
+      if (p.size) order.push_back(&p);
+    std::sort(order.begin(), order.end(), [](const FilePiece* a, const FilePiece* b) { return a->offset < b->offset; });
+    std::vector<MPI_Aint> at;
+    std::vector<int> len;
+    Bytes packed;
+    for (const FilePiece* p : order) {
+      if (!at.empty() && static_cast<std::uint64_t>(at.back()) + static_cast<std::uint64_t>(len.back()) == p->offset)
+        len.back() += static_cast<int>(p->size);
+      else {
+        at.push_back(static_cast<MPI_Aint>(p->offset));
+        len.push_back(static_cast<int>(p->size));
+      }
+      const auto* d = static_cast<const std::uint8_t*>(p->data);
+      packed.insert(packed.end(), d, d + p->size);
+    }
+    MPI_Datatype view;
+    MPI_Type_create_hindexed(static_cast<int>(at.size()), len.data(), at.data(), MPI_BYTE, &view);
+    MPI_Type_commit(&view);
+    int rc = MPI_File_set_view(fh, 0, MPI_BYTE, view, "native", MPI_INFO_NULL);
+    MPI_Status st;
+    if (rc == MPI_SUCCESS)
+      rc = MPI_File_write_all(fh, packed.data(), static_cast<int>(packed.size()), MPI_BYTE, &st);
+    MPI_Type_free(&view);
+    if (rc != MPI_SUCCESS) return mpi_error(rc);
+    written_ += packed.size();
+    return "";
+  }
+  // The same, piece by piece (more than 2 GiB from one process: beyond one call's count).
+  std::string write_one_by_one(MPI_File fh, const std::vector<FilePiece>& pieces) {
+    for (const FilePiece& p : pieces)
+      for (std::size_t done = 0; done < p.size;) {
+        const int n = static_cast<int>(std::min<std::size_t>(p.size - done, 1 << 30));
+        MPI_Status st;
+        const int rc = MPI_File_write_at(fh, static_cast<MPI_Offset>(p.offset + done),
+                                         static_cast<const char*>(p.data) + done, n, MPI_BYTE, &st);
+        if (rc != MPI_SUCCESS) return mpi_error(rc);
+        done += static_cast<std::size_t>(n);
+        written_ += static_cast<std::uint64_t>(n);
+      }
+    return "";
+  }
 
  private:
   static std::size_t total(const std::vector<int>& counts, std::vector<int>& displs) {
