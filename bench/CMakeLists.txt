@@ -11,6 +11,7 @@
 #   bench_streamlines  the VectorField's streamline integrator: lines and points per second vs its error,
 #                      against vtkStreamTracer when VTK is found
 #   bench_insitu    a frame streamed vs written in situ as the report's module does (MPI; its own table)
+#   bench_cluster   a K-process server (mpiexec -n K): ingest, stages, bytes exchanged, publish (MPI; JSON)
 # Optional inputs: fuel-64.txt, a real CFD volume. Without it bench_quantize generates a volume like it
 # (and says so); POVSTREAM_FUEL64=FILE or POVSTREAM_FUEL64=generated choose at run time.
 set(POVSTREAM_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "optional benchmark inputs (fuel-64.txt)")
@@ -106,6 +107,15 @@ target_link_libraries(bench_insitu PRIVATE povstream_bench_common povstream::ada
 target_include_directories(bench_insitu PRIVATE ${PROJECT_SOURCE_DIR}/solver-mini/app)
 target_compile_definitions(bench_insitu PRIVATE
                            POVSTREAM_CANAL_PRM="${PROJECT_SOURCE_DIR}/solver-mini/cases/canal.prm")
+
+# Not Google Benchmark: a K-process server against K (mpiexec -n K; the report's `cluster` measure): each
+# process ingests its share of a frame (the real Ingest) and writes it with the real stages and pipeline;
+# prints JSON on process 0.
+add_executable(bench_cluster bench_cluster.cpp)
+target_link_libraries(bench_cluster PRIVATE povstream::server povstream::server_internal povstream::adaptor
+                                            povstream::config povstream::proto povstream::cell_mask cppzmq
+                                            spdlog::spdlog MPI::MPI_C)
+target_include_directories(bench_cluster PRIVATE ${PROJECT_SOURCE_DIR}/adaptor/src)
 
 # Not Google Benchmark: the free surface's band on the rank (time against memcpy, bytes against dense),
 # and the frame rate the server's FreeSurface stage sustains while frames keep arriving; both printed.
