@@ -18,6 +18,7 @@ MEASURES = [
     "curve",         # CURVE against plaintext: ingest rate and the solver's cost per frame
     "stall",         # server gone or stalled: the solver's cost per frame, frames lost, close
     "assembly",      # frame assembly against rank count and frame bytes
+    "cluster",       # K server processes: ingest and stages against K, bytes exchanged, publish; 10 000 ranks modelled
     "insitu",        # the solver's cost per frame: streamed against written in situ
     "soak",          # the soak's RSS over time
     "render",        # povray processes against Slurm jobs; the live preview against a full picture
