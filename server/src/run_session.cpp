@@ -52,14 +52,7 @@ void RunSession::send_due_acks(std::chrono::steady_clock::time_point now) {
 void RunSession::configured(const wire::Header& h, std::shared_ptr<const RunConfig> run) {
   job_run_ = run;  // before the pipeline is attached: frames decided from then on are written with it
   if (!env_.job->leader()) return;
-  if (!pipeline_ && !broken_) {
-    try {
-      open_outputs(*run);
-    } catch (const std::exception& e) {
-      broken_ = true;
-      spdlog::error("run {}: its frames cannot be written: {}", hex(run_id_), e.what());
-    }
-  }
+  ensure_outputs(*run);
   env_.job->start_run(run_id_, ranks_ ? ranks_ : h.rank() + 1, dir(), resume_, h.SerializeAsString());
   attach_to_job();
 }
@@ -136,14 +129,7 @@ void RunSession::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) 
     env_.job->report(run_id_, frame, step, cluster::Part::Written, complete, heard, std::move(f));
     return;
   }
-  if (!pipeline_ && !broken_) {
-    try {
-      open_outputs(*run);
-    } catch (const std::exception& e) {
-      broken_ = true;
-      spdlog::error("run {}: its frames cannot be written: {}", hex(run_id_), e.what());
-    }
-  }
+  ensure_outputs(*run);
   if (broken_) {
     ++lost_;
     return;
@@ -151,6 +137,16 @@ void RunSession::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) 
   // A frame that completed in the usual way holds every rank; ingest may not have said so.
   if (f.ranks == 0) f.ranks = f.ranks_heard = static_cast<int>(ranks_);
   pipeline_->enqueue(std::move(run), std::move(f));
+}
+
+void RunSession::ensure_outputs(const RunConfig& run) {
+  if (pipeline_ || broken_) return;
+  try {
+    open_outputs(run);
+  } catch (const std::exception& e) {
+    broken_ = true;
+    spdlog::error("run {}: its frames cannot be written: {}", hex(run_id_), e.what());
+  }
 }
 
 void RunSession::open_outputs(const RunConfig& run) {

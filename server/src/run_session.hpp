@@ -77,6 +77,7 @@ class RunSession {
  private:
   void deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f);
   void open_outputs(const RunConfig& run);
+  void ensure_outputs(const RunConfig& run);  // opens them once; a failure is logged and the run's frames lost
   void configured(const wire::Header& config, std::shared_ptr<const RunConfig> run);  // process 0 of a job
   void attach_to_job();
   void offer_preview(const RunConfig& run, const WrittenFrame& w);

@@ -119,7 +119,10 @@ class MpiComm final : public Comm {
     if (rank_ == 0) {
       std::error_code ec;
       fs::create_directories(fs::path(path).parent_path(), ec);
-      temp = path + ".part" + std::to_string(::getpid());
+      // Of one length whatever the pid, so that the bytes exchanged per frame are the same in every run.
+      char pid[16];
+      std::snprintf(pid, sizeof pid, "%010d", static_cast<int>(::getpid()));
+      temp = path + ".part" + pid;
     }
     const Bytes name = broadcast(Bytes(temp.begin(), temp.end()), 0);
     temp.assign(name.begin(), name.end());
