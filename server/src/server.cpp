@@ -286,7 +286,9 @@ class Server::Impl {
         std::chrono::duration<double>(o_.run_idle_s));
     std::vector<std::pair<std::uint64_t, bool>> ending;  // run id, over (else silent); in run id order
     runs_.for_each([&](const RunSession& s) {
-      const bool over = s.over(), silent = !over && now - s.last_message() > idle;
+      // A K-process job's processes other than 0 close a run only when process 0 says it is done.
+      const bool follower = o_.job && !o_.job->leader();
+      const bool over = s.over(), silent = !over && !follower && now - s.last_message() > idle;
       if (over || silent) ending.emplace_back(s.run_id(), over);
     });
     for (const auto& [id, over] : ending) {
@@ -299,6 +301,8 @@ class Server::Impl {
             "run {}: no message for {} s: writing its last frames and closing it (it resumes if its "
             "ranks come back)",
             hex(id), o_.run_idle_s);
+      // A K-process job: process 0 ends the run for every process (silent: before its ranks said Bye).
+      if (o_.job && o_.job->leader() && !over) o_.job->end_run(id);
       std::lock_guard<std::mutex> lock(mutex_);
       closing_.start(runs_.remove(id, over));
     }

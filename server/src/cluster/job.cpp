@@ -156,6 +156,17 @@ void Job::stop() {
   events_.push_back(JobEvent{JobEvent::Type::Stop});
 }
 
+void Job::end_run(std::uint64_t run_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = tables_.find(run_id);
+  if (it == tables_.end()) {
+    local_[run_id].done = true;  // never started: nothing was decided, nothing to hand over
+    return;
+  }
+  decide(run_id);
+  if (!it->second.done) finish_run(run_id);
+}
+
 void Job::request_stop() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (leader()) {

@@ -79,6 +79,9 @@ class Job {
   // This process's ranks of the run are all done (Bye or gone): nothing more comes of them.
   void share_over(std::uint64_t run_id);
   std::vector<JobEvent> take_events();
+  // Process 0: ends a run before its ranks are done (it was silent too long): the frames decided so far
+  // are written everywhere, the others are not, and every process closes the run.
+  void end_run(std::uint64_t run_id);
   // Process 0: stops the job (the runs' frames decided so far are written); the others then get Stop.
   void stop();
   // A process other than 0 was asked to stop (a signal): process 0 is asked to stop the job.
