@@ -149,7 +149,7 @@ class Adaptor::Impl {
     FrameStats s = frames_.stats();
     s.objects_rejected = objects_.rejected();
     s.reconnects = reconnects_;
-    s.redirects = redirects_;
+    s.redirects = sender_.redirects();
     return s;
   }
 
@@ -232,7 +232,6 @@ class Adaptor::Impl {
     if (!reconnected && !asked && move == adaptor::Sender::Move::None) return false;
     const bool redirected = move == adaptor::Sender::Move::Redirect;
     const bool back = move == adaptor::Sender::Move::Front;
-    if (redirected) ++redirects_;
     if (asked || reconnected || back) ++reconnects_;
     delivery_.said_hello_again();
     auto* h = hello_.mutable_hello();
@@ -245,11 +244,10 @@ class Adaptor::Impl {
     const std::string when = std::string(closed_ ? " while closing," : "") + " before frame " +
                              std::to_string(frames_.next_number());
     if (redirected && !asked && !reconnected) {
-      // Every rank of a K-process server job is redirected once: not worth a line unless asked for.
+      // A redirect is the server job's plan, not a problem: not worth a line unless asked for.
       if (adaptor::debug_enabled())
         adaptor::log_debug(rank_, said + " to " + sender_.destination() + when +
-                                      " (the server sent the rank there), " + std::to_string(redirects_) +
-                                      " redirect(s) so far");
+                                      " (the server sent the rank there)");
       return true;
     }
     const std::string why =
@@ -346,7 +344,7 @@ class Adaptor::Impl {
   adaptor::VectorFieldProducer vectorfields_;
   wire::Header hello_;       // said again (resent) after a reconnection
   wire::Header config_msg_;  // rank 0: sent again after each Hello said again
-  std::uint64_t reconnects_ = 0, redirects_ = 0;
+  std::uint64_t reconnects_ = 0;
   bool closed_ = false;
   steady_clock::time_point opened_ = steady_clock::now();
 };

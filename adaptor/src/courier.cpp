@@ -39,10 +39,15 @@ void Courier::run() {
     unlock();
     const bool moved = !batch.empty();
     deliver(batch, Clock::now());
-    if (last) return;
+    if (last) {
+      if (held_) release(Clock::now());
+      return;
+    }
     const bool got = receive();
     const bool closing = flushing_.load(std::memory_order_relaxed);
     const bool failing = liveness_.keep_alive(Clock::now(), got, closing);
+    // Held until the Hello's answer; a server counted gone (server_timeout) will not redirect anyone.
+    if (held_ && (got || failing || Clock::now() >= held_->until)) release(Clock::now());
     // Away from the front, a lost server sends the rank back there (also while closing: its Bye then
     // reaches the front); the solver's thread, or close, says the Hello the move waits for.
     if (failing && route_.away() && route_.back_to_front()) pool_.progress().notify();
@@ -65,25 +70,64 @@ bool Courier::receive() {
 // Nothing may escape the courier thread (an exception there would terminate the solver). A message
 // ZeroMQ refuses or fails on is released and counted.
 void Courier::deliver(std::vector<Outgoing>& batch, Clock::time_point now) {
-  if (!batch.empty()) liveness_.sent(now);
   for (const Outgoing& m : batch) {
+    if (held_) {
+      held_->messages.push_back(m);
+      continue;
+    }
     if (m.opens && route_.moving()) move(now);
-    if (m.answered) liveness_.expect_answer(now);
-    // From here the message_t objects own the buffers and release them (crediting) when ZeroMQ is done.
-    zmq::message_t head(m.header, m.header_size, BufferPool::zmq_free, nullptr);
-    std::optional<zmq::message_t> body;
-    if (m.bulk) body.emplace(m.bulk, m.bulk_size, BufferPool::zmq_free, nullptr);
+    const bool hold = m.opens && !route_.away();
+    if (hold) {
+      // Copied before the send: from then on ZeroMQ owns the buffer and may release it.
+      held_.emplace();
+      held_->hello.assign(reinterpret_cast<const char*>(m.header), m.header_size);
+      held_->until = now + kAnswerHold;
+      route_.hold();
+    }
+    send(m, now);
+  }
+  batch.clear();
+}
+
+// The Hello was answered (or kAnswerHold passed, or the courier stops): a redirect in the answer is made
+// now, with a copy of the Hello, and the held messages follow it there.
+void Courier::release(Clock::time_point now) {
+  Held held = std::move(*held_);
+  held_.reset();
+  route_.release();
+  if (route_.moving()) {
+    move(now);
     try {
-      const auto more = body ? zmq::send_flags::sndmore : zmq::send_flags::none;
-      bool sent = socket_.send(head, zmq::send_flags::dontwait | more).has_value();
-      // ZeroMQ accepts the remaining parts of a multipart message once the first part went in.
-      if (sent && body) sent = socket_.send(*body, zmq::send_flags::dontwait).has_value();
-      if (!sent) refused_.fetch_add(1, std::memory_order_relaxed);
+      zmq::message_t hello(held.hello.data(), held.hello.size());  // a copy: not a pooled buffer
+      send(hello, nullptr, /*answered=*/true, now);
     } catch (const zmq::error_t&) {
       refused_.fetch_add(1, std::memory_order_relaxed);
     }
   }
-  batch.clear();
+  for (const Outgoing& m : held.messages) send(m, now);
+}
+
+void Courier::send(const Outgoing& m, Clock::time_point now) {
+  // From here the message_t objects own the pooled buffers and release them (crediting) when ZeroMQ is
+  // done.
+  zmq::message_t head(m.header, m.header_size, BufferPool::zmq_free, nullptr);
+  std::optional<zmq::message_t> body;
+  if (m.bulk) body.emplace(m.bulk, m.bulk_size, BufferPool::zmq_free, nullptr);
+  send(head, body ? &*body : nullptr, m.answered, now);
+}
+
+void Courier::send(zmq::message_t& head, zmq::message_t* body, bool answered, Clock::time_point now) {
+  liveness_.sent(now);
+  if (answered) liveness_.expect_answer(now);
+  try {
+    const auto more = body ? zmq::send_flags::sndmore : zmq::send_flags::none;
+    bool sent = socket_.send(head, zmq::send_flags::dontwait | more).has_value();
+    // ZeroMQ accepts the remaining parts of a multipart message once the first part went in.
+    if (sent && body) sent = socket_.send(*body, zmq::send_flags::dontwait).has_value();
+    if (!sent) refused_.fetch_add(1, std::memory_order_relaxed);
+  } catch (const zmq::error_t&) {
+    refused_.fetch_add(1, std::memory_order_relaxed);
+  }
 }
 
 // Right before the Hello that starts the new connection's stream. The old connection goes first: while
@@ -91,6 +135,7 @@ void Courier::deliver(std::vector<Outgoing>& batch, Clock::time_point now) {
 // written to the old server yet (linger 0), which would have discarded it anyway.
 void Courier::move(Clock::time_point now) {
   const std::string from = route_.current();
+  const bool redirect = !route_.returning();
   std::string to = route_.take_move();
   try {
     socket_.disconnect(from);
@@ -98,6 +143,7 @@ void Courier::move(Clock::time_point now) {
   }
   try {
     socket_.connect(to);
+    if (redirect) redirects_.fetch_add(1, std::memory_order_relaxed);
   } catch (const zmq::error_t& e) {
     if (warn_) warn_("cannot connect to " + to + " (" + e.what() + "), staying with " + from);
     route_.stay(from);

@@ -8,11 +8,19 @@
 // courier's cost, and a frame reaches the network one period later. The courier alone uses the socket:
 // once per wake-up it also reads what the server sends back (Acks), keeps the link alive (Liveness) and
 // moves the connection where the rank is sent (Route).
+//
+// At the front, what follows a Hello is held in the courier until the server answered that Hello (at
+// most kAnswerHold): the front of a K-process server job answers the Hello of a rank of another share
+// with a redirect, and the frames the rank queued meanwhile would reach the front, which drops them. So
+// the courier makes that move itself, says a copy of the Hello to the server the rank was sent to, and
+// then hands it the held messages: a rank sent elsewhere loses no frame, from its first on. The solver's
+// thread does not wait for any of this; the held messages count as in flight (the pool's bound).
 #include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,6 +38,11 @@ namespace povstream::adaptor {
 // pause, and an idle adaptor's ~60 wake-ups a second).
 inline constexpr std::chrono::microseconds kCourierPeriod{1000};
 inline constexpr std::chrono::microseconds kCourierIdlePeriod{16000};
+// At most how long what follows a Hello at the front waits for its answer (less when server_timeout is
+// shorter: a server counted gone is sent what was held at once). A server that answers later (or never)
+// then gets the messages as if nothing was held; a redirect in a later answer is made at the
+// solver's next Hello, and the frames in between are the front's to drop.
+inline constexpr std::chrono::milliseconds kAnswerHold{2000};
 
 class Courier {
  public:
@@ -69,11 +82,22 @@ class Courier {
   // Messages ZeroMQ refused (its message high-water mark, only reachable with no server for a very long
   // time, or no connection left after the peer broke it off); the courier released them.
   std::uint64_t refused() const { return refused_.load(std::memory_order_relaxed); }
+  // Moves made at a server's redirect (not the returns to the front).
+  std::uint64_t redirects() const { return redirects_.load(std::memory_order_relaxed); }
 
  private:
   using Clock = Liveness::Clock;
   void run();
+  // What follows a Hello at the front until it is answered: a copy of the Hello, and the messages.
+  struct Held {
+    std::string hello;
+    std::vector<Outgoing> messages;
+    Clock::time_point until;
+  };
   void deliver(std::vector<Outgoing>& batch, Clock::time_point now);
+  void send(const Outgoing& m, Clock::time_point now);
+  void send(zmq::message_t& head, zmq::message_t* body, bool answered, Clock::time_point now);
+  void release(Clock::time_point now);
   bool receive();
   void move(Clock::time_point now);
   void lock() {
@@ -94,6 +118,8 @@ class Courier {
   std::atomic<bool> stop_{false};
   std::atomic<bool> flushing_{false};
   std::atomic<std::uint64_t> refused_{0};
+  std::atomic<std::uint64_t> redirects_{0};
+  std::optional<Held> held_;  // courier thread
   std::thread thread_;
 };
 

@@ -45,7 +45,7 @@ void Route::ask(std::optional<std::string> to, Move why) {
     pending_ = std::move(to);
   }
   returning_ = why == Move::Front;
-  asked_.store(why, std::memory_order_release);
+  asked_.store(holding_ ? Move::None : why, std::memory_order_release);
 }
 
 }  // namespace povstream::adaptor

@@ -8,6 +8,11 @@
 // front returns to it when the connection there is lost or that server is counted gone, so that a
 // restarted server job assigns it again.
 //
+// At the front, the courier holds what follows a Hello until that Hello is answered (Courier::deliver): a
+// redirect in the answer is then made by the courier itself before anything of the frames went to the
+// front, with a copy of that Hello (hold/release), so a rank sent elsewhere at its first Hello loses no
+// frame; a redirect that comes later is made at the solver's next Hello, as above.
+//
 // The courier thread alone changes the route; the solver's thread takes the request to say Hello
 // (take_asked: one relaxed load when nothing is asked) and, for its log line, reads where the rank goes.
 #include <atomic>
@@ -36,6 +41,12 @@ class Route {
   // goes into the socket: returns the endpoint to connect to, which is from then on the one in use.
   bool moving() const { return pending_.has_value(); }
   std::string take_move();
+  // Courier thread: whether the pending move is the return to the front after a loss.
+  bool returning() const { return returning_; }
+  // Courier thread: while held, a move asked is pending but not asked of the solver's thread (take_asked
+  // says None); the courier makes it itself after release.
+  void hold() { holding_ = true; }
+  void release() { holding_ = false; }
   // Courier thread: the move could not be made (the endpoint does not connect); the rank stays at `back`.
   void stay(const std::string& back);
   // Courier thread: the endpoint in use, and whether it is not the front.
@@ -59,6 +70,7 @@ class Route {
   std::string current_;                 // written under mutex_ by the courier thread
   std::optional<std::string> pending_;  // likewise
   bool returning_ = false;              // the pending move is the return to the front after a loss
+  bool holding_ = false;                // see hold()
   mutable std::mutex mutex_;            // for destination() on another thread
   std::atomic<Move> asked_{Move::None};
 };

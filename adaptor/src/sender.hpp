@@ -62,6 +62,8 @@ class Sender {
   // Idle buffers kept for reuse.
   std::size_t pooled() const { return pool_.pooled(); }
   std::uint64_t refused() const { return courier_.refused(); }
+  // Moves made at a server's redirect, by the courier at the first answer or at a Hello said again.
+  std::uint64_t redirects() const { return courier_.redirects(); }
   std::uint64_t received() const { return acks_.received(); }
   bool connected() const { return liveness_.connected(); }
   bool handshaken() const { return liveness_.handshaken(); }

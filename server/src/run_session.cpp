@@ -66,6 +66,7 @@ void RunSession::attach_to_job() {
   };
   sink.taken = [p](std::uint64_t frame) { return p && p->taken(frame); };
   sink.write_incomplete = env_.options->ingest.write_incomplete;
+  sink.writable = p != nullptr;  // process 0 whose outputs could not be opened (broken_)
   env_.job->attach(run_id_, std::move(sink));
 }
 
@@ -120,7 +121,6 @@ std::size_t RunSession::not_written() const {
 
 void RunSession::deliver(std::shared_ptr<const RunConfig> run, CompleteFrame f) {
   if (env_.job) {
-    if (!job_run_) job_run_ = run;
     if (f.ranks == 0) f.ranks = static_cast<int>(ranks_);
     const std::uint64_t frame = f.frame;
     const std::int64_t step = f.step;

@@ -1,6 +1,7 @@
 // A K-process server job (issue 23): the front, the endpoint the rank is configured with, answers its
-// Hello with Ack.redirect; the rank then speaks to the server named there from its next frame on, each
-// connection's stream starting with a Hello, and returns to the front when that server is lost.
+// Hello with Ack.redirect; the rank then speaks to the server named there from its first frame on (what
+// followed the Hello waited in the courier for the answer), each connection's stream starting with a
+// Hello, and returns to the front when that server is lost.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -59,22 +60,21 @@ std::uint64_t frames_until(povstream::Adaptor& a, std::uint64_t& frame, Flags<st
   return frame - 1;
 }
 
-// Frames until the rank was redirected, three more, then close: the frame the move's Hello was said
-// before, and the number after the last frame.
-std::pair<std::uint64_t, std::uint64_t> move_then_close(povstream::Adaptor& a) {
+// Frames 0 .. n-1, a few milliseconds apart, then close.
+void frames_then_close(povstream::Adaptor& a, std::uint64_t n) {
   auto fl = channel_flags<std::uint16_t>();
-  std::uint64_t frame = 0;
-  const std::uint64_t away = frames_until(a, frame, fl, [&] { return a.stats().redirects > 0; });
-  EXPECT_EQ(a.stats().redirects, 1u);
-  for (int i = 0; i < 3; ++i, ++frame) put_frame(a, static_cast<std::int64_t>(frame), fl);
+  for (std::uint64_t f = 0; f < n; ++f) {
+    put_frame(a, static_cast<std::int64_t>(f), fl);
+    std::this_thread::sleep_for(milliseconds(2));
+  }
   a.close();
-  return {away, frame};
 }
 
-// A rank's part of frames `from` .. `to` as a server hears it after a Hello said again before `from`:
-// the Hello (rank 0: with its Config), whole masks in the first frame, unchanged ones after, then Bye.
+// A rank's part of frames `from` .. `to` as a server hears it after a Hello said before `from` (the
+// first Hello when `from` is 0): the Hello (rank 0: with its Config), whole masks in the first frame,
+// unchanged ones after, then Bye.
 std::vector<std::string> heard_from(std::uint64_t from, std::uint64_t to, bool config) {
-  std::vector<std::string> s{"hello again before " + std::to_string(from)};
+  std::vector<std::string> s{from == 0 ? "hello" : "hello again before " + std::to_string(from)};
   if (config) s.push_back("config");
   for (std::uint64_t f = from; f <= to; ++f) {
     s.push_back("dens " + std::to_string(f));
@@ -93,19 +93,13 @@ long long frame_of(const std::string& m) {
   return -1;
 }
 
-// What the front heard of a rank before it moved away at frame `away`: Hello first (rank 0: Config),
-// then only frames before `away`; no second Hello, no Bye.
-void expect_nothing_after_the_move(const std::vector<std::string>& front, std::uint64_t away, bool config) {
-  ASSERT_FALSE(front.empty());
-  EXPECT_EQ(front[0], "hello");
-  EXPECT_EQ(std::count(front.begin(), front.end(), "config"), config ? 1 : 0)
-      << ::testing::PrintToString(front);
-  for (const std::string& m : front) {
-    EXPECT_NE(m.rfind("hello again", 0), 0u) << ::testing::PrintToString(front);
-    EXPECT_NE(m, "bye") << ::testing::PrintToString(front);
-    EXPECT_LT(frame_of(m), static_cast<long long>(away)) << m;
-  }
+// What the front heard of a rank sent elsewhere at its first Hello: that Hello, nothing else.
+void expect_only_the_hello(const std::vector<std::string>& front) {
+  EXPECT_EQ(front, std::vector<std::string>{"hello"}) << ::testing::PrintToString(front);
 }
+
+// How long the courier holds what follows a Hello at the front for its answer (adaptor/src/courier.hpp).
+constexpr milliseconds kAnswerHold{2000};
 
 struct DebugLog {
   DebugLog() { setenv("POVSTREAM_ADAPTOR_LOG", "debug", 1); }
@@ -114,34 +108,30 @@ struct DebugLog {
 
 }  // namespace
 
-// Rank 0 is sent to a second server: from its next frame on that one hears Hello, Config, whole masks,
-// every payload and EndOfFrame, and the Bye; the front hears nothing after the Hello that moved the rank.
-TEST(AdaptorRedirect, Rank0MovesWithItsConfigAndFramesToTheServerItIsSentTo) {
+// Rank 0 is sent to a second server at its first Hello: that one hears Hello, Config, every frame from
+// frame 0 on with whole masks first, and the Bye; the front hears the Hello only.
+TEST(AdaptorRedirect, Rank0SentElsewhereAtItsFirstHelloTakesAllItsFramesThere) {
   FakeServer front(FakeServer::Answer::Povstream, /*ack_every_frame=*/false, "tcp://127.0.0.1:*", 1);
   FakeServer second(FakeServer::Answer::Povstream, /*ack_every_frame=*/true, "tcp://127.0.0.1:*", 2);
   front.redirect(second.endpoint());
   TempDir dir;
-  const DebugLog debug;
   testing::internal::CaptureStderr();
   auto a = open_resync(dir, front.endpoint());
-  const auto [away, frame] = move_then_close(*a);
+  frames_then_close(*a, 5);
   const std::string log = testing::internal::GetCapturedStderr();
-  EXPECT_EQ(without_heartbeats(story(second.messages())), heard_from(away, frame - 1, /*config=*/true));
-  expect_nothing_after_the_move(without_heartbeats(story(front.messages())), away, /*config=*/true);
+  EXPECT_EQ(without_heartbeats(story(second.messages())), heard_from(0, 4, /*config=*/true));
+  expect_only_the_hello(without_heartbeats(story(front.messages())));
   const povstream::FrameStats st = a->stats();
+  EXPECT_EQ(st.redirects, 1u);
   EXPECT_EQ(st.reconnects, 0u) << "a redirect is not a reconnection";
-  EXPECT_EQ(st.frames_delivered, frame - away) << "what the second server confirmed";
-  EXPECT_EQ(
-      lines_with(log, "said Hello again and sent the Config to " + second.endpoint() + " before frame " +
-                          std::to_string(away) + " (the server sent the rank there), 1 redirect(s) so far")
-          .size(),
-      1u)
-      << log;
+  EXPECT_EQ(st.frames_delivered, 5u) << "what the second server confirmed";
+  EXPECT_EQ(st.frames_dropped, 0u);
+  EXPECT_TRUE(lines_with(log, "said Hello again").empty()) << "the courier made the move: " << log;
   EXPECT_TRUE(lines_with(log, "restarted or replaced").empty()) << "the second server is no restart: " << log;
 }
 
 // Rank 1 moves the same way, without a Config (only rank 0 sends it).
-TEST(AdaptorRedirect, Rank1MovesItsFramesToTheServerItIsSentTo) {
+TEST(AdaptorRedirect, Rank1SentElsewhereAtItsFirstHelloTakesAllItsFramesThere) {
   FakeServer front(FakeServer::Answer::Povstream, false, "tcp://127.0.0.1:*", 1);
   FakeServer second(FakeServer::Answer::Povstream, true, "tcp://127.0.0.1:*", 2);
   front.redirect(second.endpoint());
@@ -150,10 +140,58 @@ TEST(AdaptorRedirect, Rank1MovesItsFramesToTheServerItIsSentTo) {
   open_resync(dir, second.endpoint(), 1, 5, std::make_unique<RecordingComm>(said))->close();
   auto a = open_resync(dir, front.endpoint(), 1, 5, std::make_unique<ReplayComm>(said));
   ASSERT_EQ(a->rank(), 1);
-  const auto [away, frame] = move_then_close(*a);
-  EXPECT_EQ(without_heartbeats(story(second.messages(), 1)), heard_from(away, frame - 1, /*config=*/false));
-  expect_nothing_after_the_move(without_heartbeats(story(front.messages(), 1)), away, /*config=*/false);
+  frames_then_close(*a, 5);
+  EXPECT_EQ(without_heartbeats(story(second.messages(), 1)), heard_from(0, 4, /*config=*/false));
+  expect_only_the_hello(without_heartbeats(story(front.messages(), 1)));
   EXPECT_TRUE(story(front.messages(), 0).empty());
+  EXPECT_EQ(a->stats().frames_delivered, 5u);
+}
+
+// A front that answers the first Hello only after the courier stopped holding (kAnswerHold; here it is
+// not up yet): the frames before its answer go to the front, which drops them, and the rank moves at its
+// next Hello, said again before the next frame, as with any later redirect.
+TEST(AdaptorRedirect, AFrontThatAnswersLateSendsTheRankElsewhereAtItsNextHello) {
+  const std::string endpoint = unused_endpoint();
+  TempDir dir;
+  auto a = open_resync(dir, endpoint);
+  auto fl = channel_flags<std::uint16_t>();
+  std::uint64_t frame = 0;
+  const auto opened = steady_clock::now();
+  for (; steady_clock::now() - opened < kAnswerHold + milliseconds(300); ++frame) {
+    put_frame(*a, static_cast<std::int64_t>(frame), fl);
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  FakeServer second(FakeServer::Answer::Povstream, true, "tcp://127.0.0.1:*", 2);
+  FakeServer front(FakeServer::Answer::Povstream, false, endpoint, 1);
+  front.redirect(second.endpoint());
+  const DebugLog debug;
+  testing::internal::CaptureStderr();
+  frames_until(*a, frame, fl, [&] { return a->stats().redirects > 0; });
+  for (int i = 0; i < 3; ++i, ++frame) put_frame(*a, static_cast<std::int64_t>(frame), fl);
+  a->close();
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(a->stats().redirects, 1u);
+  const auto there = without_heartbeats(story(second.messages()));
+  ASSERT_FALSE(there.empty());
+  const std::string prefix = "hello again before ";
+  ASSERT_EQ(there[0].rfind(prefix, 0), 0u) << ::testing::PrintToString(there);
+  const std::uint64_t away = std::stoull(there[0].substr(prefix.size()));
+  EXPECT_EQ(there, heard_from(away, frame - 1, /*config=*/true));
+  const auto f = without_heartbeats(story(front.messages()));
+  ASSERT_FALSE(f.empty());
+  EXPECT_EQ(f[0], "hello");
+  EXPECT_EQ(std::count(f.begin(), f.end(), "dens 0"), 1) << "held, then sent to the front: "
+                                                          << ::testing::PrintToString(f);
+  for (const std::string& m : f) {
+    EXPECT_NE(m.rfind("hello again", 0), 0u) << ::testing::PrintToString(f);
+    EXPECT_NE(m, "bye") << ::testing::PrintToString(f);
+    EXPECT_LT(frame_of(m), static_cast<long long>(away)) << m;
+  }
+  EXPECT_EQ(lines_with(log, "said Hello again and sent the Config to " + second.endpoint() + " before frame " +
+                                std::to_string(away) + " (the server sent the rank there)")
+                .size(),
+            1u)
+      << log;
 }
 
 // The server the rank was sent to dies: the rank returns to the front and says Hello there again (the
@@ -167,11 +205,11 @@ TEST(AdaptorRedirect, TheSecondServerDyingSendsTheRankBackToTheFront) {
   auto a = open_resync(dir, front.endpoint(), /*heartbeat=*/0.2, /*timeout=*/2);
   auto fl = channel_flags<std::uint16_t>();
   std::uint64_t frame = 0;
-  const std::uint64_t away = frames_until(*a, frame, fl, [&] { return a->stats().redirects > 0; });
-  for (int i = 0; i < 3; ++i, ++frame) put_frame(*a, static_cast<std::int64_t>(frame), fl);
-  for (int i = 0; i < 30000 && a->stats().frames_delivered < frame - away; ++i)
+  for (; frame < 3; ++frame) put_frame(*a, static_cast<std::int64_t>(frame), fl);
+  for (int i = 0; i < 30000 && a->stats().frames_delivered < frame; ++i)
     std::this_thread::sleep_for(milliseconds(1));
-  ASSERT_GE(a->stats().frames_delivered, frame - away) << "the second server confirmed its frames";
+  ASSERT_EQ(a->stats().frames_delivered, frame) << "the second server confirmed every frame";
+  EXPECT_EQ(a->stats().redirects, 1u);
   testing::internal::CaptureStderr();
   second.reset();  // its socket closes: the connection is lost
   duration<double> slowest{0};
@@ -182,8 +220,10 @@ TEST(AdaptorRedirect, TheSecondServerDyingSendsTheRankBackToTheFront) {
   a->close();
   const std::string log = testing::internal::GetCapturedStderr();
   const auto s = without_heartbeats(story(front.messages()));
+  ASSERT_FALSE(s.empty());
+  EXPECT_EQ(s[0], "hello");
   const auto at = std::find(s.begin(), s.end(), "hello again before " + std::to_string(back));
-  ASSERT_NE(at, s.end()) << ::testing::PrintToString(s);
+  ASSERT_EQ(at, s.begin() + 1) << "nothing of the first frames at the front: " << ::testing::PrintToString(s);
   EXPECT_EQ(std::vector<std::string>(at, s.end()), heard_from(back, frame - 1, /*config=*/true));
   EXPECT_LT(slowest.count(), 0.5) << "a frame waited while the second server was down";
   EXPECT_EQ(a->stats().redirects, 1u);
@@ -205,29 +245,28 @@ TEST(AdaptorRedirect, ARedirectToADeadEndpointReturnsToTheFrontAfterServerTimeou
   front.redirect(dead, /*hellos=*/1);
   TempDir dir;
   constexpr double kTimeout = 0.5;
+  testing::internal::CaptureStderr();
+  const auto opened = steady_clock::now();
   auto a = open_resync(dir, front.endpoint(), /*heartbeat=*/0.1, kTimeout);
   auto fl = channel_flags<std::uint16_t>();
-  testing::internal::CaptureStderr();
   std::uint64_t frame = 0;
-  const std::uint64_t away = frames_until(*a, frame, fl, [&] { return a->stats().redirects > 0; });
-  const auto moved = steady_clock::now();
   duration<double> slowest{0};
   const std::uint64_t back = frames_until(
       *a, frame, fl, [&] { return a->stats().reconnects > 0; }, &slowest);
-  const duration<double> away_for = steady_clock::now() - moved;
+  const duration<double> away_for = steady_clock::now() - opened;
   ASSERT_EQ(a->stats().reconnects, 1u);
+  EXPECT_EQ(a->stats().redirects, 1u);
   frames_until(*a, frame, fl, [&] { return a->stats().server_alive == 1; });  // the front answers
   a->close();
   const std::string log = testing::internal::GetCapturedStderr();
   EXPECT_GE(away_for.count(), 0.9 * kTimeout);
   EXPECT_LT(slowest.count(), 0.5 * kTimeout) << "a frame waited for the dead endpoint";
   const auto s = without_heartbeats(story(front.messages()));
+  ASSERT_FALSE(s.empty());
+  EXPECT_EQ(s[0], "hello");
   const auto at = std::find(s.begin(), s.end(), "hello again before " + std::to_string(back));
-  ASSERT_NE(at, s.end()) << ::testing::PrintToString(s);
+  ASSERT_EQ(at, s.begin() + 1) << "the frames before went nowhere: " << ::testing::PrintToString(s);
   EXPECT_EQ(std::vector<std::string>(at, s.end()), heard_from(back, frame - 1, /*config=*/true));
-  for (const std::string& m : s)  // the frames in between went nowhere
-    EXPECT_TRUE(frame_of(m) < static_cast<long long>(away) || frame_of(m) >= static_cast<long long>(back))
-        << m;
   const povstream::FrameStats st = a->stats();
   EXPECT_EQ(st.frames_sent + st.frames_dropped, st.frames_produced);
   EXPECT_EQ(st.server_alive, 1);
@@ -242,17 +281,8 @@ TEST(AdaptorRedirect, ARedirectToTheEndpointInUseIsNoMove) {
   server.redirect("tcp:" + server.endpoint().substr(6));
   TempDir dir;
   auto a = open_resync(dir, server.endpoint());
-  auto fl = channel_flags<std::uint16_t>();
-  for (std::int64_t f = 0; f < 5; ++f) {
-    put_frame(*a, f, fl);
-    std::this_thread::sleep_for(milliseconds(5));
-  }
-  a->close();
-  const auto s = without_heartbeats(story(server.messages()));
-  EXPECT_EQ(std::count_if(s.begin(), s.end(), [](const std::string& m) { return m.rfind("hello", 0) == 0; }),
-            1)
-      << ::testing::PrintToString(s);
-  EXPECT_EQ(s.back(), "bye");
+  frames_then_close(*a, 5);
+  EXPECT_EQ(without_heartbeats(story(server.messages())), heard_from(0, 4, /*config=*/true));
   EXPECT_EQ(a->stats().redirects, 0u);
   EXPECT_EQ(a->stats().reconnects, 0u);
   EXPECT_EQ(a->stats().frames_delivered, 5u);
@@ -266,9 +296,9 @@ TEST(AdaptorRedirect, AResendWithARedirectIsOneHelloAtTheNewServer) {
   front.redirect(second.endpoint(), -1, /*with_resend=*/true);
   TempDir dir;
   auto a = open_resync(dir, front.endpoint());
-  const auto [away, frame] = move_then_close(*a);
-  EXPECT_EQ(without_heartbeats(story(second.messages())), heard_from(away, frame - 1, /*config=*/true));
-  expect_nothing_after_the_move(without_heartbeats(story(front.messages())), away, /*config=*/true);
+  frames_then_close(*a, 5);
+  EXPECT_EQ(without_heartbeats(story(second.messages())), heard_from(0, 4, /*config=*/true));
+  expect_only_the_hello(without_heartbeats(story(front.messages())));
   EXPECT_EQ(a->stats().redirects, 1u);
   EXPECT_EQ(a->stats().reconnects, 0u);
 }

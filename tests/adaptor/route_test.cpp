@@ -67,3 +67,22 @@ TEST(Route, AMoveThatFailsStaysWhereItWas) {
 }
 
 }  // namespace
+
+// While the courier holds what follows a Hello, a redirect is pending but the solver's thread is not
+// asked for a Hello: the courier makes the move itself, with a copy of the held Hello.
+TEST(Route, ARedirectWhileHeldIsTheCouriersToMake) {
+  Route r(kFront);
+  r.hold();
+  EXPECT_TRUE(r.redirect(kB));
+  EXPECT_EQ(r.take_asked(), Move::None) << "no Hello again";
+  EXPECT_EQ(r.destination(), kB);
+  r.release();
+  EXPECT_EQ(r.take_asked(), Move::None) << "release asks for nothing either";
+  EXPECT_TRUE(r.moving());
+  EXPECT_FALSE(r.returning());
+  EXPECT_EQ(r.take_move(), kB);
+  EXPECT_TRUE(r.away());
+  EXPECT_TRUE(r.back_to_front());
+  EXPECT_TRUE(r.returning());
+  EXPECT_EQ(r.take_asked(), Move::Front) << "not held: asked of the solver's thread";
+}

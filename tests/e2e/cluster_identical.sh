@@ -39,20 +39,14 @@ for c in "${CASES[@]}"; do
     other="$WORK/$c-k$k"
     [[ "$(frames_in_manifest "$other")" == "$(frames_in_manifest "$base")" ]] ||
       fail "$c: K = $k wrote $(frames_in_manifest "$other") frames, K = 1 $(frames_in_manifest "$base")"
-    # A rank's part of the first frame may have gone to process 0 before the rank followed its redirect
-    # (process 0 drops it): that frame is then written incomplete. Every later frame is complete.
-    late=$(/usr/bin/python3 -c "
+    # Every frame whole: a rank sent to another process at its first Hello takes every frame there.
+    /usr/bin/python3 -c "
 import sys
 rows = [l.split('\t') for l in open(sys.argv[1]) if not l.startswith('#')]
-print(' '.join(r[0] for r in rows if r[3] != 'complete'))" "$other/manifest.tsv")
-    for f in $late; do
-      [[ $f == "$(sed -n '3p' "$base/manifest.tsv" | cut -f1)" ]] || fail "$c: frame $f incomplete with K = $k"
-      echo "$c: K = $k: the first frame ($f) incomplete (a rank's part of it went to process 0 before its redirect)"
-    done
+bad = [r[0] for r in rows if r[3] != 'complete']
+sys.exit('frames not complete: ' + ' '.join(bad) if bad else 0)" "$other/manifest.tsv" || fail "$c: K = $k"
     for f in $files; do
       [[ -f "$other/$f" ]] || fail "$c: K = $k has no $f"
-      n=$(sed -E 's/.*_([0-9]+)\.(df3|inc)$/\1/' <<< "$f")
-      [[ " $late " == *" $n "* ]] && continue
       cmp -s "$base/$f" "$other/$f" || fail "$c: $f differs between K = 1 and K = $k"
     done
     for f in $(cd "$base" && find dat -type f -name 'CellField*.inc' | sort); do

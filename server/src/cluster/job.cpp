@@ -281,7 +281,8 @@ void Job::decide(std::uint64_t run) {
     }
     const bool taken = l.sink && l.sink->taken && l.sink->taken(f);
     const bool incomplete_ok = !l.sink || l.sink->write_incomplete;
-    d.write = !lost && d.heard > 0 && (d.complete || incomplete_ok) && !taken;
+    const bool writable = !l.sink || l.sink->writable;
+    d.write = writable && !lost && d.heard > 0 && (d.complete || incomplete_ok) && !taken;
     if (d.write && !d.complete)
       spdlog::warn(
           "frame {} incomplete: {} of {} ranks heard by the {} server processes; written, marked incomplete",

@@ -53,6 +53,9 @@ struct RunSink {
   std::function<void(CompleteFrame)> enqueue;
   std::function<bool(std::uint64_t frame)> taken;  // process 0 only
   bool write_incomplete = true;                    // process 0's --incomplete
+  // Process 0: false when the run's outputs could not be opened there (no manifest, no Globals.inc to
+  // commit to): every frame is then decided not written, so no process enters a frame's collectives.
+  bool writable = true;
 };
 
 class Job {
