@@ -12,6 +12,25 @@
 
 namespace povstream::server::cluster {
 
+// Runs one process's own step between two collectives (what it computes from what it holds). With K
+// processes a std::exception there is not thrown at once: every process learns, in one collective, that
+// some process failed, and then every process throws (the failing one its own error, the others one that
+// names it as another's), so none waits in the next collective for one that left. One process: the
+// step's exception as it is.
+template <class F>
+void together(Comm& c, F&& step) {
+  if (c.size() == 1) return std::forward<F>(step)();
+  std::string error;
+  try {
+    std::forward<F>(step)();
+  } catch (const std::exception& e) {
+    error = e.what();
+    if (error.empty()) error = "a step failed";
+  }
+  if (c.all(error.empty())) return;
+  throw std::runtime_error(error.empty() ? "another server process failed in this stage" : error);
+}
+
 class DeferredFailure {
  public:
   explicit DeferredFailure(Comm& c) : comm_(c) {}

@@ -3,12 +3,14 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "povstream.pb.h"
 #include "povstream/mesh/simplify.hpp"
 #include "povstream/mesh/slab.hpp"
 #include "povstream/scene/freesurface.hpp"
+#include "../cluster/deferred_failure.hpp"
 #include "povstream/server/cluster/comm.hpp"
 #include "surface_blocks.hpp"
 
@@ -17,6 +19,7 @@ namespace {
 
 using cluster::Bytes;
 using cluster::Comm;
+using cluster::together;
 
 void put_bytes(Bytes& b, const void* data, std::size_t n) {
   const auto* p = static_cast<const std::uint8_t*>(data);
@@ -162,7 +165,8 @@ std::uint64_t write_include(Comm& comm, const std::string& path, const mesh::Mes
   const int digits = fs.digits.value_or(mesh::kDefaultDigits);
   if (fs.glyphs()) {
     std::size_t mine = 0;
-    std::string cones = scene::freesurface_glyph_cones(part.vertices, part.normals, mine);
+    std::string cones;
+    together(comm, [&] { cones = scene::freesurface_glyph_cones(part.vertices, part.normals, mine); });
     const auto glyphs = std::size_t(comm.sum(std::int64_t(mine)));
     return write_together(comm, path,
                           {scene::freesurface_glyphs_head(frame, fs.iso(), glyphs),
@@ -170,20 +174,24 @@ std::uint64_t write_include(Comm& comm, const std::string& path, const mesh::Mes
                           {cones});
   }
   if (fs.simplify > 0) {
-    const std::string text = simplified_text(comm, part, frame, fs);
+    std::string text;
+    together(comm, [&] { text = simplified_text(comm, part, frame, fs); });  // process 0's work after a gather
     const auto size = std::uint64_t(comm.sum(std::int64_t(text.size())));  // process 0's text is the file
     comm.write_file(path, size, {{0, text.data(), text.size()}});
     return size;
   }
   if (triangles == 0) return write_together(comm, path, {scene::freesurface_mesh_inc(frame, fs.iso(), 0, 0, "")}, {});
   using S = mesh::Mesh2Section;
+  std::vector<std::string> texts;
+  together(comm, [&] {
+    texts = {text_of(part, S::Vertices, digits), text_of(part, S::Normals, digits), text_of(part, S::Faces, digits)};
+  });
   return write_together(comm, path,
                         {scene::freesurface_mesh_head(frame, fs.iso(), triangles, vertices) +
                              mesh::mesh2_open(S::Vertices, vertices),
                          mesh::mesh2_open(S::Normals, vertices), mesh::mesh2_open(S::Faces, triangles),
                          mesh::mesh2_close({})},
-                        {text_of(part, S::Vertices, digits), text_of(part, S::Normals, digits),
-                         text_of(part, S::Faces, digits)});
+                        texts);
 }
 
 // Every usable block's cells that each process reads, as dense boxes: the box (lo, hi), its fill levels,
@@ -293,45 +301,60 @@ void write_typed(const RunConfig& run, const CompleteFrame& frame, const std::ve
   const Slabs slabs(dims[2], comm.size(), source);
   const mesh::PlaneRange planes = slabs.planes[std::size_t(comm.rank())], held = slabs.reads[std::size_t(comm.rank())];
 
+  // Each process's own steps run `together` (cluster/deferred_failure.hpp): a step that throws on one
+  // process (memory, a bug) fails the frame on every process instead of leaving them in a collective.
   // 1. The fill levels this process's slab reads, from every process's blocks.
-  const Outgoing out = cut_blocks<T>(usable, with_normals, slabs, w.problems);
+  Outgoing out;
+  together(comm, [&] { out = cut_blocks<T>(usable, with_normals, slabs, w.problems); });
+  const std::vector<Bytes> received = comm.alltoall(out.to);
+  out.to.clear();
   std::vector<T> values;
   std::vector<float> normals;
-  place_received(comm.alltoall(out.to), dims, held, with_normals, values, normals);
-
-  // 2. The slab's part of the mesh, its vertices numbered after those of the processes before it.
-  mesh::SlabInput<T> in;
-  in.values = values.empty() ? nullptr : values.data();
-  in.given_normals = normals.empty() ? nullptr : normals.data();
-  in.dims = dims;
-  in.held = held;
-  mesh::ExtractOptions o;
-  o.iso = fs.iso();
-  o.threads = 1;  // the writer pool meshes several frames at once
-  o.normals = source;
-  mesh::SlabMesher<T> slab(in, o, planes);
-  const auto vertices = std::uint64_t(comm.sum(std::int64_t(slab.vertex_count())));
+  std::optional<mesh::SlabMesher<T>> slab;
+  together(comm, [&] {
+    place_received(received, dims, held, with_normals, values, normals);
+    // 2. The slab's part of the mesh, its vertices numbered after those of the processes before it.
+    mesh::SlabInput<T> in;
+    in.values = values.empty() ? nullptr : values.data();
+    in.given_normals = normals.empty() ? nullptr : normals.data();
+    in.dims = dims;
+    in.held = held;
+    mesh::ExtractOptions o;
+    o.iso = fs.iso();
+    o.threads = 1;  // the writer pool meshes several frames at once
+    o.normals = source;
+    slab.emplace(in, o, planes);
+  });
+  const auto vertices = std::uint64_t(comm.sum(std::int64_t(slab->vertex_count())));
   if (vertices >= (std::uint64_t(1) << 32)) throw std::length_error("mesh: more than 2^32 vertices");
-  slab.make(std::uint64_t(comm.exscan_sum(std::int64_t(slab.vertex_count()))));
+  const auto first_vertex = std::uint64_t(comm.exscan_sum(std::int64_t(slab->vertex_count())));
+  together(comm, [&] { slab->make(first_vertex); });
   const auto c = summed(allgather_counts(
-      comm, {std::int64_t(slab.triangle_count()), std::int64_t(slab.inward()), std::int64_t(slab.outward()),
-             std::int64_t(slab.unusable()), std::int64_t(slab.non_finite_samples()), std::int64_t(out.covered),
+      comm, {std::int64_t(slab->triangle_count()), std::int64_t(slab->inward()), std::int64_t(slab->outward()),
+             std::int64_t(slab->unusable()), std::int64_t(slab->non_finite_samples()), std::int64_t(out.covered),
              std::int64_t(out.non_finite_normals)}));
   const auto triangles = std::uint64_t(c[0]);
   if (triangles > 0) {
-    slab.orient(source == mesh::NormalSource::Given && c[1] > c[2]);
-    if (c[3] > 0) {  // some vertex's normal comes from its triangles: the seams' sums go to their owners
-      std::vector<Bytes> to(std::size_t(comm.size()));
+    std::vector<Bytes> to(std::size_t(comm.size()));
+    together(comm, [&] {
+      slab->orient(source == mesh::NormalSource::Given && c[1] > c[2]);
       const int next = planes.empty() ? -1 : slabs.owner(planes.end);
-      if (next >= 0) to[std::size_t(next)] = bytes_of(slab.seam_sums());
+      if (c[3] > 0 && next >= 0) to[std::size_t(next)] = bytes_of(slab->seam_sums());
+    });
+    if (c[3] > 0) {  // some vertex's normal comes from its triangles: the seams' sums go to their owners
       mesh::NormalSums previous;
       for (const Bytes& b : comm.alltoall(to))
         if (!b.empty()) previous = sums_of(b);  // from the previous slab's owner only
-      slab.fill_unusable_normals(previous);
+      together(comm, [&] { slab->fill_unusable_normals(previous); });
     }
   }
-  mesh::Mesh part = slab.take();
-  if (triangles == 0) part = mesh::Mesh{};  // vertices without cubes (thin, open): no mesh
+  mesh::Mesh part;
+  together(comm, [&] {
+    part = slab->take();
+    if (triangles == 0) part = mesh::Mesh{};  // vertices without cubes (thin, open): no mesh
+  });
+  values = {};
+  normals = {};
 
   const auto cells = std::uint64_t(dims[0]) * dims[1] * dims[2];
   if (lead && std::uint64_t(c[5]) != cells) w.problems.push_back(coverage_problem(std::uint64_t(c[5]), cells));

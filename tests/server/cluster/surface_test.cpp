@@ -242,6 +242,42 @@ TEST(ClusterSurface, GlyphsSimplifyAndAnEmptySurface) {
   expect_same_as_one_process(run_of(0.5), nothing, false);
 }
 
+// A process whose own step throws between two collectives (here process 1 is given another domain, so
+// the planes the processes exchange do not fit: "sent planes this one does not hold") fails the frame on
+// every process: each throws, none waits in a collective for one that left, and the next frame meets.
+TEST(ClusterSurface, AStepThatThrowsOnOneProcessFailsTheFrameOnEvery) {
+  auto c = world();
+  if (c->size() == 1) GTEST_SKIP() << "one process has no one to wait for it";
+  RunConfig run = run_of(0.5);
+  if (c->rank() == 1) run.domain.cells[2] *= 2;
+  const CompleteFrame whole = frame_of(dam(11.2), 0.5);
+  const CompleteFrame mine = test::share(whole, *c);
+  test::SharedDir dir(*c);
+  if (c->rank() == 0) fs::create_directories(dir / "dat");
+  c->all(true);
+  const stages::SurfaceStage stage;
+  WrittenFrame w;
+  std::string error;
+  try {
+    stage.write(run, mine, dir.path(), w);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  EXPECT_FALSE(error.empty()) << "process " << c->rank() << " wrote the frame";
+  const std::vector<std::string> errors = gather_problems(*c, {error});
+  if (c->rank() == 0) {
+    const auto own = std::count_if(errors.begin(), errors.end(), [](const std::string& e) {
+      return e.find("sent planes this one does not hold") != std::string::npos;
+    });
+    EXPECT_GE(own, 1) << ::testing::PrintToString(errors);
+    for (const std::string& e : errors)
+      EXPECT_TRUE(e.find("sent planes") != std::string::npos ||
+                  e == "another server process failed in this stage")
+          << e;
+  }
+  expect_same_as_one_process(run_of(0.5), whole);  // the processes' collectives still meet
+}
+
 // Payloads without a freesurface block: ignored, said once.
 TEST(ClusterSurface, NoFreesurfaceBlockIsSaidOnce) {
   auto c = world();
