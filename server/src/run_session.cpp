@@ -41,7 +41,10 @@ bool RunSession::over() const {
 
 void RunSession::send_due_acks(std::chrono::steady_clock::time_point now) {
   ingest_.send_due_acks(now);
-  if (env_.job && !share_over_said_ && ingest_.run_over()) {
+  // The share is over once every frame of it has been reported: a process that learns the run's
+  // configuration (RunStart) after its ranks said Bye still holds their frames (waiting), and process 0
+  // would decide them without this process's part.
+  if (env_.job && !share_over_said_ && ingest_.run_over() && job_run_ && ingest_.waiting() == 0) {
     share_over_said_ = true;
     env_.job->share_over(run_id_);
   }
