@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "povstream/scene/scene_writer.hpp"
+#include "povstream/server/cluster/comm.hpp"
 
 namespace povstream::server {
 namespace {
@@ -32,8 +33,10 @@ WrittenFrame FrameWriter::write(const RunConfig& run, const CompleteFrame& frame
   WrittenFrame w;
   w.frame = frame.frame;
   w.step = frame.step;
-  // The frame's solver step, for the picture's stamp: a scene file, visible with the frame.
-  w.scene_files.push_back({scene::frame_inc_path(frame.frame), scene::frame_inc(frame.frame, frame.step)});
+  // The frame's solver step, for the picture's stamp: a scene file, visible with the frame (process 0's
+  // of a K-process job: the others' would be gathered to it as copies).
+  if (frame.processes().rank() == 0)
+    w.scene_files.push_back({scene::frame_inc_path(frame.frame), scene::frame_inc(frame.frame, frame.step)});
   try {
     for (const auto& stage : stages_) stage->write(run, frame, out_, w);
   } catch (...) {

@@ -45,6 +45,14 @@ import sys
 rows = [l.split('\t') for l in open(sys.argv[1]) if not l.startswith('#')]
 bad = [r[0] for r in rows if r[3] != 'complete']
 sys.exit('frames not complete: ' + ' '.join(bad) if bad else 0)" "$other/manifest.tsv" || fail "$c: K = $k"
+    # The same manifest: frames, steps, ranks, status and files (each once).
+    /usr/bin/python3 -c "
+import sys
+def rows(p):
+    return [l.split('\t')[:4] + [sorted(l.split('\t')[4].split(','))] for l in open(p) if not l.startswith('#')]
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+sys.exit(0 if a == b else 'manifests differ: %s / %s' % (next((x, y) for x, y in zip(a, b) if x != y) if any(x != y for x, y in zip(a, b)) else (len(a), len(b))))" \
+      "$base/manifest.tsv" "$other/manifest.tsv" || fail "$c: K = $k"
     for f in $files; do
       [[ -f "$other/$f" ]] || fail "$c: K = $k has no $f"
       cmp -s "$base/$f" "$other/$f" || fail "$c: $f differs between K = 1 and K = $k"
