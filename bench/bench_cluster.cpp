@@ -18,7 +18,8 @@
 //   stages   each stage's write() on the writer thread (wall, and bytes this process sent the others in it).
 //   publish  from the last process's end of its last stage's write to process 0's commit done (manifest
 //            line written): the core's agreement that every part is written, the gather of what each wrote,
-//            the read-back of process 0's files for their CRC-32 and the commit. steady_clock is the
+//            the read-back for their CRC-32 of the files process 0 wrote alone (a file written together is
+//            read back by every process, a K-th each, in its stage) and the commit. steady_clock is the
 //            machine's CLOCK_MONOTONIC, one clock for every process on one node.
 //   bytes    sent to the other processes (cluster::Comm::bytes_sent: the stages' exchanges and the core's
 //            gather) and written into shared files, per frame.
@@ -564,8 +565,10 @@ int run(const Args& a) {
       shared.push_back(double(comm->bytes_written() - shared0));
       if (me == 0) {  // what the commit's read-back of process 0's files costs, read again here
         std::lock_guard<std::mutex> lock(timings.m);
+        const server::WrittenFrame& w = timings.written.at(std::uint64_t(f));
         const auto c0 = Clock::now();
-        for (const auto& file : timings.written.at(std::uint64_t(f)).files) server::file_crc32(dir + "/" + file);
+        for (const auto& file : w.files)
+          if (!w.checksums.count(file)) server::file_crc32(dir + "/" + file);
         crc.push_back(seconds(c0, Clock::now()));
       }
     }

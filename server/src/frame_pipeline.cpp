@@ -121,7 +121,10 @@ void FramePipeline::work() {
     try {
       d.w = writer_.write(*item.run, item.frame);
       // Read back here, on the writer thread in parallel with other frames, not in the serial commit.
-      for (const auto& f : d.w.files) d.checksums.push_back(file_crc32(o_.out + "/" + f));
+      for (const auto& f : d.w.files) {
+        const auto known = d.w.checksums.find(f);
+        d.checksums.push_back(known != d.w.checksums.end() ? known->second : file_crc32(o_.out + "/" + f));
+      }
     } catch (const std::exception& e) {
       d.error = e.what();
     }

@@ -4,6 +4,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <limits>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -161,27 +162,44 @@ std::optional<std::chrono::system_clock::time_point> written_time(const std::str
 }
 
 std::uint32_t file_crc32(const std::string& path) {
+  return file_crc32(path, 0, std::numeric_limits<std::uint64_t>::max());
+}
+
+std::uint32_t file_crc32(const std::string& path, std::uint64_t offset, std::uint64_t size) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw std::runtime_error("cannot read " + path + " for its checksum: " + std::strerror(errno));
+  bool bad = offset > 0 && ::fseeko(f, static_cast<off_t>(offset), SEEK_SET) != 0;
   uLong crc = crc32(0L, Z_NULL, 0);
-  std::vector<unsigned char> buf(1 << 20);
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0)
+  std::vector<unsigned char> buf(std::min<std::uint64_t>(size, 1 << 20));
+  while (!bad && size > 0) {
+    const std::size_t n = std::fread(buf.data(), 1, std::min<std::uint64_t>(size, buf.size()), f);
+    if (n == 0) break;
     crc = crc32(crc, buf.data(), static_cast<uInt>(n));
-  const bool bad = std::ferror(f);
+    size -= n;
+  }
+  bad = bad || std::ferror(f);
   std::fclose(f);
   if (bad) throw std::runtime_error("cannot read " + path + " for its checksum");
   return static_cast<std::uint32_t>(crc);
 }
 
-std::uint32_t text_crc32(const std::string& text) {
+std::uint32_t bytes_crc32(const void* data, std::size_t size) {
   uLong crc = crc32(0L, Z_NULL, 0);
   // zlib takes uInt lengths: feed it in pieces.
-  for (std::size_t at = 0; at < text.size(); at += 1u << 30) {
-    const std::size_t n = std::min<std::size_t>(text.size() - at, 1u << 30);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(text.data() + at), static_cast<uInt>(n));
+  const auto* p = static_cast<const Bytef*>(data);
+  for (std::size_t at = 0; at < size; at += 1u << 30) {
+    const std::size_t n = std::min<std::size_t>(size - at, 1u << 30);
+    crc = crc32(crc, p + at, static_cast<uInt>(n));
   }
   return static_cast<std::uint32_t>(crc);
+}
+
+std::uint32_t text_crc32(const std::string& text) {
+  return bytes_crc32(text.data(), text.size());
+}
+
+std::uint32_t crc32_join(std::uint32_t a, std::uint32_t b, std::uint64_t b_size) {
+  return static_cast<std::uint32_t>(crc32_combine(a, b, static_cast<z_off_t>(b_size)));
 }
 
 }  // namespace povstream::server

@@ -53,6 +53,16 @@ def rows(p):
 a, b = rows(sys.argv[1]), rows(sys.argv[2])
 sys.exit(0 if a == b else 'manifests differ: %s / %s' % (next((x, y) for x, y in zip(a, b) if x != y) if any(x != y for x, y in zip(a, b)) else (len(a), len(b))))" \
       "$base/manifest.tsv" "$other/manifest.tsv" || fail "$c: K = $k"
+    # Its checksums are the files' (those written together come from every process's part of the file).
+    /usr/bin/python3 -c "
+import sys, zlib
+d = sys.argv[1]
+for l in open(d + '/manifest.tsv'):
+    if l.startswith('#'): continue
+    r = l.rstrip('\n').split('\t')
+    for f, c in zip(r[4].split(','), r[6].split(',')):
+        got = '%08x' % zlib.crc32(open(d + '/' + f, 'rb').read())
+        assert got == c, '%s: the manifest says %s, the file is %s' % (f, c, got)" "$other" || fail "$c: K = $k"
     for f in $files; do
       [[ -f "$other/$f" ]] || fail "$c: K = $k has no $f"
       cmp -s "$base/$f" "$other/$f" || fail "$c: $f differs between K = 1 and K = $k"

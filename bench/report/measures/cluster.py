@@ -170,7 +170,8 @@ def model(data) -> dict:
     per_seam = far["sent_by_kind"]["Surface"] / seams
     gathered_kind = sum(far["sent_by_kind"][kd] for kd in GATHERED) * far["processes"] / seams  # all of it
     core_per_process = (far["sent_bytes"] - sum(far["sent_by_kind"].values())) / seams
-    # Publish: process 0's read-back of the files it lists grows with their bytes; the rest as measured.
+    # Publish: process 0's read-back of the files it wrote alone grows with their bytes (a file written
+    # together is read back in the stages, a K-th by each process); the rest as measured.
     out = {"scale": scale, "link_Bps": link, "rows": []}
     for nodes in NODES:
         ref = one if nodes == 1 else multi
@@ -307,7 +308,9 @@ def _model(data):
              f"share's surface, the domain's cross-section: {common.sig(m['scale'] ** (2 / 3))} × the measured per seam, "
              f"K - 1 seams; the objects gathered to process 0 grow with the frame, the core's summaries by K - 1; "
              f"time at the link rate, the seams in parallel, the gathers one after the other into process 0. "
-             f"*Publish*: the measured time, its read-back of process 0's files (CRC-32) grown with their bytes. "
+             f"*Publish*: the measured time, its read-back (CRC-32) of the files process 0 wrote alone grown with "
+             f"their bytes (K = 1: every file; K > 1: a file written together, a DensField's df3 or the mesh, is "
+             f"read back within the stages, each process its K-th of it). "
              f"*Frames/s*: 1 / the larger of ingest and the writer's stages + exchange + publish (ingest reads the "
              f"next frame while the writer writes this one)."]
     return "\n".join(lines)

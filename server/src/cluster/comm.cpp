@@ -6,10 +6,12 @@
 
 #include "povstream/scene/atomic_file.hpp"
 #include "povstream/server/frame.hpp"
+#include "povstream/server/manifest.hpp"
 
 namespace povstream::server::cluster {
 
-void SelfComm::write_file(const std::string& path, std::uint64_t size, const std::vector<FilePiece>& pieces) {
+std::uint32_t SelfComm::write_file(const std::string& path, std::uint64_t size,
+                                  const std::vector<FilePiece>& pieces) {
   std::vector<std::uint8_t> body(size, 0);
   for (const FilePiece& p : pieces) {
     if (p.offset + p.size > size)
@@ -18,6 +20,7 @@ void SelfComm::write_file(const std::string& path, std::uint64_t size, const std
     if (p.size) std::memcpy(body.data() + p.offset, p.data, p.size);
   }
   scene::write_file_atomic(path, body.data(), body.size());
+  return bytes_crc32(body.data(), body.size());
 }
 
 Comm& self() {

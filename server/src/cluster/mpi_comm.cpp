@@ -7,9 +7,12 @@
 #include <atomic>
 #include <climits>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+
+#include "povstream/server/manifest.hpp"
 
 namespace povstream::server::cluster {
 namespace {
@@ -110,8 +113,8 @@ class MpiComm final : public Comm {
     return out != 0;
   }
 
-  void write_file(const std::string& path, std::uint64_t size,
-                  const std::vector<FilePiece>& pieces) override {
+  std::uint32_t write_file(const std::string& path, std::uint64_t size,
+                           const std::vector<FilePiece>& pieces) override {
     namespace fs = std::filesystem;
     // The temporary name is process 0's, so that every process opens the same file.
     std::string temp;
@@ -148,7 +151,9 @@ class MpiComm final : public Comm {
       if (error.empty() && !why.empty()) error = "cannot write " + temp + ": " + why;
     }
     if (fh != MPI_FILE_NULL) MPI_File_close(&fh);  // collective: every process's pieces are in after it
-    const bool ok = all(error.empty());
+    bool ok = all(error.empty());
+    std::uint32_t crc = 0;
+    if (ok) ok = checksum(temp, size, crc, error);
     if (ok && rank_ == 0) {
       std::error_code ec;
       fs::rename(temp, path, ec);
@@ -162,10 +167,39 @@ class MpiComm final : public Comm {
       throw std::runtime_error(error.empty() ? path + ": another server process could not write its part"
                                              : error);
     }
+    return crc;
   }
 
   std::uint64_t bytes_sent() const override { return sent_.load(); }
   std::uint64_t bytes_written() const override { return written_.load(); }
+
+  // Collective, once the file is whole: each process reads back its K-th of it (in parallel, from the
+  // page cache it was just written through) for that part's CRC-32, and the parts' CRCs are joined in
+  // file order, on every process. False (and `error`) on every process when any could not read.
+  bool checksum(const std::string& file, std::uint64_t size, std::uint32_t& crc, std::string& error) {
+    const std::uint64_t from = size * static_cast<std::uint64_t>(rank_) / static_cast<std::uint64_t>(size_),
+                        to = size * static_cast<std::uint64_t>(rank_ + 1) / static_cast<std::uint64_t>(size_);
+    Bytes mine(1 + sizeof(std::uint32_t), 0);
+    try {
+      const std::uint32_t part = file_crc32(file, from, to - from);
+      mine[0] = 1;
+      std::memcpy(mine.data() + 1, &part, sizeof part);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    const std::vector<Bytes> parts = allgather(mine);
+    crc = bytes_crc32(nullptr, 0);
+    for (int p = 0; p < size_; ++p) {
+      const Bytes& b = parts[static_cast<std::size_t>(p)];
+      if (b.size() != mine.size() || b[0] != 1) return false;
+      std::uint32_t part = 0;
+      std::memcpy(&part, b.data() + 1, sizeof part);
+      const std::uint64_t lo = size * static_cast<std::uint64_t>(p) / static_cast<std::uint64_t>(size_),
+                          hi = size * static_cast<std::uint64_t>(p + 1) / static_cast<std::uint64_t>(size_);
+      crc = crc32_join(crc, part, hi - lo);
+    }
+    return true;
+  }
 
   // One collective write: the pieces in file order, adjacent ones joined, packed into one buffer and
   // written through a view of exactly their extents, so that MPI-IO's collective buffering turns the many

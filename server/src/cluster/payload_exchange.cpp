@@ -75,11 +75,13 @@ std::vector<std::vector<Payload>> allgather_payload_fields(Comm& c, const std::v
   return out;
 }
 
-std::uint64_t write_in_process_order(Comm& c, const std::string& path, const std::string& part) {
+std::uint64_t write_in_process_order(Comm& c, const std::string& path, const std::string& part,
+                                     std::uint32_t* crc) {
   const auto size = static_cast<std::int64_t>(part.size());
   const std::int64_t at = c.exscan_sum(size), total = c.sum(size);
-  c.write_file(path, static_cast<std::uint64_t>(total),
-               {FilePiece{static_cast<std::uint64_t>(at), part.data(), part.size()}});
+  const std::uint32_t file_crc = c.write_file(path, static_cast<std::uint64_t>(total),
+                                              {FilePiece{static_cast<std::uint64_t>(at), part.data(), part.size()}});
+  if (crc) *crc = file_crc;
   return static_cast<std::uint64_t>(total);
 }
 

@@ -33,7 +33,9 @@ std::vector<Payload> gather_payloads(Comm& c, const std::vector<const Payload*>&
 std::vector<std::vector<Payload>> allgather_payload_fields(Comm& c, const std::vector<const Payload*>& mine);
 
 // One file at `path` of every process's `part`, in process order (process 0's first), written together
-// (Comm::write_file, at offsets from an exclusive scan of the parts' sizes). Returns the file's size.
-std::uint64_t write_in_process_order(Comm& c, const std::string& path, const std::string& part);
+// (Comm::write_file, at offsets from an exclusive scan of the parts' sizes). Returns the file's size, and
+// its CRC-32 in `crc` when given.
+std::uint64_t write_in_process_order(Comm& c, const std::string& path, const std::string& part,
+                                     std::uint32_t* crc = nullptr);
 
 }  // namespace povstream::server::cluster

@@ -170,9 +170,11 @@ void CellFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
     if (one) {
       write_text(out_dir, rel, text, w);
     } else {
-      const std::uint64_t size = cluster::write_in_process_order(comm, out_dir + "/" + rel, text);
+      std::uint32_t crc = 0;
+      const std::uint64_t size = cluster::write_in_process_order(comm, out_dir + "/" + rel, text, &crc);
       if (lead) {
         w.files.push_back(rel);
+        w.checksums[rel] = crc;
         w.bytes += size;
       }
     }

@@ -191,8 +191,8 @@ config::CellBox reach(const config::CellBox& shipped, const config::CellBox& vol
 }
 
 // Layout seamless with K processes: each writes the rows of its patches (and of the layers that repeat
-// them) into the one df3, process 0 the header.
-void write_seamless_together(cluster::Comm& comm, const scene::Quantizer& q, const config::DensFieldSpec& df,
+// them) into the one df3, process 0 the header. Returns the df3's CRC-32.
+std::uint32_t write_seamless_together(cluster::Comm& comm, const scene::Quantizer& q, const config::DensFieldSpec& df,
                              const std::vector<const Payload*>& mine, const std::string& path,
                              scene::QuantizeStats& stats) {
   const config::CellBox vol = df.box.grown(df.halo());
@@ -224,7 +224,7 @@ void write_seamless_together(cluster::Comm& comm, const scene::Quantizer& q, con
           pieces.push_back({at, data, prow});
       }
   }
-  comm.write_file(path, header.size() + static_cast<std::uint64_t>(vol.cells()) * vs, pieces);
+  return comm.write_file(path, header.size() + static_cast<std::uint64_t>(vol.cells()) * vs, pieces);
 }
 
 // Layout patches with interpolation and K processes: a patch's df3 holds its cells and the halo around
@@ -372,9 +372,10 @@ void DensFieldStage::write(const RunConfig& run, const CompleteFrame& frame, con
                              std::to_string(df.shipped.cells()) + " cells arrived (the rest are 0)");
       const std::string seamless = scene::df3_path_seamless(df.id, frame.frame);
       if (!one && cfg.layout == config::Layout::Seamless) {
-        write_seamless_together(comm, q, df, mine, out_dir + "/" + seamless, stats);
+        const std::uint32_t crc = write_seamless_together(comm, q, df, mine, out_dir + "/" + seamless, stats);
         if (lead) {
           w.files.push_back(seamless);
+          w.checksums[seamless] = crc;
           w.bytes += static_cast<std::uint64_t>(df.box.grown(df.halo()).cells()) * df.precision + 6;
         }
       } else if (!one) {

@@ -91,10 +91,13 @@ struct Slabs {
 
 // One file of fixed texts with every process's parts between them: fixed[0], every process's parts[0] in
 // process order, fixed[1], ..., fixed.back() (one more fixed text than parts). Every process computes the
-// same fixed texts (they depend on the whole mesh's counts only); process 0 writes them. Returns the
-// file's size.
-std::uint64_t write_together(Comm& comm, const std::string& path, const std::vector<std::string>& fixed,
-                             const std::vector<std::string>& parts) {
+// same fixed texts (they depend on the whole mesh's counts only); process 0 writes them.
+struct Written {
+  std::uint64_t size = 0;
+  std::uint32_t crc = 0;
+};
+Written write_together(Comm& comm, const std::string& path, const std::vector<std::string>& fixed,
+                       const std::vector<std::string>& parts) {
   std::vector<std::int64_t> sizes;
   for (const auto& p : parts) sizes.push_back(std::int64_t(p.size()));
   const auto by_process = allgather_counts(comm, sizes);
@@ -110,8 +113,8 @@ std::uint64_t write_together(Comm& comm, const std::string& path, const std::vec
       at += std::uint64_t(by_process[q][i]);
     }
   }
-  comm.write_file(path, at, pieces);
-  return at;
+  const std::uint32_t crc = comm.write_file(path, at, pieces);
+  return {at, crc};
 }
 
 std::string text_of(const mesh::Mesh& part, mesh::Mesh2Section section, int digits) {
@@ -159,8 +162,8 @@ std::string simplified_text(Comm& comm, const mesh::Mesh& part, std::uint64_t fr
                                      mesh::mesh2_sdl(m, {}, fs.digits.value_or(mesh::kDefaultDigits)));
 }
 
-// Writes the frame's include from every process's part; returns its size.
-std::uint64_t write_include(Comm& comm, const std::string& path, const mesh::Mesh& part, std::uint64_t frame,
+// Writes the frame's include from every process's part.
+Written write_include(Comm& comm, const std::string& path, const mesh::Mesh& part, std::uint64_t frame,
                             const config::FreeSurfaceSpec& fs, std::uint64_t vertices, std::uint64_t triangles) {
   const int digits = fs.digits.value_or(mesh::kDefaultDigits);
   if (fs.glyphs()) {
@@ -177,8 +180,7 @@ std::uint64_t write_include(Comm& comm, const std::string& path, const mesh::Mes
     std::string text;
     together(comm, [&] { text = simplified_text(comm, part, frame, fs); });  // process 0's work after a gather
     const auto size = std::uint64_t(comm.sum(std::int64_t(text.size())));  // process 0's text is the file
-    comm.write_file(path, size, {{0, text.data(), text.size()}});
-    return size;
+    return {size, comm.write_file(path, size, {{0, text.data(), text.size()}})};
   }
   if (triangles == 0) return write_together(comm, path, {scene::freesurface_mesh_inc(frame, fs.iso(), 0, 0, "")}, {});
   using S = mesh::Mesh2Section;
@@ -362,10 +364,11 @@ void write_typed(const RunConfig& run, const CompleteFrame& frame, const std::ve
 
   // 3. One include, written together; listed by process 0.
   const std::string rel = scene::freesurface_frame_path(frame.frame);
-  const std::uint64_t size = write_include(comm, out_dir + "/" + rel, part, frame.frame, fs, vertices, triangles);
+  const Written file = write_include(comm, out_dir + "/" + rel, part, frame.frame, fs, vertices, triangles);
   if (lead) {
     w.files.push_back(rel);
-    w.bytes += size;
+    w.checksums[rel] = file.crc;
+    w.bytes += file.size;
   }
 }
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "povstream/server/cluster/mpi_comm.hpp"
+#include "povstream/server/manifest.hpp"
 #include "povstream/test/temp_dir.hpp"
 
 namespace povstream::server::cluster {
@@ -61,12 +62,15 @@ TEST(ClusterComm, WritesOneFileTogetherAsOneProcessWould) {
   std::vector<FilePiece> mine;
   for (std::size_t i = static_cast<std::size_t>(me); i + 7 < size; i += static_cast<std::size_t>(k))
     mine.push_back({i, body.data() + i, 1});
-  c->write_file(dir + "/dat/f.bin", size, mine);
+  const std::uint32_t crc = c->write_file(dir + "/dat/f.bin", size, mine);
+  // The CRC-32 of the whole file on every process, from every process's part of it (1000 bytes in k parts).
+  EXPECT_EQ(crc, povstream::server::text_crc32(body)) << "process " << me << " of " << k;
   std::vector<FilePiece> all;
   for (std::size_t i = 0; i + 7 < size; ++i) all.push_back({i, body.data() + i, 1});
   if (me == 0) {
     SelfComm one;
-    one.write_file(dir + "/dat/one.bin", size, all);
+    EXPECT_EQ(one.write_file(dir + "/dat/one.bin", size, all), crc);
+    EXPECT_EQ(povstream::server::file_crc32(dir + "/dat/f.bin"), crc);
     EXPECT_EQ(slurp(dir + "/dat/f.bin"), body);
     EXPECT_EQ(slurp(dir + "/dat/one.bin"), body);
     for (const auto& e : std::filesystem::directory_iterator(dir + "/dat"))

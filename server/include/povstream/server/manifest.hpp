@@ -66,6 +66,11 @@ std::optional<std::chrono::system_clock::time_point> written_time(const std::str
 
 // CRC-32 (zlib) of a file's bytes; throws std::runtime_error naming the file if it cannot be read.
 std::uint32_t file_crc32(const std::string& path);
+// ... of `size` bytes of it from `offset` (fewer if the file ends before).
+std::uint32_t file_crc32(const std::string& path, std::uint64_t offset, std::uint64_t size);
 std::uint32_t text_crc32(const std::string& text);
+std::uint32_t bytes_crc32(const void* data, std::size_t size);
+// The CRC-32 of a's bytes followed by b's (b_size of them), from the two CRCs (zlib's crc32_combine).
+std::uint32_t crc32_join(std::uint32_t a, std::uint32_t b, std::uint64_t b_size);
 
 }  // namespace povstream::server

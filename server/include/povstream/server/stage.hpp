@@ -27,6 +27,9 @@ struct WrittenFrame {
   int ranks = 0, ranks_heard = 0;  // as in its CompleteFrame
   bool complete = true;
   std::vector<std::string> files;  // data files written, relative to the output directory
+  // The CRC-32 of those of them written by several server processes together (each read back a part), so
+  // that the pipeline need not read them back whole; the others it reads.
+  std::map<std::string, std::uint32_t> checksums;
   std::uint64_t bytes = 0;
   std::vector<SceneFile> scene_files;  // the frame's scene files, written when the frame is committed
   std::vector<std::string> problems;   // invalid payloads skipped, cells not covered, NaNs

@@ -38,10 +38,12 @@ class Comm {
   virtual bool all(bool v) = 0;                         // true on every process when it is on every one
   // Writes one file of `size` bytes at `path` together: every process its pieces (pieces of different
   // processes do not overlap; bytes no piece covers are 0). Atomic: written under a temporary name that
-  // process 0 renames once every process's pieces are in. Throws std::runtime_error naming the file, on
-  // every process, when any process could not write.
-  virtual void write_file(const std::string& path, std::uint64_t size,
-                          const std::vector<FilePiece>& pieces) = 0;
+  // process 0 renames once every process's pieces are in. Returns the file's CRC-32 (zlib's), on every
+  // process: each reads back its K-th of the file, so that no one process reads the whole of it for the
+  // manifest. Throws std::runtime_error naming the file, on every process, when any process could not
+  // write or read back.
+  virtual std::uint32_t write_file(const std::string& path, std::uint64_t size,
+                                   const std::vector<FilePiece>& pieces) = 0;
   // Bytes this process has sent to the others so far (the exchanges above; not the files), and written
   // into shared files: what the report's model of a K-process job is built from.
   virtual std::uint64_t bytes_sent() const { return 0; }
@@ -60,7 +62,8 @@ class SelfComm final : public Comm {
   std::int64_t sum(std::int64_t v) override { return v; }
   std::int64_t exscan_sum(std::int64_t) override { return 0; }
   bool all(bool v) override { return v; }
-  void write_file(const std::string& path, std::uint64_t size, const std::vector<FilePiece>& pieces) override;
+  std::uint32_t write_file(const std::string& path, std::uint64_t size,
+                           const std::vector<FilePiece>& pieces) override;
 };
 
 // Process 0's comm when nothing else is given: the frame is all in this process.
