@@ -41,7 +41,7 @@ class Ingest {
 
   Ingest(zmq::socket_t& router, IngestOptions options, Reject reject, Deliver deliver);
   Ingest(zmq::socket_t& router, std::size_t max_pending, Reject reject, Deliver deliver)
-      : Ingest(router, IngestOptions{max_pending}, std::move(reject), std::move(deliver)) {}
+      : Ingest(router, with_max_pending(max_pending), std::move(reject), std::move(deliver)) {}
 
   // One multipart message as the ROUTER socket read it: parts[0] is the sender's routing id.
   void handle(std::vector<zmq::message_t>& parts);
@@ -82,6 +82,11 @@ class Ingest {
   static constexpr std::chrono::milliseconds kStallGap{1000};     // a longer gap between ticks: a stall
 
  private:
+  static IngestOptions with_max_pending(std::size_t n) {
+    IngestOptions o;
+    o.max_pending = n;
+    return o;
+  }
   struct Rank {
     std::string identity;                   // routing id of the connection its messages come from
     std::uint64_t digest = 0;               // Hello.config_digest
