@@ -80,6 +80,10 @@ endforeach()
 # One server process killed mid-run: the job ends, the solver goes on, a new job resumes the run.
 add_test(NAME e2e.cluster_kill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_kill.sh $<TARGET_FILE_DIR:povstream>)
 set_tests_properties(e2e.cluster_kill PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
+# Runs one after the other and at once, on a 2-process server job.
+add_test(NAME e2e.serve_many_runs_k2
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve_many_runs.sh $<TARGET_FILE_DIR:povstream> 2)
+set_tests_properties(e2e.serve_many_runs_k2 PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)
 # More server processes than solver ranks; CURVE across the processes.
 add_test(NAME e2e.cluster_edges COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_edges.sh $<TARGET_FILE_DIR:povstream>)
 set_tests_properties(e2e.cluster_edges PROPERTIES TIMEOUT 300 PROCESSORS 2 RUN_SERIAL TRUE)

@@ -3,8 +3,32 @@
 # `povstream serve` (no --exit-after-run; the test stops it with SIGTERM). Each run lands in its own
 # directory (the first in --out, the others in --out/run-<id>), with all its frames, complete, and only
 # its own: the steps in each manifest are that run's, every file a manifest names has its checksum.
+#   serve_many_runs.sh BIN_DIR [K]   K > 1: the server is one job of K processes (mpiexec -n K)
 source "$(dirname "$0")/lib.sh"
-listening() { grep -q "listening on" "$1"; }
+K="${2:-1}"
+listening() { [[ $(grep -c "listening on" "$1") == "$K" ]]; }
+serve() {  # serve ARGS...: in the background; sets pid
+  if [[ $K == 1 ]]; then
+    "$BIN/povstream" serve "$@" &
+  else
+    mpiexec --oversubscribe -n "$K" "$BIN/povstream" serve "$@" &
+  fi
+  pid=$!
+  SERVERS+=("$pid")
+}
+# stop: SIGTERM to the server (of a K-process job: to process 0, which stops the job; Open MPI's launcher
+# itself would exit 1 when signalled, README "Running across nodes").
+stop() {
+  local to="$pid"
+  if [[ $K != 1 ]]; then
+    to=""
+    for p in $(pgrep -f "$BIN/povstream serve"); do
+      tr '\0' '\n' < "/proc/$p/environ" 2> /dev/null | grep -qx "OMPI_COMM_WORLD_RANK=0" && to="$p" && break
+    done
+    [[ -n "$to" ]] || fail "no server process 0"
+  fi
+  kill -TERM "$to"
+}
 cp "$HERE/cases/Densities.dat" "$WORK/"
 cp "$HERE/cases/canal-small.prm" "$WORK/six.prm"                                   # 6 frames, steps 50..300
 sed 's/timesteps 300;/timesteps 400;/' "$HERE/cases/canal-small.prm" > "$WORK/eight.prm"  # 8 frames
@@ -43,15 +67,13 @@ run_id_of() { head -1 "$1/manifest.tsv" | awk '{print $5}'; }
 # 1. One after the other.
 ep=$(free_endpoint)
 out="$WORK/consecutive"
-"$BIN/povstream" serve --listen "$ep" --out "$out" > "$out.log" 2>&1 &
-pid=$!
-SERVERS+=("$pid")
+serve --listen "$ep" --out "$out" > "$out.log" 2>&1
 wait_for 60 "the server did not start" listening "$out.log"
 run_solver 2 "$ep" "$WORK/six.prm" > "$WORK/solver1.log" 2>&1 || { cat "$WORK/solver1.log"; fail "solver 1 failed"; }
 run_solver 2 "$ep" "$WORK/eight.prm" > "$WORK/solver2.log" 2>&1 || { cat "$WORK/solver2.log"; fail "solver 2 failed"; }
-done_runs() { [[ $(grep -c "\] run [0-9a-f]* done:" "$out.log") == 2 ]]; }
+done_runs() { [[ $(grep -v "server process [1-9]" "$out.log" | grep -c "\] run [0-9a-f]* done:") == 2 ]]; }
 wait_for 120 "the server did not finish both runs" done_runs
-kill -TERM "$pid"
+stop
 rc=0
 wait "$pid" || rc=$?
 cat "$out.log"
@@ -71,9 +93,7 @@ grep -q "2 run(s) served (0 resumed)" "$out.log" || fail "the summary does not s
 # 2. At once: both solvers started together.
 ep=$(free_endpoint)
 out="$WORK/concurrent"
-"$BIN/povstream" serve --listen "$ep" --out "$out" > "$out.log" 2>&1 &
-pid=$!
-SERVERS+=("$pid")
+serve --listen "$ep" --out "$out" > "$out.log" 2>&1
 wait_for 60 "the server did not start" listening "$out.log"
 run_solver 2 "$ep" "$WORK/six.prm" > "$WORK/solver3.log" 2>&1 &
 s1=$!
@@ -83,7 +103,7 @@ SERVERS+=("$s1" "$s2")
 wait "$s1" || { cat "$WORK/solver3.log"; fail "solver 3 failed"; }
 wait "$s2" || { cat "$WORK/solver4.log"; fail "solver 4 failed"; }
 wait_for 120 "the server did not finish both runs" done_runs
-kill -TERM "$pid"
+stop
 rc=0
 wait "$pid" || rc=$?
 cat "$out.log"
