@@ -72,8 +72,9 @@ for l in open(d + '/manifest.tsv'):
     done
   done
   if [[ -n "$(cd "$base" && find dat -name 'CellField*.inc')" ]]; then
-    # Other boxes, the same cells: POV-Ray draws the same picture, but for a ray that meets a seam's box
-    # edge exactly (the boxes there are cut differently): at most 1 pixel in 1000.
+    # Other boxes, the same cells: POV-Ray draws the same picture, but for a ray that meets a box at an
+    # edge where the boxes are cut differently (its face taken by the ray's direction within POV-Ray's
+    # CLOSE_TOLERANCE; docs/SCENE.md): at most 1 pixel in 1000.
     for k in 1 3; do
       "$BIN/povstream" render "$WORK/$c-k$k" --frames 0 --camera 0 --size 160x120 --photons off > "$WORK/$c-k$k.render.log" 2>&1 ||
         { cat "$WORK/$c-k$k.render.log"; fail "$c: render of K = $k failed"; }
