@@ -1,6 +1,7 @@
 #include "courier.hpp"
 
 #include <algorithm>
+#include <new>
 #include <optional>
 
 namespace povstream::adaptor {
@@ -72,17 +73,25 @@ bool Courier::receive() {
 void Courier::deliver(std::vector<Outgoing>& batch, Clock::time_point now) {
   for (const Outgoing& m : batch) {
     if (held_) {
-      held_->messages.push_back(m);
-      continue;
+      try {
+        held_->messages.push_back(m);
+        continue;
+      } catch (const std::bad_alloc&) {
+        release(now);  // out of memory: what was held goes out now, and so does this
+      }
     }
     if (m.opens && route_.moving()) move(now);
-    const bool hold = m.opens && !route_.away();
-    if (hold) {
-      // Copied before the send: from then on ZeroMQ owns the buffer and may release it.
-      held_.emplace();
-      held_->hello.assign(reinterpret_cast<const char*>(m.header), m.header_size);
-      held_->until = now + kAnswerHold;
-      route_.hold();
+    if (m.opens && !route_.away()) {
+      try {
+        // Copied before the send: from then on ZeroMQ owns the buffer and may release it.
+        Held h;
+        h.hello.assign(reinterpret_cast<const char*>(m.header), m.header_size);
+        h.until = now + kAnswerHold;
+        held_ = std::move(h);
+        route_.hold();
+      } catch (const std::bad_alloc&) {
+        // Out of memory: no hold; a redirect is then made at the solver's next Hello.
+      }
     }
     send(m, now);
   }
