@@ -103,15 +103,20 @@ Command add_serve(CLI::App& app) {
             ServeJob job(*o);  // under mpiexec -n K: this process's part in the job
             const auto& stop = stop_on_signals(
                 "stopping: writing what has arrived (Ctrl-C again to quit at once, losing it)");
-            std::unique_ptr<server::Server> s;
             try {
-              s = std::make_unique<server::Server>(*o);
-            } catch (const zmq::error_t& e) {
-              throw std::runtime_error("cannot listen on " + o->listen + ": " + e.what());
-            } catch (const std::invalid_argument& e) {
-              throw UsageError(e.what());  // --preview names the output directory
+              std::unique_ptr<server::Server> s;
+              try {
+                s = std::make_unique<server::Server>(*o);
+              } catch (const zmq::error_t& e) {
+                throw std::runtime_error("cannot listen on " + o->listen + ": " + e.what());
+              } catch (const std::invalid_argument& e) {
+                throw UsageError(e.what());  // --preview names the output directory
+              }
+              return s->run(stop);
+            } catch (const std::exception& e) {
+              job.fail(e);  // K processes: the others would wait for this one in a collective
+              throw;
             }
-            return s->run(stop);
           }};
 }
 

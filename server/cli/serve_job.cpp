@@ -3,10 +3,12 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
+#include <iostream>
 #include <stdexcept>
 #include <string>
 
 #include "cluster/job.hpp"
+#include "commands.hpp"
 
 namespace povstream::cli {
 namespace {
@@ -57,6 +59,14 @@ ServeJob::ServeJob(server::ServeOptions& o) {
     o.render_queue = server::no_render();  // process 0 renders
     o.preview = {};
   }
+}
+
+void ServeJob::fail(const std::exception& e) {
+  if (!job_) return;
+  const int code = dynamic_cast<const UsageError*>(&e) ? kExitUsage : kExitFailed;
+  std::cerr << "povstream serve: error: " << e.what() << " (server process " << job_->process() << " of "
+            << job_->processes() << ": the job ends)" << std::endl;
+  MPI_Abort(MPI_COMM_WORLD, code);
 }
 
 ServeJob::~ServeJob() {

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Two corners of a K-process server job (`mpiexec -n K povstream serve`):
+# Corners of a K-process server job (`mpiexec -n K povstream serve`):
+# - one process cannot listen (process 0's port is taken; process 1's ipc path is a directory): it says why
+#   and ends the whole job at once with exit code 1, instead of leaving the others waiting for it;
 # - more server processes than solver ranks (K = 3, 2 ranks): a process whose share is empty has nothing
 #   of any frame and holds none back; every frame is written complete, its df3 files byte for byte those
 #   of one server process;
@@ -15,12 +17,12 @@ run_job() {  # run_job K RANKS OUT [serve args...]: a K-process job and the solv
   local k="$1" ranks="$2" out="$3" case="$WORK/canal.prm"
   shift 3
   [[ " $* " == *" --key "* ]] && case="$WORK/canal-curve.prm"
-  local ep
-  ep=$(free_endpoint)
-  mpiexec --oversubscribe -n "$k" "$BIN/povstream" serve --listen "$ep" --out "$out" --exit-after-run "$@" \
-    > "$out.log" 2>&1 &
+  mpiexec --oversubscribe -n "$k" "$BIN/povstream" serve --listen "tcp://127.0.0.1:*" --out "$out" \
+    --exit-after-run "$@" > "$out.log" 2>&1 &
   local job=$!
   SERVERS+=("$job")
+  local ep
+  ep=$(listening_endpoint "$out.log")
   (cd "$WORK" && run_solver "$ranks" "$ep" "$case" --steps 300) > "$out.solver.log" 2>&1 ||
     { cat "$out.solver.log"; fail "$out: the solver failed"; }
   local rc=0
@@ -45,6 +47,30 @@ same_df3() {  # same_df3 A B
   for f in $files; do cmp -s "$1/$f" "$2/$f" || fail "$f differs between $1 and $2"; done
   echo "$(wc -w <<< "$files") df3 files identical: $1 and $2"
 }
+
+cannot_listen() {  # cannot_listen ENDPOINT PROCESS WHY: a 2-process job that must end with exit code 1
+  local rc=0
+  timeout 120 mpiexec --oversubscribe -n 2 "$BIN/povstream" serve --listen "$1" --out "$WORK/never" \
+    > "$WORK/cannot.log" 2>&1 || rc=$?
+  [[ $rc == 1 ]] || { cat "$WORK/cannot.log"; fail "a job whose process $2 cannot listen exited with $rc, not 1"; }
+  grep -qF "povstream serve: error: cannot listen on $3 (server process $2 of 2: the job ends)" "$WORK/cannot.log" ||
+    { cat "$WORK/cannot.log"; fail "the job did not say that process $2 cannot listen"; }
+  echo "process $2 cannot listen on $3: the job ended with exit code 1"
+}
+# A port held by a listener of the test's own (bound to port 0: no other process can have it).
+python3 -c "
+import socket, sys, time
+s = socket.socket(); s.bind(('127.0.0.1', 0)); s.listen()
+open(sys.argv[1] + '.tmp', 'w').write(str(s.getsockname()[1]))
+import os; os.rename(sys.argv[1] + '.tmp', sys.argv[1]); time.sleep(300)" "$WORK/taken" &
+holder=$!
+SERVERS+=("$holder")
+wait_for 30 "the test's listener did not start" test -s "$WORK/taken"
+taken=$(cat "$WORK/taken")
+cannot_listen "tcp://127.0.0.1:$taken" 0 "tcp://127.0.0.1:$taken: Address already in use"
+kill "$holder"
+mkdir -p "$WORK/ipc/sock.1"
+cannot_listen "ipc://$WORK/ipc/sock" 1 "ipc://$WORK/ipc/sock.1: Address already in use"
 
 frames=6  # canal-small: 300 steps, spacing 50
 run_job 1 2 "$WORK/one"

@@ -11,20 +11,20 @@ CASES=("${@:2}")
 declare -A STEPS=([canal]=750 [porous]=400 [sphere]=300 [dam]=900)
 cp "$HERE/../../solver-mini/cases/"*.inc "$HERE/../../solver-mini/cases/Densities.dat" "$WORK/"
 
-serve_job() {  # serve_job K ENDPOINT OUT: the K-process job in the background; sets SERVER_PID
-  local k="$1" ep="$2" out="$3"
-  mpiexec --oversubscribe -n "$k" "$BIN/povstream" serve --listen "$ep" --out "$out" --exit-after-run \
-    > "$out.log" 2>&1 &
+serve_job() {  # serve_job K OUT: the K-process job in the background; sets SERVER_PID and ep
+  local k="$1" out="$2"
+  mpiexec --oversubscribe -n "$k" "$BIN/povstream" serve --listen "tcp://127.0.0.1:*" --out "$out" \
+    --exit-after-run > "$out.log" 2>&1 &
   SERVER_PID=$!
   SERVERS+=("$SERVER_PID")
+  ep=$(listening_endpoint "$out.log")
 }
 
 for c in "${CASES[@]}"; do
   cp "$HERE/../../solver-mini/cases/$c.prm" "$WORK/$c.prm"
   for k in 1 2 3; do
-    ep=$(free_endpoint)
     out="$WORK/$c-k$k"
-    serve_job "$k" "$ep" "$out"
+    serve_job "$k" "$out"
     (cd "$WORK" && run_solver 8 "$ep" "$c.prm" --steps "${STEPS[$c]}") > "$out.solver.log" 2>&1 ||
       { cat "$out.solver.log"; fail "$c: solver failed (K = $k)"; }
     wait_server "$SERVER_PID" 300 || { cat "$out.log"; fail "$c: the K = $k job failed"; }

@@ -5,13 +5,14 @@
 # 0's endpoint and are assigned again, and from the first frame every rank sends to the new job whole, every
 # frame to the run's last is written, complete, and no frame number twice.
 source "$(dirname "$0")/lib.sh"
-ep=$(free_endpoint)
 out="$WORK/out"
-job() {  # job N: a 2-process server job in the background; sets JOB
+ep="tcp://127.0.0.1:*"  # the first job's port is the system's choice; the second binds the same one
+job() {  # job N: a 2-process server job in the background; sets JOB (and ep, after the first)
   mpiexec --oversubscribe -n 2 "$BIN/povstream" serve --listen "$ep" --out "$out" --exit-after-run \
     --frame-timeout 5 --rank-timeout 3 >> "$WORK/job$1.log" 2>&1 &
   JOB=$!
   SERVERS+=("$JOB")
+  ep=$(listening_endpoint "$WORK/job$1.log")
 }
 both_listen() { [[ $(grep -c "listening on" "$WORK/job$1.log") == 2 ]]; }
 frames_at_least() { [[ -f "$out/manifest.tsv" && $(frames_in_manifest "$out") -ge $1 ]]; }

@@ -5,17 +5,17 @@
 # so process 1 never waits in a frame's collectives for a process 0 that has nothing to write. The solver
 # (8 ranks) runs to its end as with a server that drops its frames, and the job ends with the run.
 source "$(dirname "$0")/lib.sh"
-ep=$(free_endpoint)
 out="$WORK/out"
 mkdir -p "$out"
 : > "$out/blocked"
 cp "$HERE/cases/"* "$WORK/"
 sed -i 's|^povray {|povray {\n  filename blocked/run;|' "$WORK/canal-small.prm"
 grep -q "filename blocked/run;" "$WORK/canal-small.prm" || fail "the case's povray block was not found"
-mpiexec --oversubscribe -n 2 "$BIN/povstream" serve --listen "$ep" --out "$out" --exit-after-run \
+mpiexec --oversubscribe -n 2 "$BIN/povstream" serve --listen "tcp://127.0.0.1:*" --out "$out" --exit-after-run \
   > "$WORK/job.log" 2>&1 &
 JOB=$!
 SERVERS+=("$JOB")
+ep=$(listening_endpoint "$WORK/job.log")
 both_listen() { [[ $(grep -c "listening on" "$WORK/job.log") == 2 ]]; }
 wait_for 60 "the job's two processes did not listen" both_listen
 (cd "$WORK" && run_solver 8 "$ep" canal-small.prm --steps 400) > "$WORK/solver.log" 2>&1 ||

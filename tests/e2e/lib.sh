@@ -25,6 +25,20 @@ free_endpoint() {
   echo "tcp://127.0.0.1:$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
 }
 
+# listening_endpoint LOG: the endpoint a server bound with a port of `*` says it listens on (process 0's in
+# a K-process job), once it says so. A port the system picks at bind time cannot be taken by another process
+# (an MPI launcher's own listeners) between picking it and binding it, as free_endpoint's can.
+listening_endpoint() {
+  local log="$1" line
+  for ((i = 0; i < 600; ++i)); do
+    line=$(grep -v "server process [1-9]" "$log" 2> /dev/null | grep -o "listening on [^ ,]*" | head -1 || true)
+    [[ -n "$line" ]] && { echo "${line#listening on }"; return 0; }
+    sleep 0.1
+  done
+  cat "$log" >&2
+  fail "no server said where it listens in $log"
+}
+
 # start_server ENDPOINT OUT [extra args...]: runs `povstream serve` in the background; sets SERVER_PID.
 start_server() {
   local ep="$1" out="$2"

@@ -65,9 +65,9 @@ PY
 run_id_of() { head -1 "$1/manifest.tsv" | awk '{print $5}'; }
 
 # 1. One after the other.
-ep=$(free_endpoint)
 out="$WORK/consecutive"
-serve --listen "$ep" --out "$out" > "$out.log" 2>&1
+serve --listen "tcp://127.0.0.1:*" --out "$out" > "$out.log" 2>&1
+ep=$(listening_endpoint "$out.log")
 wait_for 60 "the server did not start" listening "$out.log"
 run_solver 2 "$ep" "$WORK/six.prm" > "$WORK/solver1.log" 2>&1 || { cat "$WORK/solver1.log"; fail "solver 1 failed"; }
 run_solver 2 "$ep" "$WORK/eight.prm" > "$WORK/solver2.log" 2>&1 || { cat "$WORK/solver2.log"; fail "solver 2 failed"; }
@@ -91,9 +91,9 @@ grep -q "2 run(s) served (0 resumed)" "$out.log" || fail "the summary does not s
 [[ -s "$second/png/Cam0_7.png" ]] || fail "no picture of the second run's last frame"
 
 # 2. At once: both solvers started together.
-ep=$(free_endpoint)
 out="$WORK/concurrent"
-serve --listen "$ep" --out "$out" > "$out.log" 2>&1
+serve --listen "tcp://127.0.0.1:*" --out "$out" > "$out.log" 2>&1
+ep=$(listening_endpoint "$out.log")
 wait_for 60 "the server did not start" listening "$out.log"
 run_solver 2 "$ep" "$WORK/six.prm" > "$WORK/solver3.log" 2>&1 &
 s1=$!
