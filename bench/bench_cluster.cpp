@@ -123,10 +123,6 @@ struct Blocks {
   }
 };
 
-std::size_t at(int n, int i, int j, int k) {
-  return (std::size_t(k - 1) * n + (j - 1)) * n + (i - 1);
-}
-
 bool solid(int n, int i, int j, int k) {
   const double x = i - 0.5 - 0.5 * n, y = j - 0.5 - 0.5 * n, z = k - 0.5 - 0.4 * n;
   const std::uint32_t h = std::uint32_t(i) * 73856093u ^ std::uint32_t(j) * 19349663u ^ std::uint32_t(k) * 83492791u;
@@ -215,14 +211,7 @@ std::vector<Message> rank_messages(const Fields& f, const Blocks& bl, int r) {
     out.push_back(mask_payload(r, wire::PAYLOAD_KIND_CELLFIELD, 0, b, cells));
   }
   {  // the free surface: the block's liquid and band masks and the band's values, as put_fill_levels
-    povstream_patch p{};
-    for (int a = 0; a < 3; ++a) p.lo[a] = b.lo[a], p.hi[a] = b.hi[a];
-    p.data = f.fill.data() + at(n, b.lo[0], b.lo[1], b.lo[2]);
-    p.type = POVSTREAM_FLOAT32;
-    p.components = 1;
-    p.stride_x = 1;
-    p.stride_y = n;
-    p.stride_z = std::int64_t(n) * n;
+    const povstream_patch p = povstream::bench::cube_patch(f.fill, n, b);
     povstream::adaptor::SurfaceBand band;
     povstream::adaptor::classify_band(p, b, {n, n, n}, 0.5, false, band);
     out.push_back(mask_payload(r, wire::PAYLOAD_KIND_SURFACE, wire::SURFACE_PART_LIQUID, b, band.liquid));

@@ -6,6 +6,9 @@
 #include <cstddef>
 #include <vector>
 
+#include "povstream/adaptor.h"
+#include "povstream/config/povray_config.hpp"
+
 namespace povstream::bench {
 
 // A breaking dam at time `t` (0..1) on an n^3 domain, float32, x fastest.
@@ -28,6 +31,20 @@ inline std::vector<float> dam(int n, double t) {
         f[(std::size_t(k - 1) * n + (j - 1)) * n + (i - 1)] = float(std::max(col, drop));
       }
   return f;
+}
+
+// The patch of `f` (n^3 cells, float32, x fastest) over the cells of `b`, as a solver passes it to
+// povstream_put_fill_levels.
+inline povstream_patch cube_patch(const std::vector<float>& f, int n, const config::CellBox& b) {
+  povstream_patch p{};
+  for (int a = 0; a < 3; ++a) p.lo[a] = b.lo[a], p.hi[a] = b.hi[a];
+  p.data = f.data() + (std::size_t(b.lo[2] - 1) * n + (b.lo[1] - 1)) * n + (b.lo[0] - 1);
+  p.type = POVSTREAM_FLOAT32;
+  p.components = 1;
+  p.stride_x = 1;
+  p.stride_y = n;
+  p.stride_z = std::int64_t(n) * n;
+  return p;
 }
 
 }  // namespace povstream::bench

@@ -36,14 +36,7 @@ struct Result {
 };
 
 Result measure(const std::vector<float>& f, int n, const povstream::config::CellBox& b, int reps) {
-  povstream_patch p{};
-  for (int a = 0; a < 3; ++a) p.lo[a] = b.lo[a], p.hi[a] = b.hi[a];
-  p.data = f.data() + (std::size_t(b.lo[2] - 1) * n + (b.lo[1] - 1)) * n + (b.lo[0] - 1);
-  p.type = POVSTREAM_FLOAT32;
-  p.components = 1;
-  p.stride_x = 1;
-  p.stride_y = n;
-  p.stride_z = std::int64_t(n) * n;
+  const povstream_patch p = povstream::bench::cube_patch(f, n, b);
   povstream::adaptor::SurfaceBand band;
   std::vector<std::uint8_t> enc, out;
   std::vector<double> enc_t, copy_t;

@@ -47,14 +47,7 @@ struct Part {
 std::vector<Part> encode(const std::vector<float>& f, int n, std::uint64_t frame) {
   povstream::config::CellBox b;
   b.hi = {n, n, n};
-  povstream_patch p{};
-  for (int a = 0; a < 3; ++a) p.lo[a] = 1, p.hi[a] = n;
-  p.data = f.data();
-  p.type = POVSTREAM_FLOAT32;
-  p.components = 1;
-  p.stride_x = 1;
-  p.stride_y = n;
-  p.stride_z = std::int64_t(n) * n;
+  const povstream_patch p = povstream::bench::cube_patch(f, n, b);
   povstream::adaptor::SurfaceBand band;
   povstream::adaptor::classify_band(p, b, {n, n, n}, 0.5, false, band);
   std::vector<Part> out;

@@ -188,7 +188,7 @@ class MpiComm final : public Comm {
       error = e.what();
     }
     const std::vector<Bytes> parts = allgather(mine);
-    crc = bytes_crc32(nullptr, 0);
+    crc = 0;  // the CRC-32 of no bytes
     for (int p = 0; p < size_; ++p) {
       const Bytes& b = parts[static_cast<std::size_t>(p)];
       if (b.size() != mine.size() || b[0] != 1) return false;
